@@ -1,0 +1,67 @@
+"""Input checks shared by the public functions of noc (private)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import ShapeError
+
+
+def as_float_array(x: object, name: str) -> np.ndarray:
+    """``x`` as a float64 array, refusing strings, objects, complex and booleans."""
+    try:
+        arr = np.asarray(x)
+    except Exception as exc:  # ragged lists and the like
+        raise ShapeError(name, "a real numeric array", type(x).__name__, detail=str(exc)) from None
+    if arr.dtype.kind not in "iuf":
+        raise ShapeError(name, "a real numeric array", f"dtype {arr.dtype}")
+    return arr.astype(float, copy=False)
+
+
+def check_finite(arr: np.ndarray, name: str, expected: str) -> None:
+    """Raise :class:`ShapeError` naming the first sample (row) with a NaN or inf."""
+    if np.all(np.isfinite(arr)):
+        return
+    bad = np.argwhere(~np.isfinite(arr))[0]
+    row = int(bad[0]) if arr.ndim == 2 else None
+    raise ShapeError(name, f"{expected} with finite entries", "NaN or inf", row=row)
+
+
+def as_batch(x: object, n: int, name: str) -> tuple[np.ndarray, bool]:
+    """Validate a vector of size ``n`` or a batch of them.
+
+    Returns:
+        the array as shape (N, n), and whether the input was a single vector of shape (n,).
+    """
+    arr = as_float_array(x, name)
+    expected = f"of shape ({n},) or (N, {n})"
+    if arr.ndim == 1 and arr.shape[0] == n:
+        check_finite(arr, name, expected)
+        return arr[None, :], True
+    if arr.ndim == 2 and arr.shape[1] == n:
+        if arr.shape[0] == 0:
+            raise ShapeError(name, f"a non-empty batch {expected}", arr.shape)
+        check_finite(arr, name, expected)
+        return arr, False
+    raise ShapeError(name, expected, arr.shape)
+
+
+def as_vector(x: object, n: int, name: str) -> np.ndarray:
+    """Validate a single finite vector of shape (n,)."""
+    arr = as_float_array(x, name)
+    if arr.shape != (n,):
+        raise ShapeError(name, f"of shape ({n},)", arr.shape)
+    check_finite(arr, name, f"of shape ({n},)")
+    return arr
+
+
+def same_batch(arrays: list[tuple[np.ndarray, bool]], names: list[str]) -> tuple[int, bool]:
+    """Check that several ``as_batch`` results have the same length; return (N, single)."""
+    sizes = {a.shape[0] for a, _ in arrays}
+    singles = {s for _, s in arrays}
+    if len(sizes) != 1 or len(singles) != 1:
+        got = ", ".join(f"{n}: {a.shape if not s else a.shape[1:]}"
+                        for n, (a, s) in zip(names, arrays, strict=True))
+        raise ShapeError(" and ".join(names), "all single vectors or batches of equal length",
+                         got)
+    return sizes.pop(), singles.pop()

@@ -1,0 +1,106 @@
+"""The errors of the noc layer.
+
+Every error that ``noc`` raises derives from :class:`NocError`. Each subclass also derives from
+the built-in exception that fits it (``ValueError``, ``LookupError``, ``RuntimeError``), keeps the
+offending values as attributes and says in its message what is valid.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+__all__ = [
+    "InvalidChain",
+    "NocError",
+    "NotConverged",
+    "ShapeError",
+    "SingularConfiguration",
+    "UnknownName",
+]
+
+
+class NocError(Exception):
+    """Base class of every error raised by ``noc``."""
+
+
+class ShapeError(NocError, ValueError):
+    """An array argument has the wrong shape, dtype, or non-finite entries.
+
+    Attributes:
+        name: the argument's name.
+        expected: a description of what is valid, e.g. ``"(3,) or (N, 3)"``.
+        got: the shape (or value) received.
+        row: the index of the first offending sample in a batch, or ``None``.
+    """
+
+    def __init__(self, name: str, expected: str, got: object, row: int | None = None,
+                 detail: str = ""):
+        self.name, self.expected, self.got, self.row = name, expected, got, row
+        where = f" (sample {row})" if row is not None else ""
+        extra = f": {detail}" if detail else ""
+        super().__init__(f"{name}{where} must be {expected}; got {got}{extra}")
+
+
+class UnknownName(NocError, LookupError):
+    """A joint or frame name is not in the model.
+
+    Attributes:
+        name: the name asked for.
+        kind: ``"joint"`` or ``"frame"``.
+        valid: the names that exist.
+    """
+
+    def __init__(self, name: str, kind: str, valid: Sequence[str]):
+        self.name, self.kind, self.valid = name, kind, list(valid)
+        super().__init__(f'"{name}" is not a {kind} name of the model; valid {kind} names: '
+                         f"{', '.join(self.valid)}")
+
+    def __str__(self) -> str:  # LookupError's str() would add quotes around the message
+        return self.args[0]
+
+
+class InvalidChain(NocError, ValueError):
+    """The closed chain as described cannot work (bad actuated set, closure kinds, counts)."""
+
+
+class SingularConfiguration(NocError, ValueError):
+    """The dependent velocities are not determined by the independent ones here.
+
+    Raised when the passive-joint block ``Phi_u`` of the constraint Jacobian is (nearly) rank
+    deficient: the chain is at or near a singularity, so ``L`` (eq. 11) does not exist.
+
+    Attributes:
+        q: the configuration, shape (nq,).
+        condition_number: the condition number of ``Phi_u`` (``inf`` if exactly singular).
+        threshold: the largest condition number accepted.
+    """
+
+    def __init__(self, q: np.ndarray, condition_number: float, threshold: float,
+                 what: str = "Phi_u"):
+        self.q = np.array(q, dtype=float, copy=True)
+        self.condition_number = float(condition_number)
+        self.threshold = float(threshold)
+        super().__init__(
+            f"singular configuration: the condition number of {what} is "
+            f"{self.condition_number:.3g}, above the threshold {self.threshold:.3g}; move away "
+            f"from the singularity, or choose other actuated joints (q = {np.round(self.q, 6)})")
+
+
+class NotConverged(NocError, RuntimeError):
+    """Newton's method did not close the loops.
+
+    Attributes:
+        residual: the norm of the closure residual at the last iterate [m, rad].
+        iterations: the number of iterations done.
+        q: the last iterate, shape (nq,).
+    """
+
+    def __init__(self, residual: float, iterations: int, q: np.ndarray, tol: float):
+        self.residual, self.iterations, self.tol = float(residual), int(iterations), float(tol)
+        self.q = np.array(q, dtype=float, copy=True)
+        super().__init__(
+            f"the loop closures did not converge: residual {self.residual:.3g} after "
+            f"{self.iterations} iterations (tolerance {self.tol:.1g}); the actuated coordinates "
+            "may be outside the workspace, or give a q_guess closer to the assembly you want")
