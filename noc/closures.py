@@ -23,7 +23,8 @@ from .errors import InvalidChain, UnknownName
 __all__ = ["CLOSURE_FRAME_PATTERN", "Closure", "find_closures"]
 
 #: Regular expression of the frame names that :func:`find_closures` recognises.
-CLOSURE_FRAME_PATTERN = re.compile(r"^loop_(?P<id>[A-Za-z0-9]+)_(?P<kind>point|frame)_(?P<side>[12])$")
+CLOSURE_FRAME_PATTERN = re.compile(
+    r"^loop_(?P<id>[A-Za-z0-9]+)_(?P<kind>point|frame)_(?P<side>[12])$")
 
 _SIZES = {"point": 3, "frame": 6}
 

@@ -1,0 +1,86 @@
+"""noc: the Natural Orthogonal Complement method for closed chains on Pinocchio.
+
+A generic layer: any Pinocchio tree closed by loop closures (:class:`Closure`) with a chosen
+set of actuated joints (:class:`ClosedChain`). It gives the paper's matrices (Phi, L, K, T, M,
+Omega, w_g; eq. 5-31), inverse and forward dynamics (eq. 27-33), the joint-space model, and a
+check against Pinocchio's constrained dynamics.
+"""
+
+from .chain import ClosedChain, Completion
+from .closures import CLOSURE_FRAME_PATTERN, Closure, find_closures
+from .complement import (
+    Complement,
+    L,
+    L_dot,
+    L_dot_dqa,
+    Phi,
+    Phi_a,
+    Phi_dot,
+    Phi_u,
+    complement,
+    drift,
+)
+from .dynamics import (
+    Friction,
+    InverseDynamicsResult,
+    JointSpaceModel,
+    forward_dynamics,
+    inverse_dynamics,
+    inverse_dynamics_result,
+    joint_space_model,
+)
+from .errors import (
+    InvalidChain,
+    NocError,
+    NotConverged,
+    ShapeError,
+    SingularConfiguration,
+    UnknownName,
+)
+from .twists import K, K_dot, M, Omega, T, twist_rates, twists, w_g
+from .verify import ConstraintDynamicsCheck, check_constraint_dynamics, energy
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "CLOSURE_FRAME_PATTERN",
+    "K",
+    "L",
+    "M",
+    "T",
+    "ClosedChain",
+    "Closure",
+    "Complement",
+    "Completion",
+    "ConstraintDynamicsCheck",
+    "Friction",
+    "InvalidChain",
+    "InverseDynamicsResult",
+    "JointSpaceModel",
+    "K_dot",
+    "L_dot",
+    "L_dot_dqa",
+    "NocError",
+    "NotConverged",
+    "Omega",
+    "Phi",
+    "Phi_a",
+    "Phi_dot",
+    "Phi_u",
+    "ShapeError",
+    "SingularConfiguration",
+    "UnknownName",
+    "__version__",
+    "check_constraint_dynamics",
+    "complement",
+    "drift",
+    "energy",
+    "find_closures",
+    "forward_dynamics",
+    "inverse_dynamics",
+    "inverse_dynamics_result",
+    "joint_space_model",
+    "twist_rates",
+    "twists",
+    "w_g",
+]

@@ -1,0 +1,286 @@
+"""A Pinocchio tree closed by loop closures, with a choice of actuated joints.
+
+:class:`ClosedChain` holds what the paper's method needs: the model, its closures (eq. 2), and
+the partition of the joint velocities into independent (actuated, ``q^a``) and dependent
+(passive, ``q^u``) ones (eq. 1, 7). It completes the dependent coordinates from the independent
+ones, either by a closed form that the robot provides or by Newton's method on the closure
+residual, stepping on the configuration manifold with ``pin.integrate`` (so free-flyer,
+spherical and planar joints work: nq may differ from nv).
+
+Sizes: ``q`` has nq entries; ``dq``, ``ddq`` and every Jacobian column live in the tangent space
+(nv). The actuated joints must be one-dof joints with nq = nv = 1 (prismatic or bounded
+revolute), so ``qa``, ``dqa``, ``ddqa`` and ``tau_a`` all have n = ``chain.na`` entries.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from ._validate import as_vector
+from .closures import Closure
+from .errors import InvalidChain, NotConverged, UnknownName
+
+__all__ = ["ClosedChain", "Completion"]
+
+#: A closed-form completion: actuated coordinates (na,) -> full configuration (nq,).
+Completion = Callable[[np.ndarray], np.ndarray]
+
+_COM_FRAME = "noc_com_{}"
+
+
+def _lstsq(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Minimum-norm least-squares solution of A x = b (rank-revealing, via SVD)."""
+    return np.linalg.lstsq(A, b, rcond=1e-12)[0]
+
+
+class ClosedChain:
+    """A Pinocchio tree, its loop closures and its actuated joints.
+
+    Args:
+        model: the open tree. It is copied: the chain adds one centre-of-mass frame per body
+            to its copy (``chain.model``) and never changes the caller's model.
+        closures: the loop closures (may be empty: an open chain).
+        actuated: names of the independent joints, in the order of ``qa`` and ``tau_a``.
+        completion: optional closed form ``qa -> q``; without it, Newton's method is used.
+        q_reference: configuration that Newton starts from when no guess is given; default
+            ``pin.neutral(model)``. Choose it in the assembly mode you want.
+        singular_threshold: largest condition number of ``Phi_u`` accepted before
+            :class:`~noc.errors.SingularConfiguration` is raised (default 1e8).
+        tol: closure residual accepted by the completion [m, rad] (default 1e-12).
+        max_iter: Newton iterations before :class:`~noc.errors.NotConverged` (default 50).
+
+    Raises:
+        UnknownName: an actuated joint or a closure frame is not in the model.
+        InvalidChain: an actuated joint is not a one-dof joint, is given twice, or the closures
+            cannot constrain all the passive velocities.
+
+    The chain keeps one ``pin.Data`` as a cache (``chain.data``): a chain is not thread-safe;
+    use one chain per thread.
+    """
+
+    def __init__(self, model: pin.Model, closures: Sequence[Closure], actuated: Sequence[str], *,
+                 completion: Completion | None = None, q_reference: np.ndarray | None = None,
+                 singular_threshold: float = 1e8, tol: float = 1e-12, max_iter: int = 50):
+        if not isinstance(model, pin.Model):
+            raise InvalidChain(f"model must be a pinocchio.Model; got {type(model).__name__}")
+        self.model = pin.Model(model)
+        self.closures: tuple[Closure, ...] = tuple(closures)
+        for c in self.closures:
+            if not isinstance(c, Closure):
+                raise InvalidChain(f"closures must be noc.Closure objects; got {c!r}")
+        self.actuated: tuple[str, ...] = tuple(actuated)
+        self.completion = completion
+        self.singular_threshold = float(singular_threshold)
+        self.tol = float(tol)
+        self.max_iter = int(max_iter)
+        self._check_actuated()
+        self._add_com_frames()
+        self.data = self.model.createData()
+        self._index_closures()
+        self.q_reference = (pin.neutral(self.model) if q_reference is None
+                            else as_vector(q_reference, self.model.nq, "q_reference").copy())
+        nu = self.model.nv - self.na
+        if self.nc < nu:
+            raise InvalidChain(
+                f"{self.nc} closure constraints cannot fix {nu} passive velocities: with "
+                f"{self.na} actuated joints the chain would have more degrees of freedom than "
+                "actuators; add closures or actuate more joints")
+
+    # --------------------------------------------------------------------------- set-up
+
+    def _check_actuated(self) -> None:
+        names = list(self.model.names)[1:]
+        if len(set(self.actuated)) != len(self.actuated):
+            raise InvalidChain(f"actuated joints given twice: {list(self.actuated)}")
+        if not self.actuated:
+            raise InvalidChain("at least one actuated joint is needed")
+        idx_v, idx_q = [], []
+        for name in self.actuated:
+            if not isinstance(name, str) or not self.model.existJointName(name):
+                raise UnknownName(str(name), "joint", names)
+            joint = self.model.joints[self.model.getJointId(name)]
+            if joint.nq != 1 or joint.nv != 1:
+                raise InvalidChain(
+                    f'actuated joint "{name}" has nq={joint.nq}, nv={joint.nv}: an actuated '
+                    "joint must be a one-dof joint (prismatic or bounded revolute)")
+            idx_v.append(joint.idx_v)
+            idx_q.append(joint.idx_q)
+        self.idx_a = np.array(idx_v, dtype=int)
+        self.idx_qa = np.array(idx_q, dtype=int)
+        self.idx_u = np.array([i for i in range(self.model.nv) if i not in set(idx_v)], dtype=int)
+
+    def _add_com_frames(self) -> None:
+        self.com_frames: list[int] = []
+        for j in range(1, self.model.njoints):
+            placement = pin.SE3(np.eye(3), self.model.inertias[j].lever)
+            frame = pin.Frame(_COM_FRAME.format(self.model.names[j]), j, placement,
+                              pin.FrameType.OP_FRAME)
+            self.com_frames.append(self.model.addFrame(frame, False))
+
+    def _index_closures(self) -> None:
+        self.closure_frames: list[tuple[int, int]] = []
+        self.closure_rows: list[slice] = []
+        row = 0
+        for c in self.closures:
+            self.closure_frames.append(c.frame_ids(self.model))
+            self.closure_rows.append(slice(row, row + c.size))
+            row += c.size
+        self.nc = row
+
+    # --------------------------------------------------------------------------- sizes, names
+
+    @property
+    def na(self) -> int:
+        """Number of actuated (independent) coordinates n."""
+        return len(self.actuated)
+
+    @property
+    def nq(self) -> int:
+        """Size of the configuration vector q."""
+        return self.model.nq
+
+    @property
+    def nv(self) -> int:
+        """Size of the velocity vector dq (the tangent space)."""
+        return self.model.nv
+
+    @property
+    def body_names(self) -> list[str]:
+        """Names of the bodies in the order of K's block rows (body i moves with joint i)."""
+        return list(self.model.names)[1:]
+
+    @property
+    def velocity_names(self) -> list[str]:
+        """A label for each entry of dq: the joint name, with ``[k]`` for multi-dof joints."""
+        labels = []
+        for j in range(1, self.model.njoints):
+            nv = self.model.joints[j].nv
+            name = self.model.names[j]
+            labels += [name] if nv == 1 else [f"{name}[{k}]" for k in range(nv)]
+        return labels
+
+    def qa_of(self, q: np.ndarray) -> np.ndarray:
+        """The actuated coordinates of a full configuration, shape (na,)."""
+        return np.asarray(q)[self.idx_qa]
+
+    # --------------------------------------------------------------------------- closures
+
+    def residual(self, q: np.ndarray) -> np.ndarray:
+        """The closure residual phi(q) (eq. 2), shape (nc,) [m, rad].
+
+        Rows of closure k are ``chain.closure_rows[k]``. A point closure gives p1 - p2 in {B};
+        a weld gives [p1 - p2; log3(R1 R2^T)] in {B}.
+        """
+        model, data = self.model, self.data
+        pin.framesForwardKinematics(model, data, q)
+        return self._residual_from_data()
+
+    def _residual_from_data(self) -> np.ndarray:
+        r = np.empty(self.nc)
+        for c, (f1, f2), rows in zip(self.closures, self.closure_frames, self.closure_rows,
+                                     strict=True):
+            o1, o2 = self.data.oMf[f1], self.data.oMf[f2]
+            r[rows.start:rows.start + 3] = o1.translation - o2.translation
+            if c.kind == "frame":
+                r[rows.start + 3:rows.stop] = pin.log3(o1.rotation @ o2.rotation.T)
+        return r
+
+    def _closure_jacobian_from_data(self) -> np.ndarray:
+        """Phi from data after computeJointJacobians + updateFramePlacements (nc, nv)."""
+        J = np.empty((self.nc, self.nv))
+        lwa = pin.LOCAL_WORLD_ALIGNED
+        for c, (f1, f2), rows in zip(self.closures, self.closure_frames, self.closure_rows,
+                                     strict=True):
+            J1 = pin.getFrameJacobian(self.model, self.data, f1, lwa)
+            J2 = pin.getFrameJacobian(self.model, self.data, f2, lwa)
+            J[rows] = (J1 - J2)[: c.size]
+        return J
+
+    # --------------------------------------------------------------------------- completion
+
+    def complete(self, qa: np.ndarray, q_guess: np.ndarray | None = None) -> np.ndarray:
+        """The full configuration q (nq,) that closes the loops with the given actuated qa.
+
+        With ``q_guess`` (nq,), Newton's method starts from it (its actuated entries are
+        replaced by ``qa``): this picks the assembly mode. Without it, the closed-form
+        completion is used if the chain has one, else Newton from ``chain.q_reference``.
+
+        Raises:
+            ShapeError: qa or q_guess of the wrong shape, or not finite.
+            NotConverged: Newton's method did not bring the residual under ``chain.tol``, or
+                the closed form returned a configuration that does not close the loops.
+            SingularConfiguration: Phi_u is singular on the way.
+        """
+        qa = as_vector(qa, self.na, "qa")
+        if q_guess is None and self.completion is not None:
+            q = np.asarray(self.completion(qa), dtype=float)
+            if q.shape != (self.nq,) or not np.all(np.isfinite(q)):
+                raise InvalidChain(f"the completion returned shape {q.shape} with finite="
+                                   f"{bool(np.all(np.isfinite(q)))}; expected ({self.nq},)")
+            res = float(np.linalg.norm(self.residual(q))) if self.nc else 0.0
+            if res > max(1e3 * self.tol, 1e-10):
+                raise NotConverged(res, 0, q, self.tol)
+            return q
+        start = self.q_reference if q_guess is None else as_vector(q_guess, self.nq, "q_guess")
+        return self.newton(qa, start)
+
+    def newton(self, qa: np.ndarray, q0: np.ndarray) -> np.ndarray:
+        """Close the loops by Newton's method on the passive coordinates, from q0.
+
+        Steps go through ``pin.integrate`` in the tangent space of the passive joints; each is
+        the minimum-norm least-squares step (so a singular iterate does not stop it), and a
+        step that does not reduce the residual is halved (up to 10 times).
+
+        Raises:
+            NotConverged: the residual is still above ``chain.tol`` after ``max_iter`` steps.
+        """
+        q = np.array(q0, dtype=float, copy=True)
+        q[self.idx_qa] = qa
+        if self.nc == 0:
+            return q
+        model, data = self.model, self.data
+        r = self.residual(q)
+        norm = float(np.linalg.norm(r))
+        for it in range(self.max_iter):
+            if norm <= self.tol:
+                return self._polish(q, norm)
+            pin.computeJointJacobians(model, data, q)
+            pin.updateFramePlacements(model, data)
+            Phi = self._closure_jacobian_from_data()
+            dv = np.zeros(self.nv)
+            dv[self.idx_u] = -_lstsq(Phi[:, self.idx_u], r)
+            step = 1.0
+            for _ in range(10):
+                q_new = pin.integrate(model, q, step * dv)
+                r_new = self.residual(q_new)
+                norm_new = float(np.linalg.norm(r_new))
+                if norm_new < norm or norm_new <= self.tol:
+                    break
+                step *= 0.5
+            else:
+                raise NotConverged(norm, it + 1, q, self.tol)
+            q, r, norm = q_new, r_new, norm_new
+        if norm <= self.tol:
+            return self._polish(q, norm)
+        raise NotConverged(norm, self.max_iter, q, self.tol)
+
+    def _polish(self, q: np.ndarray, norm: float) -> np.ndarray:
+        """One more Newton step, kept if it lowers the residual (to near machine precision)."""
+        if norm == 0.0:
+            return q
+        pin.computeJointJacobians(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        Phi = self._closure_jacobian_from_data()
+        r = self._residual_from_data()
+        dv = np.zeros(self.nv)
+        dv[self.idx_u] = -_lstsq(Phi[:, self.idx_u], r)
+        q_new = pin.integrate(self.model, q, dv)
+        return q_new if np.linalg.norm(self.residual(q_new)) < norm else q
+
+    def __repr__(self) -> str:
+        kinds = ", ".join(f"{c.kind}({c.frame1}, {c.frame2})" for c in self.closures)
+        return (f"ClosedChain(nq={self.nq}, nv={self.nv}, na={self.na}, nc={self.nc}, "
+                f"actuated={list(self.actuated)}, closures=[{kinds}])")

@@ -1,0 +1,140 @@
+"""Body twists, the twist map K, the NOC T = K L, and the block matrices M, Omega, w_g.
+
+The paper's twist of body i is t_i = [omega_i; v_i] (eq. 12, 14): its angular velocity and the
+velocity of its centre of mass, both in the base frame {B}. Stacking all bodies gives
+t = K dq (eq. 16) and, with dq = L dqa, t = T dqa where T = K L is the natural orthogonal
+complement (eq. 17-18). The inertia wrench of body i is -M_i t_dot_i - Omega_i M_i t_i (eq. 19)
+with M_i = diag(I_i, m_i 1) and Omega_i = diag([omega_i]x, 0) (eq. 20), I_i the inertia about
+the centre of mass in {B}; the gravity wrench is w_i^g = [0; m_i g] (eq. 28).
+
+Conventions:
+    Bodies are Pinocchio's: body i moves with joint i (``chain.body_names``), including
+    massless ones (their blocks are zero). K has 6 rows per body, [omega; v] in {B}; its
+    columns are in Pinocchio's velocity order. Pinocchio's motion vectors are
+    [linear; angular]: the swap to the paper's order happens here and nowhere else.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .chain import ClosedChain
+from .complement import complement
+
+__all__ = ["K", "M", "T", "K_dot", "Omega", "twist_rates", "twists", "w_g"]
+
+_LWA = pin.LOCAL_WORLD_ALIGNED
+
+
+def _swap(J: np.ndarray) -> np.ndarray:
+    """[linear; angular] rows (Pinocchio) to [angular; linear] rows (the paper)."""
+    return np.concatenate([J[3:6], J[0:3]], axis=0)
+
+
+def K(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
+    """The twist map (eq. 14-16): t = K dq, shape (6 nb, nv), rows [omega; v_com] in {B}."""
+    model, data = chain.model, chain.data
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    return np.concatenate([_swap(pin.getFrameJacobian(model, data, f, _LWA))
+                           for f in chain.com_frames], axis=0)
+
+
+def K_dot(chain: ClosedChain, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    """The time derivative of K along dq, shape (6 nb, nv); t_dot = K ddq + K_dot dq."""
+    model, data = chain.model, chain.data
+    pin.computeJointJacobiansTimeVariation(model, data, q, dq)
+    pin.updateFramePlacements(model, data)
+    return np.concatenate([_swap(pin.getFrameJacobianTimeVariation(model, data, f, _LWA))
+                           for f in chain.com_frames], axis=0)
+
+
+def T(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
+    """The natural orthogonal complement T = K L (eq. 17-18), shape (6 nb, na): t = T dqa.
+
+    Raises:
+        SingularConfiguration: Phi_u is (nearly) singular at q.
+    """
+    Lm = complement(chain, q).L
+    return K(chain, q) @ Lm
+
+
+def twists(chain: ClosedChain, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    """Body twists t_i = [omega_i; v_i] at the centres of mass in {B}, shape (nb, 6)."""
+    model, data = chain.model, chain.data
+    pin.forwardKinematics(model, data, q, dq)
+    out = np.empty((len(chain.com_frames), 6))
+    for i, f in enumerate(chain.com_frames):
+        v = pin.getFrameVelocity(model, data, f, _LWA)
+        out[i, :3], out[i, 3:] = v.angular, v.linear
+    return out
+
+
+def twist_rates(chain: ClosedChain, q: np.ndarray, dq: np.ndarray,
+                ddq: np.ndarray) -> np.ndarray:
+    """Time derivatives of the body twists, [omega_dot; c_ddot] in {B}, shape (nb, 6).
+
+    The linear part is the classical acceleration of the centre of mass (not Pinocchio's
+    spatial acceleration), as the paper's d/dt t_i requires.
+    """
+    model, data = chain.model, chain.data
+    pin.forwardKinematics(model, data, q, dq, ddq)
+    out = np.empty((len(chain.com_frames), 6))
+    for i, f in enumerate(chain.com_frames):
+        a = pin.getFrameClassicalAcceleration(model, data, f, _LWA)
+        out[i, :3], out[i, 3:] = a.angular, a.linear
+    return out
+
+
+def body_inertias(chain: ClosedChain, q: np.ndarray) -> list[np.ndarray]:
+    """The 6x6 blocks M_i = diag(R_i I_i R_i^T, m_i 1) (eq. 20) at q, in {B}."""
+    model, data = chain.model, chain.data
+    pin.forwardKinematics(model, data, q)
+    blocks = []
+    for j in range(1, model.njoints):
+        inertia = model.inertias[j]
+        R = data.oMi[j].rotation
+        block = np.zeros((6, 6))
+        block[:3, :3] = R @ inertia.inertia @ R.T
+        block[3:, 3:] = inertia.mass * np.eye(3)
+        blocks.append(block)
+    return blocks
+
+
+def _block_diag(blocks: list[np.ndarray]) -> np.ndarray:
+    n = len(blocks)
+    out = np.zeros((6 * n, 6 * n))
+    for i, b in enumerate(blocks):
+        out[6 * i:6 * i + 6, 6 * i:6 * i + 6] = b
+    return out
+
+
+def M(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
+    """The block-diagonal mass matrix diag(M_1, ..., M_nb) (eq. 20, 31), shape (6 nb, 6 nb)."""
+    return _block_diag(body_inertias(chain, q))
+
+
+def Omega(chain: ClosedChain, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    """The block-diagonal angular-velocity matrix diag(Omega_i) (eq. 20, 31), (6 nb, 6 nb).
+
+    Omega_i = diag([omega_i]x, 0), with omega_i the angular velocity of body i in {B}.
+    """
+    blocks = []
+    for t in twists(chain, q, dq):
+        block = np.zeros((6, 6))
+        block[:3, :3] = pin.skew(t[:3])
+        blocks.append(block)
+    return _block_diag(blocks)
+
+
+def w_g(chain: ClosedChain) -> np.ndarray:
+    """The generalized gravity wrench (eq. 28): [0; m_i g] per body, shape (6 nb,) [N m, N].
+
+    g is ``chain.model.gravity.linear``, in {B}.
+    """
+    g = np.asarray(chain.model.gravity.linear)
+    out = np.zeros(6 * (chain.model.njoints - 1))
+    for i, j in enumerate(range(1, chain.model.njoints)):
+        out[6 * i + 3:6 * i + 6] = chain.model.inertias[j].mass * g
+    return out

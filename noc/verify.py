@@ -1,0 +1,173 @@
+"""Checks of the NOC results against independent routes.
+
+:func:`check_constraint_dynamics` applies the actuator forces (S^T tau_a, on the actuated joints
+only) to the open tree through Pinocchio's ``constraintDynamics`` with the same closures, and
+compares the accelerations that come back with the prescribed ones, and Pinocchio's constraint
+forces with those the NOC recovers.
+
+Massless leaf bodies (a subtree without any mass, such as the massless copies of the platform in
+the 15-coordinate form) make the tree's mass matrix singular, and ``constraintDynamics`` then
+returns NaN. For the check only, every body whose whole subtree is massless receives a small
+regularising inertia (mass ``epsilon`` kg with rotational inertia ``epsilon * (0.1 m)^2`` about
+its joint origin), and the NOC forces are recomputed on that same regularised model, so the check
+compares two methods on one model. The bodies regularised are reported.
+
+:func:`energy` gives kinetic and potential energy from Pinocchio for work-energy checks.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ._validate import as_batch, same_batch
+from .chain import ClosedChain
+from .dynamics import Friction, inverse_dynamics_result
+
+__all__ = ["ConstraintDynamicsCheck", "check_constraint_dynamics", "energy",
+           "regularized_chain"]
+
+#: Default mass of the regularising inertia given to massless leaf subtrees [kg].
+REGULARIZING_MASS = 1e-6
+
+
+def _massless_subtrees(model: pin.Model) -> list[int]:
+    """Joints whose subtree (the body and all below it) has zero mass."""
+    out = []
+    for j in range(1, model.njoints):
+        if all(model.inertias[k].mass == 0.0 for k in model.subtrees[j]):
+            out.append(j)
+    return out
+
+
+def regularized_chain(chain: ClosedChain, epsilon: float = REGULARIZING_MASS
+                      ) -> tuple[ClosedChain, list[str]]:
+    """A copy of the chain whose massless leaf subtrees get a small inertia.
+
+    Returns:
+        the chain to use for the check (``chain`` itself if nothing is massless), and the
+        names of the bodies that were given an inertia.
+    """
+    joints = _massless_subtrees(chain.model)
+    if not joints:
+        return chain, []
+    model = pin.Model(chain.model)
+    for j in joints:
+        model.inertias[j] = pin.Inertia(epsilon, np.zeros(3), epsilon * 1e-2 * np.eye(3))
+    reg = ClosedChain(model, chain.closures, chain.actuated, completion=chain.completion,
+                      q_reference=chain.q_reference, singular_threshold=chain.singular_threshold,
+                      tol=chain.tol, max_iter=chain.max_iter)
+    return reg, [chain.model.names[j] for j in joints]
+
+
+def _rigid_constraints(chain: ClosedChain) -> tuple[list, list]:
+    models, datas = [], []
+    for c, (f1, f2) in zip(chain.closures, chain.closure_frames, strict=True):
+        F1, F2 = chain.model.frames[f1], chain.model.frames[f2]
+        kind = pin.ContactType.CONTACT_3D if c.kind == "point" else pin.ContactType.CONTACT_6D
+        rc = pin.RigidConstraintModel(kind, chain.model, F1.parentJoint, F1.placement,
+                                      F2.parentJoint, F2.placement, pin.LOCAL_WORLD_ALIGNED)
+        models.append(rc)
+        datas.append(rc.createData())
+    return models, datas
+
+
+@dataclass(frozen=True)
+class ConstraintDynamicsCheck:
+    """The outcome of :func:`check_constraint_dynamics`; arrays have a leading batch axis.
+
+    Attributes:
+        ddq_noc: the accelerations the NOC prescribes, (N, nv).
+        ddq_pinocchio: those ``pin.constraintDynamics`` returns for tau = S^T tau_a, (N, nv).
+        lambda_noc: closure forces recovered by the NOC, (N, nc), convention of
+            :class:`~noc.dynamics.InverseDynamicsResult`.
+        lambda_pinocchio: Pinocchio's ``data.lambda_c``, (N, nc), same convention.
+        tau_a: the actuator forces applied, (N, na).
+        regularized: names of bodies given a regularising inertia for the check.
+    """
+
+    ddq_noc: np.ndarray
+    ddq_pinocchio: np.ndarray
+    lambda_noc: np.ndarray
+    lambda_pinocchio: np.ndarray
+    tau_a: np.ndarray
+    regularized: tuple[str, ...]
+
+    @property
+    def acceleration_error(self) -> np.ndarray:
+        """Per sample, |ddq_pin - ddq_noc| / max(|ddq_noc|, 1), shape (N,)."""
+        diff = np.linalg.norm(self.ddq_pinocchio - self.ddq_noc, axis=-1)
+        return diff / np.maximum(np.linalg.norm(self.ddq_noc, axis=-1), 1.0)
+
+    @property
+    def force_error(self) -> np.ndarray:
+        """Per sample, |lambda_pin - lambda_noc| / max(|lambda_noc|, 1), shape (N,)."""
+        diff = np.linalg.norm(self.lambda_pinocchio - self.lambda_noc, axis=-1)
+        return diff / np.maximum(np.linalg.norm(self.lambda_noc, axis=-1), 1.0)
+
+    def ok(self, rtol: float = 1e-9) -> bool:
+        """True if both errors are below ``rtol`` for every sample (and nothing is NaN)."""
+        errs = np.concatenate([self.acceleration_error, self.force_error])
+        return bool(np.all(np.isfinite(errs)) and np.all(errs <= rtol))
+
+
+def check_constraint_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
+                              ddqa: np.ndarray, *, friction: Friction | None = None,
+                              q_guess: np.ndarray | None = None,
+                              epsilon: float = REGULARIZING_MASS) -> ConstraintDynamicsCheck:
+    """Check NOC inverse dynamics against Pinocchio's constrained forward dynamics.
+
+    The NOC gives tau_a and the full ddq for the prescribed (qa, dqa, ddqa); then
+    ``pin.constraintDynamics`` with tau = S^T tau_a - tau_f and the same closures (as
+    ``RigidConstraintModel`` CONTACT_3D / CONTACT_6D in LOCAL_WORLD_ALIGNED, no Baumgarte
+    correction, proximal iterations with mu = 1e-8 so that redundant closure rows are handled)
+    must give that ddq back.
+
+    Args:
+        chain: the closed chain.
+        qa, dqa, ddqa: the motion, (na,) or (N, na).
+        friction, q_guess: as in :func:`noc.inverse_dynamics`.
+        epsilon: regularising mass for massless leaf subtrees [kg] (see the module notes).
+
+    Returns:
+        a :class:`ConstraintDynamicsCheck` (batched, N >= 1).
+    """
+    batches = [as_batch(x, chain.na, n) for n, x in (("qa", qa), ("dqa", dqa), ("ddqa", ddqa))]
+    same_batch(batches, ["qa", "dqa", "ddqa"])
+    work, regularized = regularized_chain(chain, epsilon)
+    res = inverse_dynamics_result(work, batches[0][0], batches[1][0], batches[2][0],
+                                  friction=friction, q_guess=q_guess)
+    cms, cds = _rigid_constraints(work)
+    model, data = work.model, work.model.createData()
+    if cms:
+        pin.initConstraintDynamics(model, data, cms, cds)
+    settings = pin.ProximalSettings(1e-14, 1e-14, 1e-8, 50)
+    n = res.tau_a.shape[0]
+    ddq_pin = np.empty((n, work.nv))
+    lam_pin = np.empty((n, work.nc))
+    for k in range(n):
+        tau = np.zeros(work.nv)
+        tau[work.idx_a] = res.tau_a[k]
+        if friction is not None:
+            tau -= friction.torques(work, res.dq[k])
+        if cms:
+            ddq_pin[k] = pin.constraintDynamics(model, data, res.q[k], res.dq[k], tau, cms, cds,
+                                                settings)
+            lam_pin[k] = data.lambda_c
+        else:
+            ddq_pin[k] = pin.aba(model, data, res.q[k], res.dq[k], tau)
+    return ConstraintDynamicsCheck(res.ddq, ddq_pin, res.closure_forces, lam_pin, res.tau_a,
+                                   tuple(regularized))
+
+
+def energy(chain: ClosedChain, q: np.ndarray, dq: np.ndarray) -> tuple[float, float]:
+    """Kinetic and potential energy [J] of the chain at (q, dq), from Pinocchio.
+
+    The potential is -sum m_i g . c_i with g = ``chain.model.gravity.linear``.
+    """
+    model, data = chain.model, chain.data
+    kinetic = pin.computeKineticEnergy(model, data, q, dq)
+    potential = pin.computePotentialEnergy(model, data, q)
+    return float(kinetic), float(potential)
