@@ -22,6 +22,8 @@ def _link(name: str, length: float, mass: float) -> str:
   </link>"""
 
 
+LIM = '<limit lower="-10" upper="10" effort="1" velocity="1"/>'
+
 URDF = f"""<?xml version="1.0"?>
 <robot name="fourbar">
   <link name="ground"/>
@@ -29,13 +31,13 @@ URDF = f"""<?xml version="1.0"?>
   {_link("l_coupler", COUPLER, 2.0)}
   {_link("l_rocker", ROCKER, 1.5)}
   <joint name="crank" type="revolute"><parent link="ground"/><child link="l_crank"/>
-    <origin xyz="0 0 0"/><axis xyz="0 1 0"/><limit lower="-10" upper="10" effort="1" velocity="1"/>
+    <origin xyz="0 0 0"/><axis xyz="0 1 0"/>{LIM}
   </joint>
   <joint name="knee" type="revolute"><parent link="l_crank"/><child link="l_coupler"/>
-    <origin xyz="{CRANK} 0 0"/><axis xyz="0 1 0"/><limit lower="-10" upper="10" effort="1" velocity="1"/>
+    <origin xyz="{CRANK} 0 0"/><axis xyz="0 1 0"/>{LIM}
   </joint>
   <joint name="rocker" type="revolute"><parent link="ground"/><child link="l_rocker"/>
-    <origin xyz="{GROUND} 0 0"/><axis xyz="0 1 0"/><limit lower="-10" upper="10" effort="1" velocity="1"/>
+    <origin xyz="{GROUND} 0 0"/><axis xyz="0 1 0"/>{LIM}
   </joint>
   <link name="loop_1_point_1"/>
   <joint name="tip_coupler" type="fixed"><parent link="l_coupler"/><child link="loop_1_point_1"/>

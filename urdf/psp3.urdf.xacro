@@ -70,9 +70,9 @@
   <xacro:arg name="vis_plate_thickness" default="0.02"/>
   <xacro:arg name="vis_slider_size" default="0.05"/>
   <xacro:arg name="vis_slider_height" default="0.07"/>
-  <xacro:arg name="vis_sphere_radius" default="0.02"/>
-  <xacro:arg name="vis_collar_radius" default="0.016"/>
-  <xacro:arg name="vis_collar_length" default="0.05"/>
+  <xacro:arg name="vis_sphere_radius" default="0.022"/>
+  <xacro:arg name="vis_collar_radius" default="0.014"/>
+  <xacro:arg name="vis_collar_length" default="0.08"/>
   <xacro:arg name="vis_arm_radius" default="0.008"/>
   <xacro:arg name="vis_arm_length" default="$(arg b_upper)"/>
   <xacro:arg name="vis_hub_radius" default="0.045"/>
@@ -91,6 +91,8 @@
   <xacro:property name="effort" value="$(arg effort)"/>
   <xacro:property name="velocity" value="$(arg velocity)"/>
   <xacro:property name="rail_length" value="$(arg vis_rail_length)"/>
+  <xacro:property name="slider_height" value="$(arg vis_slider_height)"/>
+  <xacro:property name="sphere_radius" value="$(arg vis_sphere_radius)"/>
   <xacro:property name="arm_length" value="$(arg vis_arm_length)"/>
   <xacro:property name="arm_radius" value="$(arg vis_arm_radius)"/>
   <xacro:property name="plate_radius"
@@ -130,7 +132,8 @@
     </xacro:shape>
   </xacro:macro>
 
-  <!-- Actuated joint a_i (axis z, origin V_i) and slider i (its mass at S_i, zero inertia) -->
+  <!-- Actuated joint a_i (axis z, origin V_i) and slider i (its mass at S_i, zero inertia);
+       the slider block is drawn just below the ball of the spherical joint -->
   <xacro:macro name="slider_leg" params="i r g">
     <joint name="a${i}" type="prismatic">
       <parent link="base"/>
@@ -145,9 +148,10 @@
         <mass value="${slider_mass}"/>
         <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="0.0" iyz="0.0" izz="0.0"/>
       </inertial>
-      <xacro:shape name="slider${i}" xyz="0 0 0" rpy="0 0 0" material="psp3_slider">
+      <xacro:shape name="slider${i}" xyz="0 0 ${-(slider_height / 2.0 + sphere_radius)}"
+                   rpy="0 0 0" material="psp3_slider">
         <geometry>
-          <box size="$(arg vis_slider_size) $(arg vis_slider_size) $(arg vis_slider_height)"/>
+          <box size="$(arg vis_slider_size) $(arg vis_slider_size) ${slider_height}"/>
         </geometry>
       </xacro:shape>
     </link>
@@ -157,7 +161,7 @@
   <xacro:macro name="collar" params="i alpha">
     <link name="collar${i}">
       <xacro:shape name="ball${i}" xyz="0 0 0" rpy="0 0 0" material="psp3_joint">
-        <geometry><sphere radius="$(arg vis_sphere_radius)"/></geometry>
+        <geometry><sphere radius="${sphere_radius}"/></geometry>
       </xacro:shape>
       <xacro:shape name="collar${i}" xyz="0 0 0" rpy="0.0 ${pi / 2.0} ${alpha}"
                    material="psp3_collar">
