@@ -159,7 +159,8 @@ class Psp3Params:
 
     def _check_base(self) -> None:
         v = self.rail_points
-        area = 0.5 * abs(float(np.cross(v[1, :2] - v[0, :2], v[2, :2] - v[0, :2])))
+        u, w = v[1, :2] - v[0, :2], v[2, :2] - v[0, :2]
+        area = 0.5 * abs(float(u[0] * w[1] - u[1] * w[0]))
         size = max(self.rail_radii)
         if area < 1e-4 * size**2:
             raise InvalidParameter("rail_radii/rail_angles", (self.rail_radii, self.rail_angles),

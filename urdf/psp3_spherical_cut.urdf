@@ -96,14 +96,14 @@
       <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="0.0" iyz="0.0" izz="0.0"/>
     </inertial>
     <visual name="slider1">
-      <origin rpy="0 0 0" xyz="0 0 0"/>
+      <origin rpy="0 0 0" xyz="0 0 -0.057"/>
       <geometry>
         <box size="0.05 0.05 0.07"/>
       </geometry>
       <material name="psp3_slider"/>
     </visual>
     <collision name="slider1">
-      <origin rpy="0 0 0" xyz="0 0 0"/>
+      <origin rpy="0 0 0" xyz="0 0 -0.057"/>
       <geometry>
         <box size="0.05 0.05 0.07"/>
       </geometry>
@@ -136,27 +136,27 @@
     <visual name="ball1">
       <origin rpy="0 0 0" xyz="0 0 0"/>
       <geometry>
-        <sphere radius="0.02"/>
+        <sphere radius="0.022"/>
       </geometry>
       <material name="psp3_joint"/>
     </visual>
     <collision name="ball1">
       <origin rpy="0 0 0" xyz="0 0 0"/>
       <geometry>
-        <sphere radius="0.02"/>
+        <sphere radius="0.022"/>
       </geometry>
     </collision>
     <visual name="collar1">
       <origin rpy="0.0 1.5707963267948966 0.0" xyz="0 0 0"/>
       <geometry>
-        <cylinder length="0.05" radius="0.016"/>
+        <cylinder length="0.08" radius="0.014"/>
       </geometry>
       <material name="psp3_collar"/>
     </visual>
     <collision name="collar1">
       <origin rpy="0.0 1.5707963267948966 0.0" xyz="0 0 0"/>
       <geometry>
-        <cylinder length="0.05" radius="0.016"/>
+        <cylinder length="0.08" radius="0.014"/>
       </geometry>
     </collision>
   </link>
@@ -237,27 +237,27 @@
     <visual name="ball2">
       <origin rpy="0 0 0" xyz="0 0 0"/>
       <geometry>
-        <sphere radius="0.02"/>
+        <sphere radius="0.022"/>
       </geometry>
       <material name="psp3_joint"/>
     </visual>
     <collision name="ball2">
       <origin rpy="0 0 0" xyz="0 0 0"/>
       <geometry>
-        <sphere radius="0.02"/>
+        <sphere radius="0.022"/>
       </geometry>
     </collision>
     <visual name="collar2">
       <origin rpy="0.0 1.5707963267948966 2.0943951023931953" xyz="0 0 0"/>
       <geometry>
-        <cylinder length="0.05" radius="0.016"/>
+        <cylinder length="0.08" radius="0.014"/>
       </geometry>
       <material name="psp3_collar"/>
     </visual>
     <collision name="collar2">
       <origin rpy="0.0 1.5707963267948966 2.0943951023931953" xyz="0 0 0"/>
       <geometry>
-        <cylinder length="0.05" radius="0.016"/>
+        <cylinder length="0.08" radius="0.014"/>
       </geometry>
     </collision>
   </link>
@@ -272,27 +272,27 @@
     <visual name="ball3">
       <origin rpy="0 0 0" xyz="0 0 0"/>
       <geometry>
-        <sphere radius="0.02"/>
+        <sphere radius="0.022"/>
       </geometry>
       <material name="psp3_joint"/>
     </visual>
     <collision name="ball3">
       <origin rpy="0 0 0" xyz="0 0 0"/>
       <geometry>
-        <sphere radius="0.02"/>
+        <sphere radius="0.022"/>
       </geometry>
     </collision>
     <visual name="collar3">
       <origin rpy="0.0 1.5707963267948966 4.1887902047863905" xyz="0 0 0"/>
       <geometry>
-        <cylinder length="0.05" radius="0.016"/>
+        <cylinder length="0.08" radius="0.014"/>
       </geometry>
       <material name="psp3_collar"/>
     </visual>
     <collision name="collar3">
       <origin rpy="0.0 1.5707963267948966 4.1887902047863905" xyz="0 0 0"/>
       <geometry>
-        <cylinder length="0.05" radius="0.016"/>
+        <cylinder length="0.08" radius="0.014"/>
       </geometry>
     </collision>
   </link>
@@ -310,14 +310,14 @@
       <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="0.0" iyz="0.0" izz="0.0"/>
     </inertial>
     <visual name="slider2">
-      <origin rpy="0 0 0" xyz="0 0 0"/>
+      <origin rpy="0 0 0" xyz="0 0 -0.057"/>
       <geometry>
         <box size="0.05 0.05 0.07"/>
       </geometry>
       <material name="psp3_slider"/>
     </visual>
     <collision name="slider2">
-      <origin rpy="0 0 0" xyz="0 0 0"/>
+      <origin rpy="0 0 0" xyz="0 0 -0.057"/>
       <geometry>
         <box size="0.05 0.05 0.07"/>
       </geometry>
@@ -337,14 +337,14 @@
       <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="0.0" iyz="0.0" izz="0.0"/>
     </inertial>
     <visual name="slider3">
-      <origin rpy="0 0 0" xyz="0 0 0"/>
+      <origin rpy="0 0 0" xyz="0 0 -0.057"/>
       <geometry>
         <box size="0.05 0.05 0.07"/>
       </geometry>
       <material name="psp3_slider"/>
     </visual>
     <collision name="slider3">
-      <origin rpy="0 0 0" xyz="0 0 0"/>
+      <origin rpy="0 0 0" xyz="0 0 -0.057"/>
       <geometry>
         <box size="0.05 0.05 0.07"/>
       </geometry>
