@@ -612,8 +612,12 @@ def inverse_kinematics_position(params: Psp3Params, x: float, y: float, z: float
     of degree 6 in ``exp(i lambda)`` whose exact coefficients are obtained by a discrete
     Fourier transform of det A at 16 points.
 
-    Completeness: every solution's lambda is a unit-circle root of that polynomial, and all six
-    roots are computed (companion-matrix eigenvalues, ``numpy.roots``). For each such lambda
+    Completeness: every solution's lambda is a unit-circle root of that polynomial, and all its
+    roots are computed (companion-matrix eigenvalues, ``numpy.roots``). (In fact its even
+    harmonics and its third harmonic vanish identically, the latter by the identity
+    ``sum_cyclic (D_j x D_k) D_i = 0`` of plane vectors, so det A(lambda) = Re(C exp(i lambda))
+    and there is a single lambda modulo pi; coefficients that are zero up to round-off are set
+    to zero so that they cannot create spurious roots.) For each such lambda
     with rank A = 2, the true w is a multiple s of the null vector; s^2 solves
     ``w1^2 w3^2 s^4 - |w|^2 s^2 + 1 = 0`` (from sin^2 + cos^2 = 1) and both roots are taken, the
     sign of s is fixed by cos phi > 0, and both sign pairs of (sin theta, sin phi) with the
@@ -622,7 +626,13 @@ def inverse_kinematics_position(params: Psp3Params, x: float, y: float, z: float
     :func:`inverse_kinematics`, verified (closure residual and position error < 1e-10 m, and
     :func:`direct_kinematics` of its a gives back the same P), deduplicated, and kept if it is
     within the joint limits. Poses come in pairs (theta, phi) and (-theta, -phi): both have the
-    same horizontal projection, hence the same x, y and lambda, but different a.
+    same horizontal projection, hence the same x, y and lambda, but different a. (The larger
+    root s^2 always gives cos theta cos phi >= 1, i.e. nothing but the level pose, and only one
+    of lambda, lambda + pi gives b_i > 0: so there are at most two poses, one such pair.)
+
+    Accuracy: x and y depend quadratically on the tilt near the level pose, so there the tilt
+    is only determined to about sqrt(machine epsilon) ~ 1e-8 rad (the two poses of a pair then
+    merge); away from level the answers agree with the closed forms to ~1e-14.
 
     Args:
         params: the robot.
@@ -650,7 +660,8 @@ def inverse_kinematics_position(params: Psp3Params, x: float, y: float, z: float
     v = params.rail_points[:, :2]
     d = v - xy
     scale = float(np.max(np.linalg.norm(d, axis=1)))
-    crosses = np.array([np.cross(d[i], d[(i + 1) % 3]) for i in range(3)])
+    nxt = np.roll(d, -1, axis=0)
+    crosses = d[:, 0] * nxt[:, 1] - d[:, 1] * nxt[:, 0]
     if not np.all(crosses > 1e-12 * scale**2):
         raise WorkspaceError(f"(x, y) = ({xy[0]:.6g}, {xy[1]:.6g}) m is not strictly inside the "
                              "triangle of the rails: P must be, whatever the pose", None, target)
@@ -661,6 +672,7 @@ def inverse_kinematics_position(params: Psp3Params, x: float, y: float, z: float
     dets = np.linalg.det(_det_rows(dn, _arm_dirs_2d(params, lam_grid)))
     fourier = np.fft.fft(dets) / m
     coeffs = np.array([fourier[k % m] for k in range(3, -4, -1)])
+    coeffs[np.abs(coeffs) < 1e-13 * np.max(np.abs(coeffs))] = 0.0  # exact zeros, see docstring
     if np.max(np.abs(coeffs)) < 1e-12:
         raise SingularConfiguration(target, math.inf, CONDITION_THRESHOLD,
                                     what="det A(lambda) of the position inverse kinematics "
