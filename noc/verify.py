@@ -8,9 +8,12 @@ forces with those the NOC recovers.
 Massless leaf bodies (a subtree without any mass, such as the massless copies of the platform in
 the 15-coordinate form) make the tree's mass matrix singular, and ``constraintDynamics`` then
 returns NaN. For the check only, every body whose whole subtree is massless receives a small
-regularising inertia (mass ``epsilon`` kg with rotational inertia ``epsilon * (0.1 m)^2`` about
-its joint origin), and the NOC forces are recomputed on that same regularised model, so the check
-compares two methods on one model. The bodies regularised are reported.
+regularising inertia (mass epsilon, by default 1e-3 of the tree's total mass, with rotational
+inertia epsilon * (0.1 m)^2 about its joint origin), and the NOC forces are recomputed on that
+same regularised model, so the check compares two methods on one model: epsilon changes the
+robot being checked slightly, not the verdict. The errors grow like 1e-16 / epsilon (measured on
+the 3-PSP: 1e-10 at 1e-6 kg, 1e-14 at 2.5e-3 kg), hence the relative default. The bodies
+regularised are reported.
 
 :func:`energy` gives kinetic and potential energy from Pinocchio for work-energy checks.
 """
@@ -29,8 +32,8 @@ from .dynamics import Friction, inverse_dynamics_result
 __all__ = ["ConstraintDynamicsCheck", "check_constraint_dynamics", "energy",
            "regularized_chain"]
 
-#: Default mass of the regularising inertia given to massless leaf subtrees [kg].
-REGULARIZING_MASS = 1e-6
+#: Default regularising mass for massless leaf subtrees, relative to the tree's total mass.
+REGULARIZING_FRACTION = 1e-3
 
 
 def _massless_subtrees(model: pin.Model) -> list[int]:
@@ -42,9 +45,14 @@ def _massless_subtrees(model: pin.Model) -> list[int]:
     return out
 
 
-def regularized_chain(chain: ClosedChain, epsilon: float = REGULARIZING_MASS
+def regularized_chain(chain: ClosedChain, epsilon: float | None = None
                       ) -> tuple[ClosedChain, list[str]]:
     """A copy of the chain whose massless leaf subtrees get a small inertia.
+
+    Args:
+        chain: the chain.
+        epsilon: the regularising mass [kg]; default 1e-3 of the total mass (1e-3 kg if the
+            tree has no mass at all).
 
     Returns:
         the chain to use for the check (``chain`` itself if nothing is massless), and the
@@ -53,6 +61,9 @@ def regularized_chain(chain: ClosedChain, epsilon: float = REGULARIZING_MASS
     joints = _massless_subtrees(chain.model)
     if not joints:
         return chain, []
+    if epsilon is None:
+        total = sum(chain.model.inertias[j].mass for j in range(1, chain.model.njoints))
+        epsilon = REGULARIZING_FRACTION * total if total > 0 else 1e-3
     model = pin.Model(chain.model)
     for j in joints:
         model.inertias[j] = pin.Inertia(epsilon, np.zeros(3), epsilon * 1e-2 * np.eye(3))
@@ -116,7 +127,7 @@ class ConstraintDynamicsCheck:
 def check_constraint_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
                               ddqa: np.ndarray, *, friction: Friction | None = None,
                               q_guess: np.ndarray | None = None,
-                              epsilon: float = REGULARIZING_MASS) -> ConstraintDynamicsCheck:
+                              epsilon: float | None = None) -> ConstraintDynamicsCheck:
     """Check NOC inverse dynamics against Pinocchio's constrained forward dynamics.
 
     The NOC gives tau_a and the full ddq for the prescribed (qa, dqa, ddqa); then
@@ -129,7 +140,8 @@ def check_constraint_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarra
         chain: the closed chain.
         qa, dqa, ddqa: the motion, (na,) or (N, na).
         friction, q_guess: as in :func:`noc.inverse_dynamics`.
-        epsilon: regularising mass for massless leaf subtrees [kg] (see the module notes).
+        epsilon: regularising mass for massless leaf subtrees [kg]; default 1e-3 of the
+            total mass (see the module notes).
 
     Returns:
         a :class:`ConstraintDynamicsCheck` (batched, N >= 1).

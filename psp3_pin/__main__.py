@@ -1,0 +1,7 @@
+"""``python -m psp3_pin`` runs the ``psp3`` command line."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())

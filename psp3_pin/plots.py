@@ -1,0 +1,94 @@
+"""Plots of forces, motions and parasitic motion with matplotlib (headless: Agg backend).
+
+Each function takes plain arrays, draws one figure and returns it; :func:`save` writes it
+atomically. Figure 3 of the paper ("computed torques") is :func:`forces_figure`.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from ._io import write_atomic
+
+__all__ = ["forces_figure", "parasitic_figure", "save"]
+
+
+def _pyplot():
+    import matplotlib
+
+    if not os.environ.get("DISPLAY") and matplotlib.get_backend().lower() not in ("agg",):
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def forces_figure(t: np.ndarray, force: np.ndarray, a: np.ndarray, *, title: str = "",
+                  torque: np.ndarray | None = None):
+    """Actuator forces against time, with the actuated positions below (the paper's Fig. 3).
+
+    Args:
+        t: time, (N,) [s].
+        force: slider force of each leg along +z, (N, 3) [N].
+        a: actuated positions, (N, 3) [m] (plotted in mm relative to the first sample's mean).
+        title: figure title.
+        torque: optional motor torques, (N, 3) [N m], drawn in a third panel.
+
+    Returns:
+        the matplotlib Figure.
+    """
+    plt = _pyplot()
+    rows = 3 if torque is not None else 2
+    fig, axes = plt.subplots(rows, 1, figsize=(8, 2.6 * rows + 0.6), sharex=True,
+                             constrained_layout=True)
+    for i in range(3):
+        axes[0].plot(t, force[:, i], label=f"F{i + 1}")
+        axes[1].plot(t, a[:, i] * 1e3, label=f"a{i + 1}")
+        if torque is not None:
+            axes[2].plot(t, torque[:, i] * 1e3, label=f"motor {i + 1}")
+    axes[0].set_ylabel("slider force [N]")
+    axes[1].set_ylabel("actuated position [mm]")
+    if torque is not None:
+        axes[2].set_ylabel("motor torque [mN m]")
+    axes[-1].set_xlabel("time [s]")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", ncols=3, fontsize="small")
+    fig.suptitle(title or "Actuator forces (inverse dynamics by the NOC)")
+    return fig
+
+
+def parasitic_figure(t: np.ndarray, parasitic: np.ndarray, *, title: str = ""):
+    """The parasitic motion x, y [mm] and lambda [deg] of the platform against time.
+
+    Args:
+        t: time, (N,) [s].
+        parasitic: (x, y, lambda) per sample, (N, 3) [m, m, rad].
+        title: figure title.
+    """
+    plt = _pyplot()
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 5.2), sharex=True,
+                                   constrained_layout=True)
+    ax1.plot(t, parasitic[:, 0] * 1e3, label="x")
+    ax1.plot(t, parasitic[:, 1] * 1e3, label="y")
+    ax1.set_ylabel("position of P [mm]")
+    ax2.plot(t, np.degrees(parasitic[:, 2]), label="lambda", color="C2")
+    ax2.set_ylabel("rotation about z [deg]")
+    ax2.set_xlabel("time [s]")
+    for ax in (ax1, ax2):
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right")
+    fig.suptitle(title or "Parasitic motion of the platform")
+    return fig
+
+
+def save(fig, path: str | os.PathLike, dpi: int = 120) -> None:
+    """Write a figure to ``path`` (format from the suffix) atomically, then close it."""
+    plt = _pyplot()
+    try:
+        write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=dpi,
+                                                   format=str(path).rsplit(".", 1)[-1]))
+    finally:
+        plt.close(fig)

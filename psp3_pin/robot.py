@@ -1,0 +1,207 @@
+"""The 3-PSP robot: one object for its model, closed-form kinematics and closed chain.
+
+``Psp3(params)`` builds the URDF of either cut from the xacro, the Pinocchio model and its loop
+closures, and joins them to the closed-form kinematics of :mod:`psp3_pin.kinematics`. Joint
+values follow by name: a_i from the actuated positions, theta_i, phi_i, lambda_i from the
+platform's angles (every collar has the platform's orientation, so every spherical joint has the
+same angles), b_i from the arm lengths. ``chain(cut)`` gives the generic :class:`noc.ClosedChain`
+with this closed form as its completion.
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+
+import numpy as np
+import pinocchio as pin
+
+import noc
+from noc._validate import as_batch
+
+from . import kinematics as kin
+from .errors import InvalidParameter
+from .model import CUTS, BuiltModel, build_model
+from .params import Psp3Params
+
+__all__ = ["ACTUATED", "Psp3"]
+
+#: Names of the actuated joints, in the order of a, tau_a.
+ACTUATED = ("a1", "a2", "a3")
+
+
+def _check_cut(cut: str) -> str:
+    if cut not in CUTS:
+        raise InvalidParameter("cut", cut, "expected one of " + ", ".join(f'"{c}"' for c in CUTS))
+    return cut
+
+
+class Psp3:
+    """The 3-PSP parallel manipulator.
+
+    Args:
+        params: the robot's parameters; default the paper's numerical example.
+
+    Raises:
+        InvalidParameter: the parameters are invalid, or the home pose is not assembled.
+    """
+
+    actuated_joints = ACTUATED
+
+    def __init__(self, params: Psp3Params | None = None):
+        if params is not None and not isinstance(params, Psp3Params):
+            raise InvalidParameter("params", params, "expected a Psp3Params")
+        self.params = params or Psp3Params()
+        try:
+            self.home = kin.direct_kinematics(self.params, np.array(self.params.home_a))
+        except noc.NocError as exc:
+            raise InvalidParameter("home_a", self.params.home_a,
+                                   f"the home pose must be inside the workspace ({exc})") from None
+        self._chains: dict[str, noc.ClosedChain] = {}
+
+    # ------------------------------------------------------------------------ models
+
+    def built(self, cut: str = "spherical") -> BuiltModel:
+        """The URDF, Pinocchio models and closures of a cut (cached; do not mutate)."""
+        return build_model(self.params, _check_cut(cut))
+
+    def urdf(self, cut: str = "spherical") -> str:
+        """The URDF text of a cut for these parameters."""
+        return self.built(cut).urdf
+
+    def model(self, cut: str = "spherical") -> pin.Model:
+        """The Pinocchio model (open tree) of a cut. Shared and cached: copy before changing."""
+        return self.built(cut).model
+
+    def closures(self, cut: str = "spherical") -> tuple[noc.Closure, ...]:
+        """The loop closures of a cut: 2 points (spherical) or 2 welds (platform)."""
+        return self.built(cut).closures
+
+    def chain(self, cut: str = "spherical") -> noc.ClosedChain:
+        """The closed chain of a cut, with the closed-form completion of q from a.
+
+        The chain is cached per cut. Its ``q_reference`` is the home configuration.
+        """
+        _check_cut(cut)
+        if cut not in self._chains:
+            built = self.built(cut)
+            self._chains[cut] = noc.ClosedChain(
+                built.model, built.closures, ACTUATED,
+                completion=lambda a, _cut=cut: self.configuration(a, _cut),
+                q_reference=self.configuration(np.array(self.params.home_a), cut))
+        return self._chains[cut]
+
+    @cached_property
+    def _index(self) -> dict[str, dict[str, tuple[int, int]]]:
+        """Per cut: joint name -> (idx_q, idx_v)."""
+        out = {}
+        for cut in CUTS:
+            m = self.model(cut)
+            out[cut] = {m.names[j]: (m.joints[j].idx_q, m.joints[j].idx_v)
+                        for j in range(1, m.njoints)}
+        return out
+
+    # ------------------------------------------------------------------------ kinematics
+
+    def direct_kinematics(self, a: np.ndarray, *, check_limits: bool = True) -> kin.Pose:
+        """The pose for actuated positions a, (3,) or (N, 3) [m]; closed form, unique.
+
+        Raises:
+            ShapeError: a of the wrong shape or not finite.
+            WorkspaceError: no assembly, or a joint limit exceeded (names the sample).
+        """
+        return kin.direct_kinematics(self.params, a, check_limits=check_limits)
+
+    def inverse_kinematics(self, z: object, theta: object, phi: object, *,
+                           check_limits: bool = True) -> kin.Pose:
+        """The pose (with a and the parasitic x, y, lambda) for z [m], theta, phi [rad].
+
+        Raises:
+            ShapeError, WorkspaceError: as :meth:`direct_kinematics`.
+        """
+        return kin.inverse_kinematics(self.params, z, theta, phi, check_limits=check_limits)
+
+    def inverse_kinematics_position(self, x: float, y: float, z: float) -> list[kin.Pose]:
+        """All poses that put P at (x, y, z) [m] in {B} within the workspace (may be empty)."""
+        return kin.inverse_kinematics_position(self.params, x, y, z)
+
+    def joint_values(self, pose: kin.Pose) -> dict[str, np.ndarray]:
+        """Value of every joint (platform cut names, a superset) for a pose, (...) each."""
+        return _by_joint(pose.a, pose.angles, pose.b)
+
+    def _pack(self, values: dict[str, np.ndarray], cut: str, velocity: bool) -> np.ndarray:
+        index = self._index[cut]
+        m = self.model(cut)
+        size = m.nv if velocity else m.nq
+        batch = np.shape(values["a1"])
+        out = np.zeros((*batch, size))
+        for name, (iq, iv) in index.items():
+            out[..., iv if velocity else iq] = values[name]
+        return out
+
+    def configuration(self, a: np.ndarray, cut: str = "spherical") -> np.ndarray:
+        """The full Pinocchio configuration q for actuated positions a.
+
+        Args:
+            a: actuated positions, (3,) or (N, 3) [m].
+            cut: ``"spherical"`` (nq = 9) or ``"platform"`` (nq = 15).
+
+        Returns:
+            q, (nq,) or (N, nq), in the model's joint order (map by name: ``model.names``).
+
+        Raises:
+            InvalidParameter: an unknown cut. ShapeError, WorkspaceError: as
+            :meth:`direct_kinematics`.
+        """
+        _check_cut(cut)
+        return self._pack(self.joint_values(self.direct_kinematics(a)), cut, velocity=False)
+
+    def state(self, a: np.ndarray, da: np.ndarray, dda: np.ndarray | None = None,
+              cut: str = "spherical") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Full q, dq, ddq of a cut from the actuated a, da, dda (closed form).
+
+        Args:
+            a, da, dda: actuated positions [m], velocities [m/s], accelerations [m/s^2],
+                (3,) or (N, 3); dda defaults to zero.
+            cut: the cut.
+
+        Returns:
+            q (nq,), dq (nv,), ddq (nv,), with a leading batch axis if a has one.
+        """
+        _check_cut(cut)
+        pose = self.direct_kinematics(a)
+        rates = kin.rates_from_actuated(self.params, pose, da, dda)
+        q = self._pack(self.joint_values(pose), cut, velocity=False)
+        dq = self._pack(_by_joint(rates.da, rates.angle_rates, rates.db), cut, velocity=True)
+        ddq = self._pack(_by_joint(rates.dda, rates.angle_accelerations, rates.ddb), cut,
+                         velocity=True)
+        return q, dq, ddq
+
+    def velocity(self, a: np.ndarray, da: np.ndarray, cut: str = "spherical") -> np.ndarray:
+        """Full dq of a cut from a, da: (nv,) or (N, nv)."""
+        return self.state(a, da, None, cut)[1]
+
+    def acceleration(self, a: np.ndarray, da: np.ndarray, dda: np.ndarray,
+                     cut: str = "spherical") -> np.ndarray:
+        """Full ddq of a cut from a, da, dda: (nv,) or (N, nv)."""
+        return self.state(a, da, dda, cut)[2]
+
+    def closure_residual(self, q: np.ndarray, cut: str = "spherical") -> np.ndarray:
+        """Norm of the loop-closure residual evaluated by Pinocchio, () or (N,) [m, rad]."""
+        chain = self.chain(cut)
+        qb, single = as_batch(q, chain.nq, "q")
+        res = np.array([np.linalg.norm(chain.residual(qk)) for qk in qb])
+        return res[0] if single else res
+
+    def __repr__(self) -> str:
+        return f"Psp3({self.params!r})"
+
+
+def _by_joint(a: np.ndarray, angles: np.ndarray, b: np.ndarray) -> dict[str, np.ndarray]:
+    values = {}
+    for i in range(3):
+        values[f"a{i + 1}"] = a[..., i]
+        values[f"theta{i + 1}"] = angles[..., 0]
+        values[f"phi{i + 1}"] = angles[..., 1]
+        values[f"lambda{i + 1}"] = angles[..., 2]
+        values[f"b{i + 1}"] = b[..., i]
+    return values
