@@ -166,15 +166,21 @@ def cmd_inverse_dynamics(args: argparse.Namespace) -> None:
                    title=f"Inverse dynamics: {args.trajectory}, {args.cut} cut")
 
 
+def _clean(values: np.ndarray, digits: int = 9) -> np.ndarray:
+    """Round to the printed precision and drop negative zeros (-0.000000 reads as a sign)."""
+    return np.round(np.asarray(values, dtype=float), digits) + 0.0
+
+
 def _print_pose(pose) -> None:
-    a = pose.a
-    P = pose.position
-    th, ph, la = pose.angles
+    a = _clean(pose.a)
+    P = _clean(pose.position)
+    th, ph, la = _clean(pose.angles, 12)
     print(f"actuated a     [m]  : {a[0]:.9f} {a[1]:.9f} {a[2]:.9f}")
     print(f"platform P     [m]  : x={P[0]:+.9f} y={P[1]:+.9f} z={P[2]:.9f}")
     print(f"angles       [deg]  : theta={math.degrees(th):+.6f} phi={math.degrees(ph):+.6f} "
           f"lambda={math.degrees(la):+.6f}")
-    print(f"arms b         [m]  : {pose.b[0]:.9f} {pose.b[1]:.9f} {pose.b[2]:.9f}")
+    b = _clean(pose.b)
+    print(f"arms b         [m]  : {b[0]:.9f} {b[1]:.9f} {b[2]:.9f}")
     print(f"parasitic           : x={P[0] * 1e3:+.6f} mm, y={P[1] * 1e3:+.6f} mm, "
           f"lambda={math.degrees(la):+.6f} deg")
 
