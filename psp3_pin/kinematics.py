@@ -174,6 +174,21 @@ def _sample(k: int, single: bool) -> int | None:
     return None if single else int(k)
 
 
+#: Magnitudes beyond any physical 3-PSP, refused before they can overflow [m, m/s, m/s^2].
+MAX_POSITION, MAX_VELOCITY, MAX_ACCELERATION = 1e3, 1e4, 1e7
+
+
+def _check_magnitude(arr: np.ndarray, name: str, limit: float, unit: str, single: bool
+                     ) -> None:
+    """Refuse absurd magnitudes (they would overflow to inf or NaN further on)."""
+    big = np.abs(arr) > limit
+    if np.any(big):
+        k = int(np.argwhere(big)[0][0]) if arr.ndim > 1 else 0
+        raise WorkspaceError(f"|{name}| must be at most {limit:g} {unit}; got "
+                             f"{float(np.max(np.abs(arr))):.3g}", _sample(k, single), arr[k]
+                             if arr.ndim > 1 else arr)
+
+
 def _pose_arrays(pose: object) -> tuple[dict[str, np.ndarray], bool]:
     """The arrays of a Pose as batches (N, ...), and whether it is a single pose."""
     if not isinstance(pose, Pose):
@@ -475,6 +490,7 @@ def direct_kinematics(params: Psp3Params, a: object, *, check_limits: bool = Tru
             ``check_limits``) a joint limit is exceeded; the error names the first bad sample.
     """
     a_b, single = as_batch(a, 3, "a")
+    _check_magnitude(a_b, "a", MAX_POSITION, "m", single)
     s = params.rail_points[None] + a_b[:, :, None] * _EZ
     beta = _opposite_arm_angles(params)
     p, n = _isogonic(s, beta, "S", single, a_b)
@@ -532,6 +548,7 @@ def inverse_kinematics(params: Psp3Params, z: object, theta: object, phi: object
     """
     (zz, th, ph), single = _scalars({"z": z, "theta": theta, "phi": phi})
     values = np.stack([zz, th, ph], axis=1)
+    _check_magnitude(values, "z, theta, phi", MAX_POSITION, "m or rad", single)
     steep = ~((np.abs(th) < 0.5 * math.pi) & (np.abs(ph) < 0.5 * math.pi))
     if np.any(steep):
         k = int(np.argmax(steep))
@@ -653,6 +670,7 @@ def inverse_kinematics_position(params: Psp3Params, x: float, y: float, z: float
             det A vanishing identically): the solutions would not be isolated.
     """
     (xx, yy, zz), single = _scalars({"x": x, "y": y, "z": z})
+    _check_magnitude(np.stack([xx, yy, zz], axis=1), "x, y, z", MAX_POSITION, "m", True)
     if not single:
         raise ShapeError("x, y, z", "scalars (a single point)", (xx.shape, yy.shape, zz.shape))
     target = np.array([xx[0], yy[0], zz[0]])
@@ -791,6 +809,10 @@ def _rates_input(x: object, name: str, n: int, single: bool) -> np.ndarray:
     if one != single or arr.shape[0] != n:
         want = "(3,)" if single else f"({n}, 3)"
         raise ShapeError(name, f"of shape {want}, like the pose", np.shape(x))
+    if name.startswith("dd"):
+        _check_magnitude(arr, name, MAX_ACCELERATION, "m/s^2", single)
+    else:
+        _check_magnitude(arr, name, MAX_VELOCITY, "m/s", single)
     return arr
 
 
@@ -891,6 +913,10 @@ def rates_from_task(params: Psp3Params, pose: Pose, dz: object, dtheta: object, 
         raise ShapeError(", ".join(given), f"scalars or of shape ({n},), like the pose",
                          [np.shape(x) for x in given.values()])
     dz_, dth, dph, ddz_, ddth, ddph = (np.broadcast_to(x, (n,)) for x in arrays)
+    _check_magnitude(np.stack([dz_, dth, dph], axis=1), "dz, dtheta, dphi", MAX_VELOCITY,
+                     "m/s or rad/s", single)
+    _check_magnitude(np.stack([ddz_, ddth, ddph], axis=1), "ddz, ddtheta, ddphi",
+                     MAX_ACCELERATION, "m/s^2 or rad/s^2", single)
     u = _arm_vectors(params, r)
     e = _check_e(ang[:, 0], ang[:, 1], a)
     mat = np.zeros((n, 9, 9))
