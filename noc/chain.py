@@ -9,7 +9,13 @@ spherical and planar joints work: nq may differ from nv).
 
 Sizes: ``q`` has nq entries; ``dq``, ``ddq`` and every Jacobian column live in the tangent space
 (nv). The actuated joints must be one-dof joints with nq = nv = 1 (prismatic or bounded
-revolute), so ``qa``, ``dqa``, ``ddqa`` and ``tau_a`` all have n = ``chain.na`` entries.
+revolute), so ``qa``, ``dqa``, ``ddqa`` and ``tau_a`` all have n = ``chain.na`` entries, and
+``chain.idx_qa`` (into q) and ``chain.idx_a`` (into dq) may differ. The passive indices
+``chain.idx_u`` are tangent (nv) indices only: a passive free-flyer, spherical or planar joint
+has no q-sized counterpart, so q is never indexed by ``idx_u``; it only changes through
+``pin.integrate`` (and is compared by ``pin.difference``). Configurations given by the caller
+(``q_reference``, ``q_guess``) are brought onto the manifold by ``pin.normalize`` (unit
+quaternions and unit complex numbers); a closed-form completion must return one that already is.
 """
 
 from __future__ import annotations
@@ -21,7 +27,7 @@ import pinocchio as pin
 
 from ._validate import as_vector
 from .closures import Closure
-from .errors import InvalidChain, NotConverged, UnknownName
+from .errors import InvalidChain, NotConverged, ShapeError, UnknownName
 
 __all__ = ["ClosedChain", "Completion"]
 
@@ -45,8 +51,9 @@ class ClosedChain:
         closures: the loop closures (may be empty: an open chain).
         actuated: names of the independent joints, in the order of ``qa`` and ``tau_a``.
         completion: optional closed form ``qa -> q``; without it, Newton's method is used.
-        q_reference: configuration that Newton starts from when no guess is given; default
-            ``pin.neutral(model)``. Choose it in the assembly mode you want.
+        q_reference: configuration (nq,) that Newton starts from when no guess is given;
+            default ``pin.neutral(model)``. Choose it in the assembly mode you want. It is
+            normalized (``pin.normalize``: unit quaternions) on the way in.
         singular_threshold: largest condition number of ``Phi_u`` accepted before
             :class:`~noc.errors.SingularConfiguration` is raised (default 1e8).
         tol: closure residual accepted by the completion [m, rad] (default 1e-12).
@@ -81,7 +88,7 @@ class ClosedChain:
         self.data = self.model.createData()
         self._index_closures()
         self.q_reference = (pin.neutral(self.model) if q_reference is None
-                            else as_vector(q_reference, self.model.nq, "q_reference").copy())
+                            else self._normalized(q_reference, "q_reference"))
         nu = self.model.nv - self.na
         if self.nc < nu:
             raise InvalidChain(
@@ -163,8 +170,25 @@ class ClosedChain:
         return labels
 
     def qa_of(self, q: np.ndarray) -> np.ndarray:
-        """The actuated coordinates of a full configuration, shape (na,)."""
+        """The actuated coordinates of a full configuration q (nq,), shape (na,)."""
         return np.asarray(q)[self.idx_qa]
+
+    def _normalized(self, q: object, name: str) -> np.ndarray:
+        """A copy of q (nq,) on the configuration manifold (``pin.normalize``).
+
+        Only quaternions (free-flyer, spherical joints) and unit complex numbers (unbounded
+        revolute, planar joints) change; with one-dof joints only this is an exact copy.
+
+        Raises:
+            ShapeError: q is not of shape (nq,) or not finite, or one of its quaternion or
+                unit-complex blocks is zero (it has no direction to normalize).
+        """
+        q = as_vector(q, self.nq, name)
+        out = pin.normalize(self.model, q)
+        if not pin.isNormalized(self.model, out, 1e-10):
+            raise ShapeError(name, "a configuration whose quaternion and unit-complex blocks are "
+                             "non-zero", "a zero block")
+        return out
 
     # --------------------------------------------------------------------------- closures
 
@@ -205,11 +229,15 @@ class ClosedChain:
         """The full configuration q (nq,) that closes the loops with the given actuated qa.
 
         With ``q_guess`` (nq,), Newton's method starts from it (its actuated entries are
-        replaced by ``qa``): this picks the assembly mode. Without it, the closed-form
-        completion is used if the chain has one, else Newton from ``chain.q_reference``.
+        replaced by ``qa``, its quaternions normalized): this picks the assembly mode. Without
+        it, the closed-form completion is used if the chain has one, else Newton from
+        ``chain.q_reference``.
 
         Raises:
-            ShapeError: qa or q_guess of the wrong shape, or not finite.
+            ShapeError: qa or q_guess of the wrong shape, not finite, or (q_guess) with a zero
+                quaternion.
+            InvalidChain: the closed form returned a q of the wrong shape, not finite, or not
+                normalized (a quaternion of norm other than 1).
             NotConverged: Newton's method did not bring the residual under ``chain.tol``, or
                 the closed form returned a configuration that does not close the loops.
             SingularConfiguration: Phi_u is singular on the way.
@@ -220,6 +248,9 @@ class ClosedChain:
             if q.shape != (self.nq,) or not np.all(np.isfinite(q)):
                 raise InvalidChain(f"the completion returned shape {q.shape} with finite="
                                    f"{bool(np.all(np.isfinite(q)))}; expected ({self.nq},)")
+            if not pin.isNormalized(self.model, q, 1e-10):
+                raise InvalidChain("the completion returned a configuration off the manifold "
+                                   "(a quaternion or unit complex number whose norm is not 1)")
             res = float(np.linalg.norm(self.residual(q))) if self.nc else 0.0
             if res > max(1e3 * self.tol, 1e-10):
                 raise NotConverged(res, 0, q, self.tol)
@@ -230,14 +261,16 @@ class ClosedChain:
     def newton(self, qa: np.ndarray, q0: np.ndarray) -> np.ndarray:
         """Close the loops by Newton's method on the passive coordinates, from q0.
 
-        Steps go through ``pin.integrate`` in the tangent space of the passive joints; each is
-        the minimum-norm least-squares step (so a singular iterate does not stop it), and a
-        step that does not reduce the residual is halved (up to 10 times).
+        Steps dv (nv,) go through ``pin.integrate`` in the tangent space of the passive joints;
+        each is the minimum-norm least-squares step (so a singular iterate does not stop it),
+        and a step that does not reduce the residual is halved (up to 10 times). q0 (nq,) is
+        normalized first (``pin.normalize``).
 
         Raises:
+            ShapeError: q0 is not of shape (nq,), not finite, or has a zero quaternion.
             NotConverged: the residual is still above ``chain.tol`` after ``max_iter`` steps.
         """
-        q = np.array(q0, dtype=float, copy=True)
+        q = self._normalized(q0, "q_guess")
         q[self.idx_qa] = qa
         if self.nc == 0:
             return q

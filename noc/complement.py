@@ -14,6 +14,11 @@ Conventions:
     the paper's stacked order [q^a; q^u]: ``L[chain.idx_a]`` is the identity and
     ``L[chain.idx_u]`` is -Phi_u^+ Phi_a.
 
+Sizes: only the configuration q has nq entries; Phi (nc, nv), L (nv, na), dq, ddq and every
+column index (``idx_a``, ``idx_u``) live in the tangent space, nv. For a free-flyer or spherical
+joint the columns are Pinocchio's local velocity of the joint (``pin.integrate(q, dv)`` moves
+along them), so nq != nv changes nothing here.
+
 Redundant closure rows (a planar loop closed by a 3-D point has a row that is identically zero)
 are handled by the least-squares (pseudo-inverse) complement: Phi_u needs full column rank, not
 full row rank. A condition number of Phi_u above ``chain.singular_threshold`` raises

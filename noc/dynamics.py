@@ -15,6 +15,10 @@ tau_a = L^T (rnea(q, dq, ddq) + tau_f): ``method="fast"``. In joint space (eq. 3
 Friction (eq. 27's w^f, dropped by the paper) is optional: viscous and Coulomb per joint,
 tau_f = c_v dq + c_c sign(dq), the force each joint's friction takes from the actuators.
 
+Sizes: qa, dqa, ddqa, tau_a have na entries (the actuated joints are one-dof); the completed q
+has nq, dq, ddq, tau_f and the tree's forces nv (they differ when the tree has a free-flyer,
+spherical or planar joint); lambda has nc.
+
 The closure forces that the NOC eliminates are recovered afterwards from the tree equation
 M ddq + h + tau_f = S^T tau_a + Phi^T lambda (least squares on the passive rows).
 lambda_k is the force (and, for a weld, the moment) that closure k exerts on the body of its

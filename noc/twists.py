@@ -7,6 +7,10 @@ complement (eq. 17-18). The inertia wrench of body i is -M_i t_dot_i - Omega_i M
 with M_i = diag(I_i, m_i 1) and Omega_i = diag([omega_i]x, 0) (eq. 20), I_i the inertia about
 the centre of mass in {B}; the gravity wrench is w_i^g = [0; m_i g] (eq. 28).
 
+Sizes: q has nq entries, dq and ddq nv; K, K_dot have nv columns and T = K L has na. A
+free-flyer or spherical joint is one body with 3 or 6 velocity columns, so nq != nv is handled
+by Pinocchio's Jacobians.
+
 Conventions:
     Bodies are Pinocchio's: body i moves with joint i (``chain.body_names``), including
     massless ones (their blocks are zero). K has 6 rows per body, [omega; v] in {B}; its

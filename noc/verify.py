@@ -15,6 +15,9 @@ robot being checked slightly, not the verdict. The errors grow like 1e-16 / epsi
 the 3-PSP: 1e-10 at 1e-6 kg, 1e-14 at 2.5e-3 kg), hence the relative default. The bodies
 regularised are reported.
 
+Sizes: q is (nq,), dq, ddq and tau are (nv,): ``pin.constraintDynamics`` works on the tangent
+space like the NOC, so trees with free-flyer, spherical or planar joints are checked alike.
+
 :func:`energy` gives kinetic and potential energy from Pinocchio for work-energy checks.
 """
 

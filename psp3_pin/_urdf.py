@@ -1,9 +1,11 @@
 """The robot's URDF text: ``psp3.urdf.xacro`` expanded by xacrodoc for given parameters.
 
-One xacro file describes both cuts of the mechanism (see ``docs/architecture.md`` and
-``urdf/README.md``); its ``cut`` argument chooses ``"spherical"`` (9 joints, two point closures)
-or ``"platform"`` (15 joints, two weld closures). All lengths are in metres, masses in
-kilograms, inertias in kg m^2 about the platform centre P in {T}, angles in radians.
+One xacro file describes every cut of the mechanism (see ``docs/architecture.md`` and
+``urdf/README.md``); its ``cut`` argument chooses ``"spherical"`` (9 joints, two point closures),
+``"platform"`` (15 joints, two weld closures) or ``"floating"`` (the platform on a URDF
+``floating`` joint, which Pinocchio's parser turns into a free-flyer; 7 joints, nq = 13,
+nv = 12, three point closures). All lengths are in metres, masses in kilograms, inertias in
+kg m^2 about the platform centre P in {T}, angles in radians.
 
 Numbers go to xacro as ``repr(float(x))``, the shortest text that reads back as the same double,
 so the URDF holds the parameters exactly. The expansion contains no path, time or host name: the
@@ -30,8 +32,8 @@ __all__ = [
     "xacro_path",
 ]
 
-#: The two ways of cutting the loops open, as accepted by the xacro's ``cut`` argument.
-CUTS = ("spherical", "platform")
+#: The ways of cutting the loops open, as accepted by the xacro's ``cut`` argument.
+CUTS = ("spherical", "platform", "floating")
 
 _XACRO_NAME = "psp3.urdf.xacro"
 _PACKAGE_DIR = Path(__file__).resolve().parent
@@ -42,7 +44,7 @@ _XACRO_LOCK = threading.Lock()
 
 def _check_cut(cut: object) -> str:
     if not isinstance(cut, str) or cut not in CUTS:
-        raise InvalidParameter("cut", cut, 'expected "spherical" or "platform"')
+        raise InvalidParameter("cut", cut, "expected one of " + ", ".join(f'"{c}"' for c in CUTS))
     return cut
 
 
@@ -109,7 +111,7 @@ def urdf_string(params: Psp3Params | None = None, cut: str = "spherical") -> str
     Args:
         params: the robot parameters; ``None`` uses the xacro's defaults, which equal
             ``Psp3Params()`` and give the committed files.
-        cut: ``"spherical"`` or ``"platform"`` (see the module docstring).
+        cut: ``"spherical"``, ``"platform"`` or ``"floating"`` (see the module docstring).
 
     Returns:
         the URDF XML text.
@@ -143,13 +145,13 @@ def committed_urdf_path(cut: str) -> Path:
 
 
 def regenerate(directory: str | Path = _REPO_URDF_DIR) -> list[Path]:
-    """Write ``psp3_<cut>_cut.urdf`` of both cuts with the default parameters into a directory.
+    """Write ``psp3_<cut>_cut.urdf`` of every cut with the default parameters into a directory.
 
     Args:
         directory: where to write (created if missing); by default the repository's ``urdf/``.
 
     Returns:
-        the paths written, spherical cut first.
+        the paths written, in the order of :data:`CUTS` (spherical, platform, floating).
     """
     out_dir = Path(directory)
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -6,13 +6,20 @@ One :class:`BuiltModel` per cut of the loops (``docs/architecture.md``):
   ``loop_<i>_point_1`` (collar i) / ``loop_<i>_point_2`` (slider i), i = 2, 3.
 * ``"platform"``: 15 joints (three complete legs), two weld closures ``loop_<i>_frame_1`` (on
   ``platform1``) / ``loop_<i>_frame_2`` (on ``platform<i>``), i = 2, 3.
+* ``"floating"``: 7 joints (a1, a2, a3, the free-flyer ``platform_free``, b1, b2, b3), three
+  point closures ``loop_<i>_point_1`` (collar i) / ``loop_<i>_point_2`` (slider i), i = 1, 2, 3.
+  The URDF's ``floating`` joint is read by ``pin.buildModelFromXML`` as a
+  ``JointModelFreeFlyer`` (nq = 7: position of P in {B}, then the quaternion (x, y, z, w) of R;
+  nv = 6: [R^T dP; R^T omega], the platform's velocity in its own frame {T}), so nq = 13 and
+  nv = 12.
 
-Every joint is one-dimensional, so nq = nv. Pinocchio orders the joints depth-first, not as
-listed above: address them by name (``model.getJointId(name)``, ``model.joints[j].idx_q``).
+In the spherical and platform cuts every joint is one-dimensional, so nq = nv; the floating
+cut has nq = nv + 1. Pinocchio orders the joints depth-first, not as listed above: address them
+by name (``model.getJointId(name)``, ``model.joints[j].idx_q`` / ``idx_v``).
 Units are SI; the base frame {B} is Pinocchio's world frame, z up; ``model.gravity`` is set from
-:attr:`Psp3Params.gravity` [m/s^2]. Both cuts have massless leaf bodies (collars 2, 3 or
-platforms 2, 3), so the tree's mass matrix is singular: use the closed chain (``noc``), not
-``pin.aba`` on the tree.
+:attr:`Psp3Params.gravity` [m/s^2]. Every cut has massless leaf bodies (collars 2, 3, platforms
+2, 3, or collars 1, 2, 3), so the tree's mass matrix is singular: use the closed chain (``noc``),
+not ``pin.aba`` on the tree.
 """
 
 from __future__ import annotations
@@ -44,7 +51,7 @@ class BuiltModel:
     read-only). Call :meth:`copy` for models of your own to change.
 
     Attributes:
-        cut: ``"spherical"`` or ``"platform"``.
+        cut: ``"spherical"``, ``"platform"`` or ``"floating"``.
         urdf: the URDF text the models were built from.
         model: the kinematic tree, with ``gravity`` set [m/s^2 in {B}].
         visual_model: primitives (boxes, cylinders, spheres) coloured for a viewer.
@@ -72,7 +79,8 @@ def build_model(params: Psp3Params | None = None, cut: str = "spherical") -> Bui
 
     Args:
         params: the robot parameters; ``None`` means ``Psp3Params()`` (the paper's example).
-        cut: ``"spherical"`` (9 joints, point closures) or ``"platform"`` (15 joints, welds).
+        cut: ``"spherical"`` (9 joints, point closures), ``"platform"`` (15 joints, welds) or
+            ``"floating"`` (free-flyer platform, nq = 13, nv = 12, three point closures).
 
     Returns:
         the shared, cached :class:`BuiltModel`; use :meth:`BuiltModel.copy` to modify it.
@@ -85,7 +93,7 @@ def build_model(params: Psp3Params | None = None, cut: str = "spherical") -> Bui
     if not isinstance(params, Psp3Params):
         raise InvalidParameter("params", params, "expected a Psp3Params or None")
     if not isinstance(cut, str) or cut not in CUTS:
-        raise InvalidParameter("cut", cut, 'expected "spherical" or "platform"')
+        raise InvalidParameter("cut", cut, "expected one of " + ", ".join(f'"{c}"' for c in CUTS))
     return _build(params, cut)
 
 

@@ -108,7 +108,8 @@ def run_inverse_dynamics(robot: Psp3, trajectory: Trajectory, *, cut: str = "sph
     Args:
         robot: the robot.
         trajectory: the motion (positions, velocities, accelerations of a) over time.
-        cut: ``"spherical"`` or ``"platform"``.
+        cut: ``"spherical"``, ``"platform"`` or ``"floating"`` (the agreement check compares
+            with the platform cut for the spherical cut, else with the spherical cut).
         method: ``"fast"`` or ``"noc"`` for the forces reported.
         screw: optional ball screw for motor torques.
         check: run the independent checks (the constraintDynamics and literal-form checks use

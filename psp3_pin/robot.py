@@ -1,16 +1,25 @@
 """The 3-PSP robot: one object for its model, closed-form kinematics and closed chain.
 
-``Psp3(params)`` builds the URDF of either cut from the xacro, the Pinocchio model and its loop
+``Psp3(params)`` builds the URDF of any cut from the xacro, the Pinocchio model and its loop
 closures, and joins them to the closed-form kinematics of :mod:`psp3_pin.kinematics`. Joint
 values follow by name: a_i from the actuated positions, theta_i, phi_i, lambda_i from the
 platform's angles (every collar has the platform's orientation, so every spherical joint has the
-same angles), b_i from the arm lengths. ``chain(cut)`` gives the generic :class:`noc.ClosedChain`
-with this closed form as its completion.
+same angles), b_i from the arm lengths, and in the floating cut the free-flyer ``platform_free``
+from the platform's pose. ``chain(cut)`` gives the generic :class:`noc.ClosedChain` with this
+closed form as its completion.
+
+The free-flyer (Pinocchio's ``JointModelFreeFlyer``, nq = 7, nv = 6) has, with P the platform
+centre, R its orientation ({T} to {B}) and omega its angular velocity in {B}:
+
+* q = [P; quat(R)], the quaternion as Pinocchio stores it, (x, y, z, w), here with w >= 0;
+* dq = [v; w] = [R^T dP; R^T omega], the platform's spatial velocity in its own frame {T}
+  (``pin.difference`` / ``pin.integrate`` use this tangent: q(t + h) = q(t) exp6(h dq) + O(h^2));
+* ddq = d/dt [v; w] = [R^T ddP - w x v; R^T domega]: since dR/dt = R [w]x, the derivative of
+  R^T dP is R^T ddP - [w]x R^T dP, and that of R^T omega is R^T domega - w x w = R^T domega.
+  The linear part is Pinocchio's spatial acceleration of the origin P, not the classical ddP.
 """
 
 from __future__ import annotations
-
-from functools import cached_property
 
 import numpy as np
 import pinocchio as pin
@@ -23,10 +32,13 @@ from .errors import InvalidParameter
 from .model import CUTS, BuiltModel, build_model
 from .params import Psp3Params
 
-__all__ = ["ACTUATED", "Psp3"]
+__all__ = ["ACTUATED", "FREE_FLYER", "Psp3"]
 
 #: Names of the actuated joints, in the order of a, tau_a.
 ACTUATED = ("a1", "a2", "a3")
+
+#: Name of the floating cut's free-flyer joint: the platform's pose in {B}.
+FREE_FLYER = "platform_free"
 
 
 def _check_cut(cut: str) -> str:
@@ -57,6 +69,7 @@ class Psp3:
             raise InvalidParameter("home_a", self.params.home_a,
                                    f"the home pose must be inside the workspace ({exc})") from None
         self._chains: dict[str, noc.ClosedChain] = {}
+        self._indices: dict[str, dict[str, tuple[int, int, int, int]]] = {}
 
     # ------------------------------------------------------------------------ models
 
@@ -73,13 +86,14 @@ class Psp3:
         return self.built(cut).model
 
     def closures(self, cut: str = "spherical") -> tuple[noc.Closure, ...]:
-        """The loop closures of a cut: 2 points (spherical) or 2 welds (platform)."""
+        """The loop closures of a cut: 2 points, 2 welds or 3 points (floating)."""
         return self.built(cut).closures
 
     def chain(self, cut: str = "spherical") -> noc.ClosedChain:
         """The closed chain of a cut, with the closed-form completion of q from a.
 
-        The chain is cached per cut. Its ``q_reference`` is the home configuration.
+        The chain is cached per cut. Its ``q_reference`` is the home configuration. The actuated
+        joints are a1, a2, a3 in every cut (the floating cut's nq = 13, nv = 12).
         """
         _check_cut(cut)
         if cut not in self._chains:
@@ -90,15 +104,15 @@ class Psp3:
                 q_reference=self.configuration(np.array(self.params.home_a), cut))
         return self._chains[cut]
 
-    @cached_property
-    def _index(self) -> dict[str, dict[str, tuple[int, int]]]:
-        """Per cut: joint name -> (idx_q, idx_v)."""
-        out = {}
-        for cut in CUTS:
+    def _index(self, cut: str) -> dict[str, tuple[int, int, int, int]]:
+        """Joint name -> (idx_q, idx_v, nq, nv) in the model of a cut (cached per cut)."""
+        if cut not in self._indices:
             m = self.model(cut)
-            out[cut] = {m.names[j]: (m.joints[j].idx_q, m.joints[j].idx_v)
-                        for j in range(1, m.njoints)}
-        return out
+            self._indices[cut] = {
+                m.names[j]: (m.joints[j].idx_q, m.joints[j].idx_v, m.joints[j].nq,
+                             m.joints[j].nv)
+                for j in range(1, m.njoints)}
+        return self._indices[cut]
 
     # ------------------------------------------------------------------------ kinematics
 
@@ -125,17 +139,33 @@ class Psp3:
         return kin.inverse_kinematics_position(self.params, x, y, z)
 
     def joint_values(self, pose: kin.Pose) -> dict[str, np.ndarray]:
-        """Value of every joint (platform cut names, a superset) for a pose, (...) each."""
-        return _by_joint(pose.a, pose.angles, pose.b)
+        """Configuration of every joint of every cut for a pose (a superset of each cut).
+
+        Returns:
+            joint name -> value: (...) for the one-dof joints [m, rad]; (..., 7) for the
+            floating cut's free-flyer ``platform_free``, [P; quaternion (x, y, z, w) of R] with
+            P in {B} [m] (see the module docstring).
+        """
+        return self._joint_values(pose, with_free_flyer=True)
+
+    @staticmethod
+    def _joint_values(pose: kin.Pose, with_free_flyer: bool) -> dict[str, np.ndarray]:
+        values = _by_joint(pose.a, pose.angles, pose.b)
+        if with_free_flyer:
+            values[FREE_FLYER] = np.concatenate(
+                [pose.position, _quaternions(pose.rotation)], axis=-1)
+        return values
 
     def _pack(self, values: dict[str, np.ndarray], cut: str, velocity: bool) -> np.ndarray:
-        index = self._index[cut]
+        """Joint values by name into q (nq) or a tangent vector dq, ddq (nv), batched."""
+        index = self._index(cut)
         m = self.model(cut)
         size = m.nv if velocity else m.nq
         batch = np.shape(values["a1"])
         out = np.zeros((*batch, size))
-        for name, (iq, iv) in index.items():
-            out[..., iv if velocity else iq] = values[name]
+        for name, (iq, iv, nq, nv) in index.items():
+            start, n = (iv, nv) if velocity else (iq, nq)
+            out[..., start:start + n] = np.reshape(values[name], (*batch, n))
         return out
 
     def configuration(self, a: np.ndarray, cut: str = "spherical") -> np.ndarray:
@@ -143,7 +173,8 @@ class Psp3:
 
         Args:
             a: actuated positions, (3,) or (N, 3) [m].
-            cut: ``"spherical"`` (nq = 9) or ``"platform"`` (nq = 15).
+            cut: ``"spherical"`` (nq = 9), ``"platform"`` (nq = 15) or ``"floating"``
+                (nq = 13: the free-flyer has 7 entries, see the module docstring).
 
         Returns:
             q, (nq,) or (N, nq), in the model's joint order (map by name: ``model.names``).
@@ -153,7 +184,8 @@ class Psp3:
             :meth:`direct_kinematics`.
         """
         _check_cut(cut)
-        return self._pack(self.joint_values(self.direct_kinematics(a)), cut, velocity=False)
+        values = self._joint_values(self.direct_kinematics(a), cut == "floating")
+        return self._pack(values, cut, velocity=False)
 
     def state(self, a: np.ndarray, da: np.ndarray, dda: np.ndarray | None = None,
               cut: str = "spherical") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -165,15 +197,20 @@ class Psp3:
             cut: the cut.
 
         Returns:
-            q (nq,), dq (nv,), ddq (nv,), with a leading batch axis if a has one.
+            q (nq,), dq (nv,), ddq (nv,), with a leading batch axis if a has one. In the
+            floating cut the free-flyer's dq, ddq are in the platform frame {T} (the module
+            docstring gives the formulas); every other entry is the joint's time derivative.
         """
         _check_cut(cut)
         pose = self.direct_kinematics(a)
         rates = kin.rates_from_actuated(self.params, pose, da, dda)
-        q = self._pack(self.joint_values(pose), cut, velocity=False)
-        dq = self._pack(_by_joint(rates.da, rates.angle_rates, rates.db), cut, velocity=True)
-        ddq = self._pack(_by_joint(rates.dda, rates.angle_accelerations, rates.ddb), cut,
-                         velocity=True)
+        q = self._pack(self._joint_values(pose, cut == "floating"), cut, velocity=False)
+        dq_values = _by_joint(rates.da, rates.angle_rates, rates.db)
+        ddq_values = _by_joint(rates.dda, rates.angle_accelerations, rates.ddb)
+        if cut == "floating":
+            dq_values[FREE_FLYER], ddq_values[FREE_FLYER] = _free_flyer_rates(pose, rates)
+        dq = self._pack(dq_values, cut, velocity=True)
+        ddq = self._pack(ddq_values, cut, velocity=True)
         return q, dq, ddq
 
     def velocity(self, a: np.ndarray, da: np.ndarray, cut: str = "spherical") -> np.ndarray:
@@ -194,6 +231,36 @@ class Psp3:
 
     def __repr__(self) -> str:
         return f"Psp3({self.params!r})"
+
+
+def _quaternions(rotation: np.ndarray) -> np.ndarray:
+    """Unit quaternions (x, y, z, w), w >= 0, of rotation matrices (..., 3, 3) -> (..., 4)."""
+    flat = np.reshape(rotation, (-1, 3, 3))
+    out = np.empty((flat.shape[0], 4))
+    for k, r in enumerate(flat):
+        quat = pin.Quaternion(np.ascontiguousarray(r))
+        quat.normalize()
+        out[k] = quat.coeffs()
+    out[out[:, 3] < 0.0] *= -1.0
+    return out.reshape(*np.shape(rotation)[:-2], 4)
+
+
+def _free_flyer_rates(pose: kin.Pose, rates: kin.PoseRates) -> tuple[np.ndarray, np.ndarray]:
+    """The free-flyer's dq = [R^T dP; R^T omega] and ddq = [R^T ddP - w x v; R^T domega].
+
+    Returns:
+        (..., 6) each: the platform's spatial velocity in {T} [m/s, rad/s] and its time
+        derivative [m/s^2, rad/s^2], batched like the pose.
+    """
+    rt = np.swapaxes(pose.rotation, -1, -2)
+
+    def local(x: np.ndarray) -> np.ndarray:
+        return np.einsum("...ij,...j->...i", rt, x)
+
+    v, w = local(rates.velocity), local(rates.angular_velocity)
+    dv = local(rates.acceleration) - np.cross(w, v)
+    dw = local(rates.angular_acceleration)
+    return np.concatenate([v, w], axis=-1), np.concatenate([dv, dw], axis=-1)
 
 
 def _by_joint(a: np.ndarray, angles: np.ndarray, b: np.ndarray) -> dict[str, np.ndarray]:

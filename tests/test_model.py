@@ -27,8 +27,11 @@ ODD = Psp3Params(
 JOINTS = {
     "spherical": {"a1", "a2", "a3", "theta1", "phi1", "lambda1", "b1", "b2", "b3"},
     "platform": {f"{n}{i}" for n in ("a", "theta", "phi", "lambda", "b") for i in (1, 2, 3)},
+    "floating": {"a1", "a2", "a3", "platform_free", "b1", "b2", "b3"},
 }
-PLATFORM = {"spherical": "platform", "platform": "platform1"}
+PLATFORM = {"spherical": "platform", "platform": "platform1", "floating": "platform"}
+#: The joint that carries the platform's mass, per cut.
+PLATFORM_JOINT = {"spherical": "b1", "platform": "b1", "floating": "platform_free"}
 _UNIT = {"X": np.array([1.0, 0.0, 0.0]), "Y": np.array([0.0, 1.0, 0.0]),
          "Z": np.array([0.0, 0.0, 1.0])}
 
@@ -59,10 +62,14 @@ def set_q(model: pin.Model, values: dict[str, float]) -> np.ndarray:
 
 def home_q(model: pin.Model) -> np.ndarray:
     """Hand-assembled home pose of the seed robot: platform centred and level at z = 0.5 m."""
-    values = {n: 0.0 for n in model.names[1:]}
+    values = {n: 0.0 for n in model.names[1:] if n != "platform_free"}
     values.update({f"a{i}": 0.5 for i in (1, 2, 3)})
     values.update({f"b{i}": 0.18 for i in (1, 2, 3)})
-    return set_q(model, values)
+    q = set_q(model, values)
+    if model.existJointName("platform_free"):  # the floating cut: P, then (x, y, z, w)
+        start = model.joints[joint(model, "platform_free")].idx_q
+        q[start:start + 7] = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 1.0]
+    return q
 
 
 @pytest.mark.parametrize("cut", CUTS)
@@ -70,12 +77,20 @@ def test_sizes_names_and_actuated(cut):
     built = build_model(cut=cut)
     assert isinstance(built, BuiltModel) and built.cut == cut
     model = built.model
-    n = 9 if cut == "spherical" else 15
-    assert model.nq == model.nv == n and model.njoints == n + 1
+    n = len(JOINTS[cut])
+    assert model.njoints == n + 1
     assert set(model.names[1:]) == JOINTS[cut]
     assert built.actuated == ACTUATED == ("a1", "a2", "a3")
+    if cut == "floating":  # the URDF floating joint is a free-flyer: nq 7, nv 6
+        assert (model.nq, model.nv) == (13, 12)
+        ff = model.joints[joint(model, "platform_free")]
+        assert ff.shortname() == "JointModelFreeFlyer" and (ff.nq, ff.nv) == (7, 6)
+        assert model.parents[joint(model, "platform_free")] == 0
+    else:
+        assert model.nq == model.nv == n
     for name in model.names[1:]:
-        assert model.joints[joint(model, name)].nq == 1
+        if name != "platform_free":
+            assert model.joints[joint(model, name)].nq == 1
 
 
 def test_cache_and_copy():
@@ -105,7 +120,7 @@ def test_invalid_params():
 @pytest.mark.parametrize("params", [Psp3Params(), ODD], ids=["seed", "odd"])
 def test_masses_and_inertias(cut, params):
     model = build_model(params, cut).model
-    massive = {f"a{i}" for i in (1, 2, 3)} | {"b1"}
+    massive = {f"a{i}" for i in (1, 2, 3)} | {PLATFORM_JOINT[cut]}
     for name in model.names[1:]:
         inertia = model.inertias[joint(model, name)]
         if name not in massive:
@@ -114,7 +129,7 @@ def test_masses_and_inertias(cut, params):
         slider = model.inertias[joint(model, f"a{i}")]
         assert slider.mass == params.slider_mass
         assert np.all(slider.lever == 0.0) and np.all(slider.inertia == 0.0)
-    platform = model.inertias[joint(model, "b1")]
+    platform = model.inertias[joint(model, PLATFORM_JOINT[cut])]
     assert platform.mass == params.platform_mass
     assert np.all(platform.lever == 0.0)
     np.testing.assert_allclose(platform.inertia, params.inertia_matrix, rtol=0, atol=TOL)
@@ -132,6 +147,9 @@ def test_geometry_comes_through_exactly(cut, params):
     for name in model.names[1:]:
         placement = model.jointPlacements[joint(model, name)]
         np.testing.assert_array_equal(placement.rotation, np.eye(3), err_msg=name)
+        if name == "platform_free":
+            assert placement.isIdentity()
+            continue
         kind, unit = axis(model, name)
         i = int(name[-1]) - 1
         if name.startswith("a"):
@@ -140,19 +158,21 @@ def test_geometry_comes_through_exactly(cut, params):
             np.testing.assert_allclose(placement.translation, rails[i], rtol=0, atol=TOL)
         elif name.startswith("b"):
             assert kind == "P"
-            sign = 1.0 if (cut == "spherical" and name != "b1") else -1.0
+            sign = 1.0 if (cut == "floating" or (cut == "spherical" and name != "b1")) else -1.0
             np.testing.assert_allclose(unit, sign * arms[i], rtol=0, atol=TOL)
             np.testing.assert_array_equal(placement.translation, np.zeros(3))
         else:
             assert kind == "R"
             np.testing.assert_array_equal(unit, _UNIT[{"t": "X", "p": "Y", "l": "Z"}[name[0]]])
             np.testing.assert_array_equal(placement.translation, np.zeros(3))
-    for name, value in (("a1", params.a_limits), ("b2", params.b_limits),
-                        ("phi1", (-params.angle_limit, params.angle_limit))):
-        idx = model.joints[joint(model, name)].idx_q
+    limits = [("a1", params.a_limits), ("b2", params.b_limits)]
+    if cut != "floating":
+        limits.append(("phi1", (-params.angle_limit, params.angle_limit)))
+    for name, value in limits:
+        idx, idx_v = model.joints[joint(model, name)].idx_q, model.joints[joint(model, name)].idx_v
         assert (model.lowerPositionLimit[idx], model.upperPositionLimit[idx]) == value
-        assert model.effortLimit[idx] == params.actuator_effort
-        assert model.velocityLimit[idx] == params.actuator_velocity
+        assert model.effortLimit[idx_v] == params.actuator_effort  # effort, velocity: size nv
+        assert model.velocityLimit[idx_v] == params.actuator_velocity
 
 
 def test_closures_found():
@@ -162,6 +182,9 @@ def test_closures_found():
     platform = build_model(cut="platform").closures
     assert platform == (Closure("loop_2_frame_1", "loop_2_frame_2", "frame"),
                         Closure("loop_3_frame_1", "loop_3_frame_2", "frame"))
+    floating = build_model(cut="floating").closures
+    assert floating == tuple(Closure(f"loop_{i}_point_1", f"loop_{i}_point_2", "point")
+                             for i in (1, 2, 3))
 
 
 @pytest.mark.parametrize("cut", CUTS)
@@ -171,7 +194,9 @@ def test_closure_frames_sit_on_the_right_joints(cut):
     parents = {"spherical": {"loop_2_point_1": "b2", "loop_2_point_2": "a2",
                              "loop_3_point_1": "b3", "loop_3_point_2": "a3"},
                "platform": {"loop_2_frame_1": "b1", "loop_2_frame_2": "b2",
-                            "loop_3_frame_1": "b1", "loop_3_frame_2": "b3"}}[cut]
+                            "loop_3_frame_1": "b1", "loop_3_frame_2": "b3"},
+               "floating": {f"loop_{i}_point_{s}": f"{'b' if s == 1 else 'a'}{i}"
+                            for i in (1, 2, 3) for s in (1, 2)}}[cut]
     for closure in built.closures:
         for name in (closure.frame1, closure.frame2):
             frame = model.frames[model.getFrameId(name)]
@@ -207,7 +232,7 @@ def test_closures_open_away_from_home(cut):
     q = home_q(model)
     q[model.joints[joint(model, "a2")].idx_q] = 0.6
     pin.framesForwardKinematics(model, data, q)
-    closure = build_model(cut=cut).closures[0]
+    closure = next(c for c in build_model(cut=cut).closures if c.frame1.startswith("loop_2_"))
     m1, m2 = (data.oMf[i] for i in closure.frame_ids(model))
     assert np.linalg.norm(m1.translation - m2.translation) > 0.05
 

@@ -27,12 +27,18 @@ REPO = Path(__file__).resolve().parent.parent
 
 SPHERICAL_JOINTS = {"a1", "a2", "a3", "theta1", "phi1", "lambda1", "b1", "b2", "b3"}
 PLATFORM_JOINTS = {f"{n}{i}" for n in ("a", "theta", "phi", "lambda", "b") for i in (1, 2, 3)}
+FLOATING_JOINTS = {"a1", "a2", "a3", "platform_free", "b1", "b2", "b3"}
+MOVABLE = {"spherical": SPHERICAL_JOINTS, "platform": PLATFORM_JOINTS,
+           "floating": FLOATING_JOINTS}
+PLATFORM_LINK = {"spherical": "platform", "platform": "platform1", "floating": "platform"}
 MASSLESS = {
     "spherical": {"sph1_x", "sph1_y", "collar1", "collar2", "collar3", "loop_2_point_1",
                   "loop_2_point_2", "loop_3_point_1", "loop_3_point_2"},
     "platform": {f"sph{i}_{a}" for i in (1, 2, 3) for a in "xy"}
     | {"collar1", "collar2", "collar3", "platform2", "platform3", "loop_2_frame_1",
        "loop_2_frame_2", "loop_3_frame_1", "loop_3_frame_2"},
+    "floating": {"collar1", "collar2", "collar3"}
+    | {f"loop_{i}_point_{s}" for i in (1, 2, 3) for s in (1, 2)},
 }
 
 ODD = Psp3Params(
@@ -74,7 +80,7 @@ def test_expands_with_the_joints_of_the_cut(cut):
     root = ET.fromstring(urdf)
     assert root.tag == "robot" and root.get("name") == "psp3"
     movable = {n for n, j in _joints(urdf).items() if j.get("type") != "fixed"}
-    assert movable == (SPHERICAL_JOINTS if cut == "spherical" else PLATFORM_JOINTS)
+    assert movable == MOVABLE[cut]
     assert "<xacro:" not in urdf and "${" not in urdf and "$(" not in urdf
     assert f"the {cut} cut" in urdf
 
@@ -82,7 +88,8 @@ def test_expands_with_the_joints_of_the_cut(cut):
 @pytest.mark.parametrize("cut", CUTS)
 def test_committed_files_are_reproducible_byte_for_byte(cut, tmp_path):
     written = regenerate(tmp_path)
-    assert [p.name for p in written] == ["psp3_spherical_cut.urdf", "psp3_platform_cut.urdf"]
+    assert [p.name for p in written] == ["psp3_spherical_cut.urdf", "psp3_platform_cut.urdf",
+                                         "psp3_floating_cut.urdf"]
     fresh = (tmp_path / f"psp3_{cut}_cut.urdf").read_bytes()
     committed = committed_urdf_path(cut)
     assert committed == REPO / "urdf" / f"psp3_{cut}_cut.urdf"
@@ -152,8 +159,13 @@ def test_joint_limits_axes_and_origins(cut, params):
     for name, joint in joints.items():
         origin = joint.find("origin")
         assert _floats(origin.get("rpy")) == [0.0, 0.0, 0.0], name
-        if joint.get("type") == "fixed":
+        if joint.get("type") in ("fixed", "floating"):
             assert _floats(origin.get("xyz")) == [0.0, 0.0, 0.0]
+            assert joint.find("limit") is None and joint.find("axis") is None
+            if joint.get("type") == "floating":
+                assert name == "platform_free" and cut == "floating"
+                assert (joint.find("parent").get("link"),
+                        joint.find("child").get("link")) == ("base", "platform")
             continue
         limit = joint.find("limit")
         assert float(limit.get("effort")) == params.actuator_effort
@@ -169,7 +181,7 @@ def test_joint_limits_axes_and_origins(cut, params):
         elif name.startswith("b"):
             assert joint.get("type") == "prismatic" and bounds == params.b_limits
             alpha = params.arm_angles[i]
-            sign = 1.0 if (cut == "spherical" and name != "b1") else -1.0
+            sign = 1.0 if (cut == "floating" or (cut == "spherical" and name != "b1")) else -1.0
             assert axis == [sign * math.cos(alpha), sign * math.sin(alpha), 0.0]
             assert _floats(origin.get("xyz")) == [0.0, 0.0, 0.0]
         else:
@@ -188,7 +200,7 @@ def test_inertials_and_massless_links(cut):
     for i in (1, 2, 3):
         mass = links[f"slider{i}"].find("inertial/mass")
         assert float(mass.get("value")) == ODD.slider_mass
-    body = links["platform" if cut == "spherical" else "platform1"].find("inertial")
+    body = links[PLATFORM_LINK[cut]].find("inertial")
     assert float(body.find("mass").get("value")) == ODD.platform_mass
     inertia = body.find("inertia")
     i_p = ODD.platform_inertia
@@ -196,8 +208,7 @@ def test_inertials_and_massless_links(cut):
                         "ixz": (0, 2), "iyz": (1, 2)}.items():
         assert float(inertia.get(key)) == i_p[r][c]
     massive = {n for n, link in links.items() if link.find("inertial") is not None}
-    assert massive == {"slider1", "slider2", "slider3",
-                       "platform" if cut == "spherical" else "platform1"}
+    assert massive == {"slider1", "slider2", "slider3", PLATFORM_LINK[cut]}
 
 
 @pytest.mark.parametrize("cut", CUTS)
@@ -222,4 +233,4 @@ def test_yourdfpy_validates_committed_and_odd_files(cut, tmp_path):
     for path in (committed_urdf_path(cut), odd):
         robot = yourdfpy.URDF.load(str(path), build_scene_graph=True, load_meshes=False)
         assert robot.validate()
-        assert len(robot.actuated_joints) == (9 if cut == "spherical" else 15)
+        assert len(robot.actuated_joints) == len(MOVABLE[cut])  # yourdfpy counts the flyer

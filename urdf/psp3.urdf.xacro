@@ -17,6 +17,9 @@
                       (9 joints, point closures loop_<i>_point_1/2, i = 2, 3)
       cut:=platform   three complete legs, the platform is cut into platform1..3
                       (15 joints, weld closures loop_<i>_frame_1/2, i = 2, 3)
+      cut:=floating   all three spherical joints are cut; the platform is a free body on a
+                      URDF `floating` joint platform_free (Pinocchio: a free-flyer, nq 7, nv 6)
+                      (7 joints, nq = 13, nv = 12, point closures loop_<i>_point_1/2, i = 1..3)
     Any other value of cut makes xacro fail.
 
     Arguments (SI units: m, kg, kg m^2, rad, N, m/s; defaults = the paper's example):
@@ -79,8 +82,8 @@
   <xacro:arg name="vis_hub_thickness" default="0.02"/>
 
   <xacro:property name="cut" value="$(arg cut)"/>
-  <xacro:unless value="${cut in ('spherical', 'platform')}">
-    ${xacro.fatal('psp3.urdf.xacro: invalid cut:=' + str(cut) + '; expected "spherical" or "platform"')}
+  <xacro:unless value="${cut in ('spherical', 'platform', 'floating')}">
+    ${xacro.fatal('psp3.urdf.xacro: invalid cut:=' + str(cut) + '; expected "spherical", "platform" or "floating"')}
   </xacro:unless>
 
   <!-- xacro:eval-comments -->
@@ -299,6 +302,31 @@
     <xacro:closure_frame name="loop_2_frame_2" parent="platform2"/>
     <xacro:closure_frame name="loop_3_frame_1" parent="platform1"/>
     <xacro:closure_frame name="loop_3_frame_2" parent="platform3"/>
+  </xacro:if>
+
+  <xacro:if value="${cut == 'floating'}">
+    <!-- Floating cut: the three spherical joints are cut; the platform is a free body -->
+    <xacro:slider_leg i="1" r="$(arg r1)" g="$(arg g1)"/>
+    <xacro:slider_leg i="2" r="$(arg r2)" g="$(arg g2)"/>
+    <xacro:slider_leg i="3" r="$(arg r3)" g="$(arg g3)"/>
+    <joint name="platform_free" type="floating">
+      <parent link="base"/>
+      <child link="platform"/>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+    </joint>
+    <xacro:platform_body name="platform"/>
+    <xacro:arm_joint i="1" alpha="$(arg alpha1)" sign="1.0" parent="platform" child="collar1"/>
+    <xacro:collar i="1" alpha="$(arg alpha1)"/>
+    <xacro:arm_joint i="2" alpha="$(arg alpha2)" sign="1.0" parent="platform" child="collar2"/>
+    <xacro:collar i="2" alpha="$(arg alpha2)"/>
+    <xacro:arm_joint i="3" alpha="$(arg alpha3)" sign="1.0" parent="platform" child="collar3"/>
+    <xacro:collar i="3" alpha="$(arg alpha3)"/>
+    <xacro:closure_frame name="loop_1_point_1" parent="collar1"/>
+    <xacro:closure_frame name="loop_1_point_2" parent="slider1"/>
+    <xacro:closure_frame name="loop_2_point_1" parent="collar2"/>
+    <xacro:closure_frame name="loop_2_point_2" parent="slider2"/>
+    <xacro:closure_frame name="loop_3_point_1" parent="collar3"/>
+    <xacro:closure_frame name="loop_3_point_2" parent="slider3"/>
   </xacro:if>
 
 </robot>
