@@ -65,3 +65,15 @@ def same_batch(arrays: list[tuple[np.ndarray, bool]], names: list[str]) -> tuple
         raise ShapeError(" and ".join(names), "all single vectors or batches of equal length",
                          got)
     return sizes.pop(), singles.pop()
+
+
+def check_result(values: tuple[np.ndarray, ...], names: str, row: int | None) -> None:
+    """Raise :class:`ShapeError` if a computed result overflowed to inf or NaN.
+
+    Finite inputs can still be too large for the arithmetic (a velocity of 1e200 squared);
+    the answer is then refused rather than returned as NaN.
+    """
+    if all(np.all(np.isfinite(v)) for v in values):
+        return
+    raise ShapeError(names, "of magnitudes for which the results stay finite",
+                     "an overflow to inf or NaN", row=row)

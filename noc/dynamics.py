@@ -34,7 +34,7 @@ from typing import Literal
 import numpy as np
 import pinocchio as pin
 
-from ._validate import as_batch, as_vector, same_batch
+from ._validate import as_batch, as_vector, check_result, same_batch
 from .chain import ClosedChain
 from .complement import Complement, L_dot, L_dot_dqa, complement
 from .errors import InvalidChain, ShapeError, SingularConfiguration, UnknownName
@@ -229,10 +229,12 @@ def inverse_dynamics_result(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
     lam = np.empty((n, chain.nc))
     solve = _tau_fast if method == "fast" else _tau_noc
     for k in range(n):
-        s = _sample(chain, qa_b[k], dqa_b[k], ddqa_b[k], guess)
-        tau_f = _friction_torque(chain, friction, s.dq)
-        tau[k] = solve(chain, s, tau_f)
-        lam[k] = _closure_forces(chain, s, tau_f)
+        with np.errstate(over="ignore", invalid="ignore"):
+            s = _sample(chain, qa_b[k], dqa_b[k], ddqa_b[k], guess)
+            tau_f = _friction_torque(chain, friction, s.dq)
+            tau[k] = solve(chain, s, tau_f)
+            lam[k] = _closure_forces(chain, s, tau_f)
+        check_result((s.dq, s.ddq, tau[k], lam[k]), "qa, dqa, ddqa", None if single else k)
         Q[k], V[k], A[k] = s.q, s.dq, s.ddq
         if guess is not None:
             guess = s.q  # continuation along a batch: stay in the chosen assembly mode
@@ -262,7 +264,8 @@ def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: 
         tau_a, the generalized force of each actuated joint, (na,) or (N, na) [N or N m].
 
     Raises:
-        ShapeError: inputs of the wrong shape, mismatched batches, NaN or inf.
+        ShapeError: inputs of the wrong shape, mismatched batches, NaN or inf, or so large
+            that the results overflow (the error names the sample).
         NotConverged: the loops could not be closed for some sample.
         SingularConfiguration: Phi_u is singular at some sample.
     """
@@ -272,8 +275,10 @@ def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: 
     tau = np.empty((qa_b.shape[0], chain.na))
     solve = _tau_fast if method == "fast" else _tau_noc
     for k in range(qa_b.shape[0]):
-        s = _sample(chain, qa_b[k], dqa_b[k], ddqa_b[k], guess)
-        tau[k] = solve(chain, s, _friction_torque(chain, friction, s.dq))
+        with np.errstate(over="ignore", invalid="ignore"):
+            s = _sample(chain, qa_b[k], dqa_b[k], ddqa_b[k], guess)
+            tau[k] = solve(chain, s, _friction_torque(chain, friction, s.dq))
+        check_result((s.dq, s.ddq, tau[k]), "qa, dqa, ddqa", None if single else k)
         if guess is not None:
             guess = s.q
     return tau[0] if single else tau
@@ -306,17 +311,21 @@ def forward_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, tau_a:
     guess = _guess(chain, q_guess)
     out = np.empty_like(qa_b)
     for k in range(qa_b.shape[0]):
-        s = _sample(chain, qa_b[k], dqa_b[k], np.zeros(chain.na), guess)
-        tau_f = _friction_torque(chain, friction, s.dq)
-        if method == "fast":
-            bias = _tau_fast(chain, s, tau_f)
-            Mq = pin.crba(chain.model, chain.data, s.q)
-            inertia = s.comp.L.T @ Mq @ s.comp.L
-        else:
-            jsm = _joint_space(chain, s)
-            bias = jsm[1] @ dqa_b[k] - jsm[2] + s.comp.L.T @ tau_f
-            inertia = jsm[0]
-        out[k] = _spd_solve(inertia, tau_b[k] - bias, s.q)
+        with np.errstate(over="ignore", invalid="ignore"):
+            s = _sample(chain, qa_b[k], dqa_b[k], np.zeros(chain.na), guess)
+            tau_f = _friction_torque(chain, friction, s.dq)
+            if method == "fast":
+                bias = _tau_fast(chain, s, tau_f)
+                Mq = pin.crba(chain.model, chain.data, s.q)
+                inertia = s.comp.L.T @ Mq @ s.comp.L
+            else:
+                jsm = _joint_space(chain, s)
+                bias = jsm[1] @ dqa_b[k] - jsm[2] + s.comp.L.T @ tau_f
+                inertia = jsm[0]
+            rhs = tau_b[k] - bias
+        check_result((s.dq, rhs), "qa, dqa, tau_a", None if single else k)
+        out[k] = _spd_solve(inertia, rhs, s.q)
+        check_result((out[k],), "qa, dqa, tau_a", None if single else k)
         if guess is not None:
             guess = s.q
     return out[0] if single else out
@@ -404,8 +413,10 @@ def joint_space_model(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, *,
                  np.empty((n, chain.na)))
     Q, V = np.empty((n, chain.nq)), np.empty((n, chain.nv))
     for k in range(n):
-        s = _sample(chain, qa_b[k], dqa_b[k], None, guess)
-        Im[k], Cm[k], G[k] = _joint_space(chain, s)
+        with np.errstate(over="ignore", invalid="ignore"):
+            s = _sample(chain, qa_b[k], dqa_b[k], None, guess)
+            Im[k], Cm[k], G[k] = _joint_space(chain, s)
+        check_result((s.dq, Cm[k]), "qa, dqa", None if single else k)
         Q[k], V[k] = s.q, s.dq
         if guess is not None:
             guess = s.q

@@ -317,3 +317,17 @@ def test_open_chain_equals_rnea(ur5, rng):
 def test_open_chain_with_some_joints_actuated_is_refused(ur5):
     with pytest.raises(noc.InvalidChain):
         noc.ClosedChain(ur5, [], ["shoulder_pan_joint"])
+
+
+def test_overflowing_inputs_raise_instead_of_returning_nan(chain, up):
+    for method in ("fast", "noc"):
+        with pytest.raises(noc.ShapeError) as info:
+            noc.inverse_dynamics(chain, QA, [1e200], DDQA, q_guess=up, method=method)
+        assert "overflow" in str(info.value)
+    with pytest.raises(noc.ShapeError) as info:
+        noc.inverse_dynamics(chain, [[0.3], [0.3]], [[1.0], [1e300]], [[0.0], [0.0]], q_guess=up)
+    assert info.value.row == 1
+    with pytest.raises(noc.ShapeError):
+        noc.forward_dynamics(chain, QA, [1e200], [0.0], q_guess=up)
+    jsm = noc.joint_space_model(chain, QA, [1e200], q_guess=up)  # linear in dqa: finite
+    assert np.all(np.isfinite(jsm.C)) and np.all(np.isfinite(jsm.I))

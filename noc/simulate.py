@@ -1,0 +1,375 @@
+"""Forward dynamics simulation of a closed chain in its independent coordinates.
+
+The joint-space model of the closed chain (eq. 33),
+
+    I(qa) ddqa + C(qa, dqa) dqa - tau_g(qa) = tau_a (- L^T tau_f with friction),
+
+is integrated with :func:`scipy.integrate.solve_ivp` in the independent (actuated) coordinates
+alone: the state is y = [qa, dqa, W, D] with W the actuator work and D the energy dissipated by
+joint friction, both integrated as extra states (dW/dt = tau_a . dqa, dD/dt = tau_f . dq), so
+they are exact to the integrator's tolerance. ddqa comes from :func:`noc.forward_dynamics`.
+
+Coordinate partitioning: the dependent coordinates are never integrated. At every evaluation
+they are recomputed from qa by the chain's completion (:meth:`noc.ClosedChain.complete`: its
+closed form, or Newton's method), so the loops stay closed to the completion's tolerance for
+any length of simulation: there is no constraint drift to stabilise. With a Newton completion
+(no closed form, or a ``q_guess`` given), each completion starts from the configuration of the
+previous evaluation (continuation), which keeps the assembly mode.
+
+The actuator forces are a callable ``forces(t, qa, dqa) -> tau_a``, so an open-loop history
+(``lambda t, qa, dqa: tau_of(t)``) and a feedback controller are both possible. It must be a
+function of its arguments only (no internal state): the integrator calls it at trial stages,
+also of steps it rejects, and the result calls it again at the output times.
+
+A trial stage that leaves the workspace (the completion fails, or the generalized inertia is
+singular) is answered with NaN, so the integrator rejects the step and shrinks it. If the true
+motion leaves the workspace, the step size collapses, the integration fails, and
+:class:`SimulationError` reports the time at which the completion failed, with the original
+error as ``cause``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ._validate import as_float_array, as_vector
+from .chain import ClosedChain
+from .complement import complement
+from .dynamics import Friction, forward_dynamics
+from .errors import InvalidChain, NocError, ShapeError
+from .verify import energy
+
+__all__ = ["METHODS", "Forces", "SimulationError", "SimulationResult", "simulate"]
+
+#: Actuator forces as a function of time and state: (t [s], qa (na,), dqa (na,)) -> tau_a (na,).
+Forces = Callable[[float, np.ndarray, np.ndarray], np.ndarray]
+
+#: Integration methods of :func:`scipy.integrate.solve_ivp` that :func:`simulate` accepts.
+METHODS = ("DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA")
+
+
+class SimulationError(NocError, RuntimeError):
+    """The simulation could not continue: the state left the workspace or the solver failed.
+
+    Attributes:
+        t: the time at which it happened [s] (the last time the integrator tried).
+        cause: the original error (e.g. :class:`~noc.errors.NotConverged`,
+            :class:`~noc.errors.SingularConfiguration`, or a robot's workspace error), or
+            ``None`` if the integrator itself gave up.
+        t_reached: the last time the integrator accepted [s].
+    """
+
+    def __init__(self, message: str, t: float, cause: BaseException | None = None,
+                 t_reached: float | None = None):
+        self.t = float(t)
+        self.cause = cause
+        self.t_reached = float(t if t_reached is None else t_reached)
+        super().__init__(message)
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """A simulated motion of a closed chain, at the output times.
+
+    Attributes:
+        t: output times, (N,) [s].
+        qa: actuated positions, (N, na) [m or rad].
+        dqa: actuated velocities, (N, na).
+        ddqa: actuated accelerations from eq. 33 at the output states, (N, na).
+        q: full configurations completed from qa, (N, nq).
+        dq: full velocities L dqa (eq. 10), (N, nv).
+        tau_a: the actuator forces ``forces(t, qa, dqa)``, (N, na) [N or N m].
+        kinetic: kinetic energy (Pinocchio), (N,) [J].
+        potential: potential energy -sum m_i g . c_i (Pinocchio), (N,) [J].
+        total: kinetic + potential, (N,) [J].
+        work: actuator work from t[0], the integral of tau_a . dqa, (N,) [J].
+        dissipated: energy taken by joint friction from t[0], the integral of tau_f . dq,
+            (N,) [J] (zero without friction).
+        max_closure_residual: largest norm of the closure residual phi(q) over the outputs,
+            evaluated by Pinocchio [m, rad].
+        nfev: number of right-hand-side evaluations.
+        status: ``solve_ivp``'s status (0: the end of t_span was reached).
+        message: ``solve_ivp``'s message.
+        chain: the chain simulated.
+    """
+
+    t: np.ndarray
+    qa: np.ndarray
+    dqa: np.ndarray
+    ddqa: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    tau_a: np.ndarray
+    kinetic: np.ndarray
+    potential: np.ndarray
+    total: np.ndarray
+    work: np.ndarray
+    dissipated: np.ndarray
+    max_closure_residual: float
+    nfev: int
+    status: int
+    message: str
+    chain: ClosedChain = field(repr=False, compare=False)
+
+    @property
+    def energy_balance(self) -> np.ndarray:
+        """The balance W - D - (E - E[0]), (N,) [J]: zero up to the integration error."""
+        return self.work - self.dissipated - (self.total - self.total[0])
+
+
+# ------------------------------------------------------------------------------ validation
+
+
+def _check_span(t_span: object) -> tuple[float, float]:
+    arr = as_float_array(t_span, "t_span")
+    if arr.shape != (2,) or not np.all(np.isfinite(arr)) or not arr[1] > arr[0]:
+        raise ShapeError("t_span", "(t0, t1), two finite times [s] with t1 > t0",
+                         arr.tolist() if arr.size <= 4 else arr.shape)
+    return float(arr[0]), float(arr[1])
+
+
+def _check_eval(t_eval: object, t0: float, t1: float) -> np.ndarray | None:
+    if t_eval is None:
+        return None
+    arr = as_float_array(t_eval, "t_eval")
+    if arr.ndim != 1 or arr.shape[0] == 0:
+        raise ShapeError("t_eval", "a non-empty array of shape (N,)", arr.shape)
+    if not np.all(np.isfinite(arr)):
+        raise ShapeError("t_eval", "finite times", "NaN or inf",
+                         row=int(np.argwhere(~np.isfinite(arr))[0][0]))
+    bad = np.flatnonzero(~(np.diff(arr) > 0.0))
+    if bad.size:
+        k = int(bad[0]) + 1
+        raise ShapeError("t_eval", "strictly increasing", f"t_eval[{k}] <= t_eval[{k - 1}]",
+                         row=k)
+    if arr[0] < t0 or arr[-1] > t1:
+        raise ShapeError("t_eval", f"within t_span [{t0:g}, {t1:g}]",
+                         f"[{arr[0]:g}, {arr[-1]:g}]")
+    return arr
+
+
+def _check_tolerance(value: object, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
+            or not math.isfinite(value) or value <= 0.0:
+        raise ShapeError(name, "a finite number > 0", value)
+    return float(value)
+
+
+# ------------------------------------------------------------------------------ the ODE
+
+
+class _System:
+    """The right-hand side of the ODE, with the completion continuation and failure record."""
+
+    def __init__(self, chain: ClosedChain, forces: Forces, friction: Friction | None,
+                 q0: np.ndarray, continuation: bool, progress: Callable[[float], None] | None,
+                 t0: float, t1: float):
+        self.chain, self.forces, self.friction = chain, forces, friction
+        self.na = chain.na
+        self.continuation = continuation
+        self.q_last = q0
+        self.progress = progress
+        self.t_shown, self.t_step = t0, 1e-3 * (t1 - t0)
+        self.nfev = 0
+        self.failure: tuple[float, NocError] | None = None
+        # completed configurations seen along the way (continuation only): output guesses
+        self.seen_t: list[float] = [t0]
+        self.seen_q: list[np.ndarray] = [q0]
+
+    def complete(self, qa: np.ndarray) -> np.ndarray:
+        if not self.continuation:
+            return self.chain.complete(qa)
+        q = self.chain.complete(qa, self.q_last)
+        self.q_last = q
+        return q
+
+    def guess_near(self, t: float) -> np.ndarray:
+        """The completed configuration of the evaluation closest in time to t."""
+        if not isinstance(self.seen_t, np.ndarray):
+            self.seen_t = np.asarray(self.seen_t)
+        return self.seen_q[int(np.argmin(np.abs(self.seen_t - t)))]
+
+    def tau(self, t: float, qa: np.ndarray, dqa: np.ndarray) -> np.ndarray:
+        """``forces(t, qa, dqa)`` validated; errors of the callable name the time."""
+        try:
+            raw = self.forces(t, qa.copy(), dqa.copy())
+        except NocError as exc:
+            raise SimulationError(f"the forces callable failed at t = {t:.9g} s: {exc}", t,
+                                  exc) from exc
+        try:
+            tau = np.asarray(raw)
+            ok_kind = tau.dtype.kind in "iuf"
+        except Exception:  # ragged lists and the like
+            ok_kind = False
+        if not ok_kind:
+            raise ShapeError(f"forces(t = {t:.9g} s)", f"a real array of shape ({self.na},)",
+                             type(raw).__name__)
+        if tau.shape != (self.na,):
+            raise ShapeError(f"forces(t = {t:.9g} s)", f"of shape ({self.na},)", tau.shape)
+        tau = tau.astype(float)
+        if not np.all(np.isfinite(tau)):
+            raise ShapeError(f"forces(t = {t:.9g} s)", f"of shape ({self.na},) with finite "
+                             "entries", tau.tolist())
+        return tau
+
+    def __call__(self, t: float, y: np.ndarray) -> np.ndarray:
+        self.nfev += 1
+        na = self.na
+        if self.progress is not None and t >= self.t_shown + self.t_step:
+            self.t_shown = t
+            self.progress(t)
+        if not np.all(np.isfinite(y)):
+            return np.full_like(y, np.nan)
+        qa, dqa = y[:na], y[na:2 * na]
+        need_q = self.continuation or self.friction is not None
+        try:
+            q = self.complete(qa) if need_q else None
+        except NocError as exc:
+            self.failure = (t, exc)
+            return np.full_like(y, np.nan)
+        tau = self.tau(float(t), qa, dqa)
+        try:
+            ddqa = forward_dynamics(self.chain, qa, dqa, tau, friction=self.friction,
+                                    q_guess=q if self.continuation else None)
+        except NocError as exc:
+            self.failure = (t, exc)
+            return np.full_like(y, np.nan)
+        out = np.empty_like(y)
+        out[:na], out[na:2 * na] = dqa, ddqa
+        out[2 * na] = float(tau @ dqa)
+        if self.friction is None:
+            out[2 * na + 1] = 0.0
+        else:
+            dq = complement(self.chain, q).L @ dqa
+            out[2 * na + 1] = float(self.friction.torques(self.chain, dq) @ dq)
+        if self.continuation:
+            self.seen_t.append(t)
+            self.seen_q.append(q)
+        return out
+
+
+# ------------------------------------------------------------------------------ public
+
+
+def simulate(chain: ClosedChain, qa0: np.ndarray, dqa0: np.ndarray, t_span: tuple[float, float],
+             forces: Forces, *, t_eval: np.ndarray | None = None, rtol: float = 1e-10,
+             atol: float = 1e-12, method: str = "DOP853", friction: Friction | None = None,
+             q_guess: np.ndarray | None = None,
+             progress: Callable[[float], None] | None = None) -> SimulationResult:
+    """Simulate the closed chain under actuator forces (eq. 33 integrated in time).
+
+    Args:
+        chain: the closed chain.
+        qa0: initial actuated positions, (na,) [m or rad].
+        dqa0: initial actuated velocities, (na,) [m/s or rad/s].
+        t_span: (t0, t1), start and end times [s], t1 > t0.
+        forces: ``forces(t, qa, dqa) -> tau_a`` (na,) [N or N m], the generalized force of each
+            actuated joint; a function of its arguments only (it receives copies).
+        t_eval: output times (M,), strictly increasing within t_span; default the integrator's
+            own steps.
+        rtol, atol: relative and absolute tolerances of the integrator (on qa [m or rad], dqa,
+            and the work and dissipation [J]).
+        method: a ``solve_ivp`` method (:data:`METHODS`); DOP853 (explicit Runge-Kutta of
+            order 8) suits the tight default tolerances.
+        friction: optional joint friction (as :func:`noc.forward_dynamics`).
+        q_guess: full configuration (nq,) near the assembly mode wanted: Newton's method then
+            starts from it and continues from each completed configuration. Without it, the
+            chain's closed form (if it has one) or Newton from ``chain.q_reference``, continued
+            the same way.
+        progress: optional callback ``progress(t)`` with the time reached [s], called now and
+            then (at most about a thousand times) and once at the end, e.g. for a progress bar.
+
+    Returns:
+        the :class:`SimulationResult` at the output times.
+
+    Raises:
+        ShapeError: qa0, dqa0 or q_guess of the wrong shape or not finite, a bad t_span or
+            t_eval, tolerances that are not positive, ``forces`` not callable, or ``forces``
+            returning the wrong shape or NaN (the error names the time).
+        InvalidChain: an unknown ``method``.
+        SimulationError: the initial state cannot be completed (outside the workspace, at
+            t0), the motion leaves the workspace or meets a singularity (at ``.t``, with
+            the original error as ``.cause``), the forces callable raised a noc error, or the
+            integrator failed.
+    """
+    if not isinstance(chain, ClosedChain):
+        raise InvalidChain(f"chain must be a noc.ClosedChain; got {type(chain).__name__}")
+    na = chain.na
+    qa0 = as_vector(qa0, na, "qa0")
+    dqa0 = as_vector(dqa0, na, "dqa0")
+    t0, t1 = _check_span(t_span)
+    times = _check_eval(t_eval, t0, t1)
+    rtol, atol = _check_tolerance(rtol, "rtol"), _check_tolerance(atol, "atol")
+    if method not in METHODS:
+        raise InvalidChain(f"method must be one of {', '.join(METHODS)}; got {method!r}")
+    if not callable(forces):
+        raise ShapeError("forces", "a callable (t, qa, dqa) -> tau_a", type(forces).__name__)
+    if progress is not None and not callable(progress):
+        raise ShapeError("progress", "a callable progress(t) or None", type(progress).__name__)
+    if friction is not None and not isinstance(friction, Friction):
+        raise ShapeError("friction", "a noc.Friction or None", type(friction).__name__)
+    guess = None if q_guess is None else as_vector(q_guess, chain.nq, "q_guess")
+    continuation = guess is not None or chain.completion is None
+
+    try:
+        q0 = chain.complete(qa0, guess)
+    except NocError as exc:
+        raise SimulationError(f"the initial state cannot be completed at t = {t0:.9g} s: {exc}",
+                              t0, exc) from exc
+    system = _System(chain, forces, friction, q0, continuation, progress, t0, t1)
+    y0 = np.concatenate([qa0, dqa0, [0.0, 0.0]])
+    sol = solve_ivp(system, (t0, t1), y0, method=method, t_eval=times, rtol=rtol, atol=atol)
+    if sol.status != 0:
+        t_reached = float(sol.t[-1]) if sol.t.size else t0
+        if system.failure is not None and system.failure[0] >= t_reached:
+            t_fail, cause = system.failure
+            raise SimulationError(
+                f"the motion left the workspace or met a singularity at t = {t_fail:.9g} s: "
+                f"{cause}", t_fail, cause, t_reached) from cause
+        raise SimulationError(f"the integrator failed at t = {t_reached:.9g} s: {sol.message}",
+                              t_reached, None, t_reached)
+    if progress is not None:
+        progress(t1)
+    return _outputs(system, sol)
+
+
+def _outputs(system: _System, sol: object) -> SimulationResult:
+    """Complete the state and evaluate forces, accelerations and energies at the outputs."""
+    chain, na = system.chain, system.na
+    t = np.asarray(sol.t, dtype=float)
+    y = np.asarray(sol.y, dtype=float).T
+    n = t.shape[0]
+    qa, dqa = y[:, :na].copy(), y[:, na:2 * na].copy()
+    Q, V = np.empty((n, chain.nq)), np.empty((n, chain.nv))
+    tau, ddqa = np.empty((n, na)), np.empty((n, na))
+    kin, pot, res = np.empty(n), np.empty(n), np.empty(n)
+    for k in range(n):
+        try:
+            if system.continuation:
+                q = chain.complete(qa[k], system.guess_near(t[k]))
+            else:
+                q = chain.complete(qa[k])
+            tau[k] = system.tau(float(t[k]), qa[k], dqa[k])
+            # Newton from the completed q: one residual evaluation (and a polishing step)
+            ddqa[k] = forward_dynamics(chain, qa[k], dqa[k], tau[k], friction=system.friction,
+                                       q_guess=q)
+            dq = complement(chain, q).L @ dqa[k]
+        except SimulationError:
+            raise
+        except NocError as exc:
+            raise SimulationError(f"the output state at t = {t[k]:.9g} s cannot be completed: "
+                                  f"{exc}", float(t[k]), exc) from exc
+        Q[k], V[k] = q, dq
+        kin[k], pot[k] = energy(chain, q, dq)
+        res[k] = float(np.linalg.norm(chain.residual(q))) if chain.nc else 0.0
+    return SimulationResult(
+        t=t, qa=qa, dqa=dqa, ddqa=ddqa, q=Q, dq=V, tau_a=tau, kinetic=kin, potential=pot,
+        total=kin + pot, work=y[:, 2 * na] - y[0, 2 * na],
+        dissipated=y[:, 2 * na + 1] - y[0, 2 * na + 1],
+        max_closure_residual=float(res.max()), nfev=int(system.nfev), status=int(sol.status),
+        message=str(sol.message), chain=chain)
