@@ -92,7 +92,8 @@ class SimulationResult:
             (N,) [J] (zero without friction).
         max_closure_residual: largest norm of the closure residual phi(q) over the outputs,
             evaluated by Pinocchio [m, rad].
-        nfev: number of right-hand-side evaluations.
+        nfev: number of right-hand-side evaluations (each calls ``forces`` once; the outputs
+            call it once more per output time).
         status: ``solve_ivp``'s status (0: the end of t_span was reached).
         message: ``solve_ivp``'s message.
         chain: the chain simulated.
@@ -230,14 +231,14 @@ class _System:
         try:
             q = self.complete(qa) if need_q else None
         except NocError as exc:
-            self.failure = (t, exc)
+            self.failure = (float(t), exc)
             return np.full_like(y, np.nan)
         tau = self.tau(float(t), qa, dqa)
         try:
             ddqa = forward_dynamics(self.chain, qa, dqa, tau, friction=self.friction,
                                     q_guess=q if self.continuation else None)
         except NocError as exc:
-            self.failure = (t, exc)
+            self.failure = (float(t), exc)
             return np.full_like(y, np.nan)
         out = np.empty_like(y)
         out[:na], out[na:2 * na] = dqa, ddqa

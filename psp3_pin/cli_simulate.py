@@ -1,0 +1,214 @@
+"""``psp3 simulate``: forward dynamics simulation, open loop or under computed-torque control.
+
+The plant is the robot (optionally carrying an unmodelled payload on its platform); the
+controller's model is always the nominal robot. The motion is integrated by
+:func:`noc.simulate.simulate` (eq. 33 in the actuated coordinates, the loops closed at every
+step). Writes a CSV (t, a1..3, da1..3, a_ref1..3, tau1..3, energy, work) and optionally a plot
+of the tracking error and the energy balance.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from noc.simulate import simulate
+
+from ._io import check_writable, write_csv
+from .model import CUTS
+
+__all__ = ["cmd_simulate", "register"]
+
+EXAMPLES = """\
+examples:
+  psp3 simulate -t aggressive --perturb 0.005 -o sim.csv --plot sim.png
+  psp3 simulate -t seed --controller open-loop -o sim.csv
+  psp3 simulate -t aggressive --payload-mass 0.2 --kp 400 --kd 40 -o sim.csv --plot sim.png
+  psp3 simulate -t my_motion.csv --duration 1.5 -o sim.csv
+"""
+
+
+def _usage(message: str) -> Exception:
+    from .cli import UsageError
+
+    return UsageError(message)
+
+
+def _motion(name: str, params):
+    """The reference as a Motion: a named one, or a CSV trajectory interpolated."""
+    from . import trajectories
+    from .control import InterpolatedMotion
+
+    if name in trajectories.NAMES:
+        return trajectories.named(name, params)
+    if not Path(name).exists():
+        raise _usage(f"--trajectory {name!r} is neither {', '.join(trajectories.NAMES)} nor an "
+                     "existing CSV file")
+    return InterpolatedMotion(trajectories.from_csv(name))
+
+
+def _perturbation(values: list[float] | None) -> np.ndarray:
+    if not values:
+        return np.zeros(3)
+    if len(values) == 1:
+        return np.array([values[0], 0.0, 0.0])
+    if len(values) == 3:
+        return np.array(values, dtype=float)
+    raise _usage(f"--perturb takes 1 value (a1) or 3 values (a1 a2 a3) [m]; got {len(values)}")
+
+
+def _check_args(args: argparse.Namespace) -> None:
+    if args.controller == "open-loop" and (args.kp is not None or args.kd is not None):
+        raise _usage("--kp and --kd apply to --controller computed-torque only")
+    for name in ("kp", "kd"):
+        value = getattr(args, name)
+        if value is not None and not (np.isfinite(value) and value >= 0.0):
+            raise _usage(f"--{name} must be a finite number >= 0; got {value}")
+    if args.duration is not None and not (np.isfinite(args.duration) and args.duration > 0.0):
+        raise _usage(f"--duration must be > 0 s; got {args.duration}")
+    if args.samples < 2:
+        raise _usage(f"--samples must be at least 2; got {args.samples}")
+    for name in ("rtol", "atol"):
+        value = getattr(args, name)
+        if not (np.isfinite(value) and value > 0.0):
+            raise _usage(f"--{name} must be > 0; got {value}")
+    if not np.isfinite(args.payload_mass):
+        raise _usage(f"--payload-mass must be a finite number [kg]; got {args.payload_mass}")
+    if args.perturb and not np.all(np.isfinite(args.perturb)):
+        raise _usage("--perturb must be finite [m]")
+
+
+class _Progress:
+    """A tqdm bar on stderr over the simulated time."""
+
+    def __init__(self, t0: float, t1: float, enabled: bool):
+        self.t0, self.bar = t0, None
+        if enabled:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=round(t1 - t0, 6), desc="simulate", unit="s sim",
+                            file=sys.stderr, disable=None, leave=False,
+                            bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.3f}/{total:.3f} s "
+                                       "[{elapsed}<{remaining}]")
+
+    def __call__(self, t: float) -> None:
+        if self.bar is not None:
+            self.bar.update(max(0.0, min(t - self.t0, self.bar.total) - self.bar.n))
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def cmd_simulate(args: argparse.Namespace) -> None:
+    """Simulate a trajectory open loop or under computed-torque control; write CSV and plot."""
+    from .cli import _params
+    from .control import ComputedTorque, Feedforward, InterpolatedMotion, with_payload
+    from .robot import Psp3
+
+    _check_args(args)
+    csv_path = check_writable(args.output, args.force)
+    png_path = check_writable(args.plot, args.force) if args.plot else None
+    params = _params(args.param)
+    robot = Psp3(params)
+    plant = with_payload(robot, args.payload_mass)
+    motion = _motion(args.trajectory, params)
+    sampled = isinstance(motion, InterpolatedMotion)
+    start = motion.start if sampled else 0.0
+    duration = motion.duration if args.duration is None else float(args.duration)
+    if sampled and duration > motion.duration * (1.0 + 1e-12):
+        raise _usage(f"--duration {duration:g} s is longer than the trajectory in "
+                     f"{args.trajectory} ({motion.duration:g} s)")
+    t1 = start + duration
+    model, chain = robot.chain(args.cut), plant.chain(args.cut)
+    if args.controller == "computed-torque":
+        kp = 400.0 if args.kp is None else args.kp
+        kd = 40.0 if args.kd is None else args.kd
+        forces = ComputedTorque(chain, motion, kp, kd, model_chain=model)
+        label = f"computed-torque (kp={kp:g} 1/s^2, kd={kd:g} 1/s)"
+    else:
+        forces = Feedforward(model, motion)
+        label = "open loop (feedforward from the nominal model)"
+    a0, da0, _ = motion.state(start)
+    qa0 = a0 + _perturbation(args.perturb)
+    t_eval = np.linspace(start, t1, args.samples)
+    progress = _Progress(start, t1, not args.quiet)
+    tic = time.perf_counter()
+    try:
+        res = simulate(chain, qa0, da0, (start, t1), forces, t_eval=t_eval, rtol=args.rtol,
+                       atol=args.atol, progress=progress)
+    finally:
+        progress.close()
+    elapsed = time.perf_counter() - tic
+    ref = motion.evaluate(res.t)
+    error = res.qa - ref.a
+    columns: dict[str, np.ndarray] = {"t": res.t}
+    for prefix, arr in (("a", res.qa), ("da", res.dqa), ("a_ref", ref.a), ("tau", res.tau_a)):
+        for i in range(3):
+            columns[f"{prefix}{i + 1}"] = arr[:, i]
+    columns["energy"] = res.total
+    columns["work"] = res.work
+    write_csv(csv_path, columns)
+    written = [csv_path]
+    title = (f"Simulation of {args.trajectory} ({args.cut} cut, payload "
+             f"{args.payload_mass:g} kg): {label}")
+    if png_path is not None:
+        from . import plots
+        from .plots_sim import simulation_figure
+
+        plots.save(simulation_figure(res.t, error, res.total, res.work,
+                                     title=title.replace(": ", "\n", 1)), png_path)
+        written.append(png_path)
+    norm = np.abs(error).max(axis=1)
+    print(title)
+    print(f"simulated {t1 - start:g} s in {elapsed:.2f} s ({res.nfev} evaluations, rtol "
+          f"{args.rtol:g}, atol {args.atol:g})")
+    print(f"tracking error max |a - a_ref|: {norm.max():.3e} m (initial {norm[0]:.3e} m, "
+          f"final {norm[-1]:.3e} m)")
+    print(f"energy balance max |work - change of energy|: {np.abs(res.energy_balance).max():.3e}"
+          f" J (work {res.work[-1]:+.6f} J)")
+    print(f"closure residual max: {res.max_closure_residual:.3e}")
+    print("")
+    print("wrote " + ", ".join(str(p) for p in written))
+
+
+def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add the ``simulate`` command to the ``psp3`` parser's subcommands."""
+    sim = subparsers.add_parser(
+        "simulate", help="forward dynamics simulation, open loop or computed-torque",
+        formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EXAMPLES,
+        description="Integrate the closed chain's dynamics (eq. 33) under actuator forces:\n"
+        "the feedforward of the reference (open loop), or computed-torque control (NOC\n"
+        "feedforward plus PD on a1..a3). The plant may carry a payload that the controller\n"
+        "does not know of. Writes t, a1..3, da1..3, a_ref1..3, tau1..3, energy, work\n"
+        "[s, m, m/s, m, N, J, J].")
+    sim.add_argument("--trajectory", "-t", required=True,
+                     help="reference: seed | aggressive | FILE.csv (t, a1..a3 [, da, dda])")
+    sim.add_argument("--controller", choices=("open-loop", "computed-torque"),
+                     default="computed-torque", help="default computed-torque")
+    sim.add_argument("--kp", type=float, help="position gain [1/s^2] (default 400)")
+    sim.add_argument("--kd", type=float, help="velocity gain [1/s] (default 40: critical)")
+    sim.add_argument("--payload-mass", type=float, default=0.0, metavar="KG",
+                     help="unmodelled payload at the platform centre [kg] (default 0)")
+    sim.add_argument("--perturb", type=float, nargs="+", metavar="M",
+                     help="initial position error [m]: one value for a1, or three")
+    sim.add_argument("--cut", choices=CUTS, default="spherical",
+                     help="how the loops are opened (default spherical)")
+    sim.add_argument("--duration", type=float, metavar="S",
+                     help="simulated time [s] (default the trajectory's duration)")
+    sim.add_argument("--samples", type=int, default=1001,
+                     help="output samples, uniform over the duration (default 1001)")
+    sim.add_argument("--rtol", type=float, default=1e-10, help="relative tolerance (1e-10)")
+    sim.add_argument("--atol", type=float, default=1e-12, help="absolute tolerance (1e-12)")
+    sim.add_argument("--param", action="append", metavar="NAME=VALUE",
+                     help="robot parameter override (repeatable), e.g. slider_mass=0.7")
+    sim.add_argument("--output", "-o", required=True, help="CSV file to write")
+    sim.add_argument("--plot", help="PNG of the tracking error and the energy balance")
+    sim.add_argument("--force", action="store_true", help="overwrite existing output files")
+    sim.add_argument("--quiet", action="store_true", help="no progress bar")
+    sim.set_defaults(func=cmd_simulate)
+    return sim
