@@ -19,7 +19,10 @@ import noc
 
 from . import __version__
 from ._io import check_writable, write_atomic, write_csv
+from .cli_simulate import register as _register_simulate
+from .cli_view import register as _register_view
 from .errors import InvalidParameter
+from .model import CUTS
 from .params import Psp3Params
 
 __all__ = ["get_argument_parser", "main"]
@@ -215,8 +218,8 @@ def cmd_urdf(args: argparse.Namespace) -> None:
 
 
 def _add_dynamics_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--cut", choices=("spherical", "platform"), default="spherical",
-                   help="how the loops are opened (both give the same forces; default spherical)")
+    p.add_argument("--cut", choices=CUTS, default="spherical",
+                   help="how the loops are opened (all give the same forces; default spherical)")
     p.add_argument("--method", choices=("fast", "noc"), default="fast",
                    help="fast: L^T rnea; noc: the paper's literal T^T(M t' + Omega M t - w_g)")
     p.add_argument("--lead", type=float, help="ball-screw lead [m/rev]: adds motor torques")
@@ -287,11 +290,14 @@ def get_argument_parser() -> argparse.ArgumentParser:
                           "overrides. Parameters: " + ", ".join(["rail_radius",
                                                                  *Psp3Params.field_names()]))
     urdf.add_argument("--output", "-o", required=True, help="URDF file to write")
-    urdf.add_argument("--cut", choices=("spherical", "platform"), default="spherical")
+    urdf.add_argument("--cut", choices=CUTS, default="spherical",
+                      help="which tree to write (default spherical)")
     urdf.add_argument("--param", action="append", metavar="NAME=VALUE",
                       help="parameter override (repeatable); vectors as comma lists")
     urdf.add_argument("--force", action="store_true", help="overwrite an existing file")
     urdf.set_defaults(func=cmd_urdf)
+    _register_simulate(sub)
+    _register_view(sub)
     return parser
 
 

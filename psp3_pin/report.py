@@ -7,8 +7,12 @@ checks them by independent routes, so that every number a user sees comes with i
   reproduce the prescribed accelerations (largest relative error over checked samples);
 - ``cut_agreement``: the other cut gives the same forces (largest relative difference);
 - ``noc_form``: the paper's literal form T^T (M t_dot + Omega M t - w_g) gives the same forces;
-- ``power_balance``: the actuators' work (Simpson's rule) equals the change of kinetic plus
-  potential energy, relative to the largest power times the duration.
+- ``power_balance``: the actuators' cumulative work (Simpson's rule) equals the change of
+  kinetic plus potential energy since the start, at every sample (largest difference relative
+  to the largest power times the duration). Its precision is that of the quadrature: about
+  1e-13 with the demo's 1 ms sampling, coarser for coarse samplings. It is evaluated at every
+  sample, not only at the end, because over whole periods of a periodic motion both the total
+  work and the energy change vanish.
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import simpson
+from scipy.integrate import cumulative_simpson
 
 import noc
 
@@ -147,10 +151,13 @@ def run_inverse_dynamics(robot: Psp3, trajectory: Trajectory, *, cut: str = "sph
                                         method=other_method)
         power = np.einsum("ij,ij->i", tau, traj.da)
         scale = max(float(np.abs(power).max()) * float(traj.t[-1] - traj.t[0]), 1e-300)
-        work = float(simpson(power, x=traj.t)) if n >= 3 else float("nan")
+        if n >= 3:
+            work = cumulative_simpson(power, x=traj.t, initial=0.0)
+            balance = float(np.abs(work - (energy - energy[0])).max()) / scale
+        else:
+            balance = float("nan")
         checks = Checks(float(max(cd.acceleration_error.max(), cd.force_error.max())),
-                        _rel(tau_other, tau), _rel(tau_form, tau[pick]),
-                        abs(work - (energy[-1] - energy[0])) / scale, len(pick))
+                        _rel(tau_other, tau), _rel(tau_form, tau[pick]), balance, len(pick))
     torque = None if screw is None else screw.motor_torque(tau, traj.dda)
     report = sizing(traj.t, tau, traj.da, traj.dda, screw=screw)
     return InverseDynamicsRun(traj, cut, tau, pose.parasitic, pose.position, pose.angles, energy,

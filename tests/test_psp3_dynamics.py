@@ -7,7 +7,7 @@ form against L^T rnea, and Pinocchio's constraintDynamics reproducing the motion
 
 import numpy as np
 import pytest
-from scipy.integrate import simpson
+from scipy.integrate import cumulative_simpson
 
 import noc
 from psp3_pin.params import Psp3Params
@@ -85,10 +85,12 @@ def test_work_equals_energy_change_on_the_aggressive_motion(robot):
     res = noc.inverse_dynamics_result(chain, traj.a, traj.da, traj.dda)
     power = np.einsum("ij,ij->i", res.tau_a, traj.da)
     energy = np.array([sum(noc.energy(chain, q, dq)) for q, dq in zip(res.q, res.dq, strict=True)])
-    work = simpson(power, x=traj.t)
-    delta = energy[-1] - energy[0]
+    # at every sample, not only at the end: the motion is periodic over 2 s, so the total
+    # work and the total energy change both vanish and would prove nothing
+    work = cumulative_simpson(power, x=traj.t, initial=0.0)
     scale = np.abs(power).max() * traj.t[-1]
-    assert abs(work - delta) / scale < 1e-9, (work, delta)
+    assert np.abs(work - (energy - energy[0])).max() / scale < 1e-9
+    assert np.abs(energy - energy[0]).max() / scale > 1e-2  # the energy does change
     # and the same at every instant, with dE/dt by a five-point stencil on the samples
     h = traj.t[1] - traj.t[0]
     dE = (energy[:-4] - 8 * energy[1:-3] + 8 * energy[3:-1] - energy[4:]) / (12 * h)

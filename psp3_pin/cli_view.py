@@ -1,0 +1,222 @@
+"""``psp3 view``: the Meshcat viewer from the command line, for a pose or a trajectory.
+
+Without ``--html`` the command serves the live viewer, prints its address and waits until
+Ctrl-C (or SIGTERM), then stops the meshcat server. With ``--html`` it writes a self-contained
+page that opens offline (the animation included) and exits. Either way no server process is
+left running. Angles are in degrees on the command line, lengths in metres, forces in newtons.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import math
+import signal
+import sys
+import threading
+import time
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+
+import numpy as np
+
+import noc
+
+__all__ = ["ViewUsageError", "cmd_view", "register"]
+
+USAGE = """\
+psp3 view [--pose A1 A2 A3 | --task Z THETA_DEG PHI_DEG | --trajectory seed|aggressive|FILE.csv]
+                 [--speed S] [--fps F] [--show-forces] [--show-frames] [--cut CUT]
+                 [--param NAME=VALUE ...] [--html out.html [--force]] [--no-browser]"""
+HELP = "show a pose or animate a trajectory in a Meshcat viewer (browser)"
+DESCRIPTION = """\
+Show the robot in a Meshcat viewer: at home, at a pose (--pose: actuated positions a1 a2 a3
+[m]; --task: z [m], theta, phi [deg]), or playing a trajectory (--trajectory seed | aggressive |
+FILE.csv with columns t, a1, a2, a3 [s, m]) in real time times --speed. --show-forces draws the
+actuator force on each slider (inverse dynamics; 5 mm/N along +z), --show-frames the platform
+frame (x red, y green, z blue).
+
+Without --html: serves the live viewer, prints its URL and waits until Ctrl-C, then stops the
+server. With --html: writes a self-contained HTML file (opens offline, animation included) and
+exits."""
+
+
+class ViewUsageError(noc.NocError, ValueError):
+    """Bad input to ``psp3 view`` (exit status 2)."""
+
+
+def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add the ``view`` command to the ``psp3`` parser's subparsers; returns its parser."""
+    p = subparsers.add_parser("view", help=HELP, description=DESCRIPTION, usage=USAGE,
+                              formatter_class=argparse.RawDescriptionHelpFormatter)
+    what = p.add_argument_group("what to show (one of; default: the home pose)")
+    what.add_argument("--pose", nargs="+", metavar="A",
+                      help="three actuated positions a1 a2 a3 [m], e.g. --pose 0.52 0.47 0.50")
+    what.add_argument("--task", nargs="+", metavar="V",
+                      help="three values Z THETA PHI: height of P [m] and tilts [deg], e.g. "
+                           "--task 0.5 15 -10")
+    what.add_argument("--trajectory", "-t", metavar="NAME",
+                      help="seed | aggressive | FILE.csv: animate it")
+    p.add_argument("--speed", type=float, default=None,
+                   help="playback rate of --trajectory: 1 = real time (default), 0.25 = slow")
+    p.add_argument("--fps", type=float, default=None,
+                   help="frames per second of the animation (default 30)")
+    p.add_argument("--show-forces", action="store_true",
+                   help="draw the actuator forces (inverse dynamics; static for a pose)")
+    p.add_argument("--show-frames", action="store_true", help="draw the platform frame {T}")
+    p.add_argument("--cut", default="spherical",
+                   help="which tree of the robot to draw (default spherical; all look alike)")
+    p.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="robot parameter override (repeatable), e.g. rail_radius=0.2")
+    out = p.add_argument_group("output")
+    out.add_argument("--html", metavar="FILE",
+                     help="write a self-contained HTML file and exit (no live server)")
+    out.add_argument("--force", action="store_true", help="overwrite an existing --html file")
+    out.add_argument("--no-browser", action="store_true",
+                     help="live viewer: do not open a web browser, only print the URL")
+    p.set_defaults(func=cmd_view)
+    return p
+
+
+# ------------------------------------------------------------------------------ input
+
+
+def _three_numbers(option: str, values: Sequence[str], names: str) -> np.ndarray:
+    if len(values) != 3:
+        raise ViewUsageError(f"{option} expects 3 values ({names}); got {len(values)}: "
+                             + " ".join(values))
+    out = []
+    for text in values:
+        try:
+            number = float(text)
+        except ValueError:
+            raise ViewUsageError(f"{option}: {text!r} is not a number") from None
+        if not math.isfinite(number):
+            raise ViewUsageError(f"{option}: {text!r} is not a finite number")
+        out.append(number)
+    return np.array(out)
+
+
+def _params(overrides: Sequence[str] | None):
+    from .params import Psp3Params
+
+    pairs = {}
+    for item in overrides or []:
+        if "=" not in item:
+            raise ViewUsageError(f"--param expects name=value; got {item!r} (e.g. "
+                                 "slider_mass=0.7)")
+        key, value = item.split("=", 1)
+        pairs[key.strip()] = value.strip()
+    return Psp3Params.from_overrides(pairs)
+
+
+def _load_trajectory(name: str, params):
+    from . import trajectories
+
+    if name in trajectories.NAMES:
+        return trajectories.named(name, params).sample(2001)
+    if not Path(name).is_file():
+        raise ViewUsageError(f"--trajectory {name!r} is neither "
+                             + ", ".join(trajectories.NAMES) + " nor an existing CSV file")
+    return trajectories.from_csv(name)
+
+
+def _check_args(args: argparse.Namespace) -> None:
+    given = [opt for opt, value in (("--pose", args.pose), ("--task", args.task),
+                                    ("--trajectory", args.trajectory)) if value is not None]
+    if len(given) > 1:
+        raise ViewUsageError(f"give one of --pose, --task, --trajectory; got {' and '.join(given)}")
+    if args.trajectory is None and (args.speed is not None or args.fps is not None):
+        raise ViewUsageError("--speed and --fps apply to --trajectory only")
+    if args.force and args.html is None:
+        raise ViewUsageError("--force applies to --html (overwrite the output file)")
+    for option, value, high in (("--speed", args.speed, math.inf), ("--fps", args.fps, 240.0)):
+        if value is not None and not (math.isfinite(value) and 0.0 < value <= high):
+            raise ViewUsageError(f"{option} must be in (0, {high:g}]; got {value:g}")
+
+
+# ------------------------------------------------------------------------------ run
+
+
+@contextlib.contextmanager
+def _stop_on_termination() -> Iterator[None]:
+    """Turn SIGTERM and SIGHUP into KeyboardInterrupt while serving, so the server is stopped."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    names = [name for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name)]
+    previous = {name: signal.signal(getattr(signal, name), interrupt) for name in names}
+    try:
+        yield
+    finally:
+        for name, handler in previous.items():
+            signal.signal(getattr(signal, name), handler)
+
+
+def cmd_view(args: argparse.Namespace) -> None:
+    """Run ``psp3 view``: validate everything, then show, export or serve."""
+    from ._io import check_writable
+    from .robot import Psp3
+    from .viewer import Psp3Viewer
+
+    _check_args(args)
+    robot = Psp3(_params(args.param))
+    robot.built(args.cut)  # an unknown cut fails here, before a server starts
+    html = None if args.html is None else check_writable(args.html, args.force)
+
+    traj, a, forces = None, None, None
+    if args.trajectory is not None:
+        traj = _load_trajectory(args.trajectory, robot.params)
+        robot.configuration(traj.a, args.cut)  # outside the workspace: the error names the sample
+        if args.show_forces:
+            forces = noc.inverse_dynamics(robot.chain(args.cut), traj.a, traj.da, traj.dda)
+        what = (f"trajectory {traj.name}, {traj.duration:g} s at {args.speed or 1.0:g}x real "
+                "time")
+    else:
+        if args.pose is not None:
+            a = _three_numbers("--pose", args.pose, "A1 A2 A3 [m]")
+        elif args.task is not None:
+            z, theta, phi = _three_numbers("--task", args.task, "Z [m] THETA PHI [deg]")
+            a = robot.inverse_kinematics(z, math.radians(theta), math.radians(phi)).a
+        else:
+            a = np.array(robot.params.home_a, dtype=float)
+        robot.configuration(a, args.cut)  # WorkspaceError before a server starts
+        if args.show_forces:
+            zero = np.zeros(3)
+            forces = noc.inverse_dynamics(robot.chain(args.cut), a, zero, zero)
+        what = "pose a = [" + ", ".join(f"{v:.4f}" for v in a) + "] m"
+
+    with Psp3Viewer(robot, args.cut) as viewer:
+        if traj is not None:
+            frames = viewer.animate(traj, speed=args.speed or 1.0, fps=args.fps or 30.0,
+                                    forces=forces, show_frames=args.show_frames)
+            what += f", {frames} frames"
+        else:
+            viewer.display(a, forces=forces, show_frames=args.show_frames)
+        if html is not None:
+            viewer.export_html(html)
+            print(f"wrote {html} ({what})")
+            return
+        _serve(viewer, what, open_browser=not args.no_browser)
+
+
+def _serve(viewer, what: str, open_browser: bool) -> None:
+    """Keep the live viewer until Ctrl-C / SIGTERM (the caller's ``with`` stops the server)."""
+    from .errors import Psp3Error
+
+    with _stop_on_termination():
+        try:
+            opened = viewer.open_browser() if open_browser else False
+            print(f"viewer at {viewer.url} ({what}; meshcat server pid {viewer.server_pid})")
+            if open_browser and not opened:
+                print("no graphical browser found: open the URL above yourself")
+            print("press Ctrl-C to stop", flush=True)
+            while viewer.server_alive():
+                time.sleep(0.2)
+            raise Psp3Error(f"the meshcat server (pid {viewer.server_pid}) stopped unexpectedly")
+        except KeyboardInterrupt:
+            print("stopping the viewer", file=sys.stderr)

@@ -1,0 +1,635 @@
+"""A Meshcat viewer of the 3-PSP: inspect poses, animate motions, export offline HTML.
+
+:class:`Psp3Viewer` draws the robot's visual model with :class:`pinocchio.visualize.
+MeshcatVisualizer` in a meshcat server of its own (a subprocess, stopped by :meth:`Psp3Viewer.
+close`, by the context manager, at interpreter exit, and by the server itself if this process
+dies). Poses are given by the actuated heights a [m] or the task coordinates (z, theta, phi)
+[m, rad]; the closed-form kinematics of :class:`psp3_pin.Psp3` completes the configuration.
+Optional overlays: the actuator force on each slider as an arrow along +z of {B} (5 mm/N by
+default, pointing down for a negative force) and the platform frame {T} as red/green/blue axes
+(x, y, z). :meth:`Psp3Viewer.export_html` writes a self-contained page (the meshcat viewer's
+JavaScript inlined, the animation included) that opens offline in any WebGL browser.
+
+Meshcat 0.3.2 needs a few workarounds, all inside this module:
+
+* ``MeshcatVisualizer.setCameraPosition`` / ``setCameraTarget`` call methods that
+  ``meshcat.Visualizer`` does not have. The camera is set directly: its position is a property
+  of ``/Cameras/default/rotated/<object>`` in a y-up frame, (x, y, z) of {B} -> (x, z, -y).
+* The camera's orbit controls always look at the origin of meshcat's world, whatever transform
+  ``/Cameras/default`` has. To look at the robot's centre c, the robot (and the floor grid) is
+  drawn shifted by -c: meshcat's world origin is c, and the orbit pivots about the robot.
+* ``captureImage`` waits forever when no browser is connected: it is never called. Images are
+  made by a headless browser from the exported HTML (``docs/make_screenshot.py``).
+* The server's replies are awaited with a timeout, so that a dead server raises
+  :class:`psp3_pin.errors.Psp3Error` instead of hanging.
+
+Meshcat is imported only when a viewer is made; without it :class:`Psp3Viewer` raises
+``Psp3Error('meshcat is needed for viewing: pip install "psp3-noc[viz]"')``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import weakref
+import webbrowser
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from noc._validate import as_float_array, as_vector, check_finite
+from noc.errors import ShapeError
+
+from ._io import check_writable, write_atomic
+from ._meshcat_server import (
+    MESHCAT_MISSING,
+    SERVER_REPLY_TIMEOUT,
+    _can_open_a_browser,
+    _import_meshcat,
+    _Server,
+    _shutdown,
+    _window,
+)
+from .errors import InvalidParameter, Psp3Error
+from .robot import Psp3
+from .trajectories import Trajectory
+
+__all__ = ["MESHCAT_MISSING", "Psp3Viewer"]
+
+
+
+#: Most frames an animation may have (about 20 min at 30 fps).
+MAX_FRAMES = 36_000
+
+_ROOT = "psp3"  # the robot's node under meshcat's /meshcat
+_BACKGROUND = ((0.97, 0.98, 1.0), (0.80, 0.83, 0.88))  # top, bottom (RGB in [0, 1])
+_ARROW_COLOR = 0xCC00CC
+_AXIS_COLORS = (0xE02020, 0x20B020, 0x2050E0)
+_ARROW_SHAFT_RADIUS = 0.004  # [m]
+_ARROW_HEAD = (0.02, 0.0095)  # length, radius [m]
+_ARROW_SIDE_OFFSET = 0.045  # arrow beside the slider, tangent to the rail circle [m]
+_AXIS_SIZE = (0.10, 0.0095)  # length, radius [m] (thicker than the platform arms)
+_TINY = 1e-6  # scale of an invisible (zero-length) part
+_FLOOR_STEP = 0.1  # grid spacing of the floor [m]
+_FLOOR_THICKNESS = 0.004  # [m]
+_FLOOR_COLOR = 0xE2E5EA
+_FLOOR_LINE_COLOR = 0xAEB4BE
+_FLOOR_LINE_WIDTH = 0.0025  # [m]
+
+# meshcat cylinders are along their local y axis: these rotations put y along x, y, z of {B}
+_Y_TO_X = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+_Y_TO_Z = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+
+# ---------------------------------------------------------------------------- helpers
+
+
+def _number(name: str, value: object, low: float, high: float, *, closed: bool = True) -> float:
+    """``value`` as a float in (low, high] (or (low, high) unless ``closed``)."""
+    ok = (not isinstance(value, bool) and isinstance(value, (int, float, np.integer, np.floating))
+          and math.isfinite(value) and low < value and (value <= high if closed else value < high))
+    if not ok:
+        right = "]" if closed else ")"
+        raise InvalidParameter(name, value, f"expected a number in ({low:g}, {high:g}{right}")
+    return float(value)
+
+
+def _translation(p: np.ndarray) -> np.ndarray:
+    out = np.eye(4)
+    out[:3, 3] = p
+    return out
+
+
+def _transform(rotation: np.ndarray, p: np.ndarray, scale=(1.0, 1.0, 1.0)) -> np.ndarray:
+    out = np.eye(4)
+    out[:3, :3] = rotation @ np.diag(scale)
+    out[:3, 3] = p
+    return out
+
+
+def _local_corners(geometry) -> np.ndarray:
+    """Corners of the bounding box of a coal primitive in its own frame, (8, 3) [m]."""
+    if hasattr(geometry, "halfSide"):
+        half = np.asarray(geometry.halfSide, dtype=float)
+    elif hasattr(geometry, "halfLength") and hasattr(geometry, "radius"):  # cylinder, cone
+        half = np.array([geometry.radius, geometry.radius, geometry.halfLength])
+    elif hasattr(geometry, "radius"):
+        half = np.full(3, float(geometry.radius))
+    else:  # unknown shape: its origin only
+        half = np.zeros(3)
+    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+    return signs * half
+
+
+def _grid_mesh(half: float, step: float, z: float) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices (V, 3) and triangles (T, 3) of flat bars every ``step`` over [-half, half]^2."""
+    vertices, faces = [], []
+    w = 0.5 * _FLOOR_LINE_WIDTH
+    n = int(round(half / step))
+    for k in range(-n, n + 1):
+        c = k * step
+        for x0, x1, y0, y1 in ((c - w, c + w, -half, half), (-half, half, c - w, c + w)):
+            base = len(vertices)
+            vertices += [[x0, y0, z], [x1, y0, z], [x1, y1, z], [x0, y1, z]]
+            faces += [[base, base + 1, base + 2], [base, base + 2, base + 3]]
+    return np.array(vertices, dtype=np.float32), np.array(faces, dtype=np.uint32)
+
+
+def _arrow(length: float, head: tuple[float, float]) -> tuple[float, float, float, float]:
+    """Shaft length, shaft centre, head scale and head centre of an arrow along +-z [m]."""
+    size = abs(length)
+    sign = 1.0 if length >= 0.0 else -1.0
+    head_length = head[0]
+    shaft = max(size - head_length, 0.0)
+    k = min(1.0, size / head_length) if head_length > 0 else 1.0
+    return shaft, sign * 0.5 * shaft, max(k, _TINY), sign * (shaft + 0.5 * k * head_length)
+
+
+# ---------------------------------------------------------------------------- the viewer
+
+
+class Psp3Viewer:
+    """A live Meshcat view of the robot, with an HTML export that works offline.
+
+    The viewer starts its own meshcat server (on 127.0.0.1, ports from 6000 for ZeroMQ and 7000
+    for the web page) and shows the robot at home, with the camera framing it. Use it as a
+    context manager, or call :meth:`close`; the server is also stopped at interpreter exit, and
+    stops by itself if this process dies.
+
+    Args:
+        robot: the robot; default ``Psp3()`` (the paper's parameters).
+        cut: which tree of the robot to draw (``"spherical"``, ``"platform"``, ...): all cuts
+            show the same mechanism.
+        open_browser: open :attr:`url` in the default web browser (only where a graphical
+            browser can be expected: Windows, macOS, or a DISPLAY / WAYLAND_DISPLAY).
+        force_scale: length of the force arrows per newton [m/N] (default 5 mm/N).
+
+    Raises:
+        Psp3Error: meshcat is not installed, or its server does not start.
+        InvalidParameter: an unknown cut, or a bad ``force_scale``.
+
+    Example:
+        >>> with Psp3Viewer() as viewer:                         # doctest: +SKIP
+        ...     viewer.display(task=(0.5, math.radians(15), 0.0))
+        ...     viewer.export_html("pose.html")
+    """
+
+    def __init__(self, robot: Psp3 | None = None, cut: str = "spherical", *,
+                 open_browser: bool = False, force_scale: float = 0.005):
+        meshcat, zmq, visualizer_class = _import_meshcat()
+        if robot is not None and not isinstance(robot, Psp3):
+            raise InvalidParameter("robot", robot, "expected a Psp3 or None")
+        self.robot = robot or Psp3()
+        self.cut = cut
+        built = self.robot.built(cut)  # validates the cut
+        self.force_scale = _number("force_scale", force_scale, 0.0, math.inf, closed=False)
+        self._meshcat, self._zmq = meshcat, zmq
+        self._model = built.model
+        self._visual_model = built.visual_model
+        self._platform_frame = next(
+            (self._model.getFrameId(n) for n in ("platform", "platform1")
+             if self._model.existFrame(n)), None)
+        self._slider_frames = [self._model.getFrameId(f"slider{i}") for i in (1, 2, 3)]
+        self._slider_geoms = [self._visual_model.getGeometryId(f"slider{i}_0")
+                              if self._visual_model.existGeometryName(f"slider{i}_0") else None
+                              for i in (1, 2, 3)]
+        self._visible: dict[str, bool] = {}
+        self._has_animation = False
+        self._closed = False
+        self._server = _Server(meshcat)
+        self._sockets: list = []
+        # close() runs it; so do the garbage collector and the interpreter's exit
+        self._finalizer = weakref.finalize(self, _shutdown, self._server, self._sockets)
+        try:
+            window = _window(meshcat, zmq, self._server.zmq_url, self._server.web_url)
+            self._sockets.append(window.zmq_socket)
+            self._viz = visualizer_class(self._model, None, self._visual_model)
+            with self._talking():
+                self._viz.initViewer(viewer=meshcat.Visualizer(window=window))
+                self._viz.loadViewerModel(rootNodeName=_ROOT)
+                home = self.robot.configuration(np.array(self.robot.params.home_a), cut)
+                self._kinematics(home, self._viz.data, self._viz.visual_data)
+                self._build_scene(*self._bounds(self._viz.visual_data))
+            self.display()
+            self.frame_camera()
+        except BaseException:
+            self.close()
+            raise
+        if open_browser:
+            self.open_browser()
+
+    # ------------------------------------------------------------------ lifecycle
+
+    def __enter__(self) -> Psp3Viewer:
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        state = "closed" if self._closed else self._server.web_url
+        return f"<Psp3Viewer {self.cut} cut, {state}>"
+
+    @property
+    def url(self) -> str:
+        """The address of the live viewer, e.g. ``http://127.0.0.1:7000/static/``."""
+        self._check_open()
+        return self._server.web_url
+
+    @property
+    def server_pid(self) -> int:
+        """The process id of the meshcat server (which :meth:`close` stops)."""
+        return self._server.pid
+
+    @property
+    def closed(self) -> bool:
+        """Whether :meth:`close` has been called."""
+        return self._closed
+
+    def server_alive(self) -> bool:
+        """Whether the meshcat server process is running."""
+        return self._server.alive()
+
+    def open_browser(self) -> bool:
+        """Open :attr:`url` in a graphical web browser, if one can be expected.
+
+        Returns:
+            whether a browser was asked to open the page.
+        """
+        url = self.url
+        if not _can_open_a_browser():
+            return False
+        try:
+            return bool(webbrowser.open(url, new=2))
+        except webbrowser.Error:
+            return False
+
+    def jupyter_cell(self, height: int = 480):
+        """An inline view of the live viewer for a Jupyter notebook (an IFrame of :attr:`url`).
+
+        Args:
+            height: height of the frame [px].
+        """
+        try:
+            from IPython.display import IFrame
+        except ImportError:
+            raise Psp3Error("jupyter_cell needs IPython (run it inside a notebook)") from None
+        return IFrame(self.url, width="100%", height=height)
+
+    def close(self) -> None:
+        """Stop the meshcat server (terminate by pid, then wait for it). Idempotent."""
+        self._closed = True
+        self._finalizer()
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise Psp3Error("the viewer is closed")
+        if not self._server.alive():
+            raise Psp3Error(f"the meshcat server (pid {self._server.pid}) is no longer running")
+
+    @contextlib.contextmanager
+    def _talking(self) -> Iterator[None]:
+        """Turn a lost or silent server into a Psp3Error (never a hang)."""
+        self._check_open()
+        try:
+            yield
+        except self._zmq.ZMQError as exc:
+            raise Psp3Error(f"the meshcat server (pid {self._server.pid}) did not answer "
+                            f"within {SERVER_REPLY_TIMEOUT:g} s ({exc}); close the viewer and "
+                            "open a new one") from None
+
+    # ------------------------------------------------------------------ scene
+
+    def _node(self, path: str):
+        return self._viz.viewer[path]
+
+    def _set_visible(self, path: str, visible: bool) -> None:
+        # Only on change: the server keeps every property message it gets.
+        if self._visible.get(path) != visible:
+            self._node(path).set_property("visible", bool(visible))
+            self._visible[path] = visible
+
+    def _build_scene(self, lo: np.ndarray, hi: np.ndarray) -> None:
+        mg = self._meshcat.geometry
+        top, bottom = _BACKGROUND
+        self._node("/Background").set_property("top_color", list(top))
+        self._node("/Background").set_property("bottom_color", list(bottom))
+        # meshcat's axes would sit at the robot's centre (see frame_camera), and its grid of
+        # 1-pixel lines is drawn unreliably by software WebGL: a floor of our own instead.
+        self._node("/Axes").set_property("visible", False)
+        self._node("/Grid").set_property("visible", False)
+        half = math.ceil((float(np.max(np.abs(np.r_[lo[:2], hi[:2]]))) + 0.2) / _FLOOR_STEP)
+        half *= _FLOOR_STEP
+        floor = f"{_ROOT}/floor"
+        self._node(f"{floor}/plate").set_object(
+            mg.Box([2 * half, 2 * half, _FLOOR_THICKNESS]),
+            mg.MeshPhongMaterial(color=_FLOOR_COLOR))
+        self._node(f"{floor}/plate").set_transform(
+            _translation([0.0, 0.0, lo[2] - 0.5 * _FLOOR_THICKNESS]))
+        self._node(f"{floor}/lines").set_object(
+            mg.TriangularMeshGeometry(*_grid_mesh(half, _FLOOR_STEP, lo[2] + 0.0005)),
+            mg.MeshBasicMaterial(color=_FLOOR_LINE_COLOR))
+        # force arrows: a group per leg (placed beside the slider), a unit shaft and a head
+        arrow = mg.MeshPhongMaterial(color=_ARROW_COLOR)
+        length, radius = _ARROW_HEAD
+        for i in (1, 2, 3):
+            base = f"{_ROOT}/forces/leg{i}"
+            self._node(f"{base}/shaft").set_object(mg.Cylinder(1.0, _ARROW_SHAFT_RADIUS), arrow)
+            self._node(f"{base}/head").set_object(
+                mg.Cylinder(length, radiusTop=0.0, radiusBottom=radius), arrow)
+        self._set_visible(f"{_ROOT}/forces", False)
+        # platform frame {T}: x, y, z axes as red, green, blue cylinders
+        length, radius = _AXIS_SIZE
+        for axis, (name, rot) in enumerate((("x", _Y_TO_X), ("y", np.eye(3)), ("z", _Y_TO_Z))):
+            node = self._node(f"{_ROOT}/frame/{name}")
+            node.set_object(mg.Cylinder(length, radius),
+                            mg.MeshPhongMaterial(color=_AXIS_COLORS[axis]))
+            node.set_transform(_transform(rot, 0.5 * length * np.eye(3)[axis]))
+        self._set_visible(f"{_ROOT}/frame", False)
+
+    def _visual_nodes(self) -> list[tuple[int, str, np.ndarray]]:
+        return [(k, self._viz.getViewerNodeName(g, pin.GeometryType.VISUAL),
+                 np.asarray(g.meshScale, dtype=float))
+                for k, g in enumerate(self._visual_model.geometryObjects)]
+
+    def _points(self, visual_data) -> np.ndarray:
+        """Corners of the bounding boxes of every visual, in {B}, (8 n, 3) [m]."""
+        points = []
+        for k, g in enumerate(self._visual_model.geometryObjects):
+            m = visual_data.oMg[k]
+            points.append(_local_corners(g.geometry) * np.asarray(g.meshScale) @ m.rotation.T
+                          + m.translation)
+        return np.vstack(points)
+
+    def _bounds(self, visual_data) -> tuple[np.ndarray, np.ndarray]:
+        points = self._points(visual_data)
+        return points.min(axis=0), points.max(axis=0)
+
+    def frame_camera(self, *, azimuth: float = math.radians(45.0),
+                     elevation: float = math.radians(25.0), fov: float = math.radians(35.0),
+                     fill: float = 0.95, aspect: float = 4.0 / 3.0) -> None:
+        """Point the camera at the robot so that it fills most of the view.
+
+        The centre of the robot's bounding box (at the pose last displayed) is put at the centre
+        of the image, and the camera is set back along the view direction until the corners of
+        every part are inside ``fill`` of the image.
+
+        Args:
+            azimuth: direction of the camera from the robot, about z of {B} from +x [rad]; the
+                default 45 deg gives a 3/4 view that shows both tilts.
+            elevation: height of the camera above the horizontal plane [rad].
+            fov: vertical field of view [rad], in (0, pi).
+            fill: fraction of the half image the robot may reach, in (0, 1].
+            aspect: the width / height of the expected window (800 x 600 by default).
+
+        Raises:
+            InvalidParameter: a value out of its range.
+        """
+        _number("azimuth", azimuth, -math.inf, math.inf, closed=False)
+        _number("elevation", elevation, -0.5 * math.pi, 0.5 * math.pi, closed=False)
+        _number("fov", fov, 0.0, math.pi, closed=False)
+        _number("fill", fill, 0.0, 1.0)
+        _number("aspect", aspect, 0.0, math.inf, closed=False)
+        points = self._points(self._viz.visual_data)
+        centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+        back = np.array([math.cos(elevation) * math.cos(azimuth),
+                         math.cos(elevation) * math.sin(azimuth), math.sin(elevation)])
+        forward = -back
+        right = np.cross(forward, [0.0, 0.0, 1.0])
+        right /= np.linalg.norm(right)
+        up = np.cross(right, forward)
+        tan_v = math.tan(0.5 * fov) * fill
+        tan_h = tan_v * aspect
+        corners = points - centre
+        distance = float(np.max(np.maximum(corners @ back + np.abs(corners @ up) / tan_v,
+                                           corners @ back + np.abs(corners @ right) / tan_h)))
+        eye = max(distance, 0.05) * back
+        with self._talking():
+            shift = _translation(-centre)  # meshcat's orbit looks at its origin: move the robot
+            self._node(_ROOT).set_transform(shift)
+            self._node("/Grid").set_transform(shift)
+            self._node("/Cameras/default").set_transform(np.eye(4))
+            camera = self._node("/Cameras/default/rotated/<object>")
+            camera.set_property("position", [float(eye[0]), float(eye[2]), float(-eye[1])])
+            camera.set_property("fov", math.degrees(fov))
+            camera.set_property("zoom", 1.0)
+
+    # ------------------------------------------------------------------ poses
+
+    def _actuated(self, a: object, task: object) -> np.ndarray:
+        if a is not None and task is not None:
+            raise Psp3Error("give either a (actuated positions) or task=(z, theta, phi), "
+                            "not both")
+        if task is not None:
+            z, theta, phi = as_vector(task, 3, "task")
+            return np.asarray(self.robot.inverse_kinematics(z, theta, phi).a, dtype=float)
+        if a is None:
+            return np.array(self.robot.params.home_a, dtype=float)
+        return as_vector(a, 3, "a")
+
+    def _forces(self, forces: object, n: int | None) -> np.ndarray | None:
+        """Forces as (3,) or, for n samples, (n, 3) [N]; None stays None."""
+        if forces is None:
+            return None
+        arr = as_float_array(forces, "forces")
+        if n is None or arr.shape == (3,):
+            arr = as_vector(arr, 3, "forces")
+            return arr if n is None else np.tile(arr, (n, 1))
+        if arr.shape != (n, 3):
+            raise ShapeError("forces", f"of shape (3,) or ({n}, 3), one row per trajectory "
+                             "sample", arr.shape)
+        check_finite(arr, "forces", f"of shape ({n}, 3)")
+        return arr
+
+    def _overlay_poses(self, data, visual_data, forces: np.ndarray | None):
+        """Per overlay node: (rotation, position, scale) for the current kinematics."""
+        poses: dict[str, tuple[np.ndarray, np.ndarray, tuple[float, float, float]]] = {}
+        if self._platform_frame is not None:
+            m = data.oMf[self._platform_frame]
+            poses[f"{_ROOT}/frame"] = (m.rotation, m.translation, (1.0, 1.0, 1.0))
+        if forces is None:
+            return poses
+        for i in range(3):
+            k = self._slider_geoms[i]
+            centre = (visual_data.oMg[k].translation if k is not None
+                      else data.oMf[self._slider_frames[i]].translation)
+            radial = np.array([centre[0], centre[1], 0.0])
+            norm = np.linalg.norm(radial)
+            radial = radial / norm if norm > 1e-9 else np.array([1.0, 0.0, 0.0])
+            side = np.cross([0.0, 0.0, 1.0], radial)
+            base = f"{_ROOT}/forces/leg{i + 1}"
+            poses[base] = (np.eye(3), centre + _ARROW_SIDE_OFFSET * side, (1.0, 1.0, 1.0))
+            shaft, shaft_at, k_head, head_at = _arrow(self.force_scale * float(forces[i]),
+                                                      _ARROW_HEAD)
+            sign = 1.0 if forces[i] >= 0 else -1.0
+            poses[f"{base}/shaft"] = (_Y_TO_Z, np.array([0.0, 0.0, shaft_at]),
+                                      (1.0, max(shaft, _TINY), 1.0))
+            poses[f"{base}/head"] = (_Y_TO_Z, np.array([0.0, 0.0, head_at]),
+                                     (k_head, sign * k_head, k_head))
+        return poses
+
+    def _kinematics(self, q: np.ndarray, data, visual_data) -> None:
+        pin.forwardKinematics(self._model, data, q)
+        pin.updateFramePlacements(self._model, data)
+        pin.updateGeometryPlacements(self._model, data, self._visual_model, visual_data)
+
+    def _show(self, a: np.ndarray, forces: np.ndarray | None, show_frames: bool) -> None:
+        q = self.robot.configuration(a, self.cut)
+        with self._talking():
+            self._viz.display(q)
+            pin.updateFramePlacements(self._model, self._viz.data)
+            for path, (rot, p, scale) in self._overlay_poses(
+                    self._viz.data, self._viz.visual_data, forces).items():
+                self._node(path).set_transform(_transform(rot, p, scale))
+            self._set_visible(f"{_ROOT}/forces", forces is not None)
+            self._set_visible(f"{_ROOT}/frame", bool(show_frames))
+
+    def _clear_animation(self) -> None:
+        if self._has_animation:
+            with self._talking():
+                self._viz.viewer.set_animation(self._meshcat.animation.Animation(), play=False)
+            self._has_animation = False
+
+    def display(self, a: object = None, *, task: object = None, forces: object = None,
+                show_frames: bool = False) -> None:
+        """Show the robot at one pose (and stop any animation).
+
+        Args:
+            a: actuated heights a_1, a_2, a_3 along z of {B}, shape (3,) [m]; default home.
+            task: instead of ``a``, the platform's (z, theta, phi) [m, rad, rad]: height of P in
+                {B}, rotation about x, then about the rotated y (the parasitic x, y, lambda
+                follow from them).
+            forces: actuator forces F_i on the sliders along +z of {B}, shape (3,) [N], drawn as
+                arrows of ``force_scale`` m/N beside each slider; ``None`` hides them.
+            show_frames: draw the platform frame {T} at P (x red, y green, z blue).
+
+        Raises:
+            Psp3Error: both ``a`` and ``task`` given, or the viewer is closed.
+            ShapeError: ``a``, ``task`` or ``forces`` not three finite numbers.
+            WorkspaceError: the pose is outside the workspace or beyond a joint limit.
+        """
+        a = self._actuated(a, task)
+        forces = self._forces(forces, None)
+        self._check_open()
+        self._clear_animation()
+        self._show(a, forces, show_frames)
+
+    def animate(self, trajectory: Trajectory, *, speed: float = 1.0, fps: float = 30.0,
+                forces: object = None, show_frames: bool = False, loop: bool = True) -> int:
+        """Play a trajectory in the viewer as a meshcat animation, at real time times ``speed``.
+
+        Frames are taken every ``speed / fps`` seconds of the trajectory (plus its last
+        sample), with the actuated heights interpolated linearly between its samples and the
+        pose completed in closed form; meshcat interpolates between frames. The static scene
+        shows the first frame; the animation is part of :meth:`export_html`.
+
+        Args:
+            trajectory: the motion (``t`` [s], ``a`` [m]), e.g. ``named("seed").sample(201)``.
+            speed: playback rate: 1 is real time, 0.5 half speed [-], > 0.
+            fps: frames per second of the animation [1/s], in (0, 240].
+            forces: actuator forces along +z of {B} [N], shape (3,) or (N, 3) with one row per
+                trajectory sample (interpolated like ``a``); ``None``: no arrows.
+            show_frames: draw the platform frame {T} in every frame.
+            loop: repeat the animation (else it plays once and goes back to the start).
+
+        Returns:
+            the number of frames.
+
+        Raises:
+            InvalidParameter: not a Trajectory, or a bad ``speed`` / ``fps``, or too many
+                frames (more than :data:`MAX_FRAMES`).
+            ShapeError: ``forces`` of the wrong shape.
+            WorkspaceError: a sample of the trajectory is outside the workspace.
+        """
+        if not isinstance(trajectory, Trajectory):
+            raise InvalidParameter("trajectory", type(trajectory).__name__,
+                                   "expected a psp3_pin.trajectories.Trajectory")
+        speed = _number("speed", speed, 0.0, math.inf, closed=False)
+        fps = _number("fps", fps, 0.0, 240.0)
+        t = np.asarray(trajectory.t, dtype=float)
+        forces = self._forces(forces, len(t))
+        self._check_open()
+        self.robot.configuration(trajectory.a, self.cut)  # errors name the trajectory's sample
+        play = (t[-1] - t[0]) / speed  # [s] of animation
+        last = play * fps  # the last sample's frame number (not always a whole number)
+        count = int(math.floor(last + 1e-9)) + 1
+        extra = last - (count - 1) > 1e-6
+        if count + extra > MAX_FRAMES:
+            raise InvalidParameter("speed", speed, f"the animation would have {count + extra} "
+                                   f"frames (at most {MAX_FRAMES}): raise speed or lower fps")
+        frames = np.arange(count, dtype=float)
+        if extra:
+            frames = np.append(frames, last)
+        times = np.minimum(t[0] + frames / fps * speed, t[-1])
+        a = np.column_stack([np.interp(times, t, trajectory.a[:, i]) for i in range(3)])
+        f = None if forces is None else np.column_stack(
+            [np.interp(times, t, forces[:, i]) for i in range(3)])
+        q = self.robot.configuration(a, self.cut)
+        animation = self._meshcat.animation.Animation(default_framerate=fps)
+        data = self._model.createData()
+        visual_data = self._visual_model.createData()
+        nodes = self._visual_nodes()
+        viewer = self._viz.viewer
+        for k, frame in enumerate(frames):
+            self._kinematics(q[k], data, visual_data)
+            with animation.at_frame(viewer, float(frame)) as at:
+                for index, name, scale in nodes:
+                    m = visual_data.oMg[index]
+                    at[name].set_transform(_transform(m.rotation, m.translation))
+                    if np.any(scale != 1.0):
+                        at[name].set_property("scale", "vector3", [float(s) for s in scale])
+                overlays = self._overlay_poses(data, visual_data, None if f is None else f[k])
+                for path, (rot, p, scale) in overlays.items():
+                    at[path].set_transform(_transform(rot, p))
+                    if path.endswith(("/shaft", "/head")):
+                        at[path].set_property("scale", "vector3", [float(s) for s in scale])
+        self._show(a[0], None if f is None else f[0], show_frames)
+        with self._talking():
+            viewer.set_animation(animation, play=True, repetitions=2**31 - 1 if loop else 1)
+        self._has_animation = True
+        return len(frames)
+
+    # ------------------------------------------------------------------ export
+
+    def html(self, title: str = "psp3 viewer", *, controls: bool = True) -> str:
+        """The scene as one self-contained HTML page (JavaScript inlined, animation included).
+
+        Args:
+            title: the page's title.
+            controls: keep meshcat's control panel (scene tree, animation play / pause); without
+                it the page shows the scene only (e.g. for screenshots).
+        """
+        with self._talking():
+            text = self._viz.viewer.static_html()
+        text = text.replace("<title>MeshCat</title>", f"<title>{_escape(title)}</title>", 1)
+        if not controls:
+            text = text.replace("</head>", "<style>.dg { display: none !important; }</style>"
+                                "</head>", 1)
+        return text
+
+    def export_html(self, path: str | os.PathLike, *, title: str = "psp3 viewer",
+                    controls: bool = True) -> Path:
+        """Write the scene to an HTML file that opens offline (written atomically, replaced).
+
+        Args:
+            path: the file to write (its directory must exist).
+            title: the page's title.
+            controls: keep meshcat's control panel (see :meth:`html`).
+
+        Returns:
+            the path written.
+
+        Raises:
+            Psp3Error: the path is a directory or its directory does not exist, or the viewer
+                is closed.
+            OSError: the file cannot be written.
+        """
+        target = check_writable(path, force=True)
+        text = self.html(title, controls=controls)
+        return write_atomic(target, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+
+def _escape(text: str) -> str:
+    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
