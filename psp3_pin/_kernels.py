@@ -1,0 +1,440 @@
+"""Compiled kernels of the 3-PSP (private): closed-form kinematics and NOC dynamics per sample.
+
+Plain scalar code compiled by numba, so that one sample costs about a microsecond. The maths
+is that of :mod:`psp3_pin.kinematics` and of the paper's method restricted to the bodies that
+carry mass (the three sliders and the platform; the spherical links and collars are massless):
+
+- direct kinematics: P is the generalized isogonic point of S_1 S_2 S_3 (barycentric weights
+  1 / (cot A_i - cot beta_i)), b_i = |S_i - P|, R = [u_1, n x u_1, n] Rz(-alpha_1);
+- rates: the differentiated closure dP + db_i u_i + b_i omega x u_i = da_i z is a 9x9 system
+  G x = B da in x = (dP, omega, db), factorised once by LU with partial pivoting; the
+  acceleration level has the same G with the right-hand side
+  dda_i z - 2 db_i omega x u_i - b_i omega x (omega x u_i);
+- forces (eq. 27-30 with T restricted to the massive bodies): the platform's inertia wrench
+  c = [m_p (ddP - g); I_w domega + omega x I_w omega] enters as B^T G^-T [c; 0], and each
+  slider adds m_s (dda_i - g_z);
+- forward dynamics (eq. 33): I = m_s 1 + J^T diag(m_p 1, I_w) J, J the first six rows of
+  G^-1 B, and the bias is the inverse dynamics at dda = 0.
+
+Parameters travel as one vector ``par`` (see :func:`pack` in :mod:`psp3_pin.fast`) and every
+intermediate lives in one work buffer, so a call allocates nothing. Status codes (0 = success)
+are turned into errors by :mod:`psp3_pin.fast`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+OK, NO_ISOGONIC, FLIPPED, CLOSURE, LIMITS, SINGULAR, NONFINITE = 0, 1, 2, 3, 4, 5, 6
+
+#: A pivot of the 9x9 rate system smaller than this times the largest is treated as singular.
+PIVOT_RATIO = 1e-10
+
+# layout of the parameter vector
+V0, BC0, RZ0, E0, MS, MP, IP0, G0, LIM0, NPAR = 0, 9, 12, 21, 30, 31, 32, 41, 44, 49
+# layout of the work buffer
+W_P, W_R, W_B, W_S, W_ANG, W_U, W_G, W_X, W_Y, W_C, W_T, NWORK = (
+    0, 3, 12, 15, 24, 27, 36, 117, 126, 135, 144, 160)
+
+_CACHE = True
+
+
+@njit(cache=_CACHE, inline="always", error_model="numpy")
+def _dot3(a, i, b, j):
+    return a[i] * b[j] + a[i + 1] * b[j + 1] + a[i + 2] * b[j + 2]
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def pose(par, a, w):
+    """Closed-form direct kinematics into w: P, R (row-major), b, S, angles; status code."""
+    for i in range(3):
+        if not (math.isfinite(a[i])):
+            return NONFINITE
+        w[W_S + 3 * i] = par[V0 + 3 * i]
+        w[W_S + 3 * i + 1] = par[V0 + 3 * i + 1]
+        w[W_S + 3 * i + 2] = par[V0 + 3 * i + 2] + a[i]
+    s = W_S
+    e1x, e1y, e1z = w[s + 3] - w[s], w[s + 4] - w[s + 1], w[s + 5] - w[s + 2]
+    e2x, e2y, e2z = w[s + 6] - w[s], w[s + 7] - w[s + 1], w[s + 8] - w[s + 2]
+    e3x, e3y, e3z = w[s + 6] - w[s + 3], w[s + 7] - w[s + 4], w[s + 8] - w[s + 5]
+    nx, ny, nz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+    area2 = math.sqrt(nx * nx + ny * ny + nz * nz)
+    side2 = max(e1x * e1x + e1y * e1y + e1z * e1z,
+                max(e2x * e2x + e2y * e2y + e2z * e2z, e3x * e3x + e3y * e3y + e3z * e3z))
+    if not area2 > 1e-12 * side2:  # degenerate triangle, as in psp3_pin.kinematics
+        return NO_ISOGONIC
+    nx, ny, nz = nx / area2, ny / area2, nz / area2
+    if not nz > 0.0:
+        return FLIPPED
+    # cot of the interior angles: dot / |cross| (|cross| = twice the area at every vertex)
+    d0 = e1x * e2x + e1y * e2y + e1z * e2z
+    d1 = -(e1x * e3x + e1y * e3y + e1z * e3z)
+    d2 = e2x * e3x + e2y * e3y + e2z * e3z
+    w0 = d0 / area2 - par[BC0]
+    w1 = d1 / area2 - par[BC0 + 1]
+    w2 = d2 / area2 - par[BC0 + 2]
+    if not (w0 > 1e-12 and w1 > 1e-12 and w2 > 1e-12):  # same margin as kinematics.py
+        return NO_ISOGONIC
+    w0, w1, w2 = 1.0 / w0, 1.0 / w1, 1.0 / w2
+    tot = w0 + w1 + w2
+    for c in range(3):
+        w[W_P + c] = (w0 * w[s + c] + w1 * w[s + 3 + c] + w2 * w[s + 6 + c]) / tot
+    for i in range(3):
+        dx = w[s + 3 * i] - w[W_P]
+        dy = w[s + 3 * i + 1] - w[W_P + 1]
+        dz = w[s + 3 * i + 2] - w[W_P + 2]
+        w[W_B + i] = math.sqrt(dx * dx + dy * dy + dz * dz)
+    ux = (w[s] - w[W_P]) / w[W_B]
+    uy = (w[s + 1] - w[W_P + 1]) / w[W_B]
+    uz = (w[s + 2] - w[W_P + 2]) / w[W_B]
+    mx, my, mz = ny * uz - nz * uy, nz * ux - nx * uz, nx * uy - ny * ux
+    for c in range(3):  # R = [u, m, n] Rz(-alpha_1)
+        r0, r1, r2 = par[RZ0 + c], par[RZ0 + 3 + c], par[RZ0 + 6 + c]
+        w[W_R + c] = ux * r0 + mx * r1 + nx * r2
+        w[W_R + 3 + c] = uy * r0 + my * r1 + ny * r2
+        w[W_R + 6 + c] = uz * r0 + mz * r1 + nz * r2
+    err = 0.0
+    for i in range(3):
+        for r in range(3):
+            u = _dot3(w, W_R + 3 * r, par, E0 + 3 * i)
+            err = max(err, abs(w[W_P + r] + w[W_B + i] * u - w[s + 3 * i + r]))
+    if not err < 1e-9:
+        return CLOSURE
+    w[W_ANG + 1] = math.asin(min(1.0, max(-1.0, w[W_R + 2])))
+    w[W_ANG] = math.atan2(-w[W_R + 5], w[W_R + 8])
+    w[W_ANG + 2] = math.atan2(-w[W_R + 1], w[W_R])
+    return OK
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def within_limits(par, a, w):
+    """Joint limits (already widened by the tolerance in par)."""
+    lim = LIM0
+    for i in range(3):
+        if a[i] < par[lim] or a[i] > par[lim + 1]:
+            return False
+        b = w[W_B + i]
+        if b < par[lim + 2] or b > par[lim + 3]:
+            return False
+        if abs(w[W_ANG + i]) > par[lim + 4]:
+            return False
+    return True
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def _rate_matrix(par, w):
+    """G (9x9, row-major at W_G) and the arm vectors U_i = R e_i (at W_U)."""
+    for k in range(81):
+        w[W_G + k] = 0.0
+    for i in range(3):
+        for r in range(3):
+            w[W_U + 3 * i + r] = _dot3(w, W_R + 3 * r, par, E0 + 3 * i)
+        u0, u1, u2 = w[W_U + 3 * i], w[W_U + 3 * i + 1], w[W_U + 3 * i + 2]
+        bi = w[W_B + i]
+        for r in range(3):
+            row = W_G + 9 * (3 * i + r)
+            w[row + r] = 1.0
+            w[row + 6 + i] = w[W_U + 3 * i + r]
+        row = W_G + 9 * (3 * i)  # -b [u]x : omega x u = -u x omega
+        w[row + 4], w[row + 5] = bi * u2, -bi * u1
+        w[row + 9 + 3], w[row + 9 + 5] = -bi * u2, bi * u0
+        w[row + 18 + 3], w[row + 18 + 4] = bi * u1, -bi * u0
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def _lu(w, piv):
+    """In-place LU with partial pivoting of G at W_G; returns the min/max pivot ratio."""
+    big, small = 0.0, np.inf
+    for k in range(9):
+        p = k
+        best = abs(w[W_G + 9 * k + k])
+        for r in range(k + 1, 9):
+            v = abs(w[W_G + 9 * r + k])
+            if v > best:
+                best, p = v, r
+        piv[k] = p
+        if p != k:
+            for c in range(9):
+                t = w[W_G + 9 * k + c]
+                w[W_G + 9 * k + c] = w[W_G + 9 * p + c]
+                w[W_G + 9 * p + c] = t
+        big = max(big, best)
+        small = min(small, best)
+        if best == 0.0:
+            return 0.0
+        inv = 1.0 / w[W_G + 9 * k + k]
+        for r in range(k + 1, 9):
+            f = w[W_G + 9 * r + k] * inv
+            w[W_G + 9 * r + k] = f
+            if f != 0.0:
+                for c in range(k + 1, 9):
+                    w[W_G + 9 * r + c] -= f * w[W_G + 9 * k + c]
+    return small / big
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def _solve(w, piv, x0):
+    """Solve G x = rhs in place for the 9-vector at w[x0:x0+9]."""
+    for k in range(9):
+        p = piv[k]
+        if p != k:
+            t = w[x0 + k]
+            w[x0 + k] = w[x0 + p]
+            w[x0 + p] = t
+    for r in range(9):
+        s = w[x0 + r]
+        for c in range(r):
+            s -= w[W_G + 9 * r + c] * w[x0 + c]
+        w[x0 + r] = s
+    for r in range(8, -1, -1):
+        s = w[x0 + r]
+        for c in range(r + 1, 9):
+            s -= w[W_G + 9 * r + c] * w[x0 + c]
+        w[x0 + r] = s / w[W_G + 9 * r + r]
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def _solve_t(w, piv, x0):
+    """Solve G^T x = rhs in place (P G = L U, so U^T L^T P x = rhs)."""
+    for r in range(9):
+        s = w[x0 + r]
+        for c in range(r):
+            s -= w[W_G + 9 * c + r] * w[x0 + c]
+        w[x0 + r] = s / w[W_G + 9 * r + r]
+    for r in range(8, -1, -1):
+        s = w[x0 + r]
+        for c in range(r + 1, 9):
+            s -= w[W_G + 9 * c + r] * w[x0 + c]
+        w[x0 + r] = s
+    for k in range(8, -1, -1):
+        p = piv[k]
+        if p != k:
+            t = w[x0 + k]
+            w[x0 + k] = w[x0 + p]
+            w[x0 + p] = t
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def _cross_into(w, a0, b0, out0):
+    ax, ay, az = w[a0], w[a0 + 1], w[a0 + 2]
+    bx, by, bz = w[b0], w[b0 + 1], w[b0 + 2]
+    w[out0] = ay * bz - az * by
+    w[out0 + 1] = az * bx - ax * bz
+    w[out0 + 2] = ax * by - ay * bx
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def _prepare(par, a, w, piv):
+    """Pose, limits and the factorised rate matrix; status code."""
+    st = pose(par, a, w)
+    if st != OK:
+        return st
+    if not within_limits(par, a, w):
+        return LIMITS
+    _rate_matrix(par, w)
+    ratio = _lu(w, piv)
+    w[W_T + 12] = ratio
+    if not ratio > PIVOT_RATIO:
+        return SINGULAR
+    return OK
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def _world_inertia(par, w, out0):
+    """I_w = R I_p R^T (row-major 3x3 at w[out0:out0+9])."""
+    for r in range(3):
+        for c in range(3):
+            s = 0.0
+            for k in range(3):
+                rk = w[W_R + 3 * r + k]
+                for m in range(3):
+                    s += rk * par[IP0 + 3 * k + m] * w[W_R + 3 * c + m]
+            w[out0 + 3 * r + c] = s
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def _forces(par, da, dda, w, piv, tau):
+    """Forces of a prepared sample (pose and LU done)."""
+    for k in range(9):
+        w[W_X + k] = 0.0
+    for i in range(3):
+        w[W_X + 3 * i + 2] = da[i]
+    _solve(w, piv, W_X)
+    t0 = W_T  # scratch: omega x u (3), omega x (omega x u) (3)
+    for i in range(3):
+        _cross_into(w, W_X + 3, W_U + 3 * i, t0)
+        _cross_into(w, W_X + 3, t0, t0 + 3)
+        dbi = w[W_X + 6 + i]
+        bi = w[W_B + i]
+        for r in range(3):
+            w[W_Y + 3 * i + r] = -2.0 * dbi * w[t0 + r] - bi * w[t0 + 3 + r]
+        w[W_Y + 3 * i + 2] += dda[i]
+    _solve(w, piv, W_Y)
+    iw = W_T + 3  # scratch for I_w: W_T+3 .. W_T+11
+    _world_inertia(par, w, iw)
+    mp = par[MP]
+    om, dom = W_X + 3, W_Y + 3
+    for r in range(3):
+        w[W_C + r] = mp * (w[W_Y + r] - par[G0 + r])
+    # n = I_w domega + omega x (I_w omega)
+    iom0 = w[iw] * w[om] + w[iw + 1] * w[om + 1] + w[iw + 2] * w[om + 2]
+    iom1 = w[iw + 3] * w[om] + w[iw + 4] * w[om + 1] + w[iw + 5] * w[om + 2]
+    iom2 = w[iw + 6] * w[om] + w[iw + 7] * w[om + 1] + w[iw + 8] * w[om + 2]
+    ox, oy, oz = w[om], w[om + 1], w[om + 2]
+    hx, hy, hz = oy * iom2 - oz * iom1, oz * iom0 - ox * iom2, ox * iom1 - oy * iom0
+    for r in range(3):
+        idom = (w[iw + 3 * r] * w[dom] + w[iw + 3 * r + 1] * w[dom + 1]
+                + w[iw + 3 * r + 2] * w[dom + 2])
+        w[W_C + 3 + r] = idom + (hx if r == 0 else hy if r == 1 else hz)
+    for r in range(6, 9):
+        w[W_C + r] = 0.0
+    _solve_t(w, piv, W_C)
+    ms, gz = par[MS], par[G0 + 2]
+    for i in range(3):
+        tau[i] = w[W_C + 3 * i + 2] + ms * (dda[i] - gz)
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def inverse_one(par, a, da, dda, tau, w, piv):
+    """Actuator forces of one sample into tau (3,); returns a status code."""
+    for i in range(3):
+        if not (math.isfinite(da[i]) and math.isfinite(dda[i])):
+            return NONFINITE
+    st = _prepare(par, a, w, piv)
+    if st != OK:
+        return st
+    _forces(par, da, dda, w, piv, tau)
+    for i in range(3):
+        if not math.isfinite(tau[i]):
+            return NONFINITE
+    return OK
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def forward_one(par, a, da, f, dda, w, piv):
+    """Actuator accelerations under forces f (3,) into dda (3,); returns a status code."""
+    for i in range(3):
+        if not (math.isfinite(da[i]) and math.isfinite(f[i])):
+            return NONFINITE
+    st = _prepare(par, a, w, piv)
+    if st != OK:
+        return st
+    zero = np.zeros(3)
+    bias = np.empty(3)
+    _forces(par, da, zero, w, piv, bias)
+    b0, b1, b2 = f[0] - bias[0], f[1] - bias[1], f[2] - bias[2]
+    # J (6x3): columns G^-1 B e_k, first six rows; stored after W_X, W_Y reuse
+    J = np.empty((6, 3))
+    for k in range(3):
+        for r in range(9):
+            w[W_X + r] = 0.0
+        w[W_X + 3 * k + 2] = 1.0
+        _solve(w, piv, W_X)
+        for r in range(6):
+            J[r, k] = w[W_X + r]
+    iw = W_T + 3
+    ms, mp = par[MS], par[MP]
+    m = np.empty((3, 3))
+    for r in range(3):
+        for s in range(3):
+            v = mp * (J[0, r] * J[0, s] + J[1, r] * J[1, s] + J[2, r] * J[2, s])
+            for c in range(3):
+                for d in range(3):
+                    v += J[3 + c, r] * w[iw + 3 * c + d] * J[3 + d, s]
+            m[r, s] = v + (ms if r == s else 0.0)
+    # Cholesky of the 3x3 (symmetric positive definite when the masses are positive)
+    l00 = m[0, 0]
+    if not l00 > 0.0:
+        return SINGULAR
+    l00 = math.sqrt(l00)
+    l10, l20 = m[1, 0] / l00, m[2, 0] / l00
+    l11 = m[1, 1] - l10 * l10
+    if not l11 > 0.0:
+        return SINGULAR
+    l11 = math.sqrt(l11)
+    l21 = (m[2, 1] - l20 * l10) / l11
+    l22 = m[2, 2] - l20 * l20 - l21 * l21
+    if not l22 > 0.0:
+        return SINGULAR
+    l22 = math.sqrt(l22)
+    y0 = b0 / l00
+    y1 = (b1 - l10 * y0) / l11
+    y2 = (b2 - l20 * y0 - l21 * y1) / l22
+    dda[2] = y2 / l22
+    dda[1] = (y1 - l21 * dda[2]) / l11
+    dda[0] = (y0 - l10 * dda[1] - l20 * dda[2]) / l00
+    for i in range(3):
+        if not math.isfinite(dda[i]):
+            return NONFINITE
+    return OK
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def inverse_batch(par, a, da, dda, tau, w, piv):
+    """Loop of :func:`inverse_one` over N samples; returns the first failing index or -1."""
+    for k in range(a.shape[0]):
+        st = inverse_one(par, a[k], da[k], dda[k], tau[k], w, piv)
+        if st != OK:
+            w[NWORK - 1] = st
+            return k
+    return -1
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def forward_batch(par, a, da, f, dda, w, piv):
+    """Loop of :func:`forward_one` over N samples; returns the first failing index or -1."""
+    for k in range(a.shape[0]):
+        st = forward_one(par, a[k], da[k], f[k], dda[k], w, piv)
+        if st != OK:
+            w[NWORK - 1] = st
+            return k
+    return -1
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def pose_batch(par, a, out, w, check):
+    """Direct kinematics of N samples into out (N, 18): P, R (9), b, angles.
+
+    Returns the first failing index or -1 (status in w[NWORK - 1]).
+    """
+    for k in range(a.shape[0]):
+        st = pose(par, a[k], w)
+        if st == OK and check and not within_limits(par, a[k], w):
+            st = LIMITS
+        if st != OK:
+            w[NWORK - 1] = st
+            return k
+        for c in range(3):
+            out[k, c] = w[W_P + c]
+            out[k, 12 + c] = w[W_B + c]
+            out[k, 15 + c] = w[W_ANG + c]
+        for c in range(9):
+            out[k, 3 + c] = w[W_R + c]
+    return -1
+
+
+@njit(cache=_CACHE, parallel=True, error_model="numpy")
+def inverse_batch_parallel(par, a, da, dda, tau, status):
+    """:func:`inverse_one` over N samples on all cores, in chunks; per-sample status codes."""
+    n = a.shape[0]
+    chunk = 512
+    for c in prange((n + chunk - 1) // chunk):
+        w = np.empty(NWORK)
+        piv = np.empty(9, dtype=np.int64)
+        for k in range(c * chunk, min(n, (c + 1) * chunk)):
+            status[k] = inverse_one(par, a[k], da[k], dda[k], tau[k], w, piv)
+
+
+@njit(cache=_CACHE, parallel=True, error_model="numpy")
+def forward_batch_parallel(par, a, da, f, dda, status):
+    """:func:`forward_one` over N samples on all cores, in chunks; per-sample status codes."""
+    n = a.shape[0]
+    chunk = 512
+    for c in prange((n + chunk - 1) // chunk):
+        w = np.empty(NWORK)
+        piv = np.empty(9, dtype=np.int64)
+        for k in range(c * chunk, min(n, (c + 1) * chunk)):
+            status[k] = forward_one(par, a[k], da[k], f[k], dda[k], w, piv)

@@ -1,0 +1,186 @@
+"""A compiled fast path for the 3-PSP's dynamics: control loops and long trajectories.
+
+:class:`FastDynamics` computes exactly what ``noc.inverse_dynamics`` and
+``noc.forward_dynamics`` compute on any cut of the 3-PSP (all cuts give the same forces), in
+compiled code (numba, :mod:`psp3_pin._kernels`): the closed-form direct kinematics, the
+velocity and acceleration solves, and the natural orthogonal complement restricted to the bodies
+that carry mass (the three sliders and the platform). One sample costs a few microseconds, most
+of it the Python call; a batch is one compiled loop with no per-sample Python objects and
+memory linear in N (inputs and outputs only).
+
+Scope: no friction (use :func:`noc.inverse_dynamics` with ``friction=``). Gravity, masses and
+the platform inertia come from :class:`~psp3_pin.params.Psp3Params`. The tests check it against
+the paper's literal form and Pinocchio's constrained dynamics at 1e-12.
+
+The first use compiles the kernels (several seconds; numba caches them on disk when it can).
+A :class:`FastDynamics` keeps one work buffer: use one object per thread. Batches of at least
+:data:`PARALLEL_MIN` samples are spread over all cores (numba threads).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from noc._validate import as_batch, same_batch
+from noc.errors import ShapeError
+
+from . import kinematics as kin
+from .errors import InvalidParameter, SingularConfiguration, WorkspaceError
+from .params import Psp3Params
+
+__all__ = ["PARALLEL_MIN", "FastDynamics", "pack"]
+
+_F64 = np.dtype(np.float64)
+
+#: Batches at least this long run on all cores.
+PARALLEL_MIN = 4096
+
+
+def pack(params: Psp3Params) -> np.ndarray:
+    """The parameter vector of the kernels, shape (49,) (layout in :mod:`psp3_pin._kernels`)."""
+    al = np.asarray(params.arm_angles)
+    beta = np.mod(np.array([al[2] - al[1], al[0] - al[2], al[1] - al[0]]), 2.0 * math.pi)
+    c, s = math.cos(al[0]), math.sin(al[0])
+    rz1 = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+    tol = kin._LIMIT_TOL
+    parts = [params.rail_points.reshape(-1), np.cos(beta) / np.sin(beta), rz1.reshape(-1),
+             params.arm_directions.reshape(-1), [params.slider_mass, params.platform_mass],
+             params.inertia_matrix.reshape(-1), params.gravity_vector,
+             [params.a_limits[0] - tol, params.a_limits[1] + tol, params.b_limits[0] - tol,
+              params.b_limits[1] + tol, params.angle_limit + tol]]
+    return np.ascontiguousarray(np.concatenate([np.asarray(p, dtype=float) for p in parts]))
+
+
+def _is_vec3(x: object) -> bool:
+    return (type(x) is np.ndarray and x.shape == (3,) and x.dtype is _F64  # noqa: E721
+            and x.flags.c_contiguous)
+
+
+class FastDynamics:
+    """Compiled inverse and forward dynamics of the 3-PSP for one parameter set.
+
+    Args:
+        params: the robot's parameters (default: the seed robot), or a :class:`Psp3`.
+
+    Example:
+        >>> fast = FastDynamics()
+        >>> tau = fast.inverse(a, da, dda)      # (3,) or (N, 3) [N]
+        >>> dda = fast.forward(a, da, tau)      # (3,) or (N, 3) [m/s^2]
+    """
+
+    def __init__(self, params: Psp3Params | object | None = None):
+        params = getattr(params, "params", params) or Psp3Params()
+        if not isinstance(params, Psp3Params):
+            raise InvalidParameter("params", params, "expected a Psp3Params or a Psp3")
+        from . import _kernels
+
+        self.params = params
+        self._k = _kernels
+        self._par = pack(params)
+        self._w = np.zeros(_kernels.NWORK)
+        self._piv = np.zeros(9, dtype=np.int64)
+
+    # ------------------------------------------------------------------ errors
+
+    def _raise(self, status: int, a: np.ndarray, sample: int | None, names: str):
+        k = self._k
+        if status == k.NONFINITE:
+            raise ShapeError(names, "finite, of magnitudes for which the results stay finite",
+                             "NaN, inf or an overflow", row=sample)
+        if status in (k.NO_ISOGONIC, k.FLIPPED, k.CLOSURE, k.LIMITS):
+            try:  # the reference implementation words the reason precisely
+                kin.direct_kinematics(self.params, a)
+            except WorkspaceError as exc:
+                raise WorkspaceError(exc.reason, sample, exc.value) from None
+            raise WorkspaceError("outside the workspace", sample, a)  # pragma: no cover
+        if status == k.SINGULAR:
+            ratio = float(self._w[k.W_T + 12])
+            raise SingularConfiguration(a, 1.0 / ratio if ratio > 0 else float("inf"),
+                                        1.0 / k.PIVOT_RATIO, what="the 9x9 rate system")
+        raise WorkspaceError(f"unexpected status {status}", sample, a)  # pragma: no cover
+
+    def _check_status(self, status: np.ndarray, A: np.ndarray, names: str) -> None:
+        bad = np.flatnonzero(status)
+        if bad.size:
+            k = int(bad[0])
+            if status[k] == self._k.SINGULAR:  # recompute that sample for its pivot ratio
+                self._k.inverse_one(self._par, A[k], np.zeros(3), np.zeros(3), np.empty(3),
+                                    self._w, self._piv)
+            self._raise(int(status[k]), A[k], k, names)
+
+    def _batches(self, named: dict[str, object]) -> tuple[list[np.ndarray], bool]:
+        batches = [as_batch(v, 3, n) for n, v in named.items()]
+        _, single = same_batch(batches, list(named))
+        return [np.ascontiguousarray(b, dtype=float) for b, _ in batches], single
+
+    # ------------------------------------------------------------------ public
+
+    def inverse(self, a: object, da: object, dda: object) -> np.ndarray:
+        """Actuator forces: slider force along +z per leg, (3,) or (N, 3) [N].
+
+        Args:
+            a: actuated positions, (3,) or (N, 3) [m].
+            da: actuated velocities [m/s], same shape.
+            dda: actuated accelerations [m/s^2], same shape.
+
+        Raises:
+            ShapeError: wrong shapes, mismatched batches, NaN, inf, or an overflow (names the
+                row).
+            WorkspaceError: a sample is outside the workspace or its joint limits (names it).
+            SingularConfiguration: the rate system is singular at a sample.
+        """
+        k = self._k
+        if _is_vec3(a) and _is_vec3(da) and _is_vec3(dda):  # the control-loop path
+            tau = np.empty(3)
+            st = k.inverse_one(self._par, a, da, dda, tau, self._w, self._piv)
+            if st:
+                self._raise(st, a, None, "a, da, dda")
+            return tau
+        (A, V, W), single = self._batches({"a": a, "da": da, "dda": dda})
+        tau = np.empty_like(A)
+        if A.shape[0] >= PARALLEL_MIN:
+            status = np.zeros(A.shape[0], dtype=np.int64)
+            k.inverse_batch_parallel(self._par, A, V, W, tau, status)
+            self._check_status(status, A, "a, da, dda")
+            return tau
+        bad = k.inverse_batch(self._par, A, V, W, tau, self._w, self._piv)
+        if bad >= 0:
+            self._raise(int(self._w[k.NWORK - 1]), A[bad], None if single else int(bad),
+                        "a, da, dda")
+        return tau[0] if single else tau
+
+    def forward(self, a: object, da: object, tau: object) -> np.ndarray:
+        """Actuator accelerations under actuator forces (eq. 33), (3,) or (N, 3) [m/s^2].
+
+        Args:
+            a: actuated positions, (3,) or (N, 3) [m].
+            da: actuated velocities [m/s], same shape.
+            tau: slider forces along +z [N], same shape.
+
+        Raises:
+            ShapeError, WorkspaceError, SingularConfiguration: as :meth:`inverse`.
+        """
+        k = self._k
+        if _is_vec3(a) and _is_vec3(da) and _is_vec3(tau):
+            dda = np.empty(3)
+            st = k.forward_one(self._par, a, da, tau, dda, self._w, self._piv)
+            if st:
+                self._raise(st, a, None, "a, da, tau")
+            return dda
+        (A, V, F), single = self._batches({"a": a, "da": da, "tau": tau})
+        dda = np.empty_like(A)
+        if A.shape[0] >= PARALLEL_MIN:
+            status = np.zeros(A.shape[0], dtype=np.int64)
+            k.forward_batch_parallel(self._par, A, V, F, dda, status)
+            self._check_status(status, A, "a, da, tau")
+            return dda
+        bad = k.forward_batch(self._par, A, V, F, dda, self._w, self._piv)
+        if bad >= 0:
+            self._raise(int(self._w[k.NWORK - 1]), A[bad], None if single else int(bad),
+                        "a, da, tau")
+        return dda[0] if single else dda
+
+    def __repr__(self) -> str:
+        return f"FastDynamics({self.params!r})"

@@ -1,0 +1,115 @@
+"""The compiled fast path equals the NOC layer (and so Pinocchio's constrained dynamics)."""
+
+import tracemalloc
+
+import numpy as np
+import pytest
+
+import noc
+from psp3_pin import Psp3, Psp3Params, ShapeError, SingularConfiguration, WorkspaceError
+from psp3_pin.fast import PARALLEL_MIN, FastDynamics
+from psp3_pin.trajectories import aggressive, seed
+
+NONSYM = Psp3Params(rail_radii=(0.17, 0.19, 0.2), rail_angles=(0.0, 2.0, 4.3),
+                    arm_angles=(0.0, 2.2, 4.2), slider_mass=0.7, platform_mass=1.3,
+                    platform_inertia=((6e-3, 4e-4, -2e-4), (4e-4, 5e-3, 3e-4),
+                                      (-2e-4, 3e-4, 1.0e-2)))
+
+
+@pytest.fixture(scope="module", params=["seed", "nonsym"])
+def robot(request):
+    return Psp3() if request.param == "seed" else Psp3(NONSYM)
+
+
+@pytest.fixture(scope="module")
+def fast(robot):
+    return FastDynamics(robot)
+
+
+def rel(a, b):
+    return float(np.abs(a - b).max() / max(np.abs(b).max(), 1.0))
+
+
+@pytest.mark.parametrize("motion", [seed, aggressive])
+def test_inverse_equals_the_literal_noc_form_on_every_cut(robot, fast, motion):
+    traj = motion(robot.params).sample(61)
+    tau = fast.inverse(traj.a, traj.da, traj.dda)
+    for cut in ("spherical", "platform", "floating"):
+        ref = noc.inverse_dynamics(robot.chain(cut), traj.a, traj.da, traj.dda, method="noc")
+        assert rel(tau, ref) < 1e-12, cut
+    single = np.array([fast.inverse(traj.a[k], traj.da[k], traj.dda[k]) for k in range(61)])
+    assert np.abs(single - tau).max() == 0.0
+
+
+def test_forward_equals_noc_and_inverts_inverse(robot, fast):
+    traj = aggressive(robot.params).sample(41)
+    tau = fast.inverse(traj.a, traj.da, traj.dda)
+    dda = fast.forward(traj.a, traj.da, tau)
+    assert rel(dda, traj.dda) < 1e-11
+    rng = np.random.default_rng(3)
+    other = tau + rng.normal(0, 2.0, tau.shape)
+    ref = noc.forward_dynamics(robot.chain(), traj.a, traj.da, other)
+    assert rel(fast.forward(traj.a, traj.da, other), ref) < 1e-11
+    assert rel(fast.forward(traj.a[3], traj.da[3], other[3]), ref[3]) < 1e-11
+
+
+def test_parallel_batches_equal_serial_ones(fast, robot):
+    traj = aggressive(robot.params).sample(PARALLEL_MIN + 17)
+    tau = fast.inverse(traj.a, traj.da, traj.dda)
+    serial = np.concatenate([fast.inverse(traj.a[s], traj.da[s], traj.dda[s])
+                             for s in np.array_split(np.arange(len(traj.t)), 3)])
+    assert np.abs(tau - serial).max() == 0.0
+    dda = fast.forward(traj.a, traj.da, tau)
+    assert rel(dda, traj.dda) < 1e-11
+
+
+def test_static_home_force():
+    assert FastDynamics().inverse(np.full(3, 0.5), np.zeros(3), np.zeros(3)) \
+        == pytest.approx([8.175] * 3, rel=1e-14)
+
+
+def test_errors_name_the_sample():
+    fast = FastDynamics()
+    a = np.full((6, 3), 0.5)
+    z = np.zeros((6, 3))
+    a[4] = [0.5, 1.5, -0.5]  # no assembly
+    with pytest.raises(WorkspaceError) as info:
+        fast.inverse(a, z, z)
+    assert info.value.sample == 4
+    a[4] = [0.3, 0.7, 0.3]  # assembles, but beyond the tilt limit
+    with pytest.raises(WorkspaceError) as info:
+        fast.forward(a, z, z)
+    assert info.value.sample == 4
+    big = np.full((PARALLEL_MIN, 3), 0.5)
+    big[PARALLEL_MIN - 2] = [0.5, 1.5, -0.5]
+    with pytest.raises(WorkspaceError) as info:
+        fast.inverse(big, np.zeros_like(big), np.zeros_like(big))
+    assert info.value.sample == PARALLEL_MIN - 2
+    with pytest.raises(ShapeError):
+        fast.inverse(np.full(3, 0.5), np.array([0.0, np.nan, 0.0]), np.zeros(3))
+    with pytest.raises(ShapeError) as info:
+        fast.inverse(np.full((2, 3), 0.5), [[0, 0, 0], [1e200, 0, 0]], np.zeros((2, 3)))
+    assert info.value.row == 1
+    with pytest.raises(ShapeError):
+        fast.inverse(np.full(4, 0.5), np.zeros(4), np.zeros(4))
+    with pytest.raises(ShapeError):
+        fast.inverse(np.full((2, 3), 0.5), np.zeros((3, 3)), np.zeros((2, 3)))
+    assert issubclass(SingularConfiguration, noc.NocError)
+
+
+def test_memory_is_linear_in_the_batch_and_holds_no_python_objects():
+    fast = FastDynamics()
+    peaks = []
+    for n in (20000, 80000):
+        traj = aggressive().sample(n)
+        a, da, dda = (np.ascontiguousarray(x) for x in (traj.a, traj.da, traj.dda))
+        fast.inverse(a[:10], da[:10], dda[:10])
+        tracemalloc.start()
+        tau = fast.inverse(a, da, dda)
+        peaks.append(tracemalloc.get_traced_memory()[1])
+        tracemalloc.stop()
+        del tau
+    # the output (n x 3 doubles) plus a per-sample status word; nothing per sample in Python
+    for n, peak in zip((20000, 80000), peaks, strict=True):
+        assert peak < 40 * n + 100_000
+    assert 3.0 < peaks[1] / peaks[0] < 5.0
