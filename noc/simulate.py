@@ -169,8 +169,11 @@ class _System:
 
     def __init__(self, chain: ClosedChain, forces: Forces, friction: Friction | None,
                  q0: np.ndarray, continuation: bool, progress: Callable[[float], None] | None,
-                 t0: float, t1: float):
+                 t0: float, t1: float, dynamics: Callable | None = None):
         self.chain, self.forces, self.friction = chain, forces, friction
+        self.dynamics = dynamics
+        if dynamics is not None:
+            continuation = False  # the compiled dynamics completes the state itself
         self.na = chain.na
         self.continuation = continuation
         self.q_last = q0
@@ -235,8 +238,11 @@ class _System:
             return np.full_like(y, np.nan)
         tau = self.tau(float(t), qa, dqa)
         try:
-            ddqa = forward_dynamics(self.chain, qa, dqa, tau, friction=self.friction,
-                                    q_guess=q if self.continuation else None)
+            if self.dynamics is not None:
+                ddqa = np.asarray(self.dynamics(qa.copy(), dqa.copy(), tau), dtype=float)
+            else:
+                ddqa = forward_dynamics(self.chain, qa, dqa, tau, friction=self.friction,
+                                        q_guess=q if self.continuation else None)
         except NocError as exc:
             self.failure = (float(t), exc)
             return np.full_like(y, np.nan)
@@ -261,7 +267,9 @@ def simulate(chain: ClosedChain, qa0: np.ndarray, dqa0: np.ndarray, t_span: tupl
              forces: Forces, *, t_eval: np.ndarray | None = None, rtol: float = 1e-10,
              atol: float = 1e-12, method: str = "DOP853", friction: Friction | None = None,
              q_guess: np.ndarray | None = None,
-             progress: Callable[[float], None] | None = None) -> SimulationResult:
+             progress: Callable[[float], None] | None = None,
+             dynamics: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None
+             ) -> SimulationResult:
     """Simulate the closed chain under actuator forces (eq. 33 integrated in time).
 
     Args:
@@ -284,6 +292,11 @@ def simulate(chain: ClosedChain, qa0: np.ndarray, dqa0: np.ndarray, t_span: tupl
             the same way.
         progress: optional callback ``progress(t)`` with the time reached [s], called now and
             then (at most about a thousand times) and once at the end, e.g. for a progress bar.
+        dynamics: optional ``dynamics(qa, dqa, tau_a) -> ddqa`` that replaces
+            :func:`noc.forward_dynamics` of the chain inside the integration, for a robot with
+            an exact compiled forward dynamics of the same chain (e.g.
+            ``psp3_pin.fast.FastDynamics(...).forward``). The outputs are still completed and
+            checked on the chain. Not combinable with ``friction``.
 
     Returns:
         the :class:`SimulationResult` at the output times.
@@ -314,6 +327,12 @@ def simulate(chain: ClosedChain, qa0: np.ndarray, dqa0: np.ndarray, t_span: tupl
         raise ShapeError("progress", "a callable progress(t) or None", type(progress).__name__)
     if friction is not None and not isinstance(friction, Friction):
         raise ShapeError("friction", "a noc.Friction or None", type(friction).__name__)
+    if dynamics is not None and not callable(dynamics):
+        raise ShapeError("dynamics", "a callable (qa, dqa, tau_a) -> ddqa or None",
+                         type(dynamics).__name__)
+    if dynamics is not None and friction is not None:
+        raise InvalidChain("dynamics replaces noc.forward_dynamics, which holds the friction "
+                           "model: give friction or dynamics, not both")
     guess = None if q_guess is None else as_vector(q_guess, chain.nq, "q_guess")
     continuation = guess is not None or chain.completion is None
 
@@ -322,7 +341,7 @@ def simulate(chain: ClosedChain, qa0: np.ndarray, dqa0: np.ndarray, t_span: tupl
     except NocError as exc:
         raise SimulationError(f"the initial state cannot be completed at t = {t0:.9g} s: {exc}",
                               t0, exc) from exc
-    system = _System(chain, forces, friction, q0, continuation, progress, t0, t1)
+    system = _System(chain, forces, friction, q0, continuation, progress, t0, t1, dynamics)
     y0 = np.concatenate([qa0, dqa0, [0.0, 0.0]])
     sol = solve_ivp(system, (t0, t1), y0, method=method, t_eval=times, rtol=rtol, atol=atol)
     if sol.status != 0:

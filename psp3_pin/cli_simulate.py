@@ -124,14 +124,19 @@ def cmd_simulate(args: argparse.Namespace) -> None:
         raise _usage(f"--duration {duration:g} s is longer than the trajectory in "
                      f"{args.trajectory} ({motion.duration:g} s)")
     t1 = start + duration
+    from .fast import FastDynamics
+
     model, chain = robot.chain(args.cut), plant.chain(args.cut)
+    # the compiled dynamics computes the same numbers as the NOC layer on every cut (tested)
+    model_fast, plant_fast = FastDynamics(robot.params), FastDynamics(plant.params)
     if args.controller == "computed-torque":
         kp = 400.0 if args.kp is None else args.kp
         kd = 40.0 if args.kd is None else args.kd
-        forces = ComputedTorque(chain, motion, kp, kd, model_chain=model)
+        forces = ComputedTorque(chain, motion, kp, kd, model_chain=model,
+                                inverse=model_fast.inverse)
         label = f"computed-torque (kp={kp:g} 1/s^2, kd={kd:g} 1/s)"
     else:
-        forces = Feedforward(model, motion)
+        forces = Feedforward(model, motion, inverse=model_fast.inverse)
         label = "open loop (feedforward from the nominal model)"
     a0, da0, _ = motion.state(start)
     qa0 = a0 + _perturbation(args.perturb)
@@ -140,7 +145,7 @@ def cmd_simulate(args: argparse.Namespace) -> None:
     tic = time.perf_counter()
     try:
         res = simulate(chain, qa0, da0, (start, t1), forces, t_eval=t_eval, rtol=args.rtol,
-                       atol=args.atol, progress=progress)
+                       atol=args.atol, progress=progress, dynamics=plant_fast.forward)
     finally:
         progress.close()
     elapsed = time.perf_counter() - tic

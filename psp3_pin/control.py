@@ -19,6 +19,7 @@ Units: SI (m, s, N); kp [1/s^2], kd [1/s]. All quantities along z of the base fr
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -96,6 +97,9 @@ class ComputedTorque:
         model_chain: the chain whose joint-space model the controller uses; default ``chain``
             (a perfect model). Give another one for a wrong model, e.g. from
             :func:`with_payload`; it must have the same actuated joints.
+        inverse: optional ``inverse(a, da, dda) -> tau_a`` computing the model's inverse
+            dynamics instead of :func:`noc.inverse_dynamics` on ``model_chain``, e.g. the
+            compiled ``psp3_pin.fast.FastDynamics(params).inverse`` (the same numbers, faster).
 
     Raises:
         InvalidParameter: gains that are not finite and >= 0, a trajectory that is not a
@@ -103,7 +107,8 @@ class ComputedTorque:
     """
 
     def __init__(self, chain: noc.ClosedChain, trajectory: Motion, kp: object, kd: object, *,
-                 model_chain: noc.ClosedChain | None = None):
+                 model_chain: noc.ClosedChain | None = None,
+                 inverse: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None):
         if not isinstance(chain, noc.ClosedChain):
             raise InvalidParameter("chain", chain, "expected a noc.ClosedChain")
         if not isinstance(trajectory, Motion):
@@ -118,6 +123,9 @@ class ComputedTorque:
         self.trajectory = trajectory
         self.kp = _gains(kp, "kp", chain.na)
         self.kd = _gains(kd, "kd", chain.na)
+        if inverse is not None and not callable(inverse):
+            raise InvalidParameter("inverse", inverse, "expected a callable (a, da, dda) -> tau")
+        self.inverse = inverse
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """a_ref, da_ref, dda_ref at time t [s], each (na,) [m, m/s, m/s^2]."""
@@ -136,8 +144,10 @@ class ComputedTorque:
                 completion at the measured state, or from the reference at time t.
         """
         v = self.command(t, qa, dqa)
-        model = noc.joint_space_model(self.model_chain, qa, dqa)
-        return model.I @ v + model.C @ dqa - model.tau_g
+        if self.inverse is not None:
+            return self.inverse(qa, dqa, v)
+        # I v + C dqa - tau_g is the inverse dynamics at the commanded acceleration v (eq. 33)
+        return noc.inverse_dynamics(self.model_chain, qa, dqa, v)
 
     def __repr__(self) -> str:
         name = getattr(self.trajectory, "name", type(self.trajectory).__name__)
@@ -157,12 +167,18 @@ class Feedforward:
     Args:
         model_chain: the chain whose inverse dynamics gives the forces.
         trajectory: the reference motion.
+        inverse: optional ``inverse(a, da, dda) -> tau_a`` replacing
+            :func:`noc.inverse_dynamics` on ``model_chain`` (see :class:`ComputedTorque`).
 
     Raises:
         InvalidParameter: not a chain, or a trajectory that is not a Motion.
     """
 
-    def __init__(self, model_chain: noc.ClosedChain, trajectory: Motion):
+    def __init__(self, model_chain: noc.ClosedChain, trajectory: Motion, *,
+                 inverse: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None):
+        if inverse is not None and not callable(inverse):
+            raise InvalidParameter("inverse", inverse, "expected a callable (a, da, dda) -> tau")
+        self.inverse = inverse
         if not isinstance(model_chain, noc.ClosedChain):
             raise InvalidParameter("model_chain", model_chain, "expected a noc.ClosedChain")
         if not isinstance(trajectory, Motion):
@@ -173,6 +189,8 @@ class Feedforward:
     def __call__(self, t: float, qa: np.ndarray, dqa: np.ndarray) -> np.ndarray:
         """tau_a of the reference at time t [s], (na,) [N]; qa and dqa are not used."""
         a, da, dda = self.trajectory.state(t)
+        if self.inverse is not None:
+            return self.inverse(a, da, dda)
         return noc.inverse_dynamics(self.model_chain, a, da, dda)
 
 

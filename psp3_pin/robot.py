@@ -70,6 +70,8 @@ class Psp3:
                                    f"the home pose must be inside the workspace ({exc})") from None
         self._chains: dict[str, noc.ClosedChain] = {}
         self._indices: dict[str, dict[str, tuple[int, int, int, int]]] = {}
+        self._sources: dict[str, np.ndarray] = {}
+        self._kernel: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     # ------------------------------------------------------------------------ models
 
@@ -100,9 +102,46 @@ class Psp3:
             built = self.built(cut)
             self._chains[cut] = noc.ClosedChain(
                 built.model, built.closures, ACTUATED,
-                completion=lambda a, _cut=cut: self.configuration(a, _cut),
+                completion=lambda a, _cut=cut: self._complete(a, _cut),
                 q_reference=self.configuration(np.array(self.params.home_a), cut))
         return self._chains[cut]
+
+    def _complete(self, a: np.ndarray, cut: str) -> np.ndarray:
+        """The configuration q (nq,) of one sample, by the compiled direct kinematics.
+
+        The same numbers as :meth:`configuration` (tested); a sample the compiled kernel
+        refuses goes through :meth:`configuration`, which raises the documented error.
+        """
+        from . import _kernels
+        from .fast import pack
+
+        if self._kernel is None:
+            self._kernel = (pack(self.params), np.zeros(_kernels.NWORK), np.empty((1, 18)))
+        par, work, out = self._kernel
+        a1 = np.ascontiguousarray(a, dtype=float).reshape(1, 3)
+        if _kernels.pose_batch(par, a1, out, work, True) >= 0:
+            return self.configuration(a, cut)
+        src = np.empty(16)
+        src[0:3] = a1[0]
+        src[3:6] = out[0, 15:18]
+        src[6:9] = out[0, 12:15]
+        src[9:12] = out[0, 0:3]
+        if cut == "floating":
+            src[12:16] = _quaternions(out[0, 3:12].reshape(3, 3))
+        return src[self._source(cut)]
+
+    def _source(self, cut: str) -> np.ndarray:
+        """For each entry of q, its index in [a (3), angles (3), b (3), P (3), quaternion (4)]."""
+        if cut not in self._sources:
+            perm = np.empty(self.model(cut).nq, dtype=int)
+            for name, (iq, _, nq, _) in self._index(cut).items():
+                if name == FREE_FLYER:
+                    perm[iq:iq + nq] = np.arange(9, 16)
+                    continue
+                leg = int(name[-1]) - 1
+                perm[iq] = {"a": leg, "theta": 3, "phi": 4, "lambda": 5, "b": 6 + leg}[name[:-1]]
+            self._sources[cut] = perm
+        return self._sources[cut]
 
     def _index(self, cut: str) -> dict[str, tuple[int, int, int, int]]:
         """Joint name -> (idx_q, idx_v, nq, nv) in the model of a cut (cached per cut)."""

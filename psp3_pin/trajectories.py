@@ -481,6 +481,36 @@ class TaskSpaceMotion(Motion):
         if not isinstance(self.name, str):
             raise InvalidParameter("name", self.name, "expected a string")
 
+    def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, velocity and acceleration at one time (compiled; for simulators).
+
+        The same numbers as :meth:`evaluate` (the closed-form inverse kinematics and task
+        rates, tested to 1e-13), computed by a compiled kernel; a sample the kernel refuses
+        goes through :meth:`evaluate`, which raises the documented error.
+
+        Args:
+            t: the time [s].
+
+        Returns:
+            (a, da, dda), each of shape (3,) [m, m/s, m/s^2].
+        """
+        from . import _kernels
+        from .fast import pack
+
+        cache = self.__dict__.get("_kernel_cache")
+        if cache is None:
+            cache = (pack(self.params), np.zeros(_kernels.NWORK), np.zeros(9, dtype=np.int64))
+            object.__setattr__(self, "_kernel_cache", cache)
+        par, work, piv = cache
+        tt = float(t)
+        laws = [law.evaluate(tt) for law in (self.z, self.theta, self.phi)]
+        task = np.array([[float(np.asarray(v).reshape(-1)[0]) for v in law] for law in laws]
+                        ).T.reshape(-1)
+        out = np.empty(9)
+        if _kernels.task_state(par, task, bool(self.check_limits), out, work, piv):
+            return super().state(tt)
+        return out[0:3].copy(), out[3:6].copy(), out[6:9].copy()
+
     def evaluate(self, t: float | np.ndarray) -> Trajectory:
         """The actuated trajectory at time(s) ``t``, with ``task`` filled.
 

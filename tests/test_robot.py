@@ -116,3 +116,15 @@ def test_bad_input_raises_the_documented_errors():
 def test_home_outside_workspace_is_refused():
     with pytest.raises(InvalidParameter):
         Psp3(Psp3Params(home_a=(0.25, 0.78, 0.25)))
+
+
+@pytest.mark.parametrize("cut", ["spherical", "platform", "floating"])
+def test_the_chains_compiled_completion_equals_the_closed_form(robot, cut, rng):
+    z, theta, phi = random_task(rng, 12)
+    a = robot.inverse_kinematics(z, theta, phi).a
+    chain = robot.chain(cut)
+    for ak in a:
+        assert np.abs(chain.complete(ak) - robot.configuration(ak, cut)).max() < 1e-14
+    with pytest.raises(WorkspaceError) as info:
+        chain.complete(np.array([0.3, 0.7, 0.3]))
+    assert "limit" in str(info.value)  # the limit exceeded is named
