@@ -3,7 +3,7 @@
 A generic layer: any Pinocchio tree closed by loop closures (:class:`Closure`) with a chosen
 set of actuated joints (:class:`ClosedChain`). It gives the paper's matrices (Phi, L, K, T, M,
 Omega, w_g; eq. 5-31), inverse and forward dynamics (eq. 27-33), the joint-space model, and a
-check against Pinocchio's constrained dynamics.
+check against Pinocchio's constrained dynamics, and simulation in the independent coordinates.
 """
 
 from .chain import ClosedChain, Completion
@@ -37,6 +37,7 @@ from .errors import (
     SingularConfiguration,
     UnknownName,
 )
+from .simulate import SimulationError, SimulationResult, simulate
 from .twists import K, K_dot, M, Omega, T, twist_rates, twists, w_g
 from .verify import ConstraintDynamicsCheck, check_constraint_dynamics, energy
 

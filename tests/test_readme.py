@@ -34,3 +34,11 @@ def test_notebooks_are_committed_without_outputs():
         for cell in nb["cells"]:
             if cell["cell_type"] == "code":
                 assert cell.get("outputs") == [] and cell.get("execution_count") is None, path
+
+
+def test_public_names_exist():
+    import noc
+    import psp3_pin
+
+    for module in (noc, psp3_pin):
+        assert [n for n in module.__all__ if not hasattr(module, n)] == []

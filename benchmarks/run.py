@@ -1,0 +1,234 @@
+"""Benchmarks of psp3-noc: one table, and benchmarks/results.json.
+
+Run from the repository's top folder: ``python benchmarks/run.py`` (``--quick`` for a short
+run). Every row is measured in this process, side by side, as the median and the spread
+(25th-75th percentile) of repeated timings. Ratios are taken against the yardstick, one call of
+``pinocchio.constraintDynamics`` on the same chain made the fastest way (preallocated data,
+``StdVec_RigidConstraintModel`` / ``StdVec_RigidConstraintData`` containers), because the
+machines are noisy and absolute times drift.
+
+Not part of the test suite: it asserts nothing. The targets of the performance issue are
+printed next to the measured ratios.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+import timeit
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import noc  # noqa: E402
+from noc.verify import _rigid_constraints, regularized_chain  # noqa: E402
+from psp3_pin import Psp3  # noqa: E402
+from psp3_pin.control import ComputedTorque, Feedforward  # noqa: E402
+from psp3_pin.fast import FastDynamics  # noqa: E402
+from psp3_pin.trajectories import aggressive  # noqa: E402
+
+CUTS = ("spherical", "platform", "floating")
+
+
+def timed(fn, *, number: int, repeat: int) -> dict:
+    """Seconds per call: median and 25-75 % spread over ``repeat`` runs of ``number`` calls."""
+    runs = [t / number for t in timeit.repeat(fn, number=number, repeat=repeat)]
+    q = statistics.quantiles(runs, n=4) if len(runs) >= 2 else [runs[0]] * 3
+    return {"median": statistics.median(runs), "q25": q[0], "q75": q[2], "runs": len(runs)}
+
+
+def machine() -> dict:
+    """What the numbers were measured on."""
+    cpu = "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import numba
+
+    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
+            "pinocchio": pin.__version__, "numpy": np.__version__, "numba": numba.__version__,
+            "platform": platform.platform()}
+
+
+def yardstick(chain: noc.ClosedChain, q, v, tau) -> tuple:
+    """constraintDynamics the fastest way on the chain's model (regularised if needed)."""
+    reg, _ = regularized_chain(chain)
+    model = reg.model
+    data = model.createData()
+    cms, _ = _rigid_constraints(reg)
+    cmv, cdv = pin.StdVec_RigidConstraintModel(), pin.StdVec_RigidConstraintData()
+    for c in cms:
+        cmv.append(c)
+        cdv.append(c.createData())
+    pin.initConstraintDynamics(model, data, cmv, cdv)
+    settings = pin.ProximalSettings(1e-12, 0.0, 1)
+    full = np.zeros(model.nv)
+    full[reg.idx_a] = tau
+
+    def call():
+        return pin.constraintDynamics(model, data, q, v, full, cmv, cdv, settings)
+
+    return call, model, data
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer repeats and no 1e5 loop")
+    parser.add_argument("--output", default=str(ROOT / "benchmarks" / "results.json"))
+    args = parser.parse_args(argv)
+    reps = 5 if args.quick else 9
+
+    robot = Psp3()
+    fast = FastDynamics(robot)
+    traj = aggressive().sample(201)
+    a, da, dda = traj.a[37].copy(), traj.da[37].copy(), traj.dda[37].copy()
+    rows: list[dict] = []
+
+    def add(name: str, group: str, t: dict, per: str = "call", extra: dict | None = None):
+        rows.append({"name": name, "group": group, "per": per, **t, **(extra or {})})
+
+    # yardsticks and single-sample calls, per cut
+    sticks = {}
+    for cut in CUTS:
+        chain = robot.chain(cut)
+        res = noc.inverse_dynamics_result(chain, a, da, dda)
+        call, model, data = yardstick(chain, res.q, res.dq, res.tau_a)
+        sticks[cut] = timed(call, number=2000, repeat=reps)
+        add(f"pin.constraintDynamics (StdVec, preallocated), {cut} cut", "yardstick",
+            sticks[cut])
+        tree = chain.model
+        tdata = tree.createData()
+        add(f"pin.rnea on the open tree, {cut} cut", "yardstick",
+            timed(lambda tree=tree, tdata=tdata, res=res: pin.rnea(tree, tdata, res.q, res.dq,
+                                                                   res.ddq),
+                  number=5000, repeat=reps))
+        for method in ("fast", "noc"):
+            add(f"noc.inverse_dynamics method={method}, {cut} cut (with completion)", "single",
+                timed(lambda chain=chain, method=method: noc.inverse_dynamics(
+                    chain, a, da, dda, method=method), number=200, repeat=reps),
+                extra={"cut": cut})
+    chain = robot.chain("spherical")
+    tau = noc.inverse_dynamics(chain, a, da, dda)
+    add("noc.forward_dynamics, spherical cut", "single",
+        timed(lambda: noc.forward_dynamics(chain, a, da, tau), number=200, repeat=reps),
+        extra={"cut": "spherical"})
+    add("noc.joint_space_model, spherical cut", "single",
+        timed(lambda: noc.joint_space_model(chain, a, da), number=100, repeat=reps),
+        extra={"cut": "spherical"})
+    fast.inverse(a, da, dda)
+    add("FastDynamics.inverse (compiled), one sample", "single",
+        timed(lambda: fast.inverse(a, da, dda), number=20000, repeat=reps),
+        extra={"cut": "any"})
+    add("FastDynamics.forward (compiled), one sample", "single",
+        timed(lambda: fast.forward(a, da, tau), number=20000, repeat=reps),
+        extra={"cut": "any"})
+
+    # batches of the aggressive trajectory
+    loop = timed(lambda: [noc.inverse_dynamics(chain, traj.a[k], traj.da[k], traj.dda[k])
+                          for k in range(100)], number=1, repeat=reps)
+    loop = {k: (v / 100 if k != "runs" else v) for k, v in loop.items()}
+    add("Python loop over noc.inverse_dynamics (single samples), per sample", "batch", loop,
+        per="sample")
+    loop_fast = timed(lambda: [fast.inverse(traj.a[k], traj.da[k], traj.dda[k])
+                               for k in range(200)], number=10, repeat=reps)
+    loop_fast = {k: (v / 200 if k != "runs" else v) for k, v in loop_fast.items()}
+    add("Python loop over FastDynamics.inverse (single samples), per sample", "batch",
+        loop_fast, per="sample")
+    for n in (10_000, 100_000):
+        big = aggressive().sample(n)
+        A, V, W = (np.ascontiguousarray(x) for x in (big.a, big.da, big.dda))
+        t = timed(lambda A=A, V=V, W=W: fast.inverse(A, V, W), number=1,
+                  repeat=max(3, reps // 2))
+        add(f"FastDynamics.inverse, batch of {n}, per sample", "batch",
+            {k: (v / n if k != "runs" else v) for k, v in t.items()}, per="sample",
+            extra={"n": n})
+        if n == 10_000:
+            tb = timed(lambda A=A, V=V, W=W: noc.inverse_dynamics(chain, A[:1000], V[:1000],
+                                                                  W[:1000]),
+                       number=1, repeat=3)
+            add("noc.inverse_dynamics on a (1000, 3) batch (generic), per sample", "batch",
+                {k: (v / 1000 if k != "runs" else v) for k, v in tb.items()}, per="sample")
+    big = aggressive().sample(100_000)
+    A, V, W = (np.ascontiguousarray(x) for x in (big.a, big.da, big.dda))
+    tracemalloc.start()
+    out = fast.inverse(A, V, W)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    del out
+    inputs = A.nbytes + V.nbytes + W.nbytes
+
+    # the 2 s forward simulation of the aggressive motion at rtol 1e-10
+    motion = aggressive()
+    a0, v0, _ = motion.state(0.0)
+    sims = {}
+    for label, forces in (("open loop (feedforward)", Feedforward(chain, motion,
+                                                                  inverse=fast.inverse)),
+                          ("computed torque, 5 mm start error",
+                           ComputedTorque(chain, motion, 400.0, 40.0, inverse=fast.inverse))):
+        start = a0 + (np.array([0.005, 0.0, 0.0]) if "computed" in label else 0.0)
+        times = []
+        for _ in range(3):
+            tic = time.perf_counter()
+            res = noc.simulate(chain, start, v0, (0.0, 2.0), forces,
+                               t_eval=np.linspace(0, 2, 201), dynamics=fast.forward)
+            times.append(time.perf_counter() - tic)
+        sims[label] = {"median": statistics.median(times), "q25": min(times),
+                       "q75": max(times), "runs": 3, "nfev": int(res.nfev)}
+        add(f"noc.simulate 2 s aggressive, rtol 1e-10: {label}", "simulation", sims[label],
+            per="run")
+
+    stick = sticks["spherical"]["median"]
+    for r in rows:
+        r["ratio_to_constraintDynamics"] = r["median"] / stick
+    single_fast = next(r for r in rows if r["name"].startswith("FastDynamics.inverse (comp"))
+    batch = next(r for r in rows if r["name"].startswith("FastDynamics.inverse, batch of 100000"))
+    loop_generic = next(r for r in rows if r["name"].startswith("Python loop over noc"))
+    loop_single_fast = next(r for r in rows if r["name"].startswith("Python loop over Fast"))
+    targets = {
+        "single-sample inverse dynamics <= 1.5 x constraintDynamics":
+            single_fast["median"] / stick,
+        "batch per sample <= 0.075 x constraintDynamics": batch["median"] / stick,
+        "batch throughput >= 20 x a Python loop over noc.inverse_dynamics":
+            loop_generic["median"] / batch["median"],
+        "batch throughput >= 20 x a Python loop over FastDynamics.inverse":
+            loop_single_fast["median"] / batch["median"],
+        f"peak memory of the 1e5 batch [bytes] (inputs are {inputs} bytes)": peak,
+    }
+    report = {"machine": machine(), "rows": rows, "targets": targets,
+              "peak_memory_1e5_bytes": peak, "inputs_1e5_bytes": inputs,
+              "date": time.strftime("%Y-%m-%d %H:%M:%S")}
+    Path(args.output).write_text(json.dumps(report, indent=2) + "\n")
+
+    print(f"machine: {report['machine']['cpu']}, {report['machine']['cores']} cores, "
+          f"Python {report['machine']['python']}, pinocchio {report['machine']['pinocchio']}")
+    print(f"yardstick: constraintDynamics (spherical cut) {stick * 1e6:.2f} us\n")
+    print(f"{'row':<78s} {'median':>10s} {'25-75 %':>17s} {'x cD':>8s}")
+    for r in rows:
+        unit = "us" if r["median"] < 0.1 else "s "
+        scale = 1e6 if unit == "us" else 1.0
+        spread = f"{r['q25'] * scale:.3g}-{r['q75'] * scale:.3g}"
+        print(f"{r['name'][:78]:<78s} {r['median'] * scale:8.3g}{unit} {spread:>17s} "
+              f"{r['ratio_to_constraintDynamics']:8.3g}")
+    print("\ntargets:")
+    for k, v in targets.items():
+        print(f"  {k}: {v:.3g}")
+    print(f"\nwrote {args.output}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
