@@ -126,90 +126,106 @@ def within_limits(par, a, w):
 
 @njit(cache=_CACHE, error_model="numpy")
 def _rate_matrix(par, w):
-    """G (9x9, row-major at W_G) and the arm vectors U_i = R e_i (at W_U)."""
-    for k in range(81):
+    """The reduced 6x6 rate matrix A (row-major at W_G) and the arm vectors U_i = R e_i.
+
+    Leg i's differentiated closure is dP + db_i u_i - b_i [u_i]x omega = da_i z. Subtracting
+    leg 1's from legs 2 and 3 eliminates dP: A (omega, db_1, db_2, db_3) = r with rows
+    (-b_i [u_i]x + b_1 [u_1]x) omega - u_1 db_1 + u_i db_i for i = 2, 3; then
+    dP = da_1 z + b_1 [u_1]x omega - u_1 db_1.
+    """
+    for k in range(36):
         w[W_G + k] = 0.0
     for i in range(3):
         for r in range(3):
             w[W_U + 3 * i + r] = _dot3(w, W_R + 3 * r, par, E0 + 3 * i)
+    u10, u11, u12 = w[W_U], w[W_U + 1], w[W_U + 2]
+    b1 = w[W_B]
+    for m in range(2):
+        i = m + 1
         u0, u1, u2 = w[W_U + 3 * i], w[W_U + 3 * i + 1], w[W_U + 3 * i + 2]
         bi = w[W_B + i]
+        row = W_G + 6 * (3 * m)
+        # -b_i [u_i]x + b_1 [u_1]x, with [u]x = [[0, -u2, u1], [u2, 0, -u0], [-u1, u0, 0]]
+        w[row + 1] = bi * u2 - b1 * u12
+        w[row + 2] = -bi * u1 + b1 * u11
+        w[row + 6] = -bi * u2 + b1 * u12
+        w[row + 8] = bi * u0 - b1 * u10
+        w[row + 12] = bi * u1 - b1 * u11
+        w[row + 13] = -bi * u0 + b1 * u10
         for r in range(3):
-            row = W_G + 9 * (3 * i + r)
-            w[row + r] = 1.0
-            w[row + 6 + i] = w[W_U + 3 * i + r]
-        row = W_G + 9 * (3 * i)  # -b [u]x : omega x u = -u x omega
-        w[row + 4], w[row + 5] = bi * u2, -bi * u1
-        w[row + 9 + 3], w[row + 9 + 5] = -bi * u2, bi * u0
-        w[row + 18 + 3], w[row + 18 + 4] = bi * u1, -bi * u0
+            w[row + 6 * r + 3] = -w[W_U + r]
+            w[row + 6 * r + 3 + i] = w[W_U + 3 * i + r]
 
 
 @njit(cache=_CACHE, error_model="numpy")
-def _lu(w, piv):
-    """In-place LU with partial pivoting of G at W_G; returns the min/max pivot ratio."""
+def _lu(w, piv, n=9):
+    """In-place LU with partial pivoting of the n x n matrix at W_G (row-major, stride n).
+
+    Returns the min/max pivot ratio (0 if exactly singular).
+    """
     big, small = 0.0, np.inf
-    for k in range(9):
+    for k in range(n):
         p = k
-        best = abs(w[W_G + 9 * k + k])
-        for r in range(k + 1, 9):
-            v = abs(w[W_G + 9 * r + k])
+        best = abs(w[W_G + n * k + k])
+        for r in range(k + 1, n):
+            v = abs(w[W_G + n * r + k])
             if v > best:
                 best, p = v, r
         piv[k] = p
         if p != k:
-            for c in range(9):
-                t = w[W_G + 9 * k + c]
-                w[W_G + 9 * k + c] = w[W_G + 9 * p + c]
-                w[W_G + 9 * p + c] = t
+            for c in range(n):
+                t = w[W_G + n * k + c]
+                w[W_G + n * k + c] = w[W_G + n * p + c]
+                w[W_G + n * p + c] = t
         big = max(big, best)
         small = min(small, best)
         if best == 0.0:
             return 0.0
-        inv = 1.0 / w[W_G + 9 * k + k]
-        for r in range(k + 1, 9):
-            f = w[W_G + 9 * r + k] * inv
-            w[W_G + 9 * r + k] = f
+        inv = 1.0 / w[W_G + n * k + k]
+        for r in range(k + 1, n):
+            f = w[W_G + n * r + k] * inv
+            w[W_G + n * r + k] = f
             if f != 0.0:
-                for c in range(k + 1, 9):
-                    w[W_G + 9 * r + c] -= f * w[W_G + 9 * k + c]
+                for c in range(k + 1, n):
+                    w[W_G + n * r + c] -= f * w[W_G + n * k + c]
     return small / big
 
 
 @njit(cache=_CACHE, error_model="numpy")
-def _solve(w, piv, x0):
-    """Solve G x = rhs in place for the 9-vector at w[x0:x0+9]."""
-    for k in range(9):
+def _solve(w, piv, x0, n=9):
+    """Solve G x = rhs in place for the n-vector at w[x0:x0+n]."""
+    for k in range(n):
         p = piv[k]
         if p != k:
             t = w[x0 + k]
             w[x0 + k] = w[x0 + p]
             w[x0 + p] = t
-    for r in range(9):
+    for r in range(n):
         s = w[x0 + r]
         for c in range(r):
-            s -= w[W_G + 9 * r + c] * w[x0 + c]
+            s -= w[W_G + n * r + c] * w[x0 + c]
         w[x0 + r] = s
-    for r in range(8, -1, -1):
+    for r in range(n - 1, -1, -1):
         s = w[x0 + r]
-        for c in range(r + 1, 9):
-            s -= w[W_G + 9 * r + c] * w[x0 + c]
-        w[x0 + r] = s / w[W_G + 9 * r + r]
+        for c in range(r + 1, n):
+            s -= w[W_G + n * r + c] * w[x0 + c]
+        w[x0 + r] = s / w[W_G + n * r + r]
 
 
 @njit(cache=_CACHE, error_model="numpy")
-def _solve_t(w, piv, x0):
+def _solve_t(w, piv, x0, n=9):
     """Solve G^T x = rhs in place (P G = L U, so U^T L^T P x = rhs)."""
-    for r in range(9):
+    for r in range(n):
         s = w[x0 + r]
         for c in range(r):
-            s -= w[W_G + 9 * c + r] * w[x0 + c]
-        w[x0 + r] = s / w[W_G + 9 * r + r]
-    for r in range(8, -1, -1):
+            s -= w[W_G + n * c + r] * w[x0 + c]
+        w[x0 + r] = s / w[W_G + n * r + r]
+    for r in range(n - 1, -1, -1):
         s = w[x0 + r]
-        for c in range(r + 1, 9):
-            s -= w[W_G + 9 * c + r] * w[x0 + c]
+        for c in range(r + 1, n):
+            s -= w[W_G + n * c + r] * w[x0 + c]
         w[x0 + r] = s
-    for k in range(8, -1, -1):
+    for k in range(n - 1, -1, -1):
         p = piv[k]
         if p != k:
             t = w[x0 + k]
@@ -235,7 +251,7 @@ def _prepare(par, a, w, piv):
     if not within_limits(par, a, w):
         return LIMITS
     _rate_matrix(par, w)
-    ratio = _lu(w, piv)
+    ratio = _lu(w, piv, 6)
     w[W_T + 12] = ratio
     if not ratio > PIVOT_RATIO:
         return SINGULAR
@@ -256,45 +272,96 @@ def _world_inertia(par, w, out0):
 
 
 @njit(cache=_CACHE, error_model="numpy")
+def _leg1(w, x0, y0, rhs0):
+    """The platform rate dP (or ddP) at w[x0:x0+3]: rhs_1 + b_1 [u_1]x omega - u_1 db_1."""
+    b1 = w[W_B]
+    u0, u1, u2 = w[W_U], w[W_U + 1], w[W_U + 2]
+    o0, o1, o2 = w[y0], w[y0 + 1], w[y0 + 2]
+    db1 = w[y0 + 3]
+    w[x0] = w[rhs0] + b1 * (u1 * o2 - u2 * o1) - u0 * db1
+    w[x0 + 1] = w[rhs0 + 1] + b1 * (u2 * o0 - u0 * o2) - u1 * db1
+    w[x0 + 2] = w[rhs0 + 2] + b1 * (u0 * o1 - u1 * o0) - u2 * db1
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def _velocities(w, piv, da):
+    """The velocities x = (dP, omega, db) at W_X for actuator rates da, by the reduced system."""
+    r0 = W_C  # scratch: the 6-vector right-hand side, solved in place
+    for k in range(6):
+        w[r0 + k] = 0.0
+    w[r0 + 2] = da[1] - da[0]
+    w[r0 + 5] = da[2] - da[0]
+    _solve(w, piv, r0, 6)
+    w[W_T], w[W_T + 1], w[W_T + 2] = 0.0, 0.0, da[0]
+    _leg1(w, W_X, r0, W_T)
+    for k in range(6):
+        w[W_X + 3 + k] = w[r0 + k]
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def _accelerations(w, piv, dda):
+    """The accelerations y = (ddP, domega, ddb) at W_Y, with the velocities x at W_X."""
+    h0 = W_C  # h_i = dda_i z - 2 db_i omega x u_i - b_i omega x (omega x u_i), 9 entries
+    ox, oy, oz = w[W_X + 3], w[W_X + 4], w[W_X + 5]
+    for i in range(3):
+        ux, uy, uz = w[W_U + 3 * i], w[W_U + 3 * i + 1], w[W_U + 3 * i + 2]
+        tx, ty, tz = oy * uz - oz * uy, oz * ux - ox * uz, ox * uy - oy * ux
+        ttx, tty, ttz = oy * tz - oz * ty, oz * tx - ox * tz, ox * ty - oy * tx
+        dbi, bi = w[W_X + 6 + i], w[W_B + i]
+        w[h0 + 3 * i] = -2.0 * dbi * tx - bi * ttx
+        w[h0 + 3 * i + 1] = -2.0 * dbi * ty - bi * tty
+        w[h0 + 3 * i + 2] = dda[i] - 2.0 * dbi * tz - bi * ttz
+    r0 = W_Y + 3  # the reduced unknowns (domega, ddb) land in place at W_Y + 3
+    for k in range(3):
+        w[r0 + k] = w[h0 + 3 + k] - w[h0 + k]
+        w[r0 + 3 + k] = w[h0 + 6 + k] - w[h0 + k]
+    _solve(w, piv, r0, 6)
+    _leg1(w, W_Y, r0, h0)
+
+
+@njit(cache=_CACHE, error_model="numpy")
 def _forces(par, da, dda, w, piv, tau):
-    """Forces of a prepared sample (pose and LU done)."""
-    for k in range(9):
-        w[W_X + k] = 0.0
-    for i in range(3):
-        w[W_X + 3 * i + 2] = da[i]
-    _solve(w, piv, W_X)
-    t0 = W_T  # scratch: omega x u (3), omega x (omega x u) (3)
-    for i in range(3):
-        _cross_into(w, W_X + 3, W_U + 3 * i, t0)
-        _cross_into(w, W_X + 3, t0, t0 + 3)
-        dbi = w[W_X + 6 + i]
-        bi = w[W_B + i]
-        for r in range(3):
-            w[W_Y + 3 * i + r] = -2.0 * dbi * w[t0 + r] - bi * w[t0 + 3 + r]
-        w[W_Y + 3 * i + 2] += dda[i]
-    _solve(w, piv, W_Y)
+    """Forces of a prepared sample (pose and the LU of the reduced matrix done).
+
+    With the platform wrench (f, n), the power f . dP + n . omega equals
+    f_z da_1 + d . y with y = A^-1 r(da) and d = [n - b_1 u_1 x f; -u_1 . f; 0; 0], so the
+    generalized forces are f_z e_1 + R_a^T A^-T d (r = R_a da has (da_2 - da_1) z and
+    (da_3 - da_1) z).
+    """
+    _velocities(w, piv, da)
+    _accelerations(w, piv, dda)
     iw = W_T + 3  # scratch for I_w: W_T+3 .. W_T+11
     _world_inertia(par, w, iw)
     mp = par[MP]
     om, dom = W_X + 3, W_Y + 3
-    for r in range(3):
-        w[W_C + r] = mp * (w[W_Y + r] - par[G0 + r])
-    # n = I_w domega + omega x (I_w omega)
+    fx = mp * (w[W_Y] - par[G0])
+    fy = mp * (w[W_Y + 1] - par[G0 + 1])
+    fz = mp * (w[W_Y + 2] - par[G0 + 2])
     iom0 = w[iw] * w[om] + w[iw + 1] * w[om + 1] + w[iw + 2] * w[om + 2]
     iom1 = w[iw + 3] * w[om] + w[iw + 4] * w[om + 1] + w[iw + 5] * w[om + 2]
     iom2 = w[iw + 6] * w[om] + w[iw + 7] * w[om + 1] + w[iw + 8] * w[om + 2]
     ox, oy, oz = w[om], w[om + 1], w[om + 2]
-    hx, hy, hz = oy * iom2 - oz * iom1, oz * iom0 - ox * iom2, ox * iom1 - oy * iom0
-    for r in range(3):
-        idom = (w[iw + 3 * r] * w[dom] + w[iw + 3 * r + 1] * w[dom + 1]
-                + w[iw + 3 * r + 2] * w[dom + 2])
-        w[W_C + 3 + r] = idom + (hx if r == 0 else hy if r == 1 else hz)
-    for r in range(6, 9):
-        w[W_C + r] = 0.0
-    _solve_t(w, piv, W_C)
+    n0 = (w[iw] * w[dom] + w[iw + 1] * w[dom + 1] + w[iw + 2] * w[dom + 2]
+          + oy * iom2 - oz * iom1)
+    n1 = (w[iw + 3] * w[dom] + w[iw + 4] * w[dom + 1] + w[iw + 5] * w[dom + 2]
+          + oz * iom0 - ox * iom2)
+    n2 = (w[iw + 6] * w[dom] + w[iw + 7] * w[dom + 1] + w[iw + 8] * w[dom + 2]
+          + ox * iom1 - oy * iom0)
+    b1 = w[W_B]
+    u0, u1, u2 = w[W_U], w[W_U + 1], w[W_U + 2]
+    d0 = W_C
+    w[d0] = n0 - b1 * (u1 * fz - u2 * fy)
+    w[d0 + 1] = n1 - b1 * (u2 * fx - u0 * fz)
+    w[d0 + 2] = n2 - b1 * (u0 * fy - u1 * fx)
+    w[d0 + 3] = -(u0 * fx + u1 * fy + u2 * fz)
+    w[d0 + 4] = 0.0
+    w[d0 + 5] = 0.0
+    _solve_t(w, piv, d0, 6)
+    s2, s5 = w[d0 + 2], w[d0 + 5]
     ms, gz = par[MS], par[G0 + 2]
-    for i in range(3):
-        tau[i] = w[W_C + 3 * i + 2] + ms * (dda[i] - gz)
+    tau[0] = fz - s2 - s5 + ms * (dda[0] - gz)
+    tau[1] = s2 + ms * (dda[1] - gz)
+    tau[2] = s5 + ms * (dda[2] - gz)
 
 
 @njit(cache=_CACHE, error_model="numpy")
@@ -328,11 +395,11 @@ def forward_one(par, a, da, f, dda, w, piv):
     b0, b1, b2 = f[0] - bias[0], f[1] - bias[1], f[2] - bias[2]
     # J (6x3): columns G^-1 B e_k, first six rows; stored after W_X, W_Y reuse
     J = np.empty((6, 3))
+    unit = np.zeros(3)
     for k in range(3):
-        for r in range(9):
-            w[W_X + r] = 0.0
-        w[W_X + 3 * k + 2] = 1.0
-        _solve(w, piv, W_X)
+        unit[:] = 0.0
+        unit[k] = 1.0
+        _velocities(w, piv, unit)
         for r in range(6):
             J[r, k] = w[W_X + r]
     iw = W_T + 3
