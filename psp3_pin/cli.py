@@ -36,6 +36,9 @@ examples:
   psp3 kinematics direct 0.50 0.52 0.48       pose from actuated positions [m]
   psp3 kinematics inverse --z 0.5 --theta 10 --phi -5
   psp3 urdf --output robot.urdf --param slider_mass=0.7 --param rail_radius=0.2
+  psp3 workspace --plot ws.png                reachable tilts and limit margins
+  psp3 simulate --trajectory aggressive --perturb 0.005 --output sim.csv --plot sim.png
+  psp3 view --task 0.5 15 -10 --html robot.html
 """
 
 
@@ -217,6 +220,42 @@ def cmd_urdf(args: argparse.Namespace) -> None:
     print(f"wrote {path} ({args.cut} cut)")
 
 
+def cmd_workspace(args: argparse.Namespace) -> None:
+    """Sample the workspace: reachability, joint-limit margins, conditioning."""
+    from . import plots
+    from .workspace import actuator_space_map, task_space_map, workspace_figure
+
+    params = _params(args.param)
+    if args.resolution < 2 or args.resolution > 101:
+        raise UsageError(f"--resolution must be in [2, 101]; got {args.resolution}")
+    if not 0.0 < args.tilt_max < 90.0:
+        raise UsageError(f"--tilt-max must be in (0, 90) deg; got {args.tilt_max:g}")
+    csv_path = check_writable(args.output, args.force) if args.output else None
+    png_path = check_writable(args.plot, args.force) if args.plot else None
+    if png_path is not None and args.space != "task":
+        raise UsageError("--plot draws task-space maps: use --space task")
+    if args.space == "task":
+        ws = task_space_map(params, resolution=args.resolution,
+                            tilt_max=math.radians(args.tilt_max))
+    else:
+        ws = actuator_space_map(params, resolution=args.resolution)
+    print(ws.summary())
+    written = []
+    if csv_path is not None:
+        mesh = np.meshgrid(*ws.axes, indexing="ij")
+        cols = {name: m.reshape(-1) for name, m in zip(ws.names, mesh, strict=True)}
+        cols["reachable"] = ws.reachable.reshape(-1).astype(float)
+        cols["margin"] = ws.margin.reshape(-1)
+        cols["condition"] = ws.condition.reshape(-1)
+        write_csv(csv_path, cols)
+        written.append(csv_path)
+    if png_path is not None:
+        plots.save(workspace_figure(ws), png_path)
+        written.append(png_path)
+    if written:
+        print("wrote " + ", ".join(str(p) for p in written))
+
+
 def _add_dynamics_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cut", choices=CUTS, default="spherical",
                    help="how the loops are opened (all give the same forces; default spherical)")
@@ -284,6 +323,26 @@ def get_argument_parser() -> argparse.ArgumentParser:
     for axis in ("x", "y", "z"):
         kp.add_argument(f"--{axis}", type=float, required=True, help=f"{axis} of P [m]")
     kin.set_defaults(func=cmd_kinematics)
+
+    ws = sub.add_parser("workspace", help="where the robot may be driven: reachability, "
+                        "limit margins, conditioning",
+                        description="Sample the workspace over (z, theta, phi) or over the "
+                        "actuator positions: which samples the robot reaches within its joint "
+                        "limits, how far each is from the nearest limit (a fraction of that "
+                        "limit's half-range, negative beyond it) and the condition number of "
+                        "the velocity map. Samples where the robot cannot even be assembled "
+                        "have margin -inf and condition inf in the CSV.")
+    ws.add_argument("--space", choices=("task", "actuator"), default="task",
+                    help="grid over (z, theta, phi) or over (a1, a2, a3) (default task)")
+    ws.add_argument("--resolution", type=int, default=21, help="samples per axis (default 21)")
+    ws.add_argument("--tilt-max", type=float, default=40.0,
+                    help="task grid: tilts in [-tilt_max, tilt_max] [deg] (default 40)")
+    ws.add_argument("--plot", help="PNG of the map (task space)")
+    ws.add_argument("--output", "-o", help="CSV with one row per sample")
+    ws.add_argument("--param", action="append", metavar="NAME=VALUE",
+                    help="robot parameter override (repeatable)")
+    ws.add_argument("--force", action="store_true", help="overwrite existing output files")
+    ws.set_defaults(func=cmd_workspace)
 
     urdf = sub.add_parser("urdf", help="write the URDF for custom parameters",
                           description="Write the URDF of a cut for the seed parameters with "

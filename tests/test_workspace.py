@@ -62,3 +62,23 @@ def test_figure_draws(ws, tmp_path):
 
     plots.save(workspace_figure(ws), tmp_path / "ws.png")
     assert (tmp_path / "ws.png").stat().st_size > 1000
+
+
+def test_workspace_command(tmp_path, capsys):
+    import csv
+
+    from psp3_pin.cli import main
+
+    out, png = tmp_path / "ws.csv", tmp_path / "ws.png"
+    assert main(["workspace", "--resolution", "5", "--output", str(out), "--plot",
+                 str(png)]) == 0
+    assert "reachable" in capsys.readouterr().out
+    with open(out) as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 125
+    assert {r["reachable"] for r in rows} == {"0.0", "1.0"}
+    assert png.stat().st_size > 1000
+    assert main(["workspace", "--resolution", "5", "--output", str(out)]) == 2  # exists
+    assert main(["workspace", "--resolution", "1"]) == 2
+    assert main(["workspace", "--space", "actuator", "--plot", str(tmp_path / "a.png")]) == 2
+    assert main(["workspace", "--space", "actuator", "--resolution", "4"]) == 0
