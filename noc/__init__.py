@@ -31,12 +31,14 @@ from .dynamics import (
 )
 from .errors import (
     InvalidChain,
+    InvalidFile,
     NocError,
     NotConverged,
     ShapeError,
     SingularConfiguration,
     UnknownName,
 )
+from .loaders import chain_from_urdf, read_urdf
 from .simulate import SimulationError, SimulationResult, simulate
 from .twists import K, K_dot, M, Omega, T, twist_rates, twists, w_g
 from .verify import ConstraintDynamicsCheck, check_constraint_dynamics, energy
@@ -56,6 +58,7 @@ __all__ = [
     "ConstraintDynamicsCheck",
     "Friction",
     "InvalidChain",
+    "InvalidFile",
     "InverseDynamicsResult",
     "JointSpaceModel",
     "K_dot",
@@ -74,6 +77,7 @@ __all__ = [
     "SingularConfiguration",
     "UnknownName",
     "__version__",
+    "chain_from_urdf",
     "check_constraint_dynamics",
     "complement",
     "drift",
@@ -83,6 +87,7 @@ __all__ = [
     "inverse_dynamics",
     "inverse_dynamics_result",
     "joint_space_model",
+    "read_urdf",
     "simulate",
     "twist_rates",
     "twists",

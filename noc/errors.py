@@ -13,6 +13,7 @@ import numpy as np
 
 __all__ = [
     "InvalidChain",
+    "InvalidFile",
     "NocError",
     "NotConverged",
     "ShapeError",
@@ -104,3 +105,22 @@ class NotConverged(NocError, RuntimeError):
             f"the loop closures did not converge: residual {self.residual:.3g} after "
             f"{self.iterations} iterations (tolerance {self.tol:.1g}); the actuated coordinates "
             "may be outside the workspace, or give a q_guess closer to the assembly you want")
+
+
+class InvalidFile(NocError, ValueError):
+    """A model file cannot be read: missing, malformed, or with forbidden XML constructs.
+
+    Attributes:
+        path: the file (or ``"<string>"`` for text given directly).
+        line: the line of the problem (1-based), or ``None``.
+        column: its column (1-based), or ``None``.
+        reason: what is wrong.
+    """
+
+    def __init__(self, path: str, reason: str, line: int | None = None,
+                 column: int | None = None):
+        self.path, self.reason, self.line, self.column = str(path), reason, line, column
+        where = self.path
+        if line is not None:
+            where += f":{line}" + (f":{column}" if column is not None else "")
+        super().__init__(f"{where}: {reason}")
