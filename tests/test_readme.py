@@ -20,10 +20,12 @@ def test_readme_gives_exactly_two_commands_and_ci_runs_them_verbatim():
         assert command in [line.strip() for line in ci], command
 
 
-def test_the_api_tour_runs():
-    code = re.findall(r"```python\n(.*?)```", README, flags=re.S)[0]
-    code = code.replace("aggressive().sample(201)", "aggressive().sample(11)")
-    exec(compile(code, "README.md", "exec"), {"__name__": "readme"})
+def test_the_api_tour_and_the_simulation_example_run():
+    blocks = re.findall(r"```python\n(.*?)```", README, flags=re.S)
+    code = "\n".join(blocks[:2]).replace("aggressive().sample(201)", "aggressive().sample(11)")
+    scope = {"__name__": "readme"}
+    exec(compile(code, "README.md", "exec"), scope)
+    assert scope["run"].max_closure_residual < 1e-10
 
 
 def test_notebooks_are_committed_without_outputs():
