@@ -21,6 +21,7 @@ from noc._validate import as_float_array
 from noc.errors import ShapeError
 
 from .errors import InvalidParameter
+from .params import finite_number
 
 __all__ = ["EXAMPLE_NOTE", "BallScrew", "SizingReport", "sizing"]
 
@@ -29,14 +30,6 @@ EXAMPLE_NOTE = "example values: the paper gives no ball-screw lead, efficiency o
 
 _TWO_PI = 2.0 * math.pi
 _RAD_S_TO_RPM = 60.0 / _TWO_PI
-
-
-def _number(name: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InvalidParameter(name, value, "expected a finite number")
-    if not math.isfinite(value):
-        raise InvalidParameter(name, value, "expected a finite number")
-    return float(value)
 
 
 def _finite(x: object, name: str) -> np.ndarray:
@@ -79,7 +72,7 @@ class BallScrew:
 
     def __post_init__(self) -> None:
         for name in ("lead", "efficiency", "rotor_inertia", "screw_inertia"):
-            object.__setattr__(self, name, _number(name, getattr(self, name)))
+            object.__setattr__(self, name, finite_number(name, getattr(self, name)))
         if self.lead <= 0.0:
             raise InvalidParameter("lead", self.lead, "must be > 0 m/rev")
         if not 0.0 < self.efficiency <= 1.0:

@@ -115,6 +115,29 @@ class FastDynamics:
         _, single = same_batch(batches, list(named))
         return [np.ascontiguousarray(b, dtype=float) for b, _ in batches], single
 
+    def _run(self, one, batch, parallel, names: tuple[str, str, str], x: object, y: object,
+             z: object) -> np.ndarray:
+        """Call a kernel on one sample (the control-loop path) or on a batch."""
+        label = ", ".join(names)
+        if _is_vec3(x) and _is_vec3(y) and _is_vec3(z):
+            out = np.empty(3)
+            st = one(self._par, x, y, z, out, self._w, self._piv)
+            if st:
+                self._raise(st, x, None, label)
+            return out
+        (X, Y, Z), single = self._batches(dict(zip(names, (x, y, z), strict=True)))
+        out = np.empty_like(X)
+        if X.shape[0] >= PARALLEL_MIN:
+            status = np.zeros(X.shape[0], dtype=np.int64)
+            parallel(self._par, X, Y, Z, out, status)
+            self._check_status(status, X, label)
+            return out
+        bad = batch(self._par, X, Y, Z, out, self._w, self._piv)
+        if bad >= 0:
+            self._raise(int(self._w[self._k.NWORK - 1]), X[bad], None if single else int(bad),
+                        label)
+        return out[0] if single else out
+
     # ------------------------------------------------------------------ public
 
     def inverse(self, a: object, da: object, dda: object) -> np.ndarray:
@@ -132,24 +155,8 @@ class FastDynamics:
             SingularConfiguration: the rate system is singular at a sample.
         """
         k = self._k
-        if _is_vec3(a) and _is_vec3(da) and _is_vec3(dda):  # the control-loop path
-            tau = np.empty(3)
-            st = k.inverse_one(self._par, a, da, dda, tau, self._w, self._piv)
-            if st:
-                self._raise(st, a, None, "a, da, dda")
-            return tau
-        (A, V, W), single = self._batches({"a": a, "da": da, "dda": dda})
-        tau = np.empty_like(A)
-        if A.shape[0] >= PARALLEL_MIN:
-            status = np.zeros(A.shape[0], dtype=np.int64)
-            k.inverse_batch_parallel(self._par, A, V, W, tau, status)
-            self._check_status(status, A, "a, da, dda")
-            return tau
-        bad = k.inverse_batch(self._par, A, V, W, tau, self._w, self._piv)
-        if bad >= 0:
-            self._raise(int(self._w[k.NWORK - 1]), A[bad], None if single else int(bad),
-                        "a, da, dda")
-        return tau[0] if single else tau
+        return self._run(k.inverse_one, k.inverse_batch, k.inverse_batch_parallel,
+                         ("a", "da", "dda"), a, da, dda)
 
     def forward(self, a: object, da: object, tau: object) -> np.ndarray:
         """Actuator accelerations under actuator forces (eq. 33), (3,) or (N, 3) [m/s^2].
@@ -163,24 +170,8 @@ class FastDynamics:
             ShapeError, WorkspaceError, SingularConfiguration: as :meth:`inverse`.
         """
         k = self._k
-        if _is_vec3(a) and _is_vec3(da) and _is_vec3(tau):
-            dda = np.empty(3)
-            st = k.forward_one(self._par, a, da, tau, dda, self._w, self._piv)
-            if st:
-                self._raise(st, a, None, "a, da, tau")
-            return dda
-        (A, V, F), single = self._batches({"a": a, "da": da, "tau": tau})
-        dda = np.empty_like(A)
-        if A.shape[0] >= PARALLEL_MIN:
-            status = np.zeros(A.shape[0], dtype=np.int64)
-            k.forward_batch_parallel(self._par, A, V, F, dda, status)
-            self._check_status(status, A, "a, da, tau")
-            return dda
-        bad = k.forward_batch(self._par, A, V, F, dda, self._w, self._piv)
-        if bad >= 0:
-            self._raise(int(self._w[k.NWORK - 1]), A[bad], None if single else int(bad),
-                        "a, da, tau")
-        return dda[0] if single else dda
+        return self._run(k.forward_one, k.forward_batch, k.forward_batch_parallel,
+                         ("a", "da", "tau"), a, da, tau)
 
     def __repr__(self) -> str:
         return f"FastDynamics({self.params!r})"

@@ -22,6 +22,15 @@ _THIRDS = (0.0, 2.0 * math.pi / 3.0, 4.0 * math.pi / 3.0)
 _SEED_INERTIA = ((5.655e-3, 0.0, 0.0), (0.0, 5.655e-3, 0.0), (0.0, 0.0, 1.131e-2))
 
 
+def finite_number(name: str, value: object) -> float:
+    """``value`` as a float, or :class:`InvalidParameter` if it is not a finite real number."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InvalidParameter(name, value, "expected a finite number")
+    if not math.isfinite(value):
+        raise InvalidParameter(name, value, "expected a finite number")
+    return float(value)
+
+
 def _triple(name: str, value: object) -> tuple[float, float, float]:
     arr = np.asarray(value, dtype=float) if not isinstance(value, str) else None
     if arr is None or arr.shape != (3,) or not np.all(np.isfinite(arr)):
@@ -93,13 +102,7 @@ class Psp3Params:
             put(name, _pair(name, getattr(self, name)))
         for name in ("slider_mass", "platform_mass", "angle_limit", "actuator_effort",
                      "actuator_velocity"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
-                                                                np.integer)):
-                raise InvalidParameter(name, value, "expected a finite number")
-            if not math.isfinite(value):
-                raise InvalidParameter(name, value, "expected a finite number")
-            put(name, float(value))
+            put(name, finite_number(name, getattr(self, name)))
 
         if min(self.rail_radii) <= 0.0:
             raise InvalidParameter("rail_radii", self.rail_radii, "each radius must be > 0 m")

@@ -35,7 +35,7 @@ from noc.errors import ShapeError
 
 from . import kinematics as kin
 from .errors import InvalidParameter
-from .params import Psp3Params
+from .params import Psp3Params, finite_number
 
 __all__ = [
     "MIN_CSV_SAMPLES",
@@ -69,16 +69,8 @@ def _frozen(arr: np.ndarray) -> np.ndarray:
     return arr
 
 
-def _number(name: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InvalidParameter(name, value, "expected a finite number")
-    if not math.isfinite(value):
-        raise InvalidParameter(name, value, "expected a finite number")
-    return float(value)
-
-
 def _positive(name: str, value: object) -> float:
-    number = _number(name, value)
+    number = finite_number(name, value)
     if number <= 0.0:
         raise InvalidParameter(name, value, "must be > 0")
     return number
@@ -394,7 +386,7 @@ class Sine(ScalarLaw):
 
     def __post_init__(self) -> None:
         for name in ("offset", "amplitude", "omega", "phase"):
-            object.__setattr__(self, name, _number(name, getattr(self, name)))
+            object.__setattr__(self, name, finite_number(name, getattr(self, name)))
 
     def evaluate(self, t: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Value, rate and acceleration (exact), each of the shape of ``t``."""
@@ -424,8 +416,8 @@ class QuinticScalar(ScalarLaw):
     duration: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "start", _number("start", self.start))
-        object.__setattr__(self, "goal", _number("goal", self.goal))
+        object.__setattr__(self, "start", finite_number("start", self.start))
+        object.__setattr__(self, "goal", finite_number("goal", self.goal))
         object.__setattr__(self, "duration", _positive("duration", self.duration))
 
     def evaluate(self, t: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -13,3 +13,27 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261213)
+
+
+@pytest.fixture(scope="module")
+def robot():
+    from psp3_pin import Psp3
+
+    return Psp3()
+
+
+@pytest.fixture(scope="module")
+def nonsym():
+    from common import NONSYM
+
+    from psp3_pin import Psp3
+
+    return Psp3(NONSYM)
+
+
+@pytest.fixture(scope="module", params=["seed", "aggressive"])
+def motion(request, robot):
+    from psp3_pin.trajectories import aggressive, seed
+
+    law = seed(robot.params) if request.param == "seed" else aggressive(robot.params)
+    return law.sample(41)

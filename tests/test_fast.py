@@ -4,16 +4,12 @@ import tracemalloc
 
 import numpy as np
 import pytest
+from common import NONSYM, rel
 
 import noc
-from psp3_pin import Psp3, Psp3Params, ShapeError, SingularConfiguration, WorkspaceError
+from psp3_pin import Psp3, ShapeError, SingularConfiguration, WorkspaceError
 from psp3_pin.fast import PARALLEL_MIN, FastDynamics
 from psp3_pin.trajectories import aggressive, seed
-
-NONSYM = Psp3Params(rail_radii=(0.17, 0.19, 0.2), rail_angles=(0.0, 2.0, 4.3),
-                    arm_angles=(0.0, 2.2, 4.2), slider_mass=0.7, platform_mass=1.3,
-                    platform_inertia=((6e-3, 4e-4, -2e-4), (4e-4, 5e-3, 3e-4),
-                                      (-2e-4, 3e-4, 1.0e-2)))
 
 
 @pytest.fixture(scope="module", params=["seed", "nonsym"])
@@ -24,10 +20,6 @@ def robot(request):
 @pytest.fixture(scope="module")
 def fast(robot):
     return FastDynamics(robot)
-
-
-def rel(a, b):
-    return float(np.abs(a - b).max() / max(np.abs(b).max(), 1.0))
 
 
 @pytest.mark.parametrize("motion", [seed, aggressive])

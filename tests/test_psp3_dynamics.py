@@ -7,38 +7,13 @@ form against L^T rnea, and Pinocchio's constraintDynamics reproducing the motion
 
 import numpy as np
 import pytest
+from common import rel
 from scipy.integrate import cumulative_simpson
 
 import noc
-from psp3_pin.params import Psp3Params
-from psp3_pin.robot import Psp3
 from psp3_pin.trajectories import aggressive, seed
 
 G = 9.81
-NONSYM = Psp3Params(rail_radii=(0.17, 0.19, 0.2), rail_angles=(0.0, 2.0, 4.3),
-                    arm_angles=(0.0, 2.2, 4.2), slider_mass=0.7, platform_mass=1.3,
-                    platform_inertia=((6e-3, 4e-4, -2e-4), (4e-4, 5e-3, 3e-4),
-                                      (-2e-4, 3e-4, 1.0e-2)))
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return Psp3()
-
-
-@pytest.fixture(scope="module")
-def nonsym():
-    return Psp3(NONSYM)
-
-
-@pytest.fixture(scope="module", params=["seed", "aggressive"])
-def motion(request, robot):
-    law = seed(robot.params) if request.param == "seed" else aggressive(robot.params)
-    return law.sample(41)
-
-
-def rel(a, b):
-    return np.abs(a - b).max() / max(np.abs(b).max(), 1.0)
 
 
 def test_static_home_force_is_a_third_of_the_weight_plus_the_slider(robot):
