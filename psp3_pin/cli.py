@@ -67,7 +67,20 @@ def _screw(args: argparse.Namespace):
                      else args.efficiency)
 
 
-def _trajectory(name: str, params: Psp3Params, samples: int | None):
+def _smoothing(text: str | None) -> float | str | None:
+    if text is None or text == "gcv":
+        return text
+    try:
+        value = float(text)
+    except ValueError:
+        raise UsageError(f"--smoothing expects a number >= 0 or 'gcv'; got {text!r}") from None
+    if not value >= 0.0:
+        raise UsageError(f"--smoothing expects a number >= 0 or 'gcv'; got {text!r}")
+    return value
+
+
+def _trajectory(name: str, params: Psp3Params, samples: int | None,
+                smoothing: str | None = None):
     from . import trajectories
 
     if samples is not None and samples < 3:
@@ -78,7 +91,7 @@ def _trajectory(name: str, params: Psp3Params, samples: int | None):
     if not path.exists():
         raise UsageError(f"--trajectory {name!r} is neither seed, aggressive nor an existing "
                          "CSV file")
-    traj = trajectories.from_csv(path)
+    traj = trajectories.from_csv(path, smoothing=_smoothing(smoothing))
     if samples is not None:
         raise UsageError("--samples applies to seed and aggressive, not to a CSV file")
     return traj
@@ -167,7 +180,9 @@ def cmd_inverse_dynamics(args: argparse.Namespace) -> None:
     csv_path = check_writable(args.output, args.force)
     png = check_writable(args.plot, args.force) if args.plot else None
     par = check_writable(args.parasitic_plot, args.force) if args.parasitic_plot else None
-    traj = _trajectory(args.trajectory, params, args.samples)
+    if args.smoothing is not None and args.trajectory in ("seed", "aggressive"):
+        raise UsageError("--smoothing applies to a CSV trajectory (the named ones are exact)")
+    traj = _trajectory(args.trajectory, params, args.samples, args.smoothing)
     _run_and_write(args, traj, params, csv_path, png, par,
                    title=f"Inverse dynamics: {args.trajectory}, {args.cut} cut")
 
@@ -303,6 +318,10 @@ def get_argument_parser() -> argparse.ArgumentParser:
     inv.add_argument("--parasitic-plot", help="PNG of the parasitic motion x, y, lambda")
     inv.add_argument("--param", action="append", metavar="NAME=VALUE",
                      help="robot parameter override (repeatable), e.g. slider_mass=0.7")
+    inv.add_argument("--smoothing", metavar="LAM|gcv",
+                     help="CSV without derivative columns: fit a smoothing spline (lam >= 0, or "
+                     "'gcv' to choose it by cross-validation) instead of interpolating the "
+                     "positions; use it for measured, noisy positions")
     _add_dynamics_options(inv)
     inv.set_defaults(func=cmd_inverse_dynamics)
 

@@ -166,3 +166,29 @@ def test_subprocess_module_and_console_script(tmp_path):
         pytest.skip("psp3 console script not installed in this environment")
     run = subprocess.run([str(script), "--help"], capture_output=True, text=True, timeout=120)
     assert run.returncode == 0 and "demo" in run.stdout and "degrees" in run.stdout.lower()
+
+
+def test_smoothing_option_for_noisy_csv(tmp_path, capsys):
+    traj = seed().sample(401)
+    rng = np.random.default_rng(0)
+    src = tmp_path / "noisy.csv"
+    with open(src, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["t", "a1", "a2", "a3"])
+        for k in range(len(traj.t)):
+            noisy = traj.a[k] + rng.normal(0, 2e-6, 3)
+            w.writerow([repr(float(traj.t[k])), *(repr(float(x)) for x in noisy)])
+    exact = noc.inverse_dynamics(Psp3().chain(), traj.a, traj.da, traj.dda)
+    errors = {}
+    for option in ([], ["--smoothing", "gcv"]):
+        out = tmp_path / f"f{len(option)}.csv"
+        assert main(["inverse-dynamics", "-t", str(src), "-o", str(out), "--quiet",
+                     *option]) == 0
+        cols = read_csv(out)
+        got = np.column_stack([cols[f"tau{i}"] for i in (1, 2, 3)])
+        errors[len(option)] = np.abs(got - exact)[20:-20].max()
+    assert errors[2] < errors[0] / 5  # smoothing tames the noise that interpolation amplifies
+    assert main(["inverse-dynamics", "-t", "seed", "-o", str(tmp_path / "x.csv"),
+                 "--smoothing", "gcv"]) == 2
+    assert main(["inverse-dynamics", "-t", str(src), "-o", str(tmp_path / "y.csv"),
+                 "--smoothing", "-1"]) == 2
