@@ -105,3 +105,26 @@ def test_memory_is_linear_in_the_batch_and_holds_no_python_objects():
     for n, peak in zip((20000, 80000), peaks, strict=True):
         assert peak < 40 * n + 100_000
     assert 3.0 < peaks[1] / peaks[0] < 5.0
+
+
+def test_simulation_with_the_compiled_dynamics_equals_the_generic_one():
+    from psp3_pin.control import ComputedTorque
+
+    robot = Psp3()
+    fast = FastDynamics(robot)
+    chain = robot.chain()
+    motion = aggressive()
+    a0, v0, _ = motion.state(0.0)
+    start = a0 + np.array([0.003, -0.002, 0.0])
+    t_eval = np.linspace(0.0, 0.3, 31)
+    runs = []
+    for kwargs, inverse in (({}, None), ({"dynamics": fast.forward}, fast.inverse)):
+        ctrl = ComputedTorque(chain, motion, 400.0, 40.0, inverse=inverse)
+        runs.append(noc.simulate(chain, start, v0, (0.0, 0.3), ctrl, t_eval=t_eval, rtol=1e-11,
+                                 atol=1e-13, **kwargs))
+    assert np.abs(runs[0].qa - runs[1].qa).max() < 1e-10
+    assert np.abs(runs[0].tau_a - runs[1].tau_a).max() < 1e-7
+    assert runs[1].max_closure_residual < 1e-12
+    with pytest.raises(noc.InvalidChain):
+        noc.simulate(chain, start, v0, (0.0, 0.1), ctrl, dynamics=fast.forward,
+                     friction=noc.Friction(viscous={"a1": 1.0}))
