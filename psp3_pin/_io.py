@@ -43,6 +43,13 @@ def check_writable(path: str | os.PathLike, force: bool) -> Path:
         raise OutputExists(p)
     if not p.parent.exists():
         raise Psp3Error(f"the directory {p.parent} does not exist; create it first")
+    try:  # probe now, so that a read-only place fails before any computation
+        fd, probe = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".probe", dir=p.parent)
+    except OSError as exc:
+        raise Psp3Error(f"cannot write in {p.parent} ({exc.strerror}); choose another output"
+                        ) from None
+    os.close(fd)
+    os.unlink(probe)
     return p
 
 
@@ -54,8 +61,12 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     temporary file.
     """
     target = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=target.suffix or ".tmp",
-                               dir=target.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=target.suffix or ".tmp",
+                                   dir=target.parent)
+    except OSError as exc:
+        raise Psp3Error(f"cannot write {target} ({exc.strerror}); choose another output"
+                        ) from None
     os.close(fd)
     tmp_path = Path(tmp)
     umask = os.umask(0)

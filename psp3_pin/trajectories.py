@@ -599,6 +599,8 @@ def named(name: str, params: Psp3Params | None = None) -> Motion:
 def _read_table(path: Path) -> tuple[dict[str, int], list[list[float]], list[int]]:
     """Header index, numeric rows and their line numbers, for the required columns."""
     where = str(path)
+    if path.is_dir():
+        raise InvalidParameter("trajectory", where, "is a directory; give a CSV file")
     if not path.is_file():
         raise InvalidParameter("trajectory", where, "no such file")
     try:

@@ -192,3 +192,12 @@ def test_smoothing_option_for_noisy_csv(tmp_path, capsys):
                  "--smoothing", "gcv"]) == 2
     assert main(["inverse-dynamics", "-t", str(src), "-o", str(tmp_path / "y.csv"),
                  "--smoothing", "-1"]) == 2
+
+
+@pytest.mark.skipif(not Path("/proc/self").exists(), reason="needs Linux /proc")
+def test_unwritable_output_fails_before_any_computation(capsys, tmp_path):
+    # /proc refuses new files even for root (a chmod'ed directory would not stop root)
+    assert main(["urdf", "-o", "/proc/robot.urdf"]) == 2
+    assert "cannot write in /proc" in one_line_error(capsys)
+    assert main(["inverse-dynamics", "-t", str(tmp_path), "-o", str(tmp_path / "f.csv")]) == 2
+    assert "is a directory" in one_line_error(capsys)
