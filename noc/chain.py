@@ -197,7 +197,11 @@ class ClosedChain:
 
         Rows of closure k are ``chain.closure_rows[k]``. A point closure gives p1 - p2 in {B};
         a weld gives [p1 - p2; log3(R1 R2^T)] in {B}.
+
+        Raises:
+            ShapeError: q is not a finite configuration of shape (nq,).
         """
+        q = self._normalized(q, "q")
         model, data = self.model, self.data
         pin.framesForwardKinematics(model, data, q)
         return self._residual_from_data()

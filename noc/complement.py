@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from ._validate import as_vector
 from .chain import ClosedChain
 from .errors import SingularConfiguration
 
@@ -56,7 +57,10 @@ def _pinv(chain: ClosedChain, q: np.ndarray, Phi_u: np.ndarray) -> tuple[np.ndar
     nu = Phi_u.shape[1]
     if nu == 0:
         return np.zeros((0, Phi_u.shape[0])), 1.0
-    U, s, Vt = np.linalg.svd(Phi_u, full_matrices=False)
+    try:
+        U, s, Vt = np.linalg.svd(Phi_u, full_matrices=False)
+    except np.linalg.LinAlgError:  # LAPACK did not converge: treat as singular
+        raise SingularConfiguration(q, float("inf"), chain.singular_threshold) from None
     cond = float(s[0] / s[-1]) if s[-1] > 0.0 else float("inf")
     if not np.isfinite(cond) or cond > chain.singular_threshold:
         raise SingularConfiguration(q, cond, chain.singular_threshold)
@@ -126,7 +130,7 @@ def complement(chain: ClosedChain, q: np.ndarray) -> Complement:
         SingularConfiguration: Phi_u is (nearly) singular, or the closures also constrain the
             actuated joints here (Phi_a is not in the range of Phi_u).
     """
-    q = np.asarray(q, dtype=float)
+    q = chain._normalized(q, "q")
     Phi_full = _jacobian(chain, q) if chain.nc else np.zeros((0, chain.nv))
     Pa, Pu = Phi_full[:, chain.idx_a], Phi_full[:, chain.idx_u]
     pinv, cond = _pinv(chain, q, Pu)
@@ -145,7 +149,8 @@ def complement(chain: ClosedChain, q: np.ndarray) -> Complement:
 
 def Phi(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
     """The constraint Jacobian Phi = d phi / dq (eq. 5-6), shape (nc, nv), in {B}."""
-    return _jacobian(chain, np.asarray(q, dtype=float)) if chain.nc else np.zeros((0, chain.nv))
+    q = chain._normalized(q, "q")
+    return _jacobian(chain, q) if chain.nc else np.zeros((0, chain.nv))
 
 
 def Phi_a(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
@@ -173,6 +178,8 @@ def drift(chain: ClosedChain, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
     It is the relative classical acceleration of the closure frames at ddq = 0, so that a
     consistent acceleration satisfies Phi ddq + gamma = 0.
     """
+    q = chain._normalized(q, "q")
+    dq = as_vector(dq, chain.nv, "dq")
     model, data = chain.model, chain.data
     pin.forwardKinematics(model, data, q, dq, np.zeros(chain.nv))
     return _drift_from_data(chain)
@@ -198,6 +205,8 @@ def L_dot_dqa(chain: ClosedChain, q: np.ndarray, dq: np.ndarray,
     Zero on the actuated entries; on the passive ones the least-squares solution of
     Phi_u x = -gamma (gamma from :func:`drift`).
     """
+    q = chain._normalized(q, "q")
+    dq = as_vector(dq, chain.nv, "dq")
     comp = comp or complement(chain, q)
     out = np.zeros(chain.nv)
     if chain.nc:
@@ -207,6 +216,8 @@ def L_dot_dqa(chain: ClosedChain, q: np.ndarray, dq: np.ndarray,
 
 def Phi_dot(chain: ClosedChain, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
     """The time derivative of Phi along dq, shape (nc, nv), in {B}; Phi_dot dq = gamma."""
+    q = chain._normalized(q, "q")
+    dq = as_vector(dq, chain.nv, "dq")
     model, data = chain.model, chain.data
     if not chain.nc:
         return np.zeros((0, chain.nv))
@@ -229,6 +240,8 @@ def L_dot(chain: ClosedChain, q: np.ndarray, dq: np.ndarray,
     From d/dt (Phi L) = 0: zero actuated rows, passive rows Y with Phi_u Y = -Phi_dot L.
     ``L_dot(q, dq) @ dqa`` equals :func:`L_dot_dqa` when dq = L dqa.
     """
+    q = chain._normalized(q, "q")
+    dq = as_vector(dq, chain.nv, "dq")
     comp = comp or complement(chain, q)
     out = np.zeros((chain.nv, chain.na))
     if chain.nc:

@@ -110,10 +110,11 @@ class _Sample:
 
 
 def _sample(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: np.ndarray | None,
-            q_guess: np.ndarray | None) -> _Sample:
+            q_guess: np.ndarray | None, row: int | None = None) -> _Sample:
     q = chain.complete(qa, q_guess)
     comp = complement(chain, q)
     dq = comp.L @ dqa
+    check_result((dq,), "qa, dqa", row)
     ddq = None
     if ddqa is not None:
         ddq = comp.L @ ddqa + L_dot_dqa(chain, q, dq, comp)
@@ -229,12 +230,15 @@ def inverse_dynamics_result(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
     lam = np.empty((n, chain.nc))
     solve = _tau_fast if method == "fast" else _tau_noc
     for k in range(n):
+        row = None if single else k
         with np.errstate(over="ignore", invalid="ignore"):
-            s = _sample(chain, qa_b[k], dqa_b[k], ddqa_b[k], guess)
+            s = _sample(chain, qa_b[k], dqa_b[k], ddqa_b[k], guess, row)
+        check_result((s.dq, s.ddq), "qa, dqa, ddqa", row)
+        with np.errstate(over="ignore", invalid="ignore"):
             tau_f = _friction_torque(chain, friction, s.dq)
             tau[k] = solve(chain, s, tau_f)
             lam[k] = _closure_forces(chain, s, tau_f)
-        check_result((s.dq, s.ddq, tau[k], lam[k]), "qa, dqa, ddqa", None if single else k)
+        check_result((tau[k], lam[k]), "qa, dqa, ddqa", row)
         Q[k], V[k], A[k] = s.q, s.dq, s.ddq
         if guess is not None:
             guess = s.q  # continuation along a batch: stay in the chosen assembly mode
@@ -275,10 +279,13 @@ def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: 
     tau = np.empty((qa_b.shape[0], chain.na))
     solve = _tau_fast if method == "fast" else _tau_noc
     for k in range(qa_b.shape[0]):
+        row = None if single else k
         with np.errstate(over="ignore", invalid="ignore"):
-            s = _sample(chain, qa_b[k], dqa_b[k], ddqa_b[k], guess)
+            s = _sample(chain, qa_b[k], dqa_b[k], ddqa_b[k], guess, row)
+        check_result((s.dq, s.ddq), "qa, dqa, ddqa", row)
+        with np.errstate(over="ignore", invalid="ignore"):
             tau[k] = solve(chain, s, _friction_torque(chain, friction, s.dq))
-        check_result((s.dq, s.ddq, tau[k]), "qa, dqa, ddqa", None if single else k)
+        check_result((tau[k],), "qa, dqa, ddqa", row)
         if guess is not None:
             guess = s.q
     return tau[0] if single else tau
@@ -313,6 +320,8 @@ def forward_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, tau_a:
     for k in range(qa_b.shape[0]):
         with np.errstate(over="ignore", invalid="ignore"):
             s = _sample(chain, qa_b[k], dqa_b[k], np.zeros(chain.na), guess)
+        check_result((s.dq, s.ddq), "qa, dqa, tau_a", None if single else k)
+        with np.errstate(over="ignore", invalid="ignore"):
             tau_f = _friction_torque(chain, friction, s.dq)
             if method == "fast":
                 bias = _tau_fast(chain, s, tau_f)
@@ -415,6 +424,8 @@ def joint_space_model(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, *,
     for k in range(n):
         with np.errstate(over="ignore", invalid="ignore"):
             s = _sample(chain, qa_b[k], dqa_b[k], None, guess)
+        check_result((s.dq,), "qa, dqa", None if single else k)
+        with np.errstate(over="ignore", invalid="ignore"):
             Im[k], Cm[k], G[k] = _joint_space(chain, s)
         check_result((s.dq, Cm[k]), "qa, dqa", None if single else k)
         Q[k], V[k] = s.q, s.dq

@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from ._validate import as_vector
 from .chain import ClosedChain
 from .complement import complement
 
@@ -38,6 +39,7 @@ def _swap(J: np.ndarray) -> np.ndarray:
 
 def K(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
     """The twist map (eq. 14-16): t = K dq, shape (6 nb, nv), rows [omega; v_com] in {B}."""
+    q = chain._normalized(q, "q")
     model, data = chain.model, chain.data
     pin.computeJointJacobians(model, data, q)
     pin.updateFramePlacements(model, data)
@@ -47,6 +49,8 @@ def K(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
 
 def K_dot(chain: ClosedChain, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
     """The time derivative of K along dq, shape (6 nb, nv); t_dot = K ddq + K_dot dq."""
+    q = chain._normalized(q, "q")
+    dq = as_vector(dq, chain.nv, "dq")
     model, data = chain.model, chain.data
     pin.computeJointJacobiansTimeVariation(model, data, q, dq)
     pin.updateFramePlacements(model, data)
@@ -66,6 +70,8 @@ def T(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
 
 def twists(chain: ClosedChain, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
     """Body twists t_i = [omega_i; v_i] at the centres of mass in {B}, shape (nb, 6)."""
+    q = chain._normalized(q, "q")
+    dq = as_vector(dq, chain.nv, "dq")
     model, data = chain.model, chain.data
     pin.forwardKinematics(model, data, q, dq)
     out = np.empty((len(chain.com_frames), 6))
@@ -82,6 +88,9 @@ def twist_rates(chain: ClosedChain, q: np.ndarray, dq: np.ndarray,
     The linear part is the classical acceleration of the centre of mass (not Pinocchio's
     spatial acceleration), as the paper's d/dt t_i requires.
     """
+    q = chain._normalized(q, "q")
+    dq = as_vector(dq, chain.nv, "dq")
+    ddq = as_vector(ddq, chain.nv, "ddq")
     model, data = chain.model, chain.data
     pin.forwardKinematics(model, data, q, dq, ddq)
     out = np.empty((len(chain.com_frames), 6))
@@ -93,6 +102,7 @@ def twist_rates(chain: ClosedChain, q: np.ndarray, dq: np.ndarray,
 
 def body_inertias(chain: ClosedChain, q: np.ndarray) -> list[np.ndarray]:
     """The 6x6 blocks M_i = diag(R_i I_i R_i^T, m_i 1) (eq. 20) at q, in {B}."""
+    q = chain._normalized(q, "q")
     model, data = chain.model, chain.data
     pin.forwardKinematics(model, data, q)
     blocks = []
@@ -124,6 +134,8 @@ def Omega(chain: ClosedChain, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
 
     Omega_i = diag([omega_i]x, 0), with omega_i the angular velocity of body i in {B}.
     """
+    q = chain._normalized(q, "q")
+    dq = as_vector(dq, chain.nv, "dq")
     blocks = []
     for t in twists(chain, q, dq):
         block = np.zeros((6, 6))

@@ -278,3 +278,13 @@ def test_closure_forces_match_the_spherical_cut(robot, motion):
     for k_sph, k_flo in ((0, 1), (1, 2)):
         assert rel(flo.closure_force(k_flo), sph.closure_force(k_sph)) < 1e-9
     assert flo.constraint_residual().max() < 1e-10
+
+
+def test_matrices_normalize_the_free_flyer_quaternion(robot):
+    chain = robot.chain(CUT)
+    q = robot.configuration(np.array([0.52, 0.47, 0.5]), CUT)
+    bad = q.copy()
+    quaternion = slice(ff_slices(chain.model)[0].start + 3, ff_slices(chain.model)[0].stop)
+    bad[quaternion] *= 2.0  # a quaternion that is not unit length
+    for fn in (noc.L, noc.T, noc.K, noc.M, noc.Phi):
+        assert np.abs(fn(chain, bad) - fn(chain, q)).max() < 1e-12

@@ -331,3 +331,21 @@ def test_overflowing_inputs_raise_instead_of_returning_nan(chain, up):
         noc.forward_dynamics(chain, QA, [1e200], [0.0], q_guess=up)
     jsm = noc.joint_space_model(chain, QA, [1e200], q_guess=up)  # linear in dqa: finite
     assert np.all(np.isfinite(jsm.C)) and np.all(np.isfinite(jsm.I))
+
+
+def test_public_matrix_functions_validate_and_normalize(chain, up):
+    q = chain.complete(QA, up)
+    dq = noc.L(chain, q) @ DQA
+    for fn in (noc.L, noc.Phi, noc.K, noc.M, noc.T, noc.complement):
+        with pytest.raises(noc.ShapeError):
+            fn(chain, np.zeros(2))
+        with pytest.raises(noc.ShapeError):
+            fn(chain, q * np.nan)
+    for fn in (noc.drift, noc.Phi_dot, noc.L_dot, noc.K_dot, noc.twists, noc.Omega,
+               noc.L_dot_dqa):
+        with pytest.raises(noc.ShapeError):
+            fn(chain, q, np.zeros(5))
+    with pytest.raises(noc.ShapeError):
+        noc.twist_rates(chain, q, dq, np.zeros(1))
+    with pytest.raises(noc.ShapeError):
+        chain.residual(np.zeros(4))
