@@ -6,19 +6,22 @@ carry mass (the three sliders and the platform; the spherical links and collars 
 
 - direct kinematics: P is the generalized isogonic point of S_1 S_2 S_3 (barycentric weights
   1 / (cot A_i - cot beta_i)), b_i = |S_i - P|, R = [u_1, n x u_1, n] Rz(-alpha_1);
-- rates: the differentiated closure dP + db_i u_i + b_i omega x u_i = da_i z is a 9x9 system
-  G x = B da in x = (dP, omega, db), factorised once by LU with partial pivoting; the
-  acceleration level has the same G with the right-hand side
-  dda_i z - 2 db_i omega x u_i - b_i omega x (omega x u_i);
+- rates: the differentiated closure dP + db_i u_i + b_i omega x u_i = da_i z (9 equations in
+  x = (dP, omega, db)) is reduced to 6 by subtracting leg 1's equations from legs 2 and 3, which
+  eliminates dP: A (omega, db) = r(da), a 6x6 system factorised once by LU with partial
+  pivoting, then dP from leg 1. The acceleration level has the same A with the right-hand side
+  built from dda_i z - 2 db_i omega x u_i - b_i omega x (omega x u_i);
 - forces (eq. 27-30 with T restricted to the massive bodies): the platform's inertia wrench
-  c = [m_p (ddP - g); I_w domega + omega x I_w omega] enters as B^T G^-T [c; 0], and each
-  slider adds m_s (dda_i - g_z);
-- forward dynamics (eq. 33): I = m_s 1 + J^T diag(m_p 1, I_w) J, J the first six rows of
-  G^-1 B, and the bias is the inverse dynamics at dda = 0.
+  (f, n) = (m_p (ddP - g), I_w domega + omega x I_w omega) enters through one transposed solve
+  with A (see :func:`_forces`), and each slider adds m_s (dda_i - g_z);
+- forward dynamics (eq. 33): I = m_s 1 + J^T diag(m_p 1, I_w) J, J the Jacobian of
+  (dP, omega) in da, and the bias is the inverse dynamics at dda = 0.
 
-Parameters travel as one vector ``par`` (see :func:`pack` in :mod:`psp3_pin.fast`) and every
-intermediate lives in one work buffer, so a call allocates nothing. Status codes (0 = success)
-are turned into errors by :mod:`psp3_pin.fast`.
+The task-space kernel (:func:`task_state`) solves its own 9x9 system in the unknowns
+(dx, dy, dlambda, db, da). Parameters travel as one vector ``par`` (see :func:`pack` in
+:mod:`psp3_pin.fast`) and the intermediates live in one work buffer, so the inverse dynamics
+allocates nothing per sample (the forward dynamics allocates a few 3x3 arrays). Status codes
+(0 = success) are turned into errors by :mod:`psp3_pin.fast`.
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ from numba import njit, prange
 
 OK, NO_ISOGONIC, FLIPPED, CLOSURE, LIMITS, SINGULAR, NONFINITE = 0, 1, 2, 3, 4, 5, 6
 
-#: A pivot of the 9x9 rate system smaller than this times the largest is treated as singular.
+#: A pivot of a rate system smaller than this times the largest is treated as singular.
 PIVOT_RATIO = 1e-10
 
 # layout of the parameter vector

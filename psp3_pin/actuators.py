@@ -73,13 +73,14 @@ class BallScrew:
     def __post_init__(self) -> None:
         for name in ("lead", "efficiency", "rotor_inertia", "screw_inertia"):
             object.__setattr__(self, name, finite_number(name, getattr(self, name)))
-        if self.lead <= 0.0:
-            raise InvalidParameter("lead", self.lead, "must be > 0 m/rev")
+        if not 0.0 < self.lead <= 1.0:
+            raise InvalidParameter("lead", self.lead, "must be in (0, 1] m/rev (ball-screw "
+                                   "leads are millimetres to centimetres per revolution)")
         if not 0.0 < self.efficiency <= 1.0:
             raise InvalidParameter("efficiency", self.efficiency, "must be in (0, 1]")
         for name in ("rotor_inertia", "screw_inertia"):
-            if getattr(self, name) < 0.0:
-                raise InvalidParameter(name, getattr(self, name), "must be >= 0 kg m^2")
+            if not 0.0 <= getattr(self, name) <= 1e3:
+                raise InvalidParameter(name, getattr(self, name), "must be in [0, 1e3] kg m^2")
         if not isinstance(self.note, str):
             raise InvalidParameter("note", self.note, "expected a string")
 

@@ -56,6 +56,26 @@ def _params(overrides: Sequence[str] | None) -> Psp3Params:
     return Psp3Params.from_overrides(pairs)
 
 
+def image_output(path: str | None, force: bool) -> Path | None:
+    """A figure output: an image suffix, and writable (see :func:`check_writable`)."""
+    if path is None:
+        return None
+    from .plots import check_image_path
+
+    return check_writable(check_image_path(path), force)
+
+
+def not_the_input(trajectory: str, *outputs: Path | None) -> None:
+    """Refuse an output that is the input trajectory file (inputs are never modified)."""
+    src = Path(trajectory)
+    if not src.is_file():
+        return
+    for out in outputs:
+        if out is not None and out.resolve() == src.resolve():
+            raise UsageError(f"{out} is the input trajectory; choose another output (input "
+                             "files are never modified)")
+
+
 def _screw(args: argparse.Namespace):
     from .actuators import BallScrew
 
@@ -178,8 +198,9 @@ def cmd_inverse_dynamics(args: argparse.Namespace) -> None:
     """Inverse dynamics of a named or CSV trajectory."""
     params = _params(args.param)
     csv_path = check_writable(args.output, args.force)
-    png = check_writable(args.plot, args.force) if args.plot else None
-    par = check_writable(args.parasitic_plot, args.force) if args.parasitic_plot else None
+    png = image_output(args.plot, args.force)
+    par = image_output(args.parasitic_plot, args.force)
+    not_the_input(args.trajectory, csv_path, png, par)
     if args.smoothing is not None and args.trajectory in ("seed", "aggressive"):
         raise UsageError("--smoothing applies to a CSV trajectory (the named ones are exact)")
     traj = _trajectory(args.trajectory, params, args.samples, args.smoothing)
@@ -246,7 +267,7 @@ def cmd_workspace(args: argparse.Namespace) -> None:
     if not 0.0 < args.tilt_max < 90.0:
         raise UsageError(f"--tilt-max must be in (0, 90) deg; got {args.tilt_max:g}")
     csv_path = check_writable(args.output, args.force) if args.output else None
-    png_path = check_writable(args.plot, args.force) if args.plot else None
+    png_path = image_output(args.plot, args.force)
     if png_path is not None and args.space != "task":
         raise UsageError("--plot draws task-space maps: use --space task")
     if args.space == "task":

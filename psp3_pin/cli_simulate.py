@@ -111,8 +111,11 @@ def cmd_simulate(args: argparse.Namespace) -> None:
     from .robot import Psp3
 
     _check_args(args)
+    from .cli import image_output, not_the_input
+
     csv_path = check_writable(args.output, args.force)
-    png_path = check_writable(args.plot, args.force) if args.plot else None
+    png_path = image_output(args.plot, args.force)
+    not_the_input(args.trajectory, csv_path, png_path)
     params = _params(args.param)
     robot = Psp3(params)
     plant = with_payload(robot, args.payload_mass)

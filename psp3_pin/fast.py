@@ -98,7 +98,7 @@ class FastDynamics:
         if status == k.SINGULAR:
             ratio = float(self._w[k.W_T + 12])
             raise SingularConfiguration(a, 1.0 / ratio if ratio > 0 else float("inf"),
-                                        1.0 / k.PIVOT_RATIO, what="the 9x9 rate system")
+                                        1.0 / k.PIVOT_RATIO, what="the rate system of the closure")
         raise WorkspaceError(f"unexpected status {status}", sample, a)  # pragma: no cover
 
     def _check_status(self, status: np.ndarray, A: np.ndarray, names: str) -> None:

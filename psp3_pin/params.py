@@ -31,17 +31,31 @@ def finite_number(name: str, value: object) -> float:
     return float(value)
 
 
+#: Bounds beyond any physical 3-PSP, refused before they can overflow: lengths [m], masses [kg].
+MAX_LENGTH, MAX_MASS = 1e3, 1e6
+
+
+def _real(name: str, value: object, shape: tuple[int, ...], what: str) -> np.ndarray:
+    """``value`` as a finite real float array of ``shape``, else :class:`InvalidParameter`."""
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError):
+        arr = None
+    if arr is None or arr.dtype.kind not in "iuf" or arr.shape != shape \
+            or not np.all(np.isfinite(arr)):
+        raise InvalidParameter(name, value, f"expected {what}")
+    return arr.astype(float)
+
+
 def _triple(name: str, value: object) -> tuple[float, float, float]:
-    arr = np.asarray(value, dtype=float) if not isinstance(value, str) else None
-    if arr is None or arr.shape != (3,) or not np.all(np.isfinite(arr)):
-        raise InvalidParameter(name, value, "expected three finite numbers")
+    arr = _real(name, value, (3,), "three finite real numbers")
     return tuple(float(v) for v in arr)
 
 
 def _pair(name: str, value: object) -> tuple[float, float]:
-    arr = np.asarray(value, dtype=float) if not isinstance(value, str) else None
-    if arr is None or arr.shape != (2,) or not np.all(np.isfinite(arr)) or not arr[0] < arr[1]:
-        raise InvalidParameter(name, value, "expected (lower, upper) finite with lower < upper")
+    arr = _real(name, value, (2,), "(lower, upper), finite real numbers with lower < upper")
+    if not arr[0] < arr[1]:
+        raise InvalidParameter(name, value, "expected (lower, upper) with lower < upper")
     return float(arr[0]), float(arr[1])
 
 
@@ -72,6 +86,9 @@ class Psp3Params:
             the paper gives none).
         actuator_velocity: speed limit of each actuator, written to the URDF [m/s] (example
             value).
+
+    Lengths beyond :data:`MAX_LENGTH` (1 km) and masses or inertias beyond :data:`MAX_MASS`
+    (1e6 kg, kg m^2) are refused: no 3-PSP is that large, and they would overflow.
 
     Raises:
         InvalidParameter: a value is out of range; the message says what is valid.
@@ -104,8 +121,17 @@ class Psp3Params:
                      "actuator_velocity"):
             put(name, finite_number(name, getattr(self, name)))
 
-        if min(self.rail_radii) <= 0.0:
-            raise InvalidParameter("rail_radii", self.rail_radii, "each radius must be > 0 m")
+        if min(self.rail_radii) <= 0.0 or max(self.rail_radii) > MAX_LENGTH:
+            raise InvalidParameter("rail_radii", self.rail_radii,
+                                   f"each radius must be in (0, {MAX_LENGTH:g}] m")
+        for name in ("home_a", "a_limits", "b_limits", "gravity"):
+            if max(abs(v) for v in getattr(self, name)) > MAX_LENGTH:
+                raise InvalidParameter(name, getattr(self, name),
+                                       f"each entry must be within +-{MAX_LENGTH:g}")
+        for name in ("slider_mass", "platform_mass"):
+            if getattr(self, name) > MAX_MASS:
+                raise InvalidParameter(name, getattr(self, name),
+                                       f"must be at most {MAX_MASS:g} kg")
         if self.slider_mass < 0.0:
             raise InvalidParameter("slider_mass", self.slider_mass, "must be >= 0 kg")
         if self.platform_mass <= 0.0:
@@ -130,12 +156,10 @@ class Psp3Params:
 
     def _check_inertia(self) -> None:
         raw = self.platform_inertia
-        try:
-            inertia = np.asarray(raw, dtype=float)
-        except (TypeError, ValueError):
-            raise InvalidParameter("platform_inertia", raw, "expected a 3x3 matrix") from None
-        if inertia.shape != (3, 3) or not np.all(np.isfinite(inertia)):
-            raise InvalidParameter("platform_inertia", raw, "expected a finite 3x3 matrix")
+        inertia = _real("platform_inertia", raw, (3, 3), "a finite real 3x3 matrix")
+        if np.abs(inertia).max() > MAX_MASS:
+            raise InvalidParameter("platform_inertia", raw,
+                                   f"entries must be at most {MAX_MASS:g} kg m^2")
         scale = max(float(np.abs(inertia).max()), 1e-300)
         if np.abs(inertia - inertia.T).max() > 1e-12 * scale:
             raise InvalidParameter("platform_inertia", raw, "must be symmetric")

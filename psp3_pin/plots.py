@@ -7,12 +7,17 @@ atomically. Figure 3 of the paper ("computed torques") is :func:`forces_figure`.
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import numpy as np
 
 from ._io import write_atomic
+from .errors import Psp3Error
 
-__all__ = ["forces_figure", "parasitic_figure", "save"]
+__all__ = ["IMAGE_SUFFIXES", "check_image_path", "forces_figure", "parasitic_figure", "save"]
+
+#: File suffixes the figures can be written as.
+IMAGE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
 
 
 def _pyplot():
@@ -84,11 +89,28 @@ def parasitic_figure(t: np.ndarray, parasitic: np.ndarray, *, title: str = ""):
     return fig
 
 
+def check_image_path(path: str | os.PathLike) -> Path:
+    """The path, if its suffix is an image format the figures can be written as.
+
+    Raises:
+        Psp3Error: another suffix (the message lists the valid ones).
+    """
+    p = Path(path)
+    if p.suffix.lower() not in IMAGE_SUFFIXES:
+        raise Psp3Error(f"{p}: a figure is written as {', '.join(IMAGE_SUFFIXES)}; give the "
+                        "file one of these suffixes")
+    return p
+
+
 def save(fig, path: str | os.PathLike, dpi: int = 120) -> None:
-    """Write a figure to ``path`` (format from the suffix) atomically, then close it."""
+    """Write a figure to ``path`` (format from the suffix) atomically, then close it.
+
+    Raises:
+        Psp3Error: the suffix is not one of :data:`IMAGE_SUFFIXES`.
+    """
     plt = _pyplot()
     try:
-        write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=dpi,
-                                                   format=str(path).rsplit(".", 1)[-1]))
+        fmt = check_image_path(path).suffix.lower().lstrip(".")
+        write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format=fmt))
     finally:
         plt.close(fig)

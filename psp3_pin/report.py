@@ -150,7 +150,11 @@ def run_inverse_dynamics(robot: Psp3, trajectory: Trajectory, *, cut: str = "sph
         tau_form = noc.inverse_dynamics(chain, traj.a[pick], traj.da[pick], traj.dda[pick],
                                         method=other_method)
         power = np.einsum("ij,ij->i", tau, traj.da)
-        scale = max(float(np.abs(power).max()) * float(traj.t[-1] - traj.t[0]), 1e-300)
+        # the work scale, plus a floor at 1e-6 of the energy so that a robot held still (no
+        # work at all) reports the round-off of its energies, not 0 / 0
+        scale = (float(np.abs(power).max()) * float(traj.t[-1] - traj.t[0])
+                 + float(np.abs(energy - energy[0]).max()) + 1e-6 * float(np.abs(energy).max())
+                 + 1e-300)
         if n >= 3:
             work = cumulative_simpson(power, x=traj.t, initial=0.0)
             balance = float(np.abs(work - (energy - energy[0])).max()) / scale

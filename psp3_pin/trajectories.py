@@ -604,7 +604,7 @@ def _read_table(path: Path) -> tuple[dict[str, int], list[list[float]], list[int
     if not path.is_file():
         raise InvalidParameter("trajectory", where, "no such file")
     try:
-        with path.open("r", newline="", encoding="utf-8") as handle:
+        with path.open("r", newline="", encoding="utf-8-sig") as handle:
             reader = csv.reader(handle)
             header: list[str] | None = None
             rows: list[list[str]] = []
@@ -723,13 +723,25 @@ def from_csv(path: str | Path, *, smoothing: float | str | None = None) -> Traje
         return Trajectory(t, a, da, dda, path.stem)
     from scipy.interpolate import make_interp_spline, make_smoothing_spline
 
-    if smoothing is None:
-        spline = make_interp_spline(t, a, k=5, axis=0)
-    else:
-        lam = None if smoothing == "gcv" else float(smoothing)
-        splines = [make_smoothing_spline(t, a[:, i], lam=lam) for i in range(3)]
-        a = np.stack([s(t) for s in splines], axis=1)
-        da = np.stack([s.derivative(1)(t) for s in splines], axis=1)
-        dda = np.stack([s.derivative(2)(t) for s in splines], axis=1)
-        return Trajectory(t, a, da, dda, path.stem)
-    return Trajectory(t, a, spline.derivative(1)(t), spline.derivative(2)(t), path.stem)
+    try:
+        with np.errstate(all="ignore"):
+            if smoothing is None:
+                spline = make_interp_spline(t, a, k=5, axis=0)
+                da, dda = spline.derivative(1)(t), spline.derivative(2)(t)
+            else:
+                lam = None if smoothing == "gcv" else float(smoothing)
+                splines = [make_smoothing_spline(t, a[:, i], lam=lam) for i in range(3)]
+                a = np.stack([s(t) for s in splines], axis=1)
+                da = np.stack([s.derivative(1)(t) for s in splines], axis=1)
+                dda = np.stack([s.derivative(2)(t) for s in splines], axis=1)
+    except (ValueError, np.linalg.LinAlgError) as exc:
+        raise InvalidParameter("smoothing" if smoothing is not None else "trajectory",
+                               smoothing if smoothing is not None else where,
+                               f"the spline fit of {where} failed ({exc}); give the derivative "
+                               "columns da1..3, dda1..3, or another smoothing") from None
+    if not (np.all(np.isfinite(da)) and np.all(np.isfinite(dda)) and np.all(np.isfinite(a))):
+        raise InvalidParameter("smoothing" if smoothing is not None else "trajectory",
+                               smoothing if smoothing is not None else where,
+                               f"the spline fit of {where} is not finite (samples too close "
+                               "together, or an extreme smoothing); give the derivative columns")
+    return Trajectory(t, a, da, dda, path.stem)

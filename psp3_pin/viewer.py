@@ -554,6 +554,9 @@ class Psp3Viewer:
         self.robot.configuration(trajectory.a, self.cut)  # errors name the trajectory's sample
         play = (t[-1] - t[0]) / speed  # [s] of animation
         last = play * fps  # the last sample's frame number (not always a whole number)
+        if not last < MAX_FRAMES:  # before any integer conversion: a tiny speed is huge here
+            raise InvalidParameter("speed", speed, f"the animation would have more than "
+                                   f"{MAX_FRAMES} frames: raise speed or lower fps")
         count = int(math.floor(last + 1e-9)) + 1
         extra = last - (count - 1) > 1e-6
         if count + extra > MAX_FRAMES:

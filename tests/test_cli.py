@@ -201,3 +201,56 @@ def test_unwritable_output_fails_before_any_computation(capsys, tmp_path):
     assert "cannot write in /proc" in one_line_error(capsys)
     assert main(["inverse-dynamics", "-t", str(tmp_path), "-o", str(tmp_path / "f.csv")]) == 2
     assert "is a directory" in one_line_error(capsys)
+
+
+def write_positions(path, t, a):
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["t", "a1", "a2", "a3"])
+        for k in range(len(t)):
+            w.writerow([repr(float(t[k])), *(repr(float(x)) for x in a[k])])
+
+
+def test_review_findings_give_clear_errors(tmp_path, capsys):
+    src = tmp_path / "m.csv"
+    traj = seed().sample(21)
+    write_positions(src, traj.t, traj.a)
+    before = src.read_bytes()
+    out = tmp_path / "o.csv"
+    # an image path without an image suffix: refused before anything is written
+    assert main(["inverse-dynamics", "-t", "seed", "--samples", "5", "-o", str(out),
+                 "--plot", str(tmp_path / "forces")]) == 2
+    assert "suffix" in one_line_error(capsys) and not out.exists()
+    assert main(["workspace", "--resolution", "3", "--plot", str(tmp_path / "ws.txt")]) == 2
+    assert "suffix" in one_line_error(capsys)
+    # the input trajectory as an output, even with --force
+    assert main(["inverse-dynamics", "-t", str(src), "-o", str(src), "--force"]) == 2
+    assert "input trajectory" in one_line_error(capsys)
+    assert src.read_bytes() == before
+    # an extreme smoothing and an absurd lead
+    assert main(["inverse-dynamics", "-t", str(src), "-o", str(out), "--smoothing",
+                 "1e308"]) == 2
+    assert "smoothing" in one_line_error(capsys)
+    assert main(["inverse-dynamics", "-t", "seed", "--samples", "5", "-o", str(out),
+                 "--lead", "1e308"]) == 2
+    assert "lead" in one_line_error(capsys)
+
+
+def test_work_energy_check_of_a_robot_held_still(tmp_path, capsys):
+    src = tmp_path / "still.csv"
+    t = np.linspace(0.0, 1.0, 11)
+    write_positions(src, t, np.tile([0.52, 0.47, 0.5], (11, 1)))
+    assert main(["inverse-dynamics", "-t", str(src), "-o", str(tmp_path / "f.csv"),
+                 "--quiet"]) == 0
+    line = [x for x in capsys.readouterr().out.splitlines() if "work =" in x][0]
+    assert float(line.split()[-1]) < 1e-8  # round-off of the energies, not 0 / 0
+
+
+def test_csv_with_a_byte_order_mark(tmp_path):
+    from psp3_pin.trajectories import from_csv
+
+    src = tmp_path / "bom.csv"
+    traj = seed().sample(11)
+    write_positions(src, traj.t, traj.a)
+    src.write_bytes(b"\xef\xbb\xbf" + src.read_bytes())
+    assert np.abs(from_csv(src).a - traj.a).max() == 0.0

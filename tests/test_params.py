@@ -74,3 +74,13 @@ def test_text_overrides():
                 {"platform_inertia": "1,2"}, {"home_a": "0.5"}):
         with pytest.raises(InvalidParameter):
             Psp3Params.from_overrides(bad)
+
+
+@pytest.mark.parametrize("changes", [
+    {"rail_radii": (1e160, 1e160, 1e160)}, {"rail_radii": ["a", "b", "c"]},
+    {"platform_inertia": ((1 + 1j, 0, 0), (0, 1, 0), (0, 0, 1))}, {"slider_mass": 1e300},
+    {"a_limits": [True, False]}, {"home_a": (0.5, 0.5, 1e9)}, {"gravity": (0, 0, -1e9)},
+])
+def test_values_beyond_any_robot_are_refused(changes):
+    with pytest.raises(InvalidParameter):
+        Psp3Params(**changes)

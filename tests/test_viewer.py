@@ -392,3 +392,13 @@ def test_psp3_view_serves_until_interrupted_then_stops_the_server(signum):
             proc.wait()
         proc.stdout.close()
         proc.stderr.close()
+
+
+def test_a_tiny_speed_is_refused_not_overflowing(tmp_path, capsys):
+    from psp3_pin.cli import main
+
+    out = tmp_path / "v.html"
+    assert main(["view", "--trajectory", "seed", "--speed", "1e-300", "--html", str(out),
+                 "--no-browser"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "speed" in err and "Traceback" not in err and not out.exists()
