@@ -18,6 +18,7 @@ from .errors import (
     ShapeError,
     SingularConfiguration,
     UnknownName,
+    UsageError,
     WorkspaceError,
 )
 from .kinematics import Pose, PoseRates
@@ -38,6 +39,7 @@ __all__ = [
     "SingularConfiguration",
     "SizingReport",
     "UnknownName",
+    "UsageError",
     "WorkspaceError",
     "__version__",
     "sizing",

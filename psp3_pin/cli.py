@@ -21,7 +21,7 @@ from . import __version__
 from ._io import check_writable, write_atomic, write_csv
 from .cli_simulate import register as _register_simulate
 from .cli_view import register as _register_view
-from .errors import InvalidParameter
+from .errors import InvalidParameter, UsageError
 from .model import CUTS
 from .params import Psp3Params
 
@@ -40,10 +40,6 @@ examples:
   psp3 simulate --trajectory aggressive --perturb 0.005 --output sim.csv --plot sim.png
   psp3 view --task 0.5 15 -10 --html robot.html
 """
-
-
-class UsageError(noc.NocError, ValueError):
-    """Bad command-line input (exit status 2)."""
 
 
 def _params(overrides: Sequence[str] | None) -> Psp3Params:

@@ -19,6 +19,7 @@ import numpy as np
 from noc.simulate import simulate
 
 from ._io import check_writable, write_csv
+from .errors import UsageError
 from .model import CUTS
 
 __all__ = ["cmd_simulate", "register"]
@@ -32,12 +33,6 @@ examples:
 """
 
 
-def _usage(message: str) -> Exception:
-    from .cli import UsageError
-
-    return UsageError(message)
-
-
 def _motion(name: str, params):
     """The reference as a Motion: a named one, or a CSV trajectory interpolated."""
     from . import trajectories
@@ -46,7 +41,7 @@ def _motion(name: str, params):
     if name in trajectories.NAMES:
         return trajectories.named(name, params)
     if not Path(name).exists():
-        raise _usage(f"--trajectory {name!r} is neither {', '.join(trajectories.NAMES)} nor an "
+        raise UsageError(f"--trajectory {name!r} is neither {', '.join(trajectories.NAMES)} nor an "
                      "existing CSV file")
     return InterpolatedMotion(trajectories.from_csv(name))
 
@@ -58,28 +53,28 @@ def _perturbation(values: list[float] | None) -> np.ndarray:
         return np.array([values[0], 0.0, 0.0])
     if len(values) == 3:
         return np.array(values, dtype=float)
-    raise _usage(f"--perturb takes 1 value (a1) or 3 values (a1 a2 a3) [m]; got {len(values)}")
+    raise UsageError(f"--perturb takes 1 value (a1) or 3 values (a1 a2 a3) [m]; got {len(values)}")
 
 
 def _check_args(args: argparse.Namespace) -> None:
     if args.controller == "open-loop" and (args.kp is not None or args.kd is not None):
-        raise _usage("--kp and --kd apply to --controller computed-torque only")
+        raise UsageError("--kp and --kd apply to --controller computed-torque only")
     for name in ("kp", "kd"):
         value = getattr(args, name)
         if value is not None and not (np.isfinite(value) and value >= 0.0):
-            raise _usage(f"--{name} must be a finite number >= 0; got {value}")
+            raise UsageError(f"--{name} must be a finite number >= 0; got {value}")
     if args.duration is not None and not (np.isfinite(args.duration) and args.duration > 0.0):
-        raise _usage(f"--duration must be > 0 s; got {args.duration}")
+        raise UsageError(f"--duration must be > 0 s; got {args.duration}")
     if args.samples < 2:
-        raise _usage(f"--samples must be at least 2; got {args.samples}")
+        raise UsageError(f"--samples must be at least 2; got {args.samples}")
     for name in ("rtol", "atol"):
         value = getattr(args, name)
         if not (np.isfinite(value) and value > 0.0):
-            raise _usage(f"--{name} must be > 0; got {value}")
+            raise UsageError(f"--{name} must be > 0; got {value}")
     if not np.isfinite(args.payload_mass):
-        raise _usage(f"--payload-mass must be a finite number [kg]; got {args.payload_mass}")
+        raise UsageError(f"--payload-mass must be a finite number [kg]; got {args.payload_mass}")
     if args.perturb and not np.all(np.isfinite(args.perturb)):
-        raise _usage("--perturb must be finite [m]")
+        raise UsageError("--perturb must be finite [m]")
 
 
 class _Progress:
@@ -124,7 +119,7 @@ def cmd_simulate(args: argparse.Namespace) -> None:
     start = motion.start if sampled else 0.0
     duration = motion.duration if args.duration is None else float(args.duration)
     if sampled and duration > motion.duration * (1.0 + 1e-12):
-        raise _usage(f"--duration {duration:g} s is longer than the trajectory in "
+        raise UsageError(f"--duration {duration:g} s is longer than the trajectory in "
                      f"{args.trajectory} ({motion.duration:g} s)")
     t1 = start + duration
     from .fast import FastDynamics

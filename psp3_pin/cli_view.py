@@ -22,7 +22,9 @@ import numpy as np
 
 import noc
 
-__all__ = ["ViewUsageError", "cmd_view", "register"]
+from .errors import UsageError
+
+__all__ = ["cmd_view", "register"]
 
 USAGE = """\
 psp3 view [--pose A1 A2 A3 | --task Z THETA_DEG PHI_DEG | --trajectory seed|aggressive|FILE.csv]
@@ -39,10 +41,6 @@ frame (x red, y green, z blue).
 Without --html: serves the live viewer, prints its URL and waits until Ctrl-C, then stops the
 server. With --html: writes a self-contained HTML file (opens offline, animation included) and
 exits."""
-
-
-class ViewUsageError(noc.NocError, ValueError):
-    """Bad input to ``psp3 view`` (exit status 2)."""
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -83,31 +81,18 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def _three_numbers(option: str, values: Sequence[str], names: str) -> np.ndarray:
     if len(values) != 3:
-        raise ViewUsageError(f"{option} expects 3 values ({names}); got {len(values)}: "
-                             + " ".join(values))
+        raise UsageError(f"{option} expects 3 values ({names}); got {len(values)}: "
+                         + " ".join(values))
     out = []
     for text in values:
         try:
             number = float(text)
         except ValueError:
-            raise ViewUsageError(f"{option}: {text!r} is not a number") from None
+            raise UsageError(f"{option}: {text!r} is not a number") from None
         if not math.isfinite(number):
-            raise ViewUsageError(f"{option}: {text!r} is not a finite number")
+            raise UsageError(f"{option}: {text!r} is not a finite number")
         out.append(number)
     return np.array(out)
-
-
-def _params(overrides: Sequence[str] | None):
-    from .params import Psp3Params
-
-    pairs = {}
-    for item in overrides or []:
-        if "=" not in item:
-            raise ViewUsageError(f"--param expects name=value; got {item!r} (e.g. "
-                                 "slider_mass=0.7)")
-        key, value = item.split("=", 1)
-        pairs[key.strip()] = value.strip()
-    return Psp3Params.from_overrides(pairs)
 
 
 def _load_trajectory(name: str, params):
@@ -116,8 +101,8 @@ def _load_trajectory(name: str, params):
     if name in trajectories.NAMES:
         return trajectories.named(name, params).sample(2001)
     if not Path(name).is_file():
-        raise ViewUsageError(f"--trajectory {name!r} is neither "
-                             + ", ".join(trajectories.NAMES) + " nor an existing CSV file")
+        raise UsageError(f"--trajectory {name!r} is neither "
+                         + ", ".join(trajectories.NAMES) + " nor an existing CSV file")
     return trajectories.from_csv(name)
 
 
@@ -125,14 +110,14 @@ def _check_args(args: argparse.Namespace) -> None:
     given = [opt for opt, value in (("--pose", args.pose), ("--task", args.task),
                                     ("--trajectory", args.trajectory)) if value is not None]
     if len(given) > 1:
-        raise ViewUsageError(f"give one of --pose, --task, --trajectory; got {' and '.join(given)}")
+        raise UsageError(f"give one of --pose, --task, --trajectory; got {' and '.join(given)}")
     if args.trajectory is None and (args.speed is not None or args.fps is not None):
-        raise ViewUsageError("--speed and --fps apply to --trajectory only")
+        raise UsageError("--speed and --fps apply to --trajectory only")
     if args.force and args.html is None:
-        raise ViewUsageError("--force applies to --html (overwrite the output file)")
+        raise UsageError("--force applies to --html (overwrite the output file)")
     for option, value, high in (("--speed", args.speed, math.inf), ("--fps", args.fps, 240.0)):
         if value is not None and not (math.isfinite(value) and 0.0 < value <= high):
-            raise ViewUsageError(f"{option} must be in (0, {high:g}]; got {value:g}")
+            raise UsageError(f"{option} must be in (0, {high:g}]; got {value:g}")
 
 
 # ------------------------------------------------------------------------------ run
@@ -164,6 +149,8 @@ def cmd_view(args: argparse.Namespace) -> None:
     from .viewer import Psp3Viewer
 
     _check_args(args)
+    from .cli import _params  # here: cli imports this module
+
     robot = Psp3(_params(args.param))
     robot.built(args.cut)  # an unknown cut fails here, before a server starts
     html = None if args.html is None else check_writable(args.html, args.force)

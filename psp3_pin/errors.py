@@ -16,6 +16,7 @@ __all__ = [
     "ShapeError",
     "SingularConfiguration",
     "UnknownName",
+    "UsageError",
     "WorkspaceError",
 ]
 
@@ -51,3 +52,7 @@ class WorkspaceError(Psp3Error, ValueError):
         self.reason, self.sample, self.value = reason, sample, value
         where = f"sample {sample}: " if sample is not None else ""
         super().__init__(f"outside the workspace: {where}{reason}")
+
+
+class UsageError(Psp3Error, ValueError):
+    """Bad input on the ``psp3`` command line (its commands exit with status 2)."""

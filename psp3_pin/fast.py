@@ -28,6 +28,7 @@ from noc.errors import ShapeError
 
 from . import kinematics as kin
 from .errors import InvalidParameter, SingularConfiguration, WorkspaceError
+from .kinematics.pose import _opposite_arm_angles
 from .params import Psp3Params
 
 __all__ = ["PARALLEL_MIN", "FastDynamics", "pack"]
@@ -40,9 +41,8 @@ PARALLEL_MIN = 4096
 
 def pack(params: Psp3Params) -> np.ndarray:
     """The parameter vector of the kernels, shape (49,) (layout in :mod:`psp3_pin._kernels`)."""
-    al = np.asarray(params.arm_angles)
-    beta = np.mod(np.array([al[2] - al[1], al[0] - al[2], al[1] - al[0]]), 2.0 * math.pi)
-    c, s = math.cos(al[0]), math.sin(al[0])
+    beta = _opposite_arm_angles(params)
+    c, s = math.cos(params.arm_angles[0]), math.sin(params.arm_angles[0])
     rz1 = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
     tol = kin._LIMIT_TOL
     parts = [params.rail_points.reshape(-1), np.cos(beta) / np.sin(beta), rz1.reshape(-1),

@@ -11,7 +11,7 @@ import pytest
 
 import noc
 from noc.simulate import simulate
-from psp3_pin import InvalidParameter, Psp3
+from psp3_pin import InvalidParameter
 from psp3_pin._io import write_csv
 from psp3_pin.cli import main
 from psp3_pin.control import ComputedTorque, Feedforward, InterpolatedMotion, with_payload
@@ -19,11 +19,6 @@ from psp3_pin.trajectories import aggressive, seed
 
 G = 9.81
 KP, KD = 400.0, 40.0  # critically damped: kd = 2 sqrt(kp), w = 20 rad/s
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return Psp3()
 
 
 @pytest.fixture(scope="module")

@@ -15,17 +15,12 @@ import pytest
 
 import noc
 from noc.simulate import SimulationError, SimulationResult, simulate
-from psp3_pin import Psp3, WorkspaceError
+from psp3_pin import WorkspaceError
 from psp3_pin.trajectories import aggressive, seed
 
 G = 9.81
 # the tolerances of the reproduction tests (the defaults of simulate)
 RTOL, ATOL = 1e-10, 1e-12
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return Psp3()
 
 
 @pytest.fixture(scope="module")
