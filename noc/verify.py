@@ -130,7 +130,8 @@ class ConstraintDynamicsCheck:
 def check_constraint_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
                               ddqa: np.ndarray, *, friction: Friction | None = None,
                               q_guess: np.ndarray | None = None,
-                              epsilon: float | None = None) -> ConstraintDynamicsCheck:
+                              epsilon: float | None = None,
+                              tau_a: np.ndarray | None = None) -> ConstraintDynamicsCheck:
     """Check NOC inverse dynamics against Pinocchio's constrained forward dynamics.
 
     The NOC gives tau_a and the full ddq for the prescribed (qa, dqa, ddqa); then
@@ -145,6 +146,12 @@ def check_constraint_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarra
         friction, q_guess: as in :func:`noc.inverse_dynamics`.
         epsilon: regularising mass for massless leaf subtrees [kg]; default 1e-3 of the
             total mass (see the module notes).
+        tau_a: optional actuator forces to check, (na,) or (N, na) like ``qa``, computed by
+            any route for ``chain`` (e.g. a compiled one). Without it the NOC's own forces are
+            applied. With it, these forces are applied, plus, where massless subtrees were
+            regularised, the share of the regularising inertias (the NOC forces on the
+            regularised chain minus those on ``chain``: exact, as the dynamics are linear in
+            the inertias), so that a wrong force shows as an acceleration error.
 
     Returns:
         a :class:`ConstraintDynamicsCheck` (batched, N >= 1).
@@ -154,6 +161,15 @@ def check_constraint_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarra
     work, regularized = regularized_chain(chain, epsilon)
     res = inverse_dynamics_result(work, batches[0][0], batches[1][0], batches[2][0],
                                   friction=friction, q_guess=q_guess)
+    applied = res.tau_a
+    if tau_a is not None:
+        given, single = as_batch(tau_a, chain.na, "tau_a")
+        same_batch([batches[0], (given, single)], ["qa", "tau_a"])
+        applied = given
+        if work is not chain:
+            own = inverse_dynamics_result(chain, batches[0][0], batches[1][0], batches[2][0],
+                                          friction=friction, q_guess=q_guess).tau_a
+            applied = given + (res.tau_a - own)
     cms, cds = _rigid_constraints(work)
     model, data = work.model, work.model.createData()
     if cms:
@@ -164,7 +180,7 @@ def check_constraint_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarra
     lam_pin = np.empty((n, work.nc))
     for k in range(n):
         tau = np.zeros(work.nv)
-        tau[work.idx_a] = res.tau_a[k]
+        tau[work.idx_a] = applied[k]
         if friction is not None:
             tau -= friction.torques(work, res.dq[k])
         if cms:
@@ -173,8 +189,8 @@ def check_constraint_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarra
             lam_pin[k] = data.lambda_c
         else:
             ddq_pin[k] = pin.aba(model, data, res.q[k], res.dq[k], tau)
-    return ConstraintDynamicsCheck(res.ddq, ddq_pin, res.closure_forces, lam_pin, res.tau_a,
-                                   tuple(regularized))
+    return ConstraintDynamicsCheck(res.ddq, ddq_pin, res.closure_forces, lam_pin,
+                                   res.tau_a if tau_a is None else given, tuple(regularized))
 
 
 def energy(chain: ClosedChain, q: np.ndarray, dq: np.ndarray) -> tuple[float, float]:

@@ -27,20 +27,38 @@ MESHCAT_MISSING = 'meshcat is needed for viewing: pip install "psp3-noc[viz]"'
 SERVER_START_TIMEOUT = 30.0
 SERVER_REPLY_TIMEOUT = 20.0
 
+#: The interface the live viewer listens on unless told otherwise: this machine only.
+LOOPBACK = "127.0.0.1"
+
 # Runs in the server process: meshcat's server, which also exits when this process is gone (its
-# parent pid changes), so that not even a killed Python leaves a server behind.
+# parent pid changes), so that not even a killed Python leaves a server behind. meshcat's own
+# main() binds ZeroMQ to 127.0.0.1 but its web server to every interface (tornado's default
+# address ""); here the web server listens on the host given (loopback by default) and ZeroMQ,
+# which only this process talks to, stays on loopback.
 _SERVER_BOOTSTRAP = r"""
 import os, sys, threading, time
-parent = int(sys.argv[1])
+parent, host = int(sys.argv[1]), sys.argv[2]
 def _watch():
     while True:
         if os.getppid() != parent:
             os._exit(0)
         time.sleep(0.25)
 threading.Thread(target=_watch, daemon=True).start()
-sys.argv = ["meshcat-server"]
-from meshcat.servers.zmqserver import main
-main()
+import tornado.web
+from meshcat.servers import zmqserver
+_listen = tornado.web.Application.listen
+def listen(self, port, address=host, **kwargs):
+    return _listen(self, port, address=address, **kwargs)
+tornado.web.Application.listen = listen
+bridge = zmqserver.ZMQWebSocketBridge(host="127.0.0.1")
+shown = host if host not in ("", "0.0.0.0", "::") else "127.0.0.1"
+print("zmq_url=" + bridge.zmq_url, flush=True)
+print("web_url=" + bridge.web_url.replace("//127.0.0.1:", "//" + (
+    "[" + shown + "]" if ":" in shown else shown) + ":", 1), flush=True)
+try:
+    bridge.run()
+except KeyboardInterrupt:
+    pass
 """
 
 
@@ -76,12 +94,12 @@ def _drain(stream, sink: Callable[[str], None], at_end: Callable[[], None] | Non
 class _Server:
     """A meshcat server subprocess: start, URLs, stop (by pid, then wait)."""
 
-    def __init__(self, meshcat_module) -> None:
+    def __init__(self, meshcat_module, host: str = LOOPBACK) -> None:
         env = dict(os.environ)
         site = os.path.dirname(os.path.dirname(os.path.abspath(meshcat_module.__file__)))
         env["PYTHONPATH"] = os.pathsep.join(p for p in (site, env.get("PYTHONPATH")) if p)
         self.proc = subprocess.Popen(
-            [sys.executable, "-u", "-c", _SERVER_BOOTSTRAP, str(os.getpid())],
+            [sys.executable, "-u", "-c", _SERVER_BOOTSTRAP, str(os.getpid()), host],
             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
             start_new_session=True)  # Ctrl-C in a terminal or a notebook does not reach it
         self.pid = self.proc.pid

@@ -23,7 +23,7 @@ from noc.errors import ShapeError
 from .errors import InvalidParameter
 from .params import finite_number
 
-__all__ = ["EXAMPLE_NOTE", "BallScrew", "SizingReport", "sizing"]
+__all__ = ["EXAMPLE_NOTE", "MIN_EFFICIENCY", "MIN_LEAD", "BallScrew", "SizingReport", "sizing"]
 
 #: The label carried by example values (the paper gives no actuator data).
 EXAMPLE_NOTE = "example values: the paper gives no ball-screw lead, efficiency or inertia"
@@ -38,6 +38,12 @@ def _finite(x: object, name: str) -> np.ndarray:
         bad = np.argwhere(~np.isfinite(arr))[0]
         raise ShapeError(name, "finite", "NaN or inf", row=int(bad[0]) if arr.ndim else None)
     return arr
+
+
+#: The finest lead accepted [m/rev] (10 um/rev; real screws start near 1 mm/rev).
+MIN_LEAD = 1e-5
+#: The lowest efficiency accepted (real ball screws are 0.8-0.95; lower is a typo).
+MIN_EFFICIENCY = 0.01
 
 
 @dataclass(frozen=True)
@@ -60,8 +66,8 @@ class BallScrew:
         note: a free label shown in the repr (e.g. :data:`EXAMPLE_NOTE`).
 
     Raises:
-        InvalidParameter: a value is not finite, ``lead <= 0``, ``efficiency`` is not in
-            (0, 1], or an inertia is negative.
+        InvalidParameter: a value is not finite, ``lead`` is not in [:data:`MIN_LEAD`, 1],
+            ``efficiency`` is not in [:data:`MIN_EFFICIENCY`, 1], or an inertia is negative.
     """
 
     lead: float
@@ -73,11 +79,13 @@ class BallScrew:
     def __post_init__(self) -> None:
         for name in ("lead", "efficiency", "rotor_inertia", "screw_inertia"):
             object.__setattr__(self, name, finite_number(name, getattr(self, name)))
-        if not 0.0 < self.lead <= 1.0:
-            raise InvalidParameter("lead", self.lead, "must be in (0, 1] m/rev (ball-screw "
-                                   "leads are millimetres to centimetres per revolution)")
-        if not 0.0 < self.efficiency <= 1.0:
-            raise InvalidParameter("efficiency", self.efficiency, "must be in (0, 1]")
+        if not MIN_LEAD <= self.lead <= 1.0:
+            raise InvalidParameter("lead", self.lead, f"must be in [{MIN_LEAD:g}, 1] m/rev "
+                                   "(ball-screw leads are millimetres to centimetres per "
+                                   "revolution)")
+        if not MIN_EFFICIENCY <= self.efficiency <= 1.0:
+            raise InvalidParameter("efficiency", self.efficiency,
+                                   f"must be in [{MIN_EFFICIENCY:g}, 1]")
         for name in ("rotor_inertia", "screw_inertia"):
             if not 0.0 <= getattr(self, name) <= 1e3:
                 raise InvalidParameter(name, getattr(self, name), "must be in [0, 1e3] kg m^2")

@@ -18,12 +18,30 @@ import numpy as np
 import noc
 
 from . import __version__
-from ._io import check_writable, write_atomic, write_csv
+from ._cli_common import (
+    Progress,
+    Terminated,
+    add_common,
+    integer,
+    load_trajectory,
+    number,
+    outputs,
+    samples_option,
+    terminate_as_interrupt,
+)
+from ._cli_common import params as cli_params
+from ._io import short, write_atomic, write_csv
+from .actuators import MIN_EFFICIENCY, MIN_LEAD
 from .cli_simulate import register as _register_simulate
 from .cli_view import register as _register_view
 from .errors import InvalidParameter, UsageError
 from .model import CUTS
-from .params import Psp3Params
+from .params import ANGLE_FIELDS, PARAMETER_INFO, Psp3Params, parse_number
+from .report import METHODS
+
+#: argparse types of the plain numbers of the kinematics commands.
+LENGTH = number(-1e3, 1e3, unit="m")
+ANGLE = number(-360.0, 360.0, unit="deg")
 
 __all__ = ["get_argument_parser", "main"]
 
@@ -42,34 +60,15 @@ examples:
 """
 
 
-def _params(overrides: Sequence[str] | None) -> Psp3Params:
-    pairs = {}
-    for item in overrides or []:
-        if "=" not in item:
-            raise UsageError(f"--param expects name=value; got {item!r} (e.g. slider_mass=0.7)")
-        key, value = item.split("=", 1)
-        pairs[key.strip()] = value.strip()
-    return Psp3Params.from_overrides(pairs)
+class _ArgumentError(Exception):
+    """A usage error found by argparse (reported as one line, status 2)."""
 
 
-def image_output(path: str | None, force: bool) -> Path | None:
-    """A figure output: an image suffix, and writable (see :func:`check_writable`)."""
-    if path is None:
-        return None
-    from .plots import check_image_path
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line with a hint to ``--help`` (not two lines)."""
 
-    return check_writable(check_image_path(path), force)
-
-
-def not_the_input(trajectory: str, *outputs: Path | None) -> None:
-    """Refuse an output that is the input trajectory file (inputs are never modified)."""
-    src = Path(trajectory)
-    if not src.is_file():
-        return
-    for out in outputs:
-        if out is not None and out.resolve() == src.resolve():
-            raise UsageError(f"{out} is the input trajectory; choose another output (input "
-                             "files are never modified)")
+    def error(self, message: str):  # noqa: D102 (argparse's hook)
+        raise _ArgumentError(f"{message} (see {self.prog} --help)")
 
 
 def _screw(args: argparse.Namespace):
@@ -87,58 +86,29 @@ def _smoothing(text: str | None) -> float | str | None:
     if text is None or text == "gcv":
         return text
     try:
-        value = float(text)
-    except ValueError:
+        value = parse_number(text, "--smoothing")
+    except InvalidParameter:
         raise UsageError(f"--smoothing expects a number >= 0 or 'gcv'; got {text!r}") from None
     if not value >= 0.0:
         raise UsageError(f"--smoothing expects a number >= 0 or 'gcv'; got {text!r}")
     return value
 
 
-def _trajectory(name: str, params: Psp3Params, samples: int | None,
-                smoothing: str | None = None):
-    from . import trajectories
-
-    if samples is not None and samples < 3:
-        raise UsageError(f"--samples must be at least 3; got {samples}")
-    if name in ("seed", "aggressive"):
-        return trajectories.named(name, params).sample(samples or 2001)
-    path = Path(name)
-    if not path.exists():
-        raise UsageError(f"--trajectory {name!r} is neither seed, aggressive nor an existing "
-                         "CSV file")
-    traj = trajectories.from_csv(path, smoothing=_smoothing(smoothing))
-    if samples is not None:
-        raise UsageError("--samples applies to seed and aggressive, not to a CSV file")
-    return traj
-
-
-class _Progress:
-    def __init__(self, total: int, label: str, enabled: bool):
-        self.bar = None
-        if enabled:
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total, desc=label, unit="sample", file=sys.stderr,
-                            disable=None, leave=False)
-
-    def __call__(self, done: int) -> None:
-        if self.bar is not None:
-            self.bar.update(done)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-
-
 def _summary(run, title: str) -> str:
     lines = [title, ""]
     lines.append(run.sizing.table())
     lines.append("")
-    lines.append(f"checks ({run.checks.checked_samples} samples for constraintDynamics and the "
-                 "literal form; all samples otherwise):")
-    for text, value in run.checks.rows():
-        lines.append(f"  {text:<44s} {value:9.2e}")
+    checks = run.checks
+    if not checks.ran:
+        lines.append(f"checks: not run ({checks.power_note})")
+    else:
+        lines.append(f"checks ({checks.checked_samples} samples for constraintDynamics, the "
+                     f"other cut and the literal form; {len(run.energy_index)} for the work):")
+        lines.append(f"  {'':<44s} {'residual':>9s} {'threshold':>9s}")
+        for c in checks.items():
+            value = f"{c.residual:9.2e}" if c.ran else f"{'-':>9s}"
+            lines.append(f"  {c.text:<44s} {value} {c.threshold:9.1e}  {c.verdict}"
+                         + ("" if c.ran or not c.note else f" ({c.note})"))
     p = np.abs(run.parasitic)
     lines.append("")
     lines.append(f"parasitic motion: |x| <= {p[:, 0].max() * 1e3:.4f} mm, |y| <= "
@@ -150,29 +120,54 @@ def _summary(run, title: str) -> str:
 def _run_and_write(args, traj, params, csv_path: Path, png_path: Path | None,
                    parasitic_path: Path | None, title: str) -> None:
     from . import plots
-    from .report import run_inverse_dynamics
+    from .report import planned_work, run_inverse_dynamics
     from .robot import Psp3
 
     robot = Psp3(params)
     screw = _screw(args)
-    progress = _Progress(len(traj.t), "inverse dynamics", not args.quiet)
+    check = not args.no_check
+    n = len(traj.t)
+    figures = (png_path is not None) + (parasitic_path is not None)
+    total = planned_work(n, method=args.method, check=check) + n + figures * max(n // 10, 1)
+    progress = Progress(total, "inverse dynamics", not args.quiet, unit="step")
     try:
         run = run_inverse_dynamics(robot, traj, cut=args.cut, method=args.method, screw=screw,
-                                   progress=progress)
+                                   check=check, progress=progress)
+        write_csv(csv_path, run.columns(), overwrite=args.force, progress=progress)
+        written = [csv_path]
+        if png_path is not None:
+            plots.save(plots.forces_figure(traj.t, run.tau, traj.a, title=title,
+                                           torque=run.motor_torque), png_path,
+                       overwrite=args.force)
+            progress(max(n // 10, 1))
+            written.append(png_path)
+        if parasitic_path is not None:
+            plots.save(plots.parasitic_figure(traj.t, run.parasitic, title=_parasitic_title(
+                traj)), parasitic_path, overwrite=args.force)
+            progress(max(n // 10, 1))
+            written.append(parasitic_path)
     finally:
         progress.close()
-    write_csv(csv_path, run.columns())
-    written = [csv_path]
-    if png_path is not None:
-        plots.save(plots.forces_figure(traj.t, run.tau, traj.a, title=title,
-                                       torque=run.motor_torque), png_path)
-        written.append(png_path)
-    if parasitic_path is not None:
-        plots.save(plots.parasitic_figure(traj.t, run.parasitic), parasitic_path)
-        written.append(parasitic_path)
     print(_summary(run, title))
     print("")
-    print("wrote " + ", ".join(str(p) for p in written))
+    print("wrote " + ", ".join(short(p) for p in written))
+    warning = run.limit_warning()
+    if warning is not None:
+        print(f"psp3 {args.command}: warning: {warning}", file=sys.stderr)
+    failed = run.checks.failed()
+    if failed:
+        names = ", ".join(f"{c.text} ({c.residual:.2e} > {c.threshold:.1e})" for c in failed)
+        raise CheckFailed(f"{len(failed)} check(s) FAILED: {names}; the forces are not "
+                          "trustworthy (use --debug to investigate, --no-check to skip the "
+                          "checks)")
+
+
+def _parasitic_title(traj) -> str:
+    return f"Parasitic motion of the platform: {traj.name}"
+
+
+class CheckFailed(UsageError):
+    """An independent check of a run failed (exit status 1)."""
 
 
 def cmd_demo(args: argparse.Namespace) -> None:
@@ -180,28 +175,57 @@ def cmd_demo(args: argparse.Namespace) -> None:
     params = Psp3Params()
     out = Path(args.output)
     if out.exists() and not out.is_dir():
-        raise UsageError(f"--output {out} exists and is not a directory")
-    out.mkdir(parents=True, exist_ok=True)
-    paths = [check_writable(out / n, args.force)
-             for n in ("forces.csv", "forces.png", "parasitic.png")]
-    traj = _trajectory("seed", params, args.samples)
-    title = ("The paper's example: Table 3 motion (cm from home), seed robot, "
-             f"{args.cut} cut")
-    _run_and_write(args, traj, params, *paths, title=title)
+        raise UsageError(f"--output {short(out)} exists and is not a directory")
+    if not out.parent.is_dir():
+        raise UsageError(f"the directory {short(out.parent)} does not exist; create it first")
+    made = not out.exists()
+    if made:
+        out.mkdir()
+    try:
+        paths = outputs({}, {f"--output {name}": str(out / name)
+                             for name in ("forces.csv", "forces.png", "parasitic.png")},
+                        args.force, images=("--output forces.png", "--output parasitic.png"))
+        traj = load_trajectory("seed", params, args.samples)
+        title = ("The paper's example: Table 3 motion (cm from home), seed robot, "
+                 f"{args.cut} cut")
+        _run_and_write(args, traj, params, *paths.values(), title=title)
+    except BaseException:
+        if made and out.is_dir() and not any(out.iterdir()):
+            out.rmdir()  # leave no empty directory behind a failed run
+        raise
 
 
 def cmd_inverse_dynamics(args: argparse.Namespace) -> None:
     """Inverse dynamics of a named or CSV trajectory."""
-    params = _params(args.param)
-    csv_path = check_writable(args.output, args.force)
-    png = image_output(args.plot, args.force)
-    par = image_output(args.parasitic_plot, args.force)
-    not_the_input(args.trajectory, csv_path, png, par)
+    params = cli_params(args.param)
+    paths = outputs({"--trajectory": args.trajectory},
+                    {"--output": args.output, "--plot": args.plot,
+                     "--parasitic-plot": args.parasitic_plot}, args.force,
+                    images=("--plot", "--parasitic-plot"))
     if args.smoothing is not None and args.trajectory in ("seed", "aggressive"):
         raise UsageError("--smoothing applies to a CSV trajectory (the named ones are exact)")
-    traj = _trajectory(args.trajectory, params, args.samples, args.smoothing)
-    _run_and_write(args, traj, params, csv_path, png, par,
-                   title=f"Inverse dynamics: {args.trajectory}, {args.cut} cut")
+    traj = load_trajectory(args.trajectory, params, args.samples, _smoothing(args.smoothing))
+    _run_and_write(args, traj, params, *paths.values(),
+                   title=f"Inverse dynamics: {traj.name}, {args.cut} cut")
+
+
+def cmd_params(args: argparse.Namespace) -> None:
+    """List every robot parameter with its unit, default and valid range."""
+    base = Psp3Params()
+    print("robot parameters for --param NAME=VALUE (angles in degrees on the command line; "
+          "vectors as comma lists):")
+    print("")
+    print(f"  {'name':<18s} {'unit':<8s} {'default':<34s} valid")
+    for name, (unit, valid) in PARAMETER_INFO.items():
+        value = base.rail_radii[0] if name == "rail_radius" else getattr(base, name)
+        arr = np.asarray(value, dtype=float)
+        if name in ANGLE_FIELDS:
+            arr, unit = np.degrees(arr), "deg"
+            valid = valid.replace("(0, 90) deg", "(0, 90)")
+        if arr.ndim == 2 and np.all(arr == np.diag(np.diag(arr))):
+            arr = np.diag(arr)
+        text = ",".join(f"{v:.6g}" for v in np.atleast_1d(arr).ravel())
+        print(f"  {name:<18s} {unit:<8s} {text:<34s} {valid}")
 
 
 def _clean(values: np.ndarray, digits: int = 9) -> np.ndarray:
@@ -227,7 +251,7 @@ def cmd_kinematics(args: argparse.Namespace) -> None:
     """Closed-form direct and inverse kinematics."""
     from .robot import Psp3
 
-    robot = Psp3(_params(args.param))
+    robot = Psp3(cli_params(args.param))
     if args.kind == "direct":
         _print_pose(robot.direct_kinematics(np.array(args.a, dtype=float)))
     elif args.kind == "inverse":
@@ -245,11 +269,11 @@ def cmd_urdf(args: argparse.Namespace) -> None:
     """Write the URDF of a cut for custom parameters."""
     from ._urdf import urdf_string
 
-    params = _params(args.param)
-    path = check_writable(args.output, args.force)
+    params = cli_params(args.param)
+    path = outputs({}, {"--output": args.output}, args.force)["--output"]
     text = urdf_string(params, args.cut)
-    write_atomic(path, lambda tmp: tmp.write_text(text))
-    print(f"wrote {path} ({args.cut} cut)")
+    write_atomic(path, lambda tmp: tmp.write_text(text), overwrite=args.force)
+    print(f"wrote {short(path)} ({args.cut} cut)")
 
 
 def cmd_workspace(args: argparse.Namespace) -> None:
@@ -257,54 +281,65 @@ def cmd_workspace(args: argparse.Namespace) -> None:
     from . import plots
     from .workspace import actuator_space_map, task_space_map, workspace_figure
 
-    params = _params(args.param)
-    if args.resolution < 2 or args.resolution > 101:
-        raise UsageError(f"--resolution must be in [2, 101]; got {args.resolution}")
-    if not 0.0 < args.tilt_max < 90.0:
-        raise UsageError(f"--tilt-max must be in (0, 90) deg; got {args.tilt_max:g}")
-    csv_path = check_writable(args.output, args.force) if args.output else None
-    png_path = image_output(args.plot, args.force)
+    params = cli_params(args.param)
+    paths = outputs({}, {"--output": args.output, "--plot": args.plot}, args.force,
+                    images=("--plot",))
+    csv_path, png_path = paths["--output"], paths["--plot"]
     if png_path is not None and args.space != "task":
         raise UsageError("--plot draws task-space maps: use --space task")
-    if args.space == "task":
-        ws = task_space_map(params, resolution=args.resolution,
-                            tilt_max=math.radians(args.tilt_max))
-    else:
-        ws = actuator_space_map(params, resolution=args.resolution)
+    n = args.resolution**3
+    progress = Progress(n + (n if csv_path else 0), "workspace", not args.quiet)
+    try:
+        if args.space == "task":
+            ws = task_space_map(params, resolution=args.resolution,
+                                tilt_max=math.radians(args.tilt_max), progress=progress)
+        else:
+            ws = actuator_space_map(params, resolution=args.resolution, progress=progress)
+        written = []
+        if csv_path is not None:
+            mesh = np.meshgrid(*ws.axes, indexing="ij")
+            cols = {name: m.reshape(-1) for name, m in zip(ws.names, mesh, strict=True)}
+            cols["reachable"] = ws.reachable.reshape(-1).astype(float)
+            cols["margin"] = ws.margin.reshape(-1)
+            cols["condition"] = ws.condition.reshape(-1)
+            write_csv(csv_path, cols, overwrite=args.force, progress=progress)
+            written.append(csv_path)
+        if png_path is not None:
+            plots.save(workspace_figure(ws), png_path, overwrite=args.force)
+            written.append(png_path)
+    finally:
+        progress.close()
     print(ws.summary())
-    written = []
-    if csv_path is not None:
-        mesh = np.meshgrid(*ws.axes, indexing="ij")
-        cols = {name: m.reshape(-1) for name, m in zip(ws.names, mesh, strict=True)}
-        cols["reachable"] = ws.reachable.reshape(-1).astype(float)
-        cols["margin"] = ws.margin.reshape(-1)
-        cols["condition"] = ws.condition.reshape(-1)
-        write_csv(csv_path, cols)
-        written.append(csv_path)
-    if png_path is not None:
-        plots.save(workspace_figure(ws), png_path)
-        written.append(png_path)
     if written:
-        print("wrote " + ", ".join(str(p) for p in written))
+        print("wrote " + ", ".join(short(p) for p in written))
 
 
 def _add_dynamics_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cut", choices=CUTS, default="spherical",
-                   help="how the loops are opened (all give the same forces; default spherical)")
-    p.add_argument("--method", choices=("fast", "noc"), default="fast",
-                   help="fast: L^T rnea; noc: the paper's literal T^T(M t' + Omega M t - w_g)")
-    p.add_argument("--lead", type=float, help="ball-screw lead [m/rev]: adds motor torques")
-    p.add_argument("--efficiency", type=float,
-                   help="ball-screw efficiency in (0, 1] (default 0.9, an example value)")
-    p.add_argument("--samples", type=int,
-                   help="number of time samples for seed/aggressive (default 2001 over 2 s)")
+                   help="the chain of the generic checks (all cuts give the same forces; "
+                   "default spherical)")
+    p.add_argument("--method", choices=(*METHODS, "fast"), default="compiled",
+                   help="how the forces are computed: compiled (default; the exact compiled "
+                   "3-PSP dynamics, FastDynamics), rnea (the generic noc layer, L^T rnea; "
+                   "'fast' is its old name) or noc (the generic layer in the paper's literal "
+                   "form T^T(M t' + Omega M t - w_g)); every method is checked against the "
+                   "others")
+    p.add_argument("--lead", type=number(MIN_LEAD, 1.0, unit="m/rev"),
+                   help=f"ball-screw lead in [{MIN_LEAD:g}, 1] m/rev: adds motor torques")
+    p.add_argument("--efficiency", type=number(MIN_EFFICIENCY, 1.0),
+                   help=f"ball-screw efficiency in [{MIN_EFFICIENCY:g}, 1] (default 0.9, an "
+                   "example value)")
+    samples_option(p, "seed/aggressive only; default 2001 over 2 s")
+    p.add_argument("--no-check", action="store_true",
+                   help="skip the independent checks (by default a failed check exits with "
+                   "status 1)")
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def get_argument_parser() -> argparse.ArgumentParser:
     """The parser of the ``psp3`` command."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="psp3", formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EPILOG,
         description="Dynamics of the 3-PSP parallel manipulator by the Natural Orthogonal "
                     "Complement, on Pinocchio. Every number printed comes with independent "
@@ -349,15 +384,15 @@ def get_argument_parser() -> argparse.ArgumentParser:
                      help="robot parameter override (repeatable)")
     ksub = kin.add_subparsers(dest="kind", metavar="KIND", required=True)
     kd = ksub.add_parser("direct", help="pose from the actuated positions a1 a2 a3 [m]")
-    kd.add_argument("a", nargs=3, type=float, metavar="A", help="a1 a2 a3 [m]")
+    kd.add_argument("a", nargs=3, type=LENGTH, metavar="A", help="a1 a2 a3 [m]")
     ki = ksub.add_parser("inverse", help="actuated positions from z [m], theta, phi [deg]")
-    ki.add_argument("--z", type=float, required=True, help="height of P [m]")
-    ki.add_argument("--theta", type=float, required=True, help="rotation about x [deg]")
-    ki.add_argument("--phi", type=float, required=True, help="rotation about y [deg]")
+    ki.add_argument("--z", type=LENGTH, required=True, help="height of P [m]")
+    ki.add_argument("--theta", type=ANGLE, required=True, help="rotation about x [deg]")
+    ki.add_argument("--phi", type=ANGLE, required=True, help="rotation about y [deg]")
     kp = ksub.add_parser("position", help="all poses with P at x, y, z [m] (the paper's 1st "
                          "formulation; several answers)")
     for axis in ("x", "y", "z"):
-        kp.add_argument(f"--{axis}", type=float, required=True, help=f"{axis} of P [m]")
+        kp.add_argument(f"--{axis}", type=LENGTH, required=True, help=f"{axis} of P [m]")
     kin.set_defaults(func=cmd_kinematics)
 
     ws = sub.add_parser("workspace", help="where the robot may be driven: reachability, "
@@ -370,50 +405,87 @@ def get_argument_parser() -> argparse.ArgumentParser:
                         "have margin -inf and condition inf in the CSV.")
     ws.add_argument("--space", choices=("task", "actuator"), default="task",
                     help="grid over (z, theta, phi) or over (a1, a2, a3) (default task)")
-    ws.add_argument("--resolution", type=int, default=21, help="samples per axis (default 21)")
-    ws.add_argument("--tilt-max", type=float, default=40.0,
+    ws.add_argument("--resolution", type=integer(2, 101), default=21,
+                    help="samples per axis, in [2, 101] (default 21)")
+    ws.add_argument("--tilt-max", type=number(0.0, 90.0, low_open=True, high_open=True,
+                                              unit="deg"), default=40.0,
                     help="task grid: tilts in [-tilt_max, tilt_max] [deg] (default 40)")
     ws.add_argument("--plot", help="PNG of the map (task space)")
     ws.add_argument("--output", "-o", help="CSV with one row per sample")
     ws.add_argument("--param", action="append", metavar="NAME=VALUE",
                     help="robot parameter override (repeatable)")
     ws.add_argument("--force", action="store_true", help="overwrite existing output files")
+    ws.add_argument("--quiet", action="store_true", help="no progress bar")
     ws.set_defaults(func=cmd_workspace)
 
     urdf = sub.add_parser("urdf", help="write the URDF for custom parameters",
                           description="Write the URDF of a cut for the seed parameters with "
                           "overrides. Parameters: " + ", ".join(["rail_radius",
-                                                                 *Psp3Params.field_names()]))
+                                                                 *Psp3Params.field_names()])
+                          + " (see psp3 params for units and ranges)")
     urdf.add_argument("--output", "-o", required=True, help="URDF file to write")
     urdf.add_argument("--cut", choices=CUTS, default="spherical",
                       help="which tree to write (default spherical)")
     urdf.add_argument("--param", action="append", metavar="NAME=VALUE",
-                      help="parameter override (repeatable); vectors as comma lists")
+                      help="parameter override (repeatable); vectors as comma lists, angles "
+                      "in degrees")
     urdf.add_argument("--force", action="store_true", help="overwrite an existing file")
     urdf.set_defaults(func=cmd_urdf)
+    par = sub.add_parser("params", help="list the robot parameters with units, defaults and "
+                         "valid ranges", description="List every robot parameter that --param "
+                         "NAME=VALUE accepts, with its unit, the seed robot's value and the "
+                         "valid range. Angles are in degrees on the command line.")
+    par.set_defaults(func=cmd_params)
     _register_simulate(sub)
     _register_view(sub)
+    for command in sub.choices.values():
+        add_common(command)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the ``psp3`` command; returns the exit status (0, or 2 on bad input)."""
+    """Run the ``psp3`` command; returns the exit status.
+
+    0 on success; 1 when an independent check failed; 2 on bad input (one line on stderr,
+    ``--debug`` for the traceback); 130 after Ctrl-C and 143 after SIGTERM or SIGHUP (the
+    temporary files removed either way).
+    """
     parser = get_argument_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except _ArgumentError as exc:
+        words = list(sys.argv[1:] if argv is None else argv)
+        command = next((w for w in words if w in _COMMANDS), None)
+        print(f"psp3{' ' + command if command else ''}: error: {exc}", file=sys.stderr)
+        return 2
     if args.command is None:
         parser.print_help()
         return 2
+    debug = getattr(args, "debug", False)
     try:
-        args.func(args)
-    except (noc.NocError, InvalidParameter, OSError) as exc:
-        if args.debug:
-            raise
+        with terminate_as_interrupt():
+            args.func(args)
+    except CheckFailed as exc:
         print(f"psp3 {args.command}: error: {exc}", file=sys.stderr)
+        return 1
+    except (noc.NocError, InvalidParameter, OSError) as exc:
+        if debug:
+            raise
+        text = str(exc) if not isinstance(exc, OSError) or isinstance(exc, noc.NocError) \
+            else f"{exc.strerror or exc} ({short(exc.filename or '')})"
+        print(f"psp3 {args.command}: error: {text}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"psp3 {args.command}: interrupted", file=sys.stderr)
         return 130
+    except Terminated:
+        print(f"psp3 {args.command}: terminated", file=sys.stderr)
+        return 143
     return 0
+
+
+_COMMANDS = ("demo", "inverse-dynamics", "kinematics", "workspace", "urdf", "params",
+             "simulate", "view")
 
 
 if __name__ == "__main__":  # pragma: no cover

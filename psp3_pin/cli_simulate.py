@@ -12,13 +12,14 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
 from noc.simulate import simulate
 
-from ._io import check_writable, write_csv
+from ._cli_common import MAX_SAMPLES, check_memory, integer, load_trajectory, number, outputs
+from ._cli_common import params as cli_params
+from ._io import short, write_csv
 from .errors import UsageError
 from .model import CUTS
 
@@ -40,10 +41,7 @@ def _motion(name: str, params):
 
     if name in trajectories.NAMES:
         return trajectories.named(name, params)
-    if not Path(name).exists():
-        raise UsageError(f"--trajectory {name!r} is neither {', '.join(trajectories.NAMES)} nor an "
-                     "existing CSV file")
-    return InterpolatedMotion(trajectories.from_csv(name))
+    return InterpolatedMotion(load_trajectory(name, params, None))
 
 
 def _perturbation(values: list[float] | None) -> np.ndarray:
@@ -56,25 +54,18 @@ def _perturbation(values: list[float] | None) -> np.ndarray:
     raise UsageError(f"--perturb takes 1 value (a1) or 3 values (a1 a2 a3) [m]; got {len(values)}")
 
 
+#: Bounds of the numeric options (beyond them a run only overflows or stalls).
+MAX_KP, MAX_KD = 1e8, 1e5  # [1/s^2], [1/s]
+RTOL_RANGE, ATOL_RANGE = (1e-13, 0.1), (1e-300, 1.0)
+MAX_DURATION = 1e4  # [s]
+#: Memory per output sample of a simulation, an upper estimate [bytes].
+BYTES_PER_OUTPUT = 2000
+
+
 def _check_args(args: argparse.Namespace) -> None:
     if args.controller == "open-loop" and (args.kp is not None or args.kd is not None):
         raise UsageError("--kp and --kd apply to --controller computed-torque only")
-    for name in ("kp", "kd"):
-        value = getattr(args, name)
-        if value is not None and not (np.isfinite(value) and value >= 0.0):
-            raise UsageError(f"--{name} must be a finite number >= 0; got {value}")
-    if args.duration is not None and not (np.isfinite(args.duration) and args.duration > 0.0):
-        raise UsageError(f"--duration must be > 0 s; got {args.duration}")
-    if args.samples < 2:
-        raise UsageError(f"--samples must be at least 2; got {args.samples}")
-    for name in ("rtol", "atol"):
-        value = getattr(args, name)
-        if not (np.isfinite(value) and value > 0.0):
-            raise UsageError(f"--{name} must be > 0; got {value}")
-    if not np.isfinite(args.payload_mass):
-        raise UsageError(f"--payload-mass must be a finite number [kg]; got {args.payload_mass}")
-    if args.perturb and not np.all(np.isfinite(args.perturb)):
-        raise UsageError("--perturb must be finite [m]")
+    check_memory(args.samples, BYTES_PER_OUTPUT, "output samples")
 
 
 class _Progress:
@@ -101,17 +92,15 @@ class _Progress:
 
 def cmd_simulate(args: argparse.Namespace) -> None:
     """Simulate a trajectory open loop or under computed-torque control; write CSV and plot."""
-    from .cli import _params
     from .control import ComputedTorque, Feedforward, InterpolatedMotion, with_payload
     from .robot import Psp3
 
     _check_args(args)
-    from .cli import image_output, not_the_input
-
-    csv_path = check_writable(args.output, args.force)
-    png_path = image_output(args.plot, args.force)
-    not_the_input(args.trajectory, csv_path, png_path)
-    params = _params(args.param)
+    paths = outputs({"--trajectory": args.trajectory},
+                    {"--output": args.output, "--plot": args.plot}, args.force,
+                    images=("--plot",))
+    csv_path, png_path = paths["--output"], paths["--plot"]
+    params = cli_params(args.param)
     robot = Psp3(params)
     plant = with_payload(robot, args.payload_mass)
     motion = _motion(args.trajectory, params)
@@ -155,7 +144,7 @@ def cmd_simulate(args: argparse.Namespace) -> None:
             columns[f"{prefix}{i + 1}"] = arr[:, i]
     columns["energy"] = res.total
     columns["work"] = res.work
-    write_csv(csv_path, columns)
+    write_csv(csv_path, columns, overwrite=args.force)
     written = [csv_path]
     title = (f"Simulation of {args.trajectory} ({args.cut} cut, payload "
              f"{args.payload_mass:g} kg): {label}")
@@ -164,7 +153,8 @@ def cmd_simulate(args: argparse.Namespace) -> None:
         from .plots_sim import simulation_figure
 
         plots.save(simulation_figure(res.t, error, res.total, res.work,
-                                     title=title.replace(": ", "\n", 1)), png_path)
+                                     title=title.replace(": ", "\n", 1)), png_path,
+                   overwrite=args.force)
         written.append(png_path)
     norm = np.abs(error).max(axis=1)
     print(title)
@@ -176,7 +166,7 @@ def cmd_simulate(args: argparse.Namespace) -> None:
           f" J (work {res.work[-1]:+.6f} J)")
     print(f"closure residual max: {res.max_closure_residual:.3e}")
     print("")
-    print("wrote " + ", ".join(str(p) for p in written))
+    print("wrote " + ", ".join(short(p) for p in written))
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -193,20 +183,26 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                      help="reference: seed | aggressive | FILE.csv (t, a1..a3 [, da, dda])")
     sim.add_argument("--controller", choices=("open-loop", "computed-torque"),
                      default="computed-torque", help="default computed-torque")
-    sim.add_argument("--kp", type=float, help="position gain [1/s^2] (default 400)")
-    sim.add_argument("--kd", type=float, help="velocity gain [1/s] (default 40: critical)")
-    sim.add_argument("--payload-mass", type=float, default=0.0, metavar="KG",
+    sim.add_argument("--kp", type=number(0.0, MAX_KP, unit="1/s^2"),
+                     help=f"position gain in [0, {MAX_KP:g}] 1/s^2 (default 400)")
+    sim.add_argument("--kd", type=number(0.0, MAX_KD, unit="1/s"),
+                     help=f"velocity gain in [0, {MAX_KD:g}] 1/s (default 40: critical)")
+    sim.add_argument("--payload-mass", type=number(-1e3, 1e3, unit="kg"), default=0.0,
+                     metavar="KG",
                      help="unmodelled payload at the platform centre [kg] (default 0)")
-    sim.add_argument("--perturb", type=float, nargs="+", metavar="M",
+    sim.add_argument("--perturb", type=number(-1.0, 1.0, unit="m"), nargs="+", metavar="M",
                      help="initial position error [m]: one value for a1, or three")
     sim.add_argument("--cut", choices=CUTS, default="spherical",
                      help="how the loops are opened (default spherical)")
-    sim.add_argument("--duration", type=float, metavar="S",
-                     help="simulated time [s] (default the trajectory's duration)")
-    sim.add_argument("--samples", type=int, default=1001,
+    sim.add_argument("--duration", type=number(0.0, MAX_DURATION, low_open=True, unit="s"),
+                     metavar="S", help="simulated time [s] (default the trajectory's duration)")
+    sim.add_argument("--samples", type=integer(2, MAX_SAMPLES), default=1001,
                      help="output samples, uniform over the duration (default 1001)")
-    sim.add_argument("--rtol", type=float, default=1e-10, help="relative tolerance (1e-10)")
-    sim.add_argument("--atol", type=float, default=1e-12, help="absolute tolerance (1e-12)")
+    sim.add_argument("--rtol", type=number(*RTOL_RANGE), default=1e-10,
+                     help=f"relative tolerance in [{RTOL_RANGE[0]:g}, {RTOL_RANGE[1]:g}] "
+                     "(default 1e-10)")
+    sim.add_argument("--atol", type=number(*ATOL_RANGE), default=1e-12,
+                     help="absolute tolerance in [1e-300, 1] (default 1e-12)")
     sim.add_argument("--param", action="append", metavar="NAME=VALUE",
                      help="robot parameter override (repeatable), e.g. slider_mass=0.7")
     sim.add_argument("--output", "-o", required=True, help="CSV file to write")

@@ -16,20 +16,25 @@ import sys
 import threading
 import time
 from collections.abc import Iterator, Sequence
-from pathlib import Path
 
 import numpy as np
 
 import noc
 
+from ._cli_common import load_trajectory, number, outputs
+from ._cli_common import params as cli_params
+from ._io import short
+from ._meshcat_server import LOOPBACK
 from .errors import UsageError
+from .model import CUTS
 
 __all__ = ["cmd_view", "register"]
 
 USAGE = """\
 psp3 view [--pose A1 A2 A3 | --task Z THETA_DEG PHI_DEG | --trajectory seed|aggressive|FILE.csv]
                  [--speed S] [--fps F] [--show-forces] [--show-frames] [--cut CUT]
-                 [--param NAME=VALUE ...] [--html out.html [--force]] [--no-browser]"""
+                 [--param NAME=VALUE ...] [--html out.html [--force]] [--no-browser]
+                 [--host ADDRESS]"""
 HELP = "show a pose or animate a trajectory in a Meshcat viewer (browser)"
 DESCRIPTION = """\
 Show the robot in a Meshcat viewer: at home, at a pose (--pose: actuated positions a1 a2 a3
@@ -39,8 +44,8 @@ actuator force on each slider (inverse dynamics; 5 mm/N along +z), --show-frames
 frame (x red, y green, z blue).
 
 Without --html: serves the live viewer, prints its URL and waits until Ctrl-C, then stops the
-server. With --html: writes a self-contained HTML file (opens offline, animation included) and
-exits."""
+server. It listens on 127.0.0.1 (this machine only) unless --host says otherwise. With --html:
+writes a self-contained HTML file (opens offline, animation included) and exits."""
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -55,14 +60,15 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                            "--task 0.5 15 -10")
     what.add_argument("--trajectory", "-t", metavar="NAME",
                       help="seed | aggressive | FILE.csv: animate it")
-    p.add_argument("--speed", type=float, default=None,
-                   help="playback rate of --trajectory: 1 = real time (default), 0.25 = slow")
-    p.add_argument("--fps", type=float, default=None,
-                   help="frames per second of the animation (default 30)")
+    p.add_argument("--speed", type=number(0.0, 1e3, low_open=True), default=None,
+                   help="playback rate of --trajectory in (0, 1000]: 1 = real time (default), "
+                   "0.25 = slow")
+    p.add_argument("--fps", type=number(0.0, 240.0, low_open=True), default=None,
+                   help="frames per second of the animation, in (0, 240] (default 30)")
     p.add_argument("--show-forces", action="store_true",
                    help="draw the actuator forces (inverse dynamics; static for a pose)")
     p.add_argument("--show-frames", action="store_true", help="draw the platform frame {T}")
-    p.add_argument("--cut", default="spherical",
+    p.add_argument("--cut", choices=CUTS, default="spherical",
                    help="which tree of the robot to draw (default spherical; all look alike)")
     p.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="robot parameter override (repeatable), e.g. rail_radius=0.2")
@@ -72,6 +78,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     out.add_argument("--force", action="store_true", help="overwrite an existing --html file")
     out.add_argument("--no-browser", action="store_true",
                      help="live viewer: do not open a web browser, only print the URL")
+    out.add_argument("--host", default=LOOPBACK, metavar="ADDRESS",
+                     help="live viewer: the interface to listen on (default 127.0.0.1, this "
+                     "machine only; 0.0.0.0 opens the viewer to the network, with a warning)")
     p.set_defaults(func=cmd_view)
     return p
 
@@ -95,17 +104,6 @@ def _three_numbers(option: str, values: Sequence[str], names: str) -> np.ndarray
     return np.array(out)
 
 
-def _load_trajectory(name: str, params):
-    from . import trajectories
-
-    if name in trajectories.NAMES:
-        return trajectories.named(name, params).sample(2001)
-    if not Path(name).is_file():
-        raise UsageError(f"--trajectory {name!r} is neither "
-                         + ", ".join(trajectories.NAMES) + " nor an existing CSV file")
-    return trajectories.from_csv(name)
-
-
 def _check_args(args: argparse.Namespace) -> None:
     given = [opt for opt, value in (("--pose", args.pose), ("--task", args.task),
                                     ("--trajectory", args.trajectory)) if value is not None]
@@ -115,9 +113,8 @@ def _check_args(args: argparse.Namespace) -> None:
         raise UsageError("--speed and --fps apply to --trajectory only")
     if args.force and args.html is None:
         raise UsageError("--force applies to --html (overwrite the output file)")
-    for option, value, high in (("--speed", args.speed, math.inf), ("--fps", args.fps, 240.0)):
-        if value is not None and not (math.isfinite(value) and 0.0 < value <= high):
-            raise UsageError(f"{option} must be in (0, {high:g}]; got {value:g}")
+    if args.html is not None and args.host != LOOPBACK:
+        raise UsageError("--host applies to the live viewer, not to --html")
 
 
 # ------------------------------------------------------------------------------ run
@@ -144,20 +141,18 @@ def _stop_on_termination() -> Iterator[None]:
 
 def cmd_view(args: argparse.Namespace) -> None:
     """Run ``psp3 view``: validate everything, then show, export or serve."""
-    from ._io import check_writable
     from .robot import Psp3
     from .viewer import Psp3Viewer
 
     _check_args(args)
-    from .cli import _params  # here: cli imports this module
-
-    robot = Psp3(_params(args.param))
-    robot.built(args.cut)  # an unknown cut fails here, before a server starts
-    html = None if args.html is None else check_writable(args.html, args.force)
+    robot = Psp3(cli_params(args.param))
+    robot.built(args.cut)
+    html = outputs({"--trajectory": args.trajectory}, {"--html": args.html}, args.force,
+                   suffixes={"--html": (".html", ".htm")})["--html"]
 
     traj, a, forces = None, None, None
     if args.trajectory is not None:
-        traj = _load_trajectory(args.trajectory, robot.params)
+        traj = load_trajectory(args.trajectory, robot.params, None)
         robot.configuration(traj.a, args.cut)  # outside the workspace: the error names the sample
         if args.show_forces:
             forces = noc.inverse_dynamics(robot.chain(args.cut), traj.a, traj.da, traj.dda)
@@ -177,7 +172,11 @@ def cmd_view(args: argparse.Namespace) -> None:
             forces = noc.inverse_dynamics(robot.chain(args.cut), a, zero, zero)
         what = "pose a = [" + ", ".join(f"{v:.4f}" for v in a) + "] m"
 
-    with Psp3Viewer(robot, args.cut) as viewer:
+    host = args.host.strip()
+    if html is None and host not in (LOOPBACK, "localhost", "::1"):
+        print(f"psp3 view: warning: the viewer listens on {short(host)}: anyone who can reach "
+              "this machine on that interface can open it", file=sys.stderr)
+    with Psp3Viewer(robot, args.cut, host=host) as viewer:
         if traj is not None:
             frames = viewer.animate(traj, speed=args.speed or 1.0, fps=args.fps or 30.0,
                                     forces=forces, show_frames=args.show_frames)
@@ -185,8 +184,8 @@ def cmd_view(args: argparse.Namespace) -> None:
         else:
             viewer.display(a, forces=forces, show_frames=args.show_frames)
         if html is not None:
-            viewer.export_html(html)
-            print(f"wrote {html} ({what})")
+            viewer.export_html(html, overwrite=args.force)
+            print(f"wrote {short(html)} ({what})")
             return
         _serve(viewer, what, open_browser=not args.no_browser)
 

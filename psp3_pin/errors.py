@@ -7,6 +7,8 @@ and are re-exported here.
 
 from __future__ import annotations
 
+import numpy as np
+
 from noc.errors import NocError, NotConverged, ShapeError, SingularConfiguration, UnknownName
 
 __all__ = [
@@ -19,6 +21,26 @@ __all__ = [
     "UsageError",
     "WorkspaceError",
 ]
+
+
+def plain(value: object, limit: int = 120) -> str:
+    """A value as a short readable text for a message.
+
+    numpy scalars and arrays become plain numbers and lists (``0.4``, not
+    ``np.float64(0.4)``); a text longer than ``limit`` is cut in the middle.
+    """
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    elif isinstance(value, np.generic):
+        value = value.item()
+    elif isinstance(value, (tuple, list)):
+        value = type(value)(v.item() if isinstance(v, np.generic) else
+                            v.tolist() if isinstance(v, np.ndarray) else v for v in value)
+    text = repr(value)
+    if len(text) > limit:
+        keep = (limit - 5) // 2
+        text = f"{text[:keep]}[...]{text[-keep:]}"
+    return text
 
 
 class Psp3Error(NocError):
@@ -36,7 +58,7 @@ class InvalidParameter(Psp3Error, ValueError):
 
     def __init__(self, name: str, value: object, valid: str):
         self.name, self.value, self.valid = name, value, valid
-        super().__init__(f"invalid parameter {name} = {value!r}: {valid}")
+        super().__init__(f"invalid parameter {name} = {plain(value)}: {valid}")
 
 
 class WorkspaceError(Psp3Error, ValueError):

@@ -16,7 +16,7 @@ import numpy as np
 
 from .errors import InvalidParameter
 
-__all__ = ["Psp3Params"]
+__all__ = ["ANGLE_FIELDS", "PARAMETER_INFO", "Psp3Params", "finite_number", "parse_number"]
 
 _THIRDS = (0.0, 2.0 * math.pi / 3.0, 4.0 * math.pi / 3.0)
 _SEED_INERTIA = ((5.655e-3, 0.0, 0.0), (0.0, 5.655e-3, 0.0), (0.0, 0.0, 1.131e-2))
@@ -26,9 +26,13 @@ def finite_number(name: str, value: object) -> float:
     """``value`` as a float, or :class:`InvalidParameter` if it is not a finite real number."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise InvalidParameter(name, value, "expected a finite number")
-    if not math.isfinite(value):
+    try:
+        number = float(value)
+    except OverflowError:  # an int beyond the float range, e.g. 10**400
+        raise InvalidParameter(name, value, "expected a finite number") from None
+    if not math.isfinite(number):
         raise InvalidParameter(name, value, "expected a finite number")
-    return float(value)
+    return number
 
 
 #: Bounds beyond any physical 3-PSP, refused before they can overflow: lengths [m], masses [kg].
@@ -234,12 +238,15 @@ class Psp3Params:
         return [f.name for f in dataclasses.fields(cls)]
 
     @classmethod
-    def from_overrides(cls, overrides: Mapping[str, str], base: Psp3Params | None = None
-                       ) -> Psp3Params:
+    def from_overrides(cls, overrides: Mapping[str, str], base: Psp3Params | None = None, *,
+                       degrees: bool = False) -> Psp3Params:
         """Parameters from text overrides ``{"slider_mass": "0.7", "rail_radii": "0.2,0.2,0.2"}``.
 
         Scalars are numbers; vectors and matrices are comma-separated numbers (a 3x3 inertia
-        takes 9). ``rail_radius`` sets all three radii. Angles are in radians.
+        takes 9, or 3 for a diagonal). ``rail_radius`` sets all three radii. Numbers are plain
+        decimals (``0.5``, ``-1e-3``): digit separators (``1_0``), ``nan`` and ``inf`` are
+        refused. Angles (:data:`ANGLE_FIELDS`) are in radians, or in degrees with
+        ``degrees=True`` (as on the command line).
 
         Raises:
             InvalidParameter: an unknown name, or a value that does not parse or validate.
@@ -248,11 +255,10 @@ class Psp3Params:
         changes: dict[str, object] = {}
         names = cls.field_names()
         for key, text in overrides.items():
-            try:
-                numbers = [float(t) for t in str(text).replace(";", ",").split(",") if t.strip()]
-            except ValueError:
-                raise InvalidParameter(key, text, "expected numbers separated by commas"
-                                       ) from None
+            numbers = [parse_number(t, key) for t in str(text).replace(";", ",").split(",")
+                       if t.strip()]
+            if degrees and key in ANGLE_FIELDS:
+                numbers = [math.radians(v) for v in numbers]
             if key == "rail_radius":
                 if len(numbers) != 1:
                     raise InvalidParameter(key, text, "expected one number [m]")
@@ -278,3 +284,47 @@ class Psp3Params:
                     raise InvalidParameter(key, text, f"expected {len(current)} numbers")
                 changes[key] = tuple(numbers)
         return dataclasses.replace(base, **changes)
+
+
+#: The fields that are angles: radians in the API, degrees on the command line.
+ANGLE_FIELDS = ("rail_angles", "arm_angles", "angle_limit")
+
+#: name -> (unit, what is valid) of every parameter, for ``psp3 params`` and the docs. Units
+#: are those of the API; angles are given in degrees on the command line.
+PARAMETER_INFO: dict[str, tuple[str, str]] = {
+    "rail_radius": ("m", f"(0, {MAX_LENGTH:g}]; sets all three rail_radii"),
+    "rail_radii": ("m", f"3 values, each in (0, {MAX_LENGTH:g}]; the rails not collinear"),
+    "rail_angles": ("rad", "3 values counter-clockwise, each gap in (0, 180) deg"),
+    "arm_angles": ("rad", "3 values counter-clockwise, each gap in (0, 180) deg"),
+    "slider_mass": ("kg", f"[0, {MAX_MASS:g}]"),
+    "platform_mass": ("kg", f"(0, {MAX_MASS:g}]"),
+    "platform_inertia": ("kg m^2", "3 (diagonal) or 9 values; symmetric, positive "
+                         "semi-definite, principal moments satisfying I1 + I2 >= I3"),
+    "gravity": ("m/s^2", f"3 values, each within +-{MAX_LENGTH:g}"),
+    "home_a": ("m", "3 values, each within a_limits"),
+    "a_limits": ("m", f"lower < upper, within +-{MAX_LENGTH:g}"),
+    "angle_limit": ("rad", "(0, 90) deg"),
+    "b_limits": ("m", f"0 < lower < upper <= {MAX_LENGTH:g}"),
+    "actuator_effort": ("N", "> 0 (example value; the paper gives none)"),
+    "actuator_velocity": ("m/s", "> 0 (example value; the paper gives none)"),
+}
+
+
+def parse_number(text: str, name: str = "value") -> float:
+    """A plain decimal number from text, or :class:`InvalidParameter`.
+
+    Python's ``float`` also reads ``1_0`` (as 10), ``nan``, ``inf`` and surrounding blanks;
+    only the first of these is a typo that would pass silently, so it and the non-finite ones
+    are refused.
+    """
+    word = str(text).strip()
+    if "_" in word:
+        raise InvalidParameter(name, text, "digit separators ('_') are not accepted: write "
+                               "the number plainly, e.g. 10 or 0.25")
+    try:
+        value = float(word)
+    except ValueError:
+        raise InvalidParameter(name, text, "expected numbers separated by commas") from None
+    if not math.isfinite(value):
+        raise InvalidParameter(name, text, "expected a finite number")
+    return value

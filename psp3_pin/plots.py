@@ -102,15 +102,24 @@ def check_image_path(path: str | os.PathLike) -> Path:
     return p
 
 
-def save(fig, path: str | os.PathLike, dpi: int = 120) -> None:
+def save(fig, path: str | os.PathLike, dpi: int = 120, *, overwrite: bool = True) -> None:
     """Write a figure to ``path`` (format from the suffix) atomically, then close it.
 
+    Args:
+        fig: the matplotlib figure.
+        path: the file; a symbolic link is kept and the file it points to written.
+        dpi: resolution of raster formats [dots per inch].
+        overwrite: replace an existing file (default); if false, an existing file, also one
+            made meanwhile by another process, raises ``OutputExists``.
+
     Raises:
-        Psp3Error: the suffix is not one of :data:`IMAGE_SUFFIXES`.
+        Psp3Error: the suffix is not one of :data:`IMAGE_SUFFIXES`, or the path is not a
+            regular file.
     """
     plt = _pyplot()
     try:
         fmt = check_image_path(path).suffix.lower().lstrip(".")
-        write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format=fmt))
+        write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format=fmt),
+                     overwrite=overwrite)
     finally:
         plt.close(fig)

@@ -45,6 +45,7 @@ from noc.errors import ShapeError
 
 from ._io import check_writable, write_atomic
 from ._meshcat_server import (
+    LOOPBACK,
     MESHCAT_MISSING,
     SERVER_REPLY_TIMEOUT,
     _can_open_a_browser,
@@ -153,10 +154,10 @@ def _arrow(length: float, head: tuple[float, float]) -> tuple[float, float, floa
 class Psp3Viewer:
     """A live Meshcat view of the robot, with an HTML export that works offline.
 
-    The viewer starts its own meshcat server (on 127.0.0.1, ports from 6000 for ZeroMQ and 7000
-    for the web page) and shows the robot at home, with the camera framing it. Use it as a
-    context manager, or call :meth:`close`; the server is also stopped at interpreter exit, and
-    stops by itself if this process dies.
+    The viewer starts its own meshcat server (listening on 127.0.0.1 only, unless ``host`` says
+    otherwise; ports from 6000 for ZeroMQ and 7000 for the web page) and shows the robot at
+    home, with the camera framing it. Use it as a context manager, or call :meth:`close`; the
+    server is also stopped at interpreter exit, and stops by itself if this process dies.
 
     Args:
         robot: the robot; default ``Psp3()`` (the paper's parameters).
@@ -165,6 +166,9 @@ class Psp3Viewer:
         open_browser: open :attr:`url` in the default web browser (only where a graphical
             browser can be expected: Windows, macOS, or a DISPLAY / WAYLAND_DISPLAY).
         force_scale: length of the force arrows per newton [m/N] (default 5 mm/N).
+        host: the interface the live viewer's web page listens on: ``127.0.0.1`` (this
+            machine only, the default); ``0.0.0.0`` opens it to the network, deliberately.
+            Its control socket (ZeroMQ) always stays on 127.0.0.1.
 
     Raises:
         Psp3Error: meshcat is not installed, or its server does not start.
@@ -177,7 +181,8 @@ class Psp3Viewer:
     """
 
     def __init__(self, robot: Psp3 | None = None, cut: str = "spherical", *,
-                 open_browser: bool = False, force_scale: float = 0.005):
+                 open_browser: bool = False, force_scale: float = 0.005,
+                 host: str = LOOPBACK):
         meshcat, zmq, visualizer_class = _import_meshcat()
         if robot is not None and not isinstance(robot, Psp3):
             raise InvalidParameter("robot", robot, "expected a Psp3 or None")
@@ -198,7 +203,10 @@ class Psp3Viewer:
         self._visible: dict[str, bool] = {}
         self._has_animation = False
         self._closed = False
-        self._server = _Server(meshcat)
+        if not isinstance(host, str) or not host.strip() or len(host) > 255:
+            raise InvalidParameter("host", host, "expected an interface address or name, "
+                                   "e.g. 127.0.0.1 (this machine only) or 0.0.0.0 (all)")
+        self._server = _Server(meshcat, host.strip())
         self._sockets: list = []
         # close() runs it; so do the garbage collector and the interpreter's exit
         self._finalizer = weakref.finalize(self, _shutdown, self._server, self._sockets)
@@ -613,13 +621,15 @@ class Psp3Viewer:
         return text
 
     def export_html(self, path: str | os.PathLike, *, title: str = "psp3 viewer",
-                    controls: bool = True) -> Path:
+                    controls: bool = True, overwrite: bool = True) -> Path:
         """Write the scene to an HTML file that opens offline (written atomically, replaced).
 
         Args:
             path: the file to write (its directory must exist).
             title: the page's title.
             controls: keep meshcat's control panel (see :meth:`html`).
+            overwrite: replace an existing file (default); if false, an existing file, also
+                one made meanwhile by another process, raises ``OutputExists``.
 
         Returns:
             the path written.
@@ -629,9 +639,10 @@ class Psp3Viewer:
                 is closed.
             OSError: the file cannot be written.
         """
-        target = check_writable(path, force=True)
+        target = check_writable(path, force=overwrite)
         text = self.html(title, controls=controls)
-        return write_atomic(target, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+        return write_atomic(target, lambda tmp: tmp.write_text(text, encoding="utf-8"),
+                            overwrite=overwrite)
 
 
 def _escape(text: str) -> str:

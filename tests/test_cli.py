@@ -143,10 +143,12 @@ def test_debug_shows_the_traceback(capsys):
         main(["--debug", "kinematics", "direct", "0.5", "1.5", "-0.5"])
 
 
-def test_bad_usage_is_status_2(capsys):
-    with pytest.raises(SystemExit) as info:
-        main(["kinematics", "direct", "0.5"])
-    assert info.value.code == 2
+def test_bad_usage_is_status_2_and_one_line_with_a_hint(capsys):
+    assert main(["kinematics", "direct", "0.5"]) == 2
+    line = one_line_error(capsys)
+    assert line.startswith("psp3 kinematics: error:") and "--help" in line
+    assert main(["demo", "--samples", "10**30"]) == 2
+    assert "integer" in one_line_error(capsys)
     assert main([]) == 2
 
 
@@ -225,7 +227,7 @@ def test_review_findings_give_clear_errors(tmp_path, capsys):
     assert "suffix" in one_line_error(capsys)
     # the input trajectory as an output, even with --force
     assert main(["inverse-dynamics", "-t", str(src), "-o", str(src), "--force"]) == 2
-    assert "input trajectory" in one_line_error(capsys)
+    assert "is the input file of --trajectory" in one_line_error(capsys)
     assert src.read_bytes() == before
     # an extreme smoothing and an absurd lead
     assert main(["inverse-dynamics", "-t", str(src), "-o", str(out), "--smoothing",
@@ -243,7 +245,8 @@ def test_work_energy_check_of_a_robot_held_still(tmp_path, capsys):
     assert main(["inverse-dynamics", "-t", str(src), "-o", str(tmp_path / "f.csv"),
                  "--quiet"]) == 0
     line = [x for x in capsys.readouterr().out.splitlines() if "work =" in x][0]
-    assert float(line.split()[-1]) < 1e-8  # round-off of the energies, not 0 / 0
+    residual, threshold, verdict = line.split()[-3:]
+    assert float(residual) < 1e-8 and verdict == "PASS"  # round-off of the energies, not 0/0
 
 
 def test_csv_with_a_byte_order_mark(tmp_path):

@@ -1,0 +1,284 @@
+"""What every ``psp3`` command shares (private).
+
+Number options, ``--param``, outputs, sizes, trajectories, progress bars and signals: one
+owner for each rule of the command line, so that the commands cannot drift apart:
+
+- numbers on the command line are plain decimals within documented bounds (:func:`number`);
+  ``1_0``, ``nan`` and ``inf`` are refused;
+- ``--param NAME=VALUE`` takes angles in degrees (:func:`params`);
+- outputs are regular files, never an input nor another output of the same command, and an
+  existing file is only replaced with ``--force`` (:func:`outputs`, :mod:`psp3_pin._io`);
+- a run that would not fit in the memory is refused before it starts (:func:`check_memory`);
+- SIGTERM and SIGHUP end a command like Ctrl-C, so its temporary files are removed
+  (:func:`terminate_as_interrupt`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import math
+import os
+import signal
+import sys
+import threading
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from ._io import check_distinct, check_writable, short
+from .errors import UsageError
+from .params import Psp3Params
+
+__all__ = ["MAX_SAMPLES", "Progress", "Terminated", "add_common", "check_memory",
+           "image_output", "load_trajectory", "number", "outputs", "params", "samples_option",
+           "terminate_as_interrupt"]
+
+#: The most samples a command accepts, whatever the memory.
+MAX_SAMPLES = 100_000_000
+#: Memory a command needs per trajectory sample, an upper estimate [bytes]: the trajectory,
+#: the forces, the pose and the flags (about 30 floats), and the CSV text of one chunk.
+BYTES_PER_SAMPLE = 600
+#: Samples per chunk when a named trajectory is sampled.
+TRAJECTORY_CHUNK = 20_000
+
+
+class Terminated(BaseException):
+    """SIGTERM or SIGHUP arrived: the command stops as after Ctrl-C (exit status 143)."""
+
+
+# ---------------------------------------------------------------------------- numbers
+
+
+def number(low: float = -math.inf, high: float = math.inf, *, low_open: bool = False,
+           high_open: bool = False, unit: str = "") -> Callable[[str], float]:
+    """An argparse ``type`` for a plain decimal number within [low, high].
+
+    ``(`` / ``)`` bounds with ``low_open`` / ``high_open``. The error names the valid range
+    and the unit.
+    """
+    lb, hb = ("(" if low_open else "["), (")" if high_open else "]")
+    valid = f"a number in {lb}{low:g}, {high:g}{hb}" + (f" {unit}" if unit else "")
+
+    def parse(text: str) -> float:
+        word = text.strip()
+        if "_" in word:
+            raise argparse.ArgumentTypeError(f"{text!r}: write the number plainly, without "
+                                             "'_'")
+        try:
+            value = float(word)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{short(text, 40)!r} is not a number") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"{short(text, 40)}: expected a finite number")
+        inside = (value > low if low_open else value >= low) and \
+                 (value < high if high_open else value <= high)
+        if not inside:
+            raise argparse.ArgumentTypeError(f"{short(text, 40)}: expected {valid}")
+        return value
+
+    parse.__name__ = "number"  # argparse names the type in its messages
+    return parse
+
+
+def integer(low: int, high: int) -> Callable[[str], int]:
+    """An argparse ``type`` for a plain integer within [low, high]."""
+
+    def parse(text: str) -> int:
+        word = text.strip()
+        if "_" in word or not word.lstrip("+-").isdigit():
+            raise argparse.ArgumentTypeError(f"{short(text, 40)!r} is not a plain integer")
+        if len(word) > 30 or not low <= int(word) <= high:
+            raise argparse.ArgumentTypeError(f"{short(text, 40)}: expected an integer of at "
+                                             f"least {low:,} and at most {high:,}")
+        return int(word)
+
+    parse.__name__ = "integer"
+    return parse
+
+
+def samples_option(p: argparse.ArgumentParser, default_text: str, low: int = 3) -> None:
+    """Add ``--samples`` (an integer in [low, :data:`MAX_SAMPLES`])."""
+    p.add_argument("--samples", type=integer(low, MAX_SAMPLES),
+                   help=f"number of time samples ({default_text}; at most {MAX_SAMPLES:,})")
+
+
+def add_common(p: argparse.ArgumentParser) -> None:
+    """Options every command takes: ``--debug`` (also after the command's name)."""
+    p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                   help="show tracebacks on errors")
+
+
+# ---------------------------------------------------------------------------- parameters
+
+
+def params(overrides: Sequence[str] | None) -> Psp3Params:
+    """The robot of ``--param NAME=VALUE`` overrides; angles in degrees."""
+    pairs = {}
+    for item in overrides or []:
+        if "=" not in item:
+            raise UsageError(f"--param expects name=value; got {short(item, 60)!r} (e.g. "
+                             "slider_mass=0.7)")
+        key, value = item.split("=", 1)
+        pairs[key.strip()] = value.strip()
+    return Psp3Params.from_overrides(pairs, degrees=True)
+
+
+# ---------------------------------------------------------------------------- outputs
+
+
+def image_output(path: str | None, force: bool) -> Path | None:
+    """A figure output: an image suffix, and writable (see :func:`check_writable`)."""
+    if path is None:
+        return None
+    from .plots import check_image_path
+
+    return check_writable(check_image_path(path), force)
+
+
+def outputs(inputs: Mapping[str, str | None], files: Mapping[str, str | None], force: bool,
+            images: Sequence[str] = (), suffixes: Mapping[str, Sequence[str]] | None = None
+            ) -> dict[str, Path | None]:
+    """Validate every output of a command before any work, in one place.
+
+    Args:
+        inputs: option -> input path or name (``--trajectory seed`` is not a file).
+        files: option -> output path, or ``None`` when not given.
+        force: ``--force``.
+        images: the options of ``files`` that are figures (their suffix is checked).
+        suffixes: option -> the suffixes it accepts (e.g. ``{"--html": (".html",)}``).
+
+    Returns:
+        option -> the checked output path (or ``None``).
+
+    Raises:
+        UsageError, OutputExists, Psp3Error: as :func:`check_writable` and
+            :func:`check_distinct`, and for a wrong suffix.
+    """
+    for option, wanted in (suffixes or {}).items():
+        path = files.get(option)
+        if path is not None and Path(path).suffix.lower() not in wanted:
+            raise UsageError(f"{option} {short(path)}: the file must end in "
+                             + " or ".join(wanted))
+    checked: dict[str, Path | None] = {}
+    for option, path in files.items():
+        if path is None:
+            checked[option] = None
+        elif option in images:
+            checked[option] = image_output(path, force)
+        else:
+            checked[option] = check_writable(path, force)
+    check_distinct(inputs, files)
+    return checked
+
+
+# ---------------------------------------------------------------------------- sizes
+
+
+def available_memory() -> int:
+    """Bytes of memory available to a new computation (Linux ``MemAvailable``)."""
+    with contextlib.suppress(OSError, ValueError, IndexError):
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - not Linux
+        return 1 << 62
+
+
+def check_memory(count: int, bytes_each: int, what: str) -> None:
+    """Refuse a run whose estimated memory exceeds 80 % of what is available.
+
+    Raises:
+        UsageError: with the estimate, what is available and what to do.
+    """
+    need, have = count * bytes_each, available_memory()
+    if need > 0.8 * have:
+        raise UsageError(f"{count:,} {what} need about {need / 2**30:.3g} GiB of memory and "
+                         f"{have / 2**30:.3g} GiB are available; use fewer samples")
+
+
+# ---------------------------------------------------------------------------- trajectories
+
+
+def load_trajectory(name: str, params_: Psp3Params, samples: int | None,
+                    smoothing: float | str | None = None, default_samples: int = 2001):
+    """A named trajectory sampled (in chunks, memory checked), or a CSV file read."""
+    from . import trajectories
+
+    if name in trajectories.NAMES:
+        n = samples or default_samples
+        check_memory(n, BYTES_PER_SAMPLE, "samples")
+        motion = trajectories.named(name, params_)
+        t = np.linspace(0.0, motion.duration, n)
+        a, da, dda = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
+        for start in range(0, n, TRAJECTORY_CHUNK):
+            sl = slice(start, min(start + TRAJECTORY_CHUNK, n))
+            part = motion.evaluate(t[sl])
+            a[sl], da[sl], dda[sl] = part.a, part.da, part.dda
+        return trajectories.Trajectory(t, a, da, dda, motion.name)
+    path = Path(name)
+    if path.is_dir():
+        raise UsageError(f"--trajectory {short(name)} is a directory; give a CSV file")
+    if not path.exists():
+        raise UsageError(f"--trajectory {short(name)!r} is neither "
+                         + ", ".join(trajectories.NAMES) + " nor an existing CSV file")
+    if samples is not None:
+        raise UsageError("--samples applies to " + " and ".join(trajectories.NAMES)
+                         + ", not to a CSV file")
+    return trajectories.from_csv(path, smoothing=smoothing)
+
+
+# ---------------------------------------------------------------------------- progress
+
+
+class Progress:
+    """A tqdm bar on stderr over a known amount of work (``enabled=False``: nothing)."""
+
+    def __init__(self, total: float, label: str, enabled: bool, unit: str = "sample"):
+        self.bar = None
+        if enabled:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, desc=label, unit=unit, file=sys.stderr,
+                            disable=None, leave=False)
+
+    def __call__(self, done: float) -> None:
+        """Add ``done`` units."""
+        if self.bar is not None:
+            self.bar.update(done)
+
+    def close(self) -> None:
+        """Remove the bar."""
+        if self.bar is not None:
+            self.bar.close()
+
+
+# ---------------------------------------------------------------------------- signals
+
+
+@contextlib.contextmanager
+def terminate_as_interrupt() -> Iterator[None]:
+    """Turn SIGTERM and SIGHUP into :class:`Terminated` while a command runs.
+
+    The exception unwinds the command like Ctrl-C, so the ``finally`` blocks run: temporary
+    output files are removed, servers stopped. In a thread other than the main one (where
+    signals cannot be handled) nothing changes.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        raise Terminated(signum)
+
+    names = [n for n in ("SIGTERM", "SIGHUP") if hasattr(signal, n)]
+    previous = {n: signal.signal(getattr(signal, n), handler) for n in names}
+    try:
+        yield
+    finally:
+        for n, old in previous.items():
+            signal.signal(getattr(signal, n), old)

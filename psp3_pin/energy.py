@@ -1,0 +1,76 @@
+"""Kinetic and potential energy of the 3-PSP in closed form, for long trajectories.
+
+The energy of the robot follows from its pose and rates alone (MODEL.md's mass model, restated
+in ``urdf/README.md``): each slider is a point mass m_s at its spherical-joint centre S_i moving
+along z; the platform has mass m_p at P and inertia I_p about P in {T}; every other body is
+massless. So
+
+    T = 1/2 m_s sum_i da_i^2 + 1/2 m_p |dP|^2 + 1/2 omega . (R I_p R^T) omega,
+    V = -g . (m_s sum_i S_i + m_p P),
+
+with omega the platform's angular velocity in {B}. The rates come from the closed-form rate
+solve (:func:`psp3_pin.kinematics.rates_from_actuated`), not from the NOC, so this is an
+independent route for the work-energy check of :mod:`psp3_pin.report`; the tests compare it
+with Pinocchio's energies (:func:`noc.energy`) on every cut to 1e-12.
+
+The batch is processed in chunks, so that the memory stays at the size of the output.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from . import kinematics as kin
+from .errors import WorkspaceError
+from .params import Psp3Params
+
+__all__ = ["CHUNK", "energy"]
+
+#: Samples per chunk of the closed-form kinematics.
+CHUNK = 10_000
+
+
+def energy(params: Psp3Params, a: np.ndarray, da: np.ndarray, *, chunk: int = CHUNK,
+           progress: Callable[[int], None] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Kinetic and potential energy of the robot at each sample.
+
+    Args:
+        params: the robot.
+        a: actuated positions, (N, 3) [m].
+        da: actuated velocities, (N, 3) [m/s].
+        chunk: samples per chunk.
+        progress: optional callback with the number of samples done after each chunk.
+
+    Returns:
+        (kinetic, potential), each (N,) [J]; the potential is zero at the origin of {B}.
+
+    Raises:
+        WorkspaceError: a sample is outside the workspace (the batch index is named).
+        ShapeError, SingularConfiguration: as :func:`psp3_pin.kinematics.rates_from_actuated`.
+    """
+    a = np.asarray(a, dtype=float)
+    da = np.asarray(da, dtype=float)
+    n = a.shape[0]
+    kinetic, potential = np.empty(n), np.empty(n)
+    g, inertia = params.gravity_vector, params.inertia_matrix
+    ms, mp = params.slider_mass, params.platform_mass
+    for start in range(0, n, chunk):
+        sl = slice(start, min(start + chunk, n))
+        try:
+            pose = kin.direct_kinematics(params, a[sl])
+        except WorkspaceError as exc:
+            row = None if exc.sample is None else exc.sample + start
+            raise WorkspaceError(exc.reason, row, exc.value) from None
+        rates = kin.rates_from_actuated(params, pose, da[sl], np.zeros_like(da[sl]))
+        w = rates.angular_velocity
+        iw = np.einsum("nij,jk,nlk,nl->ni", pose.rotation, inertia, pose.rotation, w)
+        kinetic[sl] = 0.5 * (ms * np.einsum("ni,ni->n", da[sl], da[sl])
+                             + mp * np.einsum("ni,ni->n", rates.velocity, rates.velocity)
+                             + np.einsum("ni,ni->n", w, iw))
+        mass_moment = ms * pose.spheres.sum(axis=1) + mp * pose.position
+        potential[sl] = -mass_moment @ g
+        if progress is not None:
+            progress(sl.stop - sl.start)
+    return kinetic, potential
