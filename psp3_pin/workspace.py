@@ -13,20 +13,48 @@ of (a1, a2, a3). Each sample gets:
   dimensionless. It grows without bound towards a singularity.
 
 Samples without a solution have ``reachable`` false, ``margin`` -inf and ``condition`` inf:
-no NaN.
+no NaN. A sample whose 9x9 rate system of the closure (see
+:func:`psp3_pin.kinematics.rates_from_actuated`) has a condition number above
+:data:`psp3_pin.kinematics.CONDITION_THRESHOLD` has ``condition`` inf.
+
+The grid is evaluated in chunks of :data:`CHUNK` samples with the closed forms of
+:mod:`psp3_pin.kinematics` written for whole batches that may hold unsolvable samples (masks
+instead of exceptions), so time is linear in the number of samples and the working memory does
+not grow with the resolution (only the three output arrays do, 17 bytes per sample). The
+9x9 condition number is certified by a bound (see :func:`_cond9_bound`); only samples whose
+bound exceeds the threshold get an SVD.
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from . import kinematics as kin
-from .errors import Psp3Error
+from .errors import InvalidParameter, Psp3Error
+from .kinematics.pose import (
+    _CLOSURE_TOL,
+    MAX_POSITION,
+    _angles,
+    _arm_vectors,
+    _opposite_arm_angles,
+    _rotation,
+)
 from .params import Psp3Params
 
-__all__ = ["WorkspaceMap", "actuator_space_map", "margins", "task_space_map", "workspace_figure"]
+__all__ = ["CHUNK", "WorkspaceMap", "actuator_space_map", "margins", "task_space_map",
+           "workspace_figure"]
+
+#: Samples evaluated together (about 2 kB of working memory each: some 35 MB per chunk).
+CHUNK = 16384
+
+#: ``progress(done)``: called after each chunk with the number of samples it held.
+Progress = Callable[[int], None]
+
+_EZ = np.array([0.0, 0.0, 1.0])
 
 
 @dataclass(frozen=True)
@@ -73,121 +101,317 @@ class WorkspaceMap:
 
 def margins(params: Psp3Params, pose: kin.Pose) -> np.ndarray:
     """Smallest joint-limit margin of each pose, (N,) or () (fraction of half-range)."""
+    return _margins(params, np.asarray(pose.a), np.asarray(pose.b), np.asarray(pose.angles))
+
+
+def _margins(params: Psp3Params, a: np.ndarray, b: np.ndarray, angles: np.ndarray
+             ) -> np.ndarray:
     def frac(x: np.ndarray, lo: float, hi: float) -> np.ndarray:
         half = 0.5 * (hi - lo)
         return (half - np.abs(x - 0.5 * (lo + hi))) / half
 
-    a = frac(np.asarray(pose.a), *params.a_limits).min(axis=-1)
-    b = frac(np.asarray(pose.b), *params.b_limits).min(axis=-1)
-    ang = frac(np.asarray(pose.angles), -params.angle_limit, params.angle_limit).min(axis=-1)
-    return np.minimum(np.minimum(a, b), ang)
+    fa = frac(a, *params.a_limits).min(axis=-1)
+    fb = frac(b, *params.b_limits).min(axis=-1)
+    ang = frac(angles, -params.angle_limit, params.angle_limit).min(axis=-1)
+    return np.minimum(np.minimum(fa, fb), ang)
 
 
-def _conditioning(params: Psp3Params, pose: kin.Pose) -> np.ndarray:
-    n = np.asarray(pose.a).shape[0]
-    r = float(np.mean(params.rail_radii))
-    J = np.empty((n, 3, 3))
-    for k in range(3):
-        da = np.zeros((n, 3))
-        da[:, k] = 1.0
-        rates = kin.rates_from_actuated(params, pose, da)
-        J[:, 0, k] = rates.velocity[:, 2]
-        J[:, 1, k] = r * rates.angle_rates[:, 0]
-        J[:, 2, k] = r * rates.angle_rates[:, 1]
-    return np.linalg.cond(J)
+# ------------------------------------------------------------- batched, masked closed forms
+# The same arithmetic as psp3_pin.kinematics.pose (direct_kinematics, inverse_kinematics and
+# their _isogonic), with a mask of the solvable samples where those raise on the first bad
+# one. tests/test_workspace.py checks them against the public functions sample by sample.
 
 
-def _evaluate(params: Psp3Params, solve, values: np.ndarray
-              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Pose per sample with a per-sample fallback when the batch has unsolvable samples."""
-    n = values.shape[0]
-    ok = np.zeros(n, dtype=bool)
-    margin = np.full(n, -np.inf)
+def _isogonic(pts: np.ndarray, beta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Generalized isogonic point (N, 3), unit normal (N, 3) and existence mask (N,)."""
+    d12 = pts[:, 1] - pts[:, 0]
+    d13 = pts[:, 2] - pts[:, 0]
+    d23 = pts[:, 2] - pts[:, 1]
+    cr = np.cross(d12, d13)
+    twice_area = np.linalg.norm(cr, axis=1)
+    side2 = np.max(np.stack([np.sum(d * d, axis=1) for d in (d12, d13, d23)]), axis=0)
+    ok = twice_area > 1e-12 * side2
+    dots = np.stack([np.sum(d12 * d13, axis=1), -np.sum(d12 * d23, axis=1),
+                     np.sum(d13 * d23, axis=1)], axis=1)
+    cot_a = dots / twice_area[:, None]
+    diff = cot_a - np.cos(beta) / np.sin(beta)
+    ok &= np.all(diff > 1e-12, axis=1)
+    w = 1.0 / diff
+    point = np.einsum("ni,nij->nj", w, pts) / np.sum(w, axis=1)[:, None]
+    return point, cr / twice_area[:, None], ok
+
+
+def _closes(p: np.ndarray, u: np.ndarray, b: np.ndarray, s: np.ndarray) -> np.ndarray:
+    res = np.linalg.norm(p[:, None, :] + b[:, :, None] * u - s, axis=2)
+    return np.max(res, axis=1) < _CLOSURE_TOL
+
+
+def _task_poses(params: Psp3Params, v: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Inverse kinematics of rows (z, theta, phi): mask, a, arms u_i = R e_i, angles, b."""
+    zz, th, ph = v[:, 0], v[:, 1], v[:, 2]
+    ok = np.all(np.abs(v) <= MAX_POSITION, axis=1)
+    ok &= (np.abs(th) < 0.5 * math.pi) & (np.abs(ph) < 0.5 * math.pi)
+    ct, st, cp, sp = np.cos(th), np.sin(th), np.cos(ph), np.sin(ph)
+    n = v.shape[0]
+    q2 = np.zeros((n, 2, 2))
+    q2[:, 0, 0], q2[:, 1, 0], q2[:, 1, 1] = cp, st * sp, ct
+    q2inv = np.zeros((n, 2, 2))
+    q2inv[:, 0, 0], q2inv[:, 1, 0], q2inv[:, 1, 1] = 1.0 / cp, -st * sp / (ct * cp), 1.0 / ct
+    rail = params.rail_points
+    w = np.zeros((n, 3, 3))
+    w[:, :, :2] = np.einsum("nij,kj->nki", q2inv, rail[:, :2])
+    p, _, exists = _isogonic(w, _opposite_arm_angles(params))
+    ok &= exists
+    rel = w[:, 0, :2] - p[:, :2]
+    lam = np.arctan2(rel[:, 1], rel[:, 0]) - params.arm_angles[0]
+    lam = np.arctan2(np.sin(lam), np.cos(lam))
+    b = np.linalg.norm(w[:, :, :2] - p[:, None, :2], axis=2)
+    xy = np.einsum("nij,nj->ni", q2, p[:, :2])
+    pos = np.concatenate([xy, zz[:, None]], axis=1)
+    u = _arm_vectors(params, _rotation(th, ph, lam))
+    a = zz[:, None] + b * u[:, :, 2]
+    s = rail[None] + a[:, :, None] * _EZ
+    ok &= _closes(pos, u, b, s)
+    return ok, a, u, np.stack([th, ph, lam], axis=1), b
+
+
+def _actuator_poses(params: Psp3Params, v: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Direct kinematics of rows (a1, a2, a3): mask, a, arms u_i = R e_i, angles, b."""
+    ok = np.all(np.abs(v) <= MAX_POSITION, axis=1)
+    s = params.rail_points[None] + v[:, :, None] * _EZ
+    p, normal, exists = _isogonic(s, _opposite_arm_angles(params))
+    ok &= exists & (normal[:, 2] > 0.0)  # not flipped
+    b = np.linalg.norm(s - p[:, None, :], axis=2)
+    u1 = (s[:, 0] - p) / b[:, :1]
+    frame = np.stack([u1, np.cross(normal, u1), normal], axis=2)
+    al1 = params.arm_angles[0]
+    rz = np.array([[math.cos(al1), math.sin(al1), 0.0],
+                   [-math.sin(al1), math.cos(al1), 0.0],
+                   [0.0, 0.0, 1.0]])
+    r = frame @ rz
+    u = _arm_vectors(params, r)
+    ok &= _closes(p, u, b, s)
+    return ok, v, u, _angles(r), b
+
+
+# ------------------------------------------------------------------------- conditioning
+
+
+def _inverse3(rows: np.ndarray) -> np.ndarray:
+    """Inverse (N, 3, 3) of 3x3 matrices by cofactors (inf where singular)."""
+    r0, r1, r2 = rows[:, 0], rows[:, 1], rows[:, 2]
+    adj = np.stack([np.cross(r1, r2), np.cross(r2, r0), np.cross(r0, r1)], axis=2)
+    det = np.sum(r0 * adj[:, :, 0], axis=1)
+    return adj / det[:, None, None]
+
+
+def _cond9_bound(params: Psp3Params, b: np.ndarray) -> np.ndarray:
+    """An upper bound on the condition number of the 9x9 rate system, (N,).
+
+    The system of :func:`psp3_pin.kinematics.rates_from_actuated` has, for leg i, the rows
+    ``[I, -b_i [u_i]x, u_i (column 6 + i)]``. Expressed in {T} (rows and the dP, omega columns
+    rotated by R^T, which keeps the singular values), u_i becomes the constant arm e_i, which
+    lies in the platform plane: the system splits into the z rows, a 3x3 block Z with rows
+    ``[1, b_i e_iy, -b_i e_ix]`` (columns dP_z, omega_x, omega_y), and the x, y rows, which,
+    each leg's pair rotated onto (e_i, e_i^perp), form ``B = [[A, I], [C, 0]]`` with rows
+    ``A_i = [e_ix, e_iy, 0]``, ``C_i = [-e_iy, e_ix, b_i]`` (columns dP_x, dP_y, omega_z, db)
+    and ``B^-1 = [[0, C^-1], [I, -A C^-1]]``. So ``cond <= |M|_F max(|Z^-1|_F, |B^-1|_F)``
+    with ``|M|_F^2 = 12 + 2 sum b_i^2``: a bound within a small factor of the condition number,
+    from two 3x3 cofactor inverses (inf where one is singular).
+    """
+    e = params.arm_directions
+    n = b.shape[0]
+    z = np.empty((n, 3, 3))
+    z[:, :, 0] = 1.0
+    z[:, :, 1] = b * e[:, 1]
+    z[:, :, 2] = -b * e[:, 0]
+    c = np.empty((n, 3, 3))
+    c[:, :, 0] = -e[:, 1]
+    c[:, :, 1] = e[:, 0]
+    c[:, :, 2] = b
+    a = np.zeros((3, 3))
+    a[:, :2] = e[:, :2]
+    with np.errstate(all="ignore"):  # a singular block gives an inf (or NaN) bound
+        cinv = _inverse3(c)
+        z_f2 = np.sum(_inverse3(z) ** 2, axis=(1, 2))
+        b_f2 = 3.0 + np.sum(cinv ** 2, axis=(1, 2)) + np.sum((a @ cinv) ** 2, axis=(1, 2))
+        bound = np.sqrt((12.0 + 2.0 * np.sum(b * b, axis=1)) * np.maximum(z_f2, b_f2))
+    return np.where(np.isfinite(bound), bound, np.inf)
+
+
+def _rate_matrix(u: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The 9x9 system of :func:`psp3_pin.kinematics.rates_from_actuated`, (N, 9, 9)."""
+    mat = np.zeros((b.shape[0], 9, 9))
+    rows = np.arange(9)
+    mat[:, rows, rows % 3] = 1.0
+    for i in range(3):
+        o = 3 * i
+        bu = b[:, i, None] * u[:, i]  # the entries of -b_i [u_i]x
+        mat[:, o, 4], mat[:, o, 5] = bu[:, 2], -bu[:, 1]
+        mat[:, o + 1, 3], mat[:, o + 1, 5] = -bu[:, 2], bu[:, 0]
+        mat[:, o + 2, 3], mat[:, o + 2, 4] = bu[:, 1], -bu[:, 0]
+        mat[:, o:o + 3, 6 + i] = u[:, i]
+    return mat
+
+
+def _conditions(params: Psp3Params, u: np.ndarray, angles: np.ndarray, b: np.ndarray
+                ) -> np.ndarray:
+    """Condition number of the map da -> (dz, r dtheta, r dphi) of solved samples, (N,).
+
+    inf where :func:`psp3_pin.kinematics.rates_from_actuated` would raise
+    SingularConfiguration: ``|cos phi| <= 1 / CONDITION_THRESHOLD`` or the 9x9 system's
+    condition number above the threshold.
+    """
+    threshold = kin.CONDITION_THRESHOLD
+    n = b.shape[0]
     cond = np.full(n, np.inf)
-    try:
-        idx = np.arange(n)
-        pose = solve(values)
-    except (Psp3Error, ValueError):
-        good = []
-        for k in range(n):
-            try:
-                solve(values[k:k + 1])
-            except (Psp3Error, ValueError):
-                continue
-            good.append(k)
-        idx = np.array(good, dtype=int)
-        if idx.size == 0:
-            return ok, margin, cond
-        pose = solve(values[idx])
-    m = margins(params, pose)
-    margin[idx] = m
-    try:
-        cond[idx] = _conditioning(params, pose)
-    except Psp3Error:
-        for k in idx:
-            try:
-                cond[k] = _conditioning(params, solve(values[k:k + 1]))[0]
-            except Psp3Error:
-                cond[k] = np.inf
-    ok[idx] = m >= 0.0
-    return ok, margin, cond
+    regular = np.abs(np.cos(angles[:, 1])) > 1.0 / threshold
+    unsure = regular & ~(_cond9_bound(params, b) <= 0.5 * threshold)
+    if np.any(unsure):  # rare: near the edge of the workspace; the SVD decides, as in kin
+        sv = np.linalg.svd(_rate_matrix(u[unsure], b[unsure]), compute_uv=False)
+        c9 = np.where(sv[:, -1] > 0.0, sv[:, 0] / np.maximum(sv[:, -1], 1e-300), np.inf)
+        regular[unsure] = c9 <= threshold
+    idx = np.flatnonzero(regular)
+    if idx.size == 0:
+        return cond
+    rhs = np.zeros((idx.size, 9, 3))
+    rhs[:, (2, 5, 8), (0, 1, 2)] = 1.0  # column k: da = unit vector k
+    vel = np.linalg.solve(_rate_matrix(u[idx], b[idx]), rhs)
+    # angle rates from omega = E (dtheta, dphi, dlambda), E of kin.angular_velocity_matrix
+    th, ph = angles[idx, 0, None], angles[idx, 1, None]
+    ct, st, cp, sp = np.cos(th), np.sin(th), np.cos(ph), np.sin(ph)
+    wx, wy, wz = vel[:, 3, :], vel[:, 4, :], vel[:, 5, :]
+    dphi = ct * wy + st * wz
+    dtheta = wx - sp * (ct * wz - st * wy) / cp
+    radius = float(np.mean(params.rail_radii))
+    jac = np.stack([vel[:, 2, :], radius * dtheta, radius * dphi], axis=1)
+    cond[idx] = np.linalg.cond(jac)
+    return cond
 
 
-def _grid(axes: tuple[np.ndarray, ...]) -> np.ndarray:
-    mesh = np.meshgrid(*axes, indexing="ij")
-    return np.stack([m.reshape(-1) for m in mesh], axis=1)
+# ------------------------------------------------------------------------------- the maps
+
+
+def _check_progress(progress: object) -> None:
+    if progress is not None and not callable(progress):
+        raise InvalidParameter("progress", progress,
+                               "expected None or a callable progress(done: int)")
+
+
+def _axis(value: object, name: str, default: Callable[[], np.ndarray]) -> np.ndarray:
+    if value is None:
+        return default()
+    try:
+        arr = np.atleast_1d(np.asarray(value, dtype=float))
+    except (TypeError, ValueError):
+        arr = None
+    if arr is None or arr.ndim != 1 or arr.size == 0 or not np.all(np.isfinite(arr)):
+        raise InvalidParameter(name, value, "expected a non-empty 1-D array of finite values")
+    return arr
+
+
+def _check_resolution(resolution: object) -> int:
+    if (isinstance(resolution, bool) or not isinstance(resolution, int | np.integer)
+            or resolution < 1):
+        raise InvalidParameter("resolution", resolution, "expected an integer >= 1")
+    return int(resolution)
+
+
+def _map(params: Psp3Params, names: tuple[str, str, str], axes: Sequence[np.ndarray],
+         solve: Callable[[Psp3Params, np.ndarray], tuple[np.ndarray, ...]],
+         progress: Progress | None) -> WorkspaceMap:
+    """Evaluate the grid ``axes`` (ij order) chunk by chunk."""
+    shape = tuple(len(ax) for ax in axes)
+    total = math.prod(shape)
+    reachable = np.zeros(total, dtype=bool)
+    margin = np.full(total, -np.inf)
+    cond = np.full(total, np.inf)
+    for start in range(0, total, CHUNK):
+        stop = min(start + CHUNK, total)
+        index = np.unravel_index(np.arange(start, stop), shape)
+        values = np.stack([ax[i] for ax, i in zip(axes, index, strict=True)], axis=1)
+        with np.errstate(all="ignore"):  # unsolvable samples are masked out, not raised
+            solved, a, u, angles, b = solve(params, values)
+            k = np.flatnonzero(solved)
+            if k.size:
+                m = _margins(params, a[k], b[k], angles[k])
+                margin[start + k] = m
+                reachable[start + k] = m >= 0.0
+                cond[start + k] = _conditions(params, u[k], angles[k], b[k])
+        if progress is not None:
+            progress(stop - start)
+    return WorkspaceMap(names, tuple(axes), reachable.reshape(shape), margin.reshape(shape),
+                        cond.reshape(shape), params)
 
 
 def task_space_map(params: Psp3Params | None = None, *, z: np.ndarray | None = None,
                    theta: np.ndarray | None = None, phi: np.ndarray | None = None,
-                   resolution: int = 21, tilt_max: float = np.radians(40.0)) -> WorkspaceMap:
+                   resolution: int = 21, tilt_max: float = np.radians(40.0),
+                   progress: Progress | None = None) -> WorkspaceMap:
     """Reachability, margins and conditioning over a grid of (z, theta, phi).
 
     Args:
         params: the robot; default the seed parameters.
-        z: heights of P [m]; default ``resolution`` values over the actuator stroke.
-        theta, phi: tilts [rad]; default ``resolution`` values in [-tilt_max, tilt_max].
-        resolution: default number of samples per axis.
-        tilt_max: default tilt range [rad].
+        z: heights of P, shape (n0,) [m]; default ``resolution`` values over the actuator
+            stroke.
+        theta, phi: tilts, shapes (n1,), (n2,) [rad]; default ``resolution`` values in
+            [-tilt_max, tilt_max].
+        resolution: default number of samples per axis (an integer >= 1).
+        tilt_max: default tilt range [rad] (finite, >= 0).
+        progress: optional callback, called after each chunk of at most :data:`CHUNK` samples
+            with the number of samples of that chunk (the calls sum to n0 n1 n2), e.g.
+            ``tqdm(total=n0 * n1 * n2).update``.
+
+    Returns:
+        the map, with arrays of shape (n0, n1, n2) over ``names = ("z", "theta", "phi")``.
+
+    Raises:
+        InvalidParameter: ``resolution``, ``tilt_max`` or an axis is invalid (a NaN, not 1-D
+            or empty), or ``progress`` is not callable.
     """
+    _check_progress(progress)
     params = params or Psp3Params()
+    n = _check_resolution(resolution)
+    if not (np.isscalar(tilt_max) and np.isfinite(tilt_max) and tilt_max >= 0.0):
+        raise InvalidParameter("tilt_max", tilt_max, "expected a finite angle >= 0 [rad]")
     lo, hi = params.a_limits
-    axes = (np.linspace(lo, hi, resolution) if z is None else np.asarray(z, dtype=float),
-            np.linspace(-tilt_max, tilt_max, resolution) if theta is None
-            else np.asarray(theta, dtype=float),
-            np.linspace(-tilt_max, tilt_max, resolution) if phi is None
-            else np.asarray(phi, dtype=float))
-    values = _grid(axes)
 
-    def solve(v: np.ndarray) -> kin.Pose:
-        return kin.inverse_kinematics(params, v[:, 0], v[:, 1], v[:, 2], check_limits=False)
+    def tilts() -> np.ndarray:
+        return np.linspace(-tilt_max, tilt_max, n)
 
-    ok, margin, cond = _evaluate(params, solve, values)
-    shape = tuple(len(a) for a in axes)
-    return WorkspaceMap(("z", "theta", "phi"), axes, ok.reshape(shape), margin.reshape(shape),
-                        cond.reshape(shape), params)
+    axes = (_axis(z, "z", lambda: np.linspace(lo, hi, n)), _axis(theta, "theta", tilts),
+            _axis(phi, "phi", tilts))
+    return _map(params, ("z", "theta", "phi"), axes, _task_poses, progress)
 
 
 def actuator_space_map(params: Psp3Params | None = None, *, a1: np.ndarray | None = None,
                        a2: np.ndarray | None = None, a3: np.ndarray | None = None,
-                       resolution: int = 15) -> WorkspaceMap:
-    """Reachability, margins and conditioning over a grid of actuator positions (a1, a2, a3) [m].
+                       resolution: int = 15, progress: Progress | None = None
+                       ) -> WorkspaceMap:
+    """Reachability, margins and conditioning over a grid of actuator positions (a1, a2, a3).
 
-    Defaults: ``resolution`` values per axis over each actuator's stroke.
+    Args:
+        params: the robot; default the seed parameters.
+        a1, a2, a3: actuator positions, shapes (n0,), (n1,), (n2,) [m]; default
+            ``resolution`` values over each actuator's stroke.
+        resolution: default number of samples per axis (an integer >= 1).
+        progress: optional callback, called after each chunk of at most :data:`CHUNK` samples
+            with the number of samples of that chunk (the calls sum to n0 n1 n2).
+
+    Returns:
+        the map, with arrays of shape (n0, n1, n2) over ``names = ("a1", "a2", "a3")``.
+
+    Raises:
+        InvalidParameter: ``resolution`` or an axis is invalid, or ``progress`` is not
+            callable.
     """
+    _check_progress(progress)
     params = params or Psp3Params()
+    n = _check_resolution(resolution)
     lo, hi = params.a_limits
-    axes = tuple(np.linspace(lo, hi, resolution) if g is None else np.asarray(g, dtype=float)
-                 for g in (a1, a2, a3))
-    values = _grid(axes)
-
-    def solve(v: np.ndarray) -> kin.Pose:
-        return kin.direct_kinematics(params, v, check_limits=False)
-
-    ok, margin, cond = _evaluate(params, solve, values)
-    shape = tuple(len(a) for a in axes)
-    return WorkspaceMap(("a1", "a2", "a3"), axes, ok.reshape(shape), margin.reshape(shape),
-                        cond.reshape(shape), params)
+    axes = tuple(_axis(g, name, lambda: np.linspace(lo, hi, n))
+                 for g, name in ((a1, "a1"), (a2, "a2"), (a3, "a3")))
+    return _map(params, ("a1", "a2", "a3"), axes, _actuator_poses, progress)
 
 
 def workspace_figure(ws: WorkspaceMap, *, title: str = ""):
