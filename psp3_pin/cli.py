@@ -102,12 +102,15 @@ def _summary(run, title: str) -> str:
     if not checks.ran:
         lines.append(f"checks: not run ({checks.power_note})")
     else:
-        lines.append(f"checks ({checks.checked_samples} samples for constraintDynamics, the "
-                     f"other cut and the literal form; {len(run.energy_index)} for the work):")
+        n = len(run.trajectory.t)
+        lines.append(f"checks (constraintDynamics, the other cut and the literal form at "
+                     f"{checks.checked_samples} samples, the power at {checks.power_samples}, "
+                     f"the work over all {n}):")
         lines.append(f"  {'':<44s} {'residual':>9s} {'threshold':>9s}")
         for c in checks.items():
             value = f"{c.residual:9.2e}" if c.ran else f"{'-':>9s}"
-            lines.append(f"  {c.text:<44s} {value} {c.threshold:9.1e}  {c.verdict}"
+            limit = f"{c.threshold:9.1e}" if np.isfinite(c.threshold) else f"{'-':>9s}"
+            lines.append(f"  {c.text:<44s} {value} {limit}  {c.verdict}"
                          + ("" if c.ran or not c.note else f" ({c.note})"))
     p = np.abs(run.parasitic)
     lines.append("")

@@ -13,6 +13,14 @@ solve (:func:`psp3_pin.kinematics.rates_from_actuated`), not from the NOC, so th
 independent route for the work-energy check of :mod:`psp3_pin.report`; the tests compare it
 with Pinocchio's energies (:func:`noc.energy`) on every cut to 1e-12.
 
+Its time derivative (:func:`energy_rate`) needs the accelerations too,
+
+    dT/dt = m_s sum_i da_i dda_i + m_p dP . ddP + omega . (R I_p R^T) domega,
+    dV/dt = -g . (m_s sum_i dS_i + m_p dP),  dS_i = da_i z,
+
+(the rotating inertia adds nothing: omega . (omega x I omega) = 0), so that the power balance
+sum_i F_i da_i = dE/dt can be checked at each sample exactly, without a quadrature.
+
 The batch is processed in chunks, so that the memory stays at the size of the output.
 """
 
@@ -26,7 +34,7 @@ from . import kinematics as kin
 from .errors import WorkspaceError
 from .params import Psp3Params
 
-__all__ = ["CHUNK", "energy"]
+__all__ = ["CHUNK", "energy", "energy_rate"]
 
 #: Samples per chunk of the closed-form kinematics.
 CHUNK = 10_000
@@ -74,3 +82,45 @@ def energy(params: Psp3Params, a: np.ndarray, da: np.ndarray, *, chunk: int = CH
         if progress is not None:
             progress(sl.stop - sl.start)
     return kinetic, potential
+
+
+def energy_rate(params: Psp3Params, a: np.ndarray, da: np.ndarray, dda: np.ndarray, *,
+                chunk: int = CHUNK) -> tuple[np.ndarray, np.ndarray]:
+    """The rate of change of the robot's energy at each sample, and its scale.
+
+    Args:
+        params: the robot.
+        a, da, dda: actuated positions, velocities and accelerations, each (N, 3)
+            [m, m/s, m/s^2].
+        chunk: samples per chunk.
+
+    Returns:
+        (dE/dt, scale), each (N,) [W]: the rate of kinetic plus potential energy, and the sum
+        of the magnitudes of its terms (the size against which round-off is measured).
+
+    Raises:
+        WorkspaceError, ShapeError, SingularConfiguration: as :func:`energy`.
+    """
+    a, da, dda = (np.asarray(x, dtype=float) for x in (a, da, dda))
+    n = a.shape[0]
+    rate, scale = np.empty(n), np.empty(n)
+    g, inertia = params.gravity_vector, params.inertia_matrix
+    ms, mp = params.slider_mass, params.platform_mass
+    for start in range(0, n, chunk):
+        sl = slice(start, min(start + chunk, n))
+        try:
+            pose = kin.direct_kinematics(params, a[sl])
+        except WorkspaceError as exc:
+            row = None if exc.sample is None else exc.sample + start
+            raise WorkspaceError(exc.reason, row, exc.value) from None
+        r = kin.rates_from_actuated(params, pose, da[sl], dda[sl])
+        w, dw = r.angular_velocity, r.angular_acceleration
+        idw = np.einsum("nij,jk,nlk,nl->ni", pose.rotation, inertia, pose.rotation, dw)
+        terms = [ms * np.einsum("ni,ni->n", da[sl], dda[sl]),
+                 mp * np.einsum("ni,ni->n", r.velocity, r.acceleration),
+                 np.einsum("ni,ni->n", w, idw),
+                 -ms * g[2] * da[sl].sum(axis=1),
+                 -mp * (r.velocity @ g)]
+        rate[sl] = sum(terms)
+        scale[sl] = sum(np.abs(t) for t in terms)
+    return rate, scale

@@ -13,6 +13,10 @@ and a verdict (:class:`Check`):
 - ``cut_agreement``: the generic NOC layer on the other cut gives the same forces;
 - ``noc_form``: the generic NOC layer in the paper's literal form T^T (M t_dot + Omega M t -
   w_g) (eq. 30) gives the same forces (or the L^T rnea form when the run used ``"noc"``);
+- ``power_rate``: at up to ``energy_points`` evenly spaced samples, the actuators' power
+  sum_i F_i da_i equals the rate of change of the energy dE/dt, computed in closed form from
+  the accelerations (:func:`psp3_pin.energy.energy_rate`): an exact identity, judged against
+  :data:`ROUTE_THRESHOLD` relative to the size of the energy-rate terms;
 - ``power_balance``: the actuators' cumulative work (Simpson's rule over every sample) equals
   the change of kinetic plus potential energy, compared at up to ``energy_points`` evenly
   spaced samples (not only at the end: over whole periods of a periodic motion both the total
@@ -45,6 +49,7 @@ import noc
 
 from .actuators import BallScrew, SizingReport, sizing
 from .energy import energy as closed_form_energy
+from .energy import energy_rate
 from .errors import InvalidParameter
 from .fast import FastDynamics
 from .robot import Psp3
@@ -112,10 +117,12 @@ class Checks:
     """Residuals of the independent checks (dimensionless, relative); NaN if not run.
 
     Attributes:
-        constraint_dynamics, cut_agreement, noc_form, power_balance: the residuals.
+        constraint_dynamics, cut_agreement, noc_form, power_balance: the residuals (relative).
         checked_samples: how many samples the first three checks used.
         power_threshold: the threshold of the power balance (from the sampling).
         power_note: why the power balance was not run, if it was not.
+        power_rate: the residual of power = dE/dt at the checked samples.
+        power_samples: how many samples the power = dE/dt check used.
     """
 
     constraint_dynamics: float
@@ -125,21 +132,24 @@ class Checks:
     checked_samples: int
     power_threshold: float = float("nan")
     power_note: str = ""
+    power_rate: float = float("nan")
+    power_samples: int = 0
 
     @classmethod
     def skipped(cls, why: str = "not run") -> Checks:
         """No check run."""
         nan = float("nan")
-        return cls(nan, nan, nan, nan, 0, nan, why)
+        return cls(nan, nan, nan, nan, 0, nan, why, nan, 0)
 
     def items(self) -> list[Check]:
-        """The four checks with thresholds and verdicts."""
+        """The five checks with thresholds and verdicts."""
         t = ROUTE_THRESHOLD
         return [Check("constraint_dynamics", "constraintDynamics reproduces the motion",
                       self.constraint_dynamics, t),
                 Check("cut_agreement", "other cut gives the same forces", self.cut_agreement, t),
                 Check("noc_form", "literal NOC form (eq. 30) = reported forces", self.noc_form,
                       t),
+                Check("power_rate", "power = rate of change of energy", self.power_rate, t),
                 Check("power_balance", "work = change of energy", self.power_balance,
                       self.power_threshold, self.power_note)]
 
@@ -276,7 +286,7 @@ def planned_work(n: int, *, method: str = "compiled", check: bool = True,
     m = min(max_checked, n)
     total = 2 * n  # the forces and the pose
     if check:
-        total += len(_energy_index(n, energy_points)) + 3 * m
+        total += len(_energy_index(n, energy_points)) + len(_picks(n, energy_points)) + 3 * m
     del method  # the same units for every method
     return total
 
@@ -331,6 +341,17 @@ def _power_balance(robot: Psp3, traj: Trajectory, tau: np.ndarray, points: int,
         return (float("nan"), threshold, f"the sampling ({n} samples) is too coarse to judge "
                 f"it (quadrature error about {estimate:.1e}): use more samples", idx, e)
     return residual, threshold, f"threshold from the sampling ({n} samples)", idx, e
+
+
+def _power_rate(robot: Psp3, traj: Trajectory, tau: np.ndarray, idx: np.ndarray,
+                progress: Progress | None) -> float:
+    """Largest |sum F da - dE/dt| over the samples ``idx``, relative to the terms' size."""
+    rate, scale = energy_rate(robot.params, traj.a[idx], traj.da[idx], traj.dda[idx])
+    power = np.einsum("ij,ij->i", tau[idx], traj.da[idx])
+    size = np.abs(tau[idx] * traj.da[idx]).sum(axis=1) + scale
+    if progress is not None:
+        progress(len(idx))
+    return float(np.abs(power - rate).max() / max(float(size.max()), 1e-300))
 
 
 def run_inverse_dynamics(robot: Psp3, trajectory: Trajectory, *, cut: str = "spherical",
@@ -390,7 +411,9 @@ def run_inverse_dynamics(robot: Psp3, trajectory: Trajectory, *, cut: str = "sph
                                                                progress)
         checks = Checks(float(max(cd.acceleration_error.max(), cd.force_error.max())),
                         _rel(tau_other, tau[pick]), _rel(tau_form, tau[pick]), balance,
-                        len(pick), threshold, note)
+                        len(pick), threshold, note,
+                        _power_rate(robot, traj, tau, _picks(n, energy_points), progress),
+                        len(_picks(n, energy_points)))
     torque = None if screw is None else screw.motor_torque(tau, traj.dda)
     report = sizing(traj.t, tau, traj.da, traj.dda, screw=screw)
     par = robot.params

@@ -631,8 +631,15 @@ def _read_table(path: Path) -> tuple[dict[str, int], list[list[float]], list[int
                                f"missing column(s) {', '.join(missing)}; the header must name "
                                f"t, a1, a2, a3 (got {', '.join(header)})")
     wanted = ["t", "a1", "a2", "a3"]
-    if all(c in index for c in _DERIVATIVE_COLUMNS):
+    present = [c for c in _DERIVATIVE_COLUMNS if c in index]
+    if len(present) == len(_DERIVATIVE_COLUMNS):
         wanted += list(_DERIVATIVE_COLUMNS)
+    elif present:
+        absent = [c for c in _DERIVATIVE_COLUMNS if c not in index]
+        raise InvalidParameter("trajectory", where, f"has the derivative column(s) "
+                               f"{', '.join(present)} but not {', '.join(absent)}: give all six "
+                               "of da1..3, dda1..3 (used as given) or none (derivatives from a "
+                               "spline through the positions)")
     values: list[list[float]] = []
     for raw, line in zip(rows, lines, strict=True):
         if len(raw) != len(header):
@@ -642,6 +649,8 @@ def _read_table(path: Path) -> tuple[dict[str, int], list[list[float]], list[int
         for col in wanted:
             text = raw[index[col]].strip()
             try:
+                if "_" in text:  # float() would read 1_0 as 10
+                    raise ValueError(text)
                 row.append(float(text))
             except ValueError:
                 raise InvalidParameter("trajectory", where, f"line {line}: column {col}: cannot "
@@ -661,8 +670,8 @@ def from_csv(path: str | Path, *, smoothing: float | str | None = None) -> Traje
 
     - If all of ``da1, da2, da3, dda1, dda2, dda3`` are present, positions and derivatives are
       used exactly as given (``smoothing`` is then ignored).
-    - Otherwise (a partial set of derivative columns is ignored) the derivatives are those of a
-      spline per column. They are **not exact**: they approximate the derivatives of the law
+    - If none of them is present, the derivatives are those of a spline per column (a partial
+      set is refused). They are **not exact**: they approximate the derivatives of the law
       that was sampled, with an error that grows with the sample spacing and the noise.
 
       - ``smoothing=None``: the given positions are kept and the derivatives are those of the
@@ -686,9 +695,9 @@ def from_csv(path: str | Path, *, smoothing: float | str | None = None) -> Traje
 
     Raises:
         InvalidParameter: the file is missing or unreadable, has no header, lacks a required
-            column, has a line with a wrong number of fields or an unparsable number (the line
-            is named), has fewer than :data:`MIN_CSV_SAMPLES` samples, or ``smoothing`` is
-            invalid.
+            column, has some but not all six derivative columns, has a line with a wrong number
+            of fields or an unparsable number (``1_0`` included; the line is named), has fewer
+            than :data:`MIN_CSV_SAMPLES` samples, or ``smoothing`` is invalid.
         ShapeError: a value is NaN/inf or the time is not strictly increasing; ``row`` is the
             offending sample (0-based, counting data rows), and the message names the line.
     """
