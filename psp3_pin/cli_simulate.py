@@ -162,11 +162,45 @@ def cmd_simulate(args: argparse.Namespace) -> None:
           f"{args.rtol:g}, atol {args.atol:g})")
     print(f"tracking error max |a - a_ref|: {norm.max():.3e} m (initial {norm[0]:.3e} m, "
           f"final {norm[-1]:.3e} m)")
-    print(f"energy balance max |work - change of energy|: {np.abs(res.energy_balance).max():.3e}"
-          f" J (work {res.work[-1]:+.6f} J)")
-    print(f"closure residual max: {res.max_closure_residual:.3e}")
+    print(f"work over the run: {res.work[-1]:+.6f} J")
+    failed = []
+    if args.no_check:
+        print("checks: not run (--no-check)")
+    else:
+        print("checks:")
+        for text, value, limit, unit in _checks(res, args.rtol, args.atol):
+            verdict = "PASS" if value <= limit else "FAIL"
+            print(f"  {text:<44s} {value:9.2e} {unit:<2s} threshold {limit:7.1e}  {verdict}")
+            if verdict == "FAIL":
+                failed.append(f"{text} ({value:.2e} > {limit:.1e} {unit})")
     print("")
     print("wrote " + ", ".join(short(p) for p in written))
+    if failed:
+        from .cli import CheckFailed
+
+        raise CheckFailed(f"{len(failed)} check(s) FAILED: {'; '.join(failed)} (use --no-check "
+                          "to skip the checks)")
+
+
+#: Factor between the integrator's tolerances and the energy-balance threshold.
+ENERGY_SAFETY = 100.0
+
+
+def _checks(res, rtol: float, atol: float) -> list[tuple[str, float, float, str]]:
+    """(what, residual, threshold, unit) of the simulation's checks.
+
+    The work is integrated with the motion, so the balance W - D - (E - E0) is an integration
+    error: the threshold is :data:`ENERGY_SAFETY` (rtol scale + atol), with scale the largest of
+    the work and the energy change [J]. The closure residual is that of the completion, which
+    accepts max(1e3 tol, 1e-10).
+    """
+    scale = float(max(np.abs(res.work).max(), np.abs(res.total - res.total[0]).max(),
+                      1e-6 * np.abs(res.total).max()))
+    energy_limit = ENERGY_SAFETY * (rtol * scale + atol)
+    closure_limit = max(1e3 * res.chain.tol, 1e-10)
+    return [("work - dissipation = change of energy", float(np.abs(res.energy_balance).max()),
+             energy_limit, "J"),
+            ("loop closure residual", float(res.max_closure_residual), closure_limit, "m")]
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -208,6 +242,8 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     sim.add_argument("--output", "-o", required=True, help="CSV file to write")
     sim.add_argument("--plot", help="PNG of the tracking error and the energy balance")
     sim.add_argument("--force", action="store_true", help="overwrite existing output files")
+    sim.add_argument("--no-check", action="store_true",
+                     help="skip the checks (by default a failed check exits with status 1)")
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
     sim.set_defaults(func=cmd_simulate)
     return sim

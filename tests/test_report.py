@@ -148,3 +148,17 @@ def test_checks_use_the_given_forces_in_constraint_dynamics(robot, traj):
     assert bad.acceleration_error.min() > 1e-5
     with pytest.raises(noc.ShapeError):
         noc.check_constraint_dynamics(chain, a, da, dda, tau_a=tau[:3])
+
+
+def test_simulate_checks_pass_and_fail_on_wrong_dynamics(tmp_path, capsys, monkeypatch):
+    argv = ["simulate", "-t", "aggressive", "--duration", "0.5", "--samples", "51", "--quiet"]
+    assert main([*argv, "-o", str(tmp_path / "a.csv")]) == 0
+    out = capsys.readouterr().out
+    assert out.count("PASS") == 2 and "change of energy" in out
+    true = FastDynamics.forward
+    monkeypatch.setattr(FastDynamics, "forward",  # a 0.1 % error in the accelerations
+                        lambda self, a, da, tau: true(self, a, da, tau) * (1.0 + 1e-3))
+    assert main([*argv, "-o", str(tmp_path / "b.csv")]) == 1
+    captured = capsys.readouterr()
+    assert "work - dissipation = change of energy" in captured.err and "FAILED" in captured.err
+    assert main([*argv, "-o", str(tmp_path / "c.csv"), "--no-check"]) == 0
