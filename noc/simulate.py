@@ -31,6 +31,7 @@ error as ``cause``.
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -164,12 +165,64 @@ def _check_tolerance(value: object, name: str) -> float:
 # ------------------------------------------------------------------------------ the ODE
 
 
+#: The largest number of consecutive right-hand-side evaluations that may fail (a trial stage
+#: outside the workspace, a singular inertia, non-finite accelerations) before the simulation
+#: stops with :class:`SimulationError`. Rejected steps near the edge of the workspace fail a few
+#: dozen times in a row while the step shrinks; a few hundred means the integrator is stuck.
+MAX_FAILED_EVALUATIONS = 500
+
+
+class _Abort(Exception):
+    """Raised by the right-hand side to stop :func:`solve_ivp` (private).
+
+    :func:`simulate` re-raises it as :class:`SimulationError`; it never reaches the user.
+
+    Attributes:
+        message: what happened, naming the time.
+        t: the time of the evaluation that stopped the integration [s].
+        cause: the error of the last failed evaluation, or ``None``.
+        t_reached: the last time at which the right-hand side could be evaluated [s], <= t.
+    """
+
+    def __init__(self, message: str, t: float, cause: BaseException | None, t_reached: float):
+        self.message, self.t, self.cause, self.t_reached = message, t, cause, t_reached
+        super().__init__(message)
+
+
+def _as_result(raw: object, what: str, t: float, na: int) -> np.ndarray:
+    """The return value of a user callable as a float array of shape (na,).
+
+    Raises:
+        ShapeError: not a real numeric array of shape (na,); the name holds ``what`` and t.
+    """
+    try:
+        arr = np.asarray(raw)
+        ok_kind = arr.dtype.kind in "iuf"
+    except Exception:  # ragged lists and the like
+        ok_kind = False
+    if not ok_kind:
+        raise ShapeError(f"{what}(t = {t:.9g} s)", f"a real array of shape ({na},)",
+                         type(raw).__name__)
+    if arr.shape != (na,):
+        raise ShapeError(f"{what}(t = {t:.9g} s)", f"of shape ({na},)", arr.shape)
+    return arr.astype(float)
+
+
 class _System:
-    """The right-hand side of the ODE, with the completion continuation and failure record."""
+    """The right-hand side of the ODE, with the completion continuation and failure record.
+
+    A failed evaluation (a :class:`~noc.errors.NocError` of the completion or the dynamics, or
+    non-finite accelerations) is answered with NaN so that the integrator rejects the step and
+    shrinks it, and is recorded in ``failure``. The integration is stopped by raising
+    :class:`_Abort` when the evaluation at the initial state fails (no step can be taken), when
+    the integrator asks for a non-finite time (its step size became NaN), or after
+    :data:`MAX_FAILED_EVALUATIONS` consecutive failures.
+    """
 
     def __init__(self, chain: ClosedChain, forces: Forces, friction: Friction | None,
                  q0: np.ndarray, continuation: bool, progress: Callable[[float], None] | None,
-                 t0: float, t1: float, dynamics: Callable | None = None):
+                 t0: float, t1: float, dynamics: Callable | None = None,
+                 y0: np.ndarray | None = None):
         self.chain, self.forces, self.friction = chain, forces, friction
         self.dynamics = dynamics
         if dynamics is not None:
@@ -178,9 +231,15 @@ class _System:
         self.continuation = continuation
         self.q_last = q0
         self.progress = progress
+        self.t0 = t0
+        self.y0 = None if y0 is None else np.array(y0[:2 * chain.na], dtype=float)
         self.t_shown, self.t_step = t0, 1e-3 * (t1 - t0)
         self.nfev = 0
-        self.failure: tuple[float, NocError] | None = None
+        self.failure: tuple[float, NocError] | None = None  # the latest failed evaluation
+        # the latest failed evaluations (time [s], error), for the error report
+        self.failures: deque[tuple[float, NocError]] = deque(maxlen=MAX_FAILED_EVALUATIONS)
+        self.failed_in_a_row = 0  # consecutive failed evaluations
+        self.t_ok = t0  # the time of the last successful evaluation [s]
         # completed configurations seen along the way (continuation only): output guesses
         self.seen_t: list[float] = [t0]
         self.seen_q: list[np.ndarray] = [q0]
@@ -199,53 +258,102 @@ class _System:
         return self.seen_q[int(np.argmin(np.abs(self.seen_t - t)))]
 
     def tau(self, t: float, qa: np.ndarray, dqa: np.ndarray) -> np.ndarray:
-        """``forces(t, qa, dqa)`` validated; errors of the callable name the time."""
+        """``forces(t, qa, dqa)`` validated, shape (na,) [N or N m]; errors name the time.
+
+        Raises:
+            SimulationError: the callable raised (its error is the ``cause``).
+            ShapeError: it returned something other than a finite real array of shape (na,).
+        """
         try:
             raw = self.forces(t, qa.copy(), dqa.copy())
         except NocError as exc:
             raise SimulationError(f"the forces callable failed at t = {t:.9g} s: {exc}", t,
                                   exc) from exc
-        try:
-            tau = np.asarray(raw)
-            ok_kind = tau.dtype.kind in "iuf"
-        except Exception:  # ragged lists and the like
-            ok_kind = False
-        if not ok_kind:
-            raise ShapeError(f"forces(t = {t:.9g} s)", f"a real array of shape ({self.na},)",
-                             type(raw).__name__)
-        if tau.shape != (self.na,):
-            raise ShapeError(f"forces(t = {t:.9g} s)", f"of shape ({self.na},)", tau.shape)
-        tau = tau.astype(float)
+        except Exception as exc:  # a bug in the callable: name the time, keep the error
+            raise SimulationError(f"the forces callable failed at t = {t:.9g} s: "
+                                  f"{type(exc).__name__}: {exc}", t, exc) from exc
+        tau = _as_result(raw, "forces", t, self.na)
         if not np.all(np.isfinite(tau)):
             raise ShapeError(f"forces(t = {t:.9g} s)", f"of shape ({self.na},) with finite "
                              "entries", tau.tolist())
         return tau
 
+    def _accelerations(self, t: float, qa: np.ndarray, dqa: np.ndarray, tau: np.ndarray,
+                       q: np.ndarray | None) -> object:
+        """The accelerations ddqa, (na,) [m/s^2 or rad/s^2] (``dynamics``'s: unvalidated).
+
+        From ``dynamics`` if given, else :func:`noc.forward_dynamics` of the chain.
+
+        Raises:
+            NocError: the state is outside the workspace or singular (a failed stage).
+            SimulationError: ``dynamics`` raised an error that is not a noc error.
+        """
+        if self.dynamics is None:
+            return forward_dynamics(self.chain, qa, dqa, tau, friction=self.friction,
+                                    q_guess=q if self.continuation else None)
+        try:
+            return self.dynamics(qa.copy(), dqa.copy(), tau.copy())
+        except NocError:
+            raise
+        except Exception as exc:  # a bug in the callable: name the time, keep the error
+            raise SimulationError(f"the dynamics callable failed at t = {t:.9g} s: "
+                                  f"{type(exc).__name__}: {exc}", t, exc) from exc
+
+    def _failed(self, t: float, y: np.ndarray, exc: NocError | None) -> np.ndarray:
+        """Record a failed evaluation and answer NaN, or stop the integration (:class:`_Abort`)."""
+        if exc is not None:
+            self.failure = (t, exc)
+            self.failures.append(self.failure)
+        self.failed_in_a_row += 1
+        cause = self.failure[1] if self.failure is not None else None
+        why = f": {cause}" if cause is not None else ""
+        if t == self.t0 and self.y0 is not None and np.array_equal(y[:2 * self.na], self.y0):
+            raise _Abort(f"the dynamics cannot be evaluated at the initial state, t = {t:.9g} s"
+                         f"{why}", t, cause, self.t0)
+        if self.failed_in_a_row >= MAX_FAILED_EVALUATIONS:
+            raise _Abort(f"the integrator is stuck at t = {t:.9g} s: {self.failed_in_a_row} "
+                         f"consecutive evaluations of the dynamics failed{why}", t, cause,
+                         min(self.t_ok, t))
+        return np.full_like(y, np.nan)
+
     def __call__(self, t: float, y: np.ndarray) -> np.ndarray:
         self.nfev += 1
         na = self.na
+        t = float(t)
+        if not math.isfinite(t):  # the step size became NaN: scipy would loop forever
+            cause = self.failure[1] if self.failure is not None else None
+            t_last = self.failure[0] if self.failure is not None else self.t_ok
+            why = f": {cause}" if cause is not None else ""
+            raise _Abort(f"the integrator's step size became non-finite after t = {t_last:.9g} s"
+                         f"{why}", t_last, cause, min(self.t_ok, t_last))
         if self.progress is not None and t >= self.t_shown + self.t_step:
             self.t_shown = t
-            self.progress(t)
+            try:
+                self.progress(t)
+            except Exception as exc:  # not to be mistaken for a failure of the integrator
+                raise SimulationError(f"the progress callback failed at t = {t:.9g} s: "
+                                      f"{type(exc).__name__}: {exc}", t, exc) from exc
         if not np.all(np.isfinite(y)):
-            return np.full_like(y, np.nan)
+            return self._failed(t, y, None)
         qa, dqa = y[:na], y[na:2 * na]
         need_q = self.continuation or self.friction is not None
         try:
             q = self.complete(qa) if need_q else None
         except NocError as exc:
-            self.failure = (float(t), exc)
-            return np.full_like(y, np.nan)
-        tau = self.tau(float(t), qa, dqa)
+            return self._failed(t, y, exc)
+        tau = self.tau(t, qa, dqa)
         try:
-            if self.dynamics is not None:
-                ddqa = np.asarray(self.dynamics(qa.copy(), dqa.copy(), tau), dtype=float)
-            else:
-                ddqa = forward_dynamics(self.chain, qa, dqa, tau, friction=self.friction,
-                                        q_guess=q if self.continuation else None)
+            raw = self._accelerations(t, qa, dqa, tau, q)
+        except SimulationError:
+            raise
         except NocError as exc:
-            self.failure = (float(t), exc)
-            return np.full_like(y, np.nan)
+            return self._failed(t, y, exc)
+        # a wrong shape or type is a bug of the callable (ShapeError now); NaN a failed stage
+        ddqa = _as_result(raw, "dynamics", t, na)
+        if not np.all(np.isfinite(ddqa)):
+            return self._failed(t, y, ShapeError(
+                f"dynamics(t = {t:.9g} s)", f"of shape ({na},) with finite entries",
+                ddqa.tolist()))
         out = np.empty_like(y)
         out[:na], out[na:2 * na] = dqa, ddqa
         out[2 * na] = float(tau @ dqa)
@@ -254,10 +362,42 @@ class _System:
         else:
             dq = complement(self.chain, q).L @ dqa
             out[2 * na + 1] = float(self.friction.torques(self.chain, dq) @ dq)
+        if not np.all(np.isfinite(out)):  # e.g. the work tau . dqa overflowed
+            return self._failed(t, y, None)
+        self.failed_in_a_row = 0
+        self.t_ok = max(self.t_ok, t)
         if self.continuation:
             self.seen_t.append(t)
             self.seen_q.append(q)
         return out
+
+
+def _failed_run(system: _System, message: str, t_reached: float | None,
+                earliest: bool = False) -> SimulationError:
+    """The error of an integration that stopped early.
+
+    Args:
+        system: the right-hand side, with its record of failed evaluations.
+        message: what the integrator said.
+        t_reached: the last time the integrator accepted [s], or ``None`` if unknown.
+        earliest: name the earliest failure after ``t_reached`` (a solver that stepped on
+            through failures) instead of the latest (the step shrank onto the failing time).
+
+    Returns:
+        a :class:`SimulationError` naming the failed evaluation and its error as the cause
+        when one happened after ``t_reached`` (the motion left the workspace), else naming the
+        integrator's message with no cause.
+    """
+    t_from = system.t0 if t_reached is None else t_reached
+    failures = [f for f in system.failures if f[0] >= t_from]
+    if failures:
+        t_fail, cause = min(failures, key=lambda f: f[0]) if earliest else failures[-1]
+        return SimulationError(
+            f"the motion left the workspace or met a singularity at t = {t_fail:.9g} s: "
+            f"{cause}", t_fail, cause, t_fail if t_reached is None else min(t_reached, t_fail))
+    t_end = system.t_ok if t_reached is None else t_reached
+    return SimulationError(f"the integrator failed at t = {t_end:.9g} s: {message}", t_end,
+                           None, t_end)
 
 
 # ------------------------------------------------------------------------------ public
@@ -306,10 +446,22 @@ def simulate(chain: ClosedChain, qa0: np.ndarray, dqa0: np.ndarray, t_span: tupl
             t_eval, tolerances that are not positive, ``forces`` not callable, or ``forces``
             returning the wrong shape or NaN (the error names the time).
         InvalidChain: an unknown ``method``.
+        ShapeError: ``dynamics`` returning something other than a real array of shape
+            (na,) (the error names the time).
         SimulationError: the initial state cannot be completed (outside the workspace, at
-            t0), the motion leaves the workspace or meets a singularity (at ``.t``, with
-            the original error as ``.cause``), the forces callable raised a noc error, or the
-            integrator failed.
+            t0), or its dynamics cannot be evaluated (e.g. an overflow of a huge velocity,
+            ``dynamics`` raising a noc error or returning NaN at t0); the motion leaves the
+            workspace or meets a singularity (at ``.t``, with the original error as
+            ``.cause``); the ``forces``, ``dynamics`` or ``progress`` callable raised (its
+            error is the ``.cause``); or the integrator failed: it returned a non-finite
+            state, its step size became non-finite, or :data:`MAX_FAILED_EVALUATIONS`
+            consecutive evaluations failed.
+
+    A trial stage that fails (outside the workspace, a singular inertia, or non-finite
+    accelerations from ``dynamics``) is answered with NaN: the integrator rejects the step and
+    shrinks it, so an occasional excursion of a trial stage does no harm. The integration is
+    stopped at once when the initial state itself fails, and after
+    :data:`MAX_FAILED_EVALUATIONS` failures in a row, so a simulation always ends.
     """
     if not isinstance(chain, ClosedChain):
         raise InvalidChain(f"chain must be a noc.ClosedChain; got {type(chain).__name__}")
@@ -341,18 +493,30 @@ def simulate(chain: ClosedChain, qa0: np.ndarray, dqa0: np.ndarray, t_span: tupl
     except NocError as exc:
         raise SimulationError(f"the initial state cannot be completed at t = {t0:.9g} s: {exc}",
                               t0, exc) from exc
-    system = _System(chain, forces, friction, q0, continuation, progress, t0, t1, dynamics)
     y0 = np.concatenate([qa0, dqa0, [0.0, 0.0]])
-    sol = solve_ivp(system, (t0, t1), y0, method=method, t_eval=times, rtol=rtol, atol=atol)
+    system = _System(chain, forces, friction, q0, continuation, progress, t0, t1, dynamics, y0)
+    try:
+        sol = solve_ivp(system, (t0, t1), y0, method=method, t_eval=times, rtol=rtol,
+                        atol=atol)
+    except _Abort as stop:  # stopped from inside: the first evaluation, NaN steps, stuck
+        raise SimulationError(stop.message, stop.t, stop.cause, stop.t_reached) \
+            from stop.cause
+    except NocError:  # the callables' errors, already naming the time
+        raise
+    except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+        # an implicit method (Radau, BDF) factorising a Jacobian that holds the NaN answer
+        # of a failed stage
+        err = _failed_run(system, f"{type(exc).__name__}: {exc}", None)
+        raise err from (err.cause or exc)
     if sol.status != 0:
-        t_reached = float(sol.t[-1]) if sol.t.size else t0
-        if system.failure is not None and system.failure[0] >= t_reached:
-            t_fail, cause = system.failure
-            raise SimulationError(
-                f"the motion left the workspace or met a singularity at t = {t_fail:.9g} s: "
-                f"{cause}", t_fail, cause, t_reached) from cause
-        raise SimulationError(f"the integrator failed at t = {t_reached:.9g} s: {sol.message}",
-                              t_reached, None, t_reached)
+        err = _failed_run(system, str(sol.message), float(sol.t[-1]) if sol.t.size else t0)
+        raise err from err.cause
+    finite = np.all(np.isfinite(sol.y), axis=0)
+    if not np.all(finite):  # a solver (LSODA) that accepted the NaN of a failed stage
+        bad = int(np.flatnonzero(~finite)[0])
+        err = _failed_run(system, f"a non-finite state at t = {float(sol.t[bad]):.9g} s",
+                          float(sol.t[bad - 1]) if bad else t0, earliest=True)
+        raise err from err.cause
     if progress is not None:
         progress(t1)
     return _outputs(system, sol)
