@@ -8,13 +8,31 @@ Safety: the XML is screened with ``defusedxml`` before Pinocchio parses it: no d
 declarations with entities (so no entity expansion bombs), no external entities, and nothing is
 fetched from the network. A malformed file raises :class:`~noc.errors.InvalidFile` naming the
 file, the line and the column.
+
+Physical checks: every ``<inertial>`` must have a finite mass >= 0 [kg] (zero is a massless
+link), finite inertia entries [kg m^2] forming a symmetric positive semi-definite matrix whose
+principal moments satisfy the triangle inequality (each at most the sum of the other two, up to
+:data:`INERTIA_RTOL` of the trace), and a finite origin. After Pinocchio has built the model,
+its masses are compared with the file's, link by link (summed over the links that Pinocchio
+merges onto one joint through fixed joints), so that a link or inertial the URDF parser dropped
+is an error rather than a silently lighter robot.
+
+Size limits: a file of more than :data:`MAX_FILE_BYTES`, or with more than :data:`MAX_JOINTS`
+joints or :data:`MAX_JOINTS` + 1 links, is refused before Pinocchio parses it; a chain of more
+than :data:`MAX_CHAIN_NV` velocity coordinates is refused before its ``pin.Data`` is made
+(Pinocchio's ``Data`` holds third-order derivative tensors: about 64 nv^3 bytes, 0.5 GB at
+nv = 200, 64 GB at nv = 1000). A ``MemoryError`` of Pinocchio is an
+:class:`~noc.errors.InvalidFile` too.
 """
 
 from __future__ import annotations
 
+import math
 import os
+import re
 from collections.abc import Sequence
 from pathlib import Path
+from xml.etree.ElementTree import Element, TreeBuilder
 
 import numpy as np
 import pinocchio as pin
@@ -23,18 +41,74 @@ from .chain import ClosedChain, Completion
 from .closures import find_closures
 from .errors import InvalidFile
 
-__all__ = ["chain_from_urdf", "read_urdf"]
+__all__ = ["INERTIA_RTOL", "MAX_CHAIN_NV", "MAX_FILE_BYTES", "MAX_JOINTS", "chain_from_urdf",
+           "read_urdf"]
+
+#: The most ``<joint>`` elements a URDF may have (and ``MAX_JOINTS + 1`` ``<link>`` elements);
+#: larger files are refused before Pinocchio parses them.
+MAX_JOINTS = 1000
+
+#: The most velocity coordinates (``model.nv``) of a chain made by :func:`chain_from_urdf`:
+#: the chain's ``pin.Data`` takes about 64 nv^3 bytes (0.5 GB at 200).
+MAX_CHAIN_NV = 200
+
+#: The largest URDF accepted, in bytes of the file (or characters of URDF text).
+MAX_FILE_BYTES = 50_000_000
+
+#: Tolerance of the inertia checks, relative to the trace of the inertia matrix: the smallest
+#: eigenvalue may be down to -INERTIA_RTOL * trace, and each principal moment may exceed the sum
+#: of the other two by as much (rounded numbers in files).
+INERTIA_RTOL = 1e-6
+
+_INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+# a number as URDF parsers read it (no underscores, no padding); nan and inf are read to be
+# refused with their own message
+_NUMBER = re.compile(r"[+-]?((\d+\.?\d*|\.\d+)([eE][+-]?\d+)?|nan|inf|infinity)",
+                     re.IGNORECASE)
 
 
-def _screen(text: str, name: str) -> None:
+def _parse_number(raw: str) -> float:
+    """A decimal number of a URDF attribute, [unit of the attribute].
+
+    Raises:
+        ValueError: not a plain decimal number (or nan or inf).
+    """
+    if _NUMBER.fullmatch(raw) is None:
+        raise ValueError(raw)
+    return float(raw)
+
+
+class _LineTreeBuilder(TreeBuilder):
+    """A tree builder that records the line of each element's start tag (1-based)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.parser: object | None = None  # the expat parser, set once it exists
+        self.lines: dict[Element, int] = {}
+
+    def start(self, tag: str, attrs: dict[str, str]) -> Element:
+        """Start an element and record the line of its start tag."""
+        elem = super().start(tag, attrs)
+        line = getattr(self.parser, "CurrentLineNumber", None)
+        if line is not None:
+            self.lines[elem] = int(line)
+        return elem
+
+
+def _screen(text: str, name: str) -> tuple[Element, dict[Element, int]]:
+    """Parse the URDF text safely; return the root ``<robot>`` and the line of each element."""
     from xml.etree.ElementTree import ParseError
 
-    import defusedxml.ElementTree as safe_et
     from defusedxml import DefusedXmlException
+    from defusedxml.ElementTree import DefusedXMLParser
 
+    builder = _LineTreeBuilder()
     try:
-        root = safe_et.fromstring(text, forbid_dtd=False, forbid_entities=True,
+        parser = DefusedXMLParser(target=builder, forbid_dtd=False, forbid_entities=True,
                                   forbid_external=True)
+        builder.parser = getattr(parser, "parser", None)
+        parser.feed(text)
+        root = parser.close()
     except ParseError as exc:
         line, column = exc.position
         raise InvalidFile(name, f"malformed XML: {exc.msg if hasattr(exc, 'msg') else exc}",
@@ -44,6 +118,174 @@ def _screen(text: str, name: str) -> None:
                           "declarations and external references are not accepted") from None
     if root.tag != "robot":
         raise InvalidFile(name, f"not a URDF: the root element is <{root.tag}>, not <robot>")
+    return root, builder.lines
+
+
+def _check_size(root: Element, name: str) -> None:
+    """Refuse a URDF with more than :data:`MAX_JOINTS` joints or ``MAX_JOINTS + 1`` links."""
+    n_joints, n_links = len(root.findall("joint")), len(root.findall("link"))
+    if n_joints > MAX_JOINTS or n_links > MAX_JOINTS + 1:
+        raise InvalidFile(name, f"too large: {n_links} links and {n_joints} joints; at most "
+                          f"{MAX_JOINTS + 1} links and {MAX_JOINTS} joints are accepted "
+                          "(noc.loaders.MAX_JOINTS); split the model or reduce it")
+
+
+def _number(elem: Element, key: str, what: str, name: str, lines: dict[Element, int]) -> float:
+    """The attribute ``key`` of ``elem`` as a finite float, else :class:`InvalidFile`."""
+    raw = elem.get(key)
+    line = lines.get(elem)
+    if raw is None:
+        raise InvalidFile(name, f"{what}: <{elem.tag}> has no {key} attribute", line)
+    try:
+        value = _parse_number(raw)
+    except ValueError:
+        raise InvalidFile(name, f"{what}: {key}={raw!r} is not a number", line) from None
+    if not math.isfinite(value):
+        raise InvalidFile(name, f"{what}: {key}={raw!r} is not finite; give a finite number",
+                          line)
+    return value
+
+
+def _check_inertial(link: Element, name: str, lines: dict[Element, int]) -> float:
+    """Validate the ``<inertial>`` of a link; return its mass [kg] (0 without inertial).
+
+    Raises:
+        InvalidFile: a missing, non-finite or negative mass, a missing or non-finite inertia
+            entry or origin, or an inertia matrix that is not positive semi-definite or whose
+            principal moments violate the triangle inequality.
+    """
+    inertial = link.find("inertial")
+    if inertial is None:
+        return 0.0
+    what = f'link "{link.get("name")}"'
+    mass_elem = inertial.find("mass")
+    if mass_elem is None:
+        raise InvalidFile(name, f"{what}: <inertial> has no <mass>; give <mass value=...> [kg]",
+                          lines.get(inertial))
+    mass = _number(mass_elem, "value", what + " mass", name, lines)
+    if mass < 0.0:
+        raise InvalidFile(name, f"{what}: mass {mass:g} kg is negative; a mass must be >= 0 "
+                          "(0 for a massless link)", lines.get(mass_elem))
+    origin = inertial.find("origin")
+    if origin is not None:
+        for key in ("xyz", "rpy"):
+            raw = origin.get(key)
+            if raw is None:
+                continue
+            try:
+                values = [_parse_number(v) for v in raw.split()]
+            except ValueError:
+                values = []
+            if len(values) != 3 or not all(math.isfinite(v) for v in values):
+                raise InvalidFile(name, f"{what}: inertial origin {key}={raw!r} must be three "
+                                  "finite numbers", lines.get(origin))
+    inertia = inertial.find("inertia")
+    if inertia is None:
+        raise InvalidFile(name, f"{what}: <inertial> has no <inertia>; give ixx, ixy, ixz, iyy, "
+                          "iyz, izz [kg m^2]", lines.get(inertial))
+    ixx, ixy, ixz, iyy, iyz, izz = (_number(inertia, k, what + " inertia", name, lines)
+                                    for k in _INERTIA_KEYS)
+    matrix = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    moments = np.linalg.eigvalsh(matrix)  # principal moments, ascending [kg m^2]
+    tol = INERTIA_RTOL * max(abs(ixx) + abs(iyy) + abs(izz), np.finfo(float).tiny)
+    line = lines.get(inertia)
+    if moments[0] < -tol:
+        raise InvalidFile(name, f"{what}: the inertia matrix is not positive semi-definite "
+                          f"(principal moments {moments.tolist()} kg m^2); a physical inertia "
+                          "has moments >= 0", line)
+    if moments[2] > moments[0] + moments[1] + tol:
+        raise InvalidFile(name, f"{what}: the principal moments {moments.tolist()} kg m^2 "
+                          "violate the triangle inequality (the largest exceeds the sum of the "
+                          "other two), which no physical body can have", line)
+    return mass
+
+
+def _check_masses(masses: list[tuple[Element, float]], model: pin.Model, name: str,
+                  lines: dict[Element, int]) -> None:
+    """Check that Pinocchio's model has the links and masses of the file.
+
+    Each link's mass must appear on the joint that carries its body frame, summed over the
+    links that Pinocchio merges through fixed joints, and the total mass must be the file's.
+
+    Args:
+        masses: each ``<link>`` of the file with its mass [kg] (from :func:`_check_inertial`).
+        model: the model Pinocchio built from the file.
+        name: the file's name, for the errors.
+        lines: the line of each element.
+
+    Raises:
+        InvalidFile: a link with mass has no body frame, a joint's mass differs from the sum of
+            its links' masses, or an inertia of the model is not finite.
+    """
+    expected = np.zeros(model.njoints)
+    links = {}
+    for link, mass in masses:
+        link_name = link.get("name", "")
+        links[link_name] = link
+        if mass == 0.0:
+            continue
+        if not model.existFrame(link_name, pin.FrameType.BODY):
+            raise InvalidFile(name, f'Pinocchio dropped link "{link_name}" (mass {mass:g} kg): '
+                              "it is not in the model built from the file; check that it is "
+                              "connected to the tree by a joint", lines.get(link))
+        expected[model.frames[model.getFrameId(link_name, pin.FrameType.BODY)].parentJoint] \
+            += mass
+    total = float(expected.sum())
+    for j in range(model.njoints):
+        inertia = model.inertias[j]
+        got = float(inertia.mass)
+        if not (math.isfinite(got) and np.all(np.isfinite(inertia.lever))
+                and np.all(np.isfinite(inertia.inertia))):
+            raise InvalidFile(name, f'the model Pinocchio built has a non-finite inertia on '
+                              f'joint "{model.names[j]}"')
+        if not math.isclose(got, expected[j], rel_tol=1e-9, abs_tol=1e-12 * total):
+            carried = [f.name for f in model.frames
+                       if f.type == pin.FrameType.BODY and f.parentJoint == j
+                       and f.name in links]
+            raise InvalidFile(
+                name, f'Pinocchio dropped or changed an inertial: joint "{model.names[j]}" '
+                f"carries {got:g} kg, but its links {carried} have {expected[j]:g} kg in the "
+                "file; check their <inertial> elements",
+                lines.get(links[carried[0]]) if carried else None)
+    got_total = float(sum(model.inertias[j].mass for j in range(model.njoints)))
+    if not math.isclose(got_total, total, rel_tol=1e-9, abs_tol=1e-12):
+        raise InvalidFile(name, f"the model Pinocchio built has a total mass of {got_total:g} "
+                          f"kg, the file {total:g} kg")
+
+
+def _read(source: str | os.PathLike) -> tuple[pin.Model, str, str]:
+    """Read and check a URDF: (model, text, the name used in errors)."""
+    if isinstance(source, str) and source.lstrip().startswith("<"):
+        text, name = source, "<string>"
+        if len(text) > MAX_FILE_BYTES:
+            raise InvalidFile(name, f"too large: {len(text)} characters; at most "
+                              f"{MAX_FILE_BYTES} are accepted (noc.loaders.MAX_FILE_BYTES)")
+    else:
+        path = Path(source)
+        name = str(path)
+        try:
+            size = path.stat().st_size
+            if size > MAX_FILE_BYTES:
+                raise InvalidFile(name, f"too large: {size} bytes; at most {MAX_FILE_BYTES} "
+                                  "are accepted (noc.loaders.MAX_FILE_BYTES)")
+            text = path.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise InvalidFile(name, "no such file") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise InvalidFile(name, f"cannot be read ({exc})") from None
+    root, lines = _screen(text, name)
+    _check_size(root, name)
+    # before Pinocchio, whose URDF parser drops a bad inertial with a message on stderr only
+    masses = [(link, _check_inertial(link, name, lines)) for link in root.findall("link")]
+    try:
+        model = pin.buildModelFromXML(text)
+    except (RuntimeError, ValueError) as exc:
+        raise InvalidFile(name, f"Pinocchio cannot build a model from it: {exc}") from None
+    except MemoryError:
+        raise InvalidFile(name, "Pinocchio ran out of memory building the model; the model "
+                          "is too large for this machine") from None
+    _check_masses(masses, model, name, lines)
+    return model, text, name
 
 
 def read_urdf(source: str | os.PathLike) -> tuple[pin.Model, str]:
@@ -57,24 +299,14 @@ def read_urdf(source: str | os.PathLike) -> tuple[pin.Model, str]:
 
     Raises:
         InvalidFile: missing or unreadable file, malformed XML (with line and column),
-            forbidden XML constructs, or a file Pinocchio cannot build a model from.
+            forbidden XML constructs, a file larger than :data:`MAX_FILE_BYTES` or with more
+            than :data:`MAX_JOINTS` joints, a non-physical ``<inertial>`` (a mass that is
+            negative or not finite, inertia entries that are not finite, an inertia that is not
+            positive semi-definite or violates the triangle inequality; naming the link and
+            the line), a file Pinocchio cannot build a model from (or runs out of memory on),
+            or a model whose masses differ from the file's (a link or inertial dropped).
     """
-    if isinstance(source, str) and source.lstrip().startswith("<"):
-        text, name = source, "<string>"
-    else:
-        path = Path(source)
-        name = str(path)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise InvalidFile(name, "no such file") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise InvalidFile(name, f"cannot be read ({exc})") from None
-    _screen(text, name)
-    try:
-        model = pin.buildModelFromXML(text)
-    except (RuntimeError, ValueError) as exc:
-        raise InvalidFile(name, f"Pinocchio cannot build a model from it: {exc}") from None
+    model, text, _ = _read(source)
     return model, text
 
 
@@ -91,11 +323,20 @@ def chain_from_urdf(source: str | os.PathLike, actuated: Sequence[str], *,
         gravity: gravity in the base frame [m/s^2].
 
     Raises:
-        InvalidFile: as :func:`read_urdf`.
+        InvalidFile: as :func:`read_urdf`; also a model of more than :data:`MAX_CHAIN_NV`
+            velocity coordinates, or Pinocchio running out of memory on the chain's data.
         InvalidChain, UnknownName: as :class:`~noc.chain.ClosedChain` and
             :func:`~noc.closures.find_closures`.
     """
-    model, _ = read_urdf(source)
+    model, _, name = _read(source)
+    if model.nv > MAX_CHAIN_NV:
+        raise InvalidFile(name, f"too large for a chain: {model.nv} velocity coordinates; at "
+                          f"most {MAX_CHAIN_NV} are accepted (noc.loaders.MAX_CHAIN_NV), as "
+                          "Pinocchio's data for it takes about 64 nv^3 bytes")
     model.gravity = pin.Motion(np.asarray(gravity, dtype=float), np.zeros(3))
-    return ClosedChain(model, find_closures(model), actuated, completion=completion,
-                       q_reference=q_reference)
+    try:
+        return ClosedChain(model, find_closures(model), actuated, completion=completion,
+                           q_reference=q_reference)
+    except MemoryError:
+        raise InvalidFile(name, f"Pinocchio ran out of memory making the data of the chain "
+                          f"({model.nv} velocity coordinates); use a smaller model") from None
