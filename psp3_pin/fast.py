@@ -30,6 +30,7 @@ from . import kinematics as kin
 from .errors import InvalidParameter, SingularConfiguration, WorkspaceError
 from .kinematics.pose import _opposite_arm_angles
 from .params import Psp3Params
+from .robot import Psp3
 
 __all__ = ["PARALLEL_MIN", "FastDynamics", "pack"]
 
@@ -62,7 +63,12 @@ class FastDynamics:
     """Compiled inverse and forward dynamics of the 3-PSP for one parameter set.
 
     Args:
-        params: the robot's parameters (default: the seed robot), or a :class:`Psp3`.
+        params: the robot's parameters, a :class:`~psp3_pin.params.Psp3Params`; or a
+            :class:`~psp3_pin.robot.Psp3` robot (its parameters); or ``None`` for the seed
+            robot (the paper's parameters).
+
+    Raises:
+        InvalidParameter: ``params`` is anything else (e.g. ``0`` or ``[]``).
 
     Example:
         >>> fast = FastDynamics()
@@ -70,10 +76,14 @@ class FastDynamics:
         >>> dda = fast.forward(a, da, tau)      # (3,) or (N, 3) [m/s^2]
     """
 
-    def __init__(self, params: Psp3Params | object | None = None):
-        params = getattr(params, "params", params) or Psp3Params()
-        if not isinstance(params, Psp3Params):
-            raise InvalidParameter("params", params, "expected a Psp3Params or a Psp3")
+    def __init__(self, params: Psp3Params | Psp3 | None = None):
+        if params is None:
+            params = Psp3Params()
+        elif isinstance(params, Psp3):
+            params = params.params
+        elif not isinstance(params, Psp3Params):
+            raise InvalidParameter("params", params, "expected a Psp3Params, a Psp3 robot, or "
+                                   f"None for the seed robot; got {type(params).__name__}")
         from . import _kernels
 
         self.params = params

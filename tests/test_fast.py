@@ -7,7 +7,14 @@ import pytest
 from common import NONSYM, rel
 
 import noc
-from psp3_pin import Psp3, ShapeError, SingularConfiguration, WorkspaceError
+from psp3_pin import (
+    InvalidParameter,
+    Psp3,
+    Psp3Params,
+    ShapeError,
+    SingularConfiguration,
+    WorkspaceError,
+)
 from psp3_pin.fast import PARALLEL_MIN, FastDynamics
 from psp3_pin.trajectories import aggressive, seed
 
@@ -87,6 +94,29 @@ def test_errors_name_the_sample():
     with pytest.raises(ShapeError):
         fast.inverse(np.full((2, 3), 0.5), np.zeros((3, 3)), np.zeros((2, 3)))
     assert issubclass(SingularConfiguration, noc.NocError)
+
+
+@pytest.mark.parametrize("bad", [0, [], (), "", {}, 1.0, False, object(), Psp3Params,
+                                 NONSYM.slider_mass])
+def test_only_params_a_robot_or_none_are_accepted(bad):
+    # 0 and [] used to fall through to the seed robot silently
+    with pytest.raises(InvalidParameter) as info:
+        FastDynamics(bad)
+    assert type(info.value) is InvalidParameter
+    assert info.value.name == "params" and info.value.value is bad
+    assert "Psp3Params, a Psp3 robot, or None" in str(info.value)
+    assert type(bad).__name__ in str(info.value)
+
+
+def test_params_a_robot_and_none_choose_the_robot():
+    assert FastDynamics(NONSYM).params is NONSYM
+    nonsym = Psp3(NONSYM)
+    assert FastDynamics(nonsym).params is nonsym.params
+    assert FastDynamics(None).params == Psp3Params() == FastDynamics().params
+    tau = FastDynamics(nonsym).inverse(np.full(3, 0.5), np.zeros(3), np.zeros(3))
+    seed_tau = FastDynamics(None).inverse(np.full(3, 0.5), np.zeros(3), np.zeros(3))
+    assert rel(tau, seed_tau) > 1e-3  # the robot chosen changes the numbers
+    assert seed_tau == pytest.approx([8.175] * 3, rel=1e-9)
 
 
 def test_memory_is_linear_in_the_batch_and_holds_no_python_objects():
