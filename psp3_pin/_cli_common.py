@@ -205,8 +205,12 @@ def check_memory(count: int, bytes_each: int, what: str) -> None:
 
 
 def load_trajectory(name: str, params_: Psp3Params, samples: int | None,
-                    smoothing: float | str | None = None, default_samples: int = 2001):
-    """A named trajectory sampled (in chunks, memory checked), or a CSV file read."""
+                    smoothing: float | str | None = None, default_samples: int = 2001,
+                    progress: Callable[[int], None] | None = None):
+    """A named trajectory sampled (in chunks, memory checked), or a CSV file read.
+
+    ``progress`` receives the number of samples done after each chunk of a named trajectory.
+    """
     from . import trajectories
 
     if name in trajectories.NAMES:
@@ -219,6 +223,8 @@ def load_trajectory(name: str, params_: Psp3Params, samples: int | None,
             sl = slice(start, min(start + TRAJECTORY_CHUNK, n))
             part = motion.evaluate(t[sl])
             a[sl], da[sl], dda[sl] = part.a, part.da, part.dda
+            if progress is not None:
+                progress(sl.stop - sl.start)
         return trajectories.Trajectory(t, a, da, dda, motion.name)
     path = Path(name)
     if path.is_dir():

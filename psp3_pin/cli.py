@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -120,20 +120,31 @@ def _summary(run, title: str) -> str:
     return "\n".join(lines)
 
 
-def _run_and_write(args, traj, params, csv_path: Path, png_path: Path | None,
-                   parasitic_path: Path | None, title: str) -> None:
-    from . import plots
+def _run_and_write(args, name: str, params, smoothing, csv_path: Path, png_path: Path | None,
+                   parasitic_path: Path | None, title_of: Callable[[object], str]) -> None:
+    """Load the trajectory, compute and check the forces, write the outputs, report.
+
+    One progress bar covers all of it: sampling a named trajectory, the forces, the pose, the
+    checks, the CSV and the figures (a CSV trajectory is read before the bar starts).
+    """
+    from . import plots, trajectories
     from .report import planned_work, run_inverse_dynamics
     from .robot import Psp3
 
     robot = Psp3(params)
     screw = _screw(args)
     check = not args.no_check
-    n = len(traj.t)
+    named = name in trajectories.NAMES
+    traj = None if named else load_trajectory(name, params, args.samples, smoothing)
+    n = (args.samples or 2001) if named else len(traj.t)
     figures = (png_path is not None) + (parasitic_path is not None)
-    total = planned_work(n, method=args.method, check=check) + n + figures * max(n // 10, 1)
+    total = (planned_work(n, method=args.method, check=check) + n * (2 if named else 1)
+             + figures * max(n // 10, 1))
     progress = Progress(total, "inverse dynamics", not args.quiet, unit="step")
     try:
+        if named:
+            traj = load_trajectory(name, params, args.samples, progress=progress)
+        title = title_of(traj)
         run = run_inverse_dynamics(robot, traj, cut=args.cut, method=args.method, screw=screw,
                                    check=check, progress=progress)
         write_csv(csv_path, run.columns(), overwrite=args.force, progress=progress)
@@ -188,10 +199,10 @@ def cmd_demo(args: argparse.Namespace) -> None:
         paths = outputs({}, {f"--output {name}": str(out / name)
                              for name in ("forces.csv", "forces.png", "parasitic.png")},
                         args.force, images=("--output forces.png", "--output parasitic.png"))
-        traj = load_trajectory("seed", params, args.samples)
         title = ("The paper's example: Table 3 motion (cm from home), seed robot, "
                  f"{args.cut} cut")
-        _run_and_write(args, traj, params, *paths.values(), title=title)
+        _run_and_write(args, "seed", params, None, *paths.values(),
+                       title_of=lambda traj: title)
     except BaseException:
         if made and out.is_dir() and not any(out.iterdir()):
             out.rmdir()  # leave no empty directory behind a failed run
@@ -207,9 +218,8 @@ def cmd_inverse_dynamics(args: argparse.Namespace) -> None:
                     images=("--plot", "--parasitic-plot"))
     if args.smoothing is not None and args.trajectory in ("seed", "aggressive"):
         raise UsageError("--smoothing applies to a CSV trajectory (the named ones are exact)")
-    traj = load_trajectory(args.trajectory, params, args.samples, _smoothing(args.smoothing))
-    _run_and_write(args, traj, params, *paths.values(),
-                   title=f"Inverse dynamics: {traj.name}, {args.cut} cut")
+    _run_and_write(args, args.trajectory, params, _smoothing(args.smoothing), *paths.values(),
+                   title_of=lambda traj: f"Inverse dynamics: {traj.name}, {args.cut} cut")
 
 
 def cmd_params(args: argparse.Namespace) -> None:
