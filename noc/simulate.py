@@ -45,7 +45,8 @@ from .dynamics import Friction, forward_dynamics
 from .errors import InvalidChain, NocError, ShapeError
 from .verify import energy
 
-__all__ = ["METHODS", "Forces", "SimulationError", "SimulationResult", "simulate"]
+__all__ = ["MAX_FAILED_EVALUATIONS", "METHODS", "Forces", "SimulationError", "SimulationResult",
+           "simulate"]
 
 #: Actuator forces as a function of time and state: (t [s], qa (na,), dqa (na,)) -> tau_a (na,).
 Forces = Callable[[float, np.ndarray, np.ndarray], np.ndarray]

@@ -156,8 +156,8 @@ def _run_and_write(args, name: str, params, smoothing, csv_path: Path, png_path:
             progress(max(n // 10, 1))
             written.append(png_path)
         if parasitic_path is not None:
-            plots.save(plots.parasitic_figure(traj.t, run.parasitic, title=_parasitic_title(
-                traj)), parasitic_path, overwrite=args.force)
+            plots.save(plots.parasitic_figure(traj.t, run.parasitic, trajectory=traj.name),
+                       parasitic_path, overwrite=args.force)
             progress(max(n // 10, 1))
             written.append(parasitic_path)
     finally:
@@ -174,10 +174,6 @@ def _run_and_write(args, name: str, params, smoothing, csv_path: Path, png_path:
         raise CheckFailed(f"{len(failed)} check(s) FAILED: {names}; the forces are not "
                           "trustworthy (use --debug to investigate, --no-check to skip the "
                           "checks)")
-
-
-def _parasitic_title(traj) -> str:
-    return f"Parasitic motion of the platform: {traj.name}"
 
 
 class CheckFailed(UsageError):

@@ -298,9 +298,14 @@ def test_from_csv_with_derivatives_is_exact(tmp_path):
 def test_from_csv_spline_derivatives(tmp_path):
     known = _known()
     cols = known.as_columns()
-    path = tmp_path / "positions.csv"
-    _write(path, ["t", "a1", "a2", "a3", "da1"],
+    partial = tmp_path / "partial.csv"
+    _write(partial, ["t", "a1", "a2", "a3", "da1"],
            [[cols[h][k] for h in ("t", "a1", "a2", "a3", "da1")] for k in range(len(known))])
+    with pytest.raises(InvalidParameter, match="da1 but not da2"):  # never ignored silently
+        from_csv(partial)
+    path = tmp_path / "positions.csv"
+    _write(path, ["t", "a1", "a2", "a3", "extra"],
+           [[*(cols[h][k] for h in ("t", "a1", "a2", "a3")), 1.0] for k in range(len(known))])
     before = path.read_bytes()
     traj = from_csv(path)
     assert path.read_bytes() == before
