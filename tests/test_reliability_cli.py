@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-import psp3_pin._cli_common as common
+import psp3_pin.cli._common as common
 from psp3_pin import Psp3, Psp3Params
 from psp3_pin._io import OutputExists, atomic_path, write_csv
 from psp3_pin.cli import main
@@ -285,7 +285,7 @@ def test_exclusive_create_when_another_run_wrote_the_file_meanwhile(tmp_path):
 
 def test_sigterm_while_writing_removes_the_temporary_file(tmp_path):
     out = tmp_path / "forces.csv"
-    code = ("import sys, time; import psp3_pin._io as io, psp3_pin._cli_common as c\n"
+    code = ("import sys, time; import psp3_pin._io as io, psp3_pin.cli._common as c\n"
             "io.CSV_CHUNK = 20\n"
             "c.Progress.__call__ = lambda self, done: time.sleep(0.02)\n"
             "from psp3_pin.cli import main\n"

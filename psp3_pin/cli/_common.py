@@ -27,11 +27,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ._io import check_distinct, check_writable, short
-from .errors import UsageError
-from .params import Psp3Params
+from .._io import check_distinct, check_writable, short
+from ..errors import UsageError
+from ..params import Psp3Params
 
-__all__ = ["MAX_SAMPLES", "Progress", "Terminated", "add_common", "check_memory",
+__all__ = ["ANGLE", "LENGTH", "MAX_SAMPLES", "CheckFailed", "Progress", "Terminated",
+           "add_common", "check_memory",
            "image_output", "load_trajectory", "number", "outputs", "params", "samples_option",
            "terminate_as_interrupt"]
 
@@ -42,6 +43,10 @@ MAX_SAMPLES = 100_000_000
 BYTES_PER_SAMPLE = 600
 #: Samples per chunk when a named trajectory is sampled.
 TRAJECTORY_CHUNK = 20_000
+
+
+class CheckFailed(UsageError):
+    """An independent check of a run failed (exit status 1)."""
 
 
 class Terminated(BaseException):
@@ -80,6 +85,11 @@ def number(low: float = -math.inf, high: float = math.inf, *, low_open: bool = F
 
     parse.__name__ = "number"  # argparse names the type in its messages
     return parse
+
+
+#: argparse types of plain lengths [m] and angles [deg] of the kinematics commands.
+LENGTH = number(-1e3, 1e3, unit="m")
+ANGLE = number(-360.0, 360.0, unit="deg")
 
 
 def integer(low: int, high: int) -> Callable[[str], int]:
@@ -132,7 +142,7 @@ def image_output(path: str | None, force: bool) -> Path | None:
     """A figure output: an image suffix, and writable (see :func:`check_writable`)."""
     if path is None:
         return None
-    from .plots import check_image_path
+    from ..plots import check_image_path
 
     return check_writable(check_image_path(path), force)
 
@@ -211,7 +221,7 @@ def load_trajectory(name: str, params_: Psp3Params, samples: int | None,
 
     ``progress`` receives the number of samples done after each chunk of a named trajectory.
     """
-    from . import trajectories
+    from .. import trajectories
 
     if name in trajectories.NAMES:
         n = samples or default_samples

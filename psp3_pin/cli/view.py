@@ -21,14 +21,14 @@ import numpy as np
 
 import noc
 
-from ._cli_common import load_trajectory, number, outputs
-from ._cli_common import params as cli_params
-from ._io import short
-from ._meshcat_server import LOOPBACK
-from .errors import UsageError
-from .model import CUTS
+from .._io import short
+from .._meshcat_server import LOOPBACK
+from ..errors import UsageError
+from ..model import CUTS
+from ._common import load_trajectory, number, outputs
+from ._common import params as cli_params
 
-__all__ = ["cmd_view", "register"]
+__all__ = ["register", "run"]
 
 USAGE = """\
 psp3 view [--pose A1 A2 A3 | --task Z THETA_DEG PHI_DEG | --trajectory seed|aggressive|FILE.csv]
@@ -81,7 +81,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     out.add_argument("--host", default=LOOPBACK, metavar="ADDRESS",
                      help="live viewer: the interface to listen on (default 127.0.0.1, this "
                      "machine only; 0.0.0.0 opens the viewer to the network, with a warning)")
-    p.set_defaults(func=cmd_view)
+    p.set_defaults(func=run)
     return p
 
 
@@ -139,10 +139,10 @@ def _stop_on_termination() -> Iterator[None]:
             signal.signal(getattr(signal, name), handler)
 
 
-def cmd_view(args: argparse.Namespace) -> None:
+def run(args: argparse.Namespace) -> None:
     """Run ``psp3 view``: validate everything, then show, export or serve."""
-    from .robot import Psp3
-    from .viewer import Psp3Viewer
+    from ..robot import Psp3
+    from ..viewer import Psp3Viewer
 
     _check_args(args)
     robot = Psp3(cli_params(args.param))
@@ -192,7 +192,7 @@ def cmd_view(args: argparse.Namespace) -> None:
 
 def _serve(viewer, what: str, open_browser: bool) -> None:
     """Keep the live viewer until Ctrl-C / SIGTERM (the caller's ``with`` stops the server)."""
-    from .errors import Psp3Error
+    from ..errors import Psp3Error
 
     with _stop_on_termination():
         try:

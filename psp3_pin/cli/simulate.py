@@ -17,13 +17,21 @@ import numpy as np
 
 from noc.simulate import simulate
 
-from ._cli_common import MAX_SAMPLES, check_memory, integer, load_trajectory, number, outputs
-from ._cli_common import params as cli_params
-from ._io import short, write_csv
-from .errors import UsageError
-from .model import CUTS
+from .._io import short, write_csv
+from ..errors import UsageError
+from ..model import CUTS
+from ._common import (
+    MAX_SAMPLES,
+    CheckFailed,
+    check_memory,
+    integer,
+    load_trajectory,
+    number,
+    outputs,
+)
+from ._common import params as cli_params
 
-__all__ = ["cmd_simulate", "register"]
+__all__ = ["register", "run"]
 
 EXAMPLES = """\
 examples:
@@ -36,8 +44,8 @@ examples:
 
 def _motion(name: str, params):
     """The reference as a Motion: a named one, or a CSV trajectory interpolated."""
-    from . import trajectories
-    from .control import InterpolatedMotion
+    from .. import trajectories
+    from ..control import InterpolatedMotion
 
     if name in trajectories.NAMES:
         return trajectories.named(name, params)
@@ -90,10 +98,10 @@ class _Progress:
             self.bar.close()
 
 
-def cmd_simulate(args: argparse.Namespace) -> None:
+def run(args: argparse.Namespace) -> None:
     """Simulate a trajectory open loop or under computed-torque control; write CSV and plot."""
-    from .control import ComputedTorque, Feedforward, InterpolatedMotion, with_payload
-    from .robot import Psp3
+    from ..control import ComputedTorque, Feedforward, InterpolatedMotion, with_payload
+    from ..robot import Psp3
 
     _check_args(args)
     paths = outputs({"--trajectory": args.trajectory},
@@ -111,7 +119,7 @@ def cmd_simulate(args: argparse.Namespace) -> None:
         raise UsageError(f"--duration {duration:g} s is longer than the trajectory in "
                      f"{args.trajectory} ({motion.duration:g} s)")
     t1 = start + duration
-    from .fast import FastDynamics
+    from ..fast import FastDynamics
 
     model, chain = robot.chain(args.cut), plant.chain(args.cut)
     # the compiled dynamics computes the same numbers as the NOC layer on every cut (tested)
@@ -149,8 +157,8 @@ def cmd_simulate(args: argparse.Namespace) -> None:
     title = (f"Simulation of {args.trajectory} ({args.cut} cut, payload "
              f"{args.payload_mass:g} kg): {label}")
     if png_path is not None:
-        from . import plots
-        from .plots_sim import simulation_figure
+        from .. import plots
+        from ..plots_sim import simulation_figure
 
         plots.save(simulation_figure(res.t, error, res.total, res.work,
                                      title=title.replace(": ", "\n", 1)), png_path,
@@ -176,8 +184,6 @@ def cmd_simulate(args: argparse.Namespace) -> None:
     print("")
     print("wrote " + ", ".join(short(p) for p in written))
     if failed:
-        from .cli import CheckFailed
-
         raise CheckFailed(f"{len(failed)} check(s) FAILED: {'; '.join(failed)} (use --no-check "
                           "to skip the checks)")
 
@@ -245,5 +251,5 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     sim.add_argument("--no-check", action="store_true",
                      help="skip the checks (by default a failed check exits with status 1)")
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
-    sim.set_defaults(func=cmd_simulate)
+    sim.set_defaults(func=run)
     return sim
