@@ -28,7 +28,7 @@ sys.path.insert(0, str(HERE.parent))  # run from a checkout without installing
 
 import noc  # noqa: E402
 from psp3_pin import Psp3  # noqa: E402
-from psp3_pin.viewer import Psp3Viewer  # noqa: E402
+from psp3_pin.viz import Psp3Viewer  # noqa: E402
 
 TASK = (0.5, math.radians(-15.0), math.radians(10.0))  # z [m], theta, phi [rad]
 WIDTH, HEIGHT = 800, 600

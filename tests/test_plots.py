@@ -6,10 +6,12 @@ import re
 import numpy as np
 import pytest
 
-from psp3_pin import InvalidParameter, Psp3Error, plots
-from psp3_pin.plots_sim import simulation_figure
+from psp3_pin import InvalidParameter, Psp3Error
 from psp3_pin.trajectories import aggressive, seed
-from psp3_pin.workspace import task_space_map, workspace_figure
+from psp3_pin.viz import plots
+from psp3_pin.viz.simulation import simulation_figure
+from psp3_pin.viz.workspace import workspace_figure
+from psp3_pin.workspace import task_space_map
 
 UNIT = re.compile(r"\[[^\]]+\]$")
 

@@ -343,7 +343,7 @@ def listening(pid: int) -> list[tuple[str, int]]:
 
 @pytest.mark.skipif(not Path("/proc/net/tcp").exists(), reason="needs Linux /proc")
 def test_the_live_viewer_listens_on_loopback_only():
-    from psp3_pin.viewer import Psp3Viewer
+    from psp3_pin.viz import Psp3Viewer
 
     with Psp3Viewer() as viewer:
         sockets = listening(viewer.server_pid)

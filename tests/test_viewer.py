@@ -27,7 +27,7 @@ from psp3_pin.trajectories import Trajectory, aggressive, seed
 
 pytest.importorskip("meshcat")
 
-from psp3_pin.viewer import MESHCAT_MISSING, Psp3Viewer  # noqa: E402
+from psp3_pin.viz.viewer import MESHCAT_MISSING, Psp3Viewer  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 TILT = (0.5, math.radians(-15.0), math.radians(10.0))  # z [m], theta, phi [rad]
@@ -287,7 +287,7 @@ def test_a_forgotten_viewer_stops_its_server_when_collected():
 
 
 def test_the_server_stops_when_its_python_process_is_killed():
-    code = ("import os, signal; from psp3_pin.viewer import Psp3Viewer; v = Psp3Viewer(); "
+    code = ("import os, signal; from psp3_pin.viz import Psp3Viewer; v = Psp3Viewer(); "
             "print(v.server_pid, flush=True); os.kill(os.getpid(), signal.SIGKILL)")
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH",
                                                                                  "")]))

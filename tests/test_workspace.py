@@ -5,7 +5,8 @@ import pytest
 
 from psp3_pin import Psp3Params, WorkspaceError
 from psp3_pin import kinematics as kin
-from psp3_pin.workspace import actuator_space_map, margins, task_space_map, workspace_figure
+from psp3_pin.viz.workspace import workspace_figure
+from psp3_pin.workspace import actuator_space_map, margins, task_space_map
 
 P = Psp3Params()
 
@@ -58,7 +59,7 @@ def test_actuator_map_agrees_with_direct_kinematics():
 
 
 def test_figure_draws(ws, tmp_path):
-    from psp3_pin import plots
+    from psp3_pin.viz import plots
 
     plots.save(workspace_figure(ws), tmp_path / "ws.png")
     assert (tmp_path / "ws.png").stat().st_size > 1000

@@ -142,7 +142,7 @@ def image_output(path: str | None, force: bool) -> Path | None:
     """A figure output: an image suffix, and writable (see :func:`check_writable`)."""
     if path is None:
         return None
-    from ..plots import check_image_path
+    from ..viz.plots import check_image_path
 
     return check_writable(check_image_path(path), force)
 

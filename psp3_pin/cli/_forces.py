@@ -81,9 +81,10 @@ def run_and_write(args, name: str, params, smoothing, csv_path: Path, png_path: 
     One progress bar covers all of it: sampling a named trajectory, the forces, the pose, the
     checks, the CSV and the figures (a CSV trajectory is read before the bar starts).
     """
-    from .. import plots, trajectories
+    from .. import trajectories
     from ..report import planned_work, run_inverse_dynamics
     from ..robot import Psp3
+    from ..viz import plots
 
     robot = Psp3(params)
     screw = _screw(args)

@@ -157,8 +157,8 @@ def run(args: argparse.Namespace) -> None:
     title = (f"Simulation of {args.trajectory} ({args.cut} cut, payload "
              f"{args.payload_mass:g} kg): {label}")
     if png_path is not None:
-        from .. import plots
-        from ..plots_sim import simulation_figure
+        from ..viz import plots
+        from ..viz.simulation import simulation_figure
 
         plots.save(simulation_figure(res.t, error, res.total, res.work,
                                      title=title.replace(": ", "\n", 1)), png_path,

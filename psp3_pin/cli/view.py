@@ -22,9 +22,9 @@ import numpy as np
 import noc
 
 from .._io import short
-from .._meshcat_server import LOOPBACK
 from ..errors import UsageError
 from ..model import CUTS
+from ..viz._meshcat_server import LOOPBACK
 from ._common import load_trajectory, number, outputs
 from ._common import params as cli_params
 
@@ -142,7 +142,7 @@ def _stop_on_termination() -> Iterator[None]:
 def run(args: argparse.Namespace) -> None:
     """Run ``psp3 view``: validate everything, then show, export or serve."""
     from ..robot import Psp3
-    from ..viewer import Psp3Viewer
+    from ..viz.viewer import Psp3Viewer
 
     _check_args(args)
     robot = Psp3(cli_params(args.param))

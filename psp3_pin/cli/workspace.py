@@ -44,8 +44,9 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> None:
     """Sample the workspace: reachability, joint-limit margins, conditioning."""
-    from .. import plots
-    from ..workspace import actuator_space_map, task_space_map, workspace_figure
+    from ..viz import plots
+    from ..viz.workspace import workspace_figure
+    from ..workspace import actuator_space_map, task_space_map
 
     params = cli_params(args.param)
     paths = outputs({}, {"--output": args.output, "--plot": args.plot}, args.force,

@@ -19,7 +19,7 @@ import time
 from collections import deque
 from collections.abc import Callable
 
-from .errors import Psp3Error
+from ..errors import Psp3Error
 
 #: The message of the error raised when meshcat is not installed.
 MESHCAT_MISSING = 'meshcat is needed for viewing: pip install "psp3-noc[viz]"'

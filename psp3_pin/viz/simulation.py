@@ -1,7 +1,7 @@
 """Plots of a simulation: tracking error and the energy balance (matplotlib, headless).
 
-Like :mod:`psp3_pin.plots`, each function takes plain arrays and returns a Figure; write it with
-:func:`psp3_pin.plots.save`.
+Like :mod:`psp3_pin.viz.plots`, each function takes plain arrays and returns a Figure; write it with
+:func:`psp3_pin.viz.plots.save`.
 """
 
 from __future__ import annotations

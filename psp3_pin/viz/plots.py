@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ._io import write_atomic
-from .errors import InvalidParameter, Psp3Error
+from .._io import write_atomic
+from ..errors import InvalidParameter, Psp3Error
 
 __all__ = ["IMAGE_SUFFIXES", "check_image_path", "forces_figure", "parasitic_figure", "save"]
 
