@@ -6,7 +6,8 @@ Omega, w_g; eq. 5-31), inverse and forward dynamics (eq. 27-33), the joint-space
 check against Pinocchio's constrained dynamics, and simulation in the independent coordinates.
 """
 
-from .chain import ClosedChain, Completion
+from . import validation
+from .chain import ClosedChain, Completion, check_chain
 from .closures import CLOSURE_FRAME_PATTERN, Closure, find_closures
 from .complement import (
     Complement,
@@ -40,8 +41,15 @@ from .errors import (
 )
 from .loaders import chain_from_urdf, read_urdf
 from .simulate import SimulationError, SimulationResult, simulate
+from .state import State
 from .twists import K, K_dot, M, Omega, T, twist_rates, twists, w_g
-from .verify import ConstraintDynamicsCheck, check_constraint_dynamics, energy
+from .verify import (
+    ConstraintDynamicsCheck,
+    check_constraint_dynamics,
+    energy,
+    regularized_chain,
+    rigid_constraints,
+)
 
 __version__ = "0.1.0"
 
@@ -75,9 +83,11 @@ __all__ = [
     "SimulationError",
     "SimulationResult",
     "SingularConfiguration",
+    "State",
     "UnknownName",
     "__version__",
     "chain_from_urdf",
+    "check_chain",
     "check_constraint_dynamics",
     "complement",
     "drift",
@@ -88,8 +98,11 @@ __all__ = [
     "inverse_dynamics_result",
     "joint_space_model",
     "read_urdf",
+    "regularized_chain",
+    "rigid_constraints",
     "simulate",
     "twist_rates",
     "twists",
+    "validation",
     "w_g",
 ]

@@ -25,11 +25,12 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import pinocchio as pin
 
-from ._validate import as_vector
+from ._linalg import least_squares
 from .closures import Closure
 from .errors import InvalidChain, NotConverged, ShapeError, UnknownName
+from .validation import as_vector
 
-__all__ = ["ClosedChain", "Completion"]
+__all__ = ["ClosedChain", "Completion", "check_chain"]
 
 #: A closed-form completion: actuated coordinates (na,) -> full configuration (nq,).
 Completion = Callable[[np.ndarray], np.ndarray]
@@ -37,9 +38,23 @@ Completion = Callable[[np.ndarray], np.ndarray]
 _COM_FRAME = "noc_com_{}"
 
 
-def _lstsq(A: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Minimum-norm least-squares solution of A x = b (rank-revealing, via SVD)."""
-    return np.linalg.lstsq(A, b, rcond=1e-12)[0]
+#: Residual below which a converged Newton iterate is not polished further [m, rad].
+_POLISHED = 1e-15
+
+
+def check_chain(chain: object, name: str = "chain") -> ClosedChain:
+    """``chain`` itself if it is a :class:`ClosedChain`, else :class:`InvalidChain`.
+
+    The message names the type received and what to pass; an object with a ``chain()`` method
+    (a robot such as ``psp3_pin.Psp3``) is told to pass its chain.
+    """
+    if isinstance(chain, ClosedChain):
+        return chain
+    kind = type(chain).__name__
+    hint = (f" (e.g. {kind}().chain('spherical'))" if callable(getattr(chain, "chain", None))
+            else " (build one with noc.ClosedChain(model, closures, actuated) or "
+                 "noc.chain_from_urdf)")
+    raise InvalidChain(f"{name} must be a noc.ClosedChain{hint}; got {kind}")
 
 
 class ClosedChain:
@@ -86,6 +101,9 @@ class ClosedChain:
         self._check_actuated()
         self._add_com_frames()
         self.data = self.model.createData()
+        # a second cache, used only by noc.State (so that users of chain.data cannot spoil it)
+        self._state_data = self.model.createData()
+        self._state_owner: object = None
         self._index_closures()
         self.q_reference = (pin.neutral(self.model) if q_reference is None
                             else self._normalized(q_reference, "q_reference"))
@@ -130,10 +148,20 @@ class ClosedChain:
     def _index_closures(self) -> None:
         self.closure_frames: list[tuple[int, int]] = []
         self.closure_rows: list[slice] = []
+        #: Pinocchio 4 anchor constraints of the closures (PointAnchor / FrameAnchor), with
+        #: their datas: residual and Jacobian in one pass (see :meth:`_evaluate`).
+        self._anchors: list[tuple[object, object, slice, bool]] = []
         row = 0
         for c in self.closures:
-            self.closure_frames.append(c.frame_ids(self.model))
-            self.closure_rows.append(slice(row, row + c.size))
+            f1, f2 = c.frame_ids(self.model)
+            self.closure_frames.append((f1, f2))
+            rows = slice(row, row + c.size)
+            self.closure_rows.append(rows)
+            F1, F2 = self.model.frames[f1], self.model.frames[f2]
+            kind = (pin.PointAnchorConstraintModel if c.kind == "point"
+                    else pin.FrameAnchorConstraintModel)
+            cm = kind(self.model, F1.parentJoint, F1.placement, F2.parentJoint, F2.placement)
+            self._anchors.append((cm, cm.createData(), rows, c.kind == "frame"))
             row += c.size
         self.nc = row
 
@@ -202,8 +230,7 @@ class ClosedChain:
             ShapeError: q is not a finite configuration of shape (nq,).
         """
         q = self._normalized(q, "q")
-        model, data = self.model, self.data
-        pin.framesForwardKinematics(model, data, q)
+        pin.framesForwardKinematics(self.model, self.data, q)
         return self._residual_from_data()
 
     def _residual_from_data(self) -> np.ndarray:
@@ -216,16 +243,41 @@ class ClosedChain:
                 r[rows.start + 3:rows.stop] = pin.log3(o1.rotation @ o2.rotation.T)
         return r
 
-    def _closure_jacobian_from_data(self) -> np.ndarray:
-        """Phi from data after computeJointJacobians + updateFramePlacements (nc, nv)."""
-        J = np.empty((self.nc, self.nv))
-        lwa = pin.LOCAL_WORLD_ALIGNED
-        for c, (f1, f2), rows in zip(self.closures, self.closure_frames, self.closure_rows,
-                                     strict=True):
-            J1 = pin.getFrameJacobian(self.model, self.data, f1, lwa)
-            J2 = pin.getFrameJacobian(self.model, self.data, f2, lwa)
-            J[rows] = (J1 - J2)[: c.size]
-        return J
+    def _evaluate(self, q: np.ndarray, data: pin.Data | None = None
+                  ) -> tuple[np.ndarray, np.ndarray]:
+        """The closure residual and Jacobian in the closures' own frames, from one pass.
+
+        One ``computeJointJacobians`` and, per closure, the anchor constraint's ``calc`` and
+        ``jacobian``. Closure k's rows are expressed in the frame c1 of its ``frame1``, with the
+        sign p2 - p1: the residual is [c1Mc2.translation; log3(c1Mc2.rotation)] (a point: the
+        translation only) and the Jacobian the matching velocity rows. Both are the {B} rows of
+        :meth:`residual` and :func:`noc.Phi` premultiplied by -diag(R1^T, R1^T), an orthogonal
+        change of the rows: their norms, least-squares solutions and L are the same. q (nq,)
+        must be normalized. The datas of the anchors then hold this pass.
+
+        Returns:
+            r_local (nc,) [m, rad] and Phi_local (nc, nv).
+        """
+        model = self.model
+        data = self.data if data is None else data
+        self._state_owner = None
+        pin.computeJointJacobians(model, data, q)
+        r = np.empty(self.nc)
+        P = np.empty((self.nc, self.nv))
+        for cm, cd, rows, weld in self._anchors:
+            cm.calc(model, data, cd)
+            P[rows] = cm.jacobian(model, data, cd)
+            if weld:
+                c1Mc2 = cd.c1Mc2
+                r[rows.start:rows.start + 3] = c1Mc2.translation
+                r[rows.start + 3:rows.stop] = pin.log3(c1Mc2.rotation)
+            else:
+                r[rows] = cd.constraint_position_error
+        return r, P
+
+    def _rotations(self) -> list[np.ndarray]:
+        """R1 of every closure (c1 to {B}) from the anchors' datas of the last pass."""
+        return [cd.oMc1.rotation for _, cd, _, _ in self._anchors]
 
     # --------------------------------------------------------------------------- completion
 
@@ -247,6 +299,20 @@ class ClosedChain:
             SingularConfiguration: Phi_u is singular on the way.
         """
         qa = as_vector(qa, self.na, "qa")
+        guess = None if q_guess is None else as_vector(q_guess, self.nq, "q_guess")
+        q, checked = self._complete(qa, guess)
+        if not checked:
+            self.check_closed_form(q, float(np.linalg.norm(self.residual(q))) if self.nc
+                                   else 0.0)
+        return q
+
+    def _complete(self, qa: np.ndarray, q_guess: np.ndarray | None,
+                  data: pin.Data | None = None) -> tuple[np.ndarray, bool]:
+        """The q of validated qa (q_guess finite (nq,) or None), and whether it was checked.
+
+        A closed-form q is returned unchecked: the caller checks its residual with
+        :meth:`check_closed_form` (``noc.State`` does it from its own closure evaluation).
+        """
         if q_guess is None and self.completion is not None:
             q = np.asarray(self.completion(qa), dtype=float)
             if q.shape != (self.nq,) or not np.all(np.isfinite(q)):
@@ -255,67 +321,78 @@ class ClosedChain:
             if not pin.isNormalized(self.model, q, 1e-10):
                 raise InvalidChain("the completion returned a configuration off the manifold "
                                    "(a quaternion or unit complex number whose norm is not 1)")
-            res = float(np.linalg.norm(self.residual(q))) if self.nc else 0.0
-            if res > max(1e3 * self.tol, 1e-10):
-                raise NotConverged(res, 0, q, self.tol)
-            return q
-        start = self.q_reference if q_guess is None else as_vector(q_guess, self.nq, "q_guess")
-        return self.newton(qa, start)
+            return q, False
+        start = self.q_reference if q_guess is None else q_guess
+        return self._newton(qa, start, data)[0], True
+
+    def check_closed_form(self, q: np.ndarray, residual: float) -> None:
+        """Refuse a closed-form q whose closure residual norm [m, rad] is too large.
+
+        Raises:
+            NotConverged: ``residual`` is above max(1e3 ``tol``, 1e-10).
+        """
+        if residual > max(1e3 * self.tol, 1e-10):
+            raise NotConverged(residual, 0, q, self.tol)
 
     def newton(self, qa: np.ndarray, q0: np.ndarray) -> np.ndarray:
         """Close the loops by Newton's method on the passive coordinates, from q0.
 
         Steps dv (nv,) go through ``pin.integrate`` in the tangent space of the passive joints;
-        each is the minimum-norm least-squares step (so a singular iterate does not stop it),
-        and a step that does not reduce the residual is halved (up to 10 times). q0 (nq,) is
+        each is the least-squares step (minimum-norm, so a singular iterate does not stop it),
+        and a step that does not reduce the residual is halved (up to 10 times). The residual
+        and Phi come from one Pinocchio pass per iterate. A q0 (nq,) that already closes the
+        loops to ``chain.tol`` is returned as it is (normalized, with ``qa`` put in). q0 is
         normalized first (``pin.normalize``).
 
         Raises:
             ShapeError: q0 is not of shape (nq,), not finite, or has a zero quaternion.
             NotConverged: the residual is still above ``chain.tol`` after ``max_iter`` steps.
         """
+        qa = as_vector(qa, self.na, "qa")
+        return self._newton(qa, as_vector(q0, self.nq, "q_guess"))[0]
+
+    def _newton(self, qa: np.ndarray, q0: np.ndarray, data: pin.Data | None = None
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Newton from a finite q0 (nq,): q and the local r, Phi of :meth:`_evaluate` at q.
+
+        The anchors' datas and ``data`` hold the pass at the returned q.
+        """
         q = self._normalized(q0, "q_guess")
         q[self.idx_qa] = qa
         if self.nc == 0:
-            return q
-        model, data = self.model, self.data
-        r = self.residual(q)
+            return q, np.zeros(0), np.zeros((0, self.nv))
+        model, idx_u = self.model, self.idx_u
+        r, P = self._evaluate(q, data)
         norm = float(np.linalg.norm(r))
-        for it in range(self.max_iter):
-            if norm <= self.tol:
-                return self._polish(q, norm)
-            pin.computeJointJacobians(model, data, q)
-            pin.updateFramePlacements(model, data)
-            Phi = self._closure_jacobian_from_data()
+        steps = 0
+        while norm > self.tol:
+            if steps >= self.max_iter:
+                raise NotConverged(norm, self.max_iter, q, self.tol)
             dv = np.zeros(self.nv)
-            dv[self.idx_u] = -_lstsq(Phi[:, self.idx_u], r)
+            dv[idx_u] = -least_squares(P[:, idx_u], r)
             step = 1.0
             for _ in range(10):
                 q_new = pin.integrate(model, q, step * dv)
-                r_new = self.residual(q_new)
+                r_new, P_new = self._evaluate(q_new, data)
                 norm_new = float(np.linalg.norm(r_new))
                 if norm_new < norm or norm_new <= self.tol:
                     break
                 step *= 0.5
             else:
-                raise NotConverged(norm, it + 1, q, self.tol)
-            q, r, norm = q_new, r_new, norm_new
-        if norm <= self.tol:
-            return self._polish(q, norm)
-        raise NotConverged(norm, self.max_iter, q, self.tol)
-
-    def _polish(self, q: np.ndarray, norm: float) -> np.ndarray:
-        """One more Newton step, kept if it lowers the residual (to near machine precision)."""
-        if norm == 0.0:
-            return q
-        pin.computeJointJacobians(self.model, self.data, q)
-        pin.updateFramePlacements(self.model, self.data)
-        Phi = self._closure_jacobian_from_data()
-        r = self._residual_from_data()
-        dv = np.zeros(self.nv)
-        dv[self.idx_u] = -_lstsq(Phi[:, self.idx_u], r)
-        q_new = pin.integrate(self.model, q, dv)
-        return q_new if np.linalg.norm(self.residual(q_new)) < norm else q
+                raise NotConverged(norm, steps + 1, q, self.tol)
+            q, r, P, norm = q_new, r_new, P_new, norm_new
+            steps += 1
+        if steps and norm > _POLISHED:
+            # converged from afar but not to round-off: one more step, kept if it helps
+            dv = np.zeros(self.nv)
+            dv[idx_u] = -least_squares(P[:, idx_u], r)
+            q_new = pin.integrate(model, q, dv)
+            r_new, P_new = self._evaluate(q_new, data)
+            if float(np.linalg.norm(r_new)) < norm:
+                q, r, P = q_new, r_new, P_new
+            else:
+                r, P = self._evaluate(q, data)  # leave the pass at the returned q
+        return q, r, P
 
     def __repr__(self) -> str:
         kinds = ", ".join(f"{c.kind}({c.frame1}, {c.frame2})" for c in self.closures)

@@ -30,11 +30,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
-from ._validate import as_vector
-from .chain import ClosedChain
-from .errors import SingularConfiguration
+from .chain import ClosedChain, check_chain
+from .state import State
 
 __all__ = [
     "L",
@@ -49,34 +47,6 @@ __all__ = [
     "drift",
 ]
 
-_CONSISTENCY = 1e-8
-
-
-def _pinv(chain: ClosedChain, q: np.ndarray, Phi_u: np.ndarray) -> tuple[np.ndarray, float]:
-    """Pseudo-inverse of Phi_u (nu, nc) and its condition number; raise when singular."""
-    nu = Phi_u.shape[1]
-    if nu == 0:
-        return np.zeros((0, Phi_u.shape[0])), 1.0
-    try:
-        U, s, Vt = np.linalg.svd(Phi_u, full_matrices=False)
-    except np.linalg.LinAlgError:  # LAPACK did not converge: treat as singular
-        raise SingularConfiguration(q, float("inf"), chain.singular_threshold) from None
-    cond = float(s[0] / s[-1]) if s[-1] > 0.0 else float("inf")
-    if not np.isfinite(cond) or cond > chain.singular_threshold:
-        raise SingularConfiguration(q, cond, chain.singular_threshold)
-    return (Vt.T / s) @ U.T, cond
-
-
-def passive_solve(chain: ClosedChain, q: np.ndarray, Phi_u: np.ndarray,
-                  rhs: np.ndarray) -> np.ndarray:
-    """Least-squares x with Phi_u x = rhs, shape (nu,) (or (nu, k) for rhs (nc, k)).
-
-    Raises:
-        SingularConfiguration: Phi_u is (nearly) rank deficient.
-    """
-    pinv, _ = _pinv(chain, q, Phi_u)
-    return pinv @ rhs
-
 
 @dataclass(frozen=True)
 class Complement:
@@ -88,7 +58,7 @@ class Complement:
         Phi_a: its actuated columns (eq. 7), shape (nc, na).
         Phi_u: its passive columns (eq. 7), shape (nc, nv - na).
         Phi_u_pinv: pseudo-inverse of Phi_u, shape (nv - na, nc).
-        condition_number: condition number of Phi_u.
+        condition_number: condition number of Phi_u (2-norm, by the SVD).
         L: joint orthogonal complement (eq. 11), shape (nv, na), rows in velocity order.
         idx_u: velocity indices of the passive joints, shape (nv - na,).
     """
@@ -106,61 +76,48 @@ class Complement:
         """Least-squares solution x of Phi_u x = rhs."""
         return self.Phi_u_pinv @ rhs
 
-    def expand(self, passive: np.ndarray) -> np.ndarray:
-        """A tangent vector (nv,): zero on the actuated entries, ``passive`` on the others."""
-        out = np.zeros(self.L.shape[0])
-        out[self.idx_u] = passive
-        return out
 
-
-def _jacobian(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
-    pin.computeJointJacobians(chain.model, chain.data, q)
-    pin.updateFramePlacements(chain.model, chain.data)
-    return chain._closure_jacobian_from_data()
+def _state(chain: ClosedChain, q: np.ndarray, dq: np.ndarray | None = None) -> State:
+    return State(check_chain(chain), q, dq)
 
 
 def complement(chain: ClosedChain, q: np.ndarray) -> Complement:
     """Phi, Phi_a, Phi_u and L at q (eq. 5-11), computed once.
+
+    For several quantities at one sample, :class:`noc.State` is the cheaper route; this
+    record adds the explicit pseudo-inverse and the exact condition number (an SVD).
 
     Args:
         chain: the closed chain.
         q: a configuration that closes the loops, shape (nq,).
 
     Raises:
+        InvalidChain: ``chain`` is not a :class:`noc.ClosedChain`.
+        ShapeError: q is not a finite configuration of shape (nq,).
         SingularConfiguration: Phi_u is (nearly) singular, or the closures also constrain the
             actuated joints here (Phi_a is not in the range of Phi_u).
     """
-    q = chain._normalized(q, "q")
-    Phi_full = _jacobian(chain, q) if chain.nc else np.zeros((0, chain.nv))
-    Pa, Pu = Phi_full[:, chain.idx_a], Phi_full[:, chain.idx_u]
-    pinv, cond = _pinv(chain, q, Pu)
-    X = -pinv @ Pa
-    scale = max(1.0, float(np.abs(Phi_full).max(initial=0.0)))
-    gap = float(np.abs(Pa + Pu @ X).max(initial=0.0))
-    if gap > _CONSISTENCY * scale:
-        raise SingularConfiguration(q, float("inf"), chain.singular_threshold,
-                                    what="Phi (the closures lock the actuated joints: "
-                                         f"|Phi L| = {gap:.2g})")
-    Lm = np.zeros((chain.nv, chain.na))
-    Lm[chain.idx_a, np.arange(chain.na)] = 1.0
-    Lm[chain.idx_u] = X
-    return Complement(q.copy(), Phi_full, Pa, Pu, pinv, cond, Lm, chain.idx_u)
+    s = _state(chain, q)
+    Lm = s.L
+    Pu = s.Phi_u
+    pinv = np.linalg.pinv(Pu) if Pu.size else np.zeros((Pu.shape[1], Pu.shape[0]))
+    return Complement(s.q.copy(), s.Phi, s.Phi_a, Pu, pinv, s.condition_number, Lm,
+                      chain.idx_u)
 
 
 def Phi(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
     """The constraint Jacobian Phi = d phi / dq (eq. 5-6), shape (nc, nv), in {B}."""
-    q = chain._normalized(q, "q")
-    return _jacobian(chain, q) if chain.nc else np.zeros((0, chain.nv))
+    return _state(chain, q).Phi
 
 
 def Phi_a(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
     """The actuated columns of Phi (eq. 7), shape (nc, na), in the order of ``chain.actuated``."""
-    return Phi(chain, q)[:, chain.idx_a]
+    return _state(chain, q).Phi_a
 
 
 def Phi_u(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
     """The passive columns of Phi (eq. 7), shape (nc, nv - na), in the order of ``chain.idx_u``."""
-    return Phi(chain, q)[:, chain.idx_u]
+    return _state(chain, q).Phi_u
 
 
 def L(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
@@ -169,7 +126,7 @@ def L(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
     Raises:
         SingularConfiguration: Phi_u is (nearly) singular at q.
     """
-    return complement(chain, q).L
+    return _state(chain, q).L
 
 
 def drift(chain: ClosedChain, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
@@ -178,24 +135,7 @@ def drift(chain: ClosedChain, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
     It is the relative classical acceleration of the closure frames at ddq = 0, so that a
     consistent acceleration satisfies Phi ddq + gamma = 0.
     """
-    q = chain._normalized(q, "q")
-    dq = as_vector(dq, chain.nv, "dq")
-    model, data = chain.model, chain.data
-    pin.forwardKinematics(model, data, q, dq, np.zeros(chain.nv))
-    return _drift_from_data(chain)
-
-
-def _drift_from_data(chain: ClosedChain) -> np.ndarray:
-    gamma = np.empty(chain.nc)
-    lwa = pin.LOCAL_WORLD_ALIGNED
-    for c, (f1, f2), rows in zip(chain.closures, chain.closure_frames, chain.closure_rows,
-                                 strict=True):
-        a1 = pin.getFrameClassicalAcceleration(chain.model, chain.data, f1, lwa)
-        a2 = pin.getFrameClassicalAcceleration(chain.model, chain.data, f2, lwa)
-        gamma[rows.start:rows.start + 3] = a1.linear - a2.linear
-        if c.kind == "frame":
-            gamma[rows.start + 3:rows.stop] = a1.angular - a2.angular
-    return gamma
+    return _state(chain, q, dq).drift()
 
 
 def L_dot_dqa(chain: ClosedChain, q: np.ndarray, dq: np.ndarray,
@@ -203,34 +143,16 @@ def L_dot_dqa(chain: ClosedChain, q: np.ndarray, dq: np.ndarray,
     """The velocity-dependent part of ddq: ddq = L ddqa + L_dot dqa, shape (nv,).
 
     Zero on the actuated entries; on the passive ones the least-squares solution of
-    Phi_u x = -gamma (gamma from :func:`drift`).
+    Phi_u x = -gamma (gamma from :func:`drift`). ``comp`` is accepted for compatibility and
+    not needed (the factorisation is cheaper than reading it back).
     """
-    q = chain._normalized(q, "q")
-    dq = as_vector(dq, chain.nv, "dq")
-    comp = comp or complement(chain, q)
-    out = np.zeros(chain.nv)
-    if chain.nc:
-        out[chain.idx_u] = -comp.passive(drift(chain, q, dq))
-    return out
+    del comp
+    return _state(chain, q, dq).L_dot_dqa()
 
 
 def Phi_dot(chain: ClosedChain, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
     """The time derivative of Phi along dq, shape (nc, nv), in {B}; Phi_dot dq = gamma."""
-    q = chain._normalized(q, "q")
-    dq = as_vector(dq, chain.nv, "dq")
-    model, data = chain.model, chain.data
-    if not chain.nc:
-        return np.zeros((0, chain.nv))
-    pin.computeJointJacobiansTimeVariation(model, data, q, dq)
-    pin.updateFramePlacements(model, data)
-    out = np.empty((chain.nc, chain.nv))
-    lwa = pin.LOCAL_WORLD_ALIGNED
-    for c, (f1, f2), rows in zip(chain.closures, chain.closure_frames, chain.closure_rows,
-                                 strict=True):
-        d1 = pin.getFrameJacobianTimeVariation(model, data, f1, lwa)
-        d2 = pin.getFrameJacobianTimeVariation(model, data, f2, lwa)
-        out[rows] = (d1 - d2)[: c.size]
-    return out
+    return _state(chain, q, dq).Phi_dot()
 
 
 def L_dot(chain: ClosedChain, q: np.ndarray, dq: np.ndarray,
@@ -238,12 +160,8 @@ def L_dot(chain: ClosedChain, q: np.ndarray, dq: np.ndarray,
     """The time derivative of L along the motion, shape (nv, na).
 
     From d/dt (Phi L) = 0: zero actuated rows, passive rows Y with Phi_u Y = -Phi_dot L.
-    ``L_dot(q, dq) @ dqa`` equals :func:`L_dot_dqa` when dq = L dqa.
+    ``L_dot(q, dq) @ dqa`` equals :func:`L_dot_dqa` when dq = L dqa. ``comp``: as in
+    :func:`L_dot_dqa`.
     """
-    q = chain._normalized(q, "q")
-    dq = as_vector(dq, chain.nv, "dq")
-    comp = comp or complement(chain, q)
-    out = np.zeros((chain.nv, chain.na))
-    if chain.nc:
-        out[chain.idx_u] = -comp.passive(Phi_dot(chain, q, dq) @ comp.L)
-    return out
+    del comp
+    return _state(chain, q, dq).L_dot()

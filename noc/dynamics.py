@@ -27,18 +27,24 @@ frame1, at the frame's origin, in {B} [N, N m]; the body of frame2 receives the 
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-import pinocchio as pin
+from scipy.linalg import lapack
 
-from ._validate import as_batch, as_vector, check_result, same_batch
-from .chain import ClosedChain
-from .complement import Complement, L_dot, L_dot_dqa, complement
-from .errors import InvalidChain, ShapeError, SingularConfiguration, UnknownName
-from .twists import K, K_dot, body_inertias, twist_rates, twists, w_g
+from .chain import ClosedChain, check_chain
+from .errors import (
+    InvalidChain,
+    NocError,
+    ShapeError,
+    SingularConfiguration,
+    UnknownName,
+    at_sample,
+)
+from .state import State
+from .validation import as_batch, as_vector, check_result, same_batch
 
 __all__ = [
     "Friction",
@@ -98,58 +104,7 @@ class Friction:
         return cv * dq + cc * np.sign(dq)
 
 
-# ------------------------------------------------------------------------------ one sample
-
-
-@dataclass
-class _Sample:
-    q: np.ndarray
-    dq: np.ndarray
-    ddq: np.ndarray
-    comp: Complement
-
-
-def _sample(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: np.ndarray | None,
-            q_guess: np.ndarray | None, row: int | None = None) -> _Sample:
-    q = chain.complete(qa, q_guess)
-    comp = complement(chain, q)
-    dq = comp.L @ dqa
-    check_result((dq,), "qa, dqa", row)
-    ddq = None
-    if ddqa is not None:
-        ddq = comp.L @ ddqa + L_dot_dqa(chain, q, dq, comp)
-    return _Sample(q, dq, ddq, comp)
-
-
-def _friction_torque(chain: ClosedChain, friction: Friction | None,
-                     dq: np.ndarray) -> np.ndarray:
-    return np.zeros(chain.nv) if friction is None else friction.torques(chain, dq)
-
-
-def _tau_fast(chain: ClosedChain, s: _Sample, tau_f: np.ndarray) -> np.ndarray:
-    tree = pin.rnea(chain.model, chain.data, s.q, s.dq, s.ddq) + tau_f
-    return s.comp.L.T @ tree
-
-
-def _tau_noc(chain: ClosedChain, s: _Sample, tau_f: np.ndarray) -> np.ndarray:
-    t = twists(chain, s.q, s.dq)
-    t_dot = twist_rates(chain, s.q, s.dq, s.ddq)
-    blocks = body_inertias(chain, s.q)
-    g = w_g(chain).reshape(-1, 6)
-    wrench = np.empty_like(t)
-    for i, (Mi, ti, tdi, gi) in enumerate(zip(blocks, t, t_dot, g, strict=True)):
-        Omega_M_t = np.zeros(6)
-        Omega_M_t[:3] = np.cross(ti[:3], Mi[:3, :3] @ ti[:3])
-        wrench[i] = Mi @ tdi + Omega_M_t - gi
-    Tm = K(chain, s.q) @ s.comp.L
-    return Tm.T @ wrench.reshape(-1) + s.comp.L.T @ tau_f
-
-
-def _closure_forces(chain: ClosedChain, s: _Sample, tau_f: np.ndarray) -> np.ndarray:
-    if not chain.nc:
-        return np.zeros(0)
-    tree = pin.rnea(chain.model, chain.data, s.q, s.dq, s.ddq) + tau_f
-    return s.comp.Phi_u_pinv.T @ tree[chain.idx_u]
+# ------------------------------------------------------------------------------ the loop
 
 
 def _check_method(method: str) -> None:
@@ -157,14 +112,60 @@ def _check_method(method: str) -> None:
         raise InvalidChain(f'method must be "fast" or "noc"; got {method!r}')
 
 
-def _inputs(chain: ClosedChain, named: dict[str, object]) -> tuple[list[np.ndarray], bool]:
+def _friction(chain: ClosedChain, friction: Friction | None
+              ) -> Callable[[np.ndarray], np.ndarray] | None:
+    """tau_f(dq) with the coefficients resolved once, or None."""
+    if friction is None:
+        return None
+    if not isinstance(friction, Friction):
+        raise ShapeError("friction", "a noc.Friction or None", type(friction).__name__)
+    cv, cc = friction.coefficients(chain)
+    return lambda dq: cv * dq + cc * np.sign(dq)
+
+
+def validated(chain: ClosedChain, named: dict[str, object], q_guess: object
+              ) -> tuple[list[np.ndarray], bool, np.ndarray | None]:
+    """The inputs of a public function checked once: batches (N, na), single, q_guess.
+
+    Raises:
+        InvalidChain: ``chain`` is not a :class:`noc.ClosedChain`.
+        ShapeError: wrong shapes, batches of different lengths, NaN or inf (naming the row).
+    """
+    check_chain(chain)
     batches = [as_batch(v, chain.na, k) for k, v in named.items()]
     _, single = same_batch(batches, list(named))
-    return [b for b, _ in batches], single
+    guess = None if q_guess is None else as_vector(q_guess, chain.nq, "q_guess")
+    return [b for b, _ in batches], single, guess
 
 
-def _guess(chain: ClosedChain, q_guess: object) -> np.ndarray | None:
-    return None if q_guess is None else as_vector(q_guess, chain.nq, "q_guess")
+def for_each_sample(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
+                    ddqa: np.ndarray | None, guess: np.ndarray | None, single: bool,
+                    names: str, step: Callable[[int, State], tuple[np.ndarray, ...]]) -> None:
+    """Run ``step(k, state)`` on the state of every sample of validated batches.
+
+    The one per-sample loop of the public functions. qa, dqa (and ddqa, or None for states
+    without accelerations) are (N, na); sample k's state is completed from them; with a
+    guess, each sample starts Newton from the previous sample's q (continuation along the
+    batch keeps the assembly mode). ``step`` returns the arrays it computed, which must be
+    finite (else an overflow is reported).
+
+    Raises:
+        NocError: any error of a sample; in a batch with ``sample`` set to its row.
+    """
+    for k in range(qa.shape[0]):
+        row = None if single else k
+        try:
+            with np.errstate(over="ignore", invalid="ignore"):
+                s = State._complete(chain, qa[k], dqa[k], None if ddqa is None else ddqa[k],
+                                    guess)
+            check_result((s.dq,) if s.ddq is None else (s.dq, s.ddq), names, row)
+            with np.errstate(over="ignore", invalid="ignore"):
+                values = step(k, s)
+            check_result(values, names, row)
+        except NocError as exc:
+            raise at_sample(exc, row) from None
+        if guess is not None:
+            guess = s.q
 
 
 # ------------------------------------------------------------------------------ public
@@ -222,26 +223,22 @@ def inverse_dynamics_result(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
                             q_guess: np.ndarray | None = None) -> InverseDynamicsResult:
     """Like :func:`inverse_dynamics`, returning the full state and the closure forces too."""
     _check_method(method)
-    (qa_b, dqa_b, ddqa_b), single = _inputs(chain, {"qa": qa, "dqa": dqa, "ddqa": ddqa})
-    guess = _guess(chain, q_guess)
+    (qa_b, dqa_b, ddqa_b), single, guess = validated(
+        chain, {"qa": qa, "dqa": dqa, "ddqa": ddqa}, q_guess)
+    fric = _friction(chain, friction)
     n = qa_b.shape[0]
     tau = np.empty((n, chain.na))
     Q, V, A = np.empty((n, chain.nq)), np.empty((n, chain.nv)), np.empty((n, chain.nv))
     lam = np.empty((n, chain.nc))
-    solve = _tau_fast if method == "fast" else _tau_noc
-    for k in range(n):
-        row = None if single else k
-        with np.errstate(over="ignore", invalid="ignore"):
-            s = _sample(chain, qa_b[k], dqa_b[k], ddqa_b[k], guess, row)
-        check_result((s.dq, s.ddq), "qa, dqa, ddqa", row)
-        with np.errstate(over="ignore", invalid="ignore"):
-            tau_f = _friction_torque(chain, friction, s.dq)
-            tau[k] = solve(chain, s, tau_f)
-            lam[k] = _closure_forces(chain, s, tau_f)
-        check_result((tau[k], lam[k]), "qa, dqa, ddqa", row)
+
+    def step(k: int, s: State) -> tuple[np.ndarray, ...]:
+        tau_f = None if fric is None else fric(s.dq)
+        tau[k] = s.inverse_dynamics(tau_f, method)
+        lam[k] = s.closure_forces(tau_f)
         Q[k], V[k], A[k] = s.q, s.dq, s.ddq
-        if guess is not None:
-            guess = s.q  # continuation along a batch: stay in the chosen assembly mode
+        return tau[k], lam[k]
+
+    for_each_sample(chain, qa_b, dqa_b, ddqa_b, guess, single, "qa, dqa, ddqa", step)
     if single:
         return InverseDynamicsResult(tau[0], Q[0], V[0], A[0], lam[0], chain)
     return InverseDynamicsResult(tau, Q, V, A, lam, chain)
@@ -268,26 +265,24 @@ def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: 
         tau_a, the generalized force of each actuated joint, (na,) or (N, na) [N or N m].
 
     Raises:
+        InvalidChain: ``chain`` is not a :class:`noc.ClosedChain`, or an unknown method.
         ShapeError: inputs of the wrong shape, mismatched batches, NaN or inf, or so large
             that the results overflow (the error names the sample).
         NotConverged: the loops could not be closed for some sample.
         SingularConfiguration: Phi_u is singular at some sample.
+        In a batch, every error has ``sample`` set to the offending row.
     """
     _check_method(method)
-    (qa_b, dqa_b, ddqa_b), single = _inputs(chain, {"qa": qa, "dqa": dqa, "ddqa": ddqa})
-    guess = _guess(chain, q_guess)
+    (qa_b, dqa_b, ddqa_b), single, guess = validated(
+        chain, {"qa": qa, "dqa": dqa, "ddqa": ddqa}, q_guess)
+    fric = _friction(chain, friction)
     tau = np.empty((qa_b.shape[0], chain.na))
-    solve = _tau_fast if method == "fast" else _tau_noc
-    for k in range(qa_b.shape[0]):
-        row = None if single else k
-        with np.errstate(over="ignore", invalid="ignore"):
-            s = _sample(chain, qa_b[k], dqa_b[k], ddqa_b[k], guess, row)
-        check_result((s.dq, s.ddq), "qa, dqa, ddqa", row)
-        with np.errstate(over="ignore", invalid="ignore"):
-            tau[k] = solve(chain, s, _friction_torque(chain, friction, s.dq))
-        check_result((tau[k],), "qa, dqa, ddqa", row)
-        if guess is not None:
-            guess = s.q
+
+    def step(k: int, s: State) -> tuple[np.ndarray, ...]:
+        tau[k] = s.inverse_dynamics(None if fric is None else fric(s.dq), method)
+        return (tau[k],)
+
+    for_each_sample(chain, qa_b, dqa_b, ddqa_b, guess, single, "qa, dqa, ddqa", step)
     return tau[0] if single else tau
 
 
@@ -310,70 +305,53 @@ def forward_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, tau_a:
         ddqa, (na,) or (N, na).
 
     Raises:
-        ShapeError, NotConverged, SingularConfiguration: as :func:`inverse_dynamics`; also
-            SingularConfiguration if the generalized inertia I is not positive definite.
+        InvalidChain, ShapeError, NotConverged, SingularConfiguration: as
+            :func:`inverse_dynamics`; also SingularConfiguration if the generalized inertia I
+            is not positive definite.
     """
     _check_method(method)
-    (qa_b, dqa_b, tau_b), single = _inputs(chain, {"qa": qa, "dqa": dqa, "tau_a": tau_a})
-    guess = _guess(chain, q_guess)
+    (qa_b, dqa_b, tau_b), single, guess = validated(
+        chain, {"qa": qa, "dqa": dqa, "tau_a": tau_a}, q_guess)
+    fric = _friction(chain, friction)
     out = np.empty_like(qa_b)
-    for k in range(qa_b.shape[0]):
-        with np.errstate(over="ignore", invalid="ignore"):
-            s = _sample(chain, qa_b[k], dqa_b[k], np.zeros(chain.na), guess)
-        check_result((s.dq, s.ddq), "qa, dqa, tau_a", None if single else k)
-        with np.errstate(over="ignore", invalid="ignore"):
-            tau_f = _friction_torque(chain, friction, s.dq)
-            if method == "fast":
-                bias = _tau_fast(chain, s, tau_f)
-                Mq = pin.crba(chain.model, chain.data, s.q)
-                inertia = s.comp.L.T @ Mq @ s.comp.L
-            else:
-                jsm = _joint_space(chain, s)
-                bias = jsm[1] @ dqa_b[k] - jsm[2] + s.comp.L.T @ tau_f
-                inertia = jsm[0]
-            rhs = tau_b[k] - bias
-        check_result((s.dq, rhs), "qa, dqa, tau_a", None if single else k)
-        out[k] = _spd_solve(inertia, rhs, s.q)
-        check_result((out[k],), "qa, dqa, tau_a", None if single else k)
-        if guess is not None:
-            guess = s.q
+
+    def step(k: int, s: State) -> tuple[np.ndarray, ...]:
+        tau_f = None if fric is None else fric(s.dq)
+        if method == "fast":
+            bias = s.inverse_dynamics(tau_f)  # tau_a at ddqa = 0
+            inertia = s.generalized_inertia()
+        else:
+            inertia, coriolis, tau_g = s.joint_space_model()
+            bias = coriolis @ dqa_b[k] - tau_g
+            if tau_f is not None:
+                bias = bias + s.L.T @ tau_f
+        rhs = tau_b[k] - bias
+        check_result((rhs,), "qa, dqa, tau_a", None)
+        out[k] = spd_solve(inertia, rhs, s.q)
+        return (out[k],)
+
+    # the fast bias needs ddq at ddqa = 0; the joint-space route needs no ddq
+    zero = np.zeros_like(qa_b) if method == "fast" else None
+    for_each_sample(chain, qa_b, dqa_b, zero, guess, single, "qa, dqa, tau_a", step)
     return out[0] if single else out
 
 
-def _spd_solve(inertia: np.ndarray, rhs: np.ndarray, q: np.ndarray) -> np.ndarray:
+def spd_solve(inertia: np.ndarray, rhs: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """The x with I x = rhs for a symmetric positive definite I (na, na), by Cholesky.
+
+    Raises:
+        SingularConfiguration: I is not positive definite (its condition number is reported).
+    """
     sym = 0.5 * (inertia + inertia.T)
-    try:
-        c = np.linalg.cholesky(sym)
-    except np.linalg.LinAlgError:
-        eig = np.linalg.eigvalsh(sym)
-        cond = float("inf") if eig[0] <= 0 else float(eig[-1] / eig[0])
-        raise SingularConfiguration(q, cond, float("inf"),
-                                    what="the generalized inertia I (not positive definite)"
-                                    ) from None
-    return np.linalg.solve(c.T, np.linalg.solve(c, rhs))
-
-
-def _joint_space(chain: ClosedChain, s: _Sample) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """I, C, tau_g (eq. 32) at one completed state."""
-    Lm = s.comp.L
-    Km = K(chain, s.q)
-    Tm = Km @ Lm
-    T_dot = K_dot(chain, s.q, s.dq) @ Lm + Km @ L_dot(chain, s.q, s.dq, s.comp)
-    blocks = body_inertias(chain, s.q)
-    t = (Km @ s.dq).reshape(-1, 6)
-    nb = len(blocks)
-    MT = np.empty((6 * nb, chain.na))
-    MT_dot = np.empty((6 * nb, chain.na))
-    OmMT = np.zeros((6 * nb, chain.na))
-    for i, Mi in enumerate(blocks):
-        rows = slice(6 * i, 6 * i + 6)
-        MT[rows] = Mi @ Tm[rows]
-        MT_dot[rows] = Mi @ T_dot[rows]
-        OmMT[6 * i:6 * i + 3] = pin.skew(t[i, :3]) @ MT[6 * i:6 * i + 3]
-    inertia = Tm.T @ MT
-    coriolis = Tm.T @ MT_dot + Tm.T @ OmMT
-    tau_g = Tm.T @ w_g(chain)
-    return 0.5 * (inertia + inertia.T), coriolis, tau_g
+    c, info = lapack.dpotrf(sym, lower=1)
+    if info == 0:
+        x, info = lapack.dpotrs(c, rhs, lower=1)
+        if info == 0:
+            return x
+    eig = np.linalg.eigvalsh(sym)
+    cond = float("inf") if eig[0] <= 0 else float(eig[-1] / eig[0])
+    raise SingularConfiguration(q, cond, float("inf"),
+                                what="the generalized inertia I (not positive definite)")
 
 
 @dataclass(frozen=True)
@@ -407,30 +385,30 @@ def joint_space_model(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, *,
                       q_guess: np.ndarray | None = None) -> JointSpaceModel:
     """I, C and tau_g of eq. 32-33 at a state of the independent coordinates.
 
+    Computed by :meth:`noc.State.joint_space_model` (from Pinocchio's tree terms projected by
+    L, equal to the body sums of eq. 32).
+
     Args:
         chain: the closed chain.
         qa, dqa: actuated positions and velocities, (na,) or (N, na).
         q_guess: as in :func:`inverse_dynamics`.
 
     Raises:
-        ShapeError, NotConverged, SingularConfiguration: as :func:`inverse_dynamics`.
+        InvalidChain, ShapeError, NotConverged, SingularConfiguration: as
+            :func:`inverse_dynamics`.
     """
-    (qa_b, dqa_b), single = _inputs(chain, {"qa": qa, "dqa": dqa})
-    guess = _guess(chain, q_guess)
+    (qa_b, dqa_b), single, guess = validated(chain, {"qa": qa, "dqa": dqa}, q_guess)
     n = qa_b.shape[0]
     Im, Cm, G = (np.empty((n, chain.na, chain.na)), np.empty((n, chain.na, chain.na)),
                  np.empty((n, chain.na)))
     Q, V = np.empty((n, chain.nq)), np.empty((n, chain.nv))
-    for k in range(n):
-        with np.errstate(over="ignore", invalid="ignore"):
-            s = _sample(chain, qa_b[k], dqa_b[k], None, guess)
-        check_result((s.dq,), "qa, dqa", None if single else k)
-        with np.errstate(over="ignore", invalid="ignore"):
-            Im[k], Cm[k], G[k] = _joint_space(chain, s)
-        check_result((s.dq, Cm[k]), "qa, dqa", None if single else k)
+
+    def step(k: int, s: State) -> tuple[np.ndarray, ...]:
+        Im[k], Cm[k], G[k] = s.joint_space_model()
         Q[k], V[k] = s.q, s.dq
-        if guess is not None:
-            guess = s.q
+        return Cm[k], Im[k]
+
+    for_each_sample(chain, qa_b, dqa_b, None, guess, single, "qa, dqa", step)
     if single:
         return JointSpaceModel(Im[0], Cm[0], G[0], Q[0], V[0])
     return JointSpaceModel(Im, Cm, G, Q, V)

@@ -19,11 +19,36 @@ __all__ = [
     "ShapeError",
     "SingularConfiguration",
     "UnknownName",
+    "at_sample",
 ]
 
 
 class NocError(Exception):
-    """Base class of every error raised by ``noc``."""
+    """Base class of every error raised by ``noc``.
+
+    Attributes:
+        sample: the index of the sample of a batch at which the error arose, or ``None``
+            (a single input, or not known). The batch functions of ``noc`` set it, and then
+            start the message with ``sample <k>:``.
+    """
+
+    sample: int | None = None
+
+
+def at_sample(exc: NocError, sample: int | None) -> NocError:
+    """``exc`` marked as raised at batch sample ``sample`` (no change if ``None`` or set).
+
+    Sets ``exc.sample`` (and a :class:`ShapeError`'s ``row``) and starts its message with
+    ``sample <k>:``; returns ``exc`` for ``raise``.
+    """
+    if sample is None or getattr(exc, "sample", None) is not None:
+        return exc
+    exc.sample = sample
+    if isinstance(exc, ShapeError) and exc.row is None:
+        exc.row = sample
+    if exc.args and isinstance(exc.args[0], str):
+        exc.args = (f"sample {sample}: {exc.args[0]}", *exc.args[1:])
+    return exc
 
 
 class ShapeError(NocError, ValueError):
@@ -39,6 +64,7 @@ class ShapeError(NocError, ValueError):
     def __init__(self, name: str, expected: str, got: object, row: int | None = None,
                  detail: str = ""):
         self.name, self.expected, self.got, self.row = name, expected, got, row
+        self.sample = row
         where = f" (sample {row})" if row is not None else ""
         extra = f": {detail}" if detail else ""
         super().__init__(f"{name}{where} must be {expected}; got {got}{extra}")

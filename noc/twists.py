@@ -21,41 +21,26 @@ Conventions:
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 
-from ._validate import as_vector
-from .chain import ClosedChain
-from .complement import complement
+from .chain import ClosedChain, check_chain
+from .state import State, w_g_of
 
 __all__ = ["K", "M", "T", "K_dot", "Omega", "twist_rates", "twists", "w_g"]
 
-_LWA = pin.LOCAL_WORLD_ALIGNED
 
-
-def _swap(J: np.ndarray) -> np.ndarray:
-    """[linear; angular] rows (Pinocchio) to [angular; linear] rows (the paper)."""
-    return np.concatenate([J[3:6], J[0:3]], axis=0)
+def _state(chain: ClosedChain, q: np.ndarray, dq: np.ndarray | None = None,
+           ddq: np.ndarray | None = None) -> State:
+    return State(check_chain(chain), q, dq, ddq)
 
 
 def K(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
     """The twist map (eq. 14-16): t = K dq, shape (6 nb, nv), rows [omega; v_com] in {B}."""
-    q = chain._normalized(q, "q")
-    model, data = chain.model, chain.data
-    pin.computeJointJacobians(model, data, q)
-    pin.updateFramePlacements(model, data)
-    return np.concatenate([_swap(pin.getFrameJacobian(model, data, f, _LWA))
-                           for f in chain.com_frames], axis=0)
+    return _state(chain, q).K()
 
 
 def K_dot(chain: ClosedChain, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
     """The time derivative of K along dq, shape (6 nb, nv); t_dot = K ddq + K_dot dq."""
-    q = chain._normalized(q, "q")
-    dq = as_vector(dq, chain.nv, "dq")
-    model, data = chain.model, chain.data
-    pin.computeJointJacobiansTimeVariation(model, data, q, dq)
-    pin.updateFramePlacements(model, data)
-    return np.concatenate([_swap(pin.getFrameJacobianTimeVariation(model, data, f, _LWA))
-                           for f in chain.com_frames], axis=0)
+    return _state(chain, q, dq).K_dot()
 
 
 def T(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
@@ -64,21 +49,12 @@ def T(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
     Raises:
         SingularConfiguration: Phi_u is (nearly) singular at q.
     """
-    Lm = complement(chain, q).L
-    return K(chain, q) @ Lm
+    return _state(chain, q).T()
 
 
 def twists(chain: ClosedChain, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
     """Body twists t_i = [omega_i; v_i] at the centres of mass in {B}, shape (nb, 6)."""
-    q = chain._normalized(q, "q")
-    dq = as_vector(dq, chain.nv, "dq")
-    model, data = chain.model, chain.data
-    pin.forwardKinematics(model, data, q, dq)
-    out = np.empty((len(chain.com_frames), 6))
-    for i, f in enumerate(chain.com_frames):
-        v = pin.getFrameVelocity(model, data, f, _LWA)
-        out[i, :3], out[i, 3:] = v.angular, v.linear
-    return out
+    return _state(chain, q, dq).twists()
 
 
 def twist_rates(chain: ClosedChain, q: np.ndarray, dq: np.ndarray,
@@ -88,45 +64,17 @@ def twist_rates(chain: ClosedChain, q: np.ndarray, dq: np.ndarray,
     The linear part is the classical acceleration of the centre of mass (not Pinocchio's
     spatial acceleration), as the paper's d/dt t_i requires.
     """
-    q = chain._normalized(q, "q")
-    dq = as_vector(dq, chain.nv, "dq")
-    ddq = as_vector(ddq, chain.nv, "ddq")
-    model, data = chain.model, chain.data
-    pin.forwardKinematics(model, data, q, dq, ddq)
-    out = np.empty((len(chain.com_frames), 6))
-    for i, f in enumerate(chain.com_frames):
-        a = pin.getFrameClassicalAcceleration(model, data, f, _LWA)
-        out[i, :3], out[i, 3:] = a.angular, a.linear
-    return out
+    return _state(chain, q, dq, ddq).twist_rates()
 
 
 def body_inertias(chain: ClosedChain, q: np.ndarray) -> list[np.ndarray]:
     """The 6x6 blocks M_i = diag(R_i I_i R_i^T, m_i 1) (eq. 20) at q, in {B}."""
-    q = chain._normalized(q, "q")
-    model, data = chain.model, chain.data
-    pin.forwardKinematics(model, data, q)
-    blocks = []
-    for j in range(1, model.njoints):
-        inertia = model.inertias[j]
-        R = data.oMi[j].rotation
-        block = np.zeros((6, 6))
-        block[:3, :3] = R @ inertia.inertia @ R.T
-        block[3:, 3:] = inertia.mass * np.eye(3)
-        blocks.append(block)
-    return blocks
-
-
-def _block_diag(blocks: list[np.ndarray]) -> np.ndarray:
-    n = len(blocks)
-    out = np.zeros((6 * n, 6 * n))
-    for i, b in enumerate(blocks):
-        out[6 * i:6 * i + 6, 6 * i:6 * i + 6] = b
-    return out
+    return list(_state(chain, q).body_inertias())
 
 
 def M(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
     """The block-diagonal mass matrix diag(M_1, ..., M_nb) (eq. 20, 31), shape (6 nb, 6 nb)."""
-    return _block_diag(body_inertias(chain, q))
+    return _state(chain, q).M()
 
 
 def Omega(chain: ClosedChain, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
@@ -134,14 +82,7 @@ def Omega(chain: ClosedChain, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
 
     Omega_i = diag([omega_i]x, 0), with omega_i the angular velocity of body i in {B}.
     """
-    q = chain._normalized(q, "q")
-    dq = as_vector(dq, chain.nv, "dq")
-    blocks = []
-    for t in twists(chain, q, dq):
-        block = np.zeros((6, 6))
-        block[:3, :3] = pin.skew(t[:3])
-        blocks.append(block)
-    return _block_diag(blocks)
+    return _state(chain, q, dq).Omega()
 
 
 def w_g(chain: ClosedChain) -> np.ndarray:
@@ -149,8 +90,4 @@ def w_g(chain: ClosedChain) -> np.ndarray:
 
     g is ``chain.model.gravity.linear``, in {B}.
     """
-    g = np.asarray(chain.model.gravity.linear)
-    out = np.zeros(6 * (chain.model.njoints - 1))
-    for i, j in enumerate(range(1, chain.model.njoints)):
-        out[6 * i + 3:6 * i + 6] = chain.model.inertias[j].mass * g
-    return out
+    return w_g_of(check_chain(chain))

@@ -28,12 +28,12 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ._validate import as_batch, same_batch
-from .chain import ClosedChain
+from .chain import ClosedChain, check_chain
 from .dynamics import Friction, inverse_dynamics_result
+from .validation import as_batch, same_batch
 
 __all__ = ["ConstraintDynamicsCheck", "check_constraint_dynamics", "energy",
-           "regularized_chain"]
+           "regularized_chain", "rigid_constraints"]
 
 #: Default regularising mass for massless leaf subtrees, relative to the tree's total mass.
 REGULARIZING_FRACTION = 1e-3
@@ -60,8 +60,11 @@ def regularized_chain(chain: ClosedChain, epsilon: float | None = None
     Returns:
         the chain to use for the check (``chain`` itself if nothing is massless), and the
         names of the bodies that were given an inertia.
+
+    Raises:
+        InvalidChain: ``chain`` is not a :class:`noc.ClosedChain`.
     """
-    joints = _massless_subtrees(chain.model)
+    joints = _massless_subtrees(check_chain(chain).model)
     if not joints:
         return chain, []
     if epsilon is None:
@@ -76,7 +79,22 @@ def regularized_chain(chain: ClosedChain, epsilon: float | None = None
     return reg, [chain.model.names[j] for j in joints]
 
 
-def _rigid_constraints(chain: ClosedChain) -> tuple[list, list]:
+def rigid_constraints(chain: ClosedChain) -> tuple[list, list]:
+    """The chain's closures as Pinocchio's legacy ``RigidConstraintModel`` s, with datas.
+
+    CONTACT_3D for a point, CONTACT_6D for a weld, between the closure frames' parent joints
+    at the frames' placements, in LOCAL_WORLD_ALIGNED: the models that
+    ``pin.initConstraintDynamics`` and ``pin.constraintDynamics`` accept (the newer anchor
+    constraints are not accepted there). Their forces ``data.lambda_c`` follow the convention
+    of :attr:`noc.InverseDynamicsResult.closure_forces`.
+
+    Returns:
+        (models, datas), two lists of length ``len(chain.closures)``.
+
+    Raises:
+        InvalidChain: ``chain`` is not a :class:`noc.ClosedChain`.
+    """
+    check_chain(chain)
     models, datas = [], []
     for c, (f1, f2) in zip(chain.closures, chain.closure_frames, strict=True):
         F1, F2 = chain.model.frames[f1], chain.model.frames[f2]
@@ -149,12 +167,13 @@ def check_constraint_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarra
     Returns:
         a :class:`ConstraintDynamicsCheck` (batched, N >= 1).
     """
+    check_chain(chain)
     batches = [as_batch(x, chain.na, n) for n, x in (("qa", qa), ("dqa", dqa), ("ddqa", ddqa))]
     same_batch(batches, ["qa", "dqa", "ddqa"])
     work, regularized = regularized_chain(chain, epsilon)
     res = inverse_dynamics_result(work, batches[0][0], batches[1][0], batches[2][0],
                                   friction=friction, q_guess=q_guess)
-    cms, cds = _rigid_constraints(work)
+    cms, cds = rigid_constraints(work)
     model, data = work.model, work.model.createData()
     if cms:
         pin.initConstraintDynamics(model, data, cms, cds)
@@ -181,8 +200,11 @@ def energy(chain: ClosedChain, q: np.ndarray, dq: np.ndarray) -> tuple[float, fl
     """Kinetic and potential energy [J] of the chain at (q, dq), from Pinocchio.
 
     The potential is -sum m_i g . c_i with g = ``chain.model.gravity.linear``.
+
+    Raises:
+        InvalidChain: ``chain`` is not a :class:`noc.ClosedChain`.
     """
-    model, data = chain.model, chain.data
+    model, data = check_chain(chain).model, chain.data
     kinetic = pin.computeKineticEnergy(model, data, q, dq)
     potential = pin.computePotentialEnergy(model, data, q)
     return float(kinetic), float(potential)
