@@ -31,7 +31,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import noc  # noqa: E402
-from noc.verify import _rigid_constraints, regularized_chain  # noqa: E402
+from noc import regularized_chain, rigid_constraints  # noqa: E402
 from psp3_pin import Psp3  # noqa: E402
 from psp3_pin.control import ComputedTorque, Feedforward  # noqa: E402
 from psp3_pin.fast import FastDynamics  # noqa: E402
@@ -69,7 +69,7 @@ def yardstick(chain: noc.ClosedChain, q, v, tau) -> tuple:
     reg, _ = regularized_chain(chain)
     model = reg.model
     data = model.createData()
-    cms, _ = _rigid_constraints(reg)
+    cms, _ = rigid_constraints(reg)
     cmv, cdv = pin.StdVec_RigidConstraintModel(), pin.StdVec_RigidConstraintData()
     for c in cms:
         cmv.append(c)

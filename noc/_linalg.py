@@ -5,17 +5,24 @@ the NOC needs: X = Phi_u^+ Phi_a (the complement, eq. 9-11), Phi_u^+ b (accelera
 (Phi_u^+)^T c (closure forces). Phi_u needs full column rank (nc >= nu); rows may be redundant.
 
 * square (nc = nu, every cut of the 3-PSP, the floating rod): LU with partial pivoting
-  (LAPACK ``dgetrf``); the condition is estimated from the factors (``dgecon``, 1-norm).
-* more rows than columns (a planar loop closed by a 3-D point): QR (``dgeqrf``/``dorgqr``);
-  the condition is estimated from R (``dtrcon``). The least-squares solution equals the
-  pseudo-inverse's when Phi_u has full column rank.
+  (LAPACK ``dgetrf``) and the inverse from its factors (``dgetri``); the 1-norm condition
+  number |Phi_u|_1 |Phi_u^-1|_1 follows exactly from the two.
+* more rows than columns (a planar loop closed by a 3-D point): QR (``dgeqrf``/``dorgqr``),
+  Phi_u^+ = R^-1 Q^T (``dtrtri``); the condition is estimated from R (``dtrcon``). This
+  equals the pseudo-inverse when Phi_u has full column rank.
 * only when the cheap estimate is within a factor :data:`GUARD` of the threshold, or a
   factorisation fails: the SVD, which decides by the exact 2-norm condition number (as
   documented for :class:`~noc.errors.SingularConfiguration`) and, if the configuration is
   accepted, solves with the pseudo-inverse.
 
-The estimates are of the 1-norm condition number, which is within a factor nu of the 2-norm
-one; GUARD covers that and the estimator's own slack, so the decision is the SVD's.
+The cheap figures are 1-norm condition numbers (exact for LU, an estimate for QR), within a
+factor nu of the 2-norm one; GUARD covers that and the estimator's slack, so the decision is
+the SVD's.
+
+The solves are products with the explicit (pseudo-)inverse, nu x nc: LAPACK's solves with
+several right-hand sides (``dgetrs``, ``dtrtrs``) go through OpenBLAS's threaded triangular
+solve, which on a busy machine waits milliseconds for its threads even for a 6 x 6 matrix;
+the factorisations and small products are single-threaded.
 """
 
 from __future__ import annotations
@@ -68,16 +75,19 @@ class PassiveFactor:
         self._q = q
         self.kind = "empty"
         self.condition_estimate = 1.0
+        #: the (pseudo-)inverse of Phi_u, (nu, nc)
+        self.pinv = np.zeros((nu, nc))
         if nu == 0:
             return
         A = np.asfortranarray(Phi_u)
         if nc == nu:
             lu, piv, info = lapack.dgetrf(A)
             if info == 0:
-                rcond, info = lapack.dgecon(lu, lapack.dlange("1", A))
-                if info == 0 and rcond * threshold > GUARD:
-                    self.kind, self._lu, self._piv = "lu", lu, piv
-                    self.condition_estimate = 1.0 / rcond
+                inv, info = lapack.dgetri(lu, piv)
+                # the exact 1-norm condition number, from the inverse at hand
+                cond = lapack.dlange("1", A) * lapack.dlange("1", inv) if info == 0 else 0.0
+                if info == 0 and GUARD * cond < threshold:  # False for NaN
+                    self.kind, self.pinv, self.condition_estimate = "lu", inv, cond
                     return
         elif nc > nu:
             qr, tau, _, info = lapack.dgeqrf(A)
@@ -85,9 +95,10 @@ class PassiveFactor:
                 R = np.triu(qr[:nu])
                 rcond, info = lapack.dtrcon(R, norm="1", uplo="U")
                 if info == 0 and rcond * threshold > GUARD:
-                    Q, _, info = lapack.dorgqr(qr, tau)
-                    if info == 0:
-                        self.kind, self._Q, self._R = "qr", Q[:, :nu], R
+                    Q, _, info_q = lapack.dorgqr(qr, tau)
+                    R_inv, info_r = lapack.dtrtri(R)
+                    if info_q == 0 and info_r == 0:
+                        self.kind, self.pinv = "qr", R_inv @ Q[:, :nu].T
                         self.condition_estimate = 1.0 / rcond
                         return
         self._svd(Phi_u)
@@ -103,29 +114,13 @@ class PassiveFactor:
         cond = float(s[0] / s[-1]) if s[-1] > 0.0 else float("inf")
         if not np.isfinite(cond) or cond > self.threshold:
             raise SingularConfiguration(q, cond, self.threshold)
-        self.kind, self._pinv = "svd", (Vt.T / s) @ U.T
+        self.kind, self.pinv = "svd", (Vt.T / s) @ U.T
         self.condition_estimate = cond
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         """Solve: x = Phi_u^+ b, (nu,) for b (nc,), (nu, k) for b (nc, k)."""
-        if self.kind == "lu":
-            x, _ = lapack.dgetrs(self._lu, self._piv, b)
-            return x
-        if self.kind == "qr":
-            x, _ = lapack.dtrtrs(self._R, self._Q.T @ b)
-            return x
-        if self.kind == "svd":
-            return self._pinv @ b
-        return np.zeros((0, *b.shape[1:]))
+        return self.pinv @ b
 
     def solve_transpose(self, c: np.ndarray) -> np.ndarray:
         """Solve: y = (Phi_u^+)^T c, (nc,) for c (nu,), the least-norm y with Phi_u^T y = c."""
-        if self.kind == "lu":
-            y, _ = lapack.dgetrs(self._lu, self._piv, c, trans=1)
-            return y
-        if self.kind == "qr":
-            z, _ = lapack.dtrtrs(self._R, c, trans=1)
-            return self._Q @ z
-        if self.kind == "svd":
-            return self._pinv.T @ c
-        return np.zeros(self.shape[0])
+        return self.pinv.T @ c

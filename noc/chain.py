@@ -20,6 +20,7 @@ quaternions and unit complex numbers); a closed-form completion must return one 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -98,6 +99,7 @@ class ClosedChain:
         self.singular_threshold = float(singular_threshold)
         self.tol = float(tol)
         self.max_iter = int(max_iter)
+        self._accepted = max(1e3 * self.tol, 1e-10)  # closure residual of a closed form
         self._check_actuated()
         self._add_com_frames()
         self.data = self.model.createData()
@@ -314,16 +316,28 @@ class ClosedChain:
         :meth:`check_closed_form` (``noc.State`` does it from its own closure evaluation).
         """
         if q_guess is None and self.completion is not None:
-            q = np.asarray(self.completion(qa), dtype=float)
-            if q.shape != (self.nq,) or not np.all(np.isfinite(q)):
-                raise InvalidChain(f"the completion returned shape {q.shape} with finite="
-                                   f"{bool(np.all(np.isfinite(q)))}; expected ({self.nq},)")
-            if not pin.isNormalized(self.model, q, 1e-10):
-                raise InvalidChain("the completion returned a configuration off the manifold "
-                                   "(a quaternion or unit complex number whose norm is not 1)")
-            return q, False
+            return self._closed_form(qa), False
         start = self.q_reference if q_guess is None else q_guess
         return self._newton(qa, start, data)[0], True
+
+    def _closed_form(self, qa: np.ndarray) -> np.ndarray:
+        """The completion's q for validated qa, checked (shape, finite, on the manifold).
+
+        Raises:
+            InvalidChain: the closed form returned a q of the wrong shape, not finite, or
+                off the manifold.
+        """
+        q = self.completion(qa)  # type: ignore[misc]
+        if type(q) is not np.ndarray or q.dtype != np.float64:
+            q = np.asarray(q, dtype=float)
+        if q.shape != (self.nq,) or not all(map(math.isfinite, q.tolist())):
+            finite = bool(np.all(np.isfinite(q)))
+            raise InvalidChain(f"the completion returned shape {q.shape} with finite="
+                               f"{finite}; expected ({self.nq},)")
+        if not pin.isNormalized(self.model, q, 1e-10):
+            raise InvalidChain("the completion returned a configuration off the manifold "
+                               "(a quaternion or unit complex number whose norm is not 1)")
+        return q
 
     def check_closed_form(self, q: np.ndarray, residual: float) -> None:
         """Refuse a closed-form q whose closure residual norm [m, rad] is too large.
@@ -331,7 +345,7 @@ class ClosedChain:
         Raises:
             NotConverged: ``residual`` is above max(1e3 ``tol``, 1e-10).
         """
-        if residual > max(1e3 * self.tol, 1e-10):
+        if not residual <= self._accepted:  # NaN too
             raise NotConverged(residual, 0, q, self.tol)
 
     def newton(self, qa: np.ndarray, q0: np.ndarray) -> np.ndarray:

@@ -27,6 +27,7 @@ frame1, at the frame's origin, in {B} [N, N m]; the body of frame2 receives the 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Literal
@@ -132,7 +133,14 @@ def validated(chain: ClosedChain, named: dict[str, object], q_guess: object
         ShapeError: wrong shapes, batches of different lengths, NaN or inf (naming the row).
     """
     check_chain(chain)
-    batches = [as_batch(v, chain.na, k) for k, v in named.items()]
+    na = chain.na
+    values = list(named.values())
+    if q_guess is None and all(type(v) is np.ndarray and v.dtype == np.float64
+                               and v.shape == (na,) for v in values):
+        # single float64 samples, the common case: one finiteness pass over all of them
+        if all(map(math.isfinite, [x for v in values for x in v.tolist()])):
+            return [v.reshape(1, na) for v in values], True, None
+    batches = [as_batch(v, na, k) for k, v in named.items()]
     _, single = same_batch(batches, list(named))
     guess = None if q_guess is None else as_vector(q_guess, chain.nq, "q_guess")
     return [b for b, _ in batches], single, guess
@@ -152,20 +160,19 @@ def for_each_sample(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
     Raises:
         NocError: any error of a sample; in a batch with ``sample`` set to its row.
     """
-    for k in range(qa.shape[0]):
-        row = None if single else k
-        try:
-            with np.errstate(over="ignore", invalid="ignore"):
-                s = State._complete(chain, qa[k], dqa[k], None if ddqa is None else ddqa[k],
-                                    guess)
-            check_result((s.dq,) if s.ddq is None else (s.dq, s.ddq), names, row)
-            with np.errstate(over="ignore", invalid="ignore"):
+    complete = State._complete
+    with np.errstate(over="ignore", invalid="ignore"):
+        for k in range(qa.shape[0]):
+            row = None if single else k
+            try:
+                s = complete(chain, qa[k], dqa[k], None if ddqa is None else ddqa[k], guess)
                 values = step(k, s)
-            check_result(values, names, row)
-        except NocError as exc:
-            raise at_sample(exc, row) from None
-        if guess is not None:
-            guess = s.q
+                check_result((s.dq, *values) if s.ddq is None else (s.dq, s.ddq, *values),
+                             names, row)
+            except NocError as exc:
+                raise at_sample(exc, row) from None
+            if guess is not None:
+                guess = s.q
 
 
 # ------------------------------------------------------------------------------ public
@@ -344,10 +351,12 @@ def spd_solve(inertia: np.ndarray, rhs: np.ndarray, q: np.ndarray) -> np.ndarray
     """
     sym = 0.5 * (inertia + inertia.T)
     c, info = lapack.dpotrf(sym, lower=1)
-    if info == 0:
-        x, info = lapack.dpotrs(c, rhs, lower=1)
+    if info == 0:  # two triangular solves; LAPACK's would thread (see noc._linalg)
+        y, info = lapack.dtrtrs(c, rhs, lower=1)
         if info == 0:
-            return x
+            x, info = lapack.dtrtrs(c, y, lower=1, trans=1)
+            if info == 0:
+                return x
     eig = np.linalg.eigvalsh(sym)
     cond = float("inf") if eig[0] <= 0 else float(eig[-1] / eig[0])
     raise SingularConfiguration(q, cond, float("inf"),

@@ -28,6 +28,7 @@ recomputed (correctly, a little slower). Like the chain, a state is not thread-s
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 import numpy as np
@@ -75,7 +76,7 @@ class State:
                  ddq: np.ndarray | None = None):
         check_chain(chain)
         q = chain._normalized(q, "q")
-        self._setup(chain, q, None, None)
+        self._setup(chain, q, None)
         self.dq = None if dq is None else as_vector(dq, chain.nv, "dq").copy()
         self.ddq = None if ddq is None else as_vector(ddq, chain.nv, "ddq").copy()
 
@@ -113,30 +114,32 @@ class State:
         """from_actuated without validation (the public functions validate once)."""
         data = chain._state_data
         if guess is None and chain.completion is not None:
-            q, _ = chain._complete(qa, None)
-            q = pin.normalize(chain.model, q)
-            r, P = chain._evaluate(q, data) if chain.nc else (None, None)
+            q = pin.normalize(chain.model, chain._closed_form(qa))
             if chain.nc:
-                chain.check_closed_form(q, float(np.linalg.norm(r)))
+                r, P = chain._evaluate(q, data)
+                res2 = float(r @ r)
+                if res2 > chain._accepted ** 2 or res2 != res2:
+                    chain.check_closed_form(q, math.sqrt(res2))
+            else:
+                P = None
         else:
-            start = chain.q_reference if guess is None else guess
-            q, r, P = chain._newton(qa, start, data)
+            q, _, P = chain._newton(qa, chain.q_reference if guess is None else guess, data)
         self = cls.__new__(cls)
-        self._setup(chain, q, P, r)
-        self.dq = self.ddq = None
+        self._setup(chain, q, P)
         if dqa is not None:
             self._actuated_rates(dqa, ddqa)
+        else:
+            self.dq = self.ddq = None
         return self
 
-    def _setup(self, chain: ClosedChain, q: np.ndarray, P: np.ndarray | None,
-               r: np.ndarray | None) -> None:
+    def _setup(self, chain: ClosedChain, q: np.ndarray, P: np.ndarray | None) -> None:
         self.chain, self.q = chain, q
-        self._data = chain._state_data
+        self._data = data = chain._state_data
         if not chain.nc:
-            pin.computeJointJacobians(chain.model, self._data, q)
+            pin.computeJointJacobians(chain.model, data, q)
             P = np.zeros((0, chain.nv))
         elif P is None:
-            P = chain._evaluate(q, self._data)[1]
+            P = chain._evaluate(q, data)[1]
         chain._state_owner = self
         self._have = {"jac"}
         self._P = P  # Phi in the closures' frames (c1), (nc, nv)
@@ -271,15 +274,26 @@ class State:
     # ------------------------------------------------------------------ velocities
 
     def _actuated_rates(self, dqa: np.ndarray, ddqa: np.ndarray | None) -> None:
+        """Set dq = L dqa and, with ddqa, ddq from one forwardKinematics(q, dq, [ddqa; 0]).
+
+        dq_u = -Phi_u^+ Phi_a dqa (eq. 9) is computed as -Phi_u^+ (Phi v) with v = [dqa; 0]
+        (no explicit X); the anchors' acceleration errors at [ddqa; 0] are
+        Phi_a ddqa + gamma in the closure frames, so ddq_u = -Phi_u^+ (Phi_a ddqa + gamma):
+        eq. 10 differentiated.
+        """
         chain = self.chain
-        dq = np.empty(chain.nv)
-        dq[chain.idx_a] = dqa
-        dq[chain.idx_u] = -(self.X @ dqa)
+        idx_a, idx_u = chain.idx_a, chain.idx_u
+        dq = np.zeros(chain.nv)
+        dq[idx_a] = dqa
+        if chain.nc:
+            pinv = self.factor.pinv
+            dq[idx_u] = -(pinv @ (self._P @ dq))
         self.dq = dq
         if ddqa is None:
+            self.ddq = None
             return
         ddq = np.zeros(chain.nv)
-        ddq[chain.idx_a] = ddqa
+        ddq[idx_a] = ddqa
         if chain.nc:
             model, data = chain.model, self._own("jac")
             pin.forwardKinematics(model, data, self.q, dq, ddq)
@@ -287,7 +301,7 @@ class State:
             for cm, cd, rows, _ in chain._anchors:
                 cm.calc(model, data, cd)
                 e[rows] = cd.constraint_acceleration_error
-            ddq[chain.idx_u] = -self.factor.solve(e)
+            ddq[idx_u] = -(pinv @ e)
         self.ddq = ddq
 
     def _need(self, name: str) -> np.ndarray:
@@ -442,13 +456,12 @@ class State:
 
     def tree_forces(self, tau_f: np.ndarray | None = None) -> np.ndarray:
         """rnea(q, dq, ddq) + tau_f, (nv,): the tree's joint forces for this motion."""
-        if "rnea" not in self._cache:
-            chain = self.chain
-            data = self._own("jac")
-            self._cache["rnea"] = pin.rnea(chain.model, data, self.q, self._need("dq"),
-                                           self._need("ddq"))
-            self._have.discard("acc")
-        tree = self._cache["rnea"]
+        tree = self._cache.get("rnea")
+        if tree is None:
+            if self.ddq is None:
+                self._need("ddq")
+            tree = self._cache["rnea"] = pin.rnea(self.chain.model, self._data, self.q,
+                                                  self.dq, self.ddq)
         return tree if tau_f is None else tree + tau_f  # type: ignore[operator]
 
     def inverse_dynamics(self, tau_f: np.ndarray | None = None,
@@ -467,7 +480,11 @@ class State:
             tau = self.T().T @ wrench.reshape(-1)
             return tau if tau_f is None else tau + self.L.T @ tau_f
         tree = self.tree_forces(tau_f)
-        return tree[chain.idx_a] - self.X.T @ tree[chain.idx_u]
+        if not chain.nc:
+            return tree[chain.idx_a]
+        # tau_a = tree_a - X^T tree_u = (tree - Phi^T lambda)_a, lambda = Phi_u^+T tree_u
+        lam = self.factor.pinv.T @ tree[chain.idx_u]
+        return (tree - lam @ self._P)[chain.idx_a]
 
     def closure_forces(self, tau_f: np.ndarray | None = None) -> np.ndarray:
         """The closure forces lambda, (nc,) [N, N m]: on frame1's body, at its origin, in {B}.
@@ -479,7 +496,7 @@ class State:
         if not chain.nc:
             return np.zeros(0)
         tree = self.tree_forces(tau_f)
-        return self._to_world(self.factor.solve_transpose(tree[chain.idx_u]))
+        return self._to_world(self.factor.pinv.T @ tree[chain.idx_u])
 
     def joint_space_model(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """I, C, tau_g of eq. 32-33, (na, na), (na, na), (na,).

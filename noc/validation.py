@@ -111,7 +111,7 @@ def check_result(values: tuple[np.ndarray, ...], names: str, row: int | None) ->
     Finite inputs can still be too large for the arithmetic (a velocity of 1e200 squared);
     the answer is then refused rather than returned as NaN.
     """
-    for v in values:
-        if not _all_finite(np.asarray(v).reshape(-1)):
-            raise ShapeError(names, "of magnitudes for which the results stay finite",
-                             "an overflow to inf or NaN", row=row)
+    flat = [x for v in values for x in np.asarray(v).ravel().tolist()]
+    if not all(map(math.isfinite, flat)):
+        raise ShapeError(names, "of magnitudes for which the results stay finite",
+                         "an overflow to inf or NaN", row=row)
