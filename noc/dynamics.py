@@ -325,7 +325,7 @@ def forward_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, tau_a:
     def step(k: int, s: State) -> tuple[np.ndarray, ...]:
         tau_f = None if fric is None else fric(s.dq)
         if method == "fast":
-            bias = s.inverse_dynamics(tau_f)  # tau_a at ddqa = 0
+            bias = s.bias(tau_f)  # tau_a at ddqa = 0 (the state has ddqa = 0)
             inertia = s.generalized_inertia()
         else:
             inertia, coriolis, tau_g = s.joint_space_model()

@@ -359,7 +359,16 @@ def simulate(chain: ClosedChain, qa0: np.ndarray, dqa0: np.ndarray, t_span: tupl
 
 
 def _outputs(system: _System, sol: object) -> SimulationResult:
-    """Complete the state and evaluate forces, accelerations and energies at the outputs."""
+    """Complete the state and evaluate forces, accelerations and energies at the outputs.
+
+    Each output is one :class:`noc.State`, completed as the integration did (the closed
+    form, or Newton from the nearest configuration of the integration, not polished if that
+    already closes the loops); its accelerations come from the caller's ``dynamics`` when
+    given (the path the integration used), else from the same state's eq. 33 (one crba and
+    one rnea, no second completion); dq and the closure residual come from the same state.
+    """
+    from .state import State  # here, not at the top: keeps this change local
+
     chain, na = system.chain, system.na
     t = np.asarray(sol.t, dtype=float)
     y = np.asarray(sol.y, dtype=float).T
@@ -368,25 +377,27 @@ def _outputs(system: _System, sol: object) -> SimulationResult:
     Q, V = np.empty((n, chain.nq)), np.empty((n, chain.nv))
     tau, ddqa = np.empty((n, na)), np.empty((n, na))
     kin, pot, res = np.empty(n), np.empty(n), np.empty(n)
+    friction = None if system.friction is None else system.friction.coefficients(chain)
     for k in range(n):
         try:
-            if system.continuation:
-                q = chain.complete(qa[k], system.guess_near(t[k]))
-            else:
-                q = chain.complete(qa[k])
+            guess = system.guess_near(t[k]) if system.continuation else None
+            s = State._complete(chain, qa[k], dqa[k], None, guess)
             tau[k] = system.tau(float(t[k]), qa[k], dqa[k])
-            # Newton from the completed q: one residual evaluation (and a polishing step)
-            ddqa[k] = forward_dynamics(chain, qa[k], dqa[k], tau[k], friction=system.friction,
-                                       q_guess=q)
-            dq = complement(chain, q).L @ dqa[k]
+            if system.dynamics is not None:
+                ddqa[k] = as_vector(system.dynamics(qa[k].copy(), dqa[k].copy(), tau[k]), na,
+                                    f"dynamics(t = {t[k]:.9g} s)")
+            else:
+                tau_f = None if friction is None else (
+                    friction[0] * s.dq + friction[1] * np.sign(s.dq))
+                ddqa[k] = s.forward_dynamics(tau[k], tau_f)
         except SimulationError:
             raise
         except NocError as exc:
             raise SimulationError(f"the output state at t = {t[k]:.9g} s cannot be completed: "
                                   f"{exc}", float(t[k]), exc) from exc
-        Q[k], V[k] = q, dq
-        kin[k], pot[k] = energy(chain, q, dq)
-        res[k] = float(np.linalg.norm(chain.residual(q))) if chain.nc else 0.0
+        Q[k], V[k] = s.q, s.dq
+        kin[k], pot[k] = energy(chain, s.q, s.dq)
+        res[k] = s.closure_residual
     return SimulationResult(
         t=t, qa=qa, dqa=dqa, ddqa=ddqa, q=Q, dq=V, tau_a=tau, kinetic=kin, potential=pot,
         total=kin + pot, work=y[:, 2 * na] - y[0, 2 * na],

@@ -77,6 +77,7 @@ class State:
         check_chain(chain)
         q = chain._normalized(q, "q")
         self._setup(chain, q, None)
+        self._r = None
         self.dq = None if dq is None else as_vector(dq, chain.nv, "dq").copy()
         self.ddq = None if ddq is None else as_vector(ddq, chain.nv, "ddq").copy()
 
@@ -121,11 +122,12 @@ class State:
                 if res2 > chain._accepted ** 2 or res2 != res2:
                     chain.check_closed_form(q, math.sqrt(res2))
             else:
-                P = None
+                r = P = None
         else:
-            q, _, P = chain._newton(qa, chain.q_reference if guess is None else guess, data)
+            q, r, P = chain._newton(qa, chain.q_reference if guess is None else guess, data)
         self = cls.__new__(cls)
         self._setup(chain, q, P)
+        self._r = r
         if dqa is not None:
             self._actuated_rates(dqa, ddqa)
         else:
@@ -139,7 +141,7 @@ class State:
             pin.computeJointJacobians(chain.model, data, q)
             P = np.zeros((0, chain.nv))
         elif P is None:
-            P = chain._evaluate(q, data)[1]
+            self._r, P = chain._evaluate(q, data)
         chain._state_owner = self
         self._have = {"jac"}
         self._P = P  # Phi in the closures' frames (c1), (nc, nv)
@@ -255,6 +257,18 @@ class State:
     def Phi_u(self) -> np.ndarray:
         """The passive columns of Phi (eq. 7), (nc, nv - na)."""
         return self.Phi[:, self.chain.idx_u]
+
+    @property
+    def closure_residual(self) -> float:
+        """The norm of the closure residual phi(q) (eq. 2) [m, rad].
+
+        From the state's own closure pass: equal to ``|chain.residual(q)|`` (its rows rotated).
+        """
+        if self._r is None:
+            self._r = self.chain._evaluate(self.q, self._own("jac"))[0] if self.chain.nc \
+                else np.zeros(0)
+            self.chain._state_owner = self
+        return float(np.linalg.norm(self._r))
 
     @property
     def condition_number(self) -> float:
@@ -497,6 +511,39 @@ class State:
             return np.zeros(0)
         tree = self.tree_forces(tau_f)
         return self._to_world(self.factor.pinv.T @ tree[chain.idx_u])
+
+    def bias(self, tau_f: np.ndarray | None = None) -> np.ndarray:
+        """The actuator forces at ddqa = 0 for this q, dq, (na,): tau_a = I ddqa + bias.
+
+        From rnea at ddq = [0; -Phi_u^+ gamma] (eq. 33's C dqa - tau_g, plus L^T tau_f).
+        """
+        chain = self.chain
+        key = "bias"
+        if key not in self._cache:
+            if self.ddq is not None and not np.any(self.ddq[chain.idx_a]):
+                zero = self
+            else:
+                zero = State.__new__(State)
+                zero.__dict__.update(self.__dict__)
+                zero._cache = {}
+                zero._actuated_rates(self._need("dq")[chain.idx_a], np.zeros(chain.na))
+            self._cache[key] = zero
+        zero = self._cache[key]
+        return zero.inverse_dynamics(tau_f)  # type: ignore[union-attr]
+
+    def forward_dynamics(self, tau_a: np.ndarray, tau_f: np.ndarray | None = None
+                         ) -> np.ndarray:
+        """The actuated accelerations under tau_a (eq. 33 solved), (na,).
+
+        I ddqa = tau_a - bias with I = L^T M(q) L (one crba), by Cholesky.
+
+        Raises:
+            SingularConfiguration: I is not positive definite.
+        """
+        from .dynamics import spd_solve
+
+        rhs = np.asarray(tau_a, dtype=float) - self.bias(tau_f)
+        return spd_solve(self.generalized_inertia(), rhs, self.q)
 
     def joint_space_model(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """I, C, tau_g of eq. 32-33, (na, na), (na, na), (na,).
