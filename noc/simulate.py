@@ -311,8 +311,9 @@ def simulate(chain: ClosedChain, qa0: np.ndarray, dqa0: np.ndarray, t_span: tupl
             the original error as ``.cause``), the forces callable raised a noc error, or the
             integrator failed.
     """
-    if not isinstance(chain, ClosedChain):
-        raise InvalidChain(f"chain must be a noc.ClosedChain; got {type(chain).__name__}")
+    from .chain import check_chain  # here, not at the top: keeps this change local
+
+    check_chain(chain)
     na = chain.na
     qa0 = as_vector(qa0, na, "qa0")
     dqa0 = as_vector(dqa0, na, "dqa0")

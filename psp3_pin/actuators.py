@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from noc._validate import as_float_array
 from noc.errors import ShapeError
+from noc.validation import as_float_array
 
 from .errors import InvalidParameter
 from .params import finite_number

@@ -25,8 +25,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 import noc
-from noc._validate import as_float_array
 from noc.errors import ShapeError
+from noc.validation import as_float_array
 
 from .errors import InvalidParameter
 from .robot import Psp3

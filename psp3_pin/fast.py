@@ -23,8 +23,8 @@ import math
 
 import numpy as np
 
-from noc._validate import as_batch, same_batch
 from noc.errors import ShapeError
+from noc.validation import as_batch, same_batch
 
 from . import kinematics as kin
 from .errors import InvalidParameter, SingularConfiguration, WorkspaceError

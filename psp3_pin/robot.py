@@ -25,7 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 import noc
-from noc._validate import as_batch
+from noc.validation import as_batch
 
 from . import kinematics as kin
 from .errors import InvalidParameter

@@ -30,8 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-from noc._validate import as_float_array
 from noc.errors import ShapeError
+from noc.validation import as_float_array
 
 from . import kinematics as kin
 from .errors import InvalidParameter

@@ -161,4 +161,5 @@ def test_a_bad_row_in_a_batch_is_named():
     a[3, 1] = 0.95  # outside the actuator limits
     with pytest.raises(WorkspaceError) as info:
         noc.inverse_dynamics(SEED_ROBOT.chain(), a, np.zeros((5, 3)), np.zeros((5, 3)))
-    assert "sample 3" in str(info.value) or info.value.sample in (3, None)
+    assert info.value.sample == 3
+    assert "sample 3" in str(info.value)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from noc._validate import as_batch, as_float_array
+from noc.validation import as_batch, as_float_array
 from psp3_pin.errors import ShapeError, WorkspaceError
 from psp3_pin.params import Psp3Params
 
