@@ -7,9 +7,11 @@ the NOC needs: X = Phi_u^+ Phi_a (the complement, eq. 9-11), Phi_u^+ b (accelera
 * square (nc = nu, every cut of the 3-PSP, the floating rod): LU with partial pivoting
   (LAPACK ``dgetrf``) and the inverse from its factors (``dgetri``); the 1-norm condition
   number |Phi_u|_1 |Phi_u^-1|_1 follows exactly from the two.
-* more rows than columns (a planar loop closed by a 3-D point): QR (``dgeqrf``/``dorgqr``),
-  Phi_u^+ = R^-1 Q^T (``dtrtri``); the condition is estimated from R (``dtrcon``). This
-  equals the pseudo-inverse when Phi_u has full column rank.
+* more rows than columns (a planar loop closed by a 3-D point): the normal equations,
+  Phi_u^+ = (Phi_u^T Phi_u)^-1 Phi_u^T by LU, while Phi_u^T Phi_u is well conditioned
+  (:data:`NORMAL_MAX`); else QR (``dgeqrf``/``dorgqr``), Phi_u^+ = R^-1 Q^T (``dtrtri``).
+  Either equals the pseudo-inverse when Phi_u has full column rank; the condition number
+  follows from the matrix and its inverse.
 * only when the cheap estimate is within a factor :data:`GUARD` of the threshold, or a
   factorisation fails: the SVD, which decides by the exact 2-norm condition number (as
   documented for :class:`~noc.errors.SingularConfiguration`) and, if the configuration is
@@ -27,6 +29,8 @@ the factorisations and small products are single-threaded.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.linalg import lapack
 
@@ -34,6 +38,20 @@ from .errors import SingularConfiguration
 
 #: The cheap estimate must be below threshold / GUARD, else the SVD decides.
 GUARD = 1e3
+
+#: Normal equations only while cond_1(Phi_u^T Phi_u) is below this (their error grows with
+#: it: about 1e3 eps here); above it QR, whose error grows with cond(Phi_u) only.
+NORMAL_MAX = 1e3
+
+_UPPER: dict[int, np.ndarray] = {}
+
+
+def _upper(n: int) -> np.ndarray:
+    """A cached (n, n) mask of the upper triangle (np.triu costs microseconds)."""
+    mask = _UPPER.get(n)
+    if mask is None:
+        mask = _UPPER[n] = np.triu(np.ones((n, n)))
+    return mask
 
 
 def least_squares(A: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -90,16 +108,27 @@ class PassiveFactor:
                     self.kind, self.pinv, self.condition_estimate = "lu", inv, cond
                     return
         elif nc > nu:
+            # normal equations while they are well conditioned (cheap for a few columns)
+            G = A.T @ A
+            lu, piv, info = lapack.dgetrf(G)
+            if info == 0:
+                G_inv, info = lapack.dgetri(lu, piv)
+                cond = lapack.dlange("1", G) * lapack.dlange("1", G_inv) if info == 0 else 0.0
+                # cond_2(Phi_u)^2 = cond_2(G) <= nu cond_1(G)
+                if info == 0 and cond < NORMAL_MAX and GUARD * math.sqrt(nu * cond) < threshold:
+                    self.kind, self.pinv = "normal", G_inv @ A.T
+                    self.condition_estimate = math.sqrt(cond)
+                    return
             qr, tau, _, info = lapack.dgeqrf(A)
             if info == 0:
-                R = np.triu(qr[:nu])
-                rcond, info = lapack.dtrcon(R, norm="1", uplo="U")
-                if info == 0 and rcond * threshold > GUARD:
-                    Q, _, info_q = lapack.dorgqr(qr, tau)
-                    R_inv, info_r = lapack.dtrtri(R)
-                    if info_q == 0 and info_r == 0:
-                        self.kind, self.pinv = "qr", R_inv @ Q[:, :nu].T
-                        self.condition_estimate = 1.0 / rcond
+                R = qr[:nu] * _upper(nu)
+                R_inv, info = lapack.dtrtri(R)
+                cond = lapack.dlange("1", R) * lapack.dlange("1", R_inv) if info == 0 else 0.0
+                if info == 0 and GUARD * cond < threshold:
+                    Q, _, info = lapack.dorgqr(qr, tau)
+                    if info == 0:
+                        self.kind, self.pinv = "qr", (R_inv * _upper(nu)) @ Q[:, :nu].T
+                        self.condition_estimate = cond
                         return
         self._svd(Phi_u)
 

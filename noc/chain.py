@@ -375,34 +375,33 @@ class ClosedChain:
         q[self.idx_qa] = qa
         if self.nc == 0:
             return q, np.zeros(0), np.zeros((0, self.nv))
-        model, idx_u = self.model, self.idx_u
+        model, idx_u, tol = self.model, self.idx_u, self.tol
         r, P = self._evaluate(q, data)
-        norm = float(np.linalg.norm(r))
+        norm = math.sqrt(float(r @ r))
         steps = 0
-        while norm > self.tol:
+        dv = np.zeros(self.nv)
+        while norm > tol:
             if steps >= self.max_iter:
-                raise NotConverged(norm, self.max_iter, q, self.tol)
-            dv = np.zeros(self.nv)
+                raise NotConverged(norm, self.max_iter, q, tol)
             dv[idx_u] = -least_squares(P[:, idx_u], r)
             step = 1.0
             for _ in range(10):
-                q_new = pin.integrate(model, q, step * dv)
+                q_new = pin.integrate(model, q, dv if step == 1.0 else step * dv)
                 r_new, P_new = self._evaluate(q_new, data)
-                norm_new = float(np.linalg.norm(r_new))
-                if norm_new < norm or norm_new <= self.tol:
+                norm_new = math.sqrt(float(r_new @ r_new))
+                if norm_new < norm or norm_new <= tol:
                     break
                 step *= 0.5
             else:
-                raise NotConverged(norm, steps + 1, q, self.tol)
+                raise NotConverged(norm, steps + 1, q, tol)
             q, r, P, norm = q_new, r_new, P_new, norm_new
             steps += 1
         if steps and norm > _POLISHED:
             # converged from afar but not to round-off: one more step, kept if it helps
-            dv = np.zeros(self.nv)
             dv[idx_u] = -least_squares(P[:, idx_u], r)
             q_new = pin.integrate(model, q, dv)
             r_new, P_new = self._evaluate(q_new, data)
-            if float(np.linalg.norm(r_new)) < norm:
+            if math.sqrt(float(r_new @ r_new)) < norm:
                 q, r, P = q_new, r_new, P_new
             else:
                 r, P = self._evaluate(q, data)  # leave the pass at the returned q

@@ -6,7 +6,7 @@ import pinocchio as pin
 import pytest
 
 import noc
-from noc._linalg import GUARD
+from noc._linalg import GUARD, PassiveFactor
 from psp3_pin.trajectories import aggressive
 
 
@@ -140,13 +140,32 @@ def test_a_singular_state_still_gives_phi_and_k():
     assert info.value.condition_number > c.singular_threshold
 
 
-def test_the_redundant_four_bar_uses_qr_and_equals_the_pseudo_inverse():
+def test_the_redundant_four_bar_equals_the_pseudo_inverse():
     m = fourbar.model()
     c = noc.ClosedChain(m, noc.find_closures(m), ["crank"])
     s = noc.State.from_actuated(c, [0.3], [2.0], [-3.0], q_guess=fourbar.guess(0.3))
-    assert s.factor.kind == "qr"
+    assert s.factor.kind == "normal"  # 3 x 2 with a zero row, well conditioned
     Pu = s.Phi_u
     assert rel(s.L[c.idx_u], -np.linalg.pinv(Pu) @ s.Phi_a) < 1e-14
+
+
+@pytest.mark.parametrize("cond", [1.0, 30.0, 3e3, 1e6])
+def test_tall_factorisations_equal_the_pseudo_inverse(cond, rng):
+    # normal equations while well conditioned, then QR, then the SVD near the threshold
+    U, _ = np.linalg.qr(rng.standard_normal((7, 4)))
+    V, _ = np.linalg.qr(rng.standard_normal((4, 4)))
+    A = U @ np.diag(np.geomspace(1.0, 1.0 / cond, 4)) @ V.T
+    A[2] = 0.0 if cond < 10 else A[2]  # a redundant row too
+    f = PassiveFactor(A, None, 1e8)
+    expected = {1.0: "normal", 30.0: "qr", 3e3: "qr", 1e6: "svd"}[cond]
+    assert f.kind == expected
+    P = np.linalg.pinv(A)
+    b, c = rng.standard_normal(7), rng.standard_normal(4)
+    assert np.abs(f.solve(b) - P @ b).max() < 1e-15 * cond * max(1.0, np.abs(P @ b).max()) * 50
+    assert np.abs(f.solve_transpose(c) - P.T @ c).max() < 1e-15 * cond * 50 * max(
+        1.0, np.abs(P.T @ c).max())
+    with pytest.raises(noc.SingularConfiguration):
+        PassiveFactor(A, None, cond / 10)
 
 
 # ------------------------------------------------------------------ Newton
