@@ -134,12 +134,17 @@ def validated(chain: ClosedChain, named: dict[str, object], q_guess: object
     """
     check_chain(chain)
     na = chain.na
-    values = list(named.values())
-    if q_guess is None and all(type(v) is np.ndarray and v.dtype == np.float64
-                               and v.shape == (na,) for v in values):
+    if q_guess is None:
         # single float64 samples, the common case: one finiteness pass over all of them
-        if all(map(math.isfinite, [x for v in values for x in v.tolist()])):
-            return [v.reshape(1, na) for v in values], True, None
+        shape, flat, rows = (na,), [], []
+        for v in named.values():
+            if type(v) is not np.ndarray or v.dtype != np.float64 or v.shape != shape:
+                break
+            flat += v.tolist()
+            rows.append(v.reshape(1, na))
+        else:
+            if all(map(math.isfinite, flat)):
+                return rows, True, None
     batches = [as_batch(v, na, k) for k, v in named.items()]
     _, single = same_batch(batches, list(named))
     guess = None if q_guess is None else as_vector(q_guess, chain.nq, "q_guess")
@@ -155,7 +160,8 @@ def for_each_sample(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
     without accelerations) are (N, na); sample k's state is completed from them; with a
     guess, each sample starts Newton from the previous sample's q (continuation along the
     batch keeps the assembly mode). ``step`` returns the arrays it computed, which must be
-    finite (else an overflow is reported).
+    finite (else an overflow is reported); they must include dq and ddq where these are
+    returned to the caller (an overflow in them reaches the forces too).
 
     Raises:
         NocError: any error of a sample; in a batch with ``sample`` set to its row.
@@ -166,9 +172,7 @@ def for_each_sample(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
             row = None if single else k
             try:
                 s = complete(chain, qa[k], dqa[k], None if ddqa is None else ddqa[k], guess)
-                values = step(k, s)
-                check_result((s.dq, *values) if s.ddq is None else (s.dq, s.ddq, *values),
-                             names, row)
+                check_result(step(k, s), names, row)
             except NocError as exc:
                 raise at_sample(exc, row) from None
             if guess is not None:
@@ -243,7 +247,7 @@ def inverse_dynamics_result(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
         tau[k] = s.inverse_dynamics(tau_f, method)
         lam[k] = s.closure_forces(tau_f)
         Q[k], V[k], A[k] = s.q, s.dq, s.ddq
-        return tau[k], lam[k]
+        return tau[k], lam[k], V[k], A[k]
 
     for_each_sample(chain, qa_b, dqa_b, ddqa_b, guess, single, "qa, dqa, ddqa", step)
     if single:
@@ -415,7 +419,7 @@ def joint_space_model(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, *,
     def step(k: int, s: State) -> tuple[np.ndarray, ...]:
         Im[k], Cm[k], G[k] = s.joint_space_model()
         Q[k], V[k] = s.q, s.dq
-        return Cm[k], Im[k]
+        return Cm[k], Im[k], V[k]
 
     for_each_sample(chain, qa_b, dqa_b, None, guess, single, "qa, dqa", step)
     if single:

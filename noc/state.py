@@ -166,6 +166,16 @@ class State:
             self._have = {"jac"}
         return self._data
 
+    def _time_variation(self) -> pin.Data:
+        """The state data after computeJointJacobiansTimeVariation(q, dq) and the frames."""
+        data = self._own("jac")
+        if "dJ" not in self._have:
+            pin.computeJointJacobiansTimeVariation(self.chain.model, data, self.q,
+                                                   self._need("dq"))
+            pin.updateFramePlacements(self.chain.model, data)
+            self._have.add("dJ")
+        return data
+
     def _rotations(self) -> list[np.ndarray]:
         if self._R1 is None:
             self._own("jac")
@@ -360,12 +370,10 @@ class State:
     def Phi_dot(self) -> np.ndarray:
         """The time derivative of Phi along dq, (nc, nv), in {B}; Phi_dot dq = gamma."""
         if "Phi_dot" not in self._cache:
-            chain, dq = self.chain, self._need("dq")
-            model, data = chain.model, self._own("jac")
+            chain = self.chain
+            model, data = chain.model, self._time_variation()
             out = np.empty((chain.nc, chain.nv))
             if chain.nc:
-                pin.computeJointJacobiansTimeVariation(model, data, self.q, dq)
-                pin.updateFramePlacements(model, data)
                 for c, (f1, f2), rows in zip(chain.closures, chain.closure_frames,
                                              chain.closure_rows, strict=True):
                     d1 = pin.getFrameJacobianTimeVariation(model, data, f1, _LWA)
@@ -400,10 +408,8 @@ class State:
     def K_dot(self) -> np.ndarray:
         """The time derivative of K along dq, (6 nb, nv); t_dot = K ddq + K_dot dq."""
         if "K_dot" not in self._cache:
-            chain, dq = self.chain, self._need("dq")
-            model, data = chain.model, self._own("jac")
-            pin.computeJointJacobiansTimeVariation(model, data, self.q, dq)
-            pin.updateFramePlacements(model, data)
+            chain = self.chain
+            model, data = chain.model, self._time_variation()
             out = np.empty((6 * len(chain.com_frames), chain.nv))
             for i, f in enumerate(chain.com_frames):
                 J = pin.getFrameJacobianTimeVariation(model, data, f, _LWA)
@@ -489,9 +495,23 @@ class State:
         """
         chain = self.chain
         if method == "noc":
-            t, t_dot = self.twists(), self.twist_rates()
-            wrench = _body_wrenches(chain, self.rotations(), t, t_dot)
-            tau = self.T().T @ wrench.reshape(-1)
+            # T^T (M t_dot + Omega M t - w_g) over the bodies that carry mass (eq. 30)
+            frames, joints, inertia_c, mass = _massive_bodies(chain)
+            model, data = chain.model, self._own("jac")
+            K = np.empty((6 * len(frames), chain.nv))
+            for i, f in enumerate(frames):
+                J = pin.getFrameJacobian(model, data, f, _LWA)
+                K[6 * i:6 * i + 3], K[6 * i + 3:6 * i + 6] = J[3:6], J[0:3]
+            R = np.array([data.oMi[j].rotation for j in joints])
+            pin.forwardKinematics(model, data, self.q, self.dq, self._need("ddq"))
+            self._have.discard("dJ")
+            t_dot = np.empty((len(frames), 6))
+            for i, f in enumerate(frames):
+                acc = pin.getFrameClassicalAcceleration(model, data, f, _LWA)
+                t_dot[i, :3], t_dot[i, 3:] = acc.angular, acc.linear
+            t = (K @ self.dq).reshape(-1, 6)
+            wrench = _wrenches(chain, R, inertia_c, mass, t, t_dot)
+            tau = (wrench.reshape(-1) @ K) @ self.L
             return tau if tau_f is None else tau + self.L.T @ tau_f
         tree = self.tree_forces(tau_f)
         if not chain.nc:
@@ -545,38 +565,64 @@ class State:
         rhs = np.asarray(tau_a, dtype=float) - self.bias(tau_f)
         return spd_solve(self.generalized_inertia(), rhs, self.q)
 
+    def _massive(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """K, K_dot (6 m, nv) and the rotations (m, 3, 3) of the m bodies that carry mass.
+
+        Bodies without mass or inertia have M_i = 0 (eq. 20): they add exactly nothing to
+        the sums of eq. 30 and 32, so these skip them.
+        """
+        if "massive" not in self._cache:
+            chain = self.chain
+            frames, joints, _, _ = _massive_bodies(chain)
+            model = chain.model
+            data = self._time_variation()
+            K = np.empty((6 * len(frames), chain.nv))
+            Kd = np.empty_like(K)
+            for i, f in enumerate(frames):
+                J = pin.getFrameJacobian(model, data, f, _LWA)
+                K[6 * i:6 * i + 3], K[6 * i + 3:6 * i + 6] = J[3:6], J[0:3]
+                J = pin.getFrameJacobianTimeVariation(model, data, f, _LWA)
+                Kd[6 * i:6 * i + 3], Kd[6 * i + 3:6 * i + 6] = J[3:6], J[0:3]
+            R = np.array([data.oMi[j].rotation for j in joints])
+            self._cache["massive"] = (K, Kd, R)
+        return self._cache["massive"]  # type: ignore[return-value]
+
     def joint_space_model(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """I, C, tau_g of eq. 32-33, (na, na), (na, na), (na,).
 
         I = T^T M T, C = T^T M T_dot + T^T Omega M T with T_dot = K_dot L + K L_dot, and
-        tau_g = T^T w_g, summed over the bodies with the blocks of eq. 20 (vectorised).
+        tau_g = T^T w_g, summed over the bodies that carry mass with the blocks of eq. 20.
         """
         if "jsm" not in self._cache:
             chain = self.chain
             Lm = self.L
             L_dot = self.L_dot() if chain.nc else np.zeros_like(Lm)
-            Km, Kd = self.K(), self.K_dot()
-            nb, na = len(chain.com_frames), chain.na
-            Tm = Km @ Lm
-            Td = Kd @ Lm + Km @ L_dot
-            Tb, Tdb = Tm.reshape(nb, 6, na), Td.reshape(nb, 6, na)
-            R = self.rotations()
-            inertia_c, mass = _inertias(chain)
-            I_w = R @ inertia_c @ np.swapaxes(R, 1, 2)
+            K, Kd, R = self._massive()
+            _, _, inertia_c, mass = _massive_bodies(chain)
+            m, na = mass.shape[0], chain.na
+            Tm = K @ Lm
+            Td = Kd @ Lm + K @ L_dot
+            Tb, Tdb = Tm.reshape(m, 6, na), Td.reshape(m, 6, na)
+            I_w = R @ inertia_c @ R.transpose(0, 2, 1)
             MT = np.empty_like(Tb)
             MT[:, :3] = I_w @ Tb[:, :3]
             MT[:, 3:] = mass[:, None, None] * Tb[:, 3:]
             MTd = np.empty_like(Tdb)
             MTd[:, :3] = I_w @ Tdb[:, :3]
             MTd[:, 3:] = mass[:, None, None] * Tdb[:, 3:]
-            w = (Km @ self._need("dq")).reshape(nb, 6)[:, :3]
+            w = (K @ self._need("dq")).reshape(m, 6)[:, :3]
+            # Omega_i M_i T_i: [omega_i]x times the angular rows, column by column
+            a = MT[:, :3]
             OmMT = np.zeros_like(Tb)
-            OmMT[:, :3] = np.swapaxes(np.cross(w[:, None, :], np.swapaxes(MT[:, :3], 1, 2)),
-                                      1, 2)
+            OmMT[:, 0] = w[:, 1, None] * a[:, 2] - w[:, 2, None] * a[:, 1]
+            OmMT[:, 1] = w[:, 2, None] * a[:, 0] - w[:, 0, None] * a[:, 2]
+            OmMT[:, 2] = w[:, 0, None] * a[:, 1] - w[:, 1, None] * a[:, 0]
             Tt = Tm.T
-            inertia = Tt @ MT.reshape(6 * nb, na)
-            coriolis = Tt @ MTd.reshape(6 * nb, na) + Tt @ OmMT.reshape(6 * nb, na)
-            tau_g = Tt @ self.w_g()
+            inertia = Tt @ MT.reshape(6 * m, na)
+            coriolis = Tt @ (MTd + OmMT).reshape(6 * m, na)
+            g = np.asarray(chain.model.gravity.linear)
+            tau_g = (mass[:, None] * g) .reshape(-1) @ Tb[:, 3:].reshape(3 * m, na) \
+                if m else np.zeros(na)
             self._cache["jsm"] = (0.5 * (inertia + inertia.T), coriolis, tau_g)
         return self._cache["jsm"]  # type: ignore[return-value]
 
@@ -624,14 +670,28 @@ def _block_diag(blocks: np.ndarray) -> np.ndarray:
     return out
 
 
-def _body_wrenches(chain: ClosedChain, R: np.ndarray, t: np.ndarray,
-                   t_dot: np.ndarray) -> np.ndarray:
-    """M_i t_dot_i + Omega_i M_i t_i - w_i^g per body (eq. 19, 28), (nb, 6)."""
-    inertia, mass = _inertias(chain)
-    I_w = R @ inertia @ np.swapaxes(R, 1, 2)
+def _massive_bodies(chain: ClosedChain) -> tuple[list[int], list[int], np.ndarray, np.ndarray]:
+    """The bodies with a mass or an inertia: COM frames, joints, inertias (m, 3, 3), masses."""
+    cached = getattr(chain, "_noc_massive", None)
+    if cached is None:
+        inertia, mass = _inertias(chain)
+        keep = [i for i in range(mass.shape[0]) if mass[i] != 0.0 or np.any(inertia[i])]
+        cached = ([chain.com_frames[i] for i in keep], [i + 1 for i in keep],
+                  inertia[keep].reshape(-1, 3, 3), mass[keep])
+        chain._noc_massive = cached
+    return cached
+
+
+def _wrenches(chain: ClosedChain, R: np.ndarray, inertia_c: np.ndarray, mass: np.ndarray,
+              t: np.ndarray, t_dot: np.ndarray) -> np.ndarray:
+    """M_i t_dot_i + Omega_i M_i t_i - w_i^g per body (eq. 19, 28), (m, 6)."""
+    I_w = R @ inertia_c @ R.transpose(0, 2, 1)
     w = t[:, :3]
-    Iw = np.einsum("bij,bj->bi", I_w, w)
+    Iw = (I_w @ w[:, :, None])[:, :, 0]
     out = np.empty_like(t)
-    out[:, :3] = np.einsum("bij,bj->bi", I_w, t_dot[:, :3]) + np.cross(w, Iw)
+    out[:, :3] = (I_w @ t_dot[:, :3, None])[:, :, 0]
+    out[:, 0] += w[:, 1] * Iw[:, 2] - w[:, 2] * Iw[:, 1]
+    out[:, 1] += w[:, 2] * Iw[:, 0] - w[:, 0] * Iw[:, 2]
+    out[:, 2] += w[:, 0] * Iw[:, 1] - w[:, 1] * Iw[:, 0]
     out[:, 3:] = mass[:, None] * (t_dot[:, 3:] - np.asarray(chain.model.gravity.linear))
     return out

@@ -70,8 +70,8 @@ class Psp3:
                                    f"the home pose must be inside the workspace ({exc})") from None
         self._chains: dict[str, noc.ClosedChain] = {}
         self._indices: dict[str, dict[str, tuple[int, int, int, int]]] = {}
-        self._sources: dict[str, np.ndarray] = {}
-        self._kernel: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._sources: dict[object, np.ndarray] = {}
+        self._kernel: tuple | None = None
 
     # ------------------------------------------------------------------------ models
 
@@ -110,25 +110,37 @@ class Psp3:
         """The configuration q (nq,) of one sample, by the compiled direct kinematics.
 
         The same numbers as :meth:`configuration` (tested); a sample the compiled kernel
-        refuses goes through :meth:`configuration`, which raises the documented error.
+        refuses goes through :meth:`configuration`, which raises the documented error. One
+        buffer holds [a (3), the kernel's pose (18), the quaternion (4)], so that q is one
+        gather from it (this runs once per sample of every generic noc call).
         """
-        from . import _kernels
-        from .fast import pack
-
         if self._kernel is None:
-            self._kernel = (pack(self.params), np.zeros(_kernels.NWORK), np.empty((1, 18)))
-        par, work, out = self._kernel
-        a1 = np.ascontiguousarray(a, dtype=float).reshape(1, 3)
-        if _kernels.pose_batch(par, a1, out, work, True) >= 0:
+            from . import _kernels
+            from .fast import pack
+
+            buf = np.zeros(25)
+            self._kernel = (_kernels.pose_batch, pack(self.params), np.zeros(_kernels.NWORK),
+                            buf, buf[0:3].reshape(1, 3), buf[3:21].reshape(1, 18))
+        pose_batch, par, work, buf, a1, out = self._kernel
+        buf[0:3] = a
+        if pose_batch(par, a1, out, work, True) >= 0:
             return self.configuration(a, cut)
-        src = np.empty(16)
-        src[0:3] = a1[0]
-        src[3:6] = out[0, 15:18]
-        src[6:9] = out[0, 12:15]
-        src[9:12] = out[0, 0:3]
         if cut == "floating":
-            src[12:16] = _quaternions(out[0, 3:12].reshape(3, 3))
-        return src[self._source(cut)]
+            quat = pin.Quaternion(out[0, 3:12].reshape(3, 3))
+            quat.normalize()
+            coeffs = quat.coeffs()
+            buf[21:25] = -coeffs if coeffs[3] < 0.0 else coeffs
+        return buf[self._gather(cut)]
+
+    def _gather(self, cut: str) -> np.ndarray:
+        """For each entry of q, its index in the buffer of :meth:`_complete`."""
+        key = ("gather", cut)
+        if key not in self._sources:
+            # [a, angles, b, P, quaternion] (the order of _source) -> [a, pose (P, R, b,
+            # angles), quaternion] (the kernel's)
+            lut = np.array([0, 1, 2, 18, 19, 20, 15, 16, 17, 3, 4, 5, 21, 22, 23, 24])
+            self._sources[key] = lut[self._source(cut)]  # type: ignore[index]
+        return self._sources[key]  # type: ignore[index]
 
     def _source(self, cut: str) -> np.ndarray:
         """For each entry of q, its index in [a (3), angles (3), b (3), P (3), quaternion (4)]."""
