@@ -15,8 +15,8 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from noc._validate import as_float_array, as_vector, check_finite
 from noc.errors import ShapeError
+from noc.validation import as_float_array, as_vector, check_finite
 
 from ..errors import InvalidParameter, Psp3Error
 

@@ -1,0 +1,155 @@
+"""Small dense solves for the passive block Phi_u (private).
+
+:class:`PassiveFactor` factorises Phi_u (nc, nu) once per sample and answers the three solves
+the NOC needs: X = Phi_u^+ Phi_a (the complement, eq. 9-11), Phi_u^+ b (accelerations) and
+(Phi_u^+)^T c (closure forces). Phi_u needs full column rank (nc >= nu); rows may be redundant.
+
+* square (nc = nu, every cut of the 3-PSP, the floating rod): LU with partial pivoting
+  (LAPACK ``dgetrf``) and the inverse from its factors (``dgetri``); the 1-norm condition
+  number |Phi_u|_1 |Phi_u^-1|_1 follows exactly from the two.
+* more rows than columns (a planar loop closed by a 3-D point): the normal equations,
+  Phi_u^+ = (Phi_u^T Phi_u)^-1 Phi_u^T by LU, while Phi_u^T Phi_u is well conditioned
+  (:data:`NORMAL_MAX`); else QR (``dgeqrf``/``dorgqr``), Phi_u^+ = R^-1 Q^T (``dtrtri``).
+  Either equals the pseudo-inverse when Phi_u has full column rank; the condition number
+  follows from the matrix and its inverse.
+* only when the cheap estimate is within a factor :data:`GUARD` of the threshold, or a
+  factorisation fails: the SVD, which decides by the exact 2-norm condition number (as
+  documented for :class:`~noc.errors.SingularConfiguration`) and, if the configuration is
+  accepted, solves with the pseudo-inverse.
+
+The cheap figures are 1-norm condition numbers (exact for LU, an estimate for QR), within a
+factor nu of the 2-norm one; GUARD covers that and the estimator's slack, so the decision is
+the SVD's.
+
+The solves are products with the explicit (pseudo-)inverse, nu x nc: LAPACK's solves with
+several right-hand sides (``dgetrs``, ``dtrtrs``) go through OpenBLAS's threaded triangular
+solve, which on a busy machine waits milliseconds for its threads even for a 6 x 6 matrix;
+the factorisations and small products are single-threaded.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.linalg import lapack
+
+from .errors import SingularConfiguration
+
+#: The cheap estimate must be below threshold / GUARD, else the SVD decides.
+GUARD = 1e3
+
+#: Normal equations only while cond_1(Phi_u^T Phi_u) is below this (their error grows with
+#: it: about 1e3 eps here); above it QR, whose error grows with cond(Phi_u) only.
+NORMAL_MAX = 1e3
+
+_UPPER: dict[int, np.ndarray] = {}
+
+
+def _upper(n: int) -> np.ndarray:
+    """A cached (n, n) mask of the upper triangle (np.triu costs microseconds)."""
+    mask = _UPPER.get(n)
+    if mask is None:
+        mask = _UPPER[n] = np.triu(np.ones((n, n)))
+    return mask
+
+
+def least_squares(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The least-squares solution of A x = b, A (m, n) with m >= n; minimum-norm if singular.
+
+    LU (square) or QR, falling back to the SVD (``numpy.linalg.lstsq``) where A is
+    rank deficient or badly conditioned (Newton's iterates may be).
+    """
+    m, n = A.shape
+    if n == 0:
+        return np.zeros(0)
+    if m >= n:
+        try:
+            f = PassiveFactor(A, None, 1e10)
+        except SingularConfiguration:
+            f = None
+        if f is not None and f.kind != "svd":
+            return f.solve(b)
+    return np.linalg.lstsq(A, b, rcond=1e-12)[0]
+
+
+class PassiveFactor:
+    """A factorisation of Phi_u (nc, nu) with its condition guarded.
+
+    Args:
+        Phi_u: the passive block, (nc, nu), nc >= nu.
+        q: the configuration (for the error message), or None.
+        threshold: largest 2-norm condition number accepted.
+
+    Raises:
+        SingularConfiguration: the condition number of Phi_u exceeds ``threshold`` (or Phi_u
+            has fewer rows than columns).
+    """
+
+    def __init__(self, Phi_u: np.ndarray, q: np.ndarray | None, threshold: float):
+        nc, nu = Phi_u.shape
+        self.shape = (nc, nu)
+        self.threshold = threshold
+        self._q = q
+        self.kind = "empty"
+        self.condition_estimate = 1.0
+        #: the (pseudo-)inverse of Phi_u, (nu, nc)
+        self.pinv = np.zeros((nu, nc))
+        if nu == 0:
+            return
+        A = np.asfortranarray(Phi_u)
+        if nc == nu:
+            lu, piv, info = lapack.dgetrf(A)
+            if info == 0:
+                inv, info = lapack.dgetri(lu, piv)
+                # the exact 1-norm condition number, from the inverse at hand
+                cond = lapack.dlange("1", A) * lapack.dlange("1", inv) if info == 0 else 0.0
+                if info == 0 and GUARD * cond < threshold:  # False for NaN
+                    self.kind, self.pinv, self.condition_estimate = "lu", inv, cond
+                    return
+        elif nc > nu:
+            # normal equations while they are well conditioned (cheap for a few columns)
+            G = A.T @ A
+            lu, piv, info = lapack.dgetrf(G)
+            if info == 0:
+                G_inv, info = lapack.dgetri(lu, piv)
+                cond = lapack.dlange("1", G) * lapack.dlange("1", G_inv) if info == 0 else 0.0
+                # cond_2(Phi_u)^2 = cond_2(G) <= nu cond_1(G)
+                if info == 0 and cond < NORMAL_MAX and GUARD * math.sqrt(nu * cond) < threshold:
+                    self.kind, self.pinv = "normal", G_inv @ A.T
+                    self.condition_estimate = math.sqrt(cond)
+                    return
+            qr, tau, _, info = lapack.dgeqrf(A)
+            if info == 0:
+                R = qr[:nu] * _upper(nu)
+                R_inv, info = lapack.dtrtri(R)
+                cond = lapack.dlange("1", R) * lapack.dlange("1", R_inv) if info == 0 else 0.0
+                if info == 0 and GUARD * cond < threshold:
+                    Q, _, info = lapack.dorgqr(qr, tau)
+                    if info == 0:
+                        self.kind, self.pinv = "qr", (R_inv * _upper(nu)) @ Q[:, :nu].T
+                        self.condition_estimate = cond
+                        return
+        self._svd(Phi_u)
+
+    def _svd(self, Phi_u: np.ndarray) -> None:
+        q = np.zeros(0) if self._q is None else self._q
+        if Phi_u.shape[0] < Phi_u.shape[1]:
+            raise SingularConfiguration(q, float("inf"), self.threshold)
+        try:
+            U, s, Vt = np.linalg.svd(Phi_u, full_matrices=False)
+        except np.linalg.LinAlgError:  # LAPACK did not converge: treat as singular
+            raise SingularConfiguration(q, float("inf"), self.threshold) from None
+        cond = float(s[0] / s[-1]) if s[-1] > 0.0 else float("inf")
+        if not np.isfinite(cond) or cond > self.threshold:
+            raise SingularConfiguration(q, cond, self.threshold)
+        self.kind, self.pinv = "svd", (Vt.T / s) @ U.T
+        self.condition_estimate = cond
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        """Solve: x = Phi_u^+ b, (nu,) for b (nc,), (nu, k) for b (nc, k)."""
+        return self.pinv @ b
+
+    def solve_transpose(self, c: np.ndarray) -> np.ndarray:
+        """Solve: y = (Phi_u^+)^T c, (nc,) for c (nu,), the least-norm y with Phi_u^T y = c."""
+        return self.pinv.T @ c
