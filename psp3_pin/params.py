@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import InvalidParameter
+from .validation import finite_number, pair, real_array, triple
 
 __all__ = ["ANGLE_FIELDS", "PARAMETER_INFO", "Psp3Params", "finite_number", "parse_number"]
 
@@ -22,45 +23,8 @@ _THIRDS = (0.0, 2.0 * math.pi / 3.0, 4.0 * math.pi / 3.0)
 _SEED_INERTIA = ((5.655e-3, 0.0, 0.0), (0.0, 5.655e-3, 0.0), (0.0, 0.0, 1.131e-2))
 
 
-def finite_number(name: str, value: object) -> float:
-    """``value`` as a float, or :class:`InvalidParameter` if it is not a finite real number."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InvalidParameter(name, value, "expected a finite number")
-    try:
-        number = float(value)
-    except OverflowError:  # an int beyond the float range, e.g. 10**400
-        raise InvalidParameter(name, value, "expected a finite number") from None
-    if not math.isfinite(number):
-        raise InvalidParameter(name, value, "expected a finite number")
-    return number
-
-
 #: Bounds beyond any physical 3-PSP, refused before they can overflow: lengths [m], masses [kg].
 MAX_LENGTH, MAX_MASS = 1e3, 1e6
-
-
-def _real(name: str, value: object, shape: tuple[int, ...], what: str) -> np.ndarray:
-    """``value`` as a finite real float array of ``shape``, else :class:`InvalidParameter`."""
-    try:
-        arr = np.asarray(value)
-    except (TypeError, ValueError):
-        arr = None
-    if arr is None or arr.dtype.kind not in "iuf" or arr.shape != shape \
-            or not np.all(np.isfinite(arr)):
-        raise InvalidParameter(name, value, f"expected {what}")
-    return arr.astype(float)
-
-
-def _triple(name: str, value: object) -> tuple[float, float, float]:
-    arr = _real(name, value, (3,), "three finite real numbers")
-    return tuple(float(v) for v in arr)
-
-
-def _pair(name: str, value: object) -> tuple[float, float]:
-    arr = _real(name, value, (2,), "(lower, upper), finite real numbers with lower < upper")
-    if not arr[0] < arr[1]:
-        raise InvalidParameter(name, value, "expected (lower, upper) with lower < upper")
-    return float(arr[0]), float(arr[1])
 
 
 def _ccw_gaps(angles: tuple[float, float, float]) -> np.ndarray:
@@ -118,9 +82,9 @@ class Psp3Params:
             object.__setattr__(self, name, value)
 
         for name in ("rail_radii", "rail_angles", "arm_angles", "gravity", "home_a"):
-            put(name, _triple(name, getattr(self, name)))
+            put(name, triple(name, getattr(self, name)))
         for name in ("a_limits", "b_limits"):
-            put(name, _pair(name, getattr(self, name)))
+            put(name, pair(name, getattr(self, name)))
         for name in ("slider_mass", "platform_mass", "angle_limit", "actuator_effort",
                      "actuator_velocity"):
             put(name, finite_number(name, getattr(self, name)))
@@ -160,7 +124,7 @@ class Psp3Params:
 
     def _check_inertia(self) -> None:
         raw = self.platform_inertia
-        inertia = _real("platform_inertia", raw, (3, 3), "a finite real 3x3 matrix")
+        inertia = real_array("platform_inertia", raw, (3, 3), "a finite real 3x3 matrix")
         if np.abs(inertia).max() > MAX_MASS:
             raise InvalidParameter("platform_inertia", raw,
                                    f"entries must be at most {MAX_MASS:g} kg m^2")

@@ -44,6 +44,7 @@ from .kinematics.pose import (
     _rotation,
 )
 from .params import Psp3Params
+from .validation import callable_or_none, integer
 
 __all__ = ["CHUNK", "WorkspaceMap", "actuator_space_map", "margins", "task_space_map"]
 
@@ -292,9 +293,7 @@ def _conditions(params: Psp3Params, u: np.ndarray, angles: np.ndarray, b: np.nda
 
 
 def _check_progress(progress: object) -> None:
-    if progress is not None and not callable(progress):
-        raise InvalidParameter("progress", progress,
-                               "expected None or a callable progress(done: int)")
+    callable_or_none("progress", progress, "progress(done: int)")
 
 
 def _axis(value: object, name: str, default: Callable[[], np.ndarray]) -> np.ndarray:
@@ -310,10 +309,7 @@ def _axis(value: object, name: str, default: Callable[[], np.ndarray]) -> np.nda
 
 
 def _check_resolution(resolution: object) -> int:
-    if (isinstance(resolution, bool) or not isinstance(resolution, int | np.integer)
-            or resolution < 1):
-        raise InvalidParameter("resolution", resolution, "expected an integer >= 1")
-    return int(resolution)
+    return integer("resolution", resolution, 1)
 
 
 def _map(params: Psp3Params, names: tuple[str, str, str], axes: Sequence[np.ndarray],

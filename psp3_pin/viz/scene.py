@@ -18,7 +18,8 @@ import pinocchio as pin
 from noc.errors import ShapeError
 from noc.validation import as_float_array, as_vector, check_finite
 
-from ..errors import InvalidParameter, Psp3Error
+from ..errors import Psp3Error
+from ..validation import finite_number
 
 _ROOT = "psp3"  # the robot's node under meshcat's /meshcat
 _BACKGROUND = ((0.97, 0.98, 1.0), (0.80, 0.83, 0.88))  # top, bottom (RGB in [0, 1])
@@ -44,12 +45,7 @@ _Y_TO_Z = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 
 def _number(name: str, value: object, low: float, high: float, *, closed: bool = True) -> float:
     """``value`` as a float in (low, high] (or (low, high) unless ``closed``)."""
-    ok = (not isinstance(value, bool) and isinstance(value, (int, float, np.integer, np.floating))
-          and math.isfinite(value) and low < value and (value <= high if closed else value < high))
-    if not ok:
-        right = "]" if closed else ")"
-        raise InvalidParameter(name, value, f"expected a number in ({low:g}, {high:g}{right}")
-    return float(value)
+    return finite_number(name, value, low, high, low_open=True, high_open=not closed)
 
 
 def _translation(p: np.ndarray) -> np.ndarray:
