@@ -115,11 +115,11 @@ class Psp3:
         gather from it (this runs once per sample of every generic noc call).
         """
         if self._kernel is None:
-            from . import _kernels
-            from .fast import pack
+            from .fast import _pose
+            from .fast.layout import buffers, pack
 
             buf = np.zeros(25)
-            self._kernel = (_kernels.pose_batch, pack(self.params), np.zeros(_kernels.NWORK),
+            self._kernel = (_pose.pose_batch, pack(self.params), buffers()[0],
                             buf, buf[0:3].reshape(1, 3), buf[3:21].reshape(1, 18))
         pose_batch, par, work, buf, a1, out = self._kernel
         buf[0:3] = a

@@ -22,7 +22,7 @@ otherwise. Batches are a leading axis: a single input gives unbatched outputs.
 """
 
 from .pose import (
-    _LIMIT_TOL,  # noqa: F401 (used by psp3_pin.fast)
+    _LIMIT_TOL,  # noqa: F401 (used by psp3_pin.fast.layout)
     CONDITION_THRESHOLD,
     Pose,
     PoseRates,
