@@ -45,14 +45,45 @@ def _skew(u: np.ndarray) -> np.ndarray:
     return out
 
 
-def _solve(mat: np.ndarray, rhs: list[np.ndarray], a: np.ndarray, what: str) -> list[np.ndarray]:
-    """Batched solve of (N, 9, 9) systems with a condition check; rhs are (N, 9) each."""
-    sv = np.linalg.svd(mat, compute_uv=False)
+#: Fraction of the threshold below which the bound |M|_F |M^-1|_F settles the condition check.
+_CERTAIN = 0.25
+
+
+def _check_condition(mat: np.ndarray, a: np.ndarray, what: str) -> None:
+    """Raise SingularConfiguration for the first (N, 9, 9) system with cond_2 > the threshold.
+
+    The condition number is sigma_max / sigma_min (an SVD), as documented. It is computed only
+    where the cheap bound cond_2 <= |M|_F |M^-1|_F (<= 9 cond_2) is not well below the
+    threshold: a sample certified by the bound would pass the exact check too.
+    """
+    suspect = np.ones(mat.shape[0], dtype=bool)
+    try:
+        inv = np.linalg.inv(mat)
+    except np.linalg.LinAlgError:
+        pass  # an exactly singular system in the batch: the SVD decides for every sample
+    else:
+        with np.errstate(over="ignore", invalid="ignore"):
+            bound = np.sqrt(np.einsum("nij,nij->n", mat, mat) * np.einsum("nij,nij->n", inv, inv))
+        suspect = ~(bound <= _CERTAIN * CONDITION_THRESHOLD)
+    if not np.any(suspect):
+        return
+    idx = np.flatnonzero(suspect)
+    sv = np.linalg.svd(mat[idx], compute_uv=False)
     cond = np.where(sv[:, -1] > 0.0, sv[:, 0] / np.maximum(sv[:, -1], 1e-300), np.inf)
     bad = ~(cond <= CONDITION_THRESHOLD)
     if np.any(bad):
         k = int(np.argmax(bad))
-        raise SingularConfiguration(a[k], cond[k], CONDITION_THRESHOLD, what=what)
+        raise SingularConfiguration(a[idx[k]], cond[k], CONDITION_THRESHOLD, what=what)
+
+
+def _solve(mat: np.ndarray, rhs: list[np.ndarray], a: np.ndarray, what: str,
+           check: bool = True) -> list[np.ndarray]:
+    """Batched solve of (N, 9, 9) systems with a condition check; rhs are (N, 9) each.
+
+    ``check=False`` skips the check, for a second solve with a matrix already checked.
+    """
+    if check:
+        _check_condition(mat, a, what)
     sol = np.linalg.solve(mat, np.stack(rhs, axis=2))
     return [sol[:, :, j] for j in range(len(rhs))]
 
@@ -126,7 +157,7 @@ def rates_from_actuated(params: Psp3Params, pose: Pose, da: object, dda: object 
     wwu = np.cross(omega[:, None, :], wu)
     rhs2 = (-2.0 * db[:, :, None] * wu - b[:, :, None] * wwu).reshape(n, 9)
     rhs2[:, 2::3] += dda_b
-    (acc,) = _solve(mat, [rhs2], a, what)
+    (acc,) = _solve(mat, [rhs2], a, what, check=False)  # the same matrix, checked
     ddp, domega, ddb = acc[:, 0:3], acc[:, 3:6], acc[:, 6:9]
     rates = np.linalg.solve(e, omega[:, :, None])[:, :, 0]
     de = _e_dot(ang[:, 0], ang[:, 1], rates[:, 0], rates[:, 1])
@@ -209,7 +240,7 @@ def rates_from_task(params: Psp3Params, pose: Pose, dz: object, dtheta: object, 
     rhs2 = (-b[:, :, None] * np.cross(known_dw[:, None, :], u) - 2.0 * db[:, :, None] * wu
             - b[:, :, None] * wwu)
     rhs2[:, :, 2] -= ddz_[:, None]
-    (acc,) = _solve(mat, [rhs2.reshape(n, 9)], a, what)
+    (acc,) = _solve(mat, [rhs2.reshape(n, 9)], a, what, check=False)  # checked above
     ddlam, ddb, dda = acc[:, 2], acc[:, 3:6], acc[:, 6:9]
     accel = np.stack([ddth, ddph, ddlam], axis=1)
     domega = np.einsum("nij,nj->ni", e, accel) + np.einsum("nij,nj->ni", de, rates)
