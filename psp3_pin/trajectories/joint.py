@@ -10,12 +10,13 @@ Velocities and accelerations are the exact derivatives. Units: m, m/s, m/s^2 alo
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .base import Motion, Trajectory, _check_name, _positive, _times, _triple
-from .laws import _smoothstep
+from .laws import _smoothstep, _smoothstep_at
 
 __all__ = ["JointSinusoid", "Quintic"]
 
@@ -51,6 +52,29 @@ class JointSinusoid(Motion):
             object.__setattr__(self, name, _triple(name, getattr(self, name)))
         object.__setattr__(self, "duration", _positive("duration", self.duration))
         _check_name(self.name)
+        amp, om = np.asarray(self.amplitude), np.asarray(self.omega)
+        # the coefficients of state(), computed as evaluate() computes them
+        object.__setattr__(self, "_coef", (np.asarray(self.offset), amp, om,
+                                           np.asarray(self.phase), amp * om, -amp * om**2))
+
+    def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, velocity and acceleration at one time, as :meth:`evaluate` gives them.
+
+        A lean path for controllers and simulators (no :class:`Trajectory` is built).
+
+        Args:
+            t: the time [s].
+
+        Returns:
+            (a, da, dda), each of shape (3,) [m, m/s, m/s^2].
+        """
+        tt = float(t)
+        if not math.isfinite(tt):
+            return super().state(tt)  # evaluate() raises the documented error
+        offset, amp, om, phase, amp_om, amp_om2 = self._coef  # type: ignore[attr-defined]
+        arg = tt * om + phase
+        sin = np.sin(arg)
+        return offset + amp * sin, amp_om * np.cos(arg), amp_om2 * sin
 
     def evaluate(self, t: float | np.ndarray) -> Trajectory:
         """The sinusoids and their exact derivatives at time(s) ``t`` (see :meth:`Motion.evaluate`).
@@ -93,6 +117,26 @@ class Quintic(Motion):
         object.__setattr__(self, "goal", _triple("goal", self.goal))
         object.__setattr__(self, "duration", _positive("duration", self.duration))
         _check_name(self.name)
+        start = np.asarray(self.start)
+        object.__setattr__(self, "_coef", (start, np.asarray(self.goal) - start))
+
+    def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, velocity and acceleration at one time, as :meth:`evaluate` gives them.
+
+        A lean path for controllers and simulators (no :class:`Trajectory` is built).
+
+        Args:
+            t: the time [s].
+
+        Returns:
+            (a, da, dda), each of shape (3,) [m, m/s, m/s^2].
+        """
+        tt = float(t)
+        if not math.isfinite(tt):
+            return super().state(tt)  # evaluate() raises the documented error
+        start, delta = self._coef  # type: ignore[attr-defined]
+        p, dp, ddp = _smoothstep_at(tt, self.duration)
+        return start + p * delta, dp * delta, ddp * delta
 
     def evaluate(self, t: float | np.ndarray) -> Trajectory:
         """The profile and its exact derivatives at time(s) ``t`` (see :meth:`Motion.evaluate`)."""

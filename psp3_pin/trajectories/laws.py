@@ -37,6 +37,13 @@ def _smoothstep(t: np.ndarray, duration: float) -> tuple[np.ndarray, np.ndarray,
     return value, rate, accel
 
 
+def _smoothstep_at(t: float, duration: float) -> tuple[float, float, float]:
+    """:func:`_smoothstep` at one time, in Python floats (the same formula, to rounding)."""
+    s = min(max(t / duration, 0.0), 1.0)
+    return (s**3 * (10.0 + s * (-15.0 + 6.0 * s)), 30.0 * s**2 * (1.0 - s) ** 2 / duration,
+            60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / duration**2)
+
+
 class ScalarLaw(abc.ABC):
     """A scalar time law with exact first and second derivatives (for task coordinates)."""
 

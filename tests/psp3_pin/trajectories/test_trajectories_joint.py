@@ -1,12 +1,14 @@
-"""Joint-space motions: the quintic's boundary conditions, parameters validated."""
+"""Joint-space motions: the quintic's boundary conditions, parameters validated, one-time state."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from trajectory_motions import MOTIONS, rel_err
 
+from noc.errors import ShapeError
 from psp3_pin.errors import InvalidParameter
-from psp3_pin.trajectories import Quintic
+from psp3_pin.trajectories import JointSinusoid, Quintic
 
 
 def test_quintic_boundary_conditions():
@@ -31,3 +33,23 @@ def test_quintic_boundary_conditions():
 def test_motion_parameters_validated(bad):
     with pytest.raises(InvalidParameter):
         Quintic(**bad)
+
+
+@pytest.mark.parametrize("key", ["seed", "sinusoid", "quintic"])
+def test_state_is_the_law_at_one_time(key):
+    motion = MOTIONS[key]
+    for t in np.linspace(-0.5, motion.duration + 0.5, 41):
+        a, da, dda = motion.state(t)
+        if isinstance(motion, JointSinusoid):  # the analytic law, written out
+            amp, om = np.array(motion.amplitude), np.array(motion.omega)
+            arg = om * t + np.array(motion.phase)
+            want = (np.array(motion.offset) + amp * np.sin(arg), amp * om * np.cos(arg),
+                    -amp * om**2 * np.sin(arg))
+        else:
+            one = motion.evaluate(np.array([t]))
+            want = (one.a[0], one.da[0], one.dda[0])
+        for got, exact in zip((a, da, dda), want, strict=True):
+            assert got.shape == (3,)
+            assert rel_err(got, exact) < 1e-14 or np.max(np.abs(got - exact)) < 1e-15
+    with pytest.raises(ShapeError):
+        motion.state(float("nan"))
