@@ -22,8 +22,8 @@ from .errors import (
     WorkspaceError,
 )
 from .kinematics import Pose, PoseRates
-from .params import Psp3Params
-from .robot import ACTUATED, Psp3
+from .model import Psp3Params
+from .model.robot import ACTUATED, Psp3
 
 __all__ = [
     "ACTUATED",

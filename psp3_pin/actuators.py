@@ -21,7 +21,7 @@ from noc.errors import ShapeError
 from noc.validation import as_float_array
 
 from .errors import InvalidParameter
-from .params import finite_number
+from .validation import finite_number
 
 __all__ = ["EXAMPLE_NOTE", "MIN_EFFICIENCY", "MIN_LEAD", "BallScrew", "SizingReport", "sizing"]
 

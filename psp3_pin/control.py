@@ -29,7 +29,7 @@ from noc.errors import ShapeError
 from noc.validation import as_float_array
 
 from .errors import InvalidParameter
-from .robot import Psp3
+from .model.robot import Psp3
 from .trajectories import Motion, Trajectory
 
 __all__ = ["ComputedTorque", "Feedforward", "InterpolatedMotion", "with_payload"]

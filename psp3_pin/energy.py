@@ -32,7 +32,7 @@ import numpy as np
 
 from . import kinematics as kin
 from .errors import WorkspaceError
-from .params import Psp3Params
+from .model import Psp3Params
 
 __all__ = ["CHUNK", "energy", "energy_rate"]
 

@@ -52,7 +52,7 @@ from .energy import energy as closed_form_energy
 from .energy import energy_rate
 from .errors import InvalidParameter
 from .fast import FastDynamics
-from .robot import Psp3
+from .model.robot import Psp3
 from .trajectories import Trajectory
 
 __all__ = ["MAX_POWER_THRESHOLD", "METHODS", "MIN_POWER_SAMPLES", "POWER_SAFETY",

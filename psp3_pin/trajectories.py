@@ -35,7 +35,8 @@ from noc.validation import as_float_array
 
 from . import kinematics as kin
 from .errors import InvalidParameter
-from .params import Psp3Params, finite_number
+from .model import Psp3Params
+from .validation import finite_number
 
 __all__ = [
     "MIN_CSV_SAMPLES",
@@ -486,12 +487,12 @@ class TaskSpaceMotion(Motion):
         Returns:
             (a, da, dda), each of shape (3,) [m, m/s, m/s^2].
         """
-        from . import _kernels
-        from .fast import pack
+        from .fast import _pose as _kernels
+        from .fast.layout import buffers, pack
 
         cache = self.__dict__.get("_kernel_cache")
         if cache is None:
-            cache = (pack(self.params), np.zeros(_kernels.NWORK), np.zeros(9, dtype=np.int64))
+            cache = (pack(self.params), buffers()[0], np.zeros(9, dtype=np.int64))
             object.__setattr__(self, "_kernel_cache", cache)
         par, work, piv = cache
         tt = float(t)

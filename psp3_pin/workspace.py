@@ -43,7 +43,7 @@ from .kinematics.pose import (
     _opposite_arm_angles,
     _rotation,
 )
-from .params import Psp3Params
+from .model import Psp3Params
 from .validation import callable_or_none, integer
 
 __all__ = ["CHUNK", "WorkspaceMap", "actuator_space_map", "margins", "task_space_map"]

@@ -22,7 +22,7 @@ from psp3_pin.kinematics import (
     rates_from_task,
     rotation,
 )
-from psp3_pin.params import Psp3Params
+from psp3_pin.model.params import Psp3Params
 
 SEED = Psp3Params()
 SKEW = Psp3Params(rail_radii=(0.17, 0.19, 0.2), rail_angles=(0.0, 2.0, 4.3),

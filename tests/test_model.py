@@ -10,7 +10,7 @@ import pytest
 from noc.closures import Closure
 from psp3_pin.errors import InvalidParameter
 from psp3_pin.model import ACTUATED, CUTS, BuiltModel, build_model
-from psp3_pin.params import Psp3Params
+from psp3_pin.model.params import Psp3Params
 
 TOL = 1e-15
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from psp3_pin import InvalidParameter, Psp3Params
+from psp3_pin.cli._overrides import params_from_overrides
 
 
 def test_seed_values():
@@ -66,14 +67,14 @@ def test_full_inertia_and_non_symmetric_base_are_accepted():
 
 
 def test_text_overrides():
-    p = Psp3Params.from_overrides({"slider_mass": "0.7", "rail_radius": "0.2",
+    p = params_from_overrides({"slider_mass": "0.7", "rail_radius": "0.2",
                                    "platform_inertia": "1e-2,1e-2,1.5e-2", "home_a": "0.5,0.5,0.5"})
     assert p.slider_mass == 0.7 and p.rail_radii == (0.2, 0.2, 0.2)
     assert np.allclose(np.diag(p.inertia_matrix), [1e-2, 1e-2, 1.5e-2])
     for bad in ({"wheels": "4"}, {"slider_mass": "x"}, {"slider_mass": "1,2"},
                 {"platform_inertia": "1,2"}, {"home_a": "0.5"}):
         with pytest.raises(InvalidParameter):
-            Psp3Params.from_overrides(bad)
+            params_from_overrides(bad)
 
 
 @pytest.mark.parametrize("changes", [

@@ -10,7 +10,7 @@ import pytest
 from noc.errors import ShapeError
 from psp3_pin import kinematics as kin
 from psp3_pin.errors import InvalidParameter
-from psp3_pin.params import Psp3Params
+from psp3_pin.model.params import Psp3Params
 from psp3_pin.trajectories import (
     NAMES,
     JointSinusoid,

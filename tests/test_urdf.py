@@ -12,7 +12,8 @@ import yourdfpy
 from xacro import XacroException
 from xacrodoc import XacroDoc
 
-from psp3_pin._urdf import (
+from psp3_pin.errors import InvalidParameter
+from psp3_pin.model._urdf import (
     CUTS,
     committed_urdf_path,
     regenerate,
@@ -20,8 +21,7 @@ from psp3_pin._urdf import (
     xacro_args,
     xacro_path,
 )
-from psp3_pin.errors import InvalidParameter
-from psp3_pin.params import Psp3Params
+from psp3_pin.model.params import Psp3Params
 
 REPO = Path(__file__).resolve().parent.parent
 

@@ -29,7 +29,8 @@ import numpy as np
 
 from .._io import check_distinct, check_writable, short
 from ..errors import UsageError
-from ..params import Psp3Params
+from ..model import Psp3Params
+from ._overrides import params_from_overrides
 
 __all__ = ["ANGLE", "LENGTH", "MAX_SAMPLES", "CheckFailed", "Progress", "Terminated",
            "add_common", "check_memory",
@@ -132,7 +133,7 @@ def params(overrides: Sequence[str] | None) -> Psp3Params:
                              "slider_mass=0.7)")
         key, value = item.split("=", 1)
         pairs[key.strip()] = value.strip()
-    return Psp3Params.from_overrides(pairs, degrees=True)
+    return params_from_overrides(pairs, degrees=True)
 
 
 # ---------------------------------------------------------------------------- outputs

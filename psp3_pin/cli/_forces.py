@@ -18,9 +18,9 @@ from .._io import short, write_csv
 from ..actuators import MIN_EFFICIENCY, MIN_LEAD
 from ..errors import InvalidParameter, UsageError
 from ..model import CUTS
-from ..params import parse_number
 from ..report import METHODS
 from ._common import CheckFailed, Progress, load_trajectory, number, samples_option
+from ._overrides import parse_number
 
 __all__ = ["add_dynamics_options", "run_and_write", "smoothing"]
 
@@ -82,8 +82,8 @@ def run_and_write(args, name: str, params, smoothing, csv_path: Path, png_path: 
     checks, the CSV and the figures (a CSV trajectory is read before the bar starts).
     """
     from .. import trajectories
+    from ..model.robot import Psp3
     from ..report import planned_work, run_inverse_dynamics
-    from ..robot import Psp3
     from ..viz import plots
 
     robot = Psp3(params)

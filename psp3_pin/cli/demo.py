@@ -7,7 +7,7 @@ from pathlib import Path
 
 from .._io import short
 from ..errors import UsageError
-from ..params import Psp3Params
+from ..model import Psp3Params
 from ._common import outputs
 from ._forces import add_dynamics_options, run_and_write
 

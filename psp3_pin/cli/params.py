@@ -6,7 +6,7 @@ import argparse
 
 import numpy as np
 
-from ..params import ANGLE_FIELDS, PARAMETER_INFO, Psp3Params
+from ..model import ANGLE_FIELDS, PARAMETER_INFO, Psp3Params
 
 __all__ = ["register", "run"]
 

@@ -5,8 +5,7 @@ from __future__ import annotations
 import argparse
 
 from .._io import short, write_atomic
-from ..model import CUTS
-from ..params import Psp3Params
+from ..model import CUTS, Psp3Params
 from ._common import outputs
 from ._common import params as cli_params
 
@@ -33,7 +32,7 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> None:
     """Write the URDF of a cut for custom parameters."""
-    from .._urdf import urdf_string
+    from ..model._urdf import urdf_string
 
     params = cli_params(args.param)
     path = outputs({}, {"--output": args.output}, args.force)["--output"]

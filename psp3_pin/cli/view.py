@@ -141,7 +141,7 @@ def _stop_on_termination() -> Iterator[None]:
 
 def run(args: argparse.Namespace) -> None:
     """Run ``psp3 view``: validate everything, then show, export or serve."""
-    from ..robot import Psp3
+    from ..model.robot import Psp3
     from ..viz.viewer import Psp3Viewer
 
     _check_args(args)

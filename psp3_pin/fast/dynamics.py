@@ -10,7 +10,7 @@ of it the Python call; a batch is one compiled loop with no per-sample Python ob
 memory linear in N (inputs and outputs only).
 
 Scope: no friction (use :func:`noc.inverse_dynamics` with ``friction=``). Gravity, masses and
-the platform inertia come from :class:`~psp3_pin.params.Psp3Params`. The tests check it against
+the platform inertia come from :class:`~psp3_pin.model.params.Psp3Params`. The tests check it against
 the paper's literal form and Pinocchio's constrained dynamics at 1e-12.
 
 The first use compiles the kernels (several seconds; numba caches them on disk when it can).
@@ -27,8 +27,8 @@ from noc.validation import as_batch, same_batch
 
 from .. import kinematics as kin
 from ..errors import InvalidParameter, SingularConfiguration, WorkspaceError
-from ..params import Psp3Params
-from ..robot import Psp3
+from ..model import Psp3Params
+from ..model.robot import Psp3
 from . import layout as L
 from .layout import buffers, pack
 
@@ -49,8 +49,8 @@ class FastDynamics:
     """Compiled inverse and forward dynamics of the 3-PSP for one parameter set.
 
     Args:
-        params: the robot's parameters, a :class:`~psp3_pin.params.Psp3Params`; or a
-            :class:`~psp3_pin.robot.Psp3` robot (its parameters); or ``None`` for the seed
+        params: the robot's parameters, a :class:`~psp3_pin.model.params.Psp3Params`; or a
+            :class:`~psp3_pin.Psp3` robot (its parameters); or ``None`` for the seed
             robot (the paper's parameters).
 
     Raises:

@@ -28,7 +28,7 @@ import numpy as np
 
 from .. import kinematics as kin
 from ..kinematics.pose import _opposite_arm_angles
-from ..params import Psp3Params
+from ..model import Psp3Params
 
 __all__ = ["NPAR", "NWORK", "PIVOT_RATIO", "buffers", "pack"]
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from noc.validation import as_batch, as_float_array
 from psp3_pin.errors import ShapeError, WorkspaceError
-from psp3_pin.params import Psp3Params
+from psp3_pin.model import Psp3Params
 
 #: Largest condition number of the 9x9 rate systems accepted before SingularConfiguration.
 CONDITION_THRESHOLD = 1e10

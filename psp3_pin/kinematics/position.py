@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from psp3_pin.errors import ShapeError, SingularConfiguration, WorkspaceError
-from psp3_pin.params import Psp3Params
+from psp3_pin.model import Psp3Params
 
 from .pose import (
     _POSITION_IK_TOL,

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from psp3_pin.errors import ShapeError, SingularConfiguration
-from psp3_pin.params import Psp3Params
+from psp3_pin.model import Psp3Params
 
 from .pose import (
     _EZ,

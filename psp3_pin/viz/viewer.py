@@ -41,7 +41,7 @@ import numpy as np
 
 from .._io import check_writable, write_atomic
 from ..errors import InvalidParameter, Psp3Error
-from ..robot import Psp3
+from ..model.robot import Psp3
 from ..trajectories import Trajectory
 from ._meshcat_server import (
     LOOPBACK,

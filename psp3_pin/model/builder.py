@@ -32,14 +32,12 @@ import pinocchio as pin
 
 from noc.closures import Closure, find_closures
 
-from ._urdf import CUTS, urdf_string
-from .errors import InvalidParameter
+from ..errors import InvalidParameter
+from ._urdf import urdf_string
+from .cuts import ACTUATED, CUTS, check_cut
 from .params import Psp3Params
 
 __all__ = ["ACTUATED", "CUTS", "BuiltModel", "build_model"]
-
-#: Names of the actuated joints (the rail sliders), in leg order.
-ACTUATED = ("a1", "a2", "a3")
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,8 +90,7 @@ def build_model(params: Psp3Params | None = None, cut: str = "spherical") -> Bui
         params = Psp3Params()
     if not isinstance(params, Psp3Params):
         raise InvalidParameter("params", params, "expected a Psp3Params or None")
-    if not isinstance(cut, str) or cut not in CUTS:
-        raise InvalidParameter("cut", cut, "expected one of " + ", ".join(f'"{c}"' for c in CUTS))
+    check_cut(cut)
     return _build(params, cut)
 
 

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from xacrodoc import XacroDoc
 
-from .errors import InvalidParameter
+from .cuts import CUTS, check_cut
 from .params import Psp3Params
 
 __all__ = [
@@ -33,19 +33,11 @@ __all__ = [
 ]
 
 #: The ways of cutting the loops open, as accepted by the xacro's ``cut`` argument.
-CUTS = ("spherical", "platform", "floating")
-
 _XACRO_NAME = "psp3.urdf.xacro"
-_PACKAGE_DIR = Path(__file__).resolve().parent
+_PACKAGE_DIR = Path(__file__).resolve().parents[1]  # psp3_pin/
 _REPO_URDF_DIR = _PACKAGE_DIR.parent / "urdf"
 # xacro keeps its substitution arguments in module-level state: one expansion at a time.
 _XACRO_LOCK = threading.Lock()
-
-
-def _check_cut(cut: object) -> str:
-    if not isinstance(cut, str) or cut not in CUTS:
-        raise InvalidParameter("cut", cut, "expected one of " + ", ".join(f'"{c}"' for c in CUTS))
-    return cut
 
 
 def xacro_path() -> Path:
@@ -74,7 +66,7 @@ def _num(value: float) -> str:
 def xacro_args(params: Psp3Params) -> dict[str, str]:
     """The xacro arguments that put ``params`` into the URDF, as exact decimal text.
 
-    Every field of :class:`~psp3_pin.params.Psp3Params` that a URDF can hold is mapped:
+    Every field of :class:`~psp3_pin.model.params.Psp3Params` that a URDF can hold is mapped:
     ``rail_radii`` -> ``r1 r2 r3`` [m], ``rail_angles`` -> ``g1 g2 g3`` [rad], ``arm_angles`` ->
     ``alpha1 alpha2 alpha3`` [rad], ``slider_mass``, ``platform_mass`` [kg],
     ``platform_inertia`` -> ``ixx iyy izz ixy ixz iyz`` [kg m^2, about P in {T}], ``a_limits``
@@ -122,7 +114,7 @@ def urdf_string(params: Psp3Params | None = None, cut: str = "spherical") -> str
 
     Thread-safe: expansions are serialised, since xacro keeps module-level state.
     """
-    _check_cut(cut)
+    check_cut(cut)
     subargs = {} if params is None else xacro_args(params)
     subargs["cut"] = cut
     path = xacro_path()
@@ -141,7 +133,7 @@ def committed_urdf_path(cut: str) -> Path:
     Raises:
         InvalidParameter: ``cut`` is not one of :data:`CUTS`.
     """
-    return _REPO_URDF_DIR / f"psp3_{_check_cut(cut)}_cut.urdf"
+    return _REPO_URDF_DIR / f"psp3_{check_cut(cut)}_cut.urdf"
 
 
 def regenerate(directory: str | Path = _REPO_URDF_DIR) -> list[Path]:

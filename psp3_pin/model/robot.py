@@ -27,25 +27,13 @@ import pinocchio as pin
 import noc
 from noc.validation import as_batch
 
-from . import kinematics as kin
-from .errors import InvalidParameter
-from .model import CUTS, BuiltModel, build_model
+from .. import kinematics as kin
+from ..errors import InvalidParameter
+from .builder import BuiltModel, build_model
+from .cuts import ACTUATED, FREE_FLYER, check_cut
 from .params import Psp3Params
 
 __all__ = ["ACTUATED", "FREE_FLYER", "Psp3"]
-
-#: Names of the actuated joints, in the order of a, tau_a.
-ACTUATED = ("a1", "a2", "a3")
-
-#: Name of the floating cut's free-flyer joint: the platform's pose in {B}.
-FREE_FLYER = "platform_free"
-
-
-def _check_cut(cut: str) -> str:
-    if cut not in CUTS:
-        raise InvalidParameter("cut", cut, "expected one of " + ", ".join(f'"{c}"' for c in CUTS))
-    return cut
-
 
 class Psp3:
     """The 3-PSP parallel manipulator.
@@ -77,7 +65,7 @@ class Psp3:
 
     def built(self, cut: str = "spherical") -> BuiltModel:
         """The URDF, Pinocchio models and closures of a cut (cached; do not mutate)."""
-        return build_model(self.params, _check_cut(cut))
+        return build_model(self.params, check_cut(cut))
 
     def urdf(self, cut: str = "spherical") -> str:
         """The URDF text of a cut for these parameters."""
@@ -97,7 +85,7 @@ class Psp3:
         The chain is cached per cut. Its ``q_reference`` is the home configuration. The actuated
         joints are a1, a2, a3 in every cut (the floating cut's nq = 13, nv = 12).
         """
-        _check_cut(cut)
+        check_cut(cut)
         if cut not in self._chains:
             built = self.built(cut)
             self._chains[cut] = noc.ClosedChain(
@@ -115,8 +103,8 @@ class Psp3:
         gather from it (this runs once per sample of every generic noc call).
         """
         if self._kernel is None:
-            from .fast import _pose
-            from .fast.layout import buffers, pack
+            from ..fast import _pose
+            from ..fast.layout import buffers, pack
 
             buf = np.zeros(25)
             self._kernel = (_pose.pose_batch, pack(self.params), buffers()[0],
@@ -234,7 +222,7 @@ class Psp3:
             InvalidParameter: an unknown cut. ShapeError, WorkspaceError: as
             :meth:`direct_kinematics`.
         """
-        _check_cut(cut)
+        check_cut(cut)
         values = self._joint_values(self.direct_kinematics(a), cut == "floating")
         return self._pack(values, cut, velocity=False)
 
@@ -252,7 +240,7 @@ class Psp3:
             floating cut the free-flyer's dq, ddq are in the platform frame {T} (the module
             docstring gives the formulas); every other entry is the joint's time derivative.
         """
-        _check_cut(cut)
+        check_cut(cut)
         pose = self.direct_kinematics(a)
         rates = kin.rates_from_actuated(self.params, pose, da, dda)
         q = self._pack(self._joint_values(pose, cut == "floating"), cut, velocity=False)
