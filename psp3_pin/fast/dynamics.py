@@ -10,8 +10,8 @@ of it the Python call; a batch is one compiled loop with no per-sample Python ob
 memory linear in N (inputs and outputs only).
 
 Scope: no friction (use :func:`noc.inverse_dynamics` with ``friction=``). Gravity, masses and
-the platform inertia come from :class:`~psp3_pin.model.params.Psp3Params`. The tests check it against
-the paper's literal form and Pinocchio's constrained dynamics at 1e-12.
+the platform inertia come from :class:`~psp3_pin.model.params.Psp3Params`. The tests check it
+against the paper's literal form and Pinocchio's constrained dynamics at 1e-12.
 
 The first use compiles the kernels (several seconds; numba caches them on disk when it can).
 A :class:`FastDynamics` keeps one work buffer: use one object per thread. Batches of at least
