@@ -30,7 +30,7 @@ from numba import njit
 
 from .. import kinematics as kin
 from ..kinematics.pose import _LIMIT_TOL, MAX_ACCELERATION, MAX_POSITION, MAX_VELOCITY
-from ..params import Psp3Params
+from ..model import Psp3Params
 
 OK, REFER = 0, 1  # REFER: let the reference code decide (an error, or a borderline sample)
 LAW_SINE, LAW_QUINTIC = 0, 1

@@ -18,7 +18,7 @@ import numpy as np
 from noc.errors import ShapeError
 from noc.validation import as_float_array
 
-from ..params import finite_number
+from ..validation import finite_number
 from .base import _positive
 
 __all__ = ["QuinticScalar", "ScalarLaw", "Sine"]

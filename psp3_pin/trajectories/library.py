@@ -13,7 +13,7 @@ import numpy as np
 
 from .. import kinematics as kin
 from ..errors import InvalidParameter
-from ..params import Psp3Params
+from ..model import Psp3Params
 from .base import Motion
 from .joint import JointSinusoid
 from .laws import Sine

@@ -27,7 +27,7 @@ from noc.errors import ShapeError
 
 from .. import kinematics as kin
 from ..errors import InvalidParameter, WorkspaceError
-from ..params import Psp3Params
+from ..model import Psp3Params
 from .base import (
     Motion,
     Trajectory,

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from psp3_pin.params import Psp3Params
+from psp3_pin.model.params import Psp3Params
 from psp3_pin.trajectories import (
     JointSinusoid,
     Quintic,
