@@ -7,8 +7,6 @@
   eliminates dP: A (omega, db) = r(da), a 6x6 system factorised once by LU with partial
   pivoting, then dP from leg 1. The acceleration level has the same A with the right-hand side
   built from dda_i z - 2 db_i omega x u_i - b_i omega x (omega x u_i);
-- the task-space state (:func:`task_state`) solves its own 9x9 system in the unknowns
-  (dx, dy, dlambda, db, da).
 
 The maths is that of :mod:`psp3_pin.kinematics`; the layouts are in :mod:`.layout`.
 """
@@ -17,7 +15,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
 from ._linalg import _dot3, _lu, _solve
@@ -250,145 +247,3 @@ def pose_batch(par, a, out, w, check):
         for c in range(9):
             out[k, 3 + c] = w[W_R + c]
     return -1
-
-
-# ------------------------------------------------------------------ task space (z, theta, phi)
-
-
-@njit(cache=_CACHE, error_model="numpy")
-def _isogonic_2d(par, wx, wy, out):
-    """Generalized isogonic point of the planar triangle (wx, wy) into out (2,); status."""
-    e1x, e1y = wx[1] - wx[0], wy[1] - wy[0]
-    e2x, e2y = wx[2] - wx[0], wy[2] - wy[0]
-    e3x, e3y = wx[2] - wx[1], wy[2] - wy[1]
-    cr = e1x * e2y - e1y * e2x
-    area2 = abs(cr)
-    side2 = max(e1x * e1x + e1y * e1y, max(e2x * e2x + e2y * e2y, e3x * e3x + e3y * e3y))
-    if not area2 > 1e-12 * side2:
-        return NO_ISOGONIC
-    if not cr > 0.0:
-        return FLIPPED
-    w0 = (e1x * e2x + e1y * e2y) / area2 - par[BC0]
-    w1 = -(e1x * e3x + e1y * e3y) / area2 - par[BC0 + 1]
-    w2 = (e2x * e3x + e2y * e3y) / area2 - par[BC0 + 2]
-    if not (w0 > 1e-12 and w1 > 1e-12 and w2 > 1e-12):
-        return NO_ISOGONIC
-    w0, w1, w2 = 1.0 / w0, 1.0 / w1, 1.0 / w2
-    tot = w0 + w1 + w2
-    out[0] = (w0 * wx[0] + w1 * wx[1] + w2 * wx[2]) / tot
-    out[1] = (w0 * wy[0] + w1 * wy[1] + w2 * wy[2]) / tot
-    return OK
-
-
-@njit(cache=_CACHE, error_model="numpy")
-def task_state(par, task, check, out, w, piv):
-    """Actuated a, da, dda (out (9,)) from (z, theta, phi) and their rates (task (9,)).
-
-    task = (z, theta, phi, dz, dtheta, dphi, ddz, ddtheta, ddphi). The inverse kinematics of
-    :func:`psp3_pin.kinematics.inverse_kinematics` (the isogonic point of W_i = Q2^-1 V_i),
-    then the differentiated closure solved for (dx, dy, dlambda, db, da) and the same at the
-    acceleration level. Returns a status code.
-    """
-    for k in range(9):
-        if not math.isfinite(task[k]):
-            return NONFINITE
-    z, th, ph = task[0], task[1], task[2]
-    if not (abs(th) < 0.5 * math.pi and abs(ph) < 0.5 * math.pi):
-        return LIMITS
-    ct, st, cp, sp = math.cos(th), math.sin(th), math.cos(ph), math.sin(ph)
-    wx = np.empty(3)
-    wy = np.empty(3)
-    for i in range(3):  # W_i = Q2^-1 V_i with Q2 = [[cp, 0], [st sp, ct]]
-        vx, vy = par[V0 + 3 * i], par[V0 + 3 * i + 1]
-        wx[i] = vx / cp
-        wy[i] = (vy - st * sp * wx[i]) / ct
-    p = np.empty(2)
-    s = _isogonic_2d(par, wx, wy, p)
-    if s != OK:
-        return s
-    al1 = math.atan2(par[RZ0 + 1], par[RZ0])  # Rz(-alpha_1)[0, 1] = sin(alpha_1)
-    lam = math.atan2(wy[0] - p[1], wx[0] - p[0]) - al1
-    lam = math.atan2(math.sin(lam), math.cos(lam))
-    px, py = cp * p[0], st * sp * p[0] + ct * p[1]
-    cl, sl = math.cos(lam), math.sin(lam)
-    # R = Rx(th) Ry(ph) Rz(lam), row-major into w[W_R]
-    q00, q01, q02 = cp, 0.0, sp
-    q10, q11, q12 = st * sp, ct, -st * cp
-    q20, q21, q22 = -ct * sp, st, ct * cp
-    w[W_R + 0], w[W_R + 1], w[W_R + 2] = q00 * cl + q01 * sl, -q00 * sl + q01 * cl, q02
-    w[W_R + 3], w[W_R + 4], w[W_R + 5] = q10 * cl + q11 * sl, -q10 * sl + q11 * cl, q12
-    w[W_R + 6], w[W_R + 7], w[W_R + 8] = q20 * cl + q21 * sl, -q20 * sl + q21 * cl, q22
-    a = out[0:3]
-    for i in range(3):
-        dx, dy = wx[i] - p[0], wy[i] - p[1]
-        w[W_B + i] = math.sqrt(dx * dx + dy * dy)
-        uz = _dot3(w, W_R + 6, par, E0 + 3 * i)
-        a[i] = z + w[W_B + i] * uz
-    w[W_P], w[W_P + 1], w[W_P + 2] = px, py, z
-    w[W_ANG], w[W_ANG + 1], w[W_ANG + 2] = th, ph, lam
-    # closure check, as the reference implementation
-    err = 0.0
-    for i in range(3):
-        for r in range(3):
-            u = _dot3(w, W_R + 3 * r, par, E0 + 3 * i)
-            target = par[V0 + 3 * i + r] + (a[i] if r == 2 else 0.0)
-            err = max(err, abs(w[W_P + r] + w[W_B + i] * u - target))
-    if not err < 1e-9:
-        return CLOSURE
-    if check and not within_limits(par, a, w):
-        return LIMITS
-    # the rate system in the unknowns (dx, dy, dlam, db1..3, da1..3)
-    e2x, e2y, e2z = sp, -st * cp, ct * cp   # E[:, 2] = Rx Ry z
-    for k in range(81):
-        w[W_G + k] = 0.0
-    for i in range(3):
-        for r in range(3):
-            w[W_U + 3 * i + r] = _dot3(w, W_R + 3 * r, par, E0 + 3 * i)
-        ux, uy, uz = w[W_U + 3 * i], w[W_U + 3 * i + 1], w[W_U + 3 * i + 2]
-        bi = w[W_B + i]
-        cx, cy, cz = e2y * uz - e2z * uy, e2z * ux - e2x * uz, e2x * uy - e2y * ux
-        for r in range(3):
-            row = W_G + 9 * (3 * i + r)
-            if r < 2:
-                w[row + r] = 1.0
-            w[row + 2] = bi * (cx if r == 0 else cy if r == 1 else cz)
-            w[row + 3 + i] = w[W_U + 3 * i + r]
-        w[W_G + 9 * (3 * i + 2) + 6 + i] = -1.0
-    ratio = _lu(w, piv)
-    if not ratio > PIVOT_RATIO:
-        return SINGULAR
-    dz, dth, dph = task[3], task[4], task[5]
-    # known part of omega: E0 dth + E1 dph with E0 = x, E1 = Rx y = (0, ct, st)
-    okx, oky, okz = dth, ct * dph, st * dph
-    for i in range(3):
-        ux, uy, uz = w[W_U + 3 * i], w[W_U + 3 * i + 1], w[W_U + 3 * i + 2]
-        bi = w[W_B + i]
-        w[W_X + 3 * i] = -bi * (oky * uz - okz * uy)
-        w[W_X + 3 * i + 1] = -bi * (okz * ux - okx * uz)
-        w[W_X + 3 * i + 2] = -dz - bi * (okx * uy - oky * ux)
-    _solve(w, piv, W_X)
-    dlam = w[W_X + 2]
-    ox, oy, oz = okx + e2x * dlam, oky + e2y * dlam, okz + e2z * dlam
-    ddz, ddth, ddph = task[6], task[7], task[8]
-    # d/dt of E: dE1 = (0, -st, ct) dth;
-    # dE2 = (cp dph, -ct cp dth + st sp dph, -st cp dth - ct sp dph)
-    kx = ddth + cp * dph * dlam
-    ky = ct * ddph - st * dth * dph + (-ct * cp * dth + st * sp * dph) * dlam
-    kz = st * ddph + ct * dth * dph + (-st * cp * dth - ct * sp * dph) * dlam
-    for i in range(3):
-        ux, uy, uz = w[W_U + 3 * i], w[W_U + 3 * i + 1], w[W_U + 3 * i + 2]
-        bi, dbi = w[W_B + i], w[W_X + 3 + i]
-        tx, ty, tz = oy * uz - oz * uy, oz * ux - ox * uz, ox * uy - oy * ux       # omega x u
-        ttx, tty, ttz = oy * tz - oz * ty, oz * tx - ox * tz, ox * ty - oy * tx    # omega x (.)
-        kux, kuy, kuz = ky * uz - kz * uy, kz * ux - kx * uz, kx * uy - ky * ux
-        w[W_Y + 3 * i] = -2.0 * dbi * tx - bi * (kux + ttx)
-        w[W_Y + 3 * i + 1] = -2.0 * dbi * ty - bi * (kuy + tty)
-        w[W_Y + 3 * i + 2] = -ddz - 2.0 * dbi * tz - bi * (kuz + ttz)
-    _solve(w, piv, W_Y)
-    for i in range(3):
-        out[3 + i] = w[W_X + 6 + i]
-        out[6 + i] = w[W_Y + 6 + i]
-    for k in range(9):
-        if not math.isfinite(out[k]):
-            return NONFINITE
-    return OK

@@ -70,10 +70,10 @@ class FastDynamics:
         elif not isinstance(params, Psp3Params):
             raise InvalidParameter("params", params, "expected a Psp3Params, a Psp3 robot, or "
                                    f"None for the seed robot; got {type(params).__name__}")
-        from . import _dynamics  # numba compiles (or loads its cache) on the first use
+        from .kernels import load  # numba compiles (or loads its cache) on the first use
 
         self.params = params
-        self._k = _dynamics
+        self._k = load("_dynamics")
         self._par = pack(params)
         self._w, self._piv = buffers()
 

@@ -103,11 +103,11 @@ class Psp3:
         gather from it (this runs once per sample of every generic noc call).
         """
         if self._kernel is None:
-            from ..fast import _pose
+            from ..fast.kernels import load
             from ..fast.layout import buffers, pack
 
             buf = np.zeros(25)
-            self._kernel = (_pose.pose_batch, pack(self.params), buffers()[0],
+            self._kernel = (load("_pose").pose_batch, pack(self.params), buffers()[0],
                             buf, buf[0:3].reshape(1, 3), buf[3:21].reshape(1, 18))
         pose_batch, par, work, buf, a1, out = self._kernel
         buf[0:3] = a

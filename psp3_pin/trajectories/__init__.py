@@ -12,7 +12,7 @@ difference. One concept per module:
   (rest-to-rest, holds its end states outside [0, duration]);
 - :mod:`.task`: :class:`TaskSpaceMotion`, laws of the independent coordinates (z, theta, phi)
   mapped to the actuated joints by the closed-form inverse kinematics and its exact rates
-  (:mod:`psp3_pin.kinematics`), with a compiled kernel (:mod:`._task_kernel`);
+  (:mod:`psp3_pin.kinematics`), with a compiled kernel (:mod:`psp3_pin.fast._task`);
 - :mod:`.interpolated`: :class:`InterpolatedMotion`, the piecewise quintic through samples;
 - :mod:`.csv_reader`: :func:`from_csv` reads a measured or planned trajectory from a file;
 - :mod:`.library`: :func:`seed` is the paper's trajectory (Table 3), :func:`aggressive` a fast,

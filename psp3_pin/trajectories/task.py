@@ -7,7 +7,7 @@ and to their velocities and accelerations by the loop closure differentiated onc
 (the 9x9 systems of :func:`psp3_pin.kinematics.rates_from_task`), solved exactly.
 
 Speed: samples are processed in chunks of :data:`CHUNK` by a compiled kernel
-(:mod:`psp3_pin.trajectories._task_kernel`), which accepts a sample only when every check of
+(:mod:`psp3_pin.fast._task`), which accepts a sample only when every check of
 the reference code passes with a margin and the condition number of its rate system is
 certified below :data:`~psp3_pin.kinematics.CONDITION_THRESHOLD` by a cheap bound. The other
 samples (errors, borderline cases) are re-evaluated by the reference functions of
@@ -27,6 +27,7 @@ from noc.errors import ShapeError
 
 from .. import kinematics as kin
 from ..errors import InvalidParameter, WorkspaceError
+from ..fast.layout import TASK_NWORK, pack_task
 from ..model import Psp3Params
 from .base import (
     Motion,
@@ -51,9 +52,9 @@ def _kernel() -> object:
     numba is imported on first use only (its import costs about half a second, and motions in
     joint space never need it); this is not to dodge an import cycle.
     """
-    from . import _task_kernel
+    from ..fast import kernels
 
-    return _task_kernel
+    return kernels.load("_task")
 
 
 def _law_code(law: ScalarLaw) -> tuple[int, tuple[float, float, float, float]] | None:
@@ -129,8 +130,8 @@ class TaskSpaceMotion(Motion):
             laws = None
             if all(code is not None for code in codes):
                 laws = np.array([(c[0], *c[1]) for c in codes], dtype=float)
-            work = (np.empty(kern.NWORK), np.empty(9, dtype=np.int64))
-            cache = (kern, kern.pack(self.params), laws, work)
+            work = (np.empty(TASK_NWORK), np.empty(9, dtype=np.int64))
+            cache = (kern, pack_task(self.params), laws, work)
             object.__setattr__(self, "_kernel_cache", cache)
         return cache
 

@@ -18,9 +18,9 @@ from trajectory_motions import MOTIONS, PARAMS, rel_err
 
 from psp3_pin import kinematics as kin
 from psp3_pin.errors import ShapeError, SingularConfiguration, WorkspaceError
+from psp3_pin.fast import _task as kernel
 from psp3_pin.kinematics import rates as kin_rates
 from psp3_pin.trajectories import QuinticScalar, ScalarLaw, Sine, TaskSpaceMotion, aggressive
-from psp3_pin.trajectories import _task_kernel as kernel
 from psp3_pin.trajectories import task as task_module
 
 TOL = 1e-12

@@ -1,6 +1,7 @@
 """Compiled kernel of task-space motions (private): a, da, dda from (z, theta, phi) and rates.
 
 Plain scalar code compiled by numba, one sample at a time, for
+(the parameter layout is in :mod:`psp3_pin.fast.layout`, ``P_*``)
 :class:`~psp3_pin.trajectories.task.TaskSpaceMotion`. The maths is that of the reference
 :func:`psp3_pin.kinematics.inverse_kinematics` (P is the generalized isogonic point of the planar
 triangle W_i = Q2^-1 V_i,xy) and :func:`psp3_pin.kinematics.rates_from_task` (the differentiated
@@ -28,36 +29,23 @@ import math
 import numpy as np
 from numba import njit
 
-from .. import kinematics as kin
-from ..kinematics.pose import _LIMIT_TOL, MAX_ACCELERATION, MAX_POSITION, MAX_VELOCITY
-from ..model import Psp3Params
+from .layout import (  # noqa: F401 (numba reads these module constants when compiling)
+    LAW_QUINTIC,
+    LAW_SINE,
+    P_AL1,
+    P_COND,
+    P_COT,
+    P_E,
+    P_LIM,
+    P_MAG,
+    P_V,
+    REFER,
+    TASK_NWORK,
+    TASK_OK,
+)
 
-OK, REFER = 0, 1  # REFER: let the reference code decide (an error, or a borderline sample)
-LAW_SINE, LAW_QUINTIC = 0, 1
-
-# layout of the parameter vector
-P_V, P_COT, P_E, P_AL1, P_LIM, P_COND, P_MAG, NPAR = 0, 9, 12, 21, 22, 27, 28, 31
-#: Margin by which a sample must pass the limit checks to be accepted here [m] / [rad].
-LIMIT_MARGIN = 1e-13
-#: Fraction of the reference threshold below which the condition bound is conclusive.
-COND_FRACTION = 0.25
-
-_CACHE = True
-
-
-def pack(params: Psp3Params) -> np.ndarray:
-    """The parameter vector of the kernel, shape (NPAR,) (layout ``P_*`` above)."""
-    al = np.asarray(params.arm_angles, dtype=float)
-    beta = np.mod(np.array([al[2] - al[1], al[0] - al[2], al[1] - al[0]]), 2.0 * math.pi)
-    tol = _LIMIT_TOL - LIMIT_MARGIN
-    (alo, ahi), (blo, bhi) = params.a_limits, params.b_limits
-    parts = [np.asarray(params.rail_points, dtype=float).reshape(-1),
-             np.cos(beta) / np.sin(beta),
-             np.asarray(params.arm_directions, dtype=float).reshape(-1), [al[0]],
-             [alo - tol, ahi + tol, blo - tol, bhi + tol, params.angle_limit + tol],
-             [COND_FRACTION * kin.CONDITION_THRESHOLD],
-             [MAX_POSITION, MAX_VELOCITY, MAX_ACCELERATION]]
-    return np.ascontiguousarray(np.concatenate([np.asarray(p, dtype=float) for p in parts]))
+OK, NWORK = TASK_OK, TASK_NWORK
+_CACHE = True  # numba caches the compiled kernels on disk beside this file
 
 
 @njit(cache=_CACHE, error_model="numpy")
@@ -280,10 +268,6 @@ def task_one(par, v, check, out, g, piv, x, bu):
 def _split(w):
     """The work buffer w (NWORK,) as v (9,), g (9, 9), x (9,) and bu (4, 3)."""
     return w[0:9], w[9:90].reshape((9, 9)), w[90:99], w[99:111].reshape((4, 3))
-
-
-#: Length of the float work buffer of :func:`task_batch` and :func:`state_at`.
-NWORK = 111
 
 
 @njit(cache=_CACHE, error_model="numpy")
