@@ -119,7 +119,7 @@ def _margins(params: Psp3Params, a: np.ndarray, b: np.ndarray, angles: np.ndarra
 # ------------------------------------------------------------- batched, masked closed forms
 # The same arithmetic as psp3_pin.kinematics.pose (direct_kinematics, inverse_kinematics and
 # their _isogonic), with a mask of the solvable samples where those raise on the first bad
-# one. tests/test_workspace.py checks them against the public functions sample by sample.
+# one. tests/psp3_pin/test_workspace.py checks them against the public functions sample by sample.
 
 
 def _isogonic(pts: np.ndarray, beta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -1,8 +1,14 @@
 """Shared test data: a non-symmetric robot with a full platform inertia, and a relative error."""
 
+from pathlib import Path
+
 import numpy as np
 
 from psp3_pin import Psp3Params
+
+#: The repository's top folder, and the tests' data folder.
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "tests" / "data"
 
 #: Rails at three radii and uneven angles, arms not 120 deg apart, other masses, full inertia.
 NONSYM = Psp3Params(rail_radii=(0.17, 0.19, 0.2), rail_angles=(0.0, 2.0, 4.3),

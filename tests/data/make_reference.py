@@ -1,4 +1,4 @@
-"""Write tests/data/reference.npz: today's noc outputs, for tests/test_reference.py.
+"""Write tests/data/reference.npz: today's noc outputs, for tests/noc/test_noc_reference.py.
 
 Run once, on the code before the per-sample state (commit 8414c64), from the repository's top
 folder: ``python tests/data/make_reference.py``. The file is the record of what the code

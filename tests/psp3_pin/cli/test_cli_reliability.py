@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from common import ROOT
 
 import psp3_pin.cli._common as common
 from psp3_pin import Psp3, Psp3Params
@@ -27,8 +28,6 @@ from psp3_pin._io import OutputExists, atomic_path, write_csv
 from psp3_pin.cli import main
 from psp3_pin.errors import InvalidParameter
 from psp3_pin.trajectories import aggressive, seed
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def write_positions(path, traj, derivatives=("da", "dda")):

@@ -1,15 +1,15 @@
 """Closed chains from URDF files: safe XML parsing and clear errors for bad files."""
 
-from pathlib import Path
 
 import fourbar
 import numpy as np
 import pytest
+from common import ROOT
 
 import noc
 from psp3_pin import Psp3
 
-URDF_DIR = Path(__file__).parents[1] / "urdf"
+URDF_DIR = ROOT / "urdf"
 
 
 def test_fourbar_file_gives_the_same_chain(tmp_path):

@@ -27,9 +27,10 @@ from psp3_pin.trajectories import Trajectory, aggressive, seed
 
 pytest.importorskip("meshcat")
 
+from common import ROOT
+
 from psp3_pin.viz.viewer import MESHCAT_MISSING, Psp3Viewer  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
 TILT = (0.5, math.radians(-15.0), math.radians(10.0))  # z [m], theta, phi [rad]
 
 CHROMIUM_FLAGS = [

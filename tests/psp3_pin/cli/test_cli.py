@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from common import ROOT
 
 import noc
 from psp3_pin import Psp3
@@ -153,7 +154,7 @@ def test_bad_usage_is_status_2_and_one_line_with_a_hint(capsys):
 
 
 def test_subprocess_module_and_console_script(tmp_path):
-    env = dict(os.environ, PYTHONPATH=str(Path(__file__).parents[1]))
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
     run = subprocess.run([sys.executable, "-m", "psp3_pin", "kinematics", "direct", "0.52",
                           "0.47", "0.5"], capture_output=True, text=True, env=env, timeout=120)
     assert run.returncode == 0, run.stderr

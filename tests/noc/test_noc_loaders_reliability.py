@@ -6,17 +6,17 @@ accept a negative mass. A 3000-link chain is generated here: it must be refused 
 builds anything (its pin.Data alone would take about 64 nv^3 bytes).
 """
 
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
+from common import ROOT
 
 import noc
 import noc.loaders as loaders
 from psp3_pin import Psp3
 
-URDF_DIR = Path(__file__).parents[1] / "urdf"
+URDF_DIR = ROOT / "urdf"
 SPHERICAL = URDF_DIR / "psp3_spherical_cut.urdf"
 SLIDER_MASS = '<mass value="0.5"/>'  # the first one is slider1's
 PLATFORM_INERTIA = 'ixx="0.005655" ixy="0.0" ixz="0.0" iyy="0.005655" iyz="0.0" izz="0.01131"'

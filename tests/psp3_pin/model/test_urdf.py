@@ -5,10 +5,10 @@ from __future__ import annotations
 import dataclasses
 import math
 import xml.etree.ElementTree as ET
-from pathlib import Path
 
 import pytest
 import yourdfpy
+from common import ROOT
 from xacro import XacroException
 from xacrodoc import XacroDoc
 
@@ -23,7 +23,7 @@ from psp3_pin.model._urdf import (
 )
 from psp3_pin.model.params import Psp3Params
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = ROOT
 
 SPHERICAL_JOINTS = {"a1", "a2", "a3", "theta1", "phi1", "lambda1", "b1", "b2", "b3"}
 PLATFORM_JOINTS = {f"{n}{i}" for n in ("a", "theta", "phi", "lambda", "b") for i in (1, 2, 3)}

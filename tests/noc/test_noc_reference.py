@@ -11,16 +11,16 @@ L, K, T, M, Omega, w_g, the drift and the rates. The new code must reproduce eve
 today's".
 """
 
-from pathlib import Path
 
 import floatingrod as fr
 import fourbar
 import numpy as np
 import pytest
+from common import DATA
 
 import noc
 
-REF = np.load(Path(__file__).parent / "data" / "reference.npz")
+REF = np.load(DATA / "reference.npz")
 NAMES = sorted({k.split("/")[0] for k in REF.files})
 TOL = 1e-12
 
@@ -68,7 +68,7 @@ def friction_for(name: str) -> noc.Friction:
     import importlib.util
 
     spec = importlib.util.spec_from_file_location(
-        "make_reference", Path(__file__).parent / "data" / "make_reference.py")
+        "make_reference", DATA / "make_reference.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod.friction_for(name)
