@@ -35,14 +35,9 @@ import numpy as np
 
 from . import kinematics as kin
 from .errors import InvalidParameter
-from .kinematics.pose import (
-    _CLOSURE_TOL,
-    MAX_POSITION,
-    _angles,
-    _arm_vectors,
-    _opposite_arm_angles,
-    _rotation,
-)
+from .kinematics.pose import _arm_vectors, _opposite_arm_angles
+from .kinematics.records import _CLOSURE_TOL, MAX_POSITION
+from .kinematics.rotation import _angles, _rotation
 from .model import Psp3Params
 from .validation import callable_or_none, integer
 

@@ -38,13 +38,8 @@ import math
 import numpy as np
 
 from .. import kinematics as kin
-from ..kinematics.pose import (
-    _LIMIT_TOL,
-    MAX_ACCELERATION,
-    MAX_POSITION,
-    MAX_VELOCITY,
-    _opposite_arm_angles,
-)
+from ..kinematics.pose import _opposite_arm_angles
+from ..kinematics.records import _LIMIT_TOL, MAX_ACCELERATION, MAX_POSITION, MAX_VELOCITY
 from ..model import Psp3Params
 
 __all__ = ["NPAR", "NWORK", "PIVOT_RATIO", "TASK_NPAR", "TASK_NWORK", "buffers", "pack",

@@ -21,21 +21,16 @@ All quantities are SI (metres, radians, seconds), expressed in the base frame {B
 otherwise. Batches are a leading axis: a single input gives unbatched outputs.
 """
 
-from .pose import (
+from .pose import check_limits, closure_residual, direct_kinematics, inverse_kinematics
+from .position import inverse_kinematics_position
+from .rates import rates_from_actuated, rates_from_task
+from .records import (
     _LIMIT_TOL,  # noqa: F401 (used by psp3_pin.fast.layout)
     CONDITION_THRESHOLD,
     Pose,
     PoseRates,
-    angles_from_rotation,
-    angular_velocity_matrix,
-    check_limits,
-    closure_residual,
-    direct_kinematics,
-    inverse_kinematics,
-    rotation,
 )
-from .position import inverse_kinematics_position
-from .rates import rates_from_actuated, rates_from_task
+from .rotation import angles_from_rotation, angular_velocity_matrix, rotation
 
 __all__ = [
     "CONDITION_THRESHOLD",

@@ -13,20 +13,16 @@ import numpy as np
 from psp3_pin.errors import ShapeError, SingularConfiguration, WorkspaceError
 from psp3_pin.model import Psp3Params
 
-from .pose import (
+from .pose import _check_limits, closure_residual, direct_kinematics, inverse_kinematics
+from .records import (
     _POSITION_IK_TOL,
     CONDITION_THRESHOLD,
     MAX_POSITION,
     Pose,
-    _check_limits,
     _check_magnitude,
-    _e_matrix,
-    _rotation,
     _scalars,
-    closure_residual,
-    direct_kinematics,
-    inverse_kinematics,
 )
+from .rotation import _e_matrix, _rotation
 
 __all__ = ["inverse_kinematics_position"]
 

@@ -9,26 +9,25 @@ from __future__ import annotations
 
 import numpy as np
 
+from noc.validation import as_batch
 from psp3_pin.errors import ShapeError, SingularConfiguration
 from psp3_pin.model import Psp3Params
 
-from .pose import (
+from .pose import _arm_vectors
+from .records import (
     _EZ,
     CONDITION_THRESHOLD,
     MAX_ACCELERATION,
     MAX_VELOCITY,
     Pose,
     PoseRates,
-    _arm_vectors,
     _check_magnitude,
-    _e_dot,
-    _e_matrix,
     _frozen,
     _out,
     _pose_arrays,
     _scalars,
-    as_batch,
 )
+from .rotation import _e_dot, _e_matrix
 
 __all__ = ["CONDITION_THRESHOLD", "rates_from_actuated", "rates_from_task"]
 
