@@ -13,6 +13,7 @@ All quantities are SI: metres, radians, seconds. Heights are along z of the base
 from __future__ import annotations
 
 import abc
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -21,7 +22,7 @@ from noc.errors import ShapeError
 from noc.validation import as_float_array
 
 from ..errors import InvalidParameter
-from ..validation import finite_number
+from ..validation import finite_number, triple
 
 __all__ = ["Motion", "Trajectory"]
 
@@ -37,20 +38,10 @@ def _frozen(arr: np.ndarray, copy: bool = True) -> np.ndarray:
 
 
 def _positive(name: str, value: object) -> float:
-    number = finite_number(name, value)
-    if number <= 0.0:
-        raise InvalidParameter(name, value, "must be > 0")
-    return number
+    return finite_number(name, value, 0.0, math.inf, low_open=True)
 
 
-def _triple(name: str, value: object) -> tuple[float, float, float]:
-    try:
-        arr = None if isinstance(value, str) else np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        arr = None
-    if arr is None or arr.shape != (3,) or not np.all(np.isfinite(arr)):
-        raise InvalidParameter(name, value, "expected three finite numbers")
-    return tuple(float(v) for v in arr)
+_triple = triple  # the validator of three finite numbers, under the name the laws use
 
 
 def _check_name(name: object) -> None:
