@@ -34,10 +34,24 @@ from . import kinematics as kin
 from .errors import WorkspaceError
 from .model import Psp3Params
 
-__all__ = ["CHUNK", "energy", "energy_rate"]
+__all__ = ["CHUNK", "chunk_pose", "energy", "energy_rate"]
 
 #: Samples per chunk of the closed-form kinematics.
 CHUNK = 10_000
+
+
+def chunk_pose(params: Psp3Params, a: np.ndarray, sl: slice) -> kin.Pose:
+    """The closed-form pose of the samples ``a[sl]`` of a batch (N, 3) [m].
+
+    Raises:
+        WorkspaceError: a sample is outside the workspace; ``sample`` is its index in the
+            whole batch, not in the chunk.
+    """
+    try:
+        return kin.direct_kinematics(params, a[sl])
+    except WorkspaceError as exc:
+        row = None if exc.sample is None else exc.sample + (sl.start or 0)
+        raise WorkspaceError(exc.reason, row, exc.value) from None
 
 
 def energy(params: Psp3Params, a: np.ndarray, da: np.ndarray, *, chunk: int = CHUNK,
@@ -66,11 +80,7 @@ def energy(params: Psp3Params, a: np.ndarray, da: np.ndarray, *, chunk: int = CH
     ms, mp = params.slider_mass, params.platform_mass
     for start in range(0, n, chunk):
         sl = slice(start, min(start + chunk, n))
-        try:
-            pose = kin.direct_kinematics(params, a[sl])
-        except WorkspaceError as exc:
-            row = None if exc.sample is None else exc.sample + start
-            raise WorkspaceError(exc.reason, row, exc.value) from None
+        pose = chunk_pose(params, a, sl)
         rates = kin.rates_from_actuated(params, pose, da[sl], np.zeros_like(da[sl]))
         w = rates.angular_velocity
         iw = np.einsum("nij,jk,nlk,nl->ni", pose.rotation, inertia, pose.rotation, w)
@@ -108,11 +118,7 @@ def energy_rate(params: Psp3Params, a: np.ndarray, da: np.ndarray, dda: np.ndarr
     ms, mp = params.slider_mass, params.platform_mass
     for start in range(0, n, chunk):
         sl = slice(start, min(start + chunk, n))
-        try:
-            pose = kin.direct_kinematics(params, a[sl])
-        except WorkspaceError as exc:
-            row = None if exc.sample is None else exc.sample + start
-            raise WorkspaceError(exc.reason, row, exc.value) from None
+        pose = chunk_pose(params, a, sl)
         r = kin.rates_from_actuated(params, pose, da[sl], dda[sl])
         w, dw = r.angular_velocity, r.angular_acceleration
         idw = np.einsum("nij,jk,nlk,nl->ni", pose.rotation, inertia, pose.rotation, dw)

@@ -49,9 +49,9 @@ import noc
 
 from .actuators import BallScrew, SizingReport, sizing
 from .checks import ROUTE_THRESHOLD, Check, Checks
+from .energy import chunk_pose, energy_rate
 from .energy import energy as closed_form_energy
-from .energy import energy_rate
-from .errors import InvalidParameter, WorkspaceError
+from .errors import InvalidParameter
 from .fast import FastDynamics
 from .model.robot import Psp3
 from .trajectories import Trajectory
@@ -285,7 +285,7 @@ def run_inverse_dynamics(robot: Psp3, trajectory: Trajectory, *, cut: str = "sph
     position, angles, parasitic = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
     for start in range(0, n, CHUNK):  # the pose; raises WorkspaceError naming the sample
         sl = slice(start, min(start + CHUNK, n))
-        pose = _pose_from(robot, traj, sl)
+        pose = chunk_pose(robot.params, traj.a, sl)
         position[sl], angles[sl], parasitic[sl] = pose.position, pose.angles, pose.parasitic
         if progress is not None:
             progress(sl.stop - sl.start)
@@ -321,12 +321,3 @@ def run_inverse_dynamics(robot: Psp3, trajectory: Trajectory, *, cut: str = "sph
     return InverseDynamicsRun(traj, cut, method, tau, parasitic, position, angles, idx, energy,
                               screw, torque, report, checks, over_force, over_speed,
                               par.actuator_effort, par.actuator_velocity)
-
-
-def _pose_from(robot: Psp3, traj: Trajectory, sl: slice):
-    """The pose of a chunk, with a workspace error naming the sample of the whole batch."""
-    try:
-        return robot.direct_kinematics(traj.a[sl])
-    except WorkspaceError as exc:
-        row = None if exc.sample is None else exc.sample + sl.start
-        raise WorkspaceError(exc.reason, row, exc.value) from None

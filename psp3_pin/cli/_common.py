@@ -278,19 +278,20 @@ class Progress:
 
 
 @contextlib.contextmanager
-def terminate_as_interrupt() -> Iterator[None]:
-    """Turn SIGTERM and SIGHUP into :class:`Terminated` while a command runs.
+def terminate_as_interrupt(raise_: type[BaseException] = Terminated) -> Iterator[None]:
+    """Turn SIGTERM and SIGHUP into an exception while a command runs.
 
-    The exception unwinds the command like Ctrl-C, so the ``finally`` blocks run: temporary
-    output files are removed, servers stopped. In a thread other than the main one (where
-    signals cannot be handled) nothing changes.
+    The exception (:class:`Terminated` by default; the live viewer asks for
+    ``KeyboardInterrupt``, so that it stops as after Ctrl-C) unwinds the command, so the
+    ``finally`` blocks run: temporary output files are removed, servers stopped. In a thread
+    other than the main one (where signals cannot be handled) nothing changes.
     """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
 
     def handler(signum, frame):
-        raise Terminated(signum)
+        raise raise_()
 
     names = [n for n in ("SIGTERM", "SIGHUP") if hasattr(signal, n)]
     previous = {n: signal.signal(getattr(signal, n), handler) for n in names}

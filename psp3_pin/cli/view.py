@@ -9,13 +9,10 @@ left running. Angles are in degrees on the command line, lengths in metres, forc
 from __future__ import annotations
 
 import argparse
-import contextlib
 import math
-import signal
 import sys
-import threading
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -25,7 +22,7 @@ from .._io import short
 from ..errors import UsageError
 from ..model import CUTS
 from ..viz._meshcat_server import LOOPBACK
-from ._common import load_trajectory, number, outputs
+from ._common import load_trajectory, number, outputs, terminate_as_interrupt
 from ._common import params as cli_params
 
 __all__ = ["register", "run"]
@@ -120,25 +117,6 @@ def _check_args(args: argparse.Namespace) -> None:
 # ------------------------------------------------------------------------------ run
 
 
-@contextlib.contextmanager
-def _stop_on_termination() -> Iterator[None]:
-    """Turn SIGTERM and SIGHUP into KeyboardInterrupt while serving, so the server is stopped."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def interrupt(signum, frame):
-        raise KeyboardInterrupt
-
-    names = [name for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name)]
-    previous = {name: signal.signal(getattr(signal, name), interrupt) for name in names}
-    try:
-        yield
-    finally:
-        for name, handler in previous.items():
-            signal.signal(getattr(signal, name), handler)
-
-
 def run(args: argparse.Namespace) -> None:
     """Run ``psp3 view``: validate everything, then show, export or serve."""
     from ..model.robot import Psp3
@@ -194,7 +172,7 @@ def _serve(viewer, what: str, open_browser: bool) -> None:
     """Keep the live viewer until Ctrl-C / SIGTERM (the caller's ``with`` stops the server)."""
     from ..errors import Psp3Error
 
-    with _stop_on_termination():
+    with terminate_as_interrupt(KeyboardInterrupt):
         try:
             opened = viewer.open_browser() if open_browser else False
             print(f"viewer at {viewer.url} ({what}; meshcat server pid {viewer.server_pid})")

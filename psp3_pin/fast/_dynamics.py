@@ -23,32 +23,18 @@ from numba import njit, prange
 
 from ._linalg import _solve_t
 from ._pose import _accelerations, _prepare, _velocities
-from .layout import (  # noqa: F401 (numba reads these module constants when compiling)
-    BC0,
-    CLOSURE,
-    E0,
-    FLIPPED,
+from .layout import (
     G0,
     IP0,
-    LIM0,
-    LIMITS,
     MP,
     MS,
-    NO_ISOGONIC,
     NONFINITE,
     NWORK,
     OK,
-    PIVOT_RATIO,
-    RZ0,
     SINGULAR,
-    V0,
-    W_ANG,
     W_B,
     W_C,
-    W_G,
-    W_P,
     W_R,
-    W_S,
     W_T,
     W_U,
     W_X,

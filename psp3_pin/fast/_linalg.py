@@ -9,37 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .layout import (  # noqa: F401 (numba reads these module constants when compiling)
-    BC0,
-    CLOSURE,
-    E0,
-    FLIPPED,
-    G0,
-    IP0,
-    LIM0,
-    LIMITS,
-    MP,
-    MS,
-    NO_ISOGONIC,
-    NONFINITE,
-    NWORK,
-    OK,
-    PIVOT_RATIO,
-    RZ0,
-    SINGULAR,
-    V0,
-    W_ANG,
-    W_B,
-    W_C,
-    W_G,
-    W_P,
-    W_R,
-    W_S,
-    W_T,
-    W_U,
-    W_X,
-    W_Y,
-)
+from .layout import W_G
 
 _CACHE = True  # numba caches the compiled kernels on disk beside this file
 

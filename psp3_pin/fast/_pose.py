@@ -18,17 +18,13 @@ import math
 from numba import njit
 
 from ._linalg import _dot3, _lu, _solve
-from .layout import (  # noqa: F401 (numba reads these module constants when compiling)
+from .layout import (
     BC0,
     CLOSURE,
     E0,
     FLIPPED,
-    G0,
-    IP0,
     LIM0,
     LIMITS,
-    MP,
-    MS,
     NO_ISOGONIC,
     NONFINITE,
     NWORK,
