@@ -7,8 +7,11 @@ run). Every row is measured in this process, side by side, as the median and the
 ``StdVec_RigidConstraintModel`` / ``StdVec_RigidConstraintData`` containers), because the
 machines are noisy and absolute times drift.
 
-Not part of the test suite: it asserts nothing. The targets of the performance issue are
-printed next to the measured ratios.
+Not part of the test suite: it asserts nothing. The targets of the performance issues are
+printed next to the measured ratios. Rows of the generic ``noc`` functions also carry the ratio
+to the yardstick of their own chain (``ratio_same_chain``): the issue's targets are stated that
+way. The four-bar's yardstick uses a proximal mu of 1e-8 (its point closure has a redundant
+row, on which mu = 0 returns NaN), still one proximal iteration.
 """
 
 from __future__ import annotations
@@ -29,6 +32,10 @@ import pinocchio as pin
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests"))  # the four-bar and floating-rod test chains
+
+import floatingrod  # noqa: E402
+import fourbar  # noqa: E402
 
 import noc  # noqa: E402
 from noc import regularized_chain, rigid_constraints  # noqa: E402
@@ -64,7 +71,7 @@ def machine() -> dict:
             "platform": platform.platform()}
 
 
-def yardstick(chain: noc.ClosedChain, q, v, tau) -> tuple:
+def yardstick(chain: noc.ClosedChain, q, v, tau, mu: float = 0.0) -> tuple:
     """constraintDynamics the fastest way on the chain's model (regularised if needed)."""
     reg, _ = regularized_chain(chain)
     model = reg.model
@@ -75,7 +82,7 @@ def yardstick(chain: noc.ClosedChain, q, v, tau) -> tuple:
         cmv.append(c)
         cdv.append(c.createData())
     pin.initConstraintDynamics(model, data, cmv, cdv)
-    settings = pin.ProximalSettings(1e-12, 0.0, 1)
+    settings = pin.ProximalSettings(1e-12, mu, 1)
     full = np.zeros(model.nv)
     full[reg.idx_a] = tau
 
@@ -85,12 +92,33 @@ def yardstick(chain: noc.ClosedChain, q, v, tau) -> tuple:
     return call, model, data
 
 
+def _state_use(chain: noc.ClosedChain, a, da, dda) -> None:
+    """Several quantities at one sample from one noc.State."""
+    s = noc.State.from_actuated(chain, a, da, dda)
+    s.L, s.T(), s.inverse_dynamics(), s.closure_forces(), s.generalized_inertia()
+
+
+def _test_chains() -> dict:
+    """name -> (chain, qa, dqa, ddqa, q_guess): the four-bar continued from the previous
+    sample (qa 0.01 rad further) and the floating rod by Newton from its reference."""
+    m = fourbar.model()
+    fb = noc.ClosedChain(m, noc.find_closures(m), ["crank"])
+    prev = fb.complete(np.array([0.30]), fourbar.guess(0.30))
+    rm = floatingrod.model()
+    rod = noc.ClosedChain(rm, noc.find_closures(rm), floatingrod.ACTUATED,
+                          q_reference=floatingrod.closed_form(rm, np.array([0.4, 0.6])))
+    return {"fourbar": (fb, np.array([0.31]), np.array([2.0]), np.array([-3.0]), prev),
+            "floating rod": (rod, np.array([0.41, 0.59]), np.array([0.7, -1.1]),
+                             np.array([-3.0, 5.0]), None)}
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats and no 1e5 loop")
     parser.add_argument("--output", default=str(ROOT / "benchmarks" / "results.json"))
     args = parser.parse_args(argv)
     reps = 5 if args.quick else 9
+    started = time.perf_counter()
 
     robot = Psp3()
     fast = FastDynamics(robot)
@@ -109,26 +137,45 @@ def main(argv=None) -> int:
         call, model, data = yardstick(chain, res.q, res.dq, res.tau_a)
         sticks[cut] = timed(call, number=2000, repeat=reps)
         add(f"pin.constraintDynamics (StdVec, preallocated), {cut} cut", "yardstick",
-            sticks[cut])
+            sticks[cut], extra={"cut": cut})
         tree = chain.model
         tdata = tree.createData()
         add(f"pin.rnea on the open tree, {cut} cut", "yardstick",
             timed(lambda tree=tree, tdata=tdata, res=res: pin.rnea(tree, tdata, res.q, res.dq,
                                                                    res.ddq),
-                  number=5000, repeat=reps))
+                  number=5000, repeat=reps), extra={"cut": cut})
         for method in ("fast", "noc"):
             add(f"noc.inverse_dynamics method={method}, {cut} cut (with completion)", "single",
                 timed(lambda chain=chain, method=method: noc.inverse_dynamics(
-                    chain, a, da, dda, method=method), number=200, repeat=reps),
+                    chain, a, da, dda, method=method), number=300, repeat=reps),
                 extra={"cut": cut})
+        tau_cut = res.tau_a
+        add(f"noc.forward_dynamics, {cut} cut", "single",
+            timed(lambda chain=chain, tau_cut=tau_cut: noc.forward_dynamics(chain, a, da,
+                                                                            tau_cut),
+                  number=300, repeat=reps), extra={"cut": cut})
+        add(f"noc.joint_space_model, {cut} cut", "single",
+            timed(lambda chain=chain: noc.joint_space_model(chain, a, da), number=200,
+                  repeat=reps), extra={"cut": cut})
+        add(f"noc.State.from_actuated + 5 quantities (L, T, tau_a, lambda, I), {cut} cut",
+            "single", timed(lambda chain=chain: _state_use(chain, a, da, dda), number=200,
+                            repeat=reps), extra={"cut": cut})
+    # the test chains: the four-bar (Newton from the previous sample's q) and the floating rod
+    for name, (chain, qa, dqa, ddqa, prev) in _test_chains().items():
+        res = noc.inverse_dynamics_result(chain, qa, dqa, ddqa, q_guess=prev)
+        call, _, _ = yardstick(chain, res.q, res.dq, res.tau_a,
+                               mu=1e-8 if name == "fourbar" else 0.0)
+        sticks[name] = timed(call, number=2000, repeat=reps)
+        add(f"pin.constraintDynamics (StdVec, preallocated), {name}", "yardstick",
+            sticks[name], extra={"cut": name})
+        label = ("Newton from the previous sample's q" if prev is not None
+                 else "Newton from q_reference")
+        add(f"noc.inverse_dynamics, {name}, {label}", "single",
+            timed(lambda chain=chain, qa=qa, dqa=dqa, ddqa=ddqa, prev=prev:
+                  noc.inverse_dynamics(chain, qa, dqa, ddqa, q_guess=prev),
+                  number=300, repeat=reps), extra={"cut": name})
     chain = robot.chain("spherical")
     tau = noc.inverse_dynamics(chain, a, da, dda)
-    add("noc.forward_dynamics, spherical cut", "single",
-        timed(lambda: noc.forward_dynamics(chain, a, da, tau), number=200, repeat=reps),
-        extra={"cut": "spherical"})
-    add("noc.joint_space_model, spherical cut", "single",
-        timed(lambda: noc.joint_space_model(chain, a, da), number=100, repeat=reps),
-        extra={"cut": "spherical"})
     fast.inverse(a, da, dda)
     add("FastDynamics.inverse (compiled), one sample", "single",
         timed(lambda: fast.inverse(a, da, dda), number=20000, repeat=reps),
@@ -175,16 +222,19 @@ def main(argv=None) -> int:
     motion = aggressive()
     a0, v0, _ = motion.state(0.0)
     sims = {}
-    for label, forces in (("open loop (feedforward)", Feedforward(chain, motion,
-                                                                  inverse=fast.inverse)),
-                          ("computed torque, 5 mm start error",
-                           ComputedTorque(chain, motion, 400.0, 40.0, inverse=fast.inverse))):
+    for label, forces, dynamics in (
+            ("open loop (feedforward), dynamics=FastDynamics.forward",
+             Feedforward(chain, motion, inverse=fast.inverse), fast.forward),
+            ("computed torque, 5 mm start error, dynamics=FastDynamics.forward",
+             ComputedTorque(chain, motion, 400.0, 40.0, inverse=fast.inverse), fast.forward),
+            ("open loop (feedforward), generic noc.forward_dynamics",
+             Feedforward(chain, motion, inverse=fast.inverse), None)):
         start = a0 + (np.array([0.005, 0.0, 0.0]) if "computed" in label else 0.0)
         times = []
         for _ in range(3):
             tic = time.perf_counter()
             res = noc.simulate(chain, start, v0, (0.0, 2.0), forces,
-                               t_eval=np.linspace(0, 2, 201), dynamics=fast.forward)
+                               t_eval=np.linspace(0, 2, 201), dynamics=dynamics)
             times.append(time.perf_counter() - tic)
         sims[label] = {"median": statistics.median(times), "q25": min(times),
                        "q75": max(times), "runs": 3, "nfev": int(res.nfev)}
@@ -194,6 +244,11 @@ def main(argv=None) -> int:
     stick = sticks["spherical"]["median"]
     for r in rows:
         r["ratio_to_constraintDynamics"] = r["median"] / stick
+        if r.get("cut") in sticks:
+            r["ratio_same_chain"] = r["median"] / sticks[r["cut"]]["median"]
+
+    def same(prefix: str) -> float:
+        return next(r for r in rows if r["name"].startswith(prefix))["ratio_same_chain"]
     single_fast = next(r for r in rows if r["name"].startswith("FastDynamics.inverse (comp"))
     batch = next(r for r in rows if r["name"].startswith("FastDynamics.inverse, batch of 100000"))
     loop_generic = next(r for r in rows if r["name"].startswith("Python loop over noc"))
@@ -207,26 +262,44 @@ def main(argv=None) -> int:
         "batch throughput >= 20 x a Python loop over FastDynamics.inverse":
             loop_single_fast["median"] / batch["median"],
         f"peak memory of the 1e5 batch [bytes] (inputs are {inputs} bytes)": peak,
+        # issue 12, ratios to constraintDynamics on the same chain, validation included
+        "noc.inverse_dynamics, spherical cut, with completion <= 5 x":
+            same("noc.inverse_dynamics method=fast, spherical"),
+        "noc.inverse_dynamics, platform cut <= 6 x":
+            same("noc.inverse_dynamics method=fast, platform"),
+        "noc.inverse_dynamics, floating cut <= 6 x":
+            same("noc.inverse_dynamics method=fast, floating"),
+        "noc.inverse_dynamics, four-bar, Newton from the previous q <= 12 x":
+            same("noc.inverse_dynamics, fourbar"),
+        "noc.forward_dynamics, spherical cut <= 6 x": same("noc.forward_dynamics, spherical"),
+        "noc.joint_space_model, spherical cut <= 8 x":
+            same("noc.joint_space_model, spherical"),
+        "noc.inverse_dynamics method=noc (eq. 30), spherical cut <= 15 x":
+            same("noc.inverse_dynamics method=noc, spherical"),
     }
+    elapsed = time.perf_counter() - started
     report = {"machine": machine(), "rows": rows, "targets": targets,
               "peak_memory_1e5_bytes": peak, "inputs_1e5_bytes": inputs,
+              "run_time_s": elapsed, "quick": bool(args.quick),
+              "load_average": list(os.getloadavg()),
               "date": time.strftime("%Y-%m-%d %H:%M:%S")}
     Path(args.output).write_text(json.dumps(report, indent=2) + "\n")
 
     print(f"machine: {report['machine']['cpu']}, {report['machine']['cores']} cores, "
           f"Python {report['machine']['python']}, pinocchio {report['machine']['pinocchio']}")
     print(f"yardstick: constraintDynamics (spherical cut) {stick * 1e6:.2f} us\n")
-    print(f"{'row':<78s} {'median':>10s} {'25-75 %':>17s} {'x cD':>8s}")
+    print(f"{'row':<78s} {'median':>10s} {'25-75 %':>17s} {'x cD':>8s} {'x own':>7s}")
     for r in rows:
         unit = "us" if r["median"] < 0.1 else "s "
         scale = 1e6 if unit == "us" else 1.0
         spread = f"{r['q25'] * scale:.3g}-{r['q75'] * scale:.3g}"
+        own = f"{r['ratio_same_chain']:7.3g}" if "ratio_same_chain" in r else ""
         print(f"{r['name'][:78]:<78s} {r['median'] * scale:8.3g}{unit} {spread:>17s} "
-              f"{r['ratio_to_constraintDynamics']:8.3g}")
+              f"{r['ratio_to_constraintDynamics']:8.3g} {own}")
     print("\ntargets:")
     for k, v in targets.items():
         print(f"  {k}: {v:.3g}")
-    print(f"\nwrote {args.output}")
+    print(f"\nrun time {elapsed:.1f} s; wrote {args.output}")
     return 0
 
 
