@@ -330,7 +330,7 @@ def forward_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, tau_a:
         tau_f = None if fric is None else fric(s.dq)
         if method == "fast":
             bias = s.bias(tau_f)  # tau_a at ddqa = 0 (the state has ddqa = 0)
-            inertia = s.generalized_inertia()
+            inertia = s.generalized_inertia()  # symmetric
         else:
             inertia, coriolis, tau_g = s.joint_space_model()
             bias = coriolis @ dqa_b[k] - tau_g
@@ -338,7 +338,7 @@ def forward_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, tau_a:
                 bias = bias + s.L.T @ tau_f
         rhs = tau_b[k] - bias
         check_result((rhs,), "qa, dqa, tau_a", None)
-        out[k] = spd_solve(inertia, rhs, s.q)
+        out[k] = spd_solve(inertia, rhs, s.q, symmetric=True)
         return (out[k],)
 
     # the fast bias needs ddq at ddqa = 0; the joint-space route needs no ddq
@@ -347,13 +347,16 @@ def forward_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, tau_a:
     return out[0] if single else out
 
 
-def spd_solve(inertia: np.ndarray, rhs: np.ndarray, q: np.ndarray) -> np.ndarray:
+def spd_solve(inertia: np.ndarray, rhs: np.ndarray, q: np.ndarray,
+              symmetric: bool = False) -> np.ndarray:
     """The x with I x = rhs for a symmetric positive definite I (na, na), by Cholesky.
+
+    I is symmetrized first unless ``symmetric`` says it already is.
 
     Raises:
         SingularConfiguration: I is not positive definite (its condition number is reported).
     """
-    sym = 0.5 * (inertia + inertia.T)
+    sym = inertia if symmetric else 0.5 * (inertia + inertia.T)
     c, info = lapack.dpotrf(sym, lower=1)
     if info == 0:  # two triangular solves; LAPACK's would thread (see noc._linalg)
         y, info = lapack.dtrtrs(c, rhs, lower=1)

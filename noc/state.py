@@ -148,6 +148,7 @@ class State:
         self._R1: list[np.ndarray] | None = None
         self._factor: PassiveFactor | None = None
         self._X: np.ndarray | None = None
+        self._at_rest = False
         self._cache: dict[str, object] = {}
 
     # ------------------------------------------------------------------ Pinocchio's cache
@@ -243,13 +244,13 @@ class State:
     @property
     def L(self) -> np.ndarray:
         """The joint orthogonal complement (eq. 11), (nv, na): dq = L dqa, Phi L = 0."""
-        if "L" not in self._cache:
+        Lm = self._cache.get("L")
+        if Lm is None:
             chain = self.chain
-            Lm = np.zeros((chain.nv, chain.na))
-            Lm[chain.idx_a, np.arange(chain.na)] = 1.0
+            Lm = _identity_rows(chain).copy()
             Lm[chain.idx_u] = -self.X
             self._cache["L"] = Lm
-        return self._cache["L"]  # type: ignore[return-value]
+        return Lm  # type: ignore[return-value]
 
     @property
     def Phi(self) -> np.ndarray:
@@ -318,6 +319,7 @@ class State:
             return
         ddq = np.zeros(chain.nv)
         ddq[idx_a] = ddqa
+        self._at_rest = not any(ddqa.tolist())  # ddqa = 0: the forces are the bias
         if chain.nc:
             model, data = chain.model, self._own("jac")
             pin.forwardKinematics(model, data, self.q, dq, ddq)
@@ -540,7 +542,7 @@ class State:
         chain = self.chain
         key = "bias"
         if key not in self._cache:
-            if self.ddq is not None and not np.any(self.ddq[chain.idx_a]):
+            if self.ddq is not None and self._at_rest:
                 zero = self
             else:
                 zero = State.__new__(State)
@@ -563,7 +565,7 @@ class State:
         from .dynamics import spd_solve
 
         rhs = np.asarray(tau_a, dtype=float) - self.bias(tau_f)
-        return spd_solve(self.generalized_inertia(), rhs, self.q)
+        return spd_solve(self.generalized_inertia(), rhs, self.q, symmetric=True)
 
     def _massive(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """K, K_dot (6 m, nv) and the rotations (m, 3, 3) of the m bodies that carry mass.
@@ -628,12 +630,14 @@ class State:
 
     def generalized_inertia(self) -> np.ndarray:
         """I = L^T M(q) L (eq. 32), (na, na), from one crba."""
-        if "I" not in self._cache:
-            Mq = pin.crba(self.chain.model, self._own("jac"), self.q)
-            self._have = set()
-            inertia = self.L.T @ Mq @ self.L
-            self._cache["I"] = 0.5 * (inertia + inertia.T)
-        return self._cache["I"]  # type: ignore[return-value]
+        inertia = self._cache.get("I")
+        if inertia is None:
+            Mq = pin.crba(self.chain.model, self._data, self.q)
+            self._have.discard("dJ")
+            Lm = self.L
+            inertia = Lm.T @ (Mq @ Lm)
+            inertia = self._cache["I"] = 0.5 * (inertia + inertia.T)
+        return inertia  # type: ignore[return-value]
 
     def __repr__(self) -> str:
         return (f"State(q={np.round(self.q, 6)}, dq={'given' if self.dq is not None else None}"
@@ -668,6 +672,16 @@ def _block_diag(blocks: np.ndarray) -> np.ndarray:
     for i in range(n):
         out[6 * i:6 * i + 6, 6 * i:6 * i + 6] = blocks[i]
     return out
+
+
+def _identity_rows(chain: ClosedChain) -> np.ndarray:
+    """L's actuated rows (the identity) in an (nv, na) array of zeros, cached per chain."""
+    cached = getattr(chain, "_noc_L0", None)
+    if cached is None:
+        cached = np.zeros((chain.nv, chain.na))
+        cached[chain.idx_a, np.arange(chain.na)] = 1.0
+        chain._noc_L0 = cached
+    return cached
 
 
 def _massive_bodies(chain: ClosedChain) -> tuple[list[int], list[int], np.ndarray, np.ndarray]:
