@@ -57,19 +57,22 @@ def _upper(n: int) -> np.ndarray:
 def least_squares(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The least-squares solution of A x = b, A (m, n) with m >= n; minimum-norm if singular.
 
-    LU (square) or QR, falling back to the SVD (``numpy.linalg.lstsq``) where A is
-    rank deficient or badly conditioned (Newton's iterates may be).
+    For Newton's steps: one LU solve (``dgesv``; of the normal equations when m > n), and
+    the SVD (``numpy.linalg.lstsq``, relative cut-off 1e-12) where that fails or the step is
+    out of proportion (|x| |A| > 1e10 |b|: A is nearly singular there, as Newton's iterates
+    may be).
     """
     m, n = A.shape
     if n == 0:
         return np.zeros(0)
     if m >= n:
-        try:
-            f = PassiveFactor(A, None, 1e10)
-        except SingularConfiguration:
-            f = None
-        if f is not None and f.kind != "svd":
-            return f.solve(b)
+        M, rhs = (A, b) if m == n else (A.T @ A, A.T @ b)
+        _, _, x, info = lapack.dgesv(M, rhs)
+        if info == 0:
+            xx, bb = float(x @ x), float(b @ b)
+            scale = float(np.abs(A).max())
+            if math.isfinite(xx) and xx * scale * scale <= 1e20 * bb:
+                return x
     return np.linalg.lstsq(A, b, rcond=1e-12)[0]
 
 
