@@ -29,14 +29,15 @@ recomputed (correctly, a little slower). Like the chain, a state is not thread-s
 from __future__ import annotations
 
 import math
-from typing import Literal
 
 import numpy as np
 import pinocchio as pin
 
 from ._linalg import PassiveFactor
+from .bodies import BodyTerms
 from .chain import ClosedChain, check_chain
 from .errors import ShapeError, SingularConfiguration
+from .forces import ForceTerms
 from .validation import as_vector
 
 __all__ = ["State"]
@@ -45,10 +46,7 @@ _LWA = pin.LOCAL_WORLD_ALIGNED
 #: |Phi_a + Phi_u X| above this (relative to max |Phi|) means the closures lock the actuators.
 _CONSISTENCY = 1e-8
 
-Method = Literal["fast", "noc"]
-
-
-class State:
+class State(ForceTerms, BodyTerms):
     """The closed chain at one sample: kinematics, closure Jacobians, split, factorisation, L.
 
     Args:
@@ -392,286 +390,12 @@ class State:
             out[chain.idx_u] = -self.passive(self.Phi_dot() @ self.L)
         return out
 
-    # ------------------------------------------------------------------ bodies (eq. 12-31)
-
-    def K(self) -> np.ndarray:
-        """The twist map (eq. 14-16), (6 nb, nv): t = K dq, rows [omega; v_com] in {B}."""
-        if "K" not in self._cache:
-            chain = self.chain
-            model, data = chain.model, self._own("jac")
-            out = np.empty((6 * len(chain.com_frames), chain.nv))
-            for i, f in enumerate(chain.com_frames):
-                J = pin.getFrameJacobian(model, data, f, _LWA)
-                out[6 * i:6 * i + 3] = J[3:6]
-                out[6 * i + 3:6 * i + 6] = J[0:3]
-            self._cache["K"] = out
-        return self._cache["K"]  # type: ignore[return-value]
-
-    def K_dot(self) -> np.ndarray:
-        """The time derivative of K along dq, (6 nb, nv); t_dot = K ddq + K_dot dq."""
-        if "K_dot" not in self._cache:
-            chain = self.chain
-            model, data = chain.model, self._time_variation()
-            out = np.empty((6 * len(chain.com_frames), chain.nv))
-            for i, f in enumerate(chain.com_frames):
-                J = pin.getFrameJacobianTimeVariation(model, data, f, _LWA)
-                out[6 * i:6 * i + 3] = J[3:6]
-                out[6 * i + 3:6 * i + 6] = J[0:3]
-            self._cache["K_dot"] = out
-        return self._cache["K_dot"]  # type: ignore[return-value]
-
-    def T(self) -> np.ndarray:
-        """The natural orthogonal complement T = K L (eq. 17-18), (6 nb, na): t = T dqa."""
-        return self.K() @ self.L
-
-    def twists(self) -> np.ndarray:
-        """Body twists [omega_i; v_i] at the centres of mass in {B}, (nb, 6) [rad/s, m/s]."""
-        return (self.K() @ self._need("dq")).reshape(-1, 6)
-
-    def twist_rates(self) -> np.ndarray:
-        """Their time derivatives [omega_dot; c_ddot] (classical) in {B}, (nb, 6)."""
-        if "twist_rates" not in self._cache:
-            chain = self.chain
-            model, data = chain.model, self._own("jac")
-            pin.forwardKinematics(model, data, self.q, self._need("dq"), self._need("ddq"))
-            out = np.empty((len(chain.com_frames), 6))
-            for i, f in enumerate(chain.com_frames):
-                a = pin.getFrameClassicalAcceleration(model, data, f, _LWA)
-                out[i, :3], out[i, 3:] = a.angular, a.linear
-            self._cache["twist_rates"] = out
-        return self._cache["twist_rates"]  # type: ignore[return-value]
-
-    def rotations(self) -> np.ndarray:
-        """The orientation R_i of every body (joint frame to {B}), (nb, 3, 3)."""
-        if "rotations" not in self._cache:
-            data = self._own("jac")
-            self._cache["rotations"] = np.array(
-                [data.oMi[j].rotation for j in range(1, self.chain.model.njoints)])
-        return self._cache["rotations"]  # type: ignore[return-value]
-
-    def body_inertias(self) -> np.ndarray:
-        """The blocks M_i = diag(R_i I_i R_i^T, m_i 1) (eq. 20) in {B}, (nb, 6, 6)."""
-        R = self.rotations()
-        inertia, mass = _inertias(self.chain)
-        out = np.zeros((R.shape[0], 6, 6))
-        out[:, :3, :3] = R @ inertia @ np.swapaxes(R, 1, 2)
-        out[:, 3:, 3:] = mass[:, None, None] * np.eye(3)
-        return out
-
-    def M(self) -> np.ndarray:
-        """The block-diagonal mass matrix diag(M_i) (eq. 20, 31), (6 nb, 6 nb)."""
-        return _block_diag(self.body_inertias())
-
-    def Omega(self) -> np.ndarray:
-        """The block-diagonal diag(Omega_i), Omega_i = diag([omega_i]x, 0) (eq. 20, 31)."""
-        w = self.twists()[:, :3]
-        blocks = np.zeros((w.shape[0], 6, 6))
-        blocks[:, 0, 1], blocks[:, 0, 2], blocks[:, 1, 2] = -w[:, 2], w[:, 1], -w[:, 0]
-        blocks[:, 1, 0], blocks[:, 2, 0], blocks[:, 2, 1] = w[:, 2], -w[:, 1], w[:, 0]
-        return _block_diag(blocks)
-
-    def w_g(self) -> np.ndarray:
-        """The gravity wrench (eq. 28): [0; m_i g] per body, (6 nb,) [N m, N]."""
-        return w_g_of(self.chain)
-
-    # ------------------------------------------------------------------ dynamics
-
-    def tree_forces(self, tau_f: np.ndarray | None = None) -> np.ndarray:
-        """rnea(q, dq, ddq) + tau_f, (nv,): the tree's joint forces for this motion."""
-        tree = self._cache.get("rnea")
-        if tree is None:
-            if self.ddq is None:
-                self._need("ddq")
-            tree = self._cache["rnea"] = pin.rnea(self.chain.model, self._data, self.q,
-                                                  self.dq, self.ddq)
-        return tree if tau_f is None else tree + tau_f  # type: ignore[operator]
-
-    def inverse_dynamics(self, tau_f: np.ndarray | None = None,
-                         method: Method = "fast") -> np.ndarray:
-        """Actuator forces (eq. 27, 29, 30), (na,) [N or N m].
-
-        Args:
-            tau_f: joint friction forces (nv,) taken from the actuators, or None.
-            method: ``"fast"``: L^T (rnea + tau_f) = tree[a] - X^T tree[u];
-                ``"noc"``: the paper's literal T^T (M t_dot + Omega M t - w_g) + L^T tau_f.
-        """
-        chain = self.chain
-        if method == "noc":
-            # T^T (M t_dot + Omega M t - w_g) over the bodies that carry mass (eq. 30)
-            frames, joints, inertia_c, mass = _massive_bodies(chain)
-            model, data = chain.model, self._own("jac")
-            K = np.empty((6 * len(frames), chain.nv))
-            for i, f in enumerate(frames):
-                J = pin.getFrameJacobian(model, data, f, _LWA)
-                K[6 * i:6 * i + 3], K[6 * i + 3:6 * i + 6] = J[3:6], J[0:3]
-            R = np.array([data.oMi[j].rotation for j in joints])
-            pin.forwardKinematics(model, data, self.q, self.dq, self._need("ddq"))
-            self._have.discard("dJ")
-            t_dot = np.empty((len(frames), 6))
-            for i, f in enumerate(frames):
-                acc = pin.getFrameClassicalAcceleration(model, data, f, _LWA)
-                t_dot[i, :3], t_dot[i, 3:] = acc.angular, acc.linear
-            t = (K @ self.dq).reshape(-1, 6)
-            wrench = _wrenches(chain, R, inertia_c, mass, t, t_dot)
-            tau = (wrench.reshape(-1) @ K) @ self.L
-            return tau if tau_f is None else tau + self.L.T @ tau_f
-        tree = self.tree_forces(tau_f)
-        if not chain.nc:
-            return tree[chain.idx_a]
-        # tau_a = tree_a - X^T tree_u = (tree - Phi^T lambda)_a, lambda = Phi_u^+T tree_u
-        lam = self.factor.pinv.T @ tree[chain.idx_u]
-        return (tree - lam @ self._P)[chain.idx_a]
-
-    def closure_forces(self, tau_f: np.ndarray | None = None) -> np.ndarray:
-        """The closure forces lambda, (nc,) [N, N m]: on frame1's body, at its origin, in {B}.
-
-        The least-squares solution of Phi_u^T lambda = (rnea + tau_f)[u] (the passive rows
-        of M ddq + h + tau_f = S^T tau_a + Phi^T lambda).
-        """
-        chain = self.chain
-        if not chain.nc:
-            return np.zeros(0)
-        tree = self.tree_forces(tau_f)
-        return self._to_world(self.factor.pinv.T @ tree[chain.idx_u])
-
-    def bias(self, tau_f: np.ndarray | None = None) -> np.ndarray:
-        """The actuator forces at ddqa = 0 for this q, dq, (na,): tau_a = I ddqa + bias.
-
-        From rnea at ddq = [0; -Phi_u^+ gamma] (eq. 33's C dqa - tau_g, plus L^T tau_f).
-        """
-        chain = self.chain
-        key = "bias"
-        if key not in self._cache:
-            if self.ddq is not None and self._at_rest:
-                zero = self
-            else:
-                zero = State.__new__(State)
-                zero.__dict__.update(self.__dict__)
-                zero._cache = {}
-                zero._actuated_rates(self._need("dq")[chain.idx_a], np.zeros(chain.na))
-            self._cache[key] = zero
-        zero = self._cache[key]
-        return zero.inverse_dynamics(tau_f)  # type: ignore[union-attr]
-
-    def forward_dynamics(self, tau_a: np.ndarray, tau_f: np.ndarray | None = None
-                         ) -> np.ndarray:
-        """The actuated accelerations under tau_a (eq. 33 solved), (na,).
-
-        I ddqa = tau_a - bias with I = L^T M(q) L (one crba), by Cholesky.
-
-        Raises:
-            SingularConfiguration: I is not positive definite.
-        """
-        from .dynamics import spd_solve
-
-        rhs = np.asarray(tau_a, dtype=float) - self.bias(tau_f)
-        return spd_solve(self.generalized_inertia(), rhs, self.q, symmetric=True)
-
-    def _massive(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """K, K_dot (6 m, nv) and the rotations (m, 3, 3) of the m bodies that carry mass.
-
-        Bodies without mass or inertia have M_i = 0 (eq. 20): they add exactly nothing to
-        the sums of eq. 30 and 32, so these skip them.
-        """
-        if "massive" not in self._cache:
-            chain = self.chain
-            frames, joints, _, _ = _massive_bodies(chain)
-            model = chain.model
-            data = self._time_variation()
-            K = np.empty((6 * len(frames), chain.nv))
-            Kd = np.empty_like(K)
-            for i, f in enumerate(frames):
-                J = pin.getFrameJacobian(model, data, f, _LWA)
-                K[6 * i:6 * i + 3], K[6 * i + 3:6 * i + 6] = J[3:6], J[0:3]
-                J = pin.getFrameJacobianTimeVariation(model, data, f, _LWA)
-                Kd[6 * i:6 * i + 3], Kd[6 * i + 3:6 * i + 6] = J[3:6], J[0:3]
-            R = np.array([data.oMi[j].rotation for j in joints])
-            self._cache["massive"] = (K, Kd, R)
-        return self._cache["massive"]  # type: ignore[return-value]
-
-    def joint_space_model(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """I, C, tau_g of eq. 32-33, (na, na), (na, na), (na,).
-
-        I = T^T M T, C = T^T M T_dot + T^T Omega M T with T_dot = K_dot L + K L_dot, and
-        tau_g = T^T w_g, summed over the bodies that carry mass with the blocks of eq. 20.
-        """
-        if "jsm" not in self._cache:
-            chain = self.chain
-            Lm = self.L
-            L_dot = self.L_dot() if chain.nc else np.zeros_like(Lm)
-            K, Kd, R = self._massive()
-            _, _, inertia_c, mass = _massive_bodies(chain)
-            m, na = mass.shape[0], chain.na
-            Tm = K @ Lm
-            Td = Kd @ Lm + K @ L_dot
-            Tb, Tdb = Tm.reshape(m, 6, na), Td.reshape(m, 6, na)
-            I_w = R @ inertia_c @ R.transpose(0, 2, 1)
-            MT = np.empty_like(Tb)
-            MT[:, :3] = I_w @ Tb[:, :3]
-            MT[:, 3:] = mass[:, None, None] * Tb[:, 3:]
-            MTd = np.empty_like(Tdb)
-            MTd[:, :3] = I_w @ Tdb[:, :3]
-            MTd[:, 3:] = mass[:, None, None] * Tdb[:, 3:]
-            w = (K @ self._need("dq")).reshape(m, 6)[:, :3]
-            # Omega_i M_i T_i: [omega_i]x times the angular rows, column by column
-            a = MT[:, :3]
-            OmMT = np.zeros_like(Tb)
-            OmMT[:, 0] = w[:, 1, None] * a[:, 2] - w[:, 2, None] * a[:, 1]
-            OmMT[:, 1] = w[:, 2, None] * a[:, 0] - w[:, 0, None] * a[:, 2]
-            OmMT[:, 2] = w[:, 0, None] * a[:, 1] - w[:, 1, None] * a[:, 0]
-            Tt = Tm.T
-            inertia = Tt @ MT.reshape(6 * m, na)
-            coriolis = Tt @ (MTd + OmMT).reshape(6 * m, na)
-            g = np.asarray(chain.model.gravity.linear)
-            tau_g = (mass[:, None] * g) .reshape(-1) @ Tb[:, 3:].reshape(3 * m, na) \
-                if m else np.zeros(na)
-            self._cache["jsm"] = (0.5 * (inertia + inertia.T), coriolis, tau_g)
-        return self._cache["jsm"]  # type: ignore[return-value]
-
-    def generalized_inertia(self) -> np.ndarray:
-        """I = L^T M(q) L (eq. 32), (na, na), from one crba."""
-        inertia = self._cache.get("I")
-        if inertia is None:
-            Mq = pin.crba(self.chain.model, self._data, self.q)
-            self._have.discard("dJ")
-            Lm = self.L
-            inertia = Lm.T @ (Mq @ Lm)
-            inertia = self._cache["I"] = 0.5 * (inertia + inertia.T)
-        return inertia  # type: ignore[return-value]
-
     def __repr__(self) -> str:
         return (f"State(q={np.round(self.q, 6)}, dq={'given' if self.dq is not None else None}"
                 f", ddq={'given' if self.ddq is not None else None})")
 
 
 # ---------------------------------------------------------------------- per-chain constants
-
-
-def _inertias(chain: ClosedChain) -> tuple[np.ndarray, np.ndarray]:
-    """Rotational inertia about each centre of mass in the joint frame (nb, 3, 3), masses."""
-    cached = getattr(chain, "_noc_inertias", None)
-    if cached is None:
-        model = chain.model
-        cached = (np.array([model.inertias[j].inertia for j in range(1, model.njoints)]),
-                  np.array([model.inertias[j].mass for j in range(1, model.njoints)]))
-        chain._noc_inertias = cached
-    return cached
-
-
-def w_g_of(chain: ClosedChain) -> np.ndarray:
-    """The gravity wrench (eq. 28) [0; m_i g] per body, (6 nb,), g = model.gravity.linear."""
-    _, mass = _inertias(chain)
-    out = np.zeros((mass.shape[0], 6))
-    out[:, 3:] = mass[:, None] * np.asarray(chain.model.gravity.linear)
-    return out.reshape(-1)
-
-
-def _block_diag(blocks: np.ndarray) -> np.ndarray:
-    n = blocks.shape[0]
-    out = np.zeros((6 * n, 6 * n))
-    for i in range(n):
-        out[6 * i:6 * i + 6, 6 * i:6 * i + 6] = blocks[i]
-    return out
 
 
 def _identity_rows(chain: ClosedChain) -> np.ndarray:
@@ -682,30 +406,3 @@ def _identity_rows(chain: ClosedChain) -> np.ndarray:
         cached[chain.idx_a, np.arange(chain.na)] = 1.0
         chain._noc_L0 = cached
     return cached
-
-
-def _massive_bodies(chain: ClosedChain) -> tuple[list[int], list[int], np.ndarray, np.ndarray]:
-    """The bodies with a mass or an inertia: COM frames, joints, inertias (m, 3, 3), masses."""
-    cached = getattr(chain, "_noc_massive", None)
-    if cached is None:
-        inertia, mass = _inertias(chain)
-        keep = [i for i in range(mass.shape[0]) if mass[i] != 0.0 or np.any(inertia[i])]
-        cached = ([chain.com_frames[i] for i in keep], [i + 1 for i in keep],
-                  inertia[keep].reshape(-1, 3, 3), mass[keep])
-        chain._noc_massive = cached
-    return cached
-
-
-def _wrenches(chain: ClosedChain, R: np.ndarray, inertia_c: np.ndarray, mass: np.ndarray,
-              t: np.ndarray, t_dot: np.ndarray) -> np.ndarray:
-    """M_i t_dot_i + Omega_i M_i t_i - w_i^g per body (eq. 19, 28), (m, 6)."""
-    I_w = R @ inertia_c @ R.transpose(0, 2, 1)
-    w = t[:, :3]
-    Iw = (I_w @ w[:, :, None])[:, :, 0]
-    out = np.empty_like(t)
-    out[:, :3] = (I_w @ t_dot[:, :3, None])[:, :, 0]
-    out[:, 0] += w[:, 1] * Iw[:, 2] - w[:, 2] * Iw[:, 1]
-    out[:, 1] += w[:, 2] * Iw[:, 0] - w[:, 0] * Iw[:, 2]
-    out[:, 2] += w[:, 0] * Iw[:, 1] - w[:, 1] * Iw[:, 0]
-    out[:, 3:] = mass[:, None] * (t_dot[:, 3:] - np.asarray(chain.model.gravity.linear))
-    return out

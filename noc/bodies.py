@@ -1,0 +1,251 @@
+"""The paper's body terms at one sample: twists, K, T, M, Omega, w_g (eq. 12-31, 30, 32).
+
+:class:`BodyTerms` is the part of :class:`noc.State` that works body by body: the twist map K
+(eq. 14-16) and its rate, T = K L (eq. 17-18), the blocks M_i and Omega_i (eq. 20, 31), the
+gravity wrench w_g (eq. 28), the paper's literal actuator forces T^T (M t_dot + Omega M t - w_g)
+(eq. 30) and the joint-space model I, C, tau_g (eq. 32). It reads the state's kinematics
+(``State._own``, ``State._time_variation``) and its complement L.
+
+Conventions: bodies are Pinocchio's (body i moves with joint i, ``chain.body_names``); the
+paper's twist is [omega; v] at the centre of mass in {B}, Pinocchio's motion vectors are
+[linear; angular]: the swap happens here and nowhere else. The sums of eq. 30 and 32 run over
+the bodies that carry mass; the others have M_i = 0 and add exactly nothing.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pinocchio as pin
+
+from .chain import ClosedChain
+
+if TYPE_CHECKING:
+    from .state import State
+
+__all__ = ["BodyTerms", "w_g_of"]
+
+_LWA = pin.LOCAL_WORLD_ALIGNED
+
+
+class BodyTerms:
+    """Body quantities of a :class:`noc.State` (a mixin: the state supplies the kinematics)."""
+
+    def K(self) -> np.ndarray:
+        """The twist map (eq. 14-16), (6 nb, nv): t = K dq, rows [omega; v_com] in {B}."""
+        if "K" not in self._cache:
+            chain = self.chain
+            model, data = chain.model, self._own("jac")
+            out = np.empty((6 * len(chain.com_frames), chain.nv))
+            for i, f in enumerate(chain.com_frames):
+                J = pin.getFrameJacobian(model, data, f, _LWA)
+                out[6 * i:6 * i + 3] = J[3:6]
+                out[6 * i + 3:6 * i + 6] = J[0:3]
+            self._cache["K"] = out
+        return self._cache["K"]  # type: ignore[return-value]
+
+    def K_dot(self) -> np.ndarray:
+        """The time derivative of K along dq, (6 nb, nv); t_dot = K ddq + K_dot dq."""
+        if "K_dot" not in self._cache:
+            chain = self.chain
+            model, data = chain.model, self._time_variation()
+            out = np.empty((6 * len(chain.com_frames), chain.nv))
+            for i, f in enumerate(chain.com_frames):
+                J = pin.getFrameJacobianTimeVariation(model, data, f, _LWA)
+                out[6 * i:6 * i + 3] = J[3:6]
+                out[6 * i + 3:6 * i + 6] = J[0:3]
+            self._cache["K_dot"] = out
+        return self._cache["K_dot"]  # type: ignore[return-value]
+
+    def T(self) -> np.ndarray:
+        """The natural orthogonal complement T = K L (eq. 17-18), (6 nb, na): t = T dqa."""
+        return self.K() @ self.L
+
+    def twists(self) -> np.ndarray:
+        """Body twists [omega_i; v_i] at the centres of mass in {B}, (nb, 6) [rad/s, m/s]."""
+        return (self.K() @ self._need("dq")).reshape(-1, 6)
+
+    def twist_rates(self) -> np.ndarray:
+        """Their time derivatives [omega_dot; c_ddot] (classical) in {B}, (nb, 6)."""
+        if "twist_rates" not in self._cache:
+            chain = self.chain
+            model, data = chain.model, self._own("jac")
+            pin.forwardKinematics(model, data, self.q, self._need("dq"), self._need("ddq"))
+            out = np.empty((len(chain.com_frames), 6))
+            for i, f in enumerate(chain.com_frames):
+                a = pin.getFrameClassicalAcceleration(model, data, f, _LWA)
+                out[i, :3], out[i, 3:] = a.angular, a.linear
+            self._cache["twist_rates"] = out
+        return self._cache["twist_rates"]  # type: ignore[return-value]
+
+    def rotations(self) -> np.ndarray:
+        """The orientation R_i of every body (joint frame to {B}), (nb, 3, 3)."""
+        if "rotations" not in self._cache:
+            data = self._own("jac")
+            self._cache["rotations"] = np.array(
+                [data.oMi[j].rotation for j in range(1, self.chain.model.njoints)])
+        return self._cache["rotations"]  # type: ignore[return-value]
+
+    def body_inertias(self) -> np.ndarray:
+        """The blocks M_i = diag(R_i I_i R_i^T, m_i 1) (eq. 20) in {B}, (nb, 6, 6)."""
+        R = self.rotations()
+        inertia, mass = _inertias(self.chain)
+        out = np.zeros((R.shape[0], 6, 6))
+        out[:, :3, :3] = R @ inertia @ np.swapaxes(R, 1, 2)
+        out[:, 3:, 3:] = mass[:, None, None] * np.eye(3)
+        return out
+
+    def M(self) -> np.ndarray:
+        """The block-diagonal mass matrix diag(M_i) (eq. 20, 31), (6 nb, 6 nb)."""
+        return _block_diag(self.body_inertias())
+
+    def Omega(self) -> np.ndarray:
+        """The block-diagonal diag(Omega_i), Omega_i = diag([omega_i]x, 0) (eq. 20, 31)."""
+        w = self.twists()[:, :3]
+        blocks = np.zeros((w.shape[0], 6, 6))
+        blocks[:, 0, 1], blocks[:, 0, 2], blocks[:, 1, 2] = -w[:, 2], w[:, 1], -w[:, 0]
+        blocks[:, 1, 0], blocks[:, 2, 0], blocks[:, 2, 1] = w[:, 2], -w[:, 1], w[:, 0]
+        return _block_diag(blocks)
+
+    def w_g(self) -> np.ndarray:
+        """The gravity wrench (eq. 28): [0; m_i g] per body, (6 nb,) [N m, N]."""
+        return w_g_of(self.chain)
+
+    def _literal_forces(self: State) -> np.ndarray:
+        """T^T (M t_dot + Omega M t - w_g) over the bodies that carry mass (eq. 30), (na,)."""
+        chain = self.chain
+        frames, joints, inertia_c, mass = _massive_bodies(chain)
+        model, data = chain.model, self._own("jac")
+        K = np.empty((6 * len(frames), chain.nv))
+        for i, f in enumerate(frames):
+            J = pin.getFrameJacobian(model, data, f, _LWA)
+            K[6 * i:6 * i + 3], K[6 * i + 3:6 * i + 6] = J[3:6], J[0:3]
+        R = np.array([data.oMi[j].rotation for j in joints])
+        pin.forwardKinematics(model, data, self.q, self.dq, self._need("ddq"))
+        self._have.discard("dJ")
+        t_dot = np.empty((len(frames), 6))
+        for i, f in enumerate(frames):
+            acc = pin.getFrameClassicalAcceleration(model, data, f, _LWA)
+            t_dot[i, :3], t_dot[i, 3:] = acc.angular, acc.linear
+        t = (K @ self.dq).reshape(-1, 6)
+        wrench = _wrenches(chain, R, inertia_c, mass, t, t_dot)
+        return (wrench.reshape(-1) @ K) @ self.L
+
+    def _massive(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """K, K_dot (6 m, nv) and the rotations (m, 3, 3) of the m bodies that carry mass.
+
+        Bodies without mass or inertia have M_i = 0 (eq. 20): they add exactly nothing to
+        the sums of eq. 30 and 32, so these skip them.
+        """
+        if "massive" not in self._cache:
+            chain = self.chain
+            frames, joints, _, _ = _massive_bodies(chain)
+            model = chain.model
+            data = self._time_variation()
+            K = np.empty((6 * len(frames), chain.nv))
+            Kd = np.empty_like(K)
+            for i, f in enumerate(frames):
+                J = pin.getFrameJacobian(model, data, f, _LWA)
+                K[6 * i:6 * i + 3], K[6 * i + 3:6 * i + 6] = J[3:6], J[0:3]
+                J = pin.getFrameJacobianTimeVariation(model, data, f, _LWA)
+                Kd[6 * i:6 * i + 3], Kd[6 * i + 3:6 * i + 6] = J[3:6], J[0:3]
+            R = np.array([data.oMi[j].rotation for j in joints])
+            self._cache["massive"] = (K, Kd, R)
+        return self._cache["massive"]  # type: ignore[return-value]
+
+    def joint_space_model(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """I, C, tau_g of eq. 32-33, (na, na), (na, na), (na,).
+
+        I = T^T M T, C = T^T M T_dot + T^T Omega M T with T_dot = K_dot L + K L_dot, and
+        tau_g = T^T w_g, summed over the bodies that carry mass with the blocks of eq. 20.
+        """
+        if "jsm" not in self._cache:
+            chain = self.chain
+            Lm = self.L
+            L_dot = self.L_dot() if chain.nc else np.zeros_like(Lm)
+            K, Kd, R = self._massive()
+            _, _, inertia_c, mass = _massive_bodies(chain)
+            m, na = mass.shape[0], chain.na
+            Tm = K @ Lm
+            Td = Kd @ Lm + K @ L_dot
+            Tb, Tdb = Tm.reshape(m, 6, na), Td.reshape(m, 6, na)
+            I_w = R @ inertia_c @ R.transpose(0, 2, 1)
+            MT = np.empty_like(Tb)
+            MT[:, :3] = I_w @ Tb[:, :3]
+            MT[:, 3:] = mass[:, None, None] * Tb[:, 3:]
+            MTd = np.empty_like(Tdb)
+            MTd[:, :3] = I_w @ Tdb[:, :3]
+            MTd[:, 3:] = mass[:, None, None] * Tdb[:, 3:]
+            w = (K @ self._need("dq")).reshape(m, 6)[:, :3]
+            # Omega_i M_i T_i: [omega_i]x times the angular rows, column by column
+            a = MT[:, :3]
+            OmMT = np.zeros_like(Tb)
+            OmMT[:, 0] = w[:, 1, None] * a[:, 2] - w[:, 2, None] * a[:, 1]
+            OmMT[:, 1] = w[:, 2, None] * a[:, 0] - w[:, 0, None] * a[:, 2]
+            OmMT[:, 2] = w[:, 0, None] * a[:, 1] - w[:, 1, None] * a[:, 0]
+            Tt = Tm.T
+            inertia = Tt @ MT.reshape(6 * m, na)
+            coriolis = Tt @ (MTd + OmMT).reshape(6 * m, na)
+            g = np.asarray(chain.model.gravity.linear)
+            tau_g = (mass[:, None] * g) .reshape(-1) @ Tb[:, 3:].reshape(3 * m, na) \
+                if m else np.zeros(na)
+            self._cache["jsm"] = (0.5 * (inertia + inertia.T), coriolis, tau_g)
+        return self._cache["jsm"]  # type: ignore[return-value]
+
+
+# ---------------------------------------------------------------------- per-chain constants
+
+
+def _inertias(chain: ClosedChain) -> tuple[np.ndarray, np.ndarray]:
+    """Rotational inertia about each centre of mass in the joint frame (nb, 3, 3), masses."""
+    cached = getattr(chain, "_noc_inertias", None)
+    if cached is None:
+        model = chain.model
+        cached = (np.array([model.inertias[j].inertia for j in range(1, model.njoints)]),
+                  np.array([model.inertias[j].mass for j in range(1, model.njoints)]))
+        chain._noc_inertias = cached
+    return cached
+
+
+def w_g_of(chain: ClosedChain) -> np.ndarray:
+    """The gravity wrench (eq. 28) [0; m_i g] per body, (6 nb,), g = model.gravity.linear."""
+    _, mass = _inertias(chain)
+    out = np.zeros((mass.shape[0], 6))
+    out[:, 3:] = mass[:, None] * np.asarray(chain.model.gravity.linear)
+    return out.reshape(-1)
+
+
+def _block_diag(blocks: np.ndarray) -> np.ndarray:
+    n = blocks.shape[0]
+    out = np.zeros((6 * n, 6 * n))
+    for i in range(n):
+        out[6 * i:6 * i + 6, 6 * i:6 * i + 6] = blocks[i]
+    return out
+
+
+def _massive_bodies(chain: ClosedChain) -> tuple[list[int], list[int], np.ndarray, np.ndarray]:
+    """The bodies with a mass or an inertia: COM frames, joints, inertias (m, 3, 3), masses."""
+    cached = getattr(chain, "_noc_massive", None)
+    if cached is None:
+        inertia, mass = _inertias(chain)
+        keep = [i for i in range(mass.shape[0]) if mass[i] != 0.0 or np.any(inertia[i])]
+        cached = ([chain.com_frames[i] for i in keep], [i + 1 for i in keep],
+                  inertia[keep].reshape(-1, 3, 3), mass[keep])
+        chain._noc_massive = cached
+    return cached
+
+
+def _wrenches(chain: ClosedChain, R: np.ndarray, inertia_c: np.ndarray, mass: np.ndarray,
+              t: np.ndarray, t_dot: np.ndarray) -> np.ndarray:
+    """M_i t_dot_i + Omega_i M_i t_i - w_i^g per body (eq. 19, 28), (m, 6)."""
+    I_w = R @ inertia_c @ R.transpose(0, 2, 1)
+    w = t[:, :3]
+    Iw = (I_w @ w[:, :, None])[:, :, 0]
+    out = np.empty_like(t)
+    out[:, :3] = (I_w @ t_dot[:, :3, None])[:, :, 0]
+    out[:, 0] += w[:, 1] * Iw[:, 2] - w[:, 2] * Iw[:, 1]
+    out[:, 1] += w[:, 2] * Iw[:, 0] - w[:, 0] * Iw[:, 2]
+    out[:, 2] += w[:, 0] * Iw[:, 1] - w[:, 1] * Iw[:, 0]
+    out[:, 3:] = mass[:, None] * (t_dot[:, 3:] - np.asarray(chain.model.gravity.linear))
+    return out
