@@ -90,6 +90,8 @@ class ClosedChain:
         if not isinstance(model, pin.Model):
             raise InvalidChain(f"model must be a pinocchio.Model; got {type(model).__name__}")
         self.model = pin.Model(model)
+        #: no quaternion or unit-complex joint: every q is on the manifold, normalize is a copy
+        self._flat = self.model.nq == self.model.nv
         self.closures: tuple[Closure, ...] = tuple(closures)
         for c in self.closures:
             if not isinstance(c, Closure):
@@ -166,6 +168,7 @@ class ClosedChain:
             self._anchors.append((cm, cm.createData(), rows, c.kind == "frame"))
             row += c.size
         self.nc = row
+        self._has_weld = any(c.kind == "frame" for c in self.closures)
 
     # --------------------------------------------------------------------------- sizes, names
 
@@ -245,7 +248,7 @@ class ClosedChain:
                 r[rows.start + 3:rows.stop] = pin.log3(o1.rotation @ o2.rotation.T)
         return r
 
-    def _evaluate(self, q: np.ndarray, data: pin.Data | None = None
+    def _evaluate(self, q: np.ndarray, data: pin.Data | None = None, exact: bool = True
                   ) -> tuple[np.ndarray, np.ndarray]:
         """The closure residual and Jacobian in the closures' own frames, from one pass.
 
@@ -255,7 +258,9 @@ class ClosedChain:
         translation only) and the Jacobian the matching velocity rows. Both are the {B} rows of
         :meth:`residual` and :func:`noc.Phi` premultiplied by -diag(R1^T, R1^T), an orthogonal
         change of the rows: their norms, least-squares solutions and L are the same. q (nq,)
-        must be normalized. The datas of the anchors then hold this pass.
+        must be normalized. The datas of the anchors then hold this pass. With ``exact``
+        False, a weld's residual is the anchor's own error (its translation part differs at
+        second order): enough to check a closed form, not for Newton's steps.
 
         Returns:
             r_local (nc,) [m, rad] and Phi_local (nc, nv).
@@ -269,7 +274,7 @@ class ClosedChain:
         for cm, cd, rows, weld in self._anchors:
             cm.calc(model, data, cd)
             P[rows] = cm.jacobian(model, data, cd)
-            if weld:
+            if weld and exact:
                 c1Mc2 = cd.c1Mc2
                 r[rows.start:rows.start + 3] = c1Mc2.translation
                 r[rows.start + 3:rows.stop] = pin.log3(c1Mc2.rotation)
@@ -334,7 +339,7 @@ class ClosedChain:
             finite = bool(np.all(np.isfinite(q)))
             raise InvalidChain(f"the completion returned shape {q.shape} with finite="
                                f"{finite}; expected ({self.nq},)")
-        if not pin.isNormalized(self.model, q, 1e-10):
+        if not self._flat and not pin.isNormalized(self.model, q, 1e-10):
             raise InvalidChain("the completion returned a configuration off the manifold "
                                "(a quaternion or unit complex number whose norm is not 1)")
         return q

@@ -113,9 +113,11 @@ class State(ForceTerms, BodyTerms):
         """from_actuated without validation (the public functions validate once)."""
         data = chain._state_data
         if guess is None and chain.completion is not None:
-            q = pin.normalize(chain.model, chain._closed_form(qa))
+            q = chain._closed_form(qa)
+            if not chain._flat:
+                q = pin.normalize(chain.model, q)
             if chain.nc:
-                r, P = chain._evaluate(q, data)
+                r, P = chain._evaluate(q, data, exact=False)
                 res2 = float(r @ r)
                 if res2 > chain._accepted ** 2 or res2 != res2:
                     chain.check_closed_form(q, math.sqrt(res2))
@@ -125,7 +127,9 @@ class State(ForceTerms, BodyTerms):
             q, r, P = chain._newton(qa, chain.q_reference if guess is None else guess, data)
         self = cls.__new__(cls)
         self._setup(chain, q, P)
-        self._r = r
+        # a weld's residual from the closed-form check is the anchor's own (inexact) error
+        self._r = None if chain._has_weld and guess is None and chain.completion is not None \
+            else r
         if dqa is not None:
             self._actuated_rates(dqa, ddqa)
         else:
