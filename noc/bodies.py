@@ -113,83 +113,78 @@ class BodyTerms:
         return w_g_of(self.chain)
 
     def _literal_forces(self: State) -> np.ndarray:
-        """T^T (M t_dot + Omega M t - w_g) over the bodies that carry mass (eq. 30), (na,)."""
+        """T^T (M t_dot + Omega M t - w_g) over the bodies that carry mass (eq. 30), (na,).
+
+        Per body, in Pinocchio's [linear; angular] order (the sum does not depend on the
+        order): f = m (c_ddot - g) and n = I_w omega_dot + omega x (I_w omega).
+        """
         chain = self.chain
         frames, joints, inertia_c, mass = _massive_bodies(chain)
         model, data = chain.model, self._own("jac")
-        K = np.empty((6 * len(frames), chain.nv))
-        for i, f in enumerate(frames):
-            J = pin.getFrameJacobian(model, data, f, _LWA)
-            K[6 * i:6 * i + 3], K[6 * i + 3:6 * i + 6] = J[3:6], J[0:3]
+        J = np.array([pin.getFrameJacobian(model, data, f, _LWA) for f in frames])
         R = np.array([data.oMi[j].rotation for j in joints])
         pin.forwardKinematics(model, data, self.q, self.dq, self._need("ddq"))
         self._have.discard("dJ")
-        t_dot = np.empty((len(frames), 6))
-        for i, f in enumerate(frames):
-            acc = pin.getFrameClassicalAcceleration(model, data, f, _LWA)
-            t_dot[i, :3], t_dot[i, 3:] = acc.angular, acc.linear
-        t = (K @ self.dq).reshape(-1, 6)
-        wrench = _wrenches(chain, R, inertia_c, mass, t, t_dot)
-        return (wrench.reshape(-1) @ K) @ self.L
+        acc = [pin.getFrameClassicalAcceleration(model, data, f, _LWA) for f in frames]
+        lin = np.array([x.linear for x in acc])
+        ang = np.array([x.angular for x in acc])
+        I_w = R @ inertia_c @ R.transpose(0, 2, 1)
+        w = J[:, 3:] @ self.dq
+        Iw = (I_w @ w[:, :, None])[:, :, 0]
+        wrench = np.empty((len(frames), 6))
+        wrench[:, :3] = mass[:, None] * (lin - np.asarray(chain.model.gravity.linear))
+        wrench[:, 3:] = (I_w @ ang[:, :, None])[:, :, 0] + _cross(w, Iw)
+        return (wrench.reshape(-1) @ J.reshape(-1, chain.nv)) @ self.L
 
     def _massive(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """K, K_dot (6 m, nv) and the rotations (m, 3, 3) of the m bodies that carry mass.
+        """J, J_dot (m, 6, nv) in Pinocchio's order [v_com; omega], and R (m, 3, 3).
 
-        Bodies without mass or inertia have M_i = 0 (eq. 20): they add exactly nothing to
-        the sums of eq. 30 and 32, so these skip them.
+        Of the m bodies that carry mass, at their centres of mass in {B} (LOCAL_WORLD_ALIGNED).
+        Bodies without mass or inertia have M_i = 0 (eq. 20): they add exactly nothing to the
+        sums of eq. 30 and 32, so these skip them.
         """
         if "massive" not in self._cache:
             chain = self.chain
             frames, joints, _, _ = _massive_bodies(chain)
             model = chain.model
             data = self._time_variation()
-            K = np.empty((6 * len(frames), chain.nv))
-            Kd = np.empty_like(K)
-            for i, f in enumerate(frames):
-                J = pin.getFrameJacobian(model, data, f, _LWA)
-                K[6 * i:6 * i + 3], K[6 * i + 3:6 * i + 6] = J[3:6], J[0:3]
-                J = pin.getFrameJacobianTimeVariation(model, data, f, _LWA)
-                Kd[6 * i:6 * i + 3], Kd[6 * i + 3:6 * i + 6] = J[3:6], J[0:3]
+            J = np.array([pin.getFrameJacobian(model, data, f, _LWA) for f in frames])
+            Jd = np.array([pin.getFrameJacobianTimeVariation(model, data, f, _LWA)
+                           for f in frames])
             R = np.array([data.oMi[j].rotation for j in joints])
-            self._cache["massive"] = (K, Kd, R)
+            self._cache["massive"] = (J, Jd, R)
         return self._cache["massive"]  # type: ignore[return-value]
 
     def joint_space_model(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """I, C, tau_g of eq. 32-33, (na, na), (na, na), (na,).
 
         I = T^T M T, C = T^T M T_dot + T^T Omega M T with T_dot = K_dot L + K L_dot, and
-        tau_g = T^T w_g, summed over the bodies that carry mass with the blocks of eq. 20.
+        tau_g = T^T w_g, summed over the bodies that carry mass with the blocks of eq. 20
+        (in Pinocchio's [linear; angular] row order: the sums do not depend on it).
         """
         if "jsm" not in self._cache:
             chain = self.chain
             Lm = self.L
             L_dot = self.L_dot() if chain.nc else np.zeros_like(Lm)
-            K, Kd, R = self._massive()
+            J, Jd, R = self._massive()
             _, _, inertia_c, mass = _massive_bodies(chain)
             m, na = mass.shape[0], chain.na
-            Tm = K @ Lm
-            Td = Kd @ Lm + K @ L_dot
-            Tb, Tdb = Tm.reshape(m, 6, na), Td.reshape(m, 6, na)
+            Tb = J @ Lm  # (m, 6, na): T of each body
+            Tdb = Jd @ Lm + J @ L_dot
             I_w = R @ inertia_c @ R.transpose(0, 2, 1)
             MT = np.empty_like(Tb)
-            MT[:, :3] = I_w @ Tb[:, :3]
-            MT[:, 3:] = mass[:, None, None] * Tb[:, 3:]
-            MTd = np.empty_like(Tdb)
-            MTd[:, :3] = I_w @ Tdb[:, :3]
-            MTd[:, 3:] = mass[:, None, None] * Tdb[:, 3:]
-            w = (K @ self._need("dq")).reshape(m, 6)[:, :3]
-            # Omega_i M_i T_i: [omega_i]x times the angular rows, column by column
-            a = MT[:, :3]
-            OmMT = np.zeros_like(Tb)
-            OmMT[:, 0] = w[:, 1, None] * a[:, 2] - w[:, 2, None] * a[:, 1]
-            OmMT[:, 1] = w[:, 2, None] * a[:, 0] - w[:, 0, None] * a[:, 2]
-            OmMT[:, 2] = w[:, 0, None] * a[:, 1] - w[:, 1, None] * a[:, 0]
-            Tt = Tm.T
+            MT[:, :3] = mass[:, None, None] * Tb[:, :3]
+            MT[:, 3:] = I_w @ Tb[:, 3:]
+            G = np.empty_like(Tdb)  # M T_dot + Omega M T
+            G[:, :3] = mass[:, None, None] * Tdb[:, :3]
+            w = J[:, 3:] @ self._need("dq")
+            G[:, 3:] = I_w @ Tdb[:, 3:] + (w @ _SKEW).reshape(m, 3, 3) @ MT[:, 3:]
+            Tt = Tb.reshape(6 * m, na).T
             inertia = Tt @ MT.reshape(6 * m, na)
-            coriolis = Tt @ (MTd + OmMT).reshape(6 * m, na)
+            coriolis = Tt @ G.reshape(6 * m, na)
             g = np.asarray(chain.model.gravity.linear)
-            tau_g = (mass[:, None] * g) .reshape(-1) @ Tb[:, 3:].reshape(3 * m, na) \
-                if m else np.zeros(na)
+            tau_g = (mass[:, None] * g).reshape(-1) @ np.ascontiguousarray(
+                Tb[:, :3]).reshape(3 * m, na)
             self._cache["jsm"] = (0.5 * (inertia + inertia.T), coriolis, tau_g)
         return self._cache["jsm"]  # type: ignore[return-value]
 
@@ -236,16 +231,16 @@ def _massive_bodies(chain: ClosedChain) -> tuple[list[int], list[int], np.ndarra
     return cached
 
 
-def _wrenches(chain: ClosedChain, R: np.ndarray, inertia_c: np.ndarray, mass: np.ndarray,
-              t: np.ndarray, t_dot: np.ndarray) -> np.ndarray:
-    """M_i t_dot_i + Omega_i M_i t_i - w_i^g per body (eq. 19, 28), (m, 6)."""
-    I_w = R @ inertia_c @ R.transpose(0, 2, 1)
-    w = t[:, :3]
-    Iw = (I_w @ w[:, :, None])[:, :, 0]
-    out = np.empty_like(t)
-    out[:, :3] = (I_w @ t_dot[:, :3, None])[:, :, 0]
-    out[:, 0] += w[:, 1] * Iw[:, 2] - w[:, 2] * Iw[:, 1]
-    out[:, 1] += w[:, 2] * Iw[:, 0] - w[:, 0] * Iw[:, 2]
-    out[:, 2] += w[:, 0] * Iw[:, 1] - w[:, 1] * Iw[:, 0]
-    out[:, 3:] = mass[:, None] * (t_dot[:, 3:] - np.asarray(chain.model.gravity.linear))
+#: skew(w) = w @ _SKEW, reshaped (3, 3): the cross-product matrices of the unit vectors
+_SKEW = np.array([[0, 0, 0, 0, 0, -1, 0, 1, 0],
+                  [0, 0, 1, 0, 0, 0, -1, 0, 0],
+                  [0, -1, 0, 1, 0, 0, 0, 0, 0]], dtype=float)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross products of (m, 3) arrays (``np.cross`` costs microseconds)."""
+    out = np.empty_like(a)
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
     return out

@@ -169,6 +169,9 @@ class ClosedChain:
             row += c.size
         self.nc = row
         self._has_weld = any(c.kind == "frame" for c in self.closures)
+        #: the closure of every 3-row block of Phi (a weld has two blocks)
+        self._block_owner = np.array([k for k, c in enumerate(self.closures)
+                                      for _ in range(c.size // 3)], dtype=int)
 
     # --------------------------------------------------------------------------- sizes, names
 

@@ -147,7 +147,7 @@ class State(ForceTerms, BodyTerms):
         chain._state_owner = self
         self._have = {"jac"}
         self._P = P  # Phi in the closures' frames (c1), (nc, nv)
-        self._R1: list[np.ndarray] | None = None
+        self._R1: np.ndarray | None = None
         self._factor: PassiveFactor | None = None
         self._X: np.ndarray | None = None
         self._at_rest = False
@@ -179,35 +179,25 @@ class State(ForceTerms, BodyTerms):
             self._have.add("dJ")
         return data
 
-    def _rotations(self) -> list[np.ndarray]:
+    def _rotations(self) -> np.ndarray:
+        """R1 (c1 to {B}) for every 3-row block of the closure rows, (nc / 3, 3, 3)."""
         if self._R1 is None:
             self._own("jac")
-            self._R1 = self.chain._rotations()
+            R = np.array(self.chain._rotations())
+            self._R1 = R[self.chain._block_owner] if self.chain._has_weld else R
         return self._R1
 
     def _to_world(self, local: np.ndarray) -> np.ndarray:
-        """Closure rows (nc, ...) from the c1 frames to {B} (and the sign p1 - p2)."""
-        out = np.empty_like(local)
-        for (_, _, rows, weld), R1 in zip(self.chain._anchors, self._rotations(), strict=True):
-            block = local[rows]
-            if weld:
-                out[rows.start:rows.start + 3] = -(R1 @ block[:3])
-                out[rows.start + 3:rows.stop] = -(R1 @ block[3:])
-            else:
-                out[rows] = -(R1 @ block)
-        return out
+        """Closure rows (nc,) or (nc, k) from the c1 frames to {B} (and the sign p1 - p2)."""
+        shape = local.shape
+        out = self._rotations() @ local.reshape(shape[0] // 3, 3, -1)
+        return -out.reshape(shape)
 
     def _to_local(self, world: np.ndarray) -> np.ndarray:
-        """Closure rows (nc, ...) from {B} to the c1 frames (the inverse of _to_world)."""
-        out = np.empty_like(world)
-        for (_, _, rows, weld), R1 in zip(self.chain._anchors, self._rotations(), strict=True):
-            block = world[rows]
-            if weld:
-                out[rows.start:rows.start + 3] = -(R1.T @ block[:3])
-                out[rows.start + 3:rows.stop] = -(R1.T @ block[3:])
-            else:
-                out[rows] = -(R1.T @ block)
-        return out
+        """Closure rows (nc,) or (nc, k) from {B} to the c1 frames (the inverse of _to_world)."""
+        shape = world.shape
+        out = self._rotations().transpose(0, 2, 1) @ world.reshape(shape[0] // 3, 3, -1)
+        return -out.reshape(shape)
 
     # ------------------------------------------------------------------ the complement
 
