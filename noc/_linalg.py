@@ -96,9 +96,9 @@ class PassiveFactor:
         self._q = q
         self.kind = "empty"
         self.condition_estimate = 1.0
-        #: the (pseudo-)inverse of Phi_u, (nu, nc)
-        self.pinv = np.zeros((nu, nc))
         if nu == 0:
+            #: the (pseudo-)inverse of Phi_u, (nu, nc)
+            self.pinv = np.zeros((nu, nc))
             return
         A = np.asfortranarray(Phi_u)
         if nc == nu:

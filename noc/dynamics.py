@@ -128,6 +128,9 @@ def validated(chain: ClosedChain, named: dict[str, object], q_guess: object
               ) -> tuple[list[np.ndarray], bool, np.ndarray | None]:
     """The inputs of a public function checked once: batches (N, na), single, q_guess.
 
+    A single sample comes back as a list holding its vector (indexable and sized like a batch
+    of one, without a copy).
+
     Raises:
         InvalidChain: ``chain`` is not a :class:`noc.ClosedChain`.
         ShapeError: wrong shapes, batches of different lengths, NaN or inf (naming the row).
@@ -141,7 +144,7 @@ def validated(chain: ClosedChain, named: dict[str, object], q_guess: object
             if type(v) is not np.ndarray or v.dtype != np.float64 or v.shape != shape:
                 break
             flat += v.tolist()
-            rows.append(v.reshape(1, na))
+            rows.append([v])  # a batch of one: indexable like the (N, na) arrays
         else:
             if all(map(math.isfinite, flat)):
                 return rows, True, None
@@ -168,7 +171,7 @@ def for_each_sample(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
     """
     complete = State._complete
     with np.errstate(over="ignore", invalid="ignore"):
-        for k in range(qa.shape[0]):
+        for k in range(len(qa)):
             row = None if single else k
             try:
                 s = complete(chain, qa[k], dqa[k], None if ddqa is None else ddqa[k], guess)
@@ -237,7 +240,7 @@ def inverse_dynamics_result(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
     (qa_b, dqa_b, ddqa_b), single, guess = validated(
         chain, {"qa": qa, "dqa": dqa, "ddqa": ddqa}, q_guess)
     fric = _friction(chain, friction)
-    n = qa_b.shape[0]
+    n = len(qa_b)
     tau = np.empty((n, chain.na))
     Q, V, A = np.empty((n, chain.nq)), np.empty((n, chain.nv)), np.empty((n, chain.nv))
     lam = np.empty((n, chain.nc))
@@ -287,7 +290,7 @@ def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: 
     (qa_b, dqa_b, ddqa_b), single, guess = validated(
         chain, {"qa": qa, "dqa": dqa, "ddqa": ddqa}, q_guess)
     fric = _friction(chain, friction)
-    tau = np.empty((qa_b.shape[0], chain.na))
+    tau = np.empty((len(qa_b), chain.na))
 
     def step(k: int, s: State) -> tuple[np.ndarray, ...]:
         tau[k] = s.inverse_dynamics(None if fric is None else fric(s.dq), method)
@@ -324,7 +327,7 @@ def forward_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, tau_a:
     (qa_b, dqa_b, tau_b), single, guess = validated(
         chain, {"qa": qa, "dqa": dqa, "tau_a": tau_a}, q_guess)
     fric = _friction(chain, friction)
-    out = np.empty_like(qa_b)
+    out = np.empty((len(qa_b), chain.na))
 
     def step(k: int, s: State) -> tuple[np.ndarray, ...]:
         tau_f = None if fric is None else fric(s.dq)
@@ -342,7 +345,7 @@ def forward_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, tau_a:
         return (out[k],)
 
     # the fast bias needs ddq at ddqa = 0; the joint-space route needs no ddq
-    zero = np.zeros_like(qa_b) if method == "fast" else None
+    zero = np.zeros((len(qa_b), chain.na)) if method == "fast" else None
     for_each_sample(chain, qa_b, dqa_b, zero, guess, single, "qa, dqa, tau_a", step)
     return out[0] if single else out
 
@@ -414,7 +417,7 @@ def joint_space_model(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, *,
             :func:`inverse_dynamics`.
     """
     (qa_b, dqa_b), single, guess = validated(chain, {"qa": qa, "dqa": dqa}, q_guess)
-    n = qa_b.shape[0]
+    n = len(qa_b)
     Im, Cm, G = (np.empty((n, chain.na, chain.na)), np.empty((n, chain.na, chain.na)),
                  np.empty((n, chain.na)))
     Q, V = np.empty((n, chain.nq)), np.empty((n, chain.nv))

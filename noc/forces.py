@@ -34,7 +34,7 @@ class ForceTerms:
         if tree is None:
             if self.ddq is None:
                 self._need("ddq")
-            tree = self._cache["rnea"] = pin.rnea(self.chain.model, self._data, self.q,
+            tree = self._cache["rnea"] = pin.rnea(self.chain.model, self._own("jac"), self.q,
                                                   self.dq, self.ddq)
         return tree if tau_f is None else tree + tau_f  # type: ignore[operator]
 
@@ -107,7 +107,7 @@ class ForceTerms:
         """I = L^T M(q) L (eq. 32), (na, na), from one crba."""
         inertia = self._cache.get("I")
         if inertia is None:
-            Mq = pin.crba(self.chain.model, self._data, self.q)
+            Mq = pin.crba(self.chain.model, self._own("jac"), self.q)
             self._have.discard("dJ")
             Lm = self.L
             inertia = Lm.T @ (Mq @ Lm)

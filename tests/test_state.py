@@ -78,6 +78,22 @@ def test_a_later_state_does_not_spoil_an_earlier_one(chain, robot):
     assert rel(s2.twist_rates(), noc.twist_rates(chain, s2.q, s2.dq, s2.ddq)) < 1e-14
 
 
+def test_an_earlier_state_does_not_spoil_a_later_one(chain, robot):
+    # the earlier state's rnea and crba run on the shared cache: they must take it over, not
+    # leave the later state believing its kinematics are still there
+    traj = aggressive(robot.params).sample(21)
+    s1 = noc.State.from_actuated(chain, traj.a[3], traj.da[3], traj.dda[3])
+    s2 = noc.State.from_actuated(chain, traj.a[15], traj.da[15], traj.dda[15])
+    tau1 = s1.inverse_dynamics()
+    inertia1 = s1.generalized_inertia()
+    assert rel(s2.K(), noc.K(chain, s2.q)) < 1e-14
+    assert rel(s2.twist_rates(), noc.twist_rates(chain, s2.q, s2.dq, s2.ddq)) < 1e-14
+    assert rel(s2.Phi, noc.Phi(chain, s2.q)) < 1e-14
+    ref = noc.inverse_dynamics_result(chain, traj.a[3], traj.da[3], traj.dda[3])
+    assert rel(tau1, ref.tau_a) < 1e-14
+    assert rel(inertia1, noc.joint_space_model(chain, traj.a[3], traj.da[3]).I) < 1e-12
+
+
 def test_a_state_from_q_alone(chain, sample):
     q = chain.complete(sample[0])
     s = noc.State(chain, q)
