@@ -3,8 +3,8 @@
 :class:`State` is built once from a configuration (and optionally velocities and
 accelerations), in the spirit of pink's and mink's ``Configuration``. Building it runs one
 ``computeJointJacobians`` and, per closure, the Pinocchio 4 anchor constraint's ``calc`` and
-``jacobian``; it factorises the passive block Phi_u of the constraint Jacobian once (LU, or QR
-for redundant rows; :mod:`noc._linalg`), and from that factorisation come the complement
+``jacobian``; it factorises the passive block Phi_u of the constraint Jacobian once (LU; normal
+equations or QR for redundant rows; :mod:`noc._linalg`), and from that factorisation come the complement
 X = Phi_u^+ Phi_a (so dq_u = -X dq_a, L = [1; -X], eq. 9-11), the dependent accelerations, the
 actuator forces tau_a = tau[a] - X^T tau[u] (eq. 27, 29), the closure forces, the joint-space
 model (eq. 32-33) and the paper's matrices K, T, M, Omega, w_g (eq. 14-31). Everything is
@@ -46,6 +46,7 @@ _LWA = pin.LOCAL_WORLD_ALIGNED
 #: |Phi_a + Phi_u X| above this (relative to max |Phi|) means the closures lock the actuators.
 _CONSISTENCY = 1e-8
 
+
 class State(ForceTerms, BodyTerms):
     """The closed chain at one sample: kinematics, closure Jacobians, split, factorisation, L.
 
@@ -75,7 +76,6 @@ class State(ForceTerms, BodyTerms):
         check_chain(chain)
         q = chain._normalized(q, "q")
         self._setup(chain, q, None)
-        self._r = None
         self.dq = None if dq is None else as_vector(dq, chain.nv, "dq").copy()
         self.ddq = None if ddq is None else as_vector(ddq, chain.nv, "ddq").copy()
 
@@ -138,6 +138,7 @@ class State(ForceTerms, BodyTerms):
 
     def _setup(self, chain: ClosedChain, q: np.ndarray, P: np.ndarray | None) -> None:
         self.chain, self.q = chain, q
+        self._r: np.ndarray | None = None  # the closure residual of the pass, if exact
         self._data = data = chain._state_data
         if not chain.nc:
             pin.computeJointJacobians(chain.model, data, q)
