@@ -3,9 +3,9 @@
 :class:`State` is built once from a configuration (and optionally velocities and
 accelerations), in the spirit of pink's and mink's ``Configuration``. Building it runs one
 ``computeJointJacobians`` and, per closure, the Pinocchio 4 anchor constraint's ``calc`` and
-``jacobian``; it factorises the passive block Phi_u of the constraint Jacobian once (LU; normal
-equations or QR for redundant rows; :mod:`noc._linalg`), and from that factorisation come the complement
-X = Phi_u^+ Phi_a (so dq_u = -X dq_a, L = [1; -X], eq. 9-11), the dependent accelerations, the
+``jacobian``; it factorises the passive block Phi_u of the constraint Jacobian once (LU;
+normal equations or QR for redundant rows; :mod:`noc._linalg`), and from that factorisation
+come the complement X = Phi_u^+ Phi_a (so dq_u = -X dq_a, L = [1; -X], eq. 9-11), the dependent accelerations, the
 actuator forces tau_a = tau[a] - X^T tau[u] (eq. 27, 29), the closure forces, the joint-space
 model (eq. 32-33) and the paper's matrices K, T, M, Omega, w_g (eq. 14-31). Everything is
 computed when first asked for and kept.
