@@ -5,10 +5,10 @@ accelerations), in the spirit of pink's and mink's ``Configuration``. Building i
 ``computeJointJacobians`` and, per closure, the Pinocchio 4 anchor constraint's ``calc`` and
 ``jacobian``; it factorises the passive block Phi_u of the constraint Jacobian once (LU;
 normal equations or QR for redundant rows; :mod:`noc._linalg`), and from that factorisation
-come the complement X = Phi_u^+ Phi_a (so dq_u = -X dq_a, L = [1; -X], eq. 9-11), the dependent accelerations, the
-actuator forces tau_a = tau[a] - X^T tau[u] (eq. 27, 29), the closure forces, the joint-space
-model (eq. 32-33) and the paper's matrices K, T, M, Omega, w_g (eq. 14-31). Everything is
-computed when first asked for and kept.
+come the complement X = Phi_u^+ Phi_a (so dq_u = -X dq_a, L = [1; -X], eq. 9-11), the
+dependent accelerations, the actuator forces tau_a = tau[a] - X^T tau[u] (eq. 27, 29), the
+closure forces, the joint-space model (eq. 32-33) and the paper's matrices K, T, M, Omega,
+w_g (eq. 14-31). Everything is computed when first asked for and kept.
 
 :meth:`State.from_actuated` completes the state from the actuated coordinates, as the public
 functions do: qa -> q (the chain's closed form, whose residual is checked from the same closure
