@@ -89,8 +89,20 @@ class PassiveFactor:
             has fewer rows than columns).
     """
 
+    __slots__ = ("condition_estimate", "kind", "pinv", "shape", "threshold", "_q")
+
     def __init__(self, Phi_u: np.ndarray, q: np.ndarray | None, threshold: float):
         nc, nu = Phi_u.shape
+        A = Phi_u
+        if nc == nu and nu:  # the common case first
+            lu, piv, info = lapack.dgetrf(A)
+            if info == 0:
+                inv, info = lapack.dgetri(lu, piv)
+                # the exact 1-norm condition number, from the inverse at hand
+                cond = lapack.dlange("1", A) * lapack.dlange("1", inv) if info == 0 else 0.0
+                if info == 0 and GUARD * cond < threshold:  # False for NaN
+                    self.kind, self.pinv, self.condition_estimate = "lu", inv, cond
+                    return
         self.shape = (nc, nu)
         self.threshold = threshold
         self._q = q
@@ -100,17 +112,7 @@ class PassiveFactor:
             #: the (pseudo-)inverse of Phi_u, (nu, nc)
             self.pinv = np.zeros((nu, nc))
             return
-        A = np.asfortranarray(Phi_u)
-        if nc == nu:
-            lu, piv, info = lapack.dgetrf(A)
-            if info == 0:
-                inv, info = lapack.dgetri(lu, piv)
-                # the exact 1-norm condition number, from the inverse at hand
-                cond = lapack.dlange("1", A) * lapack.dlange("1", inv) if info == 0 else 0.0
-                if info == 0 and GUARD * cond < threshold:  # False for NaN
-                    self.kind, self.pinv, self.condition_estimate = "lu", inv, cond
-                    return
-        elif nc > nu:
+        if nc > nu:
             # normal equations while they are well conditioned (cheap for a few columns)
             G = A.T @ A
             lu, piv, info = lapack.dgetrf(G)

@@ -34,8 +34,9 @@ class ForceTerms:
         if tree is None:
             if self.ddq is None:
                 self._need("ddq")
-            tree = self._cache["rnea"] = pin.rnea(self.chain.model, self._own("jac"), self.q,
-                                                  self.dq, self.ddq)
+            chain = self.chain
+            data = self._data if chain._state_owner is self else self._own("jac")
+            tree = self._cache["rnea"] = pin.rnea(chain.model, data, self.q, self.dq, self.ddq)
         return tree if tau_f is None else tree + tau_f  # type: ignore[operator]
 
     def inverse_dynamics(self: State, tau_f: np.ndarray | None = None,
@@ -48,14 +49,14 @@ class ForceTerms:
                 ``"noc"``: the paper's literal T^T (M t_dot + Omega M t - w_g) + L^T tau_f.
         """
         chain = self.chain
-        if method == "noc":
+        if method != "fast":
             tau = self._literal_forces()
             return tau if tau_f is None else tau + self.L.T @ tau_f
         tree = self.tree_forces(tau_f)
         if not chain.nc:
             return tree[chain.idx_a]
         # tau_a = tree_a - X^T tree_u = (tree - Phi^T lambda)_a, lambda = Phi_u^+T tree_u
-        lam = self.factor.pinv.T @ tree[chain.idx_u]
+        lam = tree[chain.idx_u] @ (self._factor or self.factor).pinv
         return (tree - lam @ self._P)[chain.idx_a]
 
     def closure_forces(self: State, tau_f: np.ndarray | None = None) -> np.ndarray:

@@ -126,12 +126,21 @@ class State(ForceTerms, BodyTerms):
         else:
             q, r, P = chain._newton(qa, chain.q_reference if guess is None else guess, data)
         self = cls.__new__(cls)
-        self._setup(chain, q, P)
+        if not chain.nc:
+            pin.computeJointJacobians(chain.model, data, q)
+            P = np.zeros((0, chain.nv))
+        # as _setup, inline: this runs once per sample of every public function
+        self.chain, self.q, self._data, self._P = chain, q, data, P
+        chain._state_owner = self
+        self._have = {"jac"}
+        self._R1 = self._factor = self._X = None
+        self._at_rest = False
+        self._cache = {}
         # a weld's residual from the closed-form check is the anchor's own (inexact) error
         self._r = None if chain._has_weld and guess is None and chain.completion is not None \
             else r
         if dqa is not None:
-            self._actuated_rates(dqa, ddqa)
+            self._actuated_rates(dqa, ddqa, owned=True)
         else:
             self.dq = self.ddq = None
         return self
@@ -291,7 +300,8 @@ class State(ForceTerms, BodyTerms):
 
     # ------------------------------------------------------------------ velocities
 
-    def _actuated_rates(self, dqa: np.ndarray, ddqa: np.ndarray | None) -> None:
+    def _actuated_rates(self, dqa: np.ndarray, ddqa: np.ndarray | None,
+                        owned: bool = False) -> None:
         """Set dq = L dqa and, with ddqa, ddq from one forwardKinematics(q, dq, [ddqa; 0]).
 
         dq_u = -Phi_u^+ Phi_a dqa (eq. 9) is computed as -Phi_u^+ (Phi v) with v = [dqa; 0]
@@ -300,23 +310,24 @@ class State(ForceTerms, BodyTerms):
         eq. 10 differentiated.
         """
         chain = self.chain
-        idx_a, idx_u = chain.idx_a, chain.idx_u
-        dq = np.zeros(chain.nv)
+        idx_a, idx_u, nv = chain.idx_a, chain.idx_u, chain.nv
+        dq = np.zeros(nv)
         dq[idx_a] = dqa
-        if chain.nc:
-            pinv = self.factor.pinv
+        nc = chain.nc
+        if nc:
+            pinv = (self._factor or self.factor).pinv
             dq[idx_u] = -(pinv @ (self._P @ dq))
         self.dq = dq
         if ddqa is None:
             self.ddq = None
             return
-        ddq = np.zeros(chain.nv)
+        ddq = np.zeros(nv)
         ddq[idx_a] = ddqa
         self._at_rest = not any(ddqa.tolist())  # ddqa = 0: the forces are the bias
-        if chain.nc:
-            model, data = chain.model, self._own("jac")
+        if nc:
+            model, data = chain.model, self._data if owned else self._own("jac")
             pin.forwardKinematics(model, data, self.q, dq, ddq)
-            e = np.empty(chain.nc)
+            e = np.empty(nc)
             for cm, cd, rows, _ in chain._anchors:
                 cm.calc(model, data, cd)
                 e[rows] = cd.constraint_acceleration_error
