@@ -4,6 +4,10 @@ A generic layer: any Pinocchio tree closed by loop closures (:class:`Closure`) w
 set of actuated joints (:class:`ClosedChain`). It gives the paper's matrices (Phi, L, K, T, M,
 Omega, w_g; eq. 5-31), inverse and forward dynamics (eq. 27-33), the joint-space model, and a
 check against Pinocchio's constrained dynamics, and simulation in the independent coordinates.
+
+Every quantity at one sample reads one :class:`State` (built once per sample by the public
+functions; build it yourself for several quantities at one sample). :mod:`noc.validation` holds
+the input checks, public for packages built on noc.
 """
 
 from . import validation
