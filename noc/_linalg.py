@@ -57,19 +57,22 @@ def _upper(n: int) -> np.ndarray:
 def least_squares(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The least-squares solution of A x = b, A (m, n) with m >= n; minimum-norm if singular.
 
-    LU (square) or QR, falling back to the SVD (``numpy.linalg.lstsq``) where A is
-    rank deficient or badly conditioned (Newton's iterates may be).
+    For Newton's steps: one LU solve (``dgesv``; of the normal equations when m > n), and
+    the SVD (``numpy.linalg.lstsq``, relative cut-off 1e-12) where that fails or the step is
+    out of proportion (|x| |A| > 1e10 |b|: A is nearly singular there, as Newton's iterates
+    may be).
     """
     m, n = A.shape
     if n == 0:
         return np.zeros(0)
     if m >= n:
-        try:
-            f = PassiveFactor(A, None, 1e10)
-        except SingularConfiguration:
-            f = None
-        if f is not None and f.kind != "svd":
-            return f.solve(b)
+        M, rhs = (A, b) if m == n else (A.T @ A, A.T @ b)
+        _, _, x, info = lapack.dgesv(M, rhs)
+        if info == 0:
+            xx, bb = float(x @ x), float(b @ b)
+            scale = float(np.abs(A).max())
+            if math.isfinite(xx) and xx * scale * scale <= 1e20 * bb:
+                return x
     return np.linalg.lstsq(A, b, rcond=1e-12)[0]
 
 
@@ -86,19 +89,12 @@ class PassiveFactor:
             has fewer rows than columns).
     """
 
+    __slots__ = ("condition_estimate", "kind", "pinv", "shape", "threshold", "_q")
+
     def __init__(self, Phi_u: np.ndarray, q: np.ndarray | None, threshold: float):
         nc, nu = Phi_u.shape
-        self.shape = (nc, nu)
-        self.threshold = threshold
-        self._q = q
-        self.kind = "empty"
-        self.condition_estimate = 1.0
-        #: the (pseudo-)inverse of Phi_u, (nu, nc)
-        self.pinv = np.zeros((nu, nc))
-        if nu == 0:
-            return
-        A = np.asfortranarray(Phi_u)
-        if nc == nu:
+        A = Phi_u
+        if nc == nu and nu:  # the common case first
             lu, piv, info = lapack.dgetrf(A)
             if info == 0:
                 inv, info = lapack.dgetri(lu, piv)
@@ -107,7 +103,16 @@ class PassiveFactor:
                 if info == 0 and GUARD * cond < threshold:  # False for NaN
                     self.kind, self.pinv, self.condition_estimate = "lu", inv, cond
                     return
-        elif nc > nu:
+        self.shape = (nc, nu)
+        self.threshold = threshold
+        self._q = q
+        self.kind = "empty"
+        self.condition_estimate = 1.0
+        if nu == 0:
+            #: the (pseudo-)inverse of Phi_u, (nu, nc)
+            self.pinv = np.zeros((nu, nc))
+            return
+        if nc > nu:
             # normal equations while they are well conditioned (cheap for a few columns)
             G = A.T @ A
             lu, piv, info = lapack.dgetrf(G)

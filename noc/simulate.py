@@ -38,11 +38,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ._validate import as_float_array, as_vector
 from .chain import ClosedChain
 from .complement import complement
 from .dynamics import Friction, forward_dynamics
 from .errors import InvalidChain, NocError, ShapeError
+from .validation import as_float_array, as_vector
 from .verify import energy
 
 __all__ = ["MAX_FAILED_EVALUATIONS", "METHODS", "Forces", "SimulationError", "SimulationResult",
