@@ -17,6 +17,7 @@ __all__ = [
     "NocError",
     "NotConverged",
     "ShapeError",
+    "SimulationError",
     "SingularConfiguration",
     "UnknownName",
     "at_sample",
@@ -150,3 +151,22 @@ class InvalidFile(NocError, ValueError):
         if line is not None:
             where += f":{line}" + (f":{column}" if column is not None else "")
         super().__init__(f"{where}: {reason}")
+
+
+class SimulationError(NocError, RuntimeError):
+    """The simulation could not continue: the state left the workspace or the solver failed.
+
+    Attributes:
+        t: the time at which it happened [s] (the last time the integrator tried).
+        cause: the original error (e.g. :class:`~noc.errors.NotConverged`,
+            :class:`~noc.errors.SingularConfiguration`, or a robot's workspace error), or
+            ``None`` if the integrator itself gave up.
+        t_reached: the last time the integrator accepted [s].
+    """
+
+    def __init__(self, message: str, t: float, cause: BaseException | None = None,
+                 t_reached: float | None = None):
+        self.t = float(t)
+        self.cause = cause
+        self.t_reached = float(t if t_reached is None else t_reached)
+        super().__init__(message)
