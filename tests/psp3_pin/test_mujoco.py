@@ -222,6 +222,28 @@ def test_mujoco_simulation_tracks_the_motion(solref, solimp, integrator, error, 
     assert viol < 1.5 * violation
 
 
+@pytest.mark.parametrize(("solref", "solimp", "measured"), [
+    (*MUJOCO_DEFAULT, 5.13), ((0.002, 1.0), STIFF_IMP, 5.18e-3)])
+def test_mujoco_forward_acceleration_at_the_exact_state(solref, solimp, measured, motion):
+    """mj_forward's soft connects under noc's forces, at the exact state, 41 samples.
+
+    The impedance d0 < 1 leaves a share (1 - d0) / d0 of the constraint unenforced: with
+    MuJoCo's defaults the actuated accelerations are off by 5.1 m/s^2 (of 16.6), with the
+    stiff setting by 5.2e-3 m/s^2 (d0 = 0.9999 is MuJoCo's largest, mjMAXIMP). The tracking
+    above stays far tighter because the connects' spring-damper pulls the drift back.
+    """
+    engine = Engine(solref=solref, solimp=solimp)
+    tau = FastDynamics(engine.robot).inverse(motion.a, motion.da, motion.dda)
+    q, dq, _ = engine.robot.state(motion.a, motion.da, None, "spherical")
+    err = 0.0
+    for k in range(len(motion.t)):
+        engine.set_state(q[k], dq[k])
+        engine.d.ctrl[:] = tau[k]
+        mujoco.mj_forward(engine.m, engine.d)
+        err = max(err, float(np.abs(engine.d.qacc[engine.act] - motion.dda[k]).max()))
+    assert 0.5 * measured < err < 1.5 * measured
+
+
 def test_tracking_of_the_stiff_setting_is_second_order_in_the_step():
     """With stiff connects the error is the force's hold over a step: it scales as dt^2."""
     coarse, _ = track(Engine(timestep=2e-4))     # measured 1.60e-7 m
