@@ -5,6 +5,8 @@
 - :mod:`.cuts`: the three cuts and the joint names they share (one owner);
 - :mod:`._urdf`: the URDF of each cut, from the parametric xacro;
 - :mod:`.builder`: the Pinocchio models and closures of a cut (:func:`build_model`);
+- :mod:`.mjcf`: the robot in MJCF, for MuJoCo (the spherical cut with two connects; the
+  committed ``robots/psp3/psp3.xml``);
 - :mod:`.robot`: :class:`~psp3_pin.Psp3`, the robot: models, closed-form kinematics,
   configurations and the closed chains of :mod:`noc`.
 
