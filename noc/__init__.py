@@ -11,6 +11,7 @@ the input checks, public for packages built on noc.
 """
 
 from . import validation
+from .assembly import assemble
 from .chain import ClosedChain, Completion, check_chain
 from .closures import CLOSURE_FRAME_PATTERN, Closure, find_closures
 from .complement import (
@@ -43,7 +44,7 @@ from .errors import (
     SingularConfiguration,
     UnknownName,
 )
-from .loaders import chain_from_urdf, read_urdf
+from .loaders import chain_from_mjcf, chain_from_urdf, read_urdf
 from .simulate import SimulationError, SimulationResult, simulate
 from .state import State
 from .twists import K, K_dot, M, Omega, T, twist_rates, twists, w_g
@@ -90,6 +91,8 @@ __all__ = [
     "State",
     "UnknownName",
     "__version__",
+    "assemble",
+    "chain_from_mjcf",
     "chain_from_urdf",
     "check_chain",
     "check_constraint_dynamics",

@@ -1,8 +1,10 @@
-"""Closed chains from URDF files whose loop-closure frames follow the naming convention.
+"""URDF files: safe reading, physical checks, and the closed chain of a URDF.
 
-URDF has no loops, so a closed chain is written as a tree plus pairs of frames named
-``loop_<id>_<kind>_1`` and ``loop_<id>_<kind>_2`` (:mod:`noc.closures`). :func:`chain_from_urdf`
-reads such a file safely and returns the :class:`~noc.chain.ClosedChain`.
+URDF has no loops, so a closed chain is written as a tree plus its closures: a closure file
+(the example-parallel-robots YAML, :mod:`noc.loaders.closure_file`), or frame pairs that follow
+a naming convention (ours ``loop_<id>_<kind>_{1,2}``, onshape-to-robot's
+``closing_<name>_{1,2}``; :mod:`noc.loaders.conventions`). :func:`chain_from_urdf` reads the
+file safely and returns the :class:`~noc.chain.ClosedChain`.
 
 Safety: the XML is screened with ``defusedxml`` before Pinocchio parses it: no document type
 declarations with entities (so no entity expansion bombs), no external entities, and nothing is
@@ -17,10 +19,10 @@ its masses are compared with the file's, link by link (summed over the links tha
 merges onto one joint through fixed joints), so that a link or inertial the URDF parser dropped
 is an error rather than a silently lighter robot.
 
-Size limits: a file of more than :data:`MAX_FILE_BYTES`, or with more than :data:`MAX_JOINTS`
-joints or :data:`MAX_JOINTS` + 1 links, is refused before Pinocchio parses it; a chain of more
-than :data:`MAX_CHAIN_NV` velocity coordinates is refused before its ``pin.Data`` is made
-(Pinocchio's ``Data`` holds third-order derivative tensors: about 64 nv^3 bytes, 0.5 GB at
+Size limits (in :mod:`noc.loaders`): a file of more than ``MAX_FILE_BYTES``, or with more than
+``MAX_JOINTS`` joints or ``MAX_JOINTS + 1`` links, is refused before Pinocchio parses it; a
+chain of more than ``MAX_CHAIN_NV`` velocity coordinates is refused before its ``pin.Data`` is
+made (Pinocchio's ``Data`` holds third-order derivative tensors: about 64 nv^3 bytes, 0.5 GB at
 nv = 200, 64 GB at nv = 1000). A ``MemoryError`` of Pinocchio is an
 :class:`~noc.errors.InvalidFile` too.
 """
@@ -32,28 +34,21 @@ import os
 import re
 from collections.abc import Sequence
 from pathlib import Path
-from xml.etree.ElementTree import Element, TreeBuilder
+from xml.etree.ElementTree import Element, ParseError, TreeBuilder
 
 import numpy as np
 import pinocchio as pin
+from defusedxml import DefusedXmlException
+from defusedxml.ElementTree import DefusedXMLParser
 
-from .chain import ClosedChain, Completion
-from .closures import find_closures
-from .errors import InvalidFile
+from ..chain import ClosedChain, Completion
+from ..closures import Closure
+from ..errors import InvalidChain, InvalidFile
+from ._common import check_actuated, check_closures, make_chain, settings
+from .closure_file import read_closure_file
+from .conventions import OnshapeKind, detect_closures
 
-__all__ = ["INERTIA_RTOL", "MAX_CHAIN_NV", "MAX_FILE_BYTES", "MAX_JOINTS", "chain_from_urdf",
-           "read_urdf"]
-
-#: The most ``<joint>`` elements a URDF may have (and ``MAX_JOINTS + 1`` ``<link>`` elements);
-#: larger files are refused before Pinocchio parses them.
-MAX_JOINTS = 1000
-
-#: The most velocity coordinates (``model.nv``) of a chain made by :func:`chain_from_urdf`:
-#: the chain's ``pin.Data`` takes about 64 nv^3 bytes (0.5 GB at 200).
-MAX_CHAIN_NV = 200
-
-#: The largest URDF accepted, in bytes of the file (or characters of URDF text).
-MAX_FILE_BYTES = 50_000_000
+__all__ = ["INERTIA_RTOL", "chain_from_urdf", "read_urdf"]
 
 #: Tolerance of the inertia checks, relative to the trace of the inertia matrix: the smallest
 #: eigenvalue may be down to -INERTIA_RTOL * trace, and each principal moment may exceed the sum
@@ -95,13 +90,14 @@ class _LineTreeBuilder(TreeBuilder):
         return elem
 
 
-def _screen(text: str, name: str) -> tuple[Element, dict[Element, int]]:
-    """Parse the URDF text safely; return the root ``<robot>`` and the line of each element."""
-    from xml.etree.ElementTree import ParseError
+def screen(text: str, name: str, root_tag: str = "robot", what: str = "a URDF"
+           ) -> tuple[Element, dict[Element, int]]:
+    """Parse XML text safely (defusedxml); return its root and the line of each element.
 
-    from defusedxml import DefusedXmlException
-    from defusedxml.ElementTree import DefusedXMLParser
-
+    Raises:
+        InvalidFile: malformed XML (with line and column), a forbidden construct (entity
+            declarations, external references), or a root element other than ``root_tag``.
+    """
     builder = _LineTreeBuilder()
     try:
         parser = DefusedXMLParser(target=builder, forbid_dtd=False, forbid_entities=True,
@@ -116,17 +112,19 @@ def _screen(text: str, name: str) -> tuple[Element, dict[Element, int]]:
     except DefusedXmlException as exc:
         raise InvalidFile(name, f"forbidden XML construct ({type(exc).__name__}): entity "
                           "declarations and external references are not accepted") from None
-    if root.tag != "robot":
-        raise InvalidFile(name, f"not a URDF: the root element is <{root.tag}>, not <robot>")
+    if root.tag != root_tag:
+        raise InvalidFile(name, f"not {what}: the root element is <{root.tag}>, not "
+                          f"<{root_tag}>")
     return root, builder.lines
 
 
 def _check_size(root: Element, name: str) -> None:
-    """Refuse a URDF with more than :data:`MAX_JOINTS` joints or ``MAX_JOINTS + 1`` links."""
+    """Refuse a URDF with more than ``MAX_JOINTS`` joints or ``MAX_JOINTS + 1`` links."""
     n_joints, n_links = len(root.findall("joint")), len(root.findall("link"))
-    if n_joints > MAX_JOINTS or n_links > MAX_JOINTS + 1:
+    limit = settings().MAX_JOINTS
+    if n_joints > limit or n_links > limit + 1:
         raise InvalidFile(name, f"too large: {n_links} links and {n_joints} joints; at most "
-                          f"{MAX_JOINTS + 1} links and {MAX_JOINTS} joints are accepted "
+                          f"{limit + 1} links and {limit} joints are accepted "
                           "(noc.loaders.MAX_JOINTS); split the model or reduce it")
 
 
@@ -255,25 +253,26 @@ def _check_masses(masses: list[tuple[Element, float]], model: pin.Model, name: s
 
 def _read(source: str | os.PathLike) -> tuple[pin.Model, str, str]:
     """Read and check a URDF: (model, text, the name used in errors)."""
+    max_bytes = settings().MAX_FILE_BYTES
     if isinstance(source, str) and source.lstrip().startswith("<"):
         text, name = source, "<string>"
-        if len(text) > MAX_FILE_BYTES:
+        if len(text) > max_bytes:
             raise InvalidFile(name, f"too large: {len(text)} characters; at most "
-                              f"{MAX_FILE_BYTES} are accepted (noc.loaders.MAX_FILE_BYTES)")
+                              f"{max_bytes} are accepted (noc.loaders.MAX_FILE_BYTES)")
     else:
         path = Path(source)
         name = str(path)
         try:
             size = path.stat().st_size
-            if size > MAX_FILE_BYTES:
-                raise InvalidFile(name, f"too large: {size} bytes; at most {MAX_FILE_BYTES} "
+            if size > max_bytes:
+                raise InvalidFile(name, f"too large: {size} bytes; at most {max_bytes} "
                                   "are accepted (noc.loaders.MAX_FILE_BYTES)")
             text = path.read_text(encoding="utf-8")
         except FileNotFoundError:
             raise InvalidFile(name, "no such file") from None
         except (OSError, UnicodeDecodeError) as exc:
             raise InvalidFile(name, f"cannot be read ({exc})") from None
-    root, lines = _screen(text, name)
+    root, lines = screen(text, name)
     _check_size(root, name)
     # before Pinocchio, whose URDF parser drops a bad inertial with a message on stderr only
     masses = [(link, _check_inertial(link, name, lines)) for link in root.findall("link")]
@@ -299,8 +298,8 @@ def read_urdf(source: str | os.PathLike) -> tuple[pin.Model, str]:
 
     Raises:
         InvalidFile: missing or unreadable file, malformed XML (with line and column),
-            forbidden XML constructs, a file larger than :data:`MAX_FILE_BYTES` or with more
-            than :data:`MAX_JOINTS` joints, a non-physical ``<inertial>`` (a mass that is
+            forbidden XML constructs, a file larger than ``noc.loaders.MAX_FILE_BYTES`` or with
+            more than ``MAX_JOINTS`` joints, a non-physical ``<inertial>`` (a mass that is
             negative or not finite, inertia entries that are not finite, an inertia that is not
             positive semi-definite or violates the triangle inequality; naming the link and
             the line), a file Pinocchio cannot build a model from (or runs out of memory on),
@@ -310,33 +309,68 @@ def read_urdf(source: str | os.PathLike) -> tuple[pin.Model, str]:
     return model, text
 
 
-def chain_from_urdf(source: str | os.PathLike, actuated: Sequence[str], *,
+def chain_from_urdf(source: str | os.PathLike, actuated: Sequence[str] | None = None, *,
+                    closures: str | os.PathLike | Sequence[Closure] | None = None,
+                    onshape_kind: OnshapeKind = "point",
                     completion: Completion | None = None,
                     q_reference: np.ndarray | None = None,
                     gravity: Sequence[float] = (0.0, 0.0, -9.81)) -> ClosedChain:
-    """The closed chain of a URDF whose loop frames follow ``loop_<id>_<kind>_{1,2}``.
+    """The closed chain of a URDF and its closures.
+
+    The closures come from, in this order:
+
+    - ``closures`` as the path of a closure file in the example-parallel-robots YAML format
+      (:func:`~noc.loaders.closure_file.read_closure_file`): its ``closed_loop`` frame pairs
+      and ``type``; its ``joint_name`` / ``joint_type`` retype joints (spherical, universal,
+      fixed); and the actuated joints default to its ``name_mot``;
+    - ``closures`` as a sequence of :class:`~noc.closures.Closure`;
+    - else the frame names (:func:`~noc.loaders.conventions.detect_closures`): our
+      ``loop_<id>_<kind>_{1,2}`` and onshape-to-robot's ``closing_<name>_{1,2}`` (point
+      closures, or welds with ``onshape_kind="frame"``).
+
+    Without ``q_reference`` the reference pose is the file's zero pose (``pin.neutral``),
+    assembled (:func:`noc.assembly.assemble`) when it does not close the loops.
 
     Args:
         source: a URDF file or URDF text (see :func:`read_urdf`).
-        actuated: names of the actuated joints.
+        actuated: names of the actuated joints, in the order of ``qa`` and ``tau_a``; default
+            the closure file's ``name_mot`` (required without a closure file).
+        closures: a closure file, a sequence of closures, or ``None`` (frame names).
+        onshape_kind: the kind of the ``closing_`` pairs: ``"point"`` (a ball or a hinge
+            closure, the default) or ``"frame"`` (a fastened closure).
         completion, q_reference: as :class:`~noc.chain.ClosedChain`.
         gravity: gravity in the base frame [m/s^2].
 
     Raises:
-        InvalidFile: as :func:`read_urdf`; also a model of more than :data:`MAX_CHAIN_NV`
-            velocity coordinates, or Pinocchio running out of memory on the chain's data.
-        InvalidChain, UnknownName: as :class:`~noc.chain.ClosedChain` and
-            :func:`~noc.closures.find_closures`.
+        InvalidFile: as :func:`read_urdf` and
+            :func:`~noc.loaders.closure_file.read_closure_file`; a closure file whose frames
+            are not in the model (naming the key, with the closest frame names) or join two
+            frames of one body, whose ``name_mot`` or ``joint_name`` are not joints of it; a
+            model of more than ``MAX_CHAIN_NV`` velocity coordinates, or Pinocchio running out
+            of memory on the chain's data.
+        InvalidChain: no actuated joints given and no closure file to take them from; a
+            frame-name pair that is incomplete or has two kinds.
+        InvalidChain, UnknownName: as :class:`~noc.chain.ClosedChain`.
     """
     model, _, name = _read(source)
-    if model.nv > MAX_CHAIN_NV:
-        raise InvalidFile(name, f"too large for a chain: {model.nv} velocity coordinates; at "
-                          f"most {MAX_CHAIN_NV} are accepted (noc.loaders.MAX_CHAIN_NV), as "
-                          "Pinocchio's data for it takes about 64 nv^3 bytes")
-    model.gravity = pin.Motion(np.asarray(gravity, dtype=float), np.zeros(3))
-    try:
-        return ClosedChain(model, find_closures(model), actuated, completion=completion,
-                           q_reference=q_reference)
-    except MemoryError:
-        raise InvalidFile(name, f"Pinocchio ran out of memory making the data of the chain "
-                          f"({model.nv} velocity coordinates); use a smaller model") from None
+    if closures is None:
+        found = detect_closures(model, onshape_kind)
+    elif isinstance(closures, (str, os.PathLike)):
+        description = read_closure_file(closures)
+        model = description.apply(model)
+        check_closures(model, description.closures, description.path, description.keys)
+        if actuated is None:
+            if description.actuated is None:
+                raise InvalidFile(description.path, "missing key name_mot: give the actuated "
+                                  "joints there, or as actuated=[...]")
+            check_actuated(model, description.actuated, description.path, "name_mot")
+            actuated = description.actuated
+        found = description.closures
+    else:
+        found = tuple(closures)
+    if actuated is None:
+        raise InvalidChain(f"{name}: give the actuated joints (actuated=[...], or --actuated on "
+                           "the command line); only a closure file (closures=robot.yaml) gives "
+                           "them by default, as its name_mot")
+    return make_chain(model, found, actuated, name, completion=completion,
+                      q_reference=q_reference, gravity=gravity)

@@ -1,0 +1,163 @@
+"""What every loader shares: the package's limits, name look-ups, and making the chain.
+
+The limits (``MAX_FILE_BYTES``, ``MAX_JOINTS``, ``MAX_CHAIN_NV``) and the chain class are read
+from the :mod:`noc.loaders` package at call time, so that changing ``noc.loaders.MAX_FILE_BYTES``
+changes it for every format.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import sys
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+from types import ModuleType
+
+import numpy as np
+import pinocchio as pin
+
+from ..assembly import assemble, solve_closure
+from ..chain import ClosedChain, Completion
+from ..closures import Closure
+from ..errors import InvalidFile, NotConverged
+
+__all__ = ["closest", "make_chain", "read_text", "settings"]
+
+
+def settings() -> ModuleType:
+    """The :mod:`noc.loaders` package, which holds the limits and the chain class."""
+    return sys.modules[__package__]
+
+
+def closest(name: str, valid: Sequence[str], what: str) -> str:
+    """``"; the closest <what> names: a, b"`` for a misspelt name, or the list of names."""
+    valid = list(dict.fromkeys(valid))  # each name once, in order
+    near = difflib.get_close_matches(name, valid, n=5, cutoff=0.6)
+    if near:
+        return f"; the closest {what} names: {', '.join(near)}"
+    shown = valid[:20]
+    more = f" and {len(valid) - 20} more" if len(valid) > 20 else ""
+    return f"; no {what} name is close; the {what} names are: {', '.join(shown)}{more}"
+
+
+def read_text(path: str | Path, what: str) -> tuple[str, str]:
+    """The text of a file and its name for errors, within ``MAX_FILE_BYTES``.
+
+    Raises:
+        InvalidFile: missing, unreadable, not UTF-8, or larger than the limit.
+    """
+    path = Path(path)
+    name = str(path)
+    limit = settings().MAX_FILE_BYTES
+    try:
+        size = path.stat().st_size
+        if size > limit:
+            raise InvalidFile(name, f"too large: {size} bytes; at most {limit} are accepted "
+                              "(noc.loaders.MAX_FILE_BYTES)")
+        if not path.is_file():
+            raise InvalidFile(name, f"not a regular file; give the path of a {what}")
+        return path.read_text(encoding="utf-8"), name
+    except FileNotFoundError:
+        raise InvalidFile(name, "no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InvalidFile(name, f"cannot be read ({exc})") from None
+
+
+def check_actuated(model: pin.Model, actuated: Sequence[str], name: str, key: str) -> None:
+    """Each actuated name must be a one-dof joint of the model.
+
+    Raises:
+        InvalidFile: naming the file and ``key[k]``: a name that is not a string, not a joint
+            (with the closest joint names), given twice, or a joint with nq or nv other than 1.
+    """
+    joints = list(model.names)[1:]
+    if isinstance(actuated, str):
+        raise InvalidFile(name, f"{key}: must be a list of joint names, not one string")
+    seen: set[str] = set()
+    for k, joint in enumerate(actuated):
+        where = f"{key}[{k}]"
+        if not isinstance(joint, str):
+            raise InvalidFile(name, f"{where}: {joint!r} is not a joint name (a string)")
+        if not model.existJointName(joint):
+            raise InvalidFile(name, f'{where}: "{joint}" is not a joint of the model'
+                              + closest(joint, joints, "joint"))
+        if joint in seen:
+            raise InvalidFile(name, f'{where}: joint "{joint}" is given twice')
+        seen.add(joint)
+        jm = model.joints[model.getJointId(joint)]
+        if jm.nq != 1 or jm.nv != 1:
+            raise InvalidFile(name, f'{where}: joint "{joint}" has nq={jm.nq}, nv={jm.nv}; an '
+                              "actuated joint must be a one-dof joint (prismatic or revolute)")
+
+
+def check_closures(model: pin.Model, closures: Sequence[Closure], name: str,
+                   keys: Sequence[str]) -> None:
+    """Each closure's frames must exist and lie on two different bodies (joints).
+
+    Raises:
+        InvalidFile: naming the file and the closure's key: an unknown frame (with the closest
+            frame names), or two frames moving with the same joint.
+    """
+    frames = [f.name for f in model.frames]
+    for c, key in zip(closures, keys, strict=True):
+        for side, frame in enumerate((c.frame1, c.frame2)):
+            if not model.existFrame(frame):
+                raise InvalidFile(name, f'{key}[{side}]: "{frame}" is not a frame of the model'
+                                  + closest(frame, frames, "frame"))
+        j1 = model.frames[model.getFrameId(c.frame1)].parentJoint
+        j2 = model.frames[model.getFrameId(c.frame2)].parentJoint
+        if j1 == j2:
+            raise InvalidFile(name, f'{key}: frames "{c.frame1}" and "{c.frame2}" are on the '
+                              f'same body (joint "{model.names[j1]}"), so the closure cannot '
+                              "close a loop; join frames of two different bodies")
+
+
+def make_chain(model: pin.Model, closures: Sequence[Closure], actuated: Sequence[str],
+               name: str, *, completion: Completion | None = None,
+               q_reference: np.ndarray | None = None,
+               gravity: Sequence[float] = (0.0, 0.0, -9.81)) -> ClosedChain:
+    """The chain of a model read from file ``name``, its reference pose assembled.
+
+    Without ``q_reference`` or ``completion``, the reference is the model's neutral pose
+    (``pin.neutral``: the file's zero pose), and if it does not close the loops to the chain's
+    tolerance it is assembled (:func:`noc.assembly.assemble`, the actuated coordinates held;
+    if that fails, every coordinate free). If neither closes the loops, the chain keeps the
+    file's pose and a ``UserWarning`` says so: give ``q_reference`` or a ``q_guess``.
+
+    Raises:
+        InvalidFile: more than ``MAX_CHAIN_NV`` velocity coordinates, a non-finite gravity, or
+            Pinocchio running out of memory on the chain's data.
+        InvalidChain, UnknownName: as :class:`~noc.chain.ClosedChain`.
+    """
+    pkg = settings()
+    if model.nv > pkg.MAX_CHAIN_NV:
+        raise InvalidFile(name, f"too large for a chain: {model.nv} velocity coordinates; at "
+                          f"most {pkg.MAX_CHAIN_NV} are accepted (noc.loaders.MAX_CHAIN_NV), as "
+                          "Pinocchio's data for it takes about 64 nv^3 bytes")
+    g = np.asarray(gravity, dtype=float)
+    if g.shape != (3,) or not all(math.isfinite(x) for x in g.tolist()):
+        raise InvalidFile(name, f"gravity must be three finite numbers [m/s^2]; got {gravity}")
+    model.gravity = pin.Motion(g, np.zeros(3))
+    try:
+        chain = pkg.ClosedChain(model, closures, actuated, completion=completion,
+                                q_reference=q_reference)
+        if q_reference is not None or completion is not None or not chain.nc:
+            return chain
+        if float(np.linalg.norm(chain.residual(chain.q_reference))) <= chain.tol:
+            return chain
+        try:
+            q = assemble(chain, chain.qa_of(chain.q_reference))
+        except NotConverged:
+            try:
+                q = solve_closure(chain, chain.q_reference, np.arange(chain.nv), chain.tol)
+            except NotConverged as exc:
+                warnings.warn(f"{name}: the file's reference pose does not close the loops "
+                              f"(residual {exc.residual:.3g}) and could not be assembled; give "
+                              "q_reference or a q_guess in the assembly you want", stacklevel=3)
+                return chain
+        return pkg.ClosedChain(model, closures, actuated, q_reference=q)
+    except MemoryError:
+        raise InvalidFile(name, f"Pinocchio ran out of memory making the data of the chain "
+                          f"({model.nv} velocity coordinates); use a smaller model") from None

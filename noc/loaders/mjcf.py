@@ -1,0 +1,258 @@
+"""MJCF (MuJoCo XML) files: the tree, its equality constraints as closures, its actuators.
+
+Pinocchio 4.1 builds the model and the constraints (``pin.buildModelAndConstraintsFromMJCF``):
+an ``<equality><connect/>`` becomes a point closure, a ``<weld/>`` a 6-D weld, each between
+two (joint, placement) anchors. Here each anchor becomes a frame of the model: an existing
+frame at that placement on that joint (a site, a body) if there is one, else a new frame
+``mjcf_connect_<k>_<1|2>`` / ``mjcf_weld_<k>_<1|2>`` (k counts the constraints of each kind in
+Pinocchio's order). MuJoCo's own semantics hold: a ``connect`` given by ``body1``, ``body2``
+and ``anchor`` (in body1's frame), or a ``weld`` without ``relpose``, is met at the file's
+zero pose, the anchor on body2 being where body1's anchor is at that pose; with
+``site1``/``site2`` the two sites are joined. The actuated joints are by default the
+``joint`` of each element of ``<actuator>``, in the file's order. Gravity is the file's
+``<option gravity>`` (default 0 0 -9.81 m/s^2).
+
+The file is screened before Pinocchio reads it (defusedxml, as URDF files; the size limits of
+:mod:`noc.loaders`), numbers must be finite and masses and inertias non-negative, and:
+
+- Pinocchio 4.1's parser reads only the **first** body under ``<worldbody>`` and silently
+  drops the others (a four-bar with its crank and rocker as two top-level bodies loads with
+  2 joints of 3). A file with more than one top-level body is refused with the fix: nest them
+  under one world-fixed root body (a ``<body>`` without joint, which changes nothing).
+- ``<include>`` is refused (inline the file): the screening could not see what it includes.
+- after Pinocchio, every named body must be in the model, and every body with joints must
+  have given one joint (several joints in one body make a Pinocchio composite joint, which
+  cannot be actuated; a ``UnknownName``-like error says so if one is).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+from collections.abc import Sequence
+from xml.etree.ElementTree import Element
+
+import numpy as np
+import pinocchio as pin
+
+from ..chain import ClosedChain, Completion
+from ..closures import Closure
+from ..errors import InvalidChain, InvalidFile
+from ._common import check_actuated, check_closures, make_chain, read_text, settings
+from .urdf import screen
+
+__all__ = ["chain_from_mjcf", "read_mjcf"]
+
+_NUMERIC = ("pos", "quat", "euler", "axisangle", "xyaxes", "zaxis", "axis", "mass",
+            "diaginertia", "fullinertia", "anchor", "relpose", "range", "ref", "gravity",
+            "fromto", "size", "density", "gear")
+_TOKEN = re.compile(r"[+-]?((\d+\.?\d*|\.\d+)([eE][+-]?\d+)?|nan|inf|infinity)", re.IGNORECASE)
+_ACTUATORS = ("motor", "position", "velocity", "general", "intvelocity", "damper", "cylinder",
+              "muscle", "adhesion")
+
+
+def _check_numbers(root: Element, name: str, lines: dict[Element, int]) -> None:
+    """Numeric attributes must be finite decimals; masses and inertias non-negative."""
+    for elem in root.iter():
+        for key in _NUMERIC:
+            raw = elem.get(key)
+            if raw is None:
+                continue
+            where = f'<{elem.tag}{" " + elem.get("name") if elem.get("name") else ""}> {key}'
+            tokens = raw.split()
+            if not tokens or not all(_TOKEN.fullmatch(t) for t in tokens):
+                raise InvalidFile(name, f"{where}={raw!r} is not a list of numbers",
+                                  lines.get(elem))
+            values = [float(t) for t in tokens]
+            if not all(math.isfinite(v) for v in values):
+                raise InvalidFile(name, f"{where}={raw!r} is not finite; give finite numbers",
+                                  lines.get(elem))
+            if key in ("mass", "diaginertia", "density") and min(values) < 0.0:
+                raise InvalidFile(name, f"{where}={raw!r} is negative; a mass, density or "
+                                  "principal moment of inertia must be >= 0", lines.get(elem))
+
+
+def _top_level_bodies(worldbody: Element) -> list[Element]:
+    """The bodies directly under ``<worldbody>`` (also through ``<frame>`` elements)."""
+    found = []
+    for child in worldbody:
+        if child.tag == "body":
+            found.append(child)
+        elif child.tag == "frame":
+            found += _top_level_bodies(child)
+    return found
+
+
+def _screen_mjcf(text: str, name: str) -> tuple[Element, dict[Element, int]]:
+    """Parse and check the MJCF text before Pinocchio reads it."""
+    root, lines = screen(text, name, "mujoco", "an MJCF file")
+    include = root.find(".//include")
+    if include is not None:
+        raise InvalidFile(name, f"<include file={include.get('file')!r}> is not supported; "
+                          "inline the included file", lines.get(include))
+    bodies = [b for wb in root.findall("worldbody") for b in _top_level_bodies(wb)]
+    if len(bodies) > 1:
+        names = ", ".join(f'"{b.get("name", "?")}" (line {lines.get(b)})' for b in bodies[1:])
+        raise InvalidFile(
+            name, f"{len(bodies)} top-level bodies under <worldbody>: Pinocchio's MJCF parser "
+            f"reads only the first one and would silently drop {names}. Nest all of them under "
+            'one world-fixed root body (a <body name="base"> with no joint), which changes '
+            "nothing physically", lines.get(bodies[1]))
+    n_joints = sum(1 for _ in root.iter("joint")) + sum(1 for _ in root.iter("freejoint"))
+    if n_joints > settings().MAX_JOINTS:
+        raise InvalidFile(name, f"too large: {n_joints} joints; at most {settings().MAX_JOINTS} "
+                          "are accepted (noc.loaders.MAX_JOINTS)")
+    _check_numbers(root, name, lines)
+    return root, lines
+
+
+def _check_model(root: Element, model: pin.Model, name: str, lines: dict[Element, int]) -> None:
+    """Every named body of the file is in the model, with one Pinocchio joint per moving body."""
+    bodies = [b for wb in root.findall("worldbody") for b in wb.iter("body")]
+    for body in bodies:
+        body_name = body.get("name")
+        if body_name and not model.existFrame(body_name, pin.FrameType.BODY):
+            raise InvalidFile(name, f'Pinocchio dropped body "{body_name}": it is not in the '
+                              "model built from the file", lines.get(body))
+    moving = sum(1 for b in bodies if b.find("joint") is not None or b.find("freejoint")
+                 is not None)
+    if model.njoints - 1 != moving:
+        raise InvalidFile(name, f"Pinocchio built {model.njoints - 1} joints for {moving} "
+                          "moving bodies; check the file's bodies and joints")
+    for j in range(model.njoints):
+        inertia = model.inertias[j]
+        if not (math.isfinite(inertia.mass) and np.all(np.isfinite(inertia.inertia))
+                and np.all(np.isfinite(inertia.lever))):
+            raise InvalidFile(name, f'the model Pinocchio built has a non-finite inertia on '
+                              f'joint "{model.names[j]}"')
+
+
+def read_mjcf(path: str | os.PathLike) -> tuple[pin.Model, tuple[Closure, ...], Element]:
+    """Read an MJCF file safely: the model (with a frame per constraint anchor), the closures.
+
+    Args:
+        path: the ``.xml`` file.
+
+    Returns:
+        the model (open tree; anchor frames added), its closures (connect: ``"point"``,
+        weld: ``"frame"``), and the file's parsed root element ``<mujoco>``.
+
+    Raises:
+        InvalidFile: a missing, unreadable or too large file, malformed XML, forbidden XML
+            constructs, a root other than ``<mujoco>``, ``<include>``, more than one top-level
+            body, a non-finite number or a negative mass or inertia, a file Pinocchio cannot
+            read (or drops bodies of), a constraint with an offset or joining two frames of
+            one body.
+    """
+    model, closures, root, _ = _read(path)
+    return model, closures, root
+
+
+def _read(path: str | os.PathLike
+          ) -> tuple[pin.Model, tuple[Closure, ...], Element, dict[Element, int]]:
+    """:func:`read_mjcf`, with the parsed root element and the line of each element."""
+    text, name = read_text(path, "MJCF file")
+    root, lines = _screen_mjcf(text, name)
+    try:
+        model, points, welds = pin.buildModelAndConstraintsFromMJCF(os.fspath(path))
+    except (RuntimeError, ValueError) as exc:
+        raise InvalidFile(name, f"Pinocchio cannot build a model from it: {exc}") from None
+    except MemoryError:
+        raise InvalidFile(name, "Pinocchio ran out of memory building the model") from None
+    _check_model(root, model, name, lines)
+    closures, keys = [], []
+    for kind, tag, constraints in (("point", "connect", points), ("frame", "weld", welds)):
+        for k, cm in enumerate(constraints):
+            key = f"<equality> {tag} {k}"
+            if np.abs(np.asarray(cm.desired_constraint_offset)).max(initial=0.0) > 0.0:
+                raise InvalidFile(name, f"{key}: a constraint with an offset is not supported")
+            if cm.joint1_id == cm.joint2_id:
+                raise InvalidFile(name, f'{key}: both anchors are on the body of joint '
+                                  f'"{model.names[cm.joint1_id]}", so it closes no loop')
+            frames = [_anchor_frame(model, joint, placement, f"mjcf_{tag}_{k}_{side}")
+                      for side, (joint, placement) in enumerate(
+                          ((cm.joint1_id, cm.joint1_placement),
+                           (cm.joint2_id, cm.joint2_placement)), start=1)]
+            closures.append(Closure(frames[0], frames[1], kind))  # type: ignore[arg-type]
+            keys.append(key)
+    check_closures(model, closures, name, keys)
+    return model, tuple(closures), root, lines
+
+
+def _anchor_frame(model: pin.Model, joint: int, placement: pin.SE3, new_name: str) -> str:
+    """The name of a frame on ``joint`` at ``placement``: an existing one, else a new one."""
+    for ftype in (pin.FrameType.OP_FRAME, pin.FrameType.BODY):  # a site first, then a body
+        for frame in model.frames:
+            if (frame.parentJoint == joint and frame.type == ftype
+                    and frame.placement.isApprox(placement, 1e-12)):
+                return frame.name
+    model.addFrame(pin.Frame(new_name, joint, placement, pin.FrameType.OP_FRAME), False)
+    return new_name
+
+
+def _gravity(root: Element) -> tuple[float, float, float]:
+    """``<option gravity>`` [m/s^2], default (0, 0, -9.81)."""
+    option = root.find("option")
+    raw = None if option is None else option.get("gravity")
+    if raw is None:
+        return (0.0, 0.0, -9.81)
+    values = [float(v) for v in raw.split()]
+    return (values[0], values[1], values[2]) if len(values) == 3 else (math.nan,) * 3
+
+
+def actuated_joints(root: Element, name: str, lines: dict[Element, int]) -> list[str]:
+    """The ``joint`` of each ``<actuator>`` element, in the file's order.
+
+    Raises:
+        InvalidFile: no actuator, or one that drives a tendon, site or body (not a joint).
+    """
+    found = []
+    for block in root.findall("actuator"):
+        for k, act in enumerate(block):
+            if act.tag not in _ACTUATORS and act.tag != "plugin":
+                continue
+            joint = act.get("joint") or act.get("jointinparent")
+            if joint is None:
+                raise InvalidFile(name, f"<actuator> {act.tag} {act.get('name') or k}: drives no "
+                                  "joint (a tendon, site or body transmission); give the "
+                                  "actuated joints (actuated=[...])", lines.get(act))
+            if joint not in found:
+                found.append(joint)
+    if not found:
+        raise InvalidFile(name, "no <actuator> element drives a joint; give the actuated "
+                          "joints (actuated=[...])")
+    return found
+
+
+def chain_from_mjcf(path: str | os.PathLike, actuated: Sequence[str] | None = None, *,
+                    completion: Completion | None = None,
+                    q_reference: np.ndarray | None = None,
+                    gravity: Sequence[float] | None = None) -> ClosedChain:
+    """The closed chain of an MJCF file: its tree, equality constraints and actuators.
+
+    Without ``q_reference`` the reference pose is the file's zero pose, assembled
+    (:func:`noc.assembly.assemble`) when it does not close the loops.
+
+    Args:
+        path: the MJCF ``.xml`` file.
+        actuated: names of the actuated joints; default the joints of ``<actuator>``.
+        completion, q_reference: as :class:`~noc.chain.ClosedChain`.
+        gravity: gravity in the base frame [m/s^2]; default the file's ``<option gravity>``.
+
+    Raises:
+        InvalidFile: as :func:`read_mjcf`; no actuator to take the actuated joints from, an
+            actuator's joint that is not a one-dof joint of the model (with the closest joint
+            names); a chain of more than ``MAX_CHAIN_NV`` velocity coordinates.
+        InvalidChain, UnknownName: as :class:`~noc.chain.ClosedChain`.
+    """
+    model, closures, root, lines = _read(path)
+    name = str(path)
+    if actuated is None:
+        actuated = actuated_joints(root, name, lines)
+        check_actuated(model, actuated, name, "<actuator> joint")
+    elif isinstance(actuated, str):
+        raise InvalidChain("actuated must be a list of joint names, not one string")
+    g = _gravity(root) if gravity is None else gravity
+    return make_chain(model, closures, actuated, name, completion=completion,
+                      q_reference=q_reference, gravity=g)
