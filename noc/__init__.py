@@ -12,7 +12,7 @@ the input checks, public for packages built on noc.
 
 from . import validation
 from .assembly import assemble
-from .chain import ClosedChain, Completion, check_chain
+from .chain import ClosedChain, Completion, Mobility, check_chain
 from .closures import CLOSURE_FRAME_PATTERN, Closure, find_closures
 from .complement import (
     Complement,
@@ -38,6 +38,7 @@ from .dynamics import (
 from .errors import (
     InvalidChain,
     InvalidFile,
+    MobilityError,
     NocError,
     NotConverged,
     ShapeError,
@@ -77,6 +78,8 @@ __all__ = [
     "K_dot",
     "L_dot",
     "L_dot_dqa",
+    "Mobility",
+    "MobilityError",
     "NocError",
     "NotConverged",
     "Omega",

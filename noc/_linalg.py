@@ -89,7 +89,7 @@ class PassiveFactor:
             has fewer rows than columns).
     """
 
-    __slots__ = ("condition_estimate", "kind", "pinv", "shape", "threshold", "_q")
+    __slots__ = ("Phi_u", "condition_estimate", "kind", "pinv", "shape", "threshold", "_q")
 
     def __init__(self, Phi_u: np.ndarray, q: np.ndarray | None, threshold: float):
         nc, nu = Phi_u.shape
@@ -104,6 +104,8 @@ class PassiveFactor:
                     self.kind, self.pinv, self.condition_estimate = "lu", inv, cond
                     return
         self.shape = (nc, nu)
+        #: the matrix factorised (kept for the range checks of redundant rows)
+        self.Phi_u = A
         self.threshold = threshold
         self._q = q
         self.kind = "empty"

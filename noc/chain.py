@@ -16,22 +16,34 @@ has no q-sized counterpart, so q is never indexed by ``idx_u``; it only changes 
 ``pin.integrate`` (and is compared by ``pin.difference``). Configurations given by the caller
 (``q_reference``, ``q_guess``) are brought onto the manifold by ``pin.normalize`` (unit
 quaternions and unit complex numbers); a closed-form completion must return one that already is.
+
+Degrees of freedom: ``dof = nv - rank(Phi)`` must equal the number of actuated joints, else
+:class:`~noc.errors.MobilityError`. Closure rows may be redundant (``nc > rank``: a planar loop
+closed by a 3-D point or a weld, a parallelogram); the closure forces then have statically
+indeterminate components (:meth:`noc.State.closure_forces_determined`). The count
+(:class:`Mobility`, ``chain.mobility``) is made once: at construction by an SVD of Phi at
+``q_reference`` if it closes the loops (within max(1e3 ``tol``, 1e-10)); otherwise at the first
+closed state whose L is formed, where a NOC that solves proves dof = na without an SVD and a
+failing one is told apart (by the SVD) from a singular configuration. Every state checks
+cheaply that the NOC solves (Phi_u's factorisation and, with redundant rows, Phi_a in the range
+of Phi_u), else :class:`~noc.errors.SingularConfiguration`.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
 from ._linalg import least_squares
 from .closures import Closure
-from .errors import InvalidChain, NotConverged, ShapeError, UnknownName
+from .errors import InvalidChain, MobilityError, NotConverged, ShapeError, UnknownName
 from .validation import as_vector
 
-__all__ = ["ClosedChain", "Completion", "check_chain"]
+__all__ = ["RANK_RTOL", "ClosedChain", "Completion", "Mobility", "check_chain"]
 
 #: A closed-form completion: actuated coordinates (na,) -> full configuration (nq,).
 Completion = Callable[[np.ndarray], np.ndarray]
@@ -41,6 +53,31 @@ _COM_FRAME = "noc_com_{}"
 
 #: Residual below which a converged Newton iterate is not polished further [m, rad].
 _POLISHED = 1e-15
+
+#: Singular values of Phi below RANK_RTOL times the largest count as zero: a pose closed to
+#: 1e-12 perturbs a redundant row by about that; Phi_u is refused beyond cond 1e8 by default.
+RANK_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Mobility:
+    """The degrees of freedom of a chain, counted at one configuration that closes the loops.
+
+    Attributes:
+        rank: the rank of Phi (nc, nv) there.
+        dof: the degrees of freedom, nv - rank.
+        redundant: the number of redundant closure rows, nc - rank (the dimension of the
+            null space of Phi^T: statically indeterminate combinations of closure forces).
+        q: the configuration (nq,).
+        where: ``"reference"`` (counted at construction, at ``q_reference``) or
+            ``"first state"``.
+    """
+
+    rank: int
+    dof: int
+    redundant: int
+    q: np.ndarray
+    where: str
 
 
 def check_chain(chain: object, name: str = "chain") -> ClosedChain:
@@ -77,8 +114,11 @@ class ClosedChain:
 
     Raises:
         UnknownName: an actuated joint or a closure frame is not in the model.
-        InvalidChain: an actuated joint is not a one-dof joint, is given twice, or the closures
-            cannot constrain all the passive velocities.
+        InvalidChain: an actuated joint is not a one-dof joint, or is given twice.
+        MobilityError: the degrees of freedom (nv - rank Phi) counted at ``q_reference``, if it
+            closes the loops, differ from the number of actuated joints; or, if it does not,
+            the closures have fewer rows than the passive velocities (see the module notes for
+            the count at the first state).
 
     The chain keeps one ``pin.Data`` as a cache (``chain.data``): a chain is not thread-safe;
     use one chain per thread.
@@ -111,12 +151,45 @@ class ClosedChain:
         self._index_closures()
         self.q_reference = (pin.neutral(self.model) if q_reference is None
                             else self._normalized(q_reference, "q_reference"))
-        nu = self.model.nv - self.na
-        if self.nc < nu:
-            raise InvalidChain(
-                f"{self.nc} closure constraints cannot fix {nu} passive velocities: with "
-                f"{self.na} actuated joints the chain would have more degrees of freedom than "
-                "actuators; add closures or actuate more joints")
+        #: the degrees of freedom (:class:`Mobility`), once counted (see the module notes)
+        self.mobility: Mobility | None = None
+        self._count_pending = True  # the first closed state still has to count
+        r = self._evaluate(self.q_reference)[0] if self.nc else np.zeros(0)
+        if math.sqrt(float(r @ r)) <= self._accepted:
+            self._set_mobility(self.count_mobility(self.q_reference, "reference"))
+        elif self.nc < self.model.nv - self.na:
+            # no closed pose to count at: the rank of Phi is at most nc
+            raise MobilityError(self.nv - self.nc, self.nc, self.nv, self.actuated,
+                                exact=False)
+
+    # --------------------------------------------------------------------------- mobility
+
+    def count_mobility(self, q: np.ndarray, where: str = "reference") -> Mobility:
+        """The degrees of freedom at q (nq,): nv - rank(Phi(q)), by an SVD of Phi.
+
+        q should close the loops and be a regular pose (at a singularity the rank drops).
+        Singular values below :data:`RANK_RTOL` times the largest count as zero.
+
+        Raises:
+            ShapeError: q is not a finite configuration of shape (nq,).
+        """
+        q = self._normalized(q, "q")
+        if not self.nc:
+            return Mobility(0, self.nv, 0, q, where)
+        P = self._evaluate(q)[1]
+        s = np.linalg.svd(P, compute_uv=False)
+        rank = int(np.count_nonzero(s > RANK_RTOL * s[0])) if s.size and s[0] > 0 else 0
+        return Mobility(rank, self.nv - rank, self.nc - rank, q, where)
+
+    def _set_mobility(self, mobility: Mobility) -> None:
+        """Keep the count, or raise :class:`~noc.errors.MobilityError` if it is not na."""
+        self._count_pending = False
+        if mobility.dof != self.na:
+            where = ("at q_reference" if mobility.where == "reference"
+                     else "at the first state that closes the loops")
+            raise MobilityError(mobility.dof, mobility.rank, self.nv, self.actuated,
+                                mobility.q if self.nc else None, where=where)
+        self.mobility = mobility
 
     # --------------------------------------------------------------------------- set-up
 
@@ -290,6 +363,16 @@ class ClosedChain:
         return [cd.oMc1.rotation for _, cd, _, _ in self._anchors]
 
     # --------------------------------------------------------------------------- completion
+
+    def assemble(self, qa: np.ndarray, q_guess: np.ndarray | None = None) -> np.ndarray:
+        """A q (nq,) closing the loops at qa from afar (:func:`noc.assembly.assemble`).
+
+        Damped Newton on the passive coordinates; :meth:`complete` is cheaper near a known
+        assembly.
+        """
+        from .assembly import assemble  # noc.assembly imports this module
+
+        return assemble(self, qa, q_guess)
 
     def complete(self, qa: np.ndarray, q_guess: np.ndarray | None = None) -> np.ndarray:
         """The full configuration q (nq,) that closes the loops with the given actuated qa.

@@ -20,7 +20,10 @@ has nq, dq, ddq, tau_f and the tree's forces nv (they differ when the tree has a
 spherical or planar joint); lambda has nc.
 
 The closure forces that the NOC eliminates are recovered afterwards from the tree equation
-M ddq + h + tau_f = S^T tau_a + Phi^T lambda (least squares on the passive rows).
+M ddq + h + tau_f = S^T tau_a + Phi^T lambda (least squares on the passive rows). Redundant
+closure rows (rank Phi < nc) leave the actuator forces unique but the closure forces
+statically indeterminate along the null space of Phi^T: the minimum-norm lambda is returned,
+with a mask of the determined components (:class:`InverseDynamicsResult`).
 lambda_k is the force (and, for a weld, the moment) that closure k exerts on the body of its
 frame1, at the frame's origin, in {B} [N, N m]; the body of frame2 receives the opposite.
 """
@@ -197,8 +200,14 @@ class InverseDynamicsResult:
         dq: full velocity, (nv,).
         ddq: full acceleration, (nv,).
         closure_forces: stacked lambda_k of all closures, (nc,) [N, N m]: on frame1's body, at
-            its origin, in {B}; rows as ``chain.closure_rows``.
+            its origin, in {B}; rows as ``chain.closure_rows``. With redundant closure rows,
+            the minimum-norm solution.
         chain: the chain used.
+        closure_forces_determined: which components of ``closure_forces`` are determined,
+            (nc,) bool: True where all solutions agree (orthogonal to the null space of
+            Phi^T, from an SVD of Phi at the sample; :meth:`noc.State.closure_forces_determined`),
+            False where the component is statically indeterminate. All True without
+            redundant rows.
     """
 
     tau_a: np.ndarray
@@ -207,6 +216,7 @@ class InverseDynamicsResult:
     ddq: np.ndarray
     closure_forces: np.ndarray
     chain: ClosedChain = field(repr=False, compare=False)
+    closure_forces_determined: np.ndarray = field(default=None, repr=False)  # type: ignore
 
     def closure_force(self, k: int) -> np.ndarray:
         """Lambda of closure k, (3,) for a point, (6,) [force; moment] for a weld (or (N, .))."""
@@ -244,18 +254,22 @@ def inverse_dynamics_result(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
     tau = np.empty((n, chain.na))
     Q, V, A = np.empty((n, chain.nq)), np.empty((n, chain.nv)), np.empty((n, chain.nv))
     lam = np.empty((n, chain.nc))
+    determined = np.ones((n, chain.nc), dtype=bool)
+    redundant = chain.nc > chain.nv - chain.na  # else every component is determined
 
     def step(k: int, s: State) -> tuple[np.ndarray, ...]:
         tau_f = None if fric is None else fric(s.dq)
         tau[k] = s.inverse_dynamics(tau_f, method)
         lam[k] = s.closure_forces(tau_f)
+        if redundant:
+            determined[k] = s.closure_forces_determined()
         Q[k], V[k], A[k] = s.q, s.dq, s.ddq
         return tau[k], lam[k], V[k], A[k]
 
     for_each_sample(chain, qa_b, dqa_b, ddqa_b, guess, single, "qa, dqa, ddqa", step)
     if single:
-        return InverseDynamicsResult(tau[0], Q[0], V[0], A[0], lam[0], chain)
-    return InverseDynamicsResult(tau, Q, V, A, lam, chain)
+        return InverseDynamicsResult(tau[0], Q[0], V[0], A[0], lam[0], chain, determined[0])
+    return InverseDynamicsResult(tau, Q, V, A, lam, chain, determined)
 
 
 def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: np.ndarray,
@@ -283,7 +297,11 @@ def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: 
         ShapeError: inputs of the wrong shape, mismatched batches, NaN or inf, or so large
             that the results overflow (the error names the sample).
         NotConverged: the loops could not be closed for some sample.
-        SingularConfiguration: Phi_u is singular at some sample.
+        SingularConfiguration: Phi_u is singular at some sample, or (redundant closure rows)
+            the closures lock the actuated joints there.
+        MobilityError: the chain's degrees of freedom, counted at the first state that closes
+            the loops (unless counted at construction), differ from its actuated joints
+            (redundant actuation is not supported: no minimum-norm actuator forces).
         In a batch, every error has ``sample`` set to the offending row.
     """
     _check_method(method)

@@ -14,6 +14,7 @@ import numpy as np
 __all__ = [
     "InvalidChain",
     "InvalidFile",
+    "MobilityError",
     "NocError",
     "NotConverged",
     "ShapeError",
@@ -91,6 +92,50 @@ class UnknownName(NocError, LookupError):
 
 class InvalidChain(NocError, ValueError):
     """The closed chain as described cannot work (bad actuated set, closure kinds, counts)."""
+
+
+class MobilityError(InvalidChain):
+    """The actuated joints do not match the chain's degrees of freedom.
+
+    The degrees of freedom are ``dof = nv - rank(Phi)`` at a configuration that closes the
+    loops (the reference pose, or the first state; see :class:`noc.ClosedChain`). With fewer
+    actuated joints than that the chain is underactuated (the actuators do not determine the
+    motion), with more it is redundantly actuated (the actuators fight each other through the
+    closures; noc does not compute minimum-norm actuator forces).
+
+    Attributes:
+        dof: the degrees of freedom counted (a lower bound if ``exact`` is False).
+        rank: the rank of Phi used (an upper bound if ``exact`` is False).
+        nv: the size of the tangent space.
+        actuated: the actuated joint names.
+        q: the configuration at which it was counted (nq,), or None (counted without one).
+        exact: whether the count is from the rank of Phi at a closed configuration (True) or a
+            bound from the number of closure rows (False).
+    """
+
+    def __init__(self, dof: int, rank: int, nv: int, actuated: Sequence[str],
+                 q: np.ndarray | None = None, exact: bool = True, where: str = ""):
+        self.dof, self.rank, self.nv, self.exact = int(dof), int(rank), int(nv), bool(exact)
+        self.actuated = list(actuated)
+        self.q = None if q is None else np.array(q, dtype=float, copy=True)
+        na = len(self.actuated)
+        count = (f"{self.dof} degrees of freedom (nv {self.nv} - rank {self.rank} of Phi"
+                 f"{' ' + where if where else ''})" if exact else
+                 f"at least {self.dof} degrees of freedom (nv {self.nv} - {self.rank} closure "
+                 "rows)")
+        if self.dof > na:
+            what = (f"underactuated: the chain has {count} but {na} actuated joints "
+                    f"({', '.join(self.actuated)}), so the actuators do not determine its "
+                    f"motion; actuate {self.dof - na} more joint(s) or add closures")
+        else:
+            what = (f"redundantly actuated: the chain has {count} but {na} actuated joints "
+                    f"({', '.join(self.actuated)}); actuate only {self.dof} of them (noc does "
+                    "not compute minimum-norm forces for redundant actuation), or remove a "
+                    "closure")
+        if exact and self.q is not None:
+            what += ("; if this configuration is a singularity of the mechanism, give the "
+                     "chain a q_reference that closes the loops at a regular pose")
+        super().__init__(what)
 
 
 class SingularConfiguration(NocError, ValueError):

@@ -8,6 +8,13 @@ I = L^T M(q) L (one crba) and the bias at ddqa = 0.
 
 The closure forces lambda_k act on the body of closure k's frame1, at the frame's origin, in
 {B} [N, N m]; they solve Phi_u^T lambda = tree[u] in the least-squares sense.
+
+Redundant closure rows (nc > rank Phi = nv - na) make the closure forces statically
+indeterminate: every lambda + n with n in the null space of Phi^T (of dimension nc - rank)
+produces the same motion under the same actuator forces. The state returns the minimum-norm
+lambda (the one in the range of Phi, as ``pinv(Phi^T)`` gives and as Pinocchio's proximal
+``constraintDynamics`` converges to), and :meth:`ForceTerms.closure_forces_determined` says
+which of its components all solutions share.
 """
 
 from __future__ import annotations
@@ -20,9 +27,14 @@ import pinocchio as pin
 if TYPE_CHECKING:
     from .state import State
 
-__all__ = ["ForceTerms", "Method"]
+__all__ = ["DETERMINED_TOL", "ForceTerms", "Method"]
 
 Method = Literal["fast", "noc"]
+
+#: A closure-force component is determined when the norm of its projection on the null space
+#: of Phi^T (the largest change a unit statically indeterminate force makes in it) is below
+#: this: exactly 0 in exact arithmetic, about 1e-16 cond(Phi_u) in floating point.
+DETERMINED_TOL = 1e-8
 
 
 class ForceTerms:
@@ -63,13 +75,65 @@ class ForceTerms:
         """The closure forces lambda, (nc,) [N, N m]: on frame1's body, at its origin, in {B}.
 
         The least-squares solution of Phi_u^T lambda = (rnea + tau_f)[u] (the passive rows
-        of M ddq + h + tau_f = S^T tau_a + Phi^T lambda).
+        of M ddq + h + tau_f = S^T tau_a + Phi^T lambda); with redundant closure rows the
+        minimum-norm one, (Phi_u^T)^+ (rnea + tau_f)[u], which is also the minimum-norm
+        solution of the whole equation (see the module notes and
+        :meth:`closure_forces_determined`).
         """
         chain = self.chain
         if not chain.nc:
             return np.zeros(0)
         tree = self.tree_forces(tau_f)
         return self._to_world(self.factor.solve_transpose(tree[chain.idx_u]))
+
+    @property
+    def rank(self: State) -> int:
+        """The rank of Phi here, nv - na, known from the factorisation (no SVD).
+
+        Raises:
+            SingularConfiguration, MobilityError: as :attr:`X` (the NOC does not solve here).
+        """
+        _ = self.X
+        return len(self.chain.idx_u)
+
+    @property
+    def redundant_rows(self: State) -> int:
+        """The number of redundant closure rows here, nc - rank (0: none)."""
+        return self.chain.nc - self.rank
+
+    def closure_force_null_space(self: State) -> np.ndarray:
+        """An orthonormal basis of the null space of Phi^T in {B}, (nc, nc - rank).
+
+        The statically indeterminate closure forces: lambda + N c for any c (nc - rank,) is
+        also a solution. From the SVD Phi = U S V^T of {B}'s Phi: the last nc - rank columns of
+        U, with rank = nv - na (:attr:`State.rank`); (nc, 0) without redundant rows (no SVD).
+
+        Raises:
+            SingularConfiguration, MobilityError: as :attr:`State.X`.
+        """
+        basis = self._cache.get("null_PhiT")
+        if basis is None:
+            chain, rank = self.chain, self.rank
+            if chain.nc == rank:
+                basis = np.zeros((chain.nc, 0))
+            else:
+                basis = np.linalg.svd(self.Phi)[0][:, rank:]
+            self._cache["null_PhiT"] = basis
+        return basis  # type: ignore[return-value]
+
+    def closure_forces_determined(self: State) -> np.ndarray:
+        """Which components of :meth:`closure_forces` are determined, (nc,) bool, in {B}.
+
+        Component i is determined when every solution lambda agrees on it, i.e. e_i is
+        orthogonal to the null space of Phi^T: the norm of row i of
+        :meth:`closure_force_null_space` is at most :data:`DETERMINED_TOL`. The others are
+        statically indeterminate: the minimum-norm solution is one choice among many. All True
+        without redundant rows. The mask depends on the frame of the components ({B}).
+        """
+        N = self.closure_force_null_space()
+        if N.shape[1] == 0:
+            return np.ones(self.chain.nc, dtype=bool)
+        return np.sqrt(np.einsum("ij,ij->i", N, N)) <= DETERMINED_TOL
 
     def bias(self: State, tau_f: np.ndarray | None = None) -> np.ndarray:
         """The actuator forces at ddqa = 0 for this q, dq, (na,): tau_a = I ddqa + bias.

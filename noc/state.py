@@ -16,6 +16,13 @@ pass, or Newton's method, whose last pass is reused), dq = L dqa, and ddq from o
 ``forwardKinematics(q, dq, [ddqa; 0])``, whose constraint acceleration errors are
 Phi_a ddqa + gamma in one pass.
 
+Redundant closure rows (nc > nv - na: a planar loop closed by a point or a weld, an
+overconstrained parallelogram) are checked per sample at little cost: Phi_a must lie in the
+range of Phi_u (|Phi - Phi_u Phi_u^+ Phi| <= 1e-8), so that rank Phi = nv - na and L spans
+exactly the motions that keep the closures; the closure forces are then the minimum-norm ones
+(:mod:`noc.forces`). The chain's first closed state also counts its degrees of freedom
+(:mod:`noc.chain`).
+
 Frames: internally the closure rows are in each closure's frame c1 (the anchors' convention,
 sign p2 - p1), an orthogonal change of rows that changes neither L nor any least-squares
 solution. What the state returns is in the documented {B} convention: :attr:`State.Phi` and
@@ -32,17 +39,20 @@ import math
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg import lapack
 
 from ._linalg import PassiveFactor
 from .bodies import BodyTerms
-from .chain import ClosedChain, check_chain
-from .errors import ShapeError, SingularConfiguration
+from .chain import ClosedChain, Mobility, check_chain
+from .errors import MobilityError, ShapeError, SingularConfiguration
 from .forces import ForceTerms
 from .validation import as_vector
 
 __all__ = ["State"]
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
+_dlange = lapack.dlange  # the largest |entry| with "M"
+
 #: |Phi_a + Phi_u X| above this (relative to max |Phi|) means the closures lock the actuators.
 _CONSISTENCY = 1e-8
 
@@ -136,6 +146,7 @@ class State(ForceTerms, BodyTerms):
         self._R1 = self._factor = self._X = None
         self._at_rest = False
         self._cache = {}
+        self._closed = True
         # a weld's residual from the closed-form check is the anchor's own (inexact) error
         self._r = None if chain._has_weld and guess is None and chain.completion is not None \
             else r
@@ -162,6 +173,8 @@ class State(ForceTerms, BodyTerms):
         self._X: np.ndarray | None = None
         self._at_rest = False
         self._cache: dict[str, object] = {}
+        self._closed = (self._r is not None and chain.nc > 0
+                        and float(self._r @ self._r) <= chain._accepted ** 2)
 
     # ------------------------------------------------------------------ Pinocchio's cache
 
@@ -213,34 +226,79 @@ class State(ForceTerms, BodyTerms):
 
     @property
     def factor(self) -> PassiveFactor:
-        """The factorisation of Phi_u (LU, QR, or the SVD where the estimate is poor)."""
+        """The factorisation of Phi_u (LU, QR, or the SVD where the estimate is poor).
+
+        Raises:
+            SingularConfiguration: Phi_u is (nearly) rank deficient here.
+            MobilityError: so, at the chain's first closed state, because the chain's degrees
+                of freedom differ from its actuated joints (:mod:`noc.chain`).
+        """
         if self._factor is None:
             chain = self.chain
-            self._factor = PassiveFactor(self._P[:, chain.idx_u], self.q,
-                                         chain.singular_threshold)
+            try:
+                self._factor = PassiveFactor(self._P[:, chain.idx_u], self.q,
+                                             chain.singular_threshold)
+            except SingularConfiguration as exc:
+                self._count_failure(exc)
         return self._factor
+
+    def _check_range(self, M: np.ndarray) -> None:
+        """Refuse a state whose Phi_a is not in the range of Phi_u (redundant rows).
+
+        M = Phi_u^+ Phi, (nu, nv); the gap max |Phi - Phi_u M| (its passive columns vanish
+        with Phi_u of full column rank) must be at most 1e-8 max(|Phi|, 1): else the closures
+        lock the actuated joints here, rank Phi > nv - na.
+        """
+        P = self._P
+        # the largest |entry| (of the transpose: Fortran order, no copy for LAPACK)
+        gap = lapack.dlange("M", (P - self._factor.Phi_u @ M).T)
+        if gap > _CONSISTENCY and gap > _CONSISTENCY * max(1.0, lapack.dlange("M", P.T)):
+            self._count_failure(SingularConfiguration(
+                self.q, float("inf"), self.chain.singular_threshold,
+                what=f"Phi (the closures lock the actuated joints: |Phi L| = {gap:.2g})"))
+
+    def _count_failure(self, exc: SingularConfiguration) -> None:
+        """Re-raise ``exc``, as a MobilityError if this first closed state counts wrongly."""
+        chain = self.chain
+        if chain._count_pending and self._closed:
+            try:
+                chain._set_mobility(chain.count_mobility(self.q, "first state"))
+            except MobilityError as wrong:
+                raise wrong from exc
+            chain.mobility = None  # the count was na: a singular pose, count again later
+            chain._count_pending = True
+        raise exc
 
     @property
     def X(self) -> np.ndarray:
         """X = Phi_u^+ Phi_a, (nv - na, na): dq_u = -X dq_a (eq. 9).
 
+        With redundant closure rows (nc > nv - na), Phi_a must lie in the range of Phi_u
+        (checked per state: |Phi_a - Phi_u X| <= 1e-8 max(|Phi|, 1)); then rank Phi = nv - na
+        and L spans exactly the motions that keep the closures.
+
         Raises:
             SingularConfiguration: Phi_u is (nearly) singular, or the closures lock the
                 actuated joints here (Phi_a is not in the range of Phi_u).
+            MobilityError: so, at the chain's first closed state, because the chain's degrees
+                of freedom differ from its actuated joints.
         """
         if self._X is None:
             chain, P = self.chain, self._P
-            Pa = P[:, chain.idx_a]
-            X = self.factor.solve(Pa) if chain.nc else np.zeros((len(chain.idx_u), chain.na))
-            if P.shape[0] != len(chain.idx_u) and P.size:
-                # redundant rows: Phi_a must lie in the range of Phi_u
-                scale = max(1.0, float(np.abs(P).max()))
-                gap = float(np.abs(Pa - P[:, chain.idx_u] @ X).max(initial=0.0))
-                if gap > _CONSISTENCY * scale:
-                    raise SingularConfiguration(
-                        self.q, float("inf"), chain.singular_threshold,
-                        what=f"Phi (the closures lock the actuated joints: |Phi L| = {gap:.2g})")
+            if chain.nc > len(chain.idx_u):  # redundant rows
+                M = self.factor.pinv @ P
+                self._check_range(M)
+                X = M[:, chain.idx_a]
+            elif chain.nc:
+                X = self.factor.solve(P[:, chain.idx_a])
+            else:
+                X = np.zeros((len(chain.idx_u), chain.na))
             self._X = X
+            if chain._count_pending and self._closed:
+                # the NOC solves at a closed state: rank Phi = nu, dof = na
+                nu = len(chain.idx_u)
+                chain._set_mobility(Mobility(nu, chain.na, chain.nc - nu, self.q.copy(),
+                                             "first state"))
         return self._X
 
     @property
@@ -316,7 +374,21 @@ class State(ForceTerms, BodyTerms):
         nc = chain.nc
         if nc:
             pinv = (self._factor or self.factor).pinv
-            dq[idx_u] = -(pinv @ (self._P @ dq))
+            if nc == len(idx_u):
+                dq[idx_u] = -(pinv @ (self._P @ dq))
+                if chain._count_pending and self._closed:  # Phi_u invertible: dof = na
+                    chain._set_mobility(Mobility(nc, chain.na, 0, self.q.copy(),
+                                                 "first state"))
+            else:  # redundant rows: check that Phi_a is in the range of Phi_u
+                M = pinv @ self._P
+                # the gap of _check_range, inline (the per-sample path)
+                if _dlange("M", (self._P - self._factor.Phi_u @ M).T) > _CONSISTENCY:
+                    self._check_range(M)
+                dq[idx_u] = -(M @ dq)
+                if chain._count_pending and self._closed:  # the NOC solves: dof = na
+                    nu = len(idx_u)
+                    chain._set_mobility(Mobility(nu, chain.na, nc - nu, self.q.copy(),
+                                                 "first state"))
         self.dq = dq
         if ddqa is None:
             self.ddq = None

@@ -30,6 +30,7 @@ import pinocchio as pin
 
 from .chain import ClosedChain, check_chain
 from .dynamics import Friction, inverse_dynamics_result
+from .state import State
 from .validation import as_batch, same_batch
 
 __all__ = ["ConstraintDynamicsCheck", "check_constraint_dynamics", "energy",
@@ -155,8 +156,10 @@ def check_constraint_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarra
     The NOC gives tau_a and the full ddq for the prescribed (qa, dqa, ddqa); then
     ``pin.constraintDynamics`` with tau = S^T tau_a - tau_f and the same closures (as
     ``RigidConstraintModel`` CONTACT_3D / CONTACT_6D in LOCAL_WORLD_ALIGNED, no Baumgarte
-    correction, proximal iterations with mu = 1e-8 so that redundant closure rows are handled)
-    must give that ddq back.
+    correction, proximal iterations with mu > 0 so that redundant closure rows are handled)
+    must give that ddq back. With redundant rows both sides' lambda are the minimum-norm
+    closure forces (the proximal mu is chosen so that Pinocchio's converge to it; see
+    :data:`REDUNDANT_MU`).
 
     Args:
         chain: the closed chain.
@@ -193,7 +196,7 @@ def check_constraint_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarra
     model, data = work.model, work.model.createData()
     if cms:
         pin.initConstraintDynamics(model, data, cms, cds)
-    settings = pin.ProximalSettings(1e-14, 1e-14, 1e-8, 50)
+    settings = _proximal_settings(work, res.q[0])
     n = res.tau_a.shape[0]
     ddq_pin = np.empty((n, work.nv))
     lam_pin = np.empty((n, work.nc))
@@ -210,6 +213,31 @@ def check_constraint_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarra
             ddq_pin[k] = pin.aba(model, data, res.q[k], res.dq[k], tau)
     return ConstraintDynamicsCheck(res.ddq, ddq_pin, res.closure_forces, lam_pin,
                                    res.tau_a if tau_a is None else given, tuple(regularized))
+
+
+#: Proximal mu relative to the mean diagonal of the Delassus matrix Phi M^-1 Phi^T, for
+#: chains with redundant closure rows.
+REDUNDANT_MU = 1e-3
+
+
+def _proximal_settings(chain: ClosedChain, q: np.ndarray) -> pin.ProximalSettings:
+    """The settings of ``pin.constraintDynamics`` for the check.
+
+    Without redundant rows: mu = 1e-8, up to 50 proximal iterations. With redundant rows
+    (nc > nv - na), the proximal iteration converges to the minimum-norm lambda, but rounding
+    walks along the null space of Phi^T by about eps / mu per iteration (1e-6 relative with
+    mu = 1e-8 on the redundant parallelogram), so mu is taken large, :data:`REDUNDANT_MU` times
+    the mean diagonal of the Delassus matrix Phi M^-1 Phi^T at q, with up to 1000 iterations
+    (lambda then equals the minimum-norm solution to about 1e-13 on the test chains).
+    """
+    if chain.nc <= chain.nv - chain.na:
+        return pin.ProximalSettings(1e-14, 1e-14, 1e-8, 50)
+    model, data = chain.model, chain.model.createData()
+    P = State(chain, q).Phi
+    Mq = pin.crba(model, data, q)
+    delassus = P @ np.linalg.solve(Mq, P.T)
+    mu = REDUNDANT_MU * float(np.trace(delassus)) / chain.nc
+    return pin.ProximalSettings(1e-14, 1e-14, mu if mu > 0 else 1e-8, 1000)
 
 
 def energy(chain: ClosedChain, q: np.ndarray, dq: np.ndarray) -> tuple[float, float]:
