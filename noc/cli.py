@@ -327,7 +327,11 @@ def _inverse_dynamics(args: argparse.Namespace) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the ``noc`` command; returns the exit status (0, or 2 on an error)."""
+    """Run the ``noc`` command; returns the exit status.
+
+    0 on success, 2 on an error (one line on stderr; ``--debug`` raises it instead), 130 after
+    Ctrl-C, 141 when the standard output was closed early (a pipe into ``head``).
+    """
     parser = get_argument_parser()
     words = list(sys.argv[1:] if argv is None else argv)
     command = next((w for w in words if w in ("info", "inverse-dynamics")), None)
@@ -342,6 +346,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         args.func(args)
+        sys.stdout.flush()
+    except BrokenPipeError:  # the reader went away (e.g. | head): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except (NocError, OSError) as exc:
         if getattr(args, "debug", False):
             raise

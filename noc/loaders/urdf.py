@@ -345,7 +345,9 @@ def chain_from_urdf(source: str | os.PathLike, actuated: Sequence[str] | None = 
         InvalidFile: as :func:`read_urdf` and
             :func:`~noc.loaders.closure_file.read_closure_file`; a closure file whose frames
             are not in the model (naming the key, with the closest frame names) or join two
-            frames of one body, whose ``name_mot`` or ``joint_name`` are not joints of it; a
+            frames of one body, whose ``name_mot`` or ``joint_name`` are not joints of it;
+            closures (from the frame names or given) joining two frames of one body, or
+            (given) naming a frame that is not in the model; a
             model of more than ``MAX_CHAIN_NV`` velocity coordinates, or Pinocchio running out
             of memory on the chain's data.
         InvalidChain: no actuated joints given and no closure file to take them from; a
@@ -368,6 +370,8 @@ def chain_from_urdf(source: str | os.PathLike, actuated: Sequence[str] | None = 
         found = description.closures
     else:
         found = tuple(closures)
+    if closures is None or not isinstance(closures, (str, os.PathLike)):
+        check_closures(model, found, name, [f"closure {c.frame1} / {c.frame2}" for c in found])
     if actuated is None:
         raise InvalidChain(f"{name}: give the actuated joints (actuated=[...], or --actuated on "
                            "the command line); only a closure file (closures=robot.yaml) gives "

@@ -4,10 +4,12 @@ import fourbar
 import numpy as np
 import pinocchio as pin
 import pytest
-from common import DATA
+from common import DATA, ROOT
 
 import noc
 from noc.loaders import read_mjcf
+from psp3_pin import Psp3
+from psp3_pin.trajectories import aggressive
 
 LOADERS = DATA / "loaders"
 FOURBAR = LOADERS / "fourbar.xml"
@@ -173,3 +175,16 @@ def test_an_actuator_on_a_composite_joint_is_refused(tmp_path):
         noc.chain_from_mjcf(path)
     assert '<actuator> joint[0]: "crank" is not a joint of the model' in info.value.reason
     assert "Composite_crank" in info.value.reason
+
+
+def test_the_committed_psp3_mjcf_loads_unchanged_and_gives_the_psp3_forces():
+    # robots/psp3/psp3.xml: three hinges and a slide in one body (a Pinocchio composite
+    # joint), two site connects, three motors, a zero pose that the loader assembles
+    chain = noc.chain_from_mjcf(ROOT / "robots" / "psp3" / "psp3.xml")
+    assert chain.actuated == ("a1", "a2", "a3") and chain.nc == 6
+    assert np.linalg.norm(chain.residual(chain.q_reference)) < 1e-14
+    motion = aggressive().sample(11)
+    tau = noc.inverse_dynamics(chain, motion.a, motion.da, motion.dda)
+    tau_ref = noc.inverse_dynamics(Psp3().chain("spherical"), motion.a, motion.da, motion.dda)
+    assert np.abs(tau - tau_ref).max() <= 1e-12 * np.abs(tau_ref).max()
+    assert noc.check_constraint_dynamics(chain, motion.a, motion.da, motion.dda).ok(1e-9)

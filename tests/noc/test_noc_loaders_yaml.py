@@ -203,3 +203,17 @@ def test_bad_urdf_of_a_closure_file_names_the_urdf(tmp_path, old, new, message):
     with pytest.raises(noc.InvalidFile) as info:
         noc.chain_from_urdf(urdf, closures=folder / "robot.yaml")
     assert info.value.path == str(urdf) and message in info.value.reason
+
+
+def test_frame_pairs_on_one_body_are_refused_naming_the_urdf():
+    text = fourbar.URDF.replace('<parent link="l_rocker"/><child link="loop_1_point_2"/>',
+                                '<parent link="l_coupler"/><child link="loop_1_point_2"/>')
+    assert text != fourbar.URDF
+    with pytest.raises(noc.InvalidFile) as info:
+        noc.chain_from_urdf(text, ["crank"])
+    assert info.value.path == "<string>"
+    assert ('closure loop_1_point_1 / loop_1_point_2: frames "loop_1_point_1" and '
+            '"loop_1_point_2" are on the same body (joint "knee")') in info.value.reason
+    with pytest.raises(noc.InvalidFile, match='"tip" is not a frame of the model'):
+        noc.chain_from_urdf(fourbar.URDF, ["crank"],
+                            closures=[noc.Closure("tip", "loop_1_point_2")])
