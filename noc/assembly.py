@@ -7,7 +7,8 @@ Each step is the damped least-squares solution of Phi_u dv = -phi from the SVD o
 the singular values below :data:`RCOND` times the largest cut off, so that redundant closure
 rows (a planar loop closed by a 3-D point has a zero row) or a rank-deficient Phi_u along the
 way do not stop it. The damping shrinks after a step that reduces ||phi|| and grows after one
-that does not.
+that does not; at a stationary point that does not close the loops the iteration restarts from
+a perturbed iterate.
 
 Unlike :meth:`noc.ClosedChain.complete` (Newton for a q near a known assembly, sample after
 sample), this is meant for a start far from closure: a CAD export's reference pose, a
@@ -168,7 +169,10 @@ def assemble(chain: ClosedChain, qa: np.ndarray, q_guess: np.ndarray | None = No
     manifold (``pin.integrate``), from ``q_guess`` or else ``chain.q_reference``; the start's
     actuated entries are replaced by ``qa`` and held. The start picks the assembly mode: the
     result is the closed configuration the iteration reaches from it. Robust to redundant
-    closure rows (least-squares steps with an SVD cut-off, :data:`RCOND`).
+    closure rows (least-squares steps with an SVD cut-off, :data:`RCOND`); from a stationary
+    point that does not close the loops (a linkage stretched straight) it restarts from a
+    perturbed iterate (:data:`RESTARTS` times at most, with a fixed seed). Uses
+    ``chain.data``.
 
     Args:
         chain: the closed chain (:class:`~noc.chain.ClosedChain`).

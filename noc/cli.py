@@ -46,8 +46,9 @@ from .loaders import chain_from_mjcf, chain_from_urdf
 
 __all__ = ["UsageError", "get_argument_parser", "main"]
 
-#: The most rows of a trajectory CSV.
+#: The most rows of a trajectory CSV, and its largest size [bytes].
 MAX_SAMPLES = 10_000_000
+MAX_CSV_BYTES = 2_000_000_000
 
 _NUMBER = re.compile(r"[+-]?((\d+\.?\d*|\.\d+)([eE][+-]?\d+)?)")
 
@@ -194,12 +195,16 @@ def read_trajectory(path: str, joints: Sequence[str]
     """The samples of a trajectory CSV: t (N,) [s] and qa, dqa, ddqa (N, na).
 
     Raises:
-        UsageError: naming the file (and the line): unreadable, no header, a missing or
-            unknown column, a partial set of derivative columns, a row of the wrong length, a
-            cell that is not a finite decimal, t not strictly increasing, fewer than 6 rows
-            without derivative columns (or fewer than 1 with them), too many rows.
+        UsageError: naming the file (and the row): unreadable, too large, no header, a
+            missing or unknown column, a partial set of derivative columns, a row of the
+            wrong length, a cell that is not a finite decimal, t not strictly increasing,
+            fewer than 6 rows without derivative columns (or fewer than 1 with them), too
+            many rows.
     """
     try:
+        size = os.stat(path).st_size
+        if size > MAX_CSV_BYTES:
+            raise UsageError(f"{path}: {size} bytes; at most {MAX_CSV_BYTES} are accepted")
         with open(path, newline="", encoding="utf-8") as f:
             rows = list(csv.reader(f))
     except (OSError, UnicodeDecodeError, csv.Error) as exc:

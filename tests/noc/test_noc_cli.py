@@ -10,6 +10,7 @@ from common import DATA
 from scipy.interpolate import make_interp_spline
 
 import noc
+import noc.cli
 from noc.cli import main
 
 LOADERS = DATA / "loaders"
@@ -138,6 +139,14 @@ def test_bad_trajectories_are_one_line_errors(tmp_path, capsys, text, message):
     assert status == 2 and stdout == "" and not out.exists()
     assert err.startswith(f"noc inverse-dynamics: error: {traj}: ") and message in err
     assert err.count("\n") == 1
+
+
+def test_a_trajectory_beyond_the_size_limit_is_refused_unread(tmp_path, capsys, monkeypatch):
+    traj = write(tmp_path / "motion.csv", ["t", "crank"], [T, QA])
+    monkeypatch.setattr(noc.cli, "MAX_CSV_BYTES", 100)
+    status, _, err = run(["inverse-dynamics", *MJCF, "--trajectory", str(traj), "--output",
+                          str(tmp_path / "f.csv")], capsys)
+    assert status == 2 and f"{traj.stat().st_size} bytes; at most 100 are accepted" in err
 
 
 def test_robot_errors_are_one_line(tmp_path, capsys):
