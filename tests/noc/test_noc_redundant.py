@@ -262,7 +262,7 @@ def test_the_determined_mask(case, rng):
     assert fixed_bad > 1e-3
 
 
-def test_the_parallelogram_self_stress_is_as_reasoned():
+def test_the_parallelogram_self_stress_is_as_reasoned(rng):
     chain = para()
     q = pg.configuration(chain.model, TH)
     u = np.array([np.cos(-TH), 0.0, np.sin(-TH)])  # the links' direction in the xz plane
@@ -272,7 +272,13 @@ def test_the_parallelogram_self_stress_is_as_reasoned():
     # with vertical links (u = z) the x components are determined, the z ones are not
     up = para(-np.pi / 2)
     res = noc.inverse_dynamics_result(up, [-np.pi / 2], [DTH], [DDTH])
-    assert res.closure_forces_determined.tolist() == [True, False, False, True, False, False]
+    mask = res.closure_forces_determined
+    assert mask.tolist() == [True, False, False, True, False, False]
+    fixed, free = mask_errors(noc.Phi(up, res.q), res.closure_forces, mask, 3, rng)
+    assert fixed < 1e-12 and free > 1e-3
+    _, _, _, lam_hand = by_hand(up, res.q, ([DTH], [DDTH]), 3)
+    assert rel(lam_hand[mask], res.closure_forces[mask]) < TOL
+    assert not rel(lam_hand, res.closure_forces) < TOL  # another solution elsewhere
     assert noc.check_constraint_dynamics(up, [-np.pi / 2], [DTH], [DDTH]).ok(TOL)
 
 
