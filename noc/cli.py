@@ -36,6 +36,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 from scipy.interpolate import make_interp_spline
 
 from .assembly import residual_and_jacobian
@@ -168,8 +169,7 @@ def _info(args: argparse.Namespace) -> None:
     for k, (c, rows) in enumerate(zip(chain.closures, chain.closure_rows, strict=True)):
         print(f"  {k + 1:3d}  {c.kind:5s}  {c.frame1} -- {c.frame2}: {c.size} rows, rank "
               f"{_rank(P[rows])}")
-    units = ["N" if "Prismatic" in model.joints[model.getJointId(a)].shortname() else "N m"
-             for a in chain.actuated]
+    units = [joint_unit(model, a) for a in chain.actuated]
     print(f"actuated joints: {chain.na}")
     for a, unit in zip(chain.actuated, units, strict=True):
         print(f"       {a} [{unit}]")
@@ -329,6 +329,18 @@ def _inverse_dynamics(args: argparse.Namespace) -> None:
 
 
 # ------------------------------------------------------------------------------ main
+
+
+def joint_unit(model: pin.Model, name: str) -> str:
+    """``"N"`` for a joint that only translates, ``"N m"`` otherwise (its generalized force).
+
+    Decided from the joint's motion subspace at the neutral configuration (the angular rows
+    zero: a prismatic joint, whatever Pinocchio calls it, ``PZ`` or ``PrismaticUnaligned``).
+    """
+    joint = model.joints[model.getJointId(name)]
+    data = joint.createData()
+    joint.calc(data, pin.neutral(model))
+    return "N" if not np.any(np.asarray(data.S)[3:]) else "N m"
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -182,3 +182,16 @@ def test_python_dash_m_noc(tmp_path):
                           capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert done.returncode == 2
     assert done.stderr == "noc info: error: none.xml: no such file\n"
+
+
+def test_info_gives_each_actuated_joint_its_unit(capsys):
+    # Pinocchio names prismatic joints PZ, PrismaticUnaligned, ...: the unit comes from the
+    # joint's motion subspace, not from the name
+    from common import ROOT
+
+    assert main(["info", "--mjcf", str(ROOT / "robots" / "psp3" / "psp3.xml")]) == 0
+    out = capsys.readouterr().out
+    assert all(f"       a{i} [N]\n" in out for i in (1, 2, 3)), out
+    assert main(["info", "--urdf", str(DATA / "loaders" / "fourbar_epr" / "robot.urdf"),
+                 "--closures", str(DATA / "loaders" / "fourbar_epr" / "robot.yaml")]) == 0
+    assert "crank [N m]" in capsys.readouterr().out
