@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
@@ -41,6 +40,7 @@ import pinocchio as pin
 from ._linalg import least_squares
 from .closures import Closure
 from .errors import InvalidChain, MobilityError, NotConverged, ShapeError, UnknownName
+from .mobility import RANK_RTOL, Mobility, check_mobility, count_mobility  # noqa: F401
 from .validation import as_vector
 
 __all__ = ["RANK_RTOL", "ClosedChain", "Completion", "Mobility", "check_chain"]
@@ -53,32 +53,6 @@ _COM_FRAME = "noc_com_{}"
 
 #: Residual below which a converged Newton iterate is not polished further [m, rad].
 _POLISHED = 1e-15
-
-#: Singular values of Phi below RANK_RTOL times the largest count as zero: a pose closed to
-#: 1e-12 perturbs a redundant row by about that; Phi_u is refused beyond cond 1e8 by default.
-RANK_RTOL = 1e-9
-
-
-@dataclass(frozen=True)
-class Mobility:
-    """The degrees of freedom of a chain, counted at one configuration that closes the loops.
-
-    Attributes:
-        rank: the rank of Phi (nc, nv) there.
-        dof: the degrees of freedom, nv - rank.
-        redundant: the number of redundant closure rows, nc - rank (the dimension of the
-            null space of Phi^T: statically indeterminate combinations of closure forces).
-        q: the configuration (nq,).
-        where: ``"reference"`` (counted at construction, at ``q_reference``) or
-            ``"first state"``.
-    """
-
-    rank: int
-    dof: int
-    redundant: int
-    q: np.ndarray
-    where: str
-
 
 def check_chain(chain: object, name: str = "chain") -> ClosedChain:
     """``chain`` itself if it is a :class:`ClosedChain`, else :class:`InvalidChain`.
@@ -165,30 +139,13 @@ class ClosedChain:
     # --------------------------------------------------------------------------- mobility
 
     def count_mobility(self, q: np.ndarray, where: str = "reference") -> Mobility:
-        """The degrees of freedom at q (nq,): nv - rank(Phi(q)), by an SVD of Phi.
-
-        q should close the loops and be a regular pose (at a singularity the rank drops).
-        Singular values below :data:`RANK_RTOL` times the largest count as zero.
-
-        Raises:
-            ShapeError: q is not a finite configuration of shape (nq,).
-        """
-        q = self._normalized(q, "q")
-        if not self.nc:
-            return Mobility(0, self.nv, 0, q, where)
-        P = self._evaluate(q)[1]
-        s = np.linalg.svd(P, compute_uv=False)
-        rank = int(np.count_nonzero(s > RANK_RTOL * s[0])) if s.size and s[0] > 0 else 0
-        return Mobility(rank, self.nv - rank, self.nc - rank, q, where)
+        """The degrees of freedom at q (nq,): :func:`noc.mobility.count_mobility`."""
+        return count_mobility(self, q, where)
 
     def _set_mobility(self, mobility: Mobility) -> None:
         """Keep the count, or raise :class:`~noc.errors.MobilityError` if it is not na."""
         self._count_pending = False
-        if mobility.dof != self.na:
-            where = ("at q_reference" if mobility.where == "reference"
-                     else "at the first state that closes the loops")
-            raise MobilityError(mobility.dof, mobility.rank, self.nv, self.actuated,
-                                mobility.q if self.nc else None, where=where)
+        check_mobility(self, mobility)
         self.mobility = mobility
 
     # --------------------------------------------------------------------------- set-up

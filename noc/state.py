@@ -46,6 +46,7 @@ from .bodies import BodyTerms
 from .chain import ClosedChain, Mobility, check_chain
 from .errors import MobilityError, ShapeError, SingularConfiguration
 from .forces import ForceTerms
+from .rates import RateTerms
 from .validation import as_vector
 
 __all__ = ["State"]
@@ -57,7 +58,7 @@ _dlange = lapack.dlange  # the largest |entry| with "M"
 _CONSISTENCY = 1e-8
 
 
-class State(ForceTerms, BodyTerms):
+class State(ForceTerms, BodyTerms, RateTerms):
     """The closed chain at one sample: kinematics, closure Jacobians, split, factorisation, L.
 
     Args:
@@ -412,61 +413,6 @@ class State(ForceTerms, BodyTerms):
             raise ShapeError(name, f"given to the noc.State (it was built without {name})",
                              None)
         return value
-
-    def drift(self) -> np.ndarray:
-        """The drift gamma = Phi_dot dq, (nc,), in {B} (:func:`noc.drift`).
-
-        The closure frames' relative classical acceleration at ddq = 0.
-        """
-        if "drift" not in self._cache:
-            chain, dq = self.chain, self._need("dq")
-            model, data = chain.model, self._own("jac")
-            pin.forwardKinematics(model, data, self.q, dq, np.zeros(chain.nv))
-            gamma = np.empty(chain.nc)
-            for c, (f1, f2), rows in zip(chain.closures, chain.closure_frames,
-                                         chain.closure_rows, strict=True):
-                a1 = pin.getFrameClassicalAcceleration(model, data, f1, _LWA)
-                a2 = pin.getFrameClassicalAcceleration(model, data, f2, _LWA)
-                gamma[rows.start:rows.start + 3] = a1.linear - a2.linear
-                if c.kind == "frame":
-                    gamma[rows.start + 3:rows.stop] = a1.angular - a2.angular
-            self._cache["drift"] = gamma
-        return self._cache["drift"]  # type: ignore[return-value]
-
-    def L_dot_dqa(self) -> np.ndarray:
-        """The velocity part L_dot dqa of ddq = L ddqa + L_dot dqa, (nv,).
-
-        Zero on the actuated entries; on the passive ones the least-squares x of
-        Phi_u x = -gamma.
-        """
-        chain = self.chain
-        out = np.zeros(chain.nv)
-        if chain.nc:
-            out[chain.idx_u] = -self.passive(self.drift())
-        return out
-
-    def Phi_dot(self) -> np.ndarray:
-        """The time derivative of Phi along dq, (nc, nv), in {B}; Phi_dot dq = gamma."""
-        if "Phi_dot" not in self._cache:
-            chain = self.chain
-            model, data = chain.model, self._time_variation()
-            out = np.empty((chain.nc, chain.nv))
-            if chain.nc:
-                for c, (f1, f2), rows in zip(chain.closures, chain.closure_frames,
-                                             chain.closure_rows, strict=True):
-                    d1 = pin.getFrameJacobianTimeVariation(model, data, f1, _LWA)
-                    d2 = pin.getFrameJacobianTimeVariation(model, data, f2, _LWA)
-                    out[rows] = (d1 - d2)[: c.size]
-            self._cache["Phi_dot"] = out
-        return self._cache["Phi_dot"]  # type: ignore[return-value]
-
-    def L_dot(self) -> np.ndarray:
-        """The time derivative of L, (nv, na): passive rows Y with Phi_u Y = -Phi_dot L."""
-        chain = self.chain
-        out = np.zeros((chain.nv, chain.na))
-        if chain.nc:
-            out[chain.idx_u] = -self.passive(self.Phi_dot() @ self.L)
-        return out
 
     def __repr__(self) -> str:
         return (f"State(q={np.round(self.q, 6)}, dq={'given' if self.dq is not None else None}"
