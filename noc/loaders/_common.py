@@ -10,7 +10,6 @@ from __future__ import annotations
 import difflib
 import math
 import sys
-import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from types import ModuleType
@@ -123,12 +122,14 @@ def make_chain(model: pin.Model, closures: Sequence[Closure], actuated: Sequence
     Without ``q_reference`` or ``completion``, the reference is the model's neutral pose
     (``pin.neutral``: the file's zero pose), and if it does not close the loops to the chain's
     tolerance it is assembled (:func:`noc.assembly.assemble`, the actuated coordinates held;
-    if that fails, every coordinate free). If neither closes the loops, the chain keeps the
-    file's pose and a ``UserWarning`` says so: give ``q_reference`` or a ``q_guess``.
+    if that fails, every coordinate free). If neither closes the loops, the closures cannot be
+    assembled: :class:`~noc.errors.InvalidFile` says so (give ``q_reference`` to take a pose
+    of your own).
 
     Raises:
-        InvalidFile: more than ``MAX_CHAIN_NV`` velocity coordinates, a non-finite gravity, or
-            Pinocchio running out of memory on the chain's data.
+        InvalidFile: more than ``MAX_CHAIN_NV`` velocity coordinates, a non-finite gravity,
+            Pinocchio running out of memory on the chain's data, or closures that cannot be
+            assembled from the file's pose.
         InvalidChain, UnknownName: as :class:`~noc.chain.ClosedChain`.
     """
     pkg = settings()
@@ -153,10 +154,11 @@ def make_chain(model: pin.Model, closures: Sequence[Closure], actuated: Sequence
             try:
                 q = solve_closure(chain, chain.q_reference, np.arange(chain.nv), chain.tol)
             except NotConverged as exc:
-                warnings.warn(f"{name}: the file's reference pose does not close the loops "
-                              f"(residual {exc.residual:.3g}) and could not be assembled; give "
-                              "q_reference or a q_guess in the assembly you want", stacklevel=3)
-                return chain
+                raise InvalidFile(name, f"the closures could not be assembled from the file's "
+                                  f"reference pose (residual {exc.residual:.3g} [m, rad]): "
+                                  "check the closure frames and the actuated joints, or give "
+                                  "q_reference, a configuration in the assembly you want"
+                                  ) from None
         return pkg.ClosedChain(model, closures, actuated, q_reference=q)
     except MemoryError:
         raise InvalidFile(name, f"Pinocchio ran out of memory making the data of the chain "

@@ -93,12 +93,14 @@ def test_onshape_frames_are_point_closures_by_default():
         ("closing_tip_1", "closing_tip_2", "point")]
     same_dynamics(chain)
     # welding the coupler to the rocker makes a structure: the file's pose cannot be
-    # assembled, and the loader says so and keeps it
-    with pytest.warns(UserWarning, match="could not be assembled") as record:
-        welded = noc.chain_from_urdf(ONSHAPE, ["crank"], onshape_kind="frame")
-    assert str(ONSHAPE) in str(record[0].message)
+    # assembled, and the loader says so (closures that cannot be assembled are bad input)
+    with pytest.raises(noc.errors.InvalidFile, match="could not be assembled") as info:
+        noc.chain_from_urdf(ONSHAPE, ["crank"], onshape_kind="frame")
+    assert str(ONSHAPE) in str(info.value)
+    # given a reference pose, the user takes the responsibility: the chain is made as asked
+    welded = noc.chain_from_urdf(ONSHAPE, ["crank"], onshape_kind="frame",
+                                 q_reference=np.zeros(3))
     assert welded.closures[0].kind == "frame" and welded.nc == 6
-    assert np.array_equal(welded.q_reference, np.zeros(3))
 
 
 def test_onshape_hinge_pairs_and_incomplete_pairs():
