@@ -13,7 +13,8 @@
 * MuJoCo, an independent engine: its rigid-body terms resolved with its equality-constraint
   Jacobian give noc's forces (measured 8e-14 N, bound 1e-9 N; a platform 1 g heavier in the
   MJCF is 5e-3 N off), and its simulation driven open loop by noc's forces tracks the motion
-  over 0.5 s within 1.8e-7 m (bound 3e-7 m; the forces of a platform 1 g heavier: 4.8e-4 m).
+  over 0.5 s within 1.8e-7 m (bound 3e-7 m; the forces of a platform 1 g heavier: 7.9e-5 m
+  over 0.2 s).
 
 Joint values map by name; the spherical joint s1 is a quaternion in both engines, (x, y, z, w)
 in Pinocchio and (w, x, y, z) in MuJoCo, with the angular velocity in the platform's frame in
@@ -195,12 +196,19 @@ def inverse_kinematics(z: float, theta: float, phi: float):
     return P, R, extension, revolute
 
 
-POSES = [(0.35, 0.0, 0.0), (0.38, 0.2, -0.1), (0.30, -0.25, 0.15), (0.33, 0.05, 0.3)]
+_RNG = np.random.default_rng(20261215)
+#: Home, three chosen poses, and 12 seeded random ones (z in [0.30, 0.40] m, tilts within
+#: +-0.3 rad), every one within the legs' stroke.
+POSES = [(0.35, 0.0, 0.0), (0.38, 0.2, -0.1), (0.30, -0.25, 0.15), (0.33, 0.05, 0.3)] + [
+    (float(z), float(theta), float(phi)) for z, theta, phi in zip(
+        _RNG.uniform(0.30, 0.40, 12), _RNG.uniform(-0.3, 0.3, 12), _RNG.uniform(-0.3, 0.3, 12),
+        strict=True)]
 
 
 @pytest.mark.parametrize("pose", POSES)
 def test_assembly_from_motor_positions_matches_tsai(pose, urdf_chain):
     P, R, extension, revolute = inverse_kinematics(*pose)
+    assert np.abs(extension).max() < 0.1                     # within the stroke
     chain = urdf_chain
     q = noc.assemble(chain, extension)
     assert np.array_equal(q[chain.idx_qa], extension)         # the motors are held exactly
