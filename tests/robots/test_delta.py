@@ -10,8 +10,8 @@ rows of rank 13 and 3 DoF. Measured on the aggressive motion below (101 samples 
   kinematics below (each leg's centre line of length L_b from the elbow to the platform's
   attachment, written from the geometry) agrees with it; the platform does not rotate;
 * constraintDynamics agrees (accelerations 1.7e-14, minimum-norm closure forces 1.9e-10
-  relative), forward dynamics inverts inverse dynamics (1.5e-13 rad/s^2), simulation conserves
-  energy;
+  relative; noc's are the minimum-norm ones by hand to 5e-15), forward dynamics inverts
+  inverse dynamics (1.5e-13 rad/s^2), simulation conserves energy;
 * MuJoCo: its M, bias and connect Jacobian give noc's torques to 9.4e-16 N m (bound 1e-9); its
   own simulation under them tracks the motion within 3.9e-7 rad over 0.5 s; lcaba equals noc's
   forward dynamics to 2.3e-10 rad/s^2 (mu 1e-2).
@@ -161,13 +161,18 @@ def test_closed_form_inverse_kinematics_at_home():
         inverse(np.array([0.0, 0.0, -0.4]))
 
 
-@pytest.mark.parametrize("how", ["chain.assemble", "noc.assemble"])
-def test_assembly_keeps_qa_and_agrees_with_the_closed_form(how, urdf_chain):
+@pytest.mark.parametrize("how", ["chain.assemble", "noc.assemble", "from afar"])
+def test_assembly_keeps_qa_and_agrees_with_the_closed_form(how, urdf_chain, rng):
     chain = urdf_chain
     worst = 0.0
     for p in TARGETS:
         qa = inverse(p) - HOME
-        q = chain.assemble(qa) if how == "chain.assemble" else noc.assemble(chain, qa)
+        if how == "from afar":   # passive joints up to 0.3 rad off the assembly
+            guess = chain.q_reference.copy()
+            guess[chain.idx_u] += rng.uniform(-0.3, 0.3, len(chain.idx_u))
+            q = noc.assemble(chain, qa, guess)
+        else:
+            q = chain.assemble(qa) if how == "chain.assemble" else noc.assemble(chain, qa)
         assert np.array_equal(chain.qa_of(q), qa)
         assert np.linalg.norm(chain.residual(q)) <= chain.tol
         tcp = placement(chain, q, "tcp")
@@ -189,6 +194,34 @@ def test_constraint_dynamics_check(urdf_chain, motion, result):
     fault = noc.check_constraint_dynamics(urdf_chain, *motion, q_guess=urdf_chain.q_reference,
                                           tau_a=result.tau_a + [1e-6, 0.0, 0.0])
     assert not fault.ok(1e-9)                                # 2.9e-5
+
+
+def test_closure_forces_are_the_minimum_norm_ones(urdf_chain, result):
+    """By hand: lambda = pinv(J^T) (rnea(q, dq, ddq) - S^T tau_a), J the closures' {B} rows.
+
+    Measured 5e-15 relative (Pinocchio's proximal constraintDynamics, the check above, gets
+    within 2e-10 of it). A closure force changed along the 8-dimensional null space of J^T
+    balances the same motion but is not the minimum-norm one.
+    """
+    from noc.assembly import residual_and_jacobian
+
+    chain, model = urdf_chain, urdf_chain.model
+    data = model.createData()
+    for k in range(0, len(result.q), 10):
+        q, dq, ddq = result.q[k], result.dq[k], result.ddq[k]
+        tau = np.zeros(chain.nv)
+        tau[chain.idx_a] = result.tau_a[k]
+        rhs = pin.rnea(model, data, q, dq, ddq) - tau
+        J = residual_and_jacobian(chain, q)[1]
+        u, sv, vt = np.linalg.svd(J.T)
+        assert np.count_nonzero(sv > 1e-10 * sv[0]) == 13
+        lam = np.linalg.pinv(J.T, rcond=1e-10) @ rhs
+        assert np.abs(J.T @ lam - rhs).max() < 1e-12              # consistent: 16 equations
+        scale = np.abs(lam).max()
+        assert np.abs(result.closure_forces[k] - lam).max() < 1e-12 * scale
+        other = result.closure_forces[k] + 0.01 * scale * vt[-1]   # a null vector of J^T
+        assert np.abs(J.T @ other - rhs).max() < 1e-12
+        assert np.abs(other - lam).max() > 1e-3 * scale
 
 
 def test_forward_inverts_inverse(urdf_chain, motion, result):

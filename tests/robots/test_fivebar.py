@@ -155,14 +155,19 @@ TARGETS = [direct(np.array(HOME)) + 0.02 * np.array([math.cos(a), math.sin(a)]) 
            for s in (0.5, 1.0) for a in np.linspace(0.0, 2.0 * math.pi, 6, endpoint=False)]
 
 
-@pytest.mark.parametrize("how", ["chain.assemble", "noc.assemble"])
-def test_assembly_keeps_qa_and_agrees_with_the_closed_form(how, urdf_chain):
+@pytest.mark.parametrize("how", ["chain.assemble", "noc.assemble", "from afar"])
+def test_assembly_keeps_qa_and_agrees_with_the_closed_form(how, urdf_chain, rng):
     chain = urdf_chain
     home = np.array(HOME)
     worst = 0.0
     for p in TARGETS:
         qa = inverse(p) - home
-        q = chain.assemble(qa) if how == "chain.assemble" else noc.assemble(chain, qa)
+        if how == "from afar":   # passive joints up to 0.3 rad off the assembly
+            guess = chain.q_reference.copy()
+            guess[chain.idx_u] += rng.uniform(-0.3, 0.3, len(chain.idx_u))
+            q = noc.assemble(chain, qa, guess)
+        else:
+            q = chain.assemble(qa) if how == "chain.assemble" else noc.assemble(chain, qa)
         assert np.array_equal(chain.qa_of(q), qa)
         assert np.linalg.norm(chain.residual(q)) <= chain.tol
         worst = max(worst, float(np.abs(xz(chain, q) - p).max()))
