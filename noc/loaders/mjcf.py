@@ -163,14 +163,18 @@ def _read(path: str | os.PathLike
     _check_model(root, model, name, lines)
     closures, keys = [], []
     for kind, tag, constraints in (("point", "connect", points), ("frame", "weld", welds)):
+        elements = [e for block in root.findall("equality") for e in block if e.tag == tag]
         for k, cm in enumerate(constraints):
+            sites = ((elements[k].get("site1"), elements[k].get("site2"))
+                     if len(elements) == len(constraints) else (None, None))
             key = f"<equality> {tag} {k}"
             if np.abs(np.asarray(cm.desired_constraint_offset)).max(initial=0.0) > 0.0:
                 raise InvalidFile(name, f"{key}: a constraint with an offset is not supported")
             if cm.joint1_id == cm.joint2_id:
                 raise InvalidFile(name, f'{key}: both anchors are on the body of joint '
                                   f'"{model.names[cm.joint1_id]}", so it closes no loop')
-            frames = [_anchor_frame(model, joint, placement, f"mjcf_{tag}_{k}_{side}")
+            frames = [_anchor_frame(model, joint, placement, f"mjcf_{tag}_{k}_{side}",
+                                    sites[side - 1])
                       for side, (joint, placement) in enumerate(
                           ((cm.joint1_id, cm.joint1_placement),
                            (cm.joint2_id, cm.joint2_placement)), start=1)]
@@ -180,8 +184,17 @@ def _read(path: str | os.PathLike
     return model, tuple(closures), root, lines
 
 
-def _anchor_frame(model: pin.Model, joint: int, placement: pin.SE3, new_name: str) -> str:
-    """The name of a frame on ``joint`` at ``placement``: an existing one, else a new one."""
+def _anchor_frame(model: pin.Model, joint: int, placement: pin.SE3, new_name: str,
+                  named: str | None = None) -> str:
+    """The name of a frame on ``joint`` at ``placement``: an existing one, else a new one.
+
+    ``named`` (the site the file's constraint names, if any) is preferred when it is such a
+    frame; otherwise a site there, then a body there.
+    """
+    if named is not None and model.existFrame(named):
+        frame = model.frames[model.getFrameId(named)]
+        if frame.parentJoint == joint and frame.placement.isApprox(placement, 1e-12):
+            return named
     for ftype in (pin.FrameType.OP_FRAME, pin.FrameType.BODY):  # a site first, then a body
         for frame in model.frames:
             if (frame.parentJoint == joint and frame.type == ftype

@@ -188,3 +188,18 @@ def test_the_committed_psp3_mjcf_loads_unchanged_and_gives_the_psp3_forces():
     tau_ref = noc.inverse_dynamics(Psp3().chain("spherical"), motion.a, motion.da, motion.dda)
     assert np.abs(tau - tau_ref).max() <= 1e-12 * np.abs(tau_ref).max()
     assert noc.check_constraint_dynamics(chain, motion.a, motion.da, motion.dda).ok(1e-9)
+
+
+def test_the_closure_keeps_the_site_the_file_names(tmp_path):
+    # two sites at the same place: the connect's own site names the closure frame
+    text = FOURBAR.read_text()
+    assert 'name="coupler_tip"' in text and 'site1="coupler_tip"' in text
+    line = next(x for x in text.splitlines() if 'name="coupler_tip"' in x)
+    twin = line.replace('name="coupler_tip"', 'name="coupler_pin"')
+    text = text.replace(line, twin + "\n" + line).replace('site1="coupler_tip"',
+                                                           'site1="coupler_pin"')
+    path = tmp_path / "twin.xml"
+    path.write_text(text)
+    chain = noc.chain_from_mjcf(path)
+    assert chain.closures[0].frame1 == "coupler_pin"
+    assert noc.chain_from_mjcf(FOURBAR).closures[0].frame1 == "coupler_tip"
