@@ -45,7 +45,7 @@ from .dynamics import inverse_dynamics
 from .errors import NocError
 from .loaders import chain_from_mjcf, chain_from_urdf
 
-__all__ = ["UsageError", "get_argument_parser", "main"]
+__all__ = ["UsageError", "get_argument_parser", "joint_unit", "main"]
 
 #: The most rows of a trajectory CSV, and its largest size [bytes].
 MAX_SAMPLES = 10_000_000
