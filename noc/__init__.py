@@ -7,7 +7,8 @@ check against Pinocchio's constrained dynamics, and simulation in the independen
 
 Every quantity at one sample reads one :class:`State` (built once per sample by the public
 functions; build it yourself for several quantities at one sample). :mod:`noc.validation` holds
-the input checks, public for packages built on noc.
+the input checks, public for packages built on noc. :mod:`noc.viewer` (imported on first use,
+as ``noc.ChainViewer``) shows any chain in Meshcat and exports an offline HTML page.
 """
 
 from . import validation
@@ -59,12 +60,27 @@ from .verify import (
 
 __version__ = "0.1.0"
 
+
+def __getattr__(name: str) -> object:
+    """``noc.ChainViewer`` and ``noc.viewer``, imported on first use (``import noc`` stays light).
+
+    Meshcat itself is imported only when a viewer is made.
+    """
+    if name in ("ChainViewer", "viewer"):
+        import importlib
+
+        module = importlib.import_module(".viewer", __name__)
+        return module if name == "viewer" else module.ChainViewer
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 __all__ = [
     "CLOSURE_FRAME_PATTERN",
     "K",
     "L",
     "M",
     "T",
+    "ChainViewer",
     "ClosedChain",
     "Closure",
     "Complement",
@@ -114,5 +130,6 @@ __all__ = [
     "twist_rates",
     "twists",
     "validation",
+    "viewer",
     "w_g",
 ]

@@ -1,201 +1,48 @@
-"""The meshcat server process of the viewer (private): start, talk to, and always stop it.
+"""The meshcat server of the viewer (private): :mod:`noc.viewer.server`, with psp3's errors.
 
-The server is a subprocess running meshcat's own server, with a watchdog that makes it exit
-when its parent process is gone (so not even a killed Python leaves a server behind); its
-output is drained so that it can never block on a full pipe, and it runs in a session of its
-own so that Ctrl-C in a notebook does not kill it. The client socket waits for replies with a
-timeout, so that a dead server raises :class:`psp3_pin.errors.Psp3Error` instead of hanging.
+The server management is generic and lives in :mod:`noc.viewer.server` (a subprocess running
+meshcat's own server, its web page on 127.0.0.1 unless told otherwise, a watchdog that makes it
+exit when its parent process is gone, drained pipes, replies awaited with a timeout). This
+module gives :class:`psp3_pin.viz.viewer.Psp3Viewer` the names it uses, with every error of
+the server turned into :class:`psp3_pin.errors.Psp3Error` (same message).
 """
 
 from __future__ import annotations
 
-import contextlib
-import os
-import queue
-import subprocess
-import sys
-import threading
-import time
-from collections import deque
-from collections.abc import Callable
+from types import ModuleType
+
+from noc.viewer import server as _noc_server
+from noc.viewer.server import (
+    LOOPBACK,
+    MESHCAT_MISSING,
+    SERVER_REPLY_TIMEOUT,
+    SERVER_START_TIMEOUT,
+    MeshcatServer,
+    ViewerError,
+)
+from noc.viewer.server import can_open_a_browser as _can_open_a_browser
+from noc.viewer.server import client_window as _window
+from noc.viewer.server import shutdown as _shutdown
 
 from ..errors import Psp3Error
 
-#: The message of the error raised when meshcat is not installed.
-MESHCAT_MISSING = 'meshcat is needed for viewing: pip install "psp3-noc[viz]"'
-#: Seconds to wait for the meshcat server to start, and for each of its replies.
-SERVER_START_TIMEOUT = 30.0
-SERVER_REPLY_TIMEOUT = 20.0
-
-#: The interface the live viewer listens on unless told otherwise: this machine only.
-LOOPBACK = "127.0.0.1"
-
-# Runs in the server process: meshcat's server, which also exits when this process is gone (its
-# parent pid changes), so that not even a killed Python leaves a server behind. meshcat's own
-# main() binds ZeroMQ to 127.0.0.1 but its web server to every interface (tornado's default
-# address ""); here the web server listens on the host given (loopback by default) and ZeroMQ,
-# which only this process talks to, stays on loopback.
-_SERVER_BOOTSTRAP = r"""
-import os, sys, threading, time
-parent, host = int(sys.argv[1]), sys.argv[2]
-def _watch():
-    while True:
-        if os.getppid() != parent:
-            os._exit(0)
-        time.sleep(0.25)
-threading.Thread(target=_watch, daemon=True).start()
-import tornado.web
-from meshcat.servers import zmqserver
-_listen = tornado.web.Application.listen
-def listen(self, port, address=host, **kwargs):
-    return _listen(self, port, address=address, **kwargs)
-tornado.web.Application.listen = listen
-bridge = zmqserver.ZMQWebSocketBridge(host="127.0.0.1")
-shown = host if host not in ("", "0.0.0.0", "::") else "127.0.0.1"
-print("zmq_url=" + bridge.zmq_url, flush=True)
-print("web_url=" + bridge.web_url.replace("//127.0.0.1:", "//" + (
-    "[" + shown + "]" if ":" in shown else shown) + ":", 1), flush=True)
-try:
-    bridge.run()
-except KeyboardInterrupt:
-    pass
-"""
+__all__ = ["LOOPBACK", "MESHCAT_MISSING", "SERVER_REPLY_TIMEOUT", "SERVER_START_TIMEOUT",
+           "_Server", "_can_open_a_browser", "_import_meshcat", "_shutdown", "_window"]
 
 
-def _import_meshcat():
+def _import_meshcat() -> tuple[ModuleType, ModuleType, type]:
     """The meshcat modules and pinocchio's MeshcatVisualizer; Psp3Error if meshcat is missing."""
     try:
-        import meshcat
-        import meshcat.animation
-        import meshcat.geometry
-        import meshcat.visualizer
-        import zmq
-        from pinocchio.visualize import MeshcatVisualizer
-    except ImportError as exc:
-        raise Psp3Error(MESHCAT_MISSING) from exc
-    return meshcat, zmq, MeshcatVisualizer
+        return _noc_server.import_meshcat()
+    except ViewerError as exc:
+        raise Psp3Error(MESHCAT_MISSING) from exc.__cause__
 
 
-# ---------------------------------------------------------------------------- the server
+class _Server(MeshcatServer):
+    """:class:`noc.viewer.server.MeshcatServer`, raising :class:`Psp3Error` if it cannot start."""
 
-
-def _drain(stream, sink: Callable[[str], None], at_end: Callable[[], None] | None) -> None:
-    """Read a pipe of the server to its end, so that a full pipe never blocks the server."""
-    try:
-        for raw in iter(stream.readline, b""):
-            sink(raw.decode("utf-8", "replace").rstrip())
-    except (OSError, ValueError):  # closed under us
-        pass
-    finally:
-        if at_end is not None:
-            at_end()
-
-
-class _Server:
-    """A meshcat server subprocess: start, URLs, stop (by pid, then wait)."""
-
-    def __init__(self, meshcat_module, host: str = LOOPBACK) -> None:
-        env = dict(os.environ)
-        site = os.path.dirname(os.path.dirname(os.path.abspath(meshcat_module.__file__)))
-        env["PYTHONPATH"] = os.pathsep.join(p for p in (site, env.get("PYTHONPATH")) if p)
-        self.proc = subprocess.Popen(
-            [sys.executable, "-u", "-c", _SERVER_BOOTSTRAP, str(os.getpid()), host],
-            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
-            start_new_session=True)  # Ctrl-C in a terminal or a notebook does not reach it
-        self.pid = self.proc.pid
-        self._lines: queue.Queue[str | None] = queue.Queue()
-        self._errors: deque[str] = deque(maxlen=20)
-        self._threads = [
-            threading.Thread(target=_drain, args=(self.proc.stdout, self._lines.put,
-                                                  lambda: self._lines.put(None)),
-                             daemon=True, name=f"meshcat-{self.pid}-out"),
-            threading.Thread(target=_drain, args=(self.proc.stderr, self._errors.append, None),
-                             daemon=True, name=f"meshcat-{self.pid}-err"),
-        ]
-        for thread in self._threads:
-            thread.start()
+    def __init__(self, meshcat_module: ModuleType, host: str = LOOPBACK) -> None:
         try:
-            self.zmq_url = self._expect("zmq_url=")
-            self.web_url = self._expect("web_url=")
-        except BaseException:
-            self.stop()
-            raise
-
-    def _expect(self, prefix: str) -> str:
-        deadline = time.monotonic() + SERVER_START_TIMEOUT
-        while True:
-            try:
-                line = self._lines.get(timeout=max(deadline - time.monotonic(), 0.0))
-            except queue.Empty:
-                raise Psp3Error(f"the meshcat server did not start within "
-                                f"{SERVER_START_TIMEOUT:g} s") from None
-            if line is None:
-                self.proc.wait(timeout=5)
-                detail = " | ".join(list(self._errors)[-3:]) or "no message"
-                raise Psp3Error(f"the meshcat server exited at start (status "
-                                f"{self.proc.returncode}): {detail}")
-            if line.startswith(prefix):
-                return line[len(prefix):].strip()
-
-    def alive(self) -> bool:
-        """Whether the server process is still running."""
-        return self.proc.poll() is None
-
-    def stop(self) -> None:
-        """Terminate the server (SIGTERM, then SIGKILL after 5 s) and reap it. Idempotent."""
-        proc = self.proc
-        if proc.poll() is None:
-            with contextlib.suppress(ProcessLookupError):
-                proc.terminate()
-            try:
-                proc.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                with contextlib.suppress(ProcessLookupError):
-                    proc.kill()
-                proc.wait()
-        for thread in self._threads:
-            thread.join(timeout=2)
-        for stream in (proc.stdout, proc.stderr):
-            if stream is not None:
-                with contextlib.suppress(OSError):
-                    stream.close()
-
-
-def _window(meshcat, zmq, zmq_url: str, web_url: str):
-    """A client of the server: meshcat's ViewerWindow with one socket that times out.
-
-    ``ViewerWindow(start_server=False)`` would ask the server for the URL we already have, open
-    a second socket (leaking the first) and print the URL; its replies would have no timeout.
-    """
-
-    class Window(meshcat.visualizer.ViewerWindow):
-        def __init__(self) -> None:  # no super().__init__(): see above
-            self.server_proc = None
-            self.zmq_url, self.web_url = zmq_url, web_url
-            self.connect_zmq()
-
-        def connect_zmq(self) -> None:
-            self.zmq_socket = self.context.socket(zmq.REQ)
-            timeout = int(SERVER_REPLY_TIMEOUT * 1000)
-            for option, value in ((zmq.RCVTIMEO, timeout), (zmq.SNDTIMEO, timeout),
-                                  (zmq.LINGER, 0)):
-                self.zmq_socket.setsockopt(option, value)
-            self.zmq_socket.connect(self.zmq_url)
-
-    return Window()
-
-
-def _shutdown(server: _Server, sockets: list) -> None:
-    """Close the client sockets, then stop the server (the viewer's finalizer)."""
-    for socket in sockets:
-        with contextlib.suppress(Exception):
-            socket.close(linger=0)
-    sockets.clear()
-    server.stop()
-
-
-def _can_open_a_browser() -> bool:
-    """Whether a graphical browser can be expected (no console browser taking the terminal)."""
-    if sys.platform in ("win32", "darwin"):
-        return True
-    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+            super().__init__(meshcat_module, host)
+        except ViewerError as exc:
+            raise Psp3Error(str(exc)) from None
