@@ -407,6 +407,41 @@ def test_the_server_listens_on_loopback_only(fivebar_viewer):
     assert fivebar_viewer.url.startswith("http://127.0.0.1:")
 
 
+@pytest.mark.skipif(not Path("/proc/net/tcp").exists(), reason="needs Linux /proc")
+def test_the_host_option_moves_the_web_page_only():
+    with ChainViewer(make_chain("fourbar"), host="127.0.0.2") as viewer:
+        addrs = {addr for addr, _ in listening(viewer.server_pid)}
+        assert addrs == {"127.0.0.1", "127.0.0.2"}, addrs  # ZeroMQ stays on 127.0.0.1
+        assert viewer.url.startswith("http://127.0.0.2:")
+
+
+def test_a_dead_server_is_an_error_not_a_hang():
+    viewer = ChainViewer(make_chain("fourbar"))
+    os.kill(viewer.server_pid, signal.SIGKILL)
+    deadline = time.monotonic() + 10
+    while viewer.server_alive() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    with pytest.raises(ViewerError, match="no longer running"):
+        viewer.display(viewer.chain.q_reference)
+    viewer.close()
+
+
+def test_a_server_that_cannot_start_is_an_error_in_noc_and_in_psp3(monkeypatch):
+    from noc.viewer import server
+    from psp3_pin import Psp3Error
+    from psp3_pin.viz._meshcat_server import _Server
+
+    meshcat, _, _ = server.import_meshcat()
+    monkeypatch.setattr(server, "_SERVER_BOOTSTRAP", "import sys; print('boom', "
+                        "file=sys.stderr, flush=True); sys.exit(3)")
+    before = meshcat_children()
+    with pytest.raises(ViewerError, match=r"exited at start \(status 3\): boom"):
+        server.MeshcatServer(meshcat)
+    with pytest.raises(Psp3Error, match=r"exited at start \(status 3\): boom"):
+        _Server(meshcat)
+    assert meshcat_children() <= before
+
+
 # ------------------------------------------------------------------------------ browser
 
 
