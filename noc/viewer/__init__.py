@@ -2,9 +2,9 @@
 
 - :mod:`noc.viewer.server`: the meshcat server process (loopback by default, a watchdog, reply
   timeouts, always stopped), shared by every viewer built on noc;
-- :mod:`noc.viewer.skeleton`: the geometry shown: a URDF's ``<visual>`` elements, or a skeleton
-  (a capsule per segment from a joint to its child joints and closure frames) for models
-  without visuals;
+- :mod:`noc.viewer.skeleton`: the geometry shown: a URDF's ``<visual>`` or an MJCF file's
+  ``<geom>`` elements, or a skeleton (a capsule per segment from a joint to its child joints
+  and closure frames) for models without visuals;
 - :mod:`noc.viewer.chain_viewer`: :class:`ChainViewer`, a view of a :class:`noc.ClosedChain`.
 
 Importing this package does not import meshcat; a viewer does, when it is made.
@@ -12,7 +12,7 @@ Importing this package does not import meshcat; a viewer does, when it is made.
 
 from .chain_viewer import MAX_FRAMES, ChainViewer
 from .server import LOOPBACK, MESHCAT_MISSING, ViewerError
-from .skeleton import skeleton_model, urdf_visual_model
+from .skeleton import mjcf_visual_model, skeleton_model, urdf_visual_model
 
 __all__ = ["LOOPBACK", "MAX_FRAMES", "MESHCAT_MISSING", "ChainViewer", "ViewerError",
-           "skeleton_model", "urdf_visual_model"]
+           "mjcf_visual_model", "skeleton_model", "urdf_visual_model"]

@@ -43,7 +43,7 @@ from .server import (
     import_meshcat,
     shutdown,
 )
-from .skeleton import skeleton_model, urdf_visual_model
+from .skeleton import mjcf_visual_model, skeleton_model, urdf_visual_model
 
 __all__ = ["MAX_FRAMES", "ChainViewer"]
 
@@ -81,10 +81,13 @@ def _visual_model(chain: ClosedChain, visual_model: object) -> pin.GeometryModel
                                   f"chain's model (njoints {chain.model.njoints}) does not have")
         return visual_model
     if isinstance(visual_model, (str, os.PathLike)):
-        geometry = urdf_visual_model(chain, visual_model)
+        is_text = isinstance(visual_model, str) and visual_model.lstrip().startswith("<")
+        mjcf = not is_text and Path(visual_model).suffix.lower() in (".xml", ".mjcf")
+        geometry = (mjcf_visual_model if mjcf else urdf_visual_model)(chain, visual_model)
         return geometry if geometry.ngeoms else skeleton_model(chain)
     raise ViewerError("visual_model must be None (the skeleton), a pinocchio.GeometryModel or "
-                      f"the path of the chain's URDF; got {type(visual_model).__name__}")
+                      "the path of the chain's URDF or MJCF file; got "
+                      f"{type(visual_model).__name__}")
 
 
 class ChainViewer:
@@ -98,9 +101,11 @@ class ChainViewer:
         visual_model: what to draw: ``None``, the chain's skeleton
             (:func:`noc.viewer.skeleton_model`: capsules from each joint to its child joints
             and closure frames, so that a model without visuals is visible); a
-            ``pin.GeometryModel`` on ``chain.model``'s joints; or the path (or text) of the URDF
+            ``pin.GeometryModel`` on ``chain.model``'s joints; the path (or text) of the URDF
             the chain was loaded from, to draw its ``<visual>`` elements
-            (:func:`noc.viewer.urdf_visual_model`; its skeleton if it has none).
+            (:func:`noc.viewer.urdf_visual_model`); or the path of its MJCF file (``.xml``,
+            ``.mjcf``), to draw its ``<geom>`` elements (:func:`noc.viewer.mjcf_visual_model`).
+            A file without geometry gives the skeleton.
         host: the interface the live web page listens on: ``127.0.0.1`` (this machine only,
             the default); ``0.0.0.0`` opens it to the network, deliberately. The server's
             control socket (ZeroMQ) always stays on 127.0.0.1.
@@ -110,7 +115,7 @@ class ChainViewer:
         ViewerError: meshcat is not installed (the message is
             :data:`noc.viewer.MESHCAT_MISSING`), its server does not start, a bad ``host``, or
             a ``visual_model`` of another type or on joints the chain does not have.
-        InvalidFile: ``visual_model`` is a URDF that cannot be read or does not fit the chain.
+        InvalidFile: ``visual_model`` is a file that cannot be read or does not fit the chain.
 
     Example:
         >>> chain = noc.chain_from_urdf("robots/fivebar/fivebar.urdf",

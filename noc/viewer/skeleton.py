@@ -5,6 +5,8 @@ holds no geometry), so a viewer's geometry comes from:
 
 - :func:`urdf_visual_model`: the ``<visual>`` elements of the URDF the chain was loaded from,
   read again safely (:func:`noc.read_urdf`) and attached to the chain's model;
+- :func:`mjcf_visual_model`: the ``<geom>`` elements of the MJCF file the chain was loaded
+  from (screened by :func:`noc.loaders.read_mjcf` first);
 - :func:`skeleton_model`: for any chain, also one whose file has no visuals: a capsule per
   segment from each joint (the base included) to each of its child joints and to each closure
   frame on it (a joint with neither gets a segment to its centre of mass, if it is away from
@@ -25,9 +27,9 @@ import pinocchio as pin
 
 from ..chain import ClosedChain, check_chain
 from ..errors import InvalidFile, ShapeError
-from ..loaders import read_urdf
+from ..loaders import read_mjcf, read_urdf
 
-__all__ = ["skeleton_model", "urdf_visual_model"]
+__all__ = ["mjcf_visual_model", "skeleton_model", "urdf_visual_model"]
 
 #: Colours of the segments (RGBA in [0, 1]), by joint depth; the joints' spheres are grey.
 _SEGMENT_COLORS = ((0.20, 0.45, 0.85, 1.0), (0.90, 0.45, 0.10, 1.0), (0.15, 0.65, 0.30, 1.0),
@@ -161,3 +163,28 @@ def urdf_visual_model(chain: ClosedChain, source: str | os.PathLike,
     except (RuntimeError, ValueError, OSError) as exc:
         raise InvalidFile(name, f"its visuals cannot be attached to the chain's model: {exc}; "
                           "give the URDF the chain was loaded from") from None
+
+
+def mjcf_visual_model(chain: ClosedChain, path: str | os.PathLike) -> pin.GeometryModel:
+    """The geometry (``<geom>``) of the MJCF file a chain was loaded from, on the chain's model.
+
+    Args:
+        chain: the chain (e.g. from :func:`noc.chain_from_mjcf` of ``path``).
+        path: the ``.xml`` file; it is screened by :func:`noc.loaders.read_mjcf` before
+            Pinocchio reads its geometry.
+
+    Returns:
+        the visual geometry (MuJoCo's colours kept).
+
+    Raises:
+        InvalidChain: ``chain`` is not a :class:`noc.ClosedChain`.
+        InvalidFile: the file cannot be read (as :func:`noc.loaders.read_mjcf`), or its
+            geometry does not fit the chain's model (another robot's file).
+    """
+    chain = check_chain(chain)
+    read_mjcf(path)  # the same screening as the loader's: size, XML safety, no <include>
+    try:
+        return pin.buildGeomFromMJCF(chain.model, os.fspath(path), pin.GeometryType.VISUAL)
+    except (RuntimeError, ValueError, OSError) as exc:
+        raise InvalidFile(str(path), f"its geometry cannot be attached to the chain's model: "
+                          f"{exc}; give the MJCF file the chain was loaded from") from None

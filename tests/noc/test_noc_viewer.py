@@ -19,6 +19,7 @@ import sys
 import time
 import urllib.request
 from pathlib import Path
+from xml.etree import ElementTree
 
 import fourbar
 import numpy as np
@@ -40,8 +41,12 @@ FILES = {  # URDF, closure file
     "delta": ("delta/delta.urdf", "delta/delta.yaml"),
     "3rps": ("3rps/robot.urdf", "3rps/robot.yaml"),
 }
+MJCF = {"fivebar-mjcf": "fivebar/fivebar.xml", "delta-mjcf": "delta/delta.xml",
+        "3rps-mjcf": "3rps/rps3.xml"}
+# from the reference pose's actuated coordinates [rad or m]
 OFFSETS = {"fivebar": [0.15, -0.1], "delta": [0.2, 0.05, -0.1], "3rps": [0.02, -0.01, 0.0],
-           "fourbar": [0.2]}  # from the reference pose's actuated coordinates [rad or m]
+           "fourbar": [0.2]}
+OFFSETS.update({name: OFFSETS[name.split("-")[0]] for name in MJCF})
 CHROMIUM_FLAGS = [
     "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
     "--disable-background-networking", "--disable-component-update", "--disable-sync",
@@ -57,12 +62,16 @@ def make_chain(name: str) -> noc.ClosedChain:
         m = fourbar.model()
         return noc.ClosedChain(m, noc.find_closures(m), ["crank"],
                                q_reference=fourbar.guess(0.3))
+    if name in MJCF:
+        return noc.chain_from_mjcf(ROBOTS / MJCF[name])
     urdf, yaml = FILES[name]
     return noc.chain_from_urdf(ROBOTS / urdf, closures=ROBOTS / yaml)
 
 
 def visual_source(name: str):
-    """What the viewer draws: the 3-RPS's URDF visuals, the others' skeletons."""
+    """What the viewer draws: the MJCF files' geoms, the 3-RPS's URDF visuals, else skeletons."""
+    if name in MJCF:
+        return ROBOTS / MJCF[name]
     return ROBOTS / FILES["3rps"][0] if name == "3rps" else None
 
 
@@ -162,7 +171,7 @@ def fivebar_viewer():
 # ------------------------------------------------------------------------------ the robots
 
 
-@pytest.mark.parametrize("name", ["fivebar", "delta", "3rps", "fourbar"])
+@pytest.mark.parametrize("name", ["fivebar", "delta", "3rps", "fourbar", *MJCF])
 def test_each_robot_is_shown_at_an_assembled_pose_and_exported(name, tmp_path):
     chain = make_chain(name)
     q = assembled(chain, name)
@@ -170,6 +179,9 @@ def test_each_robot_is_shown_at_an_assembled_pose_and_exported(name, tmp_path):
     with ChainViewer(chain, visual_source(name)) as viewer:
         pid = viewer.server_pid
         assert viewer.visual_model.ngeoms > 0
+        if name in MJCF:  # the file's geometry, not the skeleton
+            world = ElementTree.parse(ROBOTS / MJCF[name]).getroot().find("worldbody")
+            assert viewer.visual_model.ngeoms == len(list(world.iter("geom")))
         viewer.display(q)
         path = viewer.export_html(tmp_path / f"{name}.html")
         visual = viewer.visual_model
@@ -200,6 +212,10 @@ def test_the_3rps_draws_its_urdf_visuals():
     assert geometry.ngeoms == text.count("<visual>") == 7
     with pytest.raises(InvalidFile, match="visuals"):  # another robot's file
         noc.viewer.urdf_visual_model(make_chain("fivebar"), ROBOTS / FILES["3rps"][0])
+    with pytest.raises(InvalidFile, match="geometry"):
+        noc.viewer.mjcf_visual_model(make_chain("fivebar"), ROBOTS / MJCF["3rps-mjcf"])
+    with pytest.raises(InvalidFile):
+        noc.viewer.mjcf_visual_model(make_chain("fivebar"), ROBOTS / "no-such.xml")
 
 
 @pytest.mark.parametrize("name", ["fivebar", "delta", "fourbar"])
