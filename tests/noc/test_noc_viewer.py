@@ -210,6 +210,7 @@ def test_the_3rps_draws_its_urdf_visuals():
     text = (ROBOTS / FILES["3rps"][0]).read_text()
     geometry = noc.viewer.urdf_visual_model(chain, ROBOTS / FILES["3rps"][0])
     assert geometry.ngeoms == text.count("<visual>") == 7
+    assert noc.viewer.urdf_visual_model(chain, text).ngeoms == 7  # the URDF text itself
     with pytest.raises(InvalidFile, match="visuals"):  # another robot's file
         noc.viewer.urdf_visual_model(make_chain("fivebar"), ROBOTS / FILES["3rps"][0])
     with pytest.raises(InvalidFile, match="geometry"):
