@@ -10,7 +10,6 @@ import csv
 import math
 import os
 import signal
-import socket
 import stat
 import subprocess
 import sys
@@ -21,6 +20,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from common import ROOT
+from processes import listening
 
 import psp3_pin.cli._common as common
 from psp3_pin import Psp3, Psp3Params
@@ -312,32 +312,6 @@ def test_sigterm_while_writing_removes_the_temporary_file(tmp_path):
     assert list(tmp_path.iterdir()) == []  # neither the output nor a hidden temporary file
 
 
-def listening(pid: int) -> list[tuple[str, int]]:
-    """(address, port) of the TCP sockets a process listens on, from /proc."""
-    inodes = set()
-    for fd in Path(f"/proc/{pid}/fd").iterdir():
-        with pytest.MonkeyPatch.context():
-            try:
-                target = os.readlink(fd)
-            except OSError:
-                continue
-        if target.startswith("socket:["):
-            inodes.add(target[8:-1])
-    out = []
-    for table, family in (("tcp", socket.AF_INET), ("tcp6", socket.AF_INET6)):
-        for line in Path(f"/proc/net/{table}").read_text().splitlines()[1:]:
-            cols = line.split()
-            if cols[3] != "0A" or cols[9] not in inodes:  # 0A: LISTEN
-                continue
-            hexaddr, hexport = cols[1].split(":")
-            raw = bytes.fromhex(hexaddr)
-            if family == socket.AF_INET:
-                addr = socket.inet_ntop(family, raw[::-1])
-            else:
-                addr = socket.inet_ntop(family, b"".join(raw[i:i + 4][::-1]
-                                                         for i in range(0, 16, 4)))
-            out.append((addr, int(hexport, 16)))
-    return out
 
 
 @pytest.mark.skipif(not Path("/proc/net/tcp").exists(), reason="needs Linux /proc")

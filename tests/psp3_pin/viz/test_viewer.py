@@ -28,6 +28,7 @@ from psp3_pin.trajectories import Trajectory, aggressive, seed
 pytest.importorskip("meshcat")
 
 from common import ROOT
+from processes import alive, meshcat_children
 
 from psp3_pin.viz.viewer import MESHCAT_MISSING, Psp3Viewer  # noqa: E402
 
@@ -85,38 +86,8 @@ def coloured(image: np.ndarray) -> np.ndarray:
     return image.max(axis=-1) - image.min(axis=-1) > 0.25
 
 
-def alive(pid: int) -> bool:
-    """Whether a process runs (a zombie waiting for its parent counts as gone)."""
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return True
-    return stat.rsplit(")", 1)[1].split()[0] != "Z"
 
 
-def meshcat_children() -> set[int]:
-    """Running meshcat servers started by this process (empty where /proc does not exist)."""
-    out = set()
-    proc = Path("/proc")
-    if not proc.is_dir():
-        return out
-    for entry in proc.iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            cmdline = (entry / "cmdline").read_bytes()
-        except OSError:
-            continue
-        if int(fields[1]) == os.getpid() and fields[0] != "Z" and b"meshcat" in cmdline:
-            out.add(int(entry.name))
-    return out
 
 
 def within(seconds: float, fn, *args, **kwargs):
