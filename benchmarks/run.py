@@ -241,6 +241,21 @@ def main(argv=None) -> int:
         add(f"noc.simulate 2 s aggressive, rtol 1e-10: {label}", "simulation", sims[label],
             per="run")
 
+    # issue 16: the compiled derivatives of the inverse dynamics, one sample and a batch,
+    # as a ratio to FastDynamics.inverse on the same input (target < 5 x for one sample)
+    inv_one = next(r for r in rows if r["name"].startswith("FastDynamics.inverse (comp"))
+    fast.inverse_derivatives(a, da, dda)
+    t = timed(lambda: fast.inverse_derivatives(a, da, dda), number=20000, repeat=reps)
+    add("FastDynamics.inverse_derivatives (compiled), one sample", "single", t,
+        extra={"cut": "any", "ratio_to_inverse": t["median"] / inv_one["median"]})
+    A, V, W = (np.ascontiguousarray(x) for x in (traj.a, traj.da, traj.dda))
+    t_inv = timed(lambda: fast.inverse(A, V, W), number=200, repeat=reps)
+    t = timed(lambda: fast.inverse_derivatives(A, V, W), number=50, repeat=reps)
+    n = len(A)
+    add(f"FastDynamics.inverse_derivatives, batch of {n}, per sample", "batch",
+        {k: (v / n if k != "runs" else v) for k, v in t.items()}, per="sample",
+        extra={"n": n, "ratio_to_inverse": t["median"] / t_inv["median"]})
+
     stick = sticks["spherical"]["median"]
     for r in rows:
         r["ratio_to_constraintDynamics"] = r["median"] / stick
@@ -276,6 +291,10 @@ def main(argv=None) -> int:
             same("noc.joint_space_model, spherical"),
         "noc.inverse_dynamics method=noc (eq. 30), spherical cut <= 15 x":
             same("noc.inverse_dynamics method=noc, spherical"),
+        # issue 16, ratio to FastDynamics.inverse on the same sample
+        "FastDynamics.inverse_derivatives, one sample <= 5 x FastDynamics.inverse":
+            next(r for r in rows if r["name"].startswith("FastDynamics.inverse_derivatives ("))[
+                "ratio_to_inverse"],
     }
     elapsed = time.perf_counter() - started
     report = {"machine": machine(), "rows": rows, "targets": targets,

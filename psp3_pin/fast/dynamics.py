@@ -76,6 +76,7 @@ class FastDynamics:
         self._k = load("_dynamics")
         self._par = pack(params)
         self._w, self._piv = buffers()
+        self._d = None  # the derivative kernels and their buffers, loaded on first use
 
     # ------------------------------------------------------------------ errors
 
@@ -166,6 +167,54 @@ class FastDynamics:
         k = self._k
         return self._run(k.forward_one, k.forward_batch, k.forward_batch_parallel,
                          ("a", "da", "tau"), a, da, tau)
+
+    def inverse_derivatives(self, a: object, da: object, dda: object
+                            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Exact derivatives of :meth:`inverse`, compiled: ``(dtau_da, dtau_dda, dtau_ddda)``.
+
+        Entry ``[i, j]`` of each is d tau_i / d x_j, with x the positions a [m], the velocities
+        da [m/s] or the accelerations dda [m/s^2]: units N/m, N s/m and N s^2/m (= kg; the
+        last is the joint-space inertia I of eq. 33). Computed by the complex step through
+        the same kernels as the forces in a, and exactly (the forces are affine in dda and
+        quadratic in da) in da and dda (:mod:`psp3_pin.fast._derivatives`): exact to rounding.
+
+        Args:
+            a, da, dda: as :meth:`inverse`, (3,) or (N, 3).
+
+        Returns:
+            three arrays of shape (3, 3), or (N, 3, 3) for a batch.
+
+        Raises:
+            ShapeError, WorkspaceError, SingularConfiguration: as :meth:`inverse` (the same
+            errors for the same input).
+        """
+        if self._d is None:
+            from .kernels import load
+
+            par0 = self._par.copy()
+            par0[L.G0:L.G0 + 3] = 0.0  # the velocity and inertia terms without gravity
+            self._d = (load("_derivatives"), par0, np.zeros(L.NWORK, dtype=complex),
+                       np.zeros(9, dtype=np.int64), np.zeros((4, 3), dtype=complex),
+                       np.zeros((4, 3)))
+        k, par0, wc, pivc, cs, rs = self._d
+        names = ("a", "da", "dda")
+        if _is_vec3(a) and _is_vec3(da) and _is_vec3(dda):
+            out = np.empty((3, 3, 3))
+            st = k.derivatives_one(self._par, par0, a, da, dda, out, self._w, self._piv, wc,
+                                   pivc, cs, rs)
+            if st:
+                self._raise(st, a, None, ", ".join(names))
+            return out[0], out[1], out[2]
+        (X, Y, Z), single = self._batches(dict(zip(names, (a, da, dda), strict=True)))
+        out = np.empty((X.shape[0], 3, 3, 3))
+        bad = k.derivatives_batch(self._par, par0, X, Y, Z, out, self._w, self._piv, wc, pivc,
+                                  cs, rs)
+        if bad >= 0:
+            self._raise(int(self._w[L.NWORK - 1]), X[bad], None if single else int(bad),
+                        ", ".join(names))
+        if single:
+            return out[0, 0], out[0, 1], out[0, 2]
+        return out[:, 0], out[:, 1], out[:, 2]
 
     def __repr__(self) -> str:
         return f"FastDynamics({self.params!r})"

@@ -21,7 +21,7 @@ from types import ModuleType
 __all__ = ["KERNEL_MODULES", "load", "refresh_cache"]
 
 #: The modules of compiled kernels, by name in this package.
-KERNEL_MODULES = ("_linalg", "_pose", "_dynamics", "_task")
+KERNEL_MODULES = ("_linalg", "_pose", "_dynamics", "_task", "_derivatives")
 
 _HERE = Path(__file__).resolve().parent
 _STAMP = "psp3_kernels.sha256"

@@ -1,0 +1,149 @@
+"""Compiled derivatives of the 3-PSP's inverse dynamics (private), by the complex step.
+
+d tau / d a_j, d tau / d da_j and d tau / d dda_j of :func:`._dynamics.inverse_one`, each
+column from one evaluation of the same kernels on complex numbers: with x + i h e_j,
+Im tau(x + i h e_j) / h = d tau / d x_j + O(h^2), and no difference of nearby values is taken,
+so at h = :data:`STEP` the result is exact to rounding (the kernels are real-analytic on the
+workspace: products, quotients and square roots of positive numbers, and linear solves).
+
+Why the complex step and not hand-differentiated kernels: numba compiles the kernels of
+:mod:`._pose`, :mod:`._linalg` and :mod:`._dynamics` (the rate matrix, its LU, the velocity
+and acceleration solves, the forces) once more for complex arguments by itself, so the
+derivatives are those of the very code that computes the forces and cannot drift from it.
+Only the pose needs a complex twin, :func:`pose_c` (``cmath.sqrt``, no branches on the
+values: the real kernel has already checked the sample and chosen the pivots' branch).
+
+The forces are affine in dda and quadratic in da (at fixed a), so those six directions need
+no complex step: without gravity, I e_j is the force at (da, dda) = (0, e_j), and the central
+difference of a quadratic is exact for any step (real arithmetic on the real pose and LU);
+each direction in a needs its own complex pose and LU.
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+
+from numba import njit
+
+from ._dynamics import _forces, inverse_one
+from ._linalg import _lu
+from ._pose import _rate_matrix
+from .layout import BC0, NONFINITE, NWORK, OK, RZ0, V0, W_B, W_P, W_R, W_S
+
+_CACHE = True  # numba caches the compiled kernels on disk beside this file
+
+#: The imaginary step [m, m/s or m/s^2]: tiny, so that O(h^2) is far below rounding.
+STEP = 1e-20
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def pose_c(par, a, w):
+    """The pose of :func:`._pose.pose` (S, P, b, R) for complex ``a`` into the complex w.
+
+    No checks: the real kernel has accepted the real part of the sample.
+    """
+    for i in range(3):
+        w[W_S + 3 * i] = par[V0 + 3 * i]
+        w[W_S + 3 * i + 1] = par[V0 + 3 * i + 1]
+        w[W_S + 3 * i + 2] = par[V0 + 3 * i + 2] + a[i]
+    s = W_S
+    e1x, e1y, e1z = w[s + 3] - w[s], w[s + 4] - w[s + 1], w[s + 5] - w[s + 2]
+    e2x, e2y, e2z = w[s + 6] - w[s], w[s + 7] - w[s + 1], w[s + 8] - w[s + 2]
+    e3x, e3y, e3z = w[s + 6] - w[s + 3], w[s + 7] - w[s + 4], w[s + 8] - w[s + 5]
+    nx, ny, nz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+    area2 = cmath.sqrt(nx * nx + ny * ny + nz * nz)
+    nx, ny, nz = nx / area2, ny / area2, nz / area2
+    d0 = e1x * e2x + e1y * e2y + e1z * e2z
+    d1 = -(e1x * e3x + e1y * e3y + e1z * e3z)
+    d2 = e2x * e3x + e2y * e3y + e2z * e3z
+    w0 = 1.0 / (d0 / area2 - par[BC0])
+    w1 = 1.0 / (d1 / area2 - par[BC0 + 1])
+    w2 = 1.0 / (d2 / area2 - par[BC0 + 2])
+    tot = w0 + w1 + w2
+    for c in range(3):
+        w[W_P + c] = (w0 * w[s + c] + w1 * w[s + 3 + c] + w2 * w[s + 6 + c]) / tot
+    for i in range(3):
+        dx = w[s + 3 * i] - w[W_P]
+        dy = w[s + 3 * i + 1] - w[W_P + 1]
+        dz = w[s + 3 * i + 2] - w[W_P + 2]
+        w[W_B + i] = cmath.sqrt(dx * dx + dy * dy + dz * dz)
+    ux = (w[s] - w[W_P]) / w[W_B]
+    uy = (w[s + 1] - w[W_P + 1]) / w[W_B]
+    uz = (w[s + 2] - w[W_P + 2]) / w[W_B]
+    mx, my, mz = ny * uz - nz * uy, nz * ux - nx * uz, nx * uy - ny * ux
+    for c in range(3):  # R = [u, m, n] Rz(-alpha_1)
+        r0, r1, r2 = par[RZ0 + c], par[RZ0 + 3 + c], par[RZ0 + 6 + c]
+        w[W_R + c] = ux * r0 + mx * r1 + nx * r2
+        w[W_R + 3 + c] = uy * r0 + my * r1 + ny * r2
+        w[W_R + 6 + c] = uz * r0 + mz * r1 + nz * r2
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def derivatives_one(par, par0, a, da, dda, out, w, piv, wc, pivc, cs, rs):
+    """The derivatives of one sample's forces into out (3, 3, 3).
+
+    out[m, i, j] = d tau_i / d x_j with x = a, da, dda for m = 0, 1, 2. ``par0`` is ``par``
+    without gravity; ``w``/``piv`` are the real work buffer and pivots, ``wc``, ``pivc`` their
+    complex twins, ``cs`` complex scratch (4, 3), ``rs`` real scratch (4, 3). Returns a status
+    code, the same as :func:`._dynamics.inverse_one`'s for the sample.
+    """
+    v, zero, tp, tm = rs[0], rs[1], rs[2], rs[3]
+    st = inverse_one(par, a, da, dda, tp, w, piv)
+    if st != OK:
+        return st
+    # Without gravity the forces are I dda + Q(da), Q quadratic: I e_j = tau(0, e_j), and
+    # dQ/dda e_j = (Q(da + s e_j) - Q(da - s e_j)) / (2 s) exactly for every s.
+    sc = 1.0
+    for j in range(3):
+        zero[j] = 0.0
+        sc = max(sc, abs(da[j]))
+    for j in range(3):
+        v[:] = 0.0
+        v[j] = 1.0
+        _forces(par0, zero, v, w, piv, tp)
+        for i in range(3):
+            out[2, i, j] = tp[i]
+        v[:] = da
+        v[j] = da[j] + sc
+        _forces(par0, v, zero, w, piv, tp)
+        v[j] = da[j] - sc
+        _forces(par0, v, zero, w, piv, tm)
+        for i in range(3):
+            out[1, i, j] = (tp[i] - tm[i]) / (2.0 * sc)
+    # a: one complex pose and LU per direction
+    xc, yc, zc, tau = cs[0], cs[1], cs[2], cs[3]
+    h = STEP
+    for i in range(3):
+        xc[i] = a[i]
+        yc[i] = da[i]
+        zc[i] = dda[i]
+    for j in range(3):
+        xc[j] = a[j] + 1j * h
+        pose_c(par, xc, wc)
+        _rate_matrix(par, wc)
+        _lu(wc, pivc, 6)
+        _forces(par, yc, zc, wc, pivc, tau)
+        xc[j] = a[j]
+        for i in range(3):
+            out[0, i, j] = tau[i].imag / h
+    for m in range(3):
+        for i in range(3):
+            for j in range(3):
+                if not math.isfinite(out[m, i, j]):
+                    return NONFINITE
+    return OK
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def derivatives_batch(par, par0, a, da, dda, out, w, piv, wc, pivc, cs, rs):
+    """Loop of :func:`derivatives_one` over N samples (out (N, 3, 3, 3)).
+
+    Returns the first failing index or -1 (status in w[NWORK - 1]).
+    """
+    for k in range(a.shape[0]):
+        st = derivatives_one(par, par0, a[k], da[k], dda[k], out[k], w, piv, wc, pivc, cs, rs)
+        if st != OK:
+            w[NWORK - 1] = st
+            return k
+    return -1
