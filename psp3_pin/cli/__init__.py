@@ -19,13 +19,13 @@ import noc
 from .. import __version__
 from .._io import short
 from ..errors import InvalidParameter
-from . import demo, inverse_dynamics, kinematics, params, simulate, urdf, view, workspace
+from . import demo, inverse_dynamics, kinematics, optimise, params, simulate, urdf, view, workspace
 from ._common import CheckFailed, Terminated, add_common, terminate_as_interrupt
 
 __all__ = ["CheckFailed", "get_argument_parser", "main"]
 
 #: The command modules, in the order of ``psp3 --help``.
-COMMANDS = (demo, inverse_dynamics, kinematics, workspace, urdf, params, simulate, view)
+COMMANDS = (demo, inverse_dynamics, kinematics, workspace, urdf, params, simulate, view, optimise)
 
 EPILOG = """\
 units: SI in files and in the Python API (m, s, N, rad); angles in DEGREES on the command line.

@@ -10,6 +10,7 @@ kinematics (:mod:`psp3_pin.kinematics`) on a grid finer than the optimiser's.
 from __future__ import annotations
 
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -124,7 +125,8 @@ def actuators_at(params: Psp3Params, z: float, theta: float, phi: float) -> np.n
 def optimise(start: object, goal: object, duration: float, *, params: Psp3Params | None = None,
              objective: str = "energy", basis: int = 6, samples: int = 61,
              force_limit: float | None = None, velocity_limit: float | None = None,
-             margin: float = 1e-6, maxiter: int = 200, tol: float = 1e-10) -> OptimisedMotion:
+             margin: float = 1e-6, maxiter: int = 200, tol: float = 1e-10,
+             progress: Callable[[int], None] | None = None) -> OptimisedMotion:
     """The least-force motion from ``start`` to ``goal`` in ``duration`` (SLSQP).
 
     Args:
@@ -134,6 +136,7 @@ def optimise(start: object, goal: object, duration: float, *, params: Psp3Params
             :class:`~.problem.MotionProblem`.
         maxiter: SLSQP's iteration limit (1 to 10000).
         tol: SLSQP's ``ftol`` on the (dimensionless) objective, in (0, 1).
+        progress: called with 1 after each SLSQP iteration (e.g. a progress bar).
 
     Returns:
         the result; if SLSQP did not converge it says so in ``success`` and ``message``, and
@@ -152,7 +155,8 @@ def optimise(start: object, goal: object, duration: float, *, params: Psp3Params
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         res = minimize(problem.cost, problem.x0(), jac=problem.cost_gradient, method="SLSQP",
-                       constraints=cons, options={"maxiter": maxiter, "ftol": tol})
+                       constraints=cons, options={"maxiter": maxiter, "ftol": tol},
+                       callback=None if progress is None else (lambda _x: progress(1)))
     x = res.x
     tau = problem.forces(x)
     g = problem.constraints(x)
