@@ -14,9 +14,10 @@ Only the pose needs a complex twin, :func:`pose_c` (``cmath.sqrt``, no branches 
 values: the real kernel has already checked the sample and chosen the pivots' branch).
 
 The forces are affine in dda and quadratic in da (at fixed a), so those six directions need
-no complex step: without gravity, I e_j is the force at (da, dda) = (0, e_j), and the central
-difference of a quadratic is exact for any step (real arithmetic on the real pose and LU);
-each direction in a needs its own complex pose and LU.
+no complex step: d tau / d dda is the joint-space inertia I = m_s 1 + J^T diag(m_p 1, I_w) J
+(J the velocity map of the platform, as in the forward dynamics), and without gravity the
+central difference of the quadratic velocity terms is exact for any step (real arithmetic on
+the real pose and LU); each direction in a needs its own complex pose and LU.
 """
 
 from __future__ import annotations
@@ -28,8 +29,8 @@ from numba import njit
 
 from ._dynamics import _forces, inverse_one
 from ._linalg import _lu
-from ._pose import _rate_matrix
-from .layout import BC0, NONFINITE, NWORK, OK, RZ0, V0, W_B, W_P, W_R, W_S
+from ._pose import _rate_matrix, _velocities
+from .layout import BC0, MP, MS, NONFINITE, NWORK, OK, RZ0, V0, W_B, W_P, W_R, W_S, W_T, W_X
 
 _CACHE = True  # numba caches the compiled kernels on disk beside this file
 
@@ -80,30 +81,48 @@ def pose_c(par, a, w):
 
 
 @njit(cache=_CACHE, error_model="numpy")
-def derivatives_one(par, par0, a, da, dda, out, w, piv, wc, pivc, cs, rs):
+def derivatives_one(pars, a, da, dda, out, w, ipiv, wz, rs):
     """The derivatives of one sample's forces into out (3, 3, 3).
 
-    out[m, i, j] = d tau_i / d x_j with x = a, da, dda for m = 0, 1, 2. ``par0`` is ``par``
-    without gravity; ``w``/``piv`` are the real work buffer and pivots, ``wc``, ``pivc`` their
-    complex twins, ``cs`` complex scratch (4, 3), ``rs`` real scratch (4, 3). Returns a status
-    code, the same as :func:`._dynamics.inverse_one`'s for the sample.
+    out[m, i, j] = d tau_i / d x_j with x = a, da, dda for m = 0, 1, 2. ``pars`` holds the
+    parameter vector and the same without gravity (2, NPAR); ``w`` is the real work buffer,
+    ``ipiv`` the pivots (18: real, complex), ``wz`` the complex work buffer (NWORK + 12: the
+    buffer, then 4 complex 3-vectors), ``rs`` real scratch (10, 3). Returns a status code, the
+    same as :func:`._dynamics.inverse_one`'s for the sample.
     """
+    par, par0 = pars[0], pars[1]
+    piv, pivc = ipiv[:9], ipiv[9:]
     v, zero, tp, tm = rs[0], rs[1], rs[2], rs[3]
     st = inverse_one(par, a, da, dda, tp, w, piv)
     if st != OK:
         return st
-    # Without gravity the forces are I dda + Q(da), Q quadratic: I e_j = tau(0, e_j), and
-    # dQ/dda e_j = (Q(da + s e_j) - Q(da - s e_j)) / (2 s) exactly for every s.
+    # dda: I = m_s 1 + J^T diag(m_p 1, I_w) J, J the velocity map of (dP, omega) (eq. 33);
+    # I_w = R I_p R^T is in the work buffer from the forces just computed
+    for j in range(3):
+        v[:] = 0.0
+        v[j] = 1.0
+        _velocities(w, piv, v)
+        for r in range(6):
+            rs[4 + r, j] = w[W_X + r]
+    iw = W_T + 3
+    ms, mp = par[MS], par[MP]
+    for r in range(3):
+        for c in range(r, 3):
+            s = mp * (rs[4, r] * rs[4, c] + rs[5, r] * rs[5, c] + rs[6, r] * rs[6, c])
+            for p in range(3):
+                for q in range(3):
+                    s += rs[7 + p, r] * w[iw + 3 * p + q] * rs[7 + q, c]
+            if r == c:
+                s += ms
+            out[2, r, c] = s
+            out[2, c, r] = s
+    # da: without gravity and at dda = 0 the forces are Q(da), quadratic, so
+    # dQ/dda e_j = (Q(da + s e_j) - Q(da - s e_j)) / (2 s) exactly for every s
     sc = 1.0
     for j in range(3):
         zero[j] = 0.0
         sc = max(sc, abs(da[j]))
     for j in range(3):
-        v[:] = 0.0
-        v[j] = 1.0
-        _forces(par0, zero, v, w, piv, tp)
-        for i in range(3):
-            out[2, i, j] = tp[i]
         v[:] = da
         v[j] = da[j] + sc
         _forces(par0, v, zero, w, piv, tp)
@@ -112,7 +131,9 @@ def derivatives_one(par, par0, a, da, dda, out, w, piv, wc, pivc, cs, rs):
         for i in range(3):
             out[1, i, j] = (tp[i] - tm[i]) / (2.0 * sc)
     # a: one complex pose and LU per direction
-    xc, yc, zc, tau = cs[0], cs[1], cs[2], cs[3]
+    wc = wz[:NWORK]
+    xc, yc, zc, tau = wz[NWORK:NWORK + 3], wz[NWORK + 3:NWORK + 6], wz[NWORK + 6:NWORK + 9], \
+        wz[NWORK + 9:NWORK + 12]
     h = STEP
     for i in range(3):
         xc[i] = a[i]
@@ -136,13 +157,13 @@ def derivatives_one(par, par0, a, da, dda, out, w, piv, wc, pivc, cs, rs):
 
 
 @njit(cache=_CACHE, error_model="numpy")
-def derivatives_batch(par, par0, a, da, dda, out, w, piv, wc, pivc, cs, rs):
+def derivatives_batch(pars, a, da, dda, out, w, ipiv, wz, rs):
     """Loop of :func:`derivatives_one` over N samples (out (N, 3, 3, 3)).
 
     Returns the first failing index or -1 (status in w[NWORK - 1]).
     """
     for k in range(a.shape[0]):
-        st = derivatives_one(par, par0, a[k], da[k], dda[k], out[k], w, piv, wc, pivc, cs, rs)
+        st = derivatives_one(pars, a[k], da[k], dda[k], out[k], w, ipiv, wz, rs)
         if st != OK:
             w[NWORK - 1] = st
             return k

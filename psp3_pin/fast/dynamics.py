@@ -175,8 +175,9 @@ class FastDynamics:
         Entry ``[i, j]`` of each is d tau_i / d x_j, with x the positions a [m], the velocities
         da [m/s] or the accelerations dda [m/s^2]: units N/m, N s/m and N s^2/m (= kg; the
         last is the joint-space inertia I of eq. 33). Computed by the complex step through
-        the same kernels as the forces in a, and exactly (the forces are affine in dda and
-        quadratic in da) in da and dda (:mod:`psp3_pin.fast._derivatives`): exact to rounding.
+        the same kernels as the forces in a; in closed form (I) and by the exact central
+        difference of the quadratic velocity terms in da (:mod:`psp3_pin.fast._derivatives`):
+        exact to rounding.
 
         Args:
             a, da, dda: as :meth:`inverse`, (3,) or (N, 3).
@@ -191,24 +192,21 @@ class FastDynamics:
         if self._d is None:
             from .kernels import load
 
-            par0 = self._par.copy()
-            par0[L.G0:L.G0 + 3] = 0.0  # the velocity and inertia terms without gravity
-            self._d = (load("_derivatives"), par0, np.zeros(L.NWORK, dtype=complex),
-                       np.zeros(9, dtype=np.int64), np.zeros((4, 3), dtype=complex),
-                       np.zeros((4, 3)))
-        k, par0, wc, pivc, cs, rs = self._d
+            pars = np.stack([self._par, self._par])
+            pars[1, L.G0:L.G0 + 3] = 0.0  # the velocity terms without gravity
+            self._d = (load("_derivatives"), pars, np.zeros(18, dtype=np.int64),
+                       np.zeros(L.NWORK + 12, dtype=complex), np.zeros((10, 3)))
+        k, pars, ipiv, wz, rs = self._d
         names = ("a", "da", "dda")
         if _is_vec3(a) and _is_vec3(da) and _is_vec3(dda):
             out = np.empty((3, 3, 3))
-            st = k.derivatives_one(self._par, par0, a, da, dda, out, self._w, self._piv, wc,
-                                   pivc, cs, rs)
+            st = k.derivatives_one(pars, a, da, dda, out, self._w, ipiv, wz, rs)
             if st:
                 self._raise(st, a, None, ", ".join(names))
             return out[0], out[1], out[2]
         (X, Y, Z), single = self._batches(dict(zip(names, (a, da, dda), strict=True)))
         out = np.empty((X.shape[0], 3, 3, 3))
-        bad = k.derivatives_batch(self._par, par0, X, Y, Z, out, self._w, self._piv, wc, pivc,
-                                  cs, rs)
+        bad = k.derivatives_batch(pars, X, Y, Z, out, self._w, ipiv, wz, rs)
         if bad >= 0:
             self._raise(int(self._w[L.NWORK - 1]), X[bad], None if single else int(bad),
                         ", ".join(names))

@@ -3,7 +3,7 @@
 Checked against central finite differences of :meth:`FastDynamics.inverse` (Richardson
 extrapolated), and the inertia against ``noc.joint_space_model``. Measured on both robots,
 along the aggressive motion and at random states: the largest relative difference to the
-differences is at most 1.4e-11 (a, da) and 1.4e-12 (dda); to the joint-space inertia 3e-16.
+differences is at most 1.4e-11 (a, da) and 1.4e-12 (dda); to the joint-space inertia 3.2e-16.
 """
 
 import numpy as np
@@ -121,15 +121,14 @@ def test_a_planted_fault_fails_the_check():
         bad = [g.copy() for g in good]
         bad[m][1, 2] += 1e-6 * np.abs(bad[m]).max()
         assert fd_error(fast, a, da, dda, bad)[m] > FD_TOL
-    # a wrong platform inertia in the gravity-free parameters: I and the velocity terms break
+    # a wrong platform inertia in the derivative kernel's parameters: every derivative breaks
     faulty = FastDynamics()
     faulty.inverse_derivatives(a, da, dda)
-    kernels, par0, *rest = faulty._d
-    par0 = par0.copy()
-    par0[L.IP0:L.IP0 + 9] *= 1.001
-    faulty._d = (kernels, par0, *rest)
-    errors = fd_error(faulty, a, da, dda)
-    assert errors[1] > FD_TOL and errors[2] > FD_TOL
+    kernels, pars, *rest = faulty._d
+    pars = pars.copy()
+    pars[:, L.IP0:L.IP0 + 9] *= 1.001
+    faulty._d = (kernels, pars, *rest)
+    assert min(fd_error(faulty, a, da, dda)) > FD_TOL
 
 
 def _error(call):
