@@ -157,7 +157,10 @@ def optimise(start: object, goal: object, duration: float, *, params: Psp3Params
         res = minimize(problem.cost, problem.x0(), jac=problem.cost_gradient, method="SLSQP",
                        constraints=cons, options={"maxiter": maxiter, "ftol": tol},
                        callback=None if progress is None else (lambda _x: progress(1)))
-    x = res.x
+    x, success, message = res.x, bool(res.success), str(res.message)
+    if not problem._eval(x)["ok"]:  # SLSQP ended on a rejected point: keep the baseline
+        x, success = problem.x0(), False
+        message = f"{message}; the last point left the workspace, the quintic is returned"
     tau = problem.forces(x)
     g = problem.constraints(x)
     groups = problem.constraint_groups()
@@ -168,6 +171,6 @@ def optimise(start: object, goal: object, duration: float, *, params: Psp3Params
     else:
         cost, base = float(np.abs(tau).max()), problem.baseline_peak
     return OptimisedMotion(problem.motion(x), problem, problem.t.copy(), tau,
-                           problem.baseline_forces.copy(), cost, base, bool(res.success),
-                           str(res.message), int(res.get("nit", 0)), active)
+                           problem.baseline_forces.copy(), cost, base, success, message,
+                           int(res.get("nit", 0)), active)
 
