@@ -27,6 +27,12 @@ from .complement import (
     complement,
     drift,
 )
+from .derivatives import (
+    ForwardDynamicsDerivatives,
+    InverseDynamicsDerivatives,
+    forward_dynamics_derivatives,
+    inverse_dynamics_derivatives,
+)
 from .dynamics import (
     Friction,
     InverseDynamicsResult,
@@ -86,9 +92,11 @@ __all__ = [
     "Complement",
     "Completion",
     "ConstraintDynamicsCheck",
+    "ForwardDynamicsDerivatives",
     "Friction",
     "InvalidChain",
     "InvalidFile",
+    "InverseDynamicsDerivatives",
     "InverseDynamicsResult",
     "JointSpaceModel",
     "K_dot",
@@ -120,7 +128,9 @@ __all__ = [
     "energy",
     "find_closures",
     "forward_dynamics",
+    "forward_dynamics_derivatives",
     "inverse_dynamics",
+    "inverse_dynamics_derivatives",
     "inverse_dynamics_result",
     "joint_space_model",
     "read_urdf",

@@ -1,0 +1,368 @@
+"""Derivatives of the closed-chain dynamics in the actuated coordinates (issue 16).
+
+The NOC gives the actuator forces as tau_a = L(q)^T rnea(q, dq, ddq) (eq. 27, 29) with the
+passive coordinates, velocities and accelerations completed from the actuated ones: q = q(qa)
+on the closure manifold phi(q) = 0, dq = L dqa, ddq = L ddqa + L_dot dqa (eq. 9-11). Every
+dependence on (qa, dqa, ddqa) goes through q, dq and ddq; this module differentiates that
+composition exactly, with Pinocchio's analytic derivatives of the tree, the implicit-function
+theorem on the closures, and no finite differences:
+
+    d tau_a / d ddqa = L^T M L = I                                  (the joint-space inertia)
+    d tau_a / d dqa  = L^T (tau_v L + M D_v ddq)
+    d tau_a / d qa   = L^T (tau_q L + tau_v D_q dq + M D_q ddq - G)
+
+where tau_q, tau_v, M are ``computeRNEADerivatives`` at (q, dq, ddq) and
+
+* D_q q = L: q(qa + e) = integrate(q, L e) to first order;
+* D_q dq: the velocity closure V(q, dq) = Phi(q) dq = 0 holds along the manifold, so
+  Phi_u (D_q dq)_u = -V_q L with V_q = d(Phi v)/dq at v = dq, and (D_q dq)_a = 0;
+* D_q ddq, D_v ddq: the acceleration closure E(q, dq, ddq) = Phi ddq + gamma(q, dq) = 0 (the
+  closure frames' relative classical acceleration), so Phi_u (D_q ddq)_u = -(E_q L + E_v D_q dq)
+  and Phi_u (D_v ddq)_u = -E_v L, with (D ddq)_a = 0; E_q, E_v, V_q from
+  ``computeForwardKinematicsDerivatives`` and the point / frame acceleration derivatives;
+* G, from d(L^T)/dqa applied to rnea: Phi L = 0 with L_a = 1 gives
+  Phi_u dL_u[e_i] = -Phi_dot(q, L e_i) L (Phi_dot(q, v) is d Phi / dq along v, Pinocchio's
+  Jacobian time variation at velocity v), so dL[e_i]^T tau = -L^T Phi_dot(q, L e_i)^T lambda
+  with lambda = Phi_u^+T tau_u the closure forces; G's column i is Phi_dot(q, L e_i)^T lambda.
+  L^T G comes from the closure frames' kinematic Hessians (``getFrameKinematicHessian``, one
+  pass), or one ``computeJointJacobiansTimeVariation`` per actuated direction where the
+  Hessians' memory layout is not the one checked (:func:`_hessian_layout`).
+
+Cost: one completion (as :func:`noc.inverse_dynamics`), one ``computeRNEADerivatives``, one
+``computeForwardKinematicsDerivatives``, two point (or frame) acceleration derivatives and one
+kinematic Hessian per closure, and a few small products; about 2-4x one
+:func:`noc.inverse_dynamics` call (``benchmarks/run.py``).
+
+The forward dynamics ddqa = f(qa, dqa, tau_a) solves tau_a(qa, dqa, f) = tau_a, so by the
+implicit-function theorem at the forward solution
+
+    d ddqa / d tau_a = I^-1,   d ddqa / d qa = -I^-1 d tau_a / d qa,
+    d ddqa / d dqa = -I^-1 d tau_a / d dqa.
+
+Frames and tangent spaces: every row of Phi, V_q, E_q, E_v and lambda is in {B} (Pinocchio's
+LOCAL_WORLD_ALIGNED), as :attr:`noc.State.Phi`. The actuated joints are one-dof, so qa is flat
+and the derivatives are ordinary (na, na) matrices. The passive coordinates may live on a Lie
+group (the floating cut's free-flyer, spherical joints): their variations are tangent vectors
+(nv), q moving as ``pin.integrate(q, L e)``, and Pinocchio's derivatives with respect to q are
+taken in the same tangent space, with dq and ddq held as fixed component vectors (the joints'
+local velocities): the chain rule above is exact on the manifold. Redundant closure rows
+(nc > nv - na) change nothing: every system solved is consistent, and its least-squares
+solution is the exact one.
+"""
+
+from __future__ import annotations
+
+import weakref
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from ._linalg import PassiveFactor
+from .chain import ClosedChain
+from .dynamics import for_each_sample, spd_solve, validated
+from .state import State
+
+__all__ = [
+    "ForwardDynamicsDerivatives",
+    "InverseDynamicsDerivatives",
+    "forward_dynamics_derivatives",
+    "inverse_dynamics_derivatives",
+]
+
+_LWA = pin.LOCAL_WORLD_ALIGNED
+
+
+class InverseDynamicsDerivatives(NamedTuple):
+    """The partial derivatives of tau_a(qa, dqa, ddqa), each (na, na) or (N, na, na).
+
+    Entry [i, j] is d tau_a[i] / d x[j]. Units: [N/m, N/rad, N m/rad, ...] as the joints.
+
+    Attributes:
+        dtau_dqa: d tau_a / d qa, along the closed chain (q completed at every qa).
+        dtau_ddqa: d tau_a / d dqa.
+        dtau_dddqa: d tau_a / d ddqa = I = L^T M L, the joint-space inertia (eq. 32).
+    """
+
+    dtau_dqa: np.ndarray
+    dtau_ddqa: np.ndarray
+    dtau_dddqa: np.ndarray
+
+
+class ForwardDynamicsDerivatives(NamedTuple):
+    """The partial derivatives of ddqa(qa, dqa, tau_a), each (na, na) or (N, na, na).
+
+    Attributes:
+        dddqa_dqa: d ddqa / d qa = -I^-1 d tau_a / d qa at the forward solution.
+        dddqa_ddqa: d ddqa / d dqa = -I^-1 d tau_a / d dqa.
+        dddqa_dtau: d ddqa / d tau_a = I^-1.
+    """
+
+    dddqa_dqa: np.ndarray
+    dddqa_ddqa: np.ndarray
+    dddqa_dtau: np.ndarray
+
+
+# ---------------------------------------------------------------------- per-chain constants
+
+
+class _Plan:
+    """What the kernel needs of a chain's closures, computed once per chain.
+
+    Attributes:
+        points: per 3-row block of Phi (in row order), the two sides as (joint, placement)
+            for the point classical acceleration derivatives, or (frame id, None) for the
+            angular rows of a weld (frame acceleration derivatives).
+        frames: the closure frames (frame1, frame2 of every closure), for the Jacobian time
+            variations.
+        select: (nc, 6 nframes) with +1 / -1 where closure row r reads frame1 / frame2's
+            Jacobian row, so that Phi_dot = select @ stacked frame Jacobian variations.
+        eye: the identity (nc, nc).
+        iu: the passive velocity indices (a slice where they are contiguous).
+    """
+
+    def __init__(self, chain: ClosedChain):
+        model = chain.model
+        self.points: list[tuple[object, object, object, object]] = []
+        self.frames: list[int] = []
+        nc = chain.nc
+        self.select = np.zeros((nc, 6 * 2 * len(chain.closures)))
+        for k, (c, (f1, f2), rows) in enumerate(zip(chain.closures, chain.closure_frames,
+                                                    chain.closure_rows, strict=True)):
+            F1, F2 = model.frames[f1], model.frames[f2]
+            self.points.append((F1.parentJoint, F1.placement, F2.parentJoint, F2.placement))
+            if c.kind == "frame":
+                self.points.append((f1, None, f2, None))
+            self.frames += [f1, f2]
+            for i, r in enumerate(range(rows.start, rows.stop)):
+                self.select[r, 12 * k + i] = 1.0
+                self.select[r, 12 * k + 6 + i] = -1.0
+        self.eye = np.eye(nc)
+        #: the layout of the frames' kinematic Hessians, or None: Jacobian time variations
+        self.hessian = _hessian_layout(chain, self.frames) if nc else None
+        iu = np.asarray(chain.idx_u)
+        contiguous = len(iu) and np.array_equal(iu, np.arange(iu[0], iu[0] + len(iu)))
+        self.iu = slice(int(iu[0]), int(iu[0]) + len(iu)) if contiguous else iu
+
+
+#: chain -> its _Plan
+_PLANS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _plan(chain: ClosedChain) -> _Plan:
+    plan = _PLANS.get(chain)
+    if plan is None:
+        plan = _PLANS[chain] = _Plan(chain)
+    return plan
+
+
+# ---------------------------------------------------------------------- the kernel
+
+
+def _closure_partials(chain: ClosedChain, data: pin.Data, plan: _Plan) -> np.ndarray:
+    """[V_q, E_q, E_v, Phi], (4, nc, nv) in {B}, after computeForwardKinematicsDerivatives.
+
+    V_q = d(Phi v)/dq at v = dq; E_q, E_v the partials of the relative classical
+    acceleration Phi ddq + gamma(q, dq) of the closure frames, and Phi = E_a itself.
+    """
+    model = chain.model
+    get_point, get_frame = pin.getPointClassicAccelerationDerivatives, \
+        pin.getFrameAccelerationDerivatives
+    sides = []
+    for j1, M1, j2, M2 in plan.points:
+        if M1 is not None:  # a point (or a weld's origin): its classical acceleration
+            sides.append(get_point(model, data, j1, M1, _LWA))
+            sides.append(get_point(model, data, j2, M2, _LWA))
+        else:  # a weld's angular rows: spatial and classical angular accelerations coincide
+            for f in (j1, j2):
+                w = get_frame(model, data, f, _LWA)
+                sides.append((w[0][3:], w[1][3:], w[2][3:], w[3][3:]))
+    A = np.array(sides)  # (2 blocks, 4, 3, nv)
+    rel = A[0::2] - A[1::2]
+    return rel.transpose(1, 0, 2, 3).reshape(4, chain.nc, chain.nv)
+
+
+def _stiffness(chain: ClosedChain, data: pin.Data, plan: _Plan, q: np.ndarray,
+               L: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    """L^T G (na, na), G's column i = Phi_dot(q, L e_i)^T lambda (lambda held in {B}).
+
+    Entry [k, i] = lambda^T (d Phi / dq along L e_i) L e_k. From the frames' kinematic
+    Hessians (one pass; data.J must hold the Jacobians at q, as after
+    computeForwardKinematicsDerivatives), or, where the Hessians' memory layout is not the
+    one checked, one Jacobian time variation per actuated direction.
+    """
+    model, nv, nf = chain.model, chain.nv, len(plan.frames)
+    w = lam @ plan.select  # the closure forces on the frames' Jacobian rows, (6 nf,)
+    if plan.hessian is not None:
+        pin.computeJointKinematicHessians(model, data)
+        get = pin.getFrameKinematicHessian
+        hs = np.array([get(model, data, f, _LWA) for f in plan.frames])
+        if plan.hessian == "F":  # block f holds d J[x, c] / d q_l at x + 6 c + 6 nv l
+            S = (hs.reshape(nf, nv * nv, 6) @ w.reshape(nf, 6, 1)).sum(0).reshape(nv, nv).T
+        else:  # laid out as documented: [x, c, l]
+            S = np.tensordot(w, hs.reshape(6 * nf, nv, nv), 1)
+        return L.T @ S @ L  # S[c, l] = lambda . d J[:, c] / d q_l
+    get = pin.getFrameJacobianTimeVariation
+    mats = []
+    for v in L.T:
+        pin.computeJointJacobiansTimeVariation(model, data, q, v)
+        mats += [get(model, data, f, _LWA) for f in plan.frames]
+    stack = np.array(mats).reshape(chain.na, 6 * nf, nv)
+    return (w @ stack @ L).T
+
+
+def _hessian_layout(chain: ClosedChain, frames: list[int]) -> str | None:
+    """How this Pinocchio lays out getFrameKinematicHessian: "F", "C", or None (unknown).
+
+    Pinocchio 4.1's binding returns the Eigen tensor's column-major memory as a C-ordered
+    (6, nv, nv) array; a later binding may fix that. Checked once per chain against the
+    Jacobian time variation at a fixed velocity (d J / dt = H . v).
+    """
+    model = chain.model
+    data = model.createData()
+    q = chain.q_reference
+    v = np.sin(1.0 + np.arange(model.nv))  # a fixed velocity with no zero entries
+    pin.computeJointJacobiansTimeVariation(model, data, q, v)
+    pin.computeJointKinematicHessians(model, data)
+    nv = model.nv
+    for layout in ("F", "C"):
+        ok = True
+        for f in frames:
+            dJ = pin.getFrameJacobianTimeVariation(model, data, f, _LWA)
+            H = np.asarray(pin.getFrameKinematicHessian(model, data, f, _LWA))
+            Hr = H.reshape(-1).reshape((6, nv, nv), order=layout)
+            scale = max(1.0, float(np.abs(dJ).max()))
+            ok = ok and H.shape == (6, nv, nv) and \
+                float(np.abs(Hr @ v - dJ).max()) <= 1e-12 * scale
+        if ok:
+            return layout
+    return None
+
+
+def _differentiate(s: State, ddq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The derivatives d tau_a / d qa, d tau_a / d dqa and I at s, with the acceleration ddq.
+
+    ``s`` holds q and dq = L dqa (its own ddq is not used: the forward route passes the
+    acceleration of its solution); ``ddq`` (nv,) must satisfy the acceleration closure.
+    Pinocchio's work goes to ``chain.data`` (the chain's scratch data, not the state's).
+    """
+    chain = s.chain
+    model, data = chain.model, chain.data
+    q, dq = s.q, s.dq
+    L = s.L
+    na, nv, nc = chain.na, chain.nv, chain.nc
+    tq, tv, M = pin.computeRNEADerivatives(model, data, q, dq, ddq)
+    # L^T [tau_q, tau_v, M] in one product; then each block times L
+    R = (L.T @ np.hstack((tq, tv, M))).reshape(na, 3, nv)
+    RL = R @ L  # [:, 0] = L^T tau_q L, [:, 1] = L^T tau_v L, [:, 2] = I (symmetric to rounding)
+    if not nc:
+        return RL[:, 0], RL[:, 1], RL[:, 2]
+    plan = _plan(chain)
+    iu = plan.iu
+    tau_u = data.tau[iu]  # rnea(q, dq, ddq) on the passive joints (a copy)
+    pin.computeForwardKinematicsDerivatives(model, data, q, dq, ddq)
+    C = _closure_partials(chain, data, plan)
+    # Phi_u^+ for {B} rows, (nu, nc): the state's factorisation is of its closure-frame rows
+    P = PassiveFactor(C[3][:, iu], q, chain.singular_threshold).pinv
+    lam = tau_u @ P  # the closure forces in {B}: Phi_u^T lambda = tau_u
+    W = R[:, 1:, iu] @ P  # (na, 2, nc): [(L^T tau_v)_u P, (L^T M)_u P]
+    CL = C[:3] @ L  # (3, nc, na): V_q L, E_q L, E_v L
+    H = _stiffness(chain, data, plan, q, L, lam)  # L^T G
+    Wm = W[:, 1]
+    dtau_dqa = (RL[:, 0] - H - W.reshape(na, 2 * nc) @ CL[:2].reshape(2 * nc, na)
+                + Wm @ (C[2][:, iu] @ (P @ CL[0])))
+    dtau_ddqa = RL[:, 1] - Wm @ CL[2]
+    return dtau_dqa, dtau_ddqa, RL[:, 2]
+
+
+# ---------------------------------------------------------------------- public
+
+
+def inverse_dynamics_derivatives(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
+                                 ddqa: np.ndarray, *, q_guess: np.ndarray | None = None
+                                 ) -> InverseDynamicsDerivatives:
+    """The partial derivatives of the actuator forces tau_a(qa, dqa, ddqa) (eq. 27, 29).
+
+    tau_a = L^T rnea(q, dq, ddq) along the closed chain, differentiated analytically (module
+    notes): d tau_a / d qa, d tau_a / d dqa and d tau_a / d ddqa = I = L^T M L.
+
+    Args:
+        chain: the closed chain.
+        qa: actuated positions, (na,) or (N, na) [m or rad].
+        dqa: actuated velocities, same shape [m/s or rad/s].
+        ddqa: actuated accelerations, same shape [m/s^2 or rad/s^2].
+        q_guess: as in :func:`noc.inverse_dynamics` (picks the assembly mode; continuation
+            along a batch).
+
+    Returns:
+        (dtau_dqa, dtau_ddqa, dtau_dddqa), an :class:`InverseDynamicsDerivatives`; each
+        (na, na), or (N, na, na) for a batch; entry [i, j] = d tau_a[i] / d x[j]
+        [N/m, N s/m, N s^2/m, or the N m / rad equivalents].
+
+    Raises:
+        InvalidChain, ShapeError, NotConverged, SingularConfiguration, MobilityError: as
+            :func:`noc.inverse_dynamics` (in a batch with ``sample`` set to the row).
+    """
+    (qa_b, dqa_b, ddqa_b), single, guess = validated(
+        chain, {"qa": qa, "dqa": dqa, "ddqa": ddqa}, q_guess)
+    n, na = len(qa_b), chain.na
+    Dq, Dv, Da = np.empty((n, na, na)), np.empty((n, na, na)), np.empty((n, na, na))
+
+    def step(k: int, s: State) -> tuple[np.ndarray, ...]:
+        Dq[k], Dv[k], Da[k] = _differentiate(s, s.ddq)
+        return Dq[k], Dv[k], Da[k]
+
+    for_each_sample(chain, qa_b, dqa_b, ddqa_b, guess, single, "qa, dqa, ddqa", step)
+    if single:
+        return InverseDynamicsDerivatives(Dq[0], Dv[0], Da[0])
+    return InverseDynamicsDerivatives(Dq, Dv, Da)
+
+
+def forward_dynamics_derivatives(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
+                                 tau_a: np.ndarray, *, q_guess: np.ndarray | None = None
+                                 ) -> ForwardDynamicsDerivatives:
+    """The partial derivatives of the forward dynamics ddqa(qa, dqa, tau_a) (eq. 33 solved).
+
+    At the forward solution ddqa = I^-1 (tau_a - bias) (:func:`noc.forward_dynamics`), by
+    the implicit-function theorem on tau_a(qa, dqa, ddqa) = tau_a:
+    d ddqa / d tau_a = I^-1, d ddqa / d qa = -I^-1 d tau_a / d qa, d ddqa / d dqa =
+    -I^-1 d tau_a / d dqa (the inverse derivatives of
+    :func:`inverse_dynamics_derivatives`, taken at (qa, dqa, ddqa)), by one Cholesky
+    factorisation of I.
+
+    Args:
+        chain: the closed chain.
+        qa, dqa: actuated positions and velocities, (na,) or (N, na) [m or rad, per s].
+        tau_a: actuator forces, same shape [N or N m].
+        q_guess: as in :func:`noc.inverse_dynamics`.
+
+    Returns:
+        (dddqa_dqa, dddqa_ddqa, dddqa_dtau), a :class:`ForwardDynamicsDerivatives`; each
+        (na, na) or (N, na, na); entry [i, j] = d ddqa[i] / d x[j].
+
+    Raises:
+        InvalidChain, ShapeError, NotConverged, SingularConfiguration: as
+            :func:`noc.forward_dynamics` (SingularConfiguration also when I is not positive
+            definite).
+    """
+    (qa_b, dqa_b, tau_b), single, guess = validated(
+        chain, {"qa": qa, "dqa": dqa, "tau_a": tau_a}, q_guess)
+    n, na = len(qa_b), chain.na
+    Fq, Fv, Ft = np.empty((n, na, na)), np.empty((n, na, na)), np.empty((n, na, na))
+    eye = np.eye(na)
+
+    def step(k: int, s: State) -> tuple[np.ndarray, ...]:
+        # the state has ddqa = 0: its ddq is L_dot dqa and its forces are the bias
+        inertia = s.generalized_inertia()
+        ddqa = spd_solve(inertia, tau_b[k] - s.bias(), s.q, symmetric=True)
+        ddq = s.ddq + s.L @ ddqa
+        dq_d, dv_d, inertia = _differentiate(s, ddq)
+        sol = spd_solve(inertia, np.hstack([dq_d, dv_d, eye]), s.q, symmetric=True)
+        Fq[k], Fv[k], Ft[k] = -sol[:, :na], -sol[:, na:2 * na], sol[:, 2 * na:]
+        return Fq[k], Fv[k], Ft[k]
+
+    zero = np.zeros((n, na))
+    for_each_sample(chain, qa_b, dqa_b, zero, guess, single, "qa, dqa, tau_a", step)
+    if single:
+        return ForwardDynamicsDerivatives(Fq[0], Fv[0], Ft[0])
+    return ForwardDynamicsDerivatives(Fq, Fv, Ft)
