@@ -39,8 +39,11 @@ implicit-function theorem at the forward solution
     d ddqa / d tau_a = I^-1,   d ddqa / d qa = -I^-1 d tau_a / d qa,
     d ddqa / d dqa = -I^-1 d tau_a / d dqa.
 
-Frames and tangent spaces: every row of Phi, V_q, E_q, E_v and lambda is in {B} (Pinocchio's
-LOCAL_WORLD_ALIGNED), as :attr:`noc.State.Phi`. The actuated joints are one-dof, so qa is flat
+Frames and tangent spaces: a point closure's rows of Phi, V_q, E_q, E_v and lambda are in {B}
+(Pinocchio's LOCAL_WORLD_ALIGNED), as :attr:`noc.State.Phi`; a weld's are its frames'
+relative spatial twist in Pinocchio's WORLD frame (an invertible change of its {B} rows on the
+manifold, which changes neither L nor any derivative, and whose derivatives take one
+``getFrameAccelerationDerivatives`` per frame). The actuated joints are one-dof, so qa is flat
 and the derivatives are ordinary (na, na) matrices. The passive coordinates may live on a Lie
 group (the floating cut's free-flyer, spherical joints): their variations are tangent vectors
 (nv), q moving as ``pin.integrate(q, L e)``, and Pinocchio's derivatives with respect to q are
@@ -109,13 +112,18 @@ class ForwardDynamicsDerivatives(NamedTuple):
 class _Plan:
     """What the kernel needs of a chain's closures, computed once per chain.
 
+    The kernel's own closure rows: every point closure's 3 rows first (the relative classical
+    velocity of its points in {B}, as :attr:`noc.State.Phi`), then every weld's 6 rows as the
+    relative spatial twist of its frames in Pinocchio's WORLD frame ([linear at the world
+    origin; angular]). On the manifold these rows vanish exactly when {B}'s do (an invertible
+    change of a weld's rows), so L, and every derivative, is the same; the WORLD twist's
+    derivatives come from one ``getFrameAccelerationDerivatives`` per frame.
+
     Attributes:
-        points: per 3-row block of Phi (in row order), the two sides as (joint, placement)
-            for the point classical acceleration derivatives, or (frame id, None) for the
-            angular rows of a weld (frame acceleration derivatives).
-        frames: the closure frames (frame1, frame2 of every closure), for the Jacobian time
-            variations.
-        select: (nc, 6 nframes) with +1 / -1 where closure row r reads frame1 / frame2's
+        points: the point closures as (joint1, placement1, joint2, placement2).
+        welds: the welds as (frame1, frame2).
+        frames: the closure frames with the reference frame of their rows, points first.
+        select: (nc, 6 nframes) with +1 / -1 where a kernel row reads frame1 / frame2's
             Jacobian row, so that Phi_dot = select @ stacked frame Jacobian variations.
         eye: the identity (nc, nc).
         iu: the passive velocity indices (a slice where they are contiguous).
@@ -123,23 +131,31 @@ class _Plan:
 
     def __init__(self, chain: ClosedChain):
         model = chain.model
-        self.points: list[tuple[object, object, object, object]] = []
-        self.frames: list[int] = []
-        nc = chain.nc
-        self.select = np.zeros((nc, 6 * 2 * len(chain.closures)))
-        for k, (c, (f1, f2), rows) in enumerate(zip(chain.closures, chain.closure_frames,
-                                                    chain.closure_rows, strict=True)):
-            F1, F2 = model.frames[f1], model.frames[f2]
-            self.points.append((F1.parentJoint, F1.placement, F2.parentJoint, F2.placement))
+        self.points: list[tuple[int, pin.SE3, int, pin.SE3]] = []
+        self.welds: list[tuple[int, int]] = []
+        for c, (f1, f2) in zip(chain.closures, chain.closure_frames, strict=True):
             if c.kind == "frame":
-                self.points.append((f1, None, f2, None))
-            self.frames += [f1, f2]
-            for i, r in enumerate(range(rows.start, rows.stop)):
-                self.select[r, 12 * k + i] = 1.0
-                self.select[r, 12 * k + 6 + i] = -1.0
+                self.welds.append((f1, f2))
+            else:
+                F1, F2 = model.frames[f1], model.frames[f2]
+                self.points.append((F1.parentJoint, F1.placement, F2.parentJoint,
+                                    F2.placement))
+        nc = chain.nc
+        pairs = [(F1, F2, _LWA, 3) for c, (F1, F2) in zip(chain.closures, chain.closure_frames,
+                                                           strict=True) if c.kind != "frame"]
+        pairs += [(F1, F2, pin.WORLD, 6) for F1, F2 in self.welds]
+        self.frames: list[tuple[int, pin.ReferenceFrame]] = []
+        self.select = np.zeros((nc, 12 * len(pairs)))
+        row = 0
+        for k, (F1, F2, rf, size) in enumerate(pairs):
+            self.frames += [(F1, rf), (F2, rf)]
+            for i in range(size):
+                self.select[row + i, 12 * k + i] = 1.0
+                self.select[row + i, 12 * k + 6 + i] = -1.0
+            row += size
         self.eye = np.eye(nc)
         #: the layout of the frames' kinematic Hessians, or None: Jacobian time variations
-        self.hessian = _hessian_layout(chain, self.frames) if nc else None
+        self.hessian = _hessian_layout(chain, [f for f, _ in self.frames]) if nc else None
         iu = np.asarray(chain.idx_u)
         contiguous = len(iu) and np.array_equal(iu, np.arange(iu[0], iu[0] + len(iu)))
         self.iu = slice(int(iu[0]), int(iu[0]) + len(iu)) if contiguous else iu
@@ -160,31 +176,36 @@ def _plan(chain: ClosedChain) -> _Plan:
 
 
 def _closure_partials(chain: ClosedChain, data: pin.Data, plan: _Plan) -> np.ndarray:
-    """[V_q, E_q, E_v, Phi], (4, nc, nv) in {B}, after computeForwardKinematicsDerivatives.
+    """[V_q, E_q, E_v, Phi] of the kernel's rows, (4, nc, nv), after the FK derivatives.
 
-    V_q = d(Phi v)/dq at v = dq; E_q, E_v the partials of the relative classical
-    acceleration Phi ddq + gamma(q, dq) of the closure frames, and Phi = E_a itself.
+    V_q = d(Phi v)/dq at v = dq; E_q, E_v the partials of the rows' time derivative
+    Phi ddq + Phi_dot dq (a point closure's relative classical acceleration in {B}, a weld's
+    relative spatial acceleration in WORLD), and Phi = E_a itself (rows as :class:`_Plan`).
     """
     model = chain.model
-    get_point, get_frame = pin.getPointClassicAccelerationDerivatives, \
-        pin.getFrameAccelerationDerivatives
-    sides = []
-    for j1, M1, j2, M2 in plan.points:
-        if M1 is not None:  # a point (or a weld's origin): its classical acceleration
-            sides.append(get_point(model, data, j1, M1, _LWA))
-            sides.append(get_point(model, data, j2, M2, _LWA))
-        else:  # a weld's angular rows: spatial and classical angular accelerations coincide
-            for f in (j1, j2):
-                w = get_frame(model, data, f, _LWA)
-                sides.append((w[0][3:], w[1][3:], w[2][3:], w[3][3:]))
-    A = np.array(sides)  # (2 blocks, 4, 3, nv)
-    rel = A[0::2] - A[1::2]
-    return rel.transpose(1, 0, 2, 3).reshape(4, chain.nc, chain.nv)
+    parts = []
+    if plan.points:
+        get = pin.getPointClassicAccelerationDerivatives
+        sides = []
+        for j1, M1, j2, M2 in plan.points:
+            sides.append(get(model, data, j1, M1, _LWA))
+            sides.append(get(model, data, j2, M2, _LWA))
+        A = np.array(sides)  # (2 points, 4, 3, nv)
+        parts.append((A[0::2] - A[1::2]).transpose(1, 0, 2, 3).reshape(4, -1, chain.nv))
+    if plan.welds:
+        get = pin.getFrameAccelerationDerivatives
+        sides = []
+        for f1, f2 in plan.welds:
+            sides.append(get(model, data, f1, pin.WORLD))
+            sides.append(get(model, data, f2, pin.WORLD))
+        A = np.array(sides)  # (2 welds, 4, 6, nv)
+        parts.append((A[0::2] - A[1::2]).transpose(1, 0, 2, 3).reshape(4, -1, chain.nv))
+    return parts[0] if len(parts) == 1 else np.concatenate(parts, axis=1)
 
 
 def _stiffness(chain: ClosedChain, data: pin.Data, plan: _Plan, q: np.ndarray,
                L: np.ndarray, lam: np.ndarray) -> np.ndarray:
-    """L^T G (na, na), G's column i = Phi_dot(q, L e_i)^T lambda (lambda held in {B}).
+    """L^T G (na, na), G's column i = Phi_dot(q, L e_i)^T lambda (the kernel's rows).
 
     Entry [k, i] = lambda^T (d Phi / dq along L e_i) L e_k. From the frames' kinematic
     Hessians (one pass; data.J must hold the Jacobians at q, as after
@@ -196,7 +217,7 @@ def _stiffness(chain: ClosedChain, data: pin.Data, plan: _Plan, q: np.ndarray,
     if plan.hessian is not None:
         pin.computeJointKinematicHessians(model, data)
         get = pin.getFrameKinematicHessian
-        hs = np.array([get(model, data, f, _LWA) for f in plan.frames])
+        hs = np.array([get(model, data, f, rf) for f, rf in plan.frames])
         if plan.hessian == "F":  # block f holds d J[x, c] / d q_l at x + 6 c + 6 nv l
             S = (hs.reshape(nf, nv * nv, 6) @ w.reshape(nf, 6, 1)).sum(0).reshape(nv, nv).T
         else:  # laid out as documented: [x, c, l]
@@ -206,7 +227,7 @@ def _stiffness(chain: ClosedChain, data: pin.Data, plan: _Plan, q: np.ndarray,
     mats = []
     for v in L.T:
         pin.computeJointJacobiansTimeVariation(model, data, q, v)
-        mats += [get(model, data, f, _LWA) for f in plan.frames]
+        mats += [get(model, data, f, rf) for f, rf in plan.frames]
     stack = np.array(mats).reshape(chain.na, 6 * nf, nv)
     return (w @ stack @ L).T
 
@@ -262,9 +283,9 @@ def _differentiate(s: State, ddq: np.ndarray) -> tuple[np.ndarray, np.ndarray, n
     tau_u = data.tau[iu]  # rnea(q, dq, ddq) on the passive joints (a copy)
     pin.computeForwardKinematicsDerivatives(model, data, q, dq, ddq)
     C = _closure_partials(chain, data, plan)
-    # Phi_u^+ for {B} rows, (nu, nc): the state's factorisation is of its closure-frame rows
+    # Phi_u^+ of the kernel's rows (nu, nc); the state's factorisation is of other rows
     P = PassiveFactor(C[3][:, iu], q, chain.singular_threshold).pinv
-    lam = tau_u @ P  # the closure forces in {B}: Phi_u^T lambda = tau_u
+    lam = tau_u @ P  # the closure forces on the kernel's rows: Phi_u^T lambda = tau_u
     W = R[:, 1:, iu] @ P  # (na, 2, nc): [(L^T tau_v)_u P, (L^T M)_u P]
     CL = C[:3] @ L  # (3, nc, na): V_q L, E_q L, E_v L
     H = _stiffness(chain, data, plan, q, L, lam)  # L^T G
