@@ -98,6 +98,21 @@ def _state_use(chain: noc.ClosedChain, a, da, dda) -> None:
     s.L, s.T(), s.inverse_dynamics(), s.closure_forces(), s.generalized_inertia()
 
 
+def _central_derivatives(chain: noc.ClosedChain, qa, dqa, ddqa, guess, h: float = 1e-6
+                          ) -> list:
+    """d tau_a / d (qa, dqa, ddqa) by central differences of noc.inverse_dynamics (6 na calls)."""
+    args, out = [qa, dqa, ddqa], []
+    for slot in range(3):
+        for j in range(chain.na):
+            plus, minus = list(args), list(args)
+            e = np.zeros(chain.na)
+            e[j] = h
+            plus[slot], minus[slot] = args[slot] + e, args[slot] - e
+            out.append((noc.inverse_dynamics(chain, *plus, q_guess=guess)
+                        - noc.inverse_dynamics(chain, *minus, q_guess=guess)) / (2.0 * h))
+    return out
+
+
 def _test_chains() -> dict:
     """name -> (chain, qa, dqa, ddqa, q_guess): the four-bar continued from the previous
     sample (qa 0.01 rad further) and the floating rod by Newton from its reference."""
@@ -174,6 +189,27 @@ def main(argv=None) -> int:
             timed(lambda chain=chain, qa=qa, dqa=dqa, ddqa=ddqa, prev=prev:
                   noc.inverse_dynamics(chain, qa, dqa, ddqa, q_guess=prev),
                   number=300, repeat=reps), extra={"cut": name})
+    # issue 16: the generic derivatives in the actuated coordinates, per cut and on the
+    # four-bar (Newton from the previous sample's q), beside central differences of
+    # noc.inverse_dynamics (6 na calls) on the same sample
+    fb = _test_chains()["fourbar"]
+    for name, (dchain, qa, dqa, ddqa, prev) in [
+            *((cut, (robot.chain(cut), a, da, dda, None)) for cut in CUTS), ("fourbar", fb)]:
+        label = f"{name} cut" if name in CUTS else name
+        add(f"noc.inverse_dynamics_derivatives, {label}", "derivatives",
+            timed(lambda dchain=dchain, qa=qa, dqa=dqa, ddqa=ddqa, prev=prev:
+                  noc.inverse_dynamics_derivatives(dchain, qa, dqa, ddqa, q_guess=prev),
+                  number=200, repeat=reps), extra={"cut": name})
+        tau_d = noc.inverse_dynamics(dchain, qa, dqa, ddqa, q_guess=prev)
+        add(f"noc.forward_dynamics_derivatives, {label}", "derivatives",
+            timed(lambda dchain=dchain, qa=qa, dqa=dqa, tau_d=tau_d, prev=prev:
+                  noc.forward_dynamics_derivatives(dchain, qa, dqa, tau_d, q_guess=prev),
+                  number=200, repeat=reps), extra={"cut": name})
+        add(f"central differences of noc.inverse_dynamics ({6 * dchain.na} calls), {label}",
+            "derivatives",
+            timed(lambda dchain=dchain, qa=qa, dqa=dqa, ddqa=ddqa, prev=prev:
+                  _central_derivatives(dchain, qa, dqa, ddqa, prev),
+                  number=20, repeat=reps), extra={"cut": name})
     chain = robot.chain("spherical")
     tau = noc.inverse_dynamics(chain, a, da, dda)
     fast.inverse(a, da, dda)
@@ -296,6 +332,19 @@ def main(argv=None) -> int:
             next(r for r in rows if r["name"].startswith("FastDynamics.inverse_derivatives ("))[
                 "ratio_to_inverse"],
     }
+    # issue 16, the generic derivatives: against noc.inverse_dynamics on the same chain
+    # (validation included), and against central differences of it
+    for name, inv in (("spherical", "noc.inverse_dynamics method=fast, spherical"),
+                      ("platform", "noc.inverse_dynamics method=fast, platform"),
+                      ("floating", "noc.inverse_dynamics method=fast, floating"),
+                      ("fourbar", "noc.inverse_dynamics, fourbar")):
+        label = f"{name} cut" if name in CUTS else name
+        deriv = same(f"noc.inverse_dynamics_derivatives, {label}")
+        targets[f"noc.inverse_dynamics_derivatives, {label} <= 3 x noc.inverse_dynamics"] = \
+            deriv / same(inv)
+        calls = 6 * (1 if name == "fourbar" else 3)
+        targets[f"central differences / noc.inverse_dynamics_derivatives, {label} >= 20 x"] = \
+            same(f"central differences of noc.inverse_dynamics ({calls} calls), {label}") / deriv
     elapsed = time.perf_counter() - started
     report = {"machine": machine(), "rows": rows, "targets": targets,
               "peak_memory_1e5_bytes": peak, "inputs_1e5_bytes": inputs,
