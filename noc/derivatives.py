@@ -126,6 +126,8 @@ class _Plan:
         select: (nc, 6 nframes) with +1 / -1 where a kernel row reads frame1 / frame2's
             Jacobian row, so that Phi_dot = select @ stacked frame Jacobian variations.
         eye: the identity (nc, nc).
+        L0: (nv, na), zero but for L's actuated rows (the identity).
+        ia: the actuated velocity indices.
         iu: the passive velocity indices (a slice where they are contiguous).
     """
 
@@ -154,6 +156,9 @@ class _Plan:
                 self.select[row + i, 12 * k + 6 + i] = -1.0
             row += size
         self.eye = np.eye(nc)
+        self.L0 = np.zeros((chain.nv, chain.na))  # L's actuated rows, the identity
+        self.L0[chain.idx_a, np.arange(chain.na)] = 1.0
+        self.ia = np.asarray(chain.idx_a)
         #: the layout of the frames' kinematic Hessians, or None: Jacobian time variations
         self.hessian = _hessian_layout(chain, [f for f, _ in self.frames]) if nc else None
         iu = np.asarray(chain.idx_u)
@@ -270,13 +275,13 @@ def _differentiate(s: State, ddq: np.ndarray) -> tuple[np.ndarray, np.ndarray, n
     chain = s.chain
     model, data = chain.model, chain.data
     q, dq = s.q, s.dq
-    L = s.L
     na, nv, nc = chain.na, chain.nv, chain.nc
+    # views of data.dtau_dq, data.dtau_dv, data.M, which the kinematics calls below leave alone
     tq, tv, M = pin.computeRNEADerivatives(model, data, q, dq, ddq)
-    # L^T [tau_q, tau_v, M] in one product; then each block times L
-    R = (L.T @ np.hstack((tq, tv, M))).reshape(na, 3, nv)
-    RL = R @ L  # [:, 0] = L^T tau_q L, [:, 1] = L^T tau_v L, [:, 2] = I (symmetric to rounding)
     if not nc:
+        L = s.L
+        R = (L.T @ np.concatenate((tq, tv, M), axis=1)).reshape(na, 3, nv)
+        RL = R @ L
         return RL[:, 0], RL[:, 1], RL[:, 2]
     plan = _plan(chain)
     iu = plan.iu
@@ -285,6 +290,11 @@ def _differentiate(s: State, ddq: np.ndarray) -> tuple[np.ndarray, np.ndarray, n
     C = _closure_partials(chain, data, plan)
     # Phi_u^+ of the kernel's rows (nu, nc); the state's factorisation is of other rows
     P = PassiveFactor(C[3][:, iu], q, chain.singular_threshold).pinv
+    L = plan.L0.copy()  # the complement from these rows: L_a = 1, L_u = -Phi_u^+ Phi_a
+    L[iu] = -(P @ C[3][:, plan.ia])
+    # L^T [tau_q, tau_v, M] in one product; then each block times L
+    R = (L.T @ np.concatenate((tq, tv, M), axis=1)).reshape(na, 3, nv)
+    RL = R @ L  # [:, 0] = L^T tau_q L, [:, 1] = L^T tau_v L, [:, 2] = I (symmetric to rounding)
     lam = tau_u @ P  # the closure forces on the kernel's rows: Phi_u^T lambda = tau_u
     W = R[:, 1:, iu] @ P  # (na, 2, nc): [(L^T tau_v)_u P, (L^T M)_u P]
     CL = C[:3] @ L  # (3, nc, na): V_q L, E_q L, E_v L

@@ -231,3 +231,17 @@ def test_bad_input_raises_the_documented_errors():
     with pytest.raises(noc.NotConverged):
         noc.inverse_dynamics_derivatives(stiff, np.array([0.3]), np.zeros(1), np.zeros(1),
                                          q_guess=np.array([0.3, 2.0, -1.0]))
+
+
+def test_an_open_chain_gives_pinocchios_rnea_derivatives():
+    """No closure: L selects the joints, so the derivatives are Pinocchio's own."""
+    import pinocchio as pin
+
+    m = fourbar.model()
+    chain = noc.ClosedChain(m, [], ["crank", "knee", "rocker"])
+    qa, dqa, ddqa = np.array([0.3, 0.2, -0.1]), np.array([1.0, -2.0, 0.5]), np.array([3, 1, -2.0])
+    got = noc.inverse_dynamics_derivatives(chain, qa, dqa, ddqa)
+    data = m.createData()  # the returned arrays are views of it
+    ref = [x.copy() for x in pin.computeRNEADerivatives(m, data, qa, dqa, ddqa)]
+    for a, b in zip(got, ref, strict=True):
+        assert rel(a, b) < 1e-15
