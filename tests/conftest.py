@@ -37,3 +37,11 @@ def motion(request, robot):
 
     law = seed(robot.params) if request.param == "seed" else aggressive(robot.params)
     return law.sample(41)
+
+
+@pytest.fixture(scope="module")
+def chromium():
+    """Headless chromium for the real-browser tests (see tests/browser.py)."""
+    from browser import find_chromium
+
+    return find_chromium()

@@ -11,7 +11,6 @@ import base64
 import gc
 import os
 import re
-import shutil
 import signal
 import subprocess
 import sys
@@ -31,6 +30,7 @@ from noc import InvalidChain, InvalidFile, ShapeError
 pytest.importorskip("meshcat")
 umsgpack = pytest.importorskip("umsgpack")
 
+from browser import screenshot  # noqa: E402
 from processes import alive, listening, meshcat_children  # noqa: E402
 
 from noc.viewer import MESHCAT_MISSING, ChainViewer, ViewerError, skeleton_model  # noqa: E402
@@ -48,11 +48,6 @@ MJCF = {"fivebar-mjcf": "fivebar/fivebar.xml", "delta-mjcf": "delta/delta.xml",
 OFFSETS = {"fivebar": [0.15, -0.1], "delta": [0.2, 0.05, -0.1], "3rps": [0.02, -0.01, 0.0],
            "fourbar": [0.2]}
 OFFSETS.update({name: OFFSETS[name.split("-")[0]] for name in MJCF})
-CHROMIUM_FLAGS = [
-    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-    "--disable-background-networking", "--disable-component-update", "--disable-sync",
-    "--enable-unsafe-swiftshader", "--window-size=800,600", "--virtual-time-budget=1500",
-]
 
 
 # ------------------------------------------------------------------------------ helpers
@@ -408,36 +403,8 @@ def test_a_server_that_cannot_start_is_an_error_in_noc_and_in_psp3(monkeypatch):
 # ------------------------------------------------------------------------------ browser
 
 
-@pytest.fixture(scope="module")
-def chromium():
-    for candidate in (shutil.which("chromium"), "/usr/bin/chromium"):
-        if candidate and os.access(candidate, os.X_OK):
-            return candidate
-    message = "chromium is not installed (apt-get install -y chromium): no real-browser test"
-    if os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no"):
-        pytest.fail(message + "; CI must have it")
-    pytest.skip(message)
 
 
-def screenshot(browser: str, html: Path, tmp_path: Path) -> np.ndarray:
-    """An 800 x 600 screenshot of an HTML file by headless chromium, as RGB floats in [0, 1]."""
-    import matplotlib.image
-
-    png = tmp_path / f"{html.stem}.png"
-    cmd = [browser, *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / ('profile-' + html.stem)}",
-           f"--screenshot={png}", html.resolve().as_uri()]
-    proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, start_new_session=True)
-    try:
-        _, err = proc.communicate(timeout=60)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.communicate()
-        pytest.fail("chromium did not finish its screenshot within 60 s")
-    assert png.is_file(), err.decode(errors="replace")[-2000:]
-    image = matplotlib.image.imread(png)[..., :3]
-    assert image.shape == (600, 800, 3)
-    return image
 
 
 def test_the_five_bar_renders_in_a_real_browser(chromium, fivebar_viewer, tmp_path):

@@ -7,7 +7,6 @@ tests are skipped, except on CI (the environment variable CI set), where they fa
 import gc
 import math
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -16,7 +15,6 @@ import time
 import urllib.request
 from pathlib import Path
 
-import matplotlib.image
 import numpy as np
 import pytest
 
@@ -27,6 +25,7 @@ from psp3_pin.trajectories import Trajectory, aggressive, seed
 
 pytest.importorskip("meshcat")
 
+from browser import screenshot  # noqa: E402
 from common import ROOT
 from processes import alive, meshcat_children
 
@@ -34,48 +33,15 @@ from psp3_pin.viz.viewer import MESHCAT_MISSING, Psp3Viewer  # noqa: E402
 
 TILT = (0.5, math.radians(-15.0), math.radians(10.0))  # z [m], theta, phi [rad]
 
-CHROMIUM_FLAGS = [
-    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-    "--disable-background-networking", "--disable-component-update", "--disable-sync",
-    "--enable-unsafe-swiftshader", "--window-size=800,600", "--virtual-time-budget=1500",
-]
 
 
 # ------------------------------------------------------------------------------ helpers
 
 
-def on_ci() -> bool:
-    return os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
 
 
-@pytest.fixture(scope="module")
-def chromium():
-    for candidate in (shutil.which("chromium"), "/usr/bin/chromium"):
-        if candidate and os.access(candidate, os.X_OK):
-            return candidate
-    message = "chromium is not installed (apt-get install -y chromium): no real-browser test"
-    if on_ci():
-        pytest.fail(message + "; CI must have it")
-    pytest.skip(message)
 
 
-def screenshot(browser: str, html: Path, tmp_path: Path) -> np.ndarray:
-    """An 800 x 600 screenshot of an HTML file by headless chromium, as RGB floats in [0, 1]."""
-    png = tmp_path / f"{html.stem}.png"
-    cmd = [browser, *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / ('profile-' + html.stem)}",
-           f"--screenshot={png}", html.resolve().as_uri()]
-    proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, start_new_session=True)
-    try:
-        _, err = proc.communicate(timeout=60)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.communicate()
-        pytest.fail("chromium did not finish its screenshot within 60 s")
-    assert png.is_file(), err.decode(errors="replace")[-2000:]
-    image = matplotlib.image.imread(png)[..., :3]
-    assert image.shape == (600, 800, 3)
-    return image
 
 
 def coloured(image: np.ndarray) -> np.ndarray:
