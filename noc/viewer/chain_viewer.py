@@ -41,6 +41,7 @@ from .server import (
     check_host,
     client_window,
     import_meshcat,
+    page_html,
     shutdown,
 )
 from .skeleton import mjcf_visual_model, skeleton_model, urdf_visual_model
@@ -386,13 +387,7 @@ class ChainViewer:
             ViewerError: the viewer is closed, or its server does not answer.
         """
         with self._talking():
-            text = self._viz.viewer.static_html()
-        escaped = str(title).replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
-        text = text.replace("<title>MeshCat</title>", f"<title>{escaped}</title>", 1)
-        if not controls:
-            text = text.replace("</head>", "<style>.dg { display: none !important; }</style>"
-                                "</head>", 1)
-        return text
+            return page_html(self._viz.viewer.static_html(), title, controls)
 
     def export_html(self, path: str | os.PathLike, *, title: str = "noc viewer",
                     controls: bool = True, overwrite: bool = True) -> Path:

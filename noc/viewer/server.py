@@ -47,6 +47,7 @@ __all__ = [
     "check_host",
     "client_window",
     "import_meshcat",
+    "page_html",
     "shutdown",
 ]
 
@@ -274,3 +275,20 @@ def check_host(host: object) -> str:
         raise ViewerError(f"host must be an interface address or name, e.g. 127.0.0.1 (this "
                           f"machine only) or 0.0.0.0 (all); got {host!r}")
     return host.strip()
+
+
+def page_html(static_html: str, title: str, controls: bool = True) -> str:
+    """Meshcat's static page (``Visualizer.static_html()``) with a title, optionally bare.
+
+    Args:
+        static_html: the page meshcat gives (JavaScript inlined, animation included).
+        title: the page's title (HTML-escaped here).
+        controls: keep meshcat's control panel (scene tree, animation play / pause); without
+            it the page shows the scene only (e.g. for screenshots).
+    """
+    escaped = str(title).replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+    text = static_html.replace("<title>MeshCat</title>", f"<title>{escaped}</title>", 1)
+    if not controls:
+        text = text.replace("</head>", "<style>.dg { display: none !important; }</style>"
+                            "</head>", 1)
+    return text

@@ -39,6 +39,8 @@ from pathlib import Path
 
 import numpy as np
 
+from noc.viewer.server import page_html
+
 from .._io import check_writable, write_atomic
 from ..errors import InvalidParameter, Psp3Error
 from ..model.robot import Psp3
@@ -340,12 +342,7 @@ class Psp3Viewer(_Scene):
                 it the page shows the scene only (e.g. for screenshots).
         """
         with self._talking():
-            text = self._viz.viewer.static_html()
-        text = text.replace("<title>MeshCat</title>", f"<title>{_escape(title)}</title>", 1)
-        if not controls:
-            text = text.replace("</head>", "<style>.dg { display: none !important; }</style>"
-                                "</head>", 1)
-        return text
+            return page_html(self._viz.viewer.static_html(), title, controls)
 
     def export_html(self, path: str | os.PathLike, *, title: str = "psp3 viewer",
                     controls: bool = True, overwrite: bool = True) -> Path:
@@ -371,6 +368,3 @@ class Psp3Viewer(_Scene):
         return write_atomic(target, lambda tmp: tmp.write_text(text, encoding="utf-8"),
                             overwrite=overwrite)
 
-
-def _escape(text: str) -> str:
-    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
