@@ -217,10 +217,12 @@ def execute(client, func: Callable, shared: object, ranges: list[tuple[int, int]
         progress(len(ranges) - len(todo))
     frames: dict[int, object] = {}
     if todo:
-        data = client.scatter(shared, broadcast=True)
+        # a key of its own (hash=False): an earlier run's copy may still be being released
+        data = client.scatter(shared, broadcast=True, hash=False)
         futures = {client.submit(func, data, *ranges[i], pure=False): i for i in todo}
         try:
-            for future, frame in distributed.as_completed(futures, with_results=True):
+            for future in distributed.as_completed(futures):
+                frame = future.result()  # raises a chunk's error (a bug: the rows catch ours)
                 index = futures[future]
                 if out is not None:
                     out.write_part(index, frame)
