@@ -42,12 +42,18 @@ from ..model import Psp3Params
 from ..trajectories import Trajectory, named
 from ..workspace import _conditions, task_space_map
 
-__all__ = ["METRICS", "MetricOptions", "design_rows", "metrics", "status_of"]
+__all__ = ["KINEMATIC_FIELDS", "METRICS", "MetricOptions", "design_rows", "kinematic_metrics",
+           "metrics", "status_of"]
 
 #: The metric columns of a row, in order (every one a float; NaN when not computed).
 METRICS = (*(f"peak_force_{i}" for i in (1, 2, 3)), *(f"rms_force_{i}" for i in (1, 2, 3)),
            "peak_power", "peak_motor_torque", "worst_condition", "max_parasitic_x",
            "max_parasitic_y", "max_parasitic_lambda", "workspace_coverage")
+
+#: The parameters the kinematics, the named trajectories and the coverage depend on (not the
+#: masses, inertia, gravity or actuator limits).
+KINEMATIC_FIELDS = ("rail_radii", "rail_angles", "arm_angles", "home_a", "a_limits",
+                    "angle_limit", "b_limits")
 
 #: The longest status text kept in the table.
 MAX_STATUS = 240
@@ -102,8 +108,22 @@ def worst_condition(params: Psp3Params, pose: kin.Pose) -> float:
     return float(np.max(cond))
 
 
+def kinematic_metrics(params: Psp3Params, traj: Trajectory) -> dict[str, float]:
+    """The metrics that depend on the kinematics only: conditioning and parasitic motion.
+
+    Raises:
+        WorkspaceError, SingularConfiguration: as :func:`metrics`.
+    """
+    pose = kin.direct_kinematics(params, traj.a)
+    parasitic = np.max(np.abs(np.asarray(pose.parasitic)), axis=0)
+    return {"worst_condition": worst_condition(params, pose),
+            "max_parasitic_x": float(parasitic[0]), "max_parasitic_y": float(parasitic[1]),
+            "max_parasitic_lambda": float(parasitic[2])}
+
+
 def metrics(params: Psp3Params, traj: Trajectory, screw: BallScrew | None = None,
-            fast: FastDynamics | None = None) -> dict[str, float]:
+            fast: FastDynamics | None = None, kinematic: dict[str, float] | None = None
+            ) -> dict[str, float]:
     """The metrics of one design on one trajectory (all but ``workspace_coverage``).
 
     Args:
@@ -111,6 +131,7 @@ def metrics(params: Psp3Params, traj: Trajectory, screw: BallScrew | None = None
         traj: the trajectory, at least 2 samples.
         screw: the ball screw, or ``None`` (``peak_motor_torque`` NaN).
         fast: a :class:`FastDynamics` of ``params`` to reuse (default: a new one).
+        kinematic: :func:`kinematic_metrics` of the same geometry and trajectory, to reuse.
 
     Returns:
         metric name -> value (see the module docstring for the units).
@@ -129,11 +150,7 @@ def metrics(params: Psp3Params, traj: Trajectory, screw: BallScrew | None = None
     out["peak_power"] = float(np.max(np.abs(force * traj.da)))
     out["peak_motor_torque"] = (float(np.max(np.abs(screw.motor_torque(force, traj.dda))))
                                 if screw is not None else math.nan)
-    pose = kin.direct_kinematics(params, traj.a)
-    out["worst_condition"] = worst_condition(params, pose)
-    parasitic = np.max(np.abs(np.asarray(pose.parasitic)), axis=0)
-    out.update(max_parasitic_x=float(parasitic[0]), max_parasitic_y=float(parasitic[1]),
-               max_parasitic_lambda=float(parasitic[2]))
+    out.update(kinematic if kinematic is not None else kinematic_metrics(params, traj))
     return out
 
 
@@ -150,8 +167,17 @@ def _failed(reason: str) -> dict[str, object]:
     return {**dict.fromkeys(METRICS, math.nan), "status": reason}
 
 
+def _cached(cache: dict | None, key: tuple, compute):
+    if cache is None:
+        return compute()
+    if key not in cache:
+        cache[key] = compute()
+    return cache[key]
+
+
 def design_rows(changes: dict[str, object], sources: tuple[str | Trajectory, ...],
-                options: MetricOptions) -> list[dict[str, object]]:
+                options: MetricOptions, cache: dict | None = None
+                ) -> list[dict[str, object]]:
     """The rows of one design, one per trajectory; a failure is a row, never an exception.
 
     Args:
@@ -159,6 +185,9 @@ def design_rows(changes: dict[str, object], sources: tuple[str | Trajectory, ...
         sources: the trajectories: names (sampled for this design, since a named motion
             depends on the robot) or sampled trajectories.
         options: how to compute.
+        cache: a dict kept over the designs of one chunk (with the same ``sources`` and
+            ``options``): designs of the same geometry (:data:`KINEMATIC_FIELDS`) share the
+            trajectories, the coverage and :func:`kinematic_metrics` (the same numbers).
 
     Returns:
         one dict per source: the :data:`METRICS` and ``status``.
@@ -167,18 +196,22 @@ def design_rows(changes: dict[str, object], sources: tuple[str | Trajectory, ...
         params = Psp3Params(**changes)
     except InvalidParameter as exc:
         return [_failed(status_of(exc)) for _ in sources]
+    geometry = tuple(getattr(params, name) for name in KINEMATIC_FIELDS)
     try:
-        cover = coverage(params, options)
+        cover = _cached(cache, ("coverage", geometry), lambda: coverage(params, options))
         fast = FastDynamics(params)
     except NocError as exc:
         return [_failed(status_of(exc)) for _ in sources]
     rows = []
-    for source in sources:
+    for j, source in enumerate(sources):
         try:
-            traj = source if isinstance(source, Trajectory) else \
-                named(source, params).sample(options.samples)
-            row: dict[str, object] = {**metrics(params, traj, options.screw, fast),
-                                      "workspace_coverage": cover, "status": "ok"}
+            traj = source if isinstance(source, Trajectory) else _cached(
+                cache, ("trajectory", j, geometry),
+                lambda s=source: named(s, params).sample(options.samples))
+            row: dict[str, object] = {**metrics(params, traj, options.screw, fast, _cached(
+                cache, ("kinematics", j, geometry),
+                lambda t=traj: kinematic_metrics(params, t))),
+                "workspace_coverage": cover, "status": "ok"}
         except NocError as exc:
             row = _failed(status_of(exc))
         rows.append(row)

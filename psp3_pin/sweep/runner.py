@@ -67,14 +67,14 @@ def evaluate_chunk(task: SweepTask, start: int, stop: int):
     """The rows of designs ``start .. stop - 1`` (run on a worker): a ``pandas.DataFrame``."""
     import pandas as pd
 
-    records = []
+    records, cache = [], {}
     for k in range(start, stop):
         changes = task.designs.changes(k)
         params = {}
         for name, value in changes.items():
             params.update(flat(name, value))
-        for label, row in zip(task.labels, design_rows(changes, task.sources, task.options),
-                              strict=True):
+        rows = design_rows(changes, task.sources, task.options, cache)
+        for label, row in zip(task.labels, rows, strict=True):
             records.append({"design": k, "trajectory": label, **params, **row})
     return pd.DataFrame.from_records(records, columns=task.columns)
 

@@ -85,3 +85,16 @@ def test_summary_lists_the_front():
     lines = text.splitlines()
     shown = [int(line.split()[0]) for line in lines[3:]]
     assert shown == [3, 0, 1]  # design 2 is dominated by design 0
+
+
+def test_designs_of_one_geometry_share_the_kinematics_with_the_same_numbers():
+    opts = MetricOptions(samples=21, screw=BallScrew(lead=0.005), coverage_resolution=3)
+    designs = [{"slider_mass": m, "rail_radii": (r,) * 3}
+               for r in (0.17, 0.18) for m in (0.4, 0.5, 0.6)]
+    cache = {}
+    shared = [design_rows(d, ("seed", "aggressive"), opts, cache) for d in designs]
+    alone = [design_rows(d, ("seed", "aggressive"), opts) for d in designs]
+    assert shared == alone
+    # per geometry: one coverage, and per trajectory one sampling and one kinematics
+    assert len(cache) == 2 * (1 + 2 + 2)
+    assert shared[0][0]["peak_force_1"] != shared[1][0]["peak_force_1"]  # the masses count
