@@ -6,7 +6,7 @@ A sweep file has three tables (SI units throughout, angles in radians, as in the
     trajectories = ["seed", "aggressive", "my_motion.csv"]   # names or CSV files
     samples = 201            # time samples of each named trajectory
     seed = 0                 # of the Latin-hypercube sample
-    chunk_size = 64          # designs per task
+    chunk_size = 128         # designs per task (benchmarks/sweep.py: < 5 % overhead)
     workers = 2              # of the local cluster (without a scheduler)
     csv = false              # also write results.csv
     coverage_resolution = 5  # workspace coverage on a 5 x 5 x 5 (z, theta, phi) grid; 0: off
@@ -100,7 +100,7 @@ class SweepConfig:
     trajectories: tuple[str, ...] = ("seed",)
     samples: int = 201
     seed: int = 0
-    chunk_size: int = 64
+    chunk_size: int = 128
     workers: int = 2
     csv: bool = False
     coverage_resolution: int = 5
@@ -238,7 +238,7 @@ def parse_sweep(data: dict, where: str = "config", base: Path | None = None) -> 
     config = SweepConfig(
         axes=axes, trajectories=_trajectories(s, base or Path.cwd()),
         samples=s.integer("samples", 201, 5, 1_000_000), seed=s.integer("seed", 0, 0, 2**32 - 1),
-        chunk_size=s.integer("chunk_size", 64, 1, 1_000_000),
+        chunk_size=s.integer("chunk_size", 128, 1, 1_000_000),
         workers=s.integer("workers", 2, 1, 1024), csv=s.boolean("csv", False),
         coverage_resolution=s.integer("coverage_resolution", 5, 0, 100),
         coverage_tilt=s.number("coverage_tilt", 0.5235987755982988, 0.0, 1.5),
