@@ -14,6 +14,12 @@ from .sweep import add_options, launch
 
 __all__ = ["register", "run"]
 
+DESCRIPTION = """\
+Simulate computed-torque control (nominal model) of robots drawn from distributions
+of payload, slider mass and friction, with start errors and a force disturbance, in
+chunks on a Dask cluster; write DIR/results.parquet and DIR/histograms.png.
+"""
+
 EXAMPLES = """\
 examples:
   psp3 campaign --config examples/campaign.toml --output campaign-out
@@ -26,10 +32,7 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     cp = sub.add_parser("campaign", help="Monte Carlo of computed-torque simulations on a "
                         "Dask cluster: tracking error, peak force, energy residual",
                         formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EXAMPLES,
-                        description="Simulate computed-torque control (nominal model) of "
-                        "robots drawn from distributions of payload, slider mass and friction, "
-                        "with start errors and a force disturbance, in chunks on a Dask "
-                        "cluster; write DIR/results.parquet and DIR/histograms.png.")
+                        description=DESCRIPTION)
     add_options(cp, "campaign", "examples/campaign.toml")
     cp.set_defaults(func=run)
     return cp

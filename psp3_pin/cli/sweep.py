@@ -18,6 +18,13 @@ from ._common import Progress, integer, number
 
 __all__ = ["add_options", "launch", "register", "run"]
 
+DESCRIPTION = """\
+Evaluate every design of a grid (full factorial and Latin hypercube over Psp3Params
+fields) on every trajectory, in chunks on a Dask cluster; stream the chunks to
+DIR/parts/, write DIR/results.parquet and DIR/pareto.png, print the best designs.
+A design that fails is a row with its reason as status.
+"""
+
 EXAMPLES = """\
 examples:
   psp3 sweep --config examples/sweep.toml --output sweep-out
@@ -84,11 +91,7 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     sw = sub.add_parser("sweep", help="design sweep on a Dask cluster: forces, power, motor "
                         "torque, conditioning, parasitic motion, workspace coverage",
                         formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EXAMPLES,
-                        description="Evaluate every design of a grid (full factorial and "
-                        "Latin hypercube over Psp3Params fields) on every trajectory, in "
-                        "chunks on a Dask cluster; stream the chunks to DIR/parts/, write "
-                        "DIR/results.parquet and DIR/pareto.png, print the best designs. A "
-                        "design that fails is a row with its reason as status.")
+                        description=DESCRIPTION)
     add_options(sw, "sweep", "examples/sweep.toml")
     sw.set_defaults(func=run)
     return sw

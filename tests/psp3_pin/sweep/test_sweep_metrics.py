@@ -98,3 +98,30 @@ def test_designs_of_one_geometry_share_the_kinematics_with_the_same_numbers():
     # per geometry: one coverage, and per trajectory one sampling and one kinematics
     assert len(cache) == 2 * (1 + 2 + 2)
     assert shared[0][0]["peak_force_1"] != shared[1][0]["peak_force_1"]  # the masses count
+
+
+def test_a_csv_trajectory_is_read_on_the_client_and_named_after_its_file(tmp_path):
+    from psp3_pin.sweep.config import parse_sweep
+    from psp3_pin.sweep.runner import evaluate_chunk, sweep_task
+    from psp3_pin.trajectories import from_csv
+
+    traj = named("aggressive").sample(31)
+    path = tmp_path / "motion.csv"
+    cols = traj.as_columns()
+    names = ["t", "a1", "a2", "a3", "da1", "da2", "da3", "dda1", "dda2", "dda3"]
+    lines = [",".join(names)] + [",".join(repr(float(cols[n][k])) for n in names)
+                                 for k in range(31)]
+    path.write_text("\n".join(lines) + "\n")
+    import tomllib
+
+    cfg = parse_sweep(tomllib.loads("[sweep]\ntrajectories = ['motion.csv', 'seed']\n"
+                                    "coverage_resolution = 0\n[grid]\nslider_mass = [0.45]"),
+                      "t.toml", tmp_path)
+    task = sweep_task(cfg)
+    assert task.labels == ("motion.csv", "seed")
+    frame = evaluate_chunk(task, 0, 1)
+    assert frame["trajectory"].tolist() == ["motion.csv", "seed"]
+    assert (frame["status"] == "ok").all()
+    params = Psp3Params(slider_mass=0.45)
+    check_row(frame.iloc[0], params, from_csv(path))
+    check_row(frame.iloc[1], params, named("seed", params).sample(201))
