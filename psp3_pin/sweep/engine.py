@@ -149,6 +149,9 @@ class OutputDir:
         Without ``resume``, the files of an earlier run (and only those) are removed first.
         """
         self.path.mkdir(exist_ok=True)
+        if self.parts.is_dir():  # the temporary files of a killed run's last writes
+            for tmp in self.parts.glob(".part-*"):
+                tmp.unlink()
         if not self.resume:
             for name in self.own:
                 with contextlib.suppress(FileNotFoundError):

@@ -1,6 +1,6 @@
 """The Dask engine on one 2-worker local cluster: loopback only, chunks as tasks with plain
-payloads, parts streamed to disk, resume after a kill, the folder rules, the scheduler errors,
-and the commands (the example files included)."""
+payloads, parts streamed to disk, resume after an interruption, the folder rules, the scheduler
+errors, and the commands on it (the example files included)."""
 
 import contextlib
 import io
@@ -193,12 +193,15 @@ def test_bad_config_and_folder_errors_on_the_command_line(tmp_path):
     assert rc == 2 and "not allowed with argument" in err
 
 
-def test_the_sweep_example_on_a_local_cluster(tmp_path):
+def test_the_sweep_example_on_the_scheduler(cluster, tmp_path):
+    # (the command on its own local cluster: test_sweep_kill.py)
+    client, _ = cluster
     out = tmp_path / "sweep-out"
     rc, stdout, err = cli("sweep", "--config", str(ROOT / "examples" / "sweep.toml"),
-                          "--output", str(out), "--csv", "--quiet")
+                          "--output", str(out), "--csv", "--quiet", "--scheduler",
+                          client.scheduler.address)
     assert rc == 0, err
-    assert "dask dashboard: http://127.0.0.1:" in stdout
+    assert f"dask dashboard: {client.dashboard_link}" in stdout
     assert "3 of 3 chunks computed now" in stdout and "best designs" in stdout
     assert "12 designs x 2 trajectories = 24 rows: 24 ok" in stdout
     for name in ("results.parquet", "results.csv", "pareto.png", "config.json"):
