@@ -92,3 +92,26 @@ def test_the_disturbance_has_its_rms_and_is_reproducible():
     assert np.all(np.abs(rms - 0.3) < 0.03)
     assert np.array_equal(Disturbance.draw(7, 0.3, 20.0)(1.234), d(1.234))
     assert np.all(d.freq > 0) and np.all(d.freq <= 20.0)
+
+
+def test_the_plant_dynamics_with_a_payload_against_independent_routes():
+    import noc
+
+    params = Psp3Params()
+    traj = named("aggressive").sample(9)
+    # a payload at P is a heavier platform: the compiled dynamics of that robot
+    at_p = plant_chain(params, 0.2, np.zeros(3))
+    heavier = FastDynamics(params.replace(platform_mass=params.platform_mass + 0.2))
+    tau = noc.inverse_dynamics(at_p, traj.a, traj.da, traj.dda)
+    want = heavier.inverse(traj.a, traj.da, traj.dda)
+    assert np.abs(tau - want).max() < 1e-9 * np.abs(want).max()
+    # off P, at rest: the actuators carry the whole weight, and an offset toward leg 1
+    # loads leg 1 more than the centred payload does
+    home = np.array(params.home_a)
+    zero = np.zeros(3)
+    off = plant_chain(params, 0.2, np.array([0.05, 0.0, 0.0]))
+    static = noc.inverse_dynamics(off, home, zero, zero)
+    weight = (3 * params.slider_mass + params.platform_mass + 0.2) * 9.81
+    assert abs(static.sum() - weight) < 1e-12 * weight
+    centred = noc.inverse_dynamics(at_p, home, zero, zero)
+    assert static[0] > centred[0] + 1e-3
