@@ -39,7 +39,7 @@ from ..model import Psp3Params
 from ..model.robot import Psp3
 from ..trajectories import Motion, from_csv, named
 from .campaign_config import TRUE_KEYS, CampaignConfig, load_campaign
-from .engine import OutputDir, chunks, connect, execute
+from .engine import chunks, run_job
 from .metrics import status_of
 
 __all__ = ["NOISE_TERMS", "OUTCOMES", "CampaignTask", "Disturbance", "campaign", "draw_runs",
@@ -194,21 +194,8 @@ def campaign(config: CampaignConfig | str | Path, client=None, *,
         config = load_campaign(config)
     reference = from_csv(config.trajectory) if Path(config.trajectory).is_file() else None
     task = CampaignTask(config, draw_runs(config), reference)
-    ranges = chunks(config.runs, config.chunk_size)
-    out = None
-    if output is not None:
-        out = OutputDir(output, config.canonical(), resume=resume, force=force,
-                        extra=("histograms.png",))
-
-    def go(client):
-        if out is not None:
-            out.prepare()
-        table = execute(client, simulate_chunk, task, ranges, out, progress)
-        if out is not None:
-            table.attrs["written"] = out.write_results(table, config.csv)
-        return table
-
-    if client is not None:
-        return go(client)
-    with connect(scheduler, workers or config.workers, echo=echo) as own:
-        return go(own)
+    return run_job(simulate_chunk, task, chunks(config.runs, config.chunk_size),
+                   config.canonical(), csv=config.csv, workers=workers or config.workers,
+                   client=client, output=output, resume=resume, force=force,
+                   scheduler=scheduler, progress=progress, echo=echo,
+                   extra=("histograms.png",))

@@ -27,7 +27,8 @@ from pathlib import Path
 from .._io import atomic_path, short
 from ..errors import UsageError
 
-__all__ = ["LOOPBACK", "OutputDir", "SchedulerUnreachable", "chunks", "connect", "execute"]
+__all__ = ["LOOPBACK", "OutputDir", "SchedulerUnreachable", "chunks", "connect", "execute",
+           "run_job"]
 
 #: The only address a local cluster listens on.
 LOOPBACK = "127.0.0.1"
@@ -241,3 +242,31 @@ def execute(client, func: Callable, shared: object, ranges: list[tuple[int, int]
         table = pd.concat([frames[i] for i in range(len(ranges))], ignore_index=True)
     table.attrs["computed_chunks"] = todo
     return table
+
+
+def run_job(func: Callable, shared: object, ranges: list[tuple[int, int]], canonical: str, *,
+            csv: bool = False, workers: int = 2, client=None, output: str | Path | None = None,
+            resume: bool = False, force: bool = False, scheduler: str | None = None,
+            progress: Callable[[int], None] | None = None,
+            echo: Callable[[str], None] | None = None, extra: tuple[str, ...] = ()):
+    """A whole run: check the folder, connect, prepare the folder, execute, write the results.
+
+    The folder is checked before the connection and prepared only after it, so that a bad
+    folder or an unreachable scheduler is an error before anything is written. Arguments as
+    :func:`psp3_pin.sweep.run`; ``canonical`` and ``extra`` as :class:`OutputDir`.
+    """
+    out = None if output is None else OutputDir(output, canonical, resume=resume, force=force,
+                                                extra=extra)
+
+    def go(client):
+        if out is not None:
+            out.prepare()
+        table = execute(client, func, shared, ranges, out, progress)
+        if out is not None:
+            table.attrs["written"] = out.write_results(table, csv)
+        return table
+
+    if client is not None:
+        return go(client)
+    with connect(scheduler, workers, echo=echo) as own:
+        return go(own)

@@ -15,7 +15,7 @@ from pathlib import Path
 from ..trajectories import Trajectory, from_csv
 from .config import SweepConfig, load_sweep
 from .designs import Designs, column_names, flat
-from .engine import OutputDir, chunks, connect, execute
+from .engine import chunks, run_job
 from .metrics import METRICS, MetricOptions, design_rows
 
 __all__ = ["SweepTask", "evaluate_chunk", "run", "sweep_task"]
@@ -94,7 +94,8 @@ def run(config: SweepConfig | str | Path, client=None, *, output: str | Path | N
         force: replace an earlier run in ``output``.
         scheduler: ``tcp://HOST:PORT`` of an existing scheduler.
         workers: processes of the local cluster (default: the configuration's).
-        progress: called with 1 after each chunk (``progress.total`` is not needed).
+        progress: called with the number of chunks done: 1 after each chunk computed, and
+            once with the count of those already on disk (e.g. ``tqdm(total=...).update``).
         echo: receives the dashboard line (``None``: silent).
 
     Returns:
@@ -108,25 +109,7 @@ def run(config: SweepConfig | str | Path, client=None, *, output: str | Path | N
     if not isinstance(config, SweepConfig):
         config = load_sweep(config)
     task = sweep_task(config)
-    ranges = chunks(task.designs.count, config.chunk_size)
-    out = None
-    if output is not None:
-        out = OutputDir(output, config.canonical(), resume=resume, force=force,
-                        extra=("pareto.png",))
-    if client is not None:
-        return _finish(config, out, execute_with(client, task, ranges, out, progress))
-    with connect(scheduler, workers or config.workers, echo=echo) as own:
-        return _finish(config, out, execute_with(own, task, ranges, out, progress))
-
-
-def execute_with(client, task: SweepTask, ranges, out: OutputDir | None, progress):
-    """Prepare the folder (only now: after the connection) and run the chunks."""
-    if out is not None:
-        out.prepare()
-    return execute(client, evaluate_chunk, task, ranges, out, progress)
-
-
-def _finish(config: SweepConfig, out: OutputDir | None, table):
-    if out is not None:
-        table.attrs["written"] = out.write_results(table, config.csv)
-    return table
+    return run_job(evaluate_chunk, task, chunks(task.designs.count, config.chunk_size),
+                   config.canonical(), csv=config.csv, workers=workers or config.workers,
+                   client=client, output=output, resume=resume, force=force,
+                   scheduler=scheduler, progress=progress, echo=echo, extra=("pareto.png",))
