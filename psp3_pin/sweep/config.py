@@ -21,10 +21,11 @@ A sweep file has three tables (SI units throughout, angles in radians, as in the
     efficiency = 0.9
 
 The list axes are crossed with each other and with the points of one Latin hypercube over the
-range axes (which must share one ``n``; a range of a triple field sets all three entries). Each value is checked against
-:class:`~psp3_pin.model.params.Psp3Params` with the other parameters at their seed values; a
-value refused there is an error before any work. A combination that is only invalid together
-(e.g. ``home_a`` outside some ``a_limits``) is a design with status ``invalid parameters``.
+range axes (which must share one ``n``; a range of a triple field sets all three entries).
+Each value is checked against :class:`~psp3_pin.model.params.Psp3Params` with the other
+parameters at their seed values; a value refused there is an error before any work. A
+combination that is only invalid together (e.g. ``home_a`` outside some ``a_limits``) is a
+design with status ``invalid parameters``.
 """
 
 from __future__ import annotations
