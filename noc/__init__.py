@@ -9,6 +9,8 @@ Every quantity at one sample reads one :class:`State` (built once per sample by 
 functions; build it yourself for several quantities at one sample). :mod:`noc.validation` holds
 the input checks, public for packages built on noc. :mod:`noc.viewer` (imported on first use,
 as ``noc.ChainViewer``) shows any chain in Meshcat and exports an offline HTML page.
+:mod:`noc.identification` identifies the dynamic parameters from measured motions and forces:
+the regressor Y_a = L^T Y_tree, base parameters, weighted least squares, consistent sets.
 """
 
 from . import validation
@@ -52,6 +54,7 @@ from .errors import (
     SingularConfiguration,
     UnknownName,
 )
+from .identification import parameter_names, parameters, regressor, with_parameters
 from .loaders import chain_from_mjcf, chain_from_urdf, read_urdf
 from .simulate import SimulationError, SimulationResult, simulate
 from .state import State
@@ -133,7 +136,10 @@ __all__ = [
     "inverse_dynamics_derivatives",
     "inverse_dynamics_result",
     "joint_space_model",
+    "parameter_names",
+    "parameters",
     "read_urdf",
+    "regressor",
     "regularized_chain",
     "rigid_constraints",
     "simulate",
@@ -142,4 +148,5 @@ __all__ = [
     "validation",
     "viewer",
     "w_g",
+    "with_parameters",
 ]
