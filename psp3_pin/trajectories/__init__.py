@@ -13,6 +13,8 @@ difference. One concept per module:
 - :mod:`.task`: :class:`TaskSpaceMotion`, laws of the independent coordinates (z, theta, phi)
   mapped to the actuated joints by the closed-form inverse kinematics and its exact rates
   (:mod:`psp3_pin.kinematics`), with a compiled kernel (:mod:`psp3_pin.fast._task`);
+- :mod:`.fourier`: :class:`FourierMotion`, a band-limited Fourier series per joint (periodic;
+  the exciting trajectories of :mod:`psp3_pin.identification`);
 - :mod:`.interpolated`: :class:`InterpolatedMotion`, the piecewise quintic through samples;
 - :mod:`.csv_reader`: :func:`from_csv` reads a measured or planned trajectory from a file;
 - :mod:`.library`: :func:`seed` is the paper's trajectory (Table 3), :func:`aggressive` a fast,
@@ -23,6 +25,7 @@ All quantities are SI: metres, radians, seconds. Heights are along z of the base
 
 from .base import Motion, Trajectory
 from .csv_reader import MIN_CSV_SAMPLES, _read_table, from_csv
+from .fourier import FourierMotion
 from .interpolated import InterpolatedMotion
 from .joint import JointSinusoid, Quintic
 from .laws import QuinticScalar, ScalarLaw, Sine
@@ -32,6 +35,7 @@ from .task import TaskSpaceMotion
 __all__ = [
     "MIN_CSV_SAMPLES",
     "NAMES",
+    "FourierMotion",
     "InterpolatedMotion",
     "JointSinusoid",
     "Motion",
