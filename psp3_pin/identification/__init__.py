@@ -1,0 +1,24 @@
+"""Identification of the 3-PSP's dynamic parameters: exciting motions, model files, the table.
+
+The generic part (regressor, base parameters, weighted least squares, the physically
+consistent estimate) is :mod:`noc.identification`; this package adds what is particular to the
+3-PSP:
+
+- :mod:`.excitation`: :func:`optimise_excitation`, a :class:`~psp3_pin.trajectories.FourierMotion`
+  of least regressor condition number within the joint, speed and workspace limits;
+- :mod:`.explain`: which base parameters the 3-PSP has and why, derived by hand from the
+  mechanism (:func:`physical_regrouping`, :func:`null_directions`);
+- :mod:`.model_file`: identified models as JSON files (:func:`write_model`,
+  :func:`read_model`);
+- :mod:`.table`: the printed table of base parameters against the nominal robot.
+"""
+
+from .explain import PHYSICAL_RANK, null_directions, physical_names, physical_regrouping, roles
+
+__all__ = [
+    "PHYSICAL_RANK",
+    "null_directions",
+    "physical_names",
+    "physical_regrouping",
+    "roles",
+]
