@@ -54,7 +54,14 @@ from .errors import (
     SingularConfiguration,
     UnknownName,
 )
-from .identification import parameter_names, parameters, regressor, with_parameters
+from .identification import (
+    BaseParameters,
+    base_parameters,
+    parameter_names,
+    parameters,
+    regressor,
+    with_parameters,
+)
 from .loaders import chain_from_mjcf, chain_from_urdf, read_urdf
 from .simulate import SimulationError, SimulationResult, simulate
 from .state import State
@@ -89,6 +96,7 @@ __all__ = [
     "L",
     "M",
     "T",
+    "BaseParameters",
     "ChainViewer",
     "ClosedChain",
     "Closure",
@@ -122,6 +130,7 @@ __all__ = [
     "UnknownName",
     "__version__",
     "assemble",
+    "base_parameters",
     "chain_from_mjcf",
     "chain_from_urdf",
     "check_chain",

@@ -93,7 +93,7 @@ def floating_rod() -> Case:
     chain = noc.ClosedChain(m, noc.find_closures(m), floatingrod.ACTUATED,
                             completion=lambda s: floatingrod.closed_form(m, s),
                             q_reference=floatingrod.closed_form(m, qa0))
-    return Case(chain, sinusoids(qa0, [0.1, 0.12], 2 * np.pi * np.array([1.1, 1.7]),
+    return Case(chain, sinusoids(qa0, [0.25, 0.3], 2 * np.pi * np.array([1.1, 1.7]),
                                  [0.0, 0.7]), None)
 
 
