@@ -118,3 +118,22 @@ def test_the_physical_values_are_the_same_on_the_three_cuts():
         np.testing.assert_allclose(values[cut], values["floating"], rtol=1e-14, atol=1e-14)
         np.testing.assert_allclose(forces[cut], forces["floating"], rtol=1e-10,
                                    atol=1e-10 * np.abs(forces["floating"]).max())
+
+
+def test_noc_base_parameters_agree_with_the_hand_derivation(cut_data):
+    cut, chain, Y, E = cut_data
+    base = noc.base_parameters(chain)
+    assert base.rank == RANKS[cut]
+    text, N = null_directions(chain, cut)
+    # every invisible direction is invisible to the base parameters, every hand row is a
+    # combination of them
+    assert np.abs(base.regrouping @ N.T).max() < 1e-9
+    R = physical_regrouping(chain, cut)
+    assert _rank(np.vstack([base.regrouping, R])) == base.rank
+    role = roles(cut)
+    for i in (1, 2, 3):
+        for key in ("mx", "my", "mz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz"):
+            assert f"{role[f'slider{i}']}.{key}" in base.unidentifiable
+    if cut == "floating":  # the same combinations, named alike
+        assert base.names[:3] == [f"a{i}.m + b{i}.m" for i in (1, 2, 3)]
+        assert "platform_free.Ixx + b1.Ixx + b2.Ixx + b3.Ixx" in base.names
