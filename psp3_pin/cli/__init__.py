@@ -19,13 +19,26 @@ import noc
 from .. import __version__
 from .._io import short
 from ..errors import InvalidParameter
-from . import demo, inverse_dynamics, kinematics, optimise, params, simulate, urdf, view, workspace
+from . import (
+    demo,
+    excite,
+    identify,
+    inverse_dynamics,
+    kinematics,
+    optimise,
+    params,
+    simulate,
+    urdf,
+    view,
+    workspace,
+)
 from ._common import CheckFailed, Terminated, add_common, terminate_as_interrupt
 
 __all__ = ["CheckFailed", "get_argument_parser", "main"]
 
 #: The command modules, in the order of ``psp3 --help``.
-COMMANDS = (demo, inverse_dynamics, kinematics, workspace, urdf, params, simulate, view, optimise)
+COMMANDS = (demo, inverse_dynamics, kinematics, workspace, urdf, params, simulate, view, optimise,
+            excite, identify)
 
 EPILOG = """\
 units: SI in files and in the Python API (m, s, N, rad); angles in DEGREES on the command line.
@@ -39,6 +52,9 @@ examples:
   psp3 workspace --plot ws.png                reachable tilts and limit margins
   psp3 simulate --trajectory aggressive --perturb 0.005 --output sim.csv --plot sim.png
   psp3 view --task 0.5 15 -10 --html robot.html
+  psp3 excite --output excite.csv             an exciting trajectory for identification
+  psp3 identify --data measured.csv --friction --output model.json
+  psp3 inverse-dynamics --trajectory excite.csv --model model.json -o f.csv
 """
 
 

@@ -16,11 +16,11 @@ consistent estimate) is :mod:`noc.identification`; this package adds what is par
 
 from .data import MIN_SAMPLES, Measurements, read_measurements
 from .excitation import (
-                         Excitation,
-                         condition_number,
-                         limit_violation,
-                         optimise_excitation,
-                         plain_sinusoid,
+    Excitation,
+    condition_number,
+    limit_violation,
+    optimise_excitation,
+    plain_sinusoid,
 )
 from .explain import PHYSICAL_RANK, null_directions, physical_names, physical_regrouping, roles
 

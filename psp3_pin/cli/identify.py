@@ -1,0 +1,83 @@
+"""``psp3 identify``: the base parameters of the robot from measured positions and forces."""
+
+from __future__ import annotations
+
+import argparse
+
+from .._io import short
+from ..model import CUTS
+from ._common import outputs
+from ._common import params as cli_params
+from ._forces import smoothing
+
+__all__ = ["register", "run"]
+
+
+def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add the command to the ``psp3`` parser's subcommands; returns its parser."""
+    ide = sub.add_parser("identify", help="identify the base parameters from measurements",
+                         description="Identify the robot's base inertial parameters (and with "
+                         "--friction the rails' viscous and Coulomb friction) from a CSV of "
+                         "measurements: columns t, a1..a3, tau1..tau3 [s, m, N], optionally "
+                         "all of da1..3, dda1..3 [m/s, m/s^2] (else the derivatives come from a "
+                         "smoothing spline of the positions). Weighted least squares (two "
+                         "passes, weights from each leg's residual); prints each base "
+                         "parameter's estimate, standard deviation and nominal value and the "
+                         "fit's RMS per leg; writes a model file (the base parameters and a "
+                         "physically consistent standard set) that psp3 inverse-dynamics "
+                         "--model reads.")
+    ide.add_argument("--data", "-d", required=True, help="CSV of measurements")
+    ide.add_argument("--output", "-o", required=True, help="model file to write (.json)")
+    ide.add_argument("--friction", action="store_true",
+                     help="identify viscous and Coulomb friction of the three rails too")
+    ide.add_argument("--smoothing", metavar="LAM|gcv",
+                     help="without derivative columns: the smoothing spline's lam >= 0, or "
+                     "'gcv' (default) to choose it by generalized cross-validation")
+    ide.add_argument("--cut", choices=CUTS, default="floating",
+                     help="the chain whose standard parameters are identified (default "
+                     "floating: sliders, collars and platform only)")
+    ide.add_argument("--param", action="append", metavar="NAME=VALUE",
+                     help="robot parameter override of the nominal robot (repeatable)")
+    ide.add_argument("--force", action="store_true", help="overwrite an existing output file")
+    ide.set_defaults(func=run)
+    return ide
+
+
+def run(args: argparse.Namespace) -> None:
+    """Identify, print the table, write the model file."""
+    import noc
+
+    from ..identification import read_measurements
+    from ..identification.model_file import write_model
+    from ..identification.table import nominal_base, table
+    from ..model.robot import Psp3
+
+    params = cli_params(args.param)
+    paths = outputs({"--data": args.data}, {"--output": args.output}, args.force,
+                    suffixes={"--output": (".json",)})
+    lam = smoothing(args.smoothing)
+    data = read_measurements(args.data)
+    if lam is not None and data.da is not None:
+        from ..errors import UsageError
+
+        raise UsageError("--smoothing applies to data without the derivative columns (the "
+                         "file has da1..3, dda1..3, used as given)")
+    robot = Psp3(params)
+    chain = robot.chain(args.cut)
+    ident = noc.identify(chain, data.a, data.tau, t=data.t, dqa=data.da, ddqa=data.dda,
+                         friction=args.friction, smoothing=lam)
+    consistent = ident.consistent()
+    derivatives = "as given" if data.da is not None else (
+        "from a smoothing spline (" + ("GCV" if lam in (None, "gcv") else f"lam {lam:g}") + ")")
+    print(f"Identification from {short(args.data)}: {len(data.t)} samples over "
+          f"{data.t[-1] - data.t[0]:.6g} s, {args.cut} cut"
+          + (", friction" if args.friction else "") + f"; derivatives {derivatives}")
+    print("")
+    print(table(ident, nominal_base(chain, ident.base)))
+    err = float(abs(consistent.base_error).max()) if len(consistent.base_error) else 0.0
+    print(f"consistent standard set (positive masses, triangle inequality): largest base "
+          f"error {err:.3g}")
+    written = write_model(paths["--output"], ident, consistent, params, args.cut,
+                          overwrite=args.force)
+    print("")
+    print(f"wrote {short(written)}")
