@@ -55,7 +55,7 @@ def psp3(cut: str) -> Case:
     chain = Psp3().chain(cut)
     # heave and tilts of a few cm, about 1 g of acceleration
     return Case(chain, sinusoids([0.5, 0.5, 0.5], [0.04, 0.05, 0.03],
-                                 2 * np.pi * np.array([1.0, 1.3, 1.7]), [0.0, 1.0, 2.0]), None)
+                                 2 * np.pi * np.array([1.0, 1.3, 1.7]), [0.1, 1.0, 2.0]), None)
 
 
 @functools.cache
@@ -118,3 +118,29 @@ def friction_for(chain: noc.ClosedChain) -> noc.Friction:
 def rel(a, b) -> float:
     """The largest difference relative to the largest |b| (at least 1e-300)."""
     return float(np.abs(np.asarray(a) - np.asarray(b)).max() / max(np.abs(b).max(), 1e-300))
+
+
+def true_parameters(chain: noc.ClosedChain, seed: int = 0) -> np.ndarray:
+    """A consistent "true" set unlike the chain's: each massive body 10 % heavier (all ten
+    parameters) plus an off-centre point mass of 10 % of its mass; massless bodies stay so.
+
+    A point mass adds a rank-one positive pseudo-inertia, so the set is consistent, and
+    strictly so where the nominal body's is (its off-centre position lifts a planar body off
+    the boundary).
+    """
+    import pinocchio as pin
+
+    rng = np.random.default_rng(seed)
+    theta = noc.parameters(chain).reshape(-1, 10).copy()
+    for k in range(len(theta)):
+        if theta[k, 0] > 0.0:
+            c = 0.02 * rng.standard_normal(3)
+            theta[k] = 1.1 * theta[k] + pin.Inertia(0.1 * theta[k, 0], c, np.zeros((3, 3))
+                                                    ).toDynamicParameters()
+    return theta.reshape(-1)
+
+
+def true_friction(chain: noc.ClosedChain) -> tuple[noc.Friction, np.ndarray]:
+    """Viscous and Coulomb friction of the actuated joints, and its parameters (2 na,)."""
+    fric = friction_for(chain)
+    return fric, noc.parameters(chain, friction=fric)[-2 * chain.na:]
