@@ -245,6 +245,17 @@ def main(argv=None) -> int:
                        number=1, repeat=3)
             add("noc.inverse_dynamics on a (1000, 3) batch (generic), per sample", "batch",
                 {k: (v / 1000 if k != "runs" else v) for k, v in tb.items()}, per="sample")
+    # issue 15: identification of 10^4 samples, the regressor and the two weighted
+    # least-squares passes (derivatives given, friction, the base parameters found before)
+    ident = aggressive().sample(10_000)
+    A, V, W = (np.ascontiguousarray(x) for x in (ident.a, ident.da, ident.dda))
+    tau_id = fast.inverse(A, V, W)
+    id_base = noc.base_parameters(chain, friction=True)
+    add("noc.identify, 1e4 samples (regressor + WLS, friction, derivatives given), spherical",
+        "identification",
+        timed(lambda A=A, V=V, W=W: noc.identify(chain, A, tau_id, dqa=V, ddqa=W, friction=True,
+                                                 base=id_base), number=1, repeat=3),
+        per="run", extra={"cut": "spherical", "n": 10_000})
     big = aggressive().sample(100_000)
     A, V, W = (np.ascontiguousarray(x) for x in (big.a, big.da, big.dda))
     tracemalloc.start()
@@ -328,6 +339,9 @@ def main(argv=None) -> int:
         "noc.inverse_dynamics method=noc (eq. 30), spherical cut <= 15 x":
             same("noc.inverse_dynamics method=noc, spherical"),
         # issue 16, ratio to FastDynamics.inverse on the same sample
+        # issue 15: "10^4 samples identify in a few seconds" [s]
+        "noc.identify, 1e4 samples of the 3-PSP, seconds (a few)":
+            next(r for r in rows if r["name"].startswith("noc.identify, 1e4"))["median"],
         "FastDynamics.inverse_derivatives, one sample <= 5 x FastDynamics.inverse":
             next(r for r in rows if r["name"].startswith("FastDynamics.inverse_derivatives ("))[
                 "ratio_to_inverse"],
