@@ -195,14 +195,16 @@ def _solve(A: np.ndarray, y: np.ndarray, w: np.ndarray, names: list[str]):
     Aw = A * w[:, None]
     D = np.linalg.norm(Aw, axis=0)
     D[D == 0.0] = 1.0
-    U, s, Vt = scipy.linalg.svd(Aw / D, full_matrices=False)
+    # the SVD of the small triangular factor: that of the tall matrix costs 10 times more
+    Q, R = scipy.linalg.qr(Aw / D, mode="economic", check_finite=False)
+    U, s, Vt = scipy.linalg.svd(R, check_finite=False)
     small = s <= RANK_TOL * s[0]
     if small.any():
         null = Vt[small]
         weight = np.sqrt(np.sum(null * null, axis=0))  # |projection of e_i on the null space|
         unseen = [names[i] for i in np.flatnonzero(weight > 1e-3)]
         raise ExcitationError(unseen, int(np.count_nonzero(~small)), len(names))
-    x = (Vt.T @ ((U.T @ (w * y)) / s)) / D
+    x = (Vt.T @ ((U.T @ (Q.T @ (w * y))) / s)) / D
     return x, s, Vt, D
 
 

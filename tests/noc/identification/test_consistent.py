@@ -69,7 +69,7 @@ def test_noise_free_consistent_truth_is_matched(fit):
     ce = fit.result.consistent()
     check_physical(fit.chain, ce.theta)
     scale = np.sqrt((fit.result.base.regrouping ** 2) @ (np.abs(fit.theta) + 1e-3) ** 2)
-    assert np.abs(ce.base_error).max() < 1e-6 * scale.max()
+    assert np.abs(ce.base_error).max() < 1e-8 * scale.max()
     assert np.all(np.abs(ce.base_error) <= ce.tolerance) and ce.ok and ce.mismatched == []
     assert rel(fit.result.base.base(ce.theta) - fit.result.estimate, ce.base_error) < 1e-12
     # an independent route: the consistent chain's inverse dynamics give the measured forces
