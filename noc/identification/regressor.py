@@ -22,6 +22,7 @@ import pinocchio as pin
 
 from ..chain import ClosedChain
 from ..dynamics import for_each_sample, validated
+from ..errors import ShapeError, at_sample
 from ..state import State
 from .parameters import n_inertial
 
@@ -71,11 +72,14 @@ def regressor_batch(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: n
     joint_regressor = pin.computeJointTorqueRegressor
 
     def step(k: int, s: State) -> tuple[np.ndarray, ...]:
-        Lm = s.L
-        Y[k, :, :p] = Lm.T @ joint_regressor(model, data, s.q, s.dq, s.ddq)
-        return (Y[k, :, :p],)
+        Y[k, :, :p] = s.L.T @ joint_regressor(model, data, s.q, s.dq, s.ddq)
+        return ()  # checked for overflow once, below
 
     for_each_sample(chain, qa, dqa, ddqa, guess, single, "qa, dqa, ddqa", step)
+    if not np.isfinite(Y[:, :, :p]).all():
+        row = int(np.argmax(~np.isfinite(Y[:, :, :p]).all(axis=(1, 2))))
+        raise at_sample(ShapeError("qa, dqa, ddqa", "of magnitudes for which the results stay "
+                                   "finite", "an overflow to inf or NaN"), None if single else row)
     if friction:
         rows = np.arange(na)
         Y[:, rows, p + 2 * rows] = dqa

@@ -179,3 +179,14 @@ def test_regressor_errors_name_the_sample():
         noc.regressor(case.chain, qa[:, :2], dqa, ddqa)
     with pytest.raises(noc.ShapeError):
         noc.regressor(case.chain, case.sample(5)[0], dqa[:4], ddqa[:4])
+
+
+def test_overflowing_inputs_are_refused_and_named():
+    case = CASES["psp3-spherical"]()
+    qa, dqa, ddqa = case.sample(4)
+    dqa[2] = 1e200  # finite, but its square overflows
+    with pytest.raises(noc.ShapeError, match="sample 2: .*overflow") as info:
+        noc.regressor(case.chain, qa, dqa, ddqa)
+    assert info.value.sample == 2
+    with pytest.raises(noc.ShapeError, match="overflow"):
+        noc.regressor(case.chain, qa[2], dqa[2], ddqa[2])
