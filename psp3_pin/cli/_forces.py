@@ -22,7 +22,8 @@ from ..report import METHODS
 from ._common import CheckFailed, Progress, load_trajectory, number, samples_option
 from ._overrides import parse_number
 
-__all__ = ["add_dynamics_options", "run_and_write", "smoothing"]
+__all__ = ["add_dynamics_options", "model_checks", "run_and_write", "run_with_model",
+           "smoothing"]
 
 
 def _screw(args: argparse.Namespace):
@@ -152,3 +153,133 @@ def add_dynamics_options(p: argparse.ArgumentParser) -> None:
                    "status 1)")
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+#: The threshold of the --model checks (relative to the largest force, at least 1 N).
+MODEL_CHECK_TOL = 1e-9
+#: The samples of the --model checks (constraintDynamics, the other form).
+MODEL_CHECKED = 101
+
+
+def model_checks(chain, traj, tau: np.ndarray, method: str, friction) -> list[tuple[str, float]]:
+    """The independent checks of forces computed with an identified model.
+
+    At up to :data:`MODEL_CHECKED` samples: Pinocchio's constraintDynamics on the identified
+    chain, driven by the forces (friction included), gives the motion back; the other form of
+    the generic layer (the paper's literal eq. 30, or L^T rnea) gives the same forces.
+
+    Returns:
+        (text, relative residual) of each check.
+    """
+    import noc
+
+    from ..report import _picks
+
+    pick = _picks(len(traj.t), MODEL_CHECKED)
+    a, da, dda = traj.a[pick], traj.da[pick], traj.dda[pick]
+    cd = noc.check_constraint_dynamics(chain, a, da, dda, tau_a=tau[pick], friction=friction)
+    other = "noc" if method == "rnea" else "fast"
+    tau_other = noc.inverse_dynamics(chain, a, da, dda, method=other, friction=friction)
+    scale = max(float(np.abs(tau[pick]).max()), 1.0)
+    return [("constraintDynamics reproduces the motion",
+             float(max(cd.acceleration_error.max(), cd.force_error.max()))),
+            ("literal NOC form (eq. 30) = reported forces" if method == "rnea"
+             else "L^T rnea = reported forces",
+             float(np.abs(tau_other - tau[pick]).max() / scale))]
+
+
+def run_with_model(args, name: str, params, smoothing, csv_path: Path, png_path: Path | None,
+                   parasitic_path: Path | None, title_of: Callable[[object], str]) -> None:
+    """Inverse dynamics with an identified model (``--model``): forces, checks, outputs.
+
+    The forces are those of the consistent standard set of the model file on the generic
+    layer (``--method rnea`` or ``noc``; ``compiled`` cannot take arbitrary inertias and falls
+    back to ``rnea``, which is printed), friction included.
+    """
+    import noc
+
+    from ..actuators import sizing
+    from ..energy import CHUNK, chunk_pose
+    from ..identification.model_file import read_model
+    from ..model.robot import Psp3
+    from ..viz import plots
+
+    robot = Psp3(params)
+    model = read_model(args.model, params, args.cut, robot.chain(args.cut))
+    chain = model.chain(robot.chain(args.cut))
+    method = "rnea" if args.method in ("compiled", "fast") else args.method
+    notes = []
+    if args.method == "compiled":
+        notes.append("--model: the compiled method holds the nominal inertias only; the forces "
+                     "come from the generic noc layer (--method rnea) with the identified model")
+    traj = load_trajectory(name, params, args.samples, smoothing)
+    n = len(traj.t)
+    screw = _screw(args)
+    progress = Progress(2 * n, "inverse dynamics", not args.quiet, unit="sample")
+    parasitic = np.empty((n, 3))
+    tau = np.empty((n, 3))
+    try:
+        for start in range(0, n, CHUNK):
+            sl = slice(start, min(start + CHUNK, n))
+            parasitic[sl] = chunk_pose(robot.params, traj.a, sl).parasitic
+            progress(sl.stop - sl.start)
+        for start in range(0, n, 200):
+            sl = slice(start, min(start + 200, n))
+            tau[sl] = noc.inverse_dynamics(chain, traj.a[sl], traj.da[sl], traj.dda[sl],
+                                           method="fast" if method == "rnea" else "noc",
+                                           friction=model.friction)
+            progress(sl.stop - sl.start)
+        checks = [] if args.no_check else model_checks(chain, traj, tau, method,
+                                                       model.friction)
+        torque = None if screw is None else screw.motor_torque(tau, traj.dda)
+        cols = traj.as_columns()
+        cols.update({f"tau{i + 1}": tau[:, i] for i in range(3)})
+        if torque is not None:
+            cols.update({f"motor_torque{i + 1}": torque[:, i] for i in range(3)})
+        over_force = np.abs(tau).max(axis=1) > params.actuator_effort
+        over_speed = np.abs(traj.da).max(axis=1) > params.actuator_velocity
+        cols["over_force"], cols["over_speed"] = over_force.astype(float), over_speed.astype(float)
+        write_csv(csv_path, cols, overwrite=args.force)
+        written = [csv_path]
+        title = title_of(traj) + ", identified model"
+        if png_path is not None:
+            plots.save(plots.forces_figure(traj.t, tau, traj.a, title=title, torque=torque),
+                       png_path, overwrite=args.force)
+            written.append(png_path)
+        if parasitic_path is not None:
+            plots.save(plots.parasitic_figure(traj.t, parasitic, trajectory=traj.name),
+                       parasitic_path, overwrite=args.force)
+            written.append(parasitic_path)
+    finally:
+        progress.close()
+    for note in notes:
+        print(f"psp3 {args.command}: note: {note}", file=sys.stderr)
+    fr = model.friction
+    friction_text = "no friction" if fr is None else "friction " + ", ".join(
+        f"{j}: fv {fr.viscous.get(j, 0.0):.4g} N s/m, fc {fr.coulomb.get(j, 0.0):.4g} N"
+        for j in ("a1", "a2", "a3"))
+    print(title)
+    print(f"model {short(model.path)}: {len(model.names)} base parameters identified on the "
+          f"{model.cut} cut, the consistent standard set, {friction_text}; method {method}")
+    print("")
+    print(sizing(traj.t, tau, traj.da, traj.dda, screw=screw).table())
+    print("")
+    if checks:
+        print(f"checks (at {min(MODEL_CHECKED, n)} samples, on the identified model):")
+        print(f"  {'':<44s} {'residual':>9s} {'threshold':>9s}")
+        for text, value in checks:
+            verdict = "PASS" if value <= MODEL_CHECK_TOL else "FAIL"
+            print(f"  {text:<44s} {value:9.2e} {MODEL_CHECK_TOL:9.1e}  {verdict}")
+    else:
+        print("checks: not run (--no-check)")
+    print("")
+    print("wrote " + ", ".join(short(p) for p in written))
+    n_force, n_speed = int(over_force.sum()), int(over_speed.sum())
+    if n_force or n_speed:
+        print(f"psp3 {args.command}: warning: {n_force} sample(s) beyond the force limit, "
+              f"{n_speed} beyond the speed limit", file=sys.stderr)
+    failed = [(t, v) for t, v in checks if not v <= MODEL_CHECK_TOL]
+    if failed:
+        raise CheckFailed(f"{len(failed)} check(s) FAILED: " + ", ".join(
+            f"{t} ({v:.2e} > {MODEL_CHECK_TOL:.1e})" for t, v in failed)
+            + "; the forces are not trustworthy (use --debug to investigate)")

@@ -75,8 +75,11 @@ def run(args: argparse.Namespace) -> None:
     print("")
     print(table(ident, nominal_base(chain, ident.base)))
     err = float(abs(consistent.base_error).max()) if len(consistent.base_error) else 0.0
-    print(f"consistent standard set (positive masses, triangle inequality): largest base "
-          f"error {err:.3g}")
+    match = ("every base value matched within its tolerance (3 std)" if consistent.ok else
+             f"NOT matched within 3 std: {', '.join(consistent.mismatched)} (the set is the "
+             "nearest consistent one)")
+    print(f"consistent standard set (positive masses and inertias, triangle inequality): "
+          f"largest base error {err:.3g}; {match}")
     written = write_model(paths["--output"], ident, consistent, params, args.cut,
                           overwrite=args.force)
     print("")

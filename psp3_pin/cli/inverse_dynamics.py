@@ -7,7 +7,7 @@ import argparse
 from ..errors import UsageError
 from ._common import outputs
 from ._common import params as cli_params
-from ._forces import add_dynamics_options, run_and_write, smoothing
+from ._forces import add_dynamics_options, run_and_write, run_with_model, smoothing
 
 __all__ = ["register", "run"]
 
@@ -30,6 +30,10 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                      help="CSV without derivative columns: fit a smoothing spline (lam >= 0, or "
                      "'gcv' to choose it by cross-validation) instead of interpolating the "
                      "positions; use it for measured, noisy positions")
+    inv.add_argument("--model", metavar="MODEL.json",
+                     help="compute the forces with an identified model (psp3 identify "
+                     "--output), friction included, on the generic noc layer (the compiled "
+                     "method falls back to rnea); --cut must be the model's")
     add_dynamics_options(inv)
     inv.set_defaults(func=run)
     return inv
@@ -38,11 +42,14 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> None:
     """Inverse dynamics of a named or CSV trajectory."""
     params = cli_params(args.param)
-    paths = outputs({"--trajectory": args.trajectory},
+    paths = outputs({"--trajectory": args.trajectory, "--model": args.model},
                     {"--output": args.output, "--plot": args.plot,
                      "--parasitic-plot": args.parasitic_plot}, args.force,
                     images=("--plot", "--parasitic-plot"))
     if args.smoothing is not None and args.trajectory in ("seed", "aggressive"):
         raise UsageError("--smoothing applies to a CSV trajectory (the named ones are exact)")
-    run_and_write(args, args.trajectory, params, smoothing(args.smoothing), *paths.values(),
-                   title_of=lambda traj: f"Inverse dynamics: {traj.name}, {args.cut} cut")
+    def title_of(traj) -> str:
+        return f"Inverse dynamics: {traj.name}, {args.cut} cut"
+    run = run_and_write if args.model is None else run_with_model
+    run(args, args.trajectory, params, smoothing(args.smoothing), *paths.values(),
+        title_of=title_of)

@@ -110,15 +110,15 @@ def read_measurements(path: str | Path) -> Measurements:
     bad = ~np.all(np.isfinite(values), axis=1)
     if np.any(bad):
         r = int(np.argmax(bad))
-        col = wanted[int(np.argmax(~np.isfinite(values[r])))]
-        raise _bad(path, f"line {lines[r]}: column {col} is {values[r, wanted.index(col)]!r}; "
+        c = int(np.argmax(~np.isfinite(values[r])))
+        raise _bad(path, f"line {lines[r]}: column {wanted[c]} is {float(values[r, c])!r}; "
                    "every value must be a finite number (drop or repair the row)")
     t = values[:, 0]
     step = np.flatnonzero(~(np.diff(t) > 0.0))
     if step.size:
         r = int(step[0]) + 1
-        raise _bad(path, f"line {lines[r]}: t = {t[r]!r} does not increase (previous "
-                   f"{t[r - 1]!r}); the times must be strictly increasing")
+        raise _bad(path, f"line {lines[r]}: t = {float(t[r])!r} does not increase (previous "
+                   f"{float(t[r - 1])!r}); the times must be strictly increasing")
     col = {c: k for k, c in enumerate(wanted)}
 
     def three(prefix: str) -> np.ndarray:

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import csv
+import json
+import re
 
 import numpy as np
 import pytest
@@ -10,6 +12,7 @@ import pytest
 import noc
 from psp3_pin import Psp3
 from psp3_pin.cli import main
+from psp3_pin.identification import read_measurements
 from psp3_pin.trajectories import from_csv
 
 EXCITE = ["excite", "--harmonics", "2", "--samples", "21", "--maxiter", "40", "--seed", "1",
@@ -96,3 +99,193 @@ def test_excite_exit_1_on_a_broken_limit(tmp_path, capsys, monkeypatch):
                         lambda self, refine=10: {"angle_limit": 0.01, "a_limits": 0.0})
     assert main([*EXCITE, "-o", str(tmp_path / "e.csv")]) == 1
     assert "angle_limit by 0.01" in one_line_error(capsys)
+
+
+# ------------------------------------------------------------------ psp3 identify, --model
+
+NOISE = 0.1
+
+
+@pytest.fixture(scope="module")
+def measured(excite_csv, tmp_path_factory):
+    """Forces of the true robot (inverse dynamics, friction) along the excitation, noisy."""
+    from psp3_pin.identification.experiment import true_robot
+
+    truth = true_robot(cut="floating")
+    traj = from_csv(excite_csv)
+    tau = noc.inverse_dynamics(truth.chain, traj.a, traj.da, traj.dda,
+                               friction=truth.friction)
+    rng = np.random.default_rng(4)
+    cols = {"t": traj.t, **{f"a{i + 1}": traj.a[:, i] for i in range(3)},
+            **{f"tau{i + 1}": tau[:, i] + rng.normal(0, NOISE, len(traj.t)) for i in range(3)}}
+    folder = tmp_path_factory.mktemp("measured")
+    exact = dict(cols, **{f"da{i + 1}": traj.da[:, i] for i in range(3)},
+                 **{f"dda{i + 1}": traj.dda[:, i] for i in range(3)})
+    return (write(folder / "measured.csv", cols), write(folder / "exact.csv", exact), truth,
+            traj)
+
+
+@pytest.fixture(scope="module")
+def model_json(measured, tmp_path_factory):
+    path = tmp_path_factory.mktemp("model") / "model.json"
+    assert main(["identify", "--data", str(measured[1]), "--friction", "-o", str(path)]) == 0
+    return path
+
+
+def test_identify_prints_the_table_of_the_identification(measured, tmp_path, capsys):
+    from psp3_pin.identification.table import nominal_base
+
+    path = tmp_path / "m.json"
+    assert main(["identify", "--data", str(measured[1]), "--friction", "-o", str(path)]) == 0
+    text = capsys.readouterr().out
+    data = read_measurements(measured[1])
+    chain = Psp3().chain("floating")
+    ident = noc.identify(chain, data.a, data.tau, t=data.t, dqa=data.da, ddqa=data.dda,
+                         friction=True)
+    nominal = nominal_base(chain, ident.base)
+    for name, est, std, nom in zip(ident.base.names, ident.estimate, ident.std, nominal,
+                                   strict=True):
+        line = next(row for row in text.splitlines() if row.startswith(name))
+        assert f"{est:12.6g} {std:10.3g} {nom:12.6g} {(est - nom) / std:8.2f}" in line
+    assert f"{'fit RMS residual [N]':<24s}" + "".join(f"{v:12.4g}" for v in ident.rms) in text
+    assert f"{ident.samples} samples, 28 base parameters" in text
+    assert "derivatives as given" in text and "every base value matched" in text
+    # the friction of the true robot is found, within a few std
+    k = ident.base.names.index("a2.fc")
+    assert abs(ident.estimate[k] - 0.8) < 4 * ident.std[k]
+    saved = json.loads(path.read_text())
+    assert saved["robot"]["cut"] == "floating"
+    assert saved["identification"]["names"] == ident.base.names
+    np.testing.assert_allclose(saved["identification"]["estimate"], ident.estimate,
+                               rtol=1e-12)
+    assert 0.9 * NOISE < max(ident.rms) < 1.1 * NOISE
+
+
+def test_identify_with_spline_derivatives(measured, tmp_path, capsys):
+    assert main(["identify", "--data", str(measured[0]), "--friction", "--smoothing", "gcv",
+                 "-o", str(tmp_path / "m.json")]) == 0
+    text = capsys.readouterr().out
+    assert "derivatives from a smoothing spline (GCV)" in text
+    assert re.search(r"^321 samples", text, re.M)  # of 401: 10 % left out at each end
+
+
+def test_inverse_dynamics_with_the_model(measured, model_json, tmp_path, capsys):
+    out = tmp_path / "f.csv"
+    excite = measured[1]
+    assert main(["inverse-dynamics", "-t", str(excite), "--model", str(model_json), "--cut",
+                 "floating", "-o", str(out), "--quiet"]) == 0
+    captured = capsys.readouterr()
+    assert "falls back" not in captured.out and "--method rnea" in captured.err
+    assert "constraintDynamics reproduces the motion" in captured.out and "PASS" in captured.out
+    header, data = read(out)
+    tau = data[:, header.index("tau1"):header.index("tau3") + 1]
+    # the identified model (consistent set, friction) against an independent computation
+    saved = json.loads(model_json.read_text())
+    chain = noc.with_parameters(Psp3().chain("floating"), saved["consistent"]["theta"])
+    fr = saved["consistent"]["friction"]
+    friction = noc.Friction(viscous=fr["viscous"], coulomb=fr["coulomb"])
+    traj = measured[3]
+    ref = noc.inverse_dynamics(chain, traj.a, traj.da, traj.dda, friction=friction,
+                               method="noc")
+    assert np.abs(tau - ref).max() < 1e-10 * np.abs(ref).max()
+    # and it predicts the true robot's forces to about the noise
+    truth = noc.inverse_dynamics(measured[2].chain, traj.a, traj.da, traj.dda,
+                                 friction=measured[2].friction)
+    assert np.sqrt(np.mean((tau - truth) ** 2)) < 0.5 * NOISE
+    assert main(["inverse-dynamics", "-t", str(excite), "--model", str(model_json), "--cut",
+                 "floating", "--method", "noc", "-o", str(out), "--force", "--quiet"]) == 0
+    assert "L^T rnea = reported forces" in capsys.readouterr().out
+
+
+def test_model_checks_fail_on_a_planted_fault(measured, model_json):
+    from psp3_pin.cli._forces import model_checks
+
+    traj = measured[3]
+    saved = json.loads(model_json.read_text())
+    chain = noc.with_parameters(Psp3().chain("floating"), saved["consistent"]["theta"])
+    tau = noc.inverse_dynamics(chain, traj.a, traj.da, traj.dda)
+    good = model_checks(chain, traj, tau, "rnea", None)
+    assert max(v for _, v in good) < 1e-9
+    bad = model_checks(chain, traj, tau + [0.0, 1e-3, 0.0], "rnea", None)
+    assert min(v for _, v in bad) > 1e-9  # both checks see a 1 mN error
+
+
+def _bad_file(tmp_path, text):
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    return path
+
+
+HEADER = "t,a1,a2,a3,tau1,tau2,tau3\n"
+
+
+@pytest.mark.parametrize("content, message", [
+    (HEADER + "".join(f"{k * 0.01},0.5,0.5,0.5,8,8,8\n" for k in range(5)), "5 samples"),
+    ("t,a1,a2,tau1,tau2,tau3\n" + "0,0.5,0.5,8,8,8\n" * 12, "missing column(s) a3"),
+    (HEADER + "".join(f"{k * 0.01},0.5,0.5,0.5,8,{'nan' if k == 4 else 8},8\n"
+                      for k in range(12)), "line 6: column tau2 is nan"),
+    (HEADER + "".join(f"{(k if k != 5 else 3) * 0.01},0.5,0.5,0.5,8,8,8\n"
+                      for k in range(12)), "line 7: t = 0.03 does not increase"),
+    (HEADER.strip() + ",da1\n" + "0,0.5,0.5,0.5,8,8,8,0\n" * 12, "but not da2"),
+    (HEADER + "".join(f"{k * 0.01},0.5,0.5,0.5,8,8,8\n" for k in range(60)),
+     "cannot see"),
+])
+def test_identify_bad_data_one_line_exit_2(tmp_path, capsys, content, message):
+    path = _bad_file(tmp_path, content)
+    assert main(["identify", "--data", str(path), "-o", str(tmp_path / "m.json")]) == 2
+    line = one_line_error(capsys)
+    assert line.startswith("psp3 identify: error:") and message in line, line
+    assert not (tmp_path / "m.json").exists()
+
+
+def test_identify_too_few_samples_for_the_base_parameters(measured, tmp_path, capsys):
+    header, data = read(measured[1])
+    path = write(tmp_path / "few.csv", {h: data[:20, k] for k, h in enumerate(header)})
+    assert main(["identify", "--data", str(path), "-o", str(tmp_path / "m.json")]) == 2
+    assert "samples" in one_line_error(capsys)
+
+
+def test_identify_usage_errors(measured, tmp_path, capsys):
+    assert main(["identify", "--data", str(measured[1]), "--smoothing", "gcv", "-o",
+                 str(tmp_path / "m.json")]) == 2
+    assert "--smoothing applies to data without" in one_line_error(capsys)
+    assert main(["identify", "--data", str(measured[1]), "-o", str(measured[1])]) == 2
+    assert ".json" in one_line_error(capsys)
+    assert main(["identify", "--data", str(tmp_path / "none.csv"), "-o",
+                 str(tmp_path / "m.json")]) == 2
+    assert "no such file" in one_line_error(capsys)
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda d: "not json", "not a JSON file"),
+    (lambda d: {**d, "format": "x"}, "not a model file"),
+    (lambda d: {**d, "version": 9}, "version 9"),
+    (lambda d: {k: v for k, v in d.items() if k != "consistent"}, "missing field"),
+    (lambda d: {**d, "robot": {**d["robot"], "cut": "spherical"}}, "give --cut spherical"),
+    (lambda d: {**d, "robot": {**d["robot"], "params": {**d["robot"]["params"],
+                                                         "rail_radii": [0.2, 0.2, 0.2]}}},
+     "another robot: rail_radii"),
+    (lambda d: {**d, "consistent": {**d["consistent"], "theta": [1.0, "x"]}},
+     "consistent.theta must be a list"),
+    (lambda d: {**d, "consistent": {**d["consistent"], "friction": {"viscous": {"zz": 1.0},
+                                                                    "coulomb": {}}}},
+     "consistent.friction"),
+])
+def test_inverse_dynamics_refuses_a_bad_model(measured, model_json, tmp_path, capsys, edit,
+                                              message):
+    data = json.loads(model_json.read_text())
+    changed = edit(data)
+    bad = tmp_path / "bad.json"
+    bad.write_text(changed if isinstance(changed, str) else json.dumps(changed))
+    assert main(["inverse-dynamics", "-t", str(measured[1]), "--model", str(bad), "--cut",
+                 "floating", "-o", str(tmp_path / "f.csv"), "--quiet"]) == 2
+    line = one_line_error(capsys)
+    assert message in line, line
+    assert not (tmp_path / "f.csv").exists()
+
+
+def test_inverse_dynamics_refuses_a_model_of_another_cut(measured, model_json, tmp_path,
+                                                         capsys):
+    assert main(["inverse-dynamics", "-t", str(measured[1]), "--model", str(model_json),
+                 "-o", str(tmp_path / "f.csv"), "--quiet"]) == 2
+    assert "identified on the floating cut; give --cut floating" in one_line_error(capsys)
