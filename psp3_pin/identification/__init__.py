@@ -11,7 +11,9 @@ consistent estimate) is :mod:`noc.identification`; this package adds what is par
 - :mod:`.data`: :func:`read_measurements`, the measured CSV of ``psp3 identify``;
 - :mod:`.model_file`: identified models as JSON files (:func:`write_model`,
   :func:`read_model`);
-- :mod:`.table`: the printed table of base parameters against the nominal robot.
+- :mod:`.table`: the printed table of base parameters against the nominal robot;
+- :mod:`.experiment`: a simulated experiment (a "true" robot, computed torque, sensor noise)
+  that closes the loop in notebook 06 and its test.
 """
 
 from .data import MIN_SAMPLES, Measurements, read_measurements
