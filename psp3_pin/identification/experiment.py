@@ -4,18 +4,19 @@ The loop closed without hardware (notebook 06 and its test): :func:`true_robot` 
 nominal robot with an off-centre payload on the platform, every mass 10 % heavier and viscous
 and Coulomb friction on the rails; :func:`measure` drives it along a motion by computed torque
 (:class:`psp3_pin.control.ComputedTorque`, whose model is the nominal robot: it does not know
-the truth) in :func:`noc.simulate` with the friction, and returns what sensors would record:
-the positions quantised by an encoder and the forces with Gaussian noise.
+the truth) in :func:`noc.simulate`, and returns what sensors would record: the positions
+quantised by an encoder and the forces with Gaussian noise, with the simulation's own
+velocities and accelerations (eq. 33 at the output states, exact for the forces applied) beside
+them for the noise-free check.
 
 The rails' Coulomb friction fc sign(v) makes the equations of motion discontinuous, and
-``noc.simulate`` with ``friction=`` (sign) did not get through the velocity reversals of the
-closed loop in reasonable time (DOP853 or LSODA, rtol 1e-9 to 1e-6: stuck for minutes at the
-first reversal). The plant therefore has fc tanh(v / :data:`COULOMB_WIDTH`) (applied in the
-forces' callback; the viscous part is ``friction=``), which equals fc sign(v) to rounding for
+``noc.simulate`` with ``friction=`` (sign) crawled through the velocity reversals of the
+closed loop: 2 s of it did not finish within 60 s (DOP853 at rtol 1e-9; DOP853, RK45 and LSODA
+at rtol 1e-6), against 0.9 s without the Coulomb term. The plant therefore has
+fc tanh(v / :data:`COULOMB_WIDTH`) (applied in the forces' callback; the viscous part is
+``friction=``), which equals fc sign(v) to rounding for
 |v| > 50 widths = 5 mm/s; :func:`exact_samples` marks those samples, where the model of the
-identification (sign) is exact. The simulation's own
-velocities and accelerations (eq. 33 at the output states, exact for the forces applied) come
-with it, for the noise-free check.
+identification (sign) is exact.
 """
 
 from __future__ import annotations
