@@ -76,6 +76,13 @@ def test_excite_prints_the_condition_numbers_and_ranges(tmp_path, capsys):
     assert f"peak |da| {np.abs(tr.da).max():.4g} m/s" in text
     assert f"a in [{tr.a.min():.4f}, {tr.a.max():.4f}] m" in text
     assert "wrote" in text and "401 samples over 1 period, 200 Hz" in text
+    from psp3_pin import kinematics as kin
+
+    pose = kin.direct_kinematics(ref.params, tr.a)
+    assert "peak |theta|, |phi|, |lambda| " + ", ".join(
+        f"{np.degrees(v):.3g}" for v in np.abs(pose.angles).max(axis=0)) + " deg" in text
+    assert f"b in [{pose.b.min():.4f}, {pose.b.max():.4f}] m" in text
+    assert f"peak |dda| {np.abs(tr.dda).max():.4g} m/s^2" in text
 
 
 def test_excite_exit_1_when_not_converged_and_output_rules(tmp_path, capsys):
@@ -159,6 +166,9 @@ def test_identify_prints_the_table_of_the_identification(measured, tmp_path, cap
     np.testing.assert_allclose(saved["identification"]["estimate"], ident.estimate,
                                rtol=1e-12)
     assert 0.9 * NOISE < max(ident.rms) < 1.1 * NOISE
+    consistent = ident.consistent()
+    assert f"largest base error {np.abs(consistent.base_error).max():.3g};" in text
+    assert "residual std sigma [N]  " in text and f"{ident.sigma[0]:12.4g}" in text
 
 
 def test_identify_with_spline_derivatives(measured, tmp_path, capsys):
@@ -192,6 +202,9 @@ def test_inverse_dynamics_with_the_model(measured, model_json, tmp_path, capsys)
     truth = noc.inverse_dynamics(measured[2].chain, traj.a, traj.da, traj.dda,
                                  friction=measured[2].friction)
     assert np.sqrt(np.mean((tau - truth) ** 2)) < 0.5 * NOISE
+    peak = "".join(f"{v:>12.4g}" for v in np.abs(tau).max(axis=0))
+    assert re.search(r"peak \|force\| \[N\] +" + r" +".join(
+        f"{v:.4g}" for v in np.abs(tau).max(axis=0)), captured.out), peak
     assert main(["inverse-dynamics", "-t", str(excite), "--model", str(model_json), "--cut",
                  "floating", "--method", "noc", "-o", str(out), "--force", "--quiet"]) == 0
     assert "L^T rnea = reported forces" in capsys.readouterr().out
