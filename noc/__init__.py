@@ -9,6 +9,8 @@ Every quantity at one sample reads one :class:`State` (built once per sample by 
 functions; build it yourself for several quantities at one sample). :mod:`noc.validation` holds
 the input checks, public for packages built on noc. :mod:`noc.viewer` (imported on first use,
 as ``noc.ChainViewer``) shows any chain in Meshcat and exports an offline HTML page.
+:mod:`noc.identification` identifies the dynamic parameters from measured motions and forces:
+the regressor Y_a = L^T Y_tree, base parameters, weighted least squares, consistent sets.
 """
 
 from . import validation
@@ -52,6 +54,18 @@ from .errors import (
     SingularConfiguration,
     UnknownName,
 )
+from .identification import (
+    BaseParameters,
+    ConsistentEstimate,
+    ExcitationError,
+    Identification,
+    base_parameters,
+    identify,
+    parameter_names,
+    parameters,
+    regressor,
+    with_parameters,
+)
 from .loaders import chain_from_mjcf, chain_from_urdf, read_urdf
 from .simulate import SimulationError, SimulationResult, simulate
 from .state import State
@@ -86,14 +100,18 @@ __all__ = [
     "L",
     "M",
     "T",
+    "BaseParameters",
     "ChainViewer",
     "ClosedChain",
     "Closure",
     "Complement",
     "Completion",
+    "ConsistentEstimate",
     "ConstraintDynamicsCheck",
+    "ExcitationError",
     "ForwardDynamicsDerivatives",
     "Friction",
+    "Identification",
     "InvalidChain",
     "InvalidFile",
     "InverseDynamicsDerivatives",
@@ -119,6 +137,7 @@ __all__ = [
     "UnknownName",
     "__version__",
     "assemble",
+    "base_parameters",
     "chain_from_mjcf",
     "chain_from_urdf",
     "check_chain",
@@ -129,11 +148,15 @@ __all__ = [
     "find_closures",
     "forward_dynamics",
     "forward_dynamics_derivatives",
+    "identify",
     "inverse_dynamics",
     "inverse_dynamics_derivatives",
     "inverse_dynamics_result",
     "joint_space_model",
+    "parameter_names",
+    "parameters",
     "read_urdf",
+    "regressor",
     "regularized_chain",
     "rigid_constraints",
     "simulate",
@@ -142,4 +165,5 @@ __all__ = [
     "validation",
     "viewer",
     "w_g",
+    "with_parameters",
 ]

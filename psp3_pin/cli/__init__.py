@@ -22,6 +22,8 @@ from ..errors import InvalidParameter
 from . import (
     campaign,
     demo,
+    excite,
+    identify,
     inverse_dynamics,
     kinematics,
     optimise,
@@ -38,7 +40,7 @@ __all__ = ["CheckFailed", "get_argument_parser", "main"]
 
 #: The command modules, in the order of ``psp3 --help``.
 COMMANDS = (demo, inverse_dynamics, kinematics, workspace, urdf, params, simulate, view, optimise,
-            sweep, campaign)
+            excite, identify, sweep, campaign)
 
 EPILOG = """\
 units: SI in files and in the Python API (m, s, N, rad); angles in DEGREES on the command line.
@@ -52,6 +54,9 @@ examples:
   psp3 workspace --plot ws.png                reachable tilts and limit margins
   psp3 simulate --trajectory aggressive --perturb 0.005 --output sim.csv --plot sim.png
   psp3 view --task 0.5 15 -10 --html robot.html
+  psp3 excite --output excite.csv             an exciting trajectory for identification
+  psp3 identify --data measured.csv --friction --output model.json
+  psp3 inverse-dynamics --trajectory excite.csv --model model.json -o f.csv
   psp3 sweep --config examples/sweep.toml --output sweep-out      designs on a Dask cluster
   psp3 campaign --config examples/campaign.toml --output camp-out  Monte Carlo of control
 """
