@@ -87,6 +87,8 @@ def run_and_write(args, name: str, params, smoothing, csv_path: Path, png_path: 
     from ..report import planned_work, run_inverse_dynamics
     from ..viz import plots
 
+    if args.cut is None:
+        args.cut = "spherical"
     robot = Psp3(params)
     screw = _screw(args)
     check = not args.no_check
@@ -133,9 +135,9 @@ def run_and_write(args, name: str, params, smoothing, csv_path: Path, png_path: 
 
 
 def add_dynamics_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--cut", choices=CUTS, default="spherical",
+    p.add_argument("--cut", choices=CUTS, default=None,
                    help="the chain of the generic checks (all cuts give the same forces; "
-                   "default spherical)")
+                   "default spherical, or with --model the cut the model was identified on)")
     p.add_argument("--method", choices=(*METHODS, "fast"), default="compiled",
                    help="how the forces are computed: compiled (default; the exact compiled "
                    "3-PSP dynamics, FastDynamics), rnea (the generic noc layer, L^T rnea; "
@@ -200,11 +202,13 @@ def run_with_model(args, name: str, params, smoothing, csv_path: Path, png_path:
 
     from ..actuators import sizing
     from ..energy import CHUNK, chunk_pose
-    from ..identification.model_file import read_model
+    from ..identification.model_file import model_cut, read_model
     from ..model.robot import Psp3
     from ..viz import plots
 
     robot = Psp3(params)
+    if args.cut is None:  # the model's own cut (an unreadable file is reported below)
+        args.cut = model_cut(args.model) or "spherical"
     model = read_model(args.model, params, args.cut, robot.chain(args.cut))
     chain = model.chain(robot.chain(args.cut))
     method = "rnea" if args.method in ("compiled", "fast") else args.method

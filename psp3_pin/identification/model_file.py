@@ -27,10 +27,10 @@ import noc
 
 from .._io import short, write_atomic
 from ..errors import Psp3Error
-from ..model import Psp3Params
+from ..model import CUTS, Psp3Params
 
-__all__ = ["FORMAT", "GEOMETRY", "VERSION", "IdentifiedModel", "ModelFileError", "model_dict",
-           "read_model", "write_model"]
+__all__ = ["FORMAT", "GEOMETRY", "VERSION", "IdentifiedModel", "ModelFileError", "model_cut",
+           "model_dict", "read_model", "write_model"]
 
 FORMAT = "psp3-identified-model"
 VERSION = 1
@@ -126,6 +126,20 @@ def _numbers(path: Path, value: object, n: int, what: str) -> np.ndarray:
     if not ok:
         raise _fail(path, f"{what} must be a list of {n} finite numbers")
     return np.array(value, dtype=float)
+
+
+def model_cut(path: str | Path) -> str | None:
+    """The cut a model file was identified on, or None if the file does not say.
+
+    None for an unreadable file, one that is not JSON or has no such field: :func:`read_model`
+    then reports what is wrong.
+    """
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+        cut = data["robot"]["cut"]
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
+        return None
+    return cut if isinstance(cut, str) and cut in CUTS else None
 
 
 def read_model(path: str | Path, params: Psp3Params, cut: str,

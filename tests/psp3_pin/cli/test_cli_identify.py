@@ -300,5 +300,19 @@ def test_inverse_dynamics_refuses_a_bad_model(measured, model_json, tmp_path, ca
 def test_inverse_dynamics_refuses_a_model_of_another_cut(measured, model_json, tmp_path,
                                                          capsys):
     assert main(["inverse-dynamics", "-t", str(measured[1]), "--model", str(model_json),
-                 "-o", str(tmp_path / "f.csv"), "--quiet"]) == 2
+                 "--cut", "spherical", "-o", str(tmp_path / "f.csv"), "--quiet"]) == 2
     assert "identified on the floating cut; give --cut floating" in one_line_error(capsys)
+
+
+def test_inverse_dynamics_takes_the_model_files_cut_without_cut(measured, model_json, tmp_path,
+                                                                capsys):
+    out, ref = tmp_path / "f.csv", tmp_path / "g.csv"
+    args = ["inverse-dynamics", "-t", str(measured[1]), "--model", str(model_json), "--quiet"]
+    assert main([*args, "-o", str(out)]) == 0
+    assert "floating cut" in capsys.readouterr().out
+    assert main([*args, "--cut", "floating", "-o", str(ref)]) == 0
+    assert out.read_text() == ref.read_text()
+    # without --model the default stays the spherical cut
+    assert main(["inverse-dynamics", "-t", str(measured[1]), "--quiet", "--no-check",
+                 "-o", str(tmp_path / "h.csv")]) == 0
+    assert "spherical cut" in capsys.readouterr().out
