@@ -45,7 +45,7 @@ from .regressor import regressor_batch
 if TYPE_CHECKING:
     from .consistent import ConsistentEstimate
 
-__all__ = ["Identification", "identify"]
+__all__ = ["REVERSAL_WINDOW", "Identification", "away_from_reversals", "identify"]
 
 #: The data's base regressor is rank-deficient when its smallest singular value (columns
 #: scaled to unit norm) is below this fraction of its largest.
@@ -53,6 +53,44 @@ RANK_TOL = 1e-10
 
 #: At least this many equations per base parameter.
 EQUATIONS_PER_PARAMETER = 3
+
+#: The half-width [s] left out around each velocity reversal of an actuated joint by default,
+#: when friction is identified and the derivatives come from the smoothing spline: Coulomb
+#: friction makes the acceleration jump there (by 2 f_c / m), which a spline cannot follow, so
+#: its accelerations are biased within some tens of milliseconds of the reversal (measured on
+#: the 3-PSP: 0.2-0.4 m/s^2 RMS within 30 ms of a reversal, 0.02-0.035 elsewhere).
+REVERSAL_WINDOW = 0.03
+
+
+def away_from_reversals(t: np.ndarray, dqa: np.ndarray, window: float) -> np.ndarray:
+    """The samples farther than ``window`` [s] from every velocity reversal, (N,) bool.
+
+    A reversal of joint j is a sign change of dqa_j between two samples (or a sample where it
+    is exactly zero between nonzero ones); both samples around it count as the reversal.
+
+    Args:
+        t: strictly increasing times, (N,) [s].
+        dqa: actuated velocities, (N, na).
+        window: the half-width left out around each reversal [s], >= 0 (0: keep every sample).
+    """
+    keep = np.ones(len(t), dtype=bool)
+    if window <= 0.0 or len(t) < 2:
+        return keep
+    sign = np.sign(dqa)
+    changes = np.flatnonzero(np.any(sign[1:] != sign[:-1], axis=1))
+    for k in changes:
+        keep &= (t < t[k] - window) | (t > t[k + 1] + window)
+    return keep
+
+
+def _check_window(value: object) -> float | None:
+    if value is None:
+        return None
+    if (isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating))
+            or not math.isfinite(value) or value < 0.0):
+        raise ShapeError("reversal_window", "None or a finite number of seconds >= 0",
+                         repr(value))
+    return float(value)
 
 
 @dataclass(frozen=True)
@@ -241,7 +279,8 @@ def identify(chain: ClosedChain, qa: np.ndarray, tau_a: np.ndarray, *,
              ddqa: np.ndarray | None = None, friction: bool = False,
              smoothing: float | str | None = None, base: BaseParameters | None = None,
              weights: str | np.ndarray = "auto",
-             q_guess: np.ndarray | None = None) -> Identification:
+             q_guess: np.ndarray | None = None,
+             reversal_window: float | None = None) -> Identification:
     """Identify the base parameters from measured positions and actuator forces (WLS).
 
     Args:
@@ -261,6 +300,11 @@ def identify(chain: ClosedChain, qa: np.ndarray, tau_a: np.ndarray, *,
             1 / sigma of the equations, (na,) or (N, na), positive.
         q_guess: full configuration (nq,) to start the completion from (picks the assembly
             mode; default the chain's closed form, or continuation from ``q_reference``).
+        reversal_window: the half-width [s] of the time left out of the fit around each
+            velocity reversal of an actuated joint (a sign change of its velocity: the
+            spline's, or dqa as given); needs t. Default (None): :data:`REVERSAL_WINDOW`
+            (30 ms) when friction is identified with spline derivatives, where the Coulomb
+            jump of the acceleration biases the spline's accelerations; otherwise 0.
 
     Returns:
         the :class:`Identification`.
@@ -285,6 +329,7 @@ def identify(chain: ClosedChain, qa: np.ndarray, tau_a: np.ndarray, *,
         raise ShapeError("dqa, ddqa", "both given or both omitted",
                          "only " + ("dqa" if ddqa is None else "ddqa"))
     lam = check_smoothing(smoothing)
+    window = _check_window(reversal_window)
     base = base_parameters(chain, friction=friction) if base is None else \
         check_base(base, parameter_names(chain, friction=friction), friction)
     b = base.rank
@@ -303,11 +348,18 @@ def identify(chain: ClosedChain, qa: np.ndarray, tau_a: np.ndarray, *,
     else:
         dqa_v, ddqa_v = _samples(dqa, na, "dqa", n), _samples(ddqa, na, "ddqa", n)
         used = np.ones(n, dtype=bool)
+    if window is None:
+        window = REVERSAL_WINDOW if friction and dqa is None else 0.0
+    if window > 0.0:
+        if times is None:
+            raise ShapeError("t", "the sample times (N,) [s] with reversal_window > 0", None)
+        used = used & away_from_reversals(times, dqa_v, window)
     m = int(np.count_nonzero(used))
     if m < need:
         raise ShapeError("qa", f"at least {need} samples ({EQUATIONS_PER_PARAMETER} equations "
                          f"per base parameter: {b} base parameters, {na} equations per sample)",
-                         f"{m} samples used")
+                         f"{m} samples used" + (f" ({window:g} s around the velocity "
+                         "reversals left out: reversal_window)" if window > 0.0 else ""))
     guess = None if q_guess is None else as_vector(q_guess, chain.nq, "q_guess")
     if guess is None and chain.completion is None:
         guess = chain.q_reference

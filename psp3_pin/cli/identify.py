@@ -6,7 +6,7 @@ import argparse
 
 from .._io import short
 from ..model import CUTS
-from ._common import outputs
+from ._common import number, outputs
 from ._common import params as cli_params
 from ._forces import smoothing
 
@@ -33,6 +33,11 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     ide.add_argument("--smoothing", metavar="LAM|gcv",
                      help="without derivative columns: the smoothing spline's lam >= 0, or "
                      "'gcv' (default) to choose it by generalized cross-validation")
+    ide.add_argument("--reversal-window", type=number(0.0, 10.0, unit="s"), metavar="S",
+                     help="time left out of the fit on each side of a rail's velocity reversal "
+                     "[s], in [0, 10] (default 0.03 with --friction and spline derivatives, "
+                     "where Coulomb friction's jump of the acceleration biases the spline; "
+                     "else 0)")
     ide.add_argument("--cut", choices=CUTS, default="floating",
                      help="the chain whose standard parameters are identified (default "
                      "floating: sliders, collars and platform only)")
@@ -65,13 +70,27 @@ def run(args: argparse.Namespace) -> None:
     robot = Psp3(params)
     chain = robot.chain(args.cut)
     ident = noc.identify(chain, data.a, data.tau, t=data.t, dqa=data.da, ddqa=data.dda,
-                         friction=args.friction, smoothing=lam)
+                         friction=args.friction, smoothing=lam,
+                         reversal_window=args.reversal_window)
     consistent = ident.consistent()
     derivatives = "as given" if data.da is not None else (
         "from a smoothing spline (" + ("GCV" if lam in (None, "gcv") else f"lam {lam:g}") + ")")
     print(f"Identification from {short(args.data)}: {len(data.t)} samples over "
           f"{data.t[-1] - data.t[0]:.6g} s, {args.cut} cut"
           + (", friction" if args.friction else "") + f"; derivatives {derivatives}")
+    window = args.reversal_window
+    if window is None:
+        from noc.identification.identify import REVERSAL_WINDOW
+
+        window = REVERSAL_WINDOW if args.friction and data.da is None else 0.0
+    left_out = (["the first and last 10 % of the time (the spline's end effects)"]
+                if data.da is None else [])
+    if window > 0:
+        left_out.append(f"{window * 1e3:g} ms on each side of every velocity reversal "
+                        "(--reversal-window)")
+    if left_out:
+        print(f"left out of the fit: {'; '.join(left_out)}: {len(data.t) - ident.samples} "
+              "samples")
     print("")
     print(table(ident, nominal_base(chain, ident.base)))
     err = float(abs(consistent.base_error).max()) if len(consistent.base_error) else 0.0

@@ -83,7 +83,8 @@ def test_the_nominal_parameters_are_not_the_truth(experiment):
 
 
 def test_spline_derivatives_of_dense_smooth_positions(psp3):
-    res = noc.identify(psp3.chain, psp3.qa, psp3.tau, t=psp3.t, friction=True, base=psp3.base)
+    res = noc.identify(psp3.chain, psp3.qa, psp3.tau, t=psp3.t, friction=True, base=psp3.base,
+                       reversal_window=0.0)
     overall, _ = base_error(res.estimate, psp3.theta_b)
     assert overall < 1e-4
     # the first and last 10 % of the time span are left out
@@ -93,7 +94,7 @@ def test_spline_derivatives_of_dense_smooth_positions(psp3):
     assert res.samples == int(res.used.sum()) == len(res.residual)
     # a given smoothing parameter: an oversmoothed fit is visibly worse
     worse = noc.identify(psp3.chain, psp3.qa, psp3.tau, t=psp3.t, friction=True,
-                         base=psp3.base, smoothing=1e-3)
+                         base=psp3.base, smoothing=1e-3, reversal_window=0.0)
     assert base_error(worse.estimate, psp3.theta_b)[0] > 10 * overall
     # derivatives given: smoothing is ignored
     exact = psp3.identify(smoothing=1e-3)
@@ -258,6 +259,58 @@ def test_non_monotonic_time_names_the_sample(psp3):
     t[100] = np.nan
     with pytest.raises(noc.ShapeError, match="t"):
         noc.identify(psp3.chain, psp3.qa, psp3.tau, t=t, friction=True, base=psp3.base)
+
+
+def test_away_from_reversals_by_hand():
+    from noc.identification.identify import away_from_reversals
+
+    t = np.arange(11) * 0.01
+    v = np.array([[1, 1, 1, 1, -1, -1, -1, -1, -1, -1, -1],
+                  [1, 1, 1, 1, 1, 1, 1, 1, 0, 0, 1]], dtype=float).T
+    # joint 1 reverses between t = 0.03 and 0.04; joint 2 stops at 0.08 and restarts at 0.10
+    keep = away_from_reversals(t, v, 0.015)
+    assert keep.tolist() == [True, True, False, False, False, False,
+                             False, False, False, False, False]
+    assert away_from_reversals(t, v[:, :1], 0.015).tolist() == [
+        True, True, False, False, False, False, True, True, True, True, True]
+    assert away_from_reversals(t, v, 0.0).all()
+
+
+def test_reversal_window_with_friction_and_spline_derivatives(psp3):
+    from noc.identification.identify import REVERSAL_WINDOW, away_from_reversals
+
+    kw = {"t": psp3.t, "friction": True, "base": psp3.base}
+    default = noc.identify(psp3.chain, psp3.qa, psp3.tau, **kw)
+    none = noc.identify(psp3.chain, psp3.qa, psp3.tau, reversal_window=0.0, **kw)
+    wide = noc.identify(psp3.chain, psp3.qa, psp3.tau, reversal_window=0.1, **kw)
+    assert REVERSAL_WINDOW == 0.03
+    # the default leaves out 30 ms either side of the reversals of the spline's velocity
+    spl = [smoothing_spline(psp3.t, psp3.qa[:, j], None).derivative(1)(psp3.t)
+           for j in range(3)]
+    dqa_spline = np.stack(spl, axis=1)
+    expect = none.used & away_from_reversals(psp3.t, dqa_spline, REVERSAL_WINDOW)
+    assert (default.used == expect).all() and default.samples < none.samples
+    assert wide.samples < default.samples
+    # the motion's own reversals, where its true velocity changes sign, are among those left out
+    flips = np.flatnonzero(np.any(np.diff(np.sign(psp3.dqa), axis=0) != 0, axis=1))
+    inner = flips[(psp3.t[flips] > 0.5) & (psp3.t[flips] < 3.5)]
+    assert inner.size and not default.used[inner].any()
+    # the fit stays close on smooth data (fewer samples: about 2.5e-4 here against 1.3e-5
+    # with every sample; the window's benefit shows where Coulomb friction makes the
+    # acceleration jump: tests/psp3_pin/identification/test_loop.py)
+    assert base_error(default.estimate, psp3.theta_b)[0] < 1e-3
+    # derivatives given, or no friction: nothing left out by default
+    assert psp3.identify().samples == len(psp3.t)
+    nofr = noc.identify(psp3.chain, psp3.qa, psp3.tau, t=psp3.t)
+    assert nofr.samples == int(none.used.sum())
+    # given derivatives and an explicit window: reversals of the given dqa
+    given = psp3.identify(t=psp3.t, reversal_window=0.03)
+    assert (given.used == away_from_reversals(psp3.t, psp3.dqa, 0.03)).all()
+    with pytest.raises(noc.ShapeError, match="the sample times"):
+        psp3.identify(reversal_window=0.03)
+    for bad in (-0.1, np.inf, "30ms", True):
+        with pytest.raises(noc.ShapeError, match="reversal_window"):
+            psp3.identify(t=psp3.t, reversal_window=bad)
 
 
 def test_shape_and_option_errors(psp3):

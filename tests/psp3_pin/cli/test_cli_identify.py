@@ -176,7 +176,25 @@ def test_identify_with_spline_derivatives(measured, tmp_path, capsys):
                  "-o", str(tmp_path / "m.json")]) == 0
     text = capsys.readouterr().out
     assert "derivatives from a smoothing spline (GCV)" in text
+    # 10 % left out at each end, and 30 ms either side of each velocity reversal (friction)
+    data = read_measurements(measured[0])
+    ident = noc.identify(Psp3().chain("floating"), data.a, data.tau, t=data.t, friction=True)
+    assert ident.samples < 321
+    assert re.search(rf"^{ident.samples} samples", text, re.M)
+    assert ("left out of the fit: the first and last 10 % of the time (the spline's end "
+            "effects); 30 ms on each side of every velocity reversal (--reversal-window): "
+            f"{401 - ident.samples} samples") in text
+    assert main(["identify", "--data", str(measured[0]), "--friction", "--reversal-window",
+                 "0", "-o", str(tmp_path / "n.json")]) == 0
+    text = capsys.readouterr().out
     assert re.search(r"^321 samples", text, re.M)  # of 401: 10 % left out at each end
+    assert "(the spline's end effects): 80 samples" in text and "reversal" not in text
+    # exact derivatives: nothing left out, no line
+    assert main(["identify", "--data", str(measured[1]), "-o", str(tmp_path / "e.json")]) == 0
+    assert "left out of the fit" not in capsys.readouterr().out
+    assert main(["identify", "--data", str(measured[0]), "--reversal-window", "-1",
+                 "-o", str(tmp_path / "x.json")]) == 2
+    assert "--reversal-window" in one_line_error(capsys)
 
 
 def test_inverse_dynamics_with_the_model(measured, model_json, tmp_path, capsys):

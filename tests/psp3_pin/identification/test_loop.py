@@ -58,14 +58,20 @@ def test_noise_free_base_parameters_recovered_to_1e_8(experiment):
 
 def test_noisy_every_base_parameter_within_3_std_and_cross_validation(experiment):
     ex, data, cv, model, base, truth = experiment
-    keep = away_from_reversals(data.t, data.a)
-    weights = np.where(keep, 1.0, 1e-8)[:, None] * np.ones(3) / NOISE
-    ident = noc.identify(model.nominal, data.a, data.tau, t=data.t, friction=True,
-                         weights=weights)
+    # noc.identify's default with friction and spline derivatives: 30 ms either side of
+    # each velocity reversal left out (noc.identification.identify.REVERSAL_WINDOW)
+    ident = noc.identify(model.nominal, data.a, data.tau, t=data.t, friction=True)
     z = (ident.estimate - truth) / ident.std
     assert np.abs(z).max() < 3.0, dict(zip(base.names, np.round(z, 2), strict=True))
+    # about the samples that the reversals found by a plain GCV spline of the measured
+    # positions leave (an independent finding of the reversals; the splines differ slightly)
+    keep = away_from_reversals(data.t, data.a)
+    edges = (data.t >= 0.1 * data.t[-1]) & (data.t <= 0.9 * data.t[-1])
+    assert abs(int(np.count_nonzero(keep & edges)) - ident.samples) <= 0.06 * ident.samples
+    assert ident.samples < 0.8 * np.count_nonzero(edges)  # the window did leave samples out
     # without leaving out the reversals the spline's acceleration bias shows (measured)
-    biased = noc.identify(model.nominal, data.a, data.tau, t=data.t, friction=True)
+    biased = noc.identify(model.nominal, data.a, data.tau, t=data.t, friction=True,
+                          reversal_window=0.0)
     assert np.abs((biased.estimate - truth) / biased.std).max() > 3.0
     # cross-validation on the aggressive motion: derivatives from the same spline, samples
     # away from the ends and the reversals
