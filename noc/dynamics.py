@@ -67,15 +67,29 @@ Method = Literal["fast", "noc"]
 class Friction:
     """Viscous and Coulomb friction per one-dof joint (eq. 27's w^f).
 
+    tau_f = c_v dq + c_c sign(dq), or with a Coulomb velocity v_c > 0 the smooth
+    c_v dq + c_c tanh(dq / v_c) (Simscape's form): exact sign(dq) makes the equations of
+    motion discontinuous at each velocity reversal, where an adaptive integrator such as
+    :func:`noc.simulate`'s crawls with tiny steps; tanh(dq / v_c) equals sign(dq) to within
+    2 exp(-2 |dq| / v_c) (to rounding beyond about 20 v_c).
+
     Attributes:
         viscous: joint name -> coefficient c_v >= 0 [N s/m or N m s/rad].
         coulomb: joint name -> force c_c >= 0 [N or N m]; sign(0) = 0.
+        coulomb_velocity: v_c >= 0 [m/s or rad/s, each joint in its own unit]; 0 (default)
+            for the exact sign(dq). The regressor's Coulomb columns (:func:`noc.regressor`)
+            are sign(dq): identify on samples away from the reversals when v_c > 0.
     """
 
     viscous: Mapping[str, float] = field(default_factory=dict)
     coulomb: Mapping[str, float] = field(default_factory=dict)
+    coulomb_velocity: float = 0.0
 
     def __post_init__(self) -> None:
+        vc = self.coulomb_velocity
+        if (isinstance(vc, bool) or not isinstance(vc, (int, float, np.integer, np.floating))
+                or not np.isfinite(vc) or vc < 0):
+            raise ShapeError("coulomb_velocity", "a finite number >= 0 [m/s or rad/s]", vc)
         for kind in ("viscous", "coulomb"):
             for name, value in getattr(self, kind).items():
                 if not (isinstance(value, (int, float, np.floating)) and np.isfinite(value)
@@ -103,9 +117,16 @@ class Friction:
         return cv, cc
 
     def torques(self, chain: ClosedChain, dq: np.ndarray) -> np.ndarray:
-        """tau_f = c_v dq + c_c sign(dq), shape (nv,)."""
+        """tau_f of the joints' velocities dq (nv,) or (N, nv), same shape [N or N m]."""
+        return self.law(chain)(dq)
+
+    def law(self, chain: ClosedChain) -> Callable[[np.ndarray], np.ndarray]:
+        """tau_f(dq) with the coefficients resolved once for the chain (see the class)."""
         cv, cc = self.coefficients(chain)
-        return cv * dq + cc * np.sign(dq)
+        vc = float(self.coulomb_velocity)
+        if vc > 0.0:
+            return lambda dq: cv * dq + cc * np.tanh(dq / vc)
+        return lambda dq: cv * dq + cc * np.sign(dq)
 
 
 # ------------------------------------------------------------------------------ the loop
@@ -123,8 +144,7 @@ def _friction(chain: ClosedChain, friction: Friction | None
         return None
     if not isinstance(friction, Friction):
         raise ShapeError("friction", "a noc.Friction or None", type(friction).__name__)
-    cv, cc = friction.coefficients(chain)
-    return lambda dq: cv * dq + cc * np.sign(dq)
+    return friction.law(chain)
 
 
 def validated(chain: ClosedChain, named: dict[str, object], q_guess: object

@@ -166,7 +166,9 @@ def simulate(chain: ClosedChain, qa0: np.ndarray, dqa0: np.ndarray, t_span: tupl
             and the work and dissipation [J]).
         method: a ``solve_ivp`` method (:data:`METHODS`); DOP853 (explicit Runge-Kutta of
             order 8) suits the tight default tolerances.
-        friction: optional joint friction (as :func:`noc.forward_dynamics`).
+        friction: optional joint friction (as :func:`noc.forward_dynamics`). With Coulomb
+            friction, give it a ``coulomb_velocity`` (:class:`noc.Friction`): the exact
+            sign(dq) is discontinuous at each velocity reversal, where the integrator crawls.
         q_guess: full configuration (nq,) near the assembly mode wanted: Newton's method then
             starts from it and continues from each completed configuration. Without it, the
             chain's closed form (if it has one) or Newton from ``chain.q_reference``, continued
@@ -222,6 +224,12 @@ def simulate(chain: ClosedChain, qa0: np.ndarray, dqa0: np.ndarray, t_span: tupl
     if dynamics is not None and not callable(dynamics):
         raise ShapeError("dynamics", "a callable (qa, dqa, tau_a) -> ddqa or None",
                          type(dynamics).__name__)
+    if friction is not None and friction.coulomb_velocity == 0.0 and any(
+            v > 0 for v in friction.coulomb.values()):
+        raise ShapeError("friction", "a noc.Friction with coulomb_velocity > 0 when it has "
+                         "Coulomb friction, e.g. coulomb_velocity=1e-4 [m/s or rad/s] for "
+                         "c_c tanh(dq / v_c): the exact sign(dq) is discontinuous at every "
+                         "velocity reversal, where the integrator stalls", "coulomb_velocity=0")
     if dynamics is not None and friction is not None:
         raise InvalidChain("dynamics replaces noc.forward_dynamics, which holds the friction "
                            "model: give friction or dynamics, not both")
@@ -279,7 +287,7 @@ def _outputs(system: _System, sol: object) -> SimulationResult:
     Q, V = np.empty((n, chain.nq)), np.empty((n, chain.nv))
     tau, ddqa = np.empty((n, na)), np.empty((n, na))
     kin, pot, res = np.empty(n), np.empty(n), np.empty(n)
-    friction = None if system.friction is None else system.friction.coefficients(chain)
+    friction = None if system.friction is None else system.friction.law(chain)
     for k in range(n):
         try:
             guess = system.guess_near(t[k]) if system.continuation else None
@@ -289,8 +297,7 @@ def _outputs(system: _System, sol: object) -> SimulationResult:
                 ddqa[k] = as_vector(system.dynamics(qa[k].copy(), dqa[k].copy(), tau[k]), na,
                                     f"dynamics(t = {t[k]:.9g} s)")
             else:
-                tau_f = None if friction is None else (
-                    friction[0] * s.dq + friction[1] * np.sign(s.dq))
+                tau_f = None if friction is None else friction(s.dq)
                 ddqa[k] = s.forward_dynamics(tau[k], tau_f)
         except SimulationError:
             raise

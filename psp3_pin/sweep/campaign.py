@@ -148,7 +148,8 @@ def simulate_run(task: CampaignTask, k: int, fast: FastDynamics, motion: Motion
             [r["payload_offset_x"], r["payload_offset_y"], r["payload_offset_z"]]))
         joints = plant.actuated
         friction = noc.Friction(viscous=dict.fromkeys(joints, float(r["viscous"])),
-                                coulomb=dict.fromkeys(joints, float(r["coulomb"])))
+                                coulomb=dict.fromkeys(joints, float(r["coulomb"])),
+                                coulomb_velocity=cfg.coulomb_velocity)
         controller = ComputedTorque(plant, motion, cfg.kp, cfg.kd, inverse=fast.inverse)
         noise = Disturbance.draw(int(r["noise_seed"]), cfg.force_noise, cfg.noise_bandwidth)
         a0, da0, _ = motion.state(0.0)

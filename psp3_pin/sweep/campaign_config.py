@@ -27,6 +27,7 @@ SI units; a distribution is a number (fixed), ``{normal = [mean, std]}`` or
     slider_mass = {normal = [0.5, 0.02]}     # each slider [kg]
     viscous = {uniform = [0.0, 2.0]}         # friction of each actuated joint [N s/m]
     coulomb = {uniform = [0.0, 0.5]}         # [N]
+    coulomb_velocity = 1e-4                  # c_c tanh(v / this) [m/s] (a number, > 0)
 
     [errors]
     initial = {normal = [0.0, 0.002]}        # start error of each actuated joint [m]
@@ -48,6 +49,9 @@ from ..trajectories import NAMES
 from ._toml import Table, is_number, read
 
 __all__ = ["TRUE_KEYS", "CampaignConfig", "Distribution", "load_campaign", "parse_campaign"]
+
+#: The default velocity of the Coulomb friction's tanh [m/s] (``[true] coulomb_velocity``).
+COULOMB_VELOCITY = 1e-4
 
 #: The keys of ``[true]`` and their defaults (the nominal robot: no payload, no friction).
 TRUE_KEYS = {"payload_mass": 0.0, "payload_offset_x": 0.0, "payload_offset_y": 0.0,
@@ -82,6 +86,8 @@ class CampaignConfig:
         true: ``[true]`` key -> distribution.
         initial: the start error of each actuated joint.
         force_noise, noise_bandwidth: the force disturbance [N], [Hz].
+        coulomb_velocity: the true robot's Coulomb friction is c_c tanh(v / coulomb_velocity)
+            [m/s] (:class:`noc.Friction`; an integrator cannot step through the exact sign).
     """
 
     runs: int = 4
@@ -100,6 +106,7 @@ class CampaignConfig:
     initial: Distribution = Distribution("fixed", 0.0, 0.0)
     force_noise: float = 0.0
     noise_bandwidth: float = 20.0
+    coulomb_velocity: float = 1e-4
 
     def canonical(self) -> str:
         """The configuration as canonical JSON (for ``--resume``).
@@ -154,7 +161,7 @@ def parse_campaign(data: dict, where: str = "config", base: Path | None = None
                           + f" nor a CSV file ({short(path)} does not exist)")
         name = str(path)
     ctrl = Table(where, "controller", data.get("controller"), ("kp", "kd"))
-    true = Table(where, "true", data.get("true"), tuple(TRUE_KEYS))
+    true = Table(where, "true", data.get("true"), (*TRUE_KEYS, "coulomb_velocity"))
     err = Table(where, "errors", data.get("errors"), ("initial", "force_noise",
                                                       "noise_bandwidth"))
     return CampaignConfig(
@@ -169,6 +176,8 @@ def parse_campaign(data: dict, where: str = "config", base: Path | None = None
         kd=ctrl.number("kd", 40.0, 0.0, 1e5, unit="1/s"),
         true=tuple((k, _distribution(true, k, d)) for k, d in TRUE_KEYS.items()
                    if true.has(k)),
+        coulomb_velocity=true.number("coulomb_velocity", COULOMB_VELOCITY, 0.0, 1.0,
+                                     low_open=True, unit="m/s"),
         initial=_distribution(err, "initial", 0.0),
         force_noise=err.number("force_noise", 0.0, 0.0, 1e6, unit="N"),
         noise_bandwidth=err.number("noise_bandwidth", 20.0, 0.0, 1e4, low_open=True,

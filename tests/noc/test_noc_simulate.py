@@ -169,6 +169,59 @@ def test_friction_dissipates_and_the_balance_holds(chain):
     assert np.abs(res.energy_balance + res.dissipated).max() > 1e-3
 
 
+def test_coulomb_friction_needs_a_coulomb_velocity_and_then_balances(chain, robot):
+    """Exact sign(dq) is refused (the integrator stalls at reversals: a planted 1 s of
+    computed-torque control did not end in 5 min); with tanh(dq / v_c) the rails reverse
+    many times and the work equals the change of energy plus the dissipation."""
+    rails = {"a1": 0.8, "a2": 0.8, "a3": 0.8}
+    motion = aggressive(robot.params)
+    a0, da0, _ = motion.state(0.0)
+    with pytest.raises(noc.ShapeError, match="coulomb_velocity > 0"):
+        simulate(chain, a0, da0, (0.0, 0.1), feedforward(chain, motion),
+                 friction=noc.Friction(coulomb=rails))
+    friction = noc.Friction(viscous=dict.fromkeys(rails, 3.0), coulomb=rails,
+                            coulomb_velocity=1e-4)
+    rtol = 1e-9
+    res = simulate(chain, a0, da0, (0.0, 0.6), feedforward(chain, motion), friction=friction,
+                   t_eval=np.linspace(0.0, 0.6, 121), rtol=rtol, atol=1e-11)
+    assert np.count_nonzero(np.diff(np.sign(res.dqa), axis=0)) >= 3  # reversals crossed
+    assert np.all(np.diff(res.dissipated) >= -1e-12) and res.dissipated[-1] > 1e-2
+    assert np.abs(res.energy_balance).max() < 100 * rtol * np.ptp(res.total)
+    # the dissipation is that of the tanh law: c_v v^2 + c_c v tanh(v / v_c) on each rail,
+    # integrated independently (Simpson on the outputs, dense enough to agree to 1e-4)
+    from scipy.integrate import simpson
+
+    v = res.dqa
+    power = (3.0 * v**2 + 0.8 * v * np.tanh(v / 1e-4)).sum(axis=1)
+    assert abs(simpson(power, x=res.t) - res.dissipated[-1]) < 1e-3 * res.dissipated[-1]
+
+
+def test_the_coulomb_velocity_law_and_its_validation(chain):
+    rails = {"a1": 0.8, "a2": 0.5}
+    smooth = noc.Friction(viscous={"a1": 2.0}, coulomb=rails, coulomb_velocity=1e-3)
+    exact = noc.Friction(viscous={"a1": 2.0}, coulomb=rails)
+    dq = np.zeros(chain.nv)
+    i1, i2 = (chain.model.joints[chain.model.getJointId(n)].idx_v for n in ("a1", "a2"))
+    dq[i1], dq[i2] = 2e-4, -0.05
+    tau = smooth.torques(chain, dq)
+    assert tau[i1] == pytest.approx(2.0 * 2e-4 + 0.8 * np.tanh(0.2), rel=1e-15)
+    assert tau[i2] == pytest.approx(0.5 * np.tanh(-50.0), rel=1e-15)
+    assert exact.torques(chain, dq)[i1] == pytest.approx(2.0 * 2e-4 + 0.8, rel=1e-15)
+    # forward dynamics applies the law given: the difference is L^T of the difference
+    qa, dqa = np.array([0.5, 0.5, 0.5]), np.array([2e-4, -0.05, 0.0])
+    tau_a = np.array([8.0, 8.0, 8.0])
+    jsm = noc.joint_space_model(chain, qa, dqa)
+    d_smooth = noc.forward_dynamics(chain, qa, dqa, tau_a, friction=smooth)
+    d_exact = noc.forward_dynamics(chain, qa, dqa, tau_a, friction=exact)
+    res = noc.inverse_dynamics_result(chain, qa, dqa, np.zeros(3))
+    Lm = noc.L(chain, res.q)
+    diff = Lm.T @ (exact.torques(chain, res.dq) - smooth.torques(chain, res.dq))
+    assert np.allclose(jsm.I @ (d_smooth - d_exact), diff, rtol=1e-9, atol=1e-12)
+    for bad in (-1e-3, np.nan, np.inf, True, "1e-3"):
+        with pytest.raises(noc.ShapeError, match="coulomb_velocity"):
+            noc.Friction(coulomb=rails, coulomb_velocity=bad)
+
+
 # ------------------------------------------------------------------ Newton completion
 
 

@@ -71,6 +71,10 @@ def test_a_perfect_model_tracks_exactly_and_a_wrong_one_does_not():
     assert heavy["peak_tracking_error"] > 1e-5
     rough = one_run(tiny(true=(("coulomb", Distribution("fixed", 1.0, 1.0)),)))
     assert rough["peak_tracking_error"] > 1e-6 and rough["energy_residual"] < 1e-6
+    # the Coulomb friction is the tanh of the config's velocity: a wider one differs
+    wide = one_run(dataclasses.replace(tiny(true=(("coulomb", Distribution("fixed", 1.0, 1.0)),
+                                                  )), coulomb_velocity=0.05))
+    assert abs(wide["peak_tracking_error"] - rough["peak_tracking_error"]) > 1e-9
     start = one_run(tiny(initial=Distribution("fixed", 0.002, 0.002)))
     assert start["peak_tracking_error"] == pytest.approx(0.002 * math.sqrt(3), rel=1e-6)
 

@@ -164,6 +164,10 @@ def test_campaign_config_and_draws():
     assert np.std(runs["initial_error_1"]) > 0
     again = draw_runs(cfg)
     assert all(np.array_equal(runs[k], again[k]) for k in runs)  # seeded
+    assert cfg.coulomb_velocity == 1e-4  # the default tanh velocity of the Coulomb friction
+    assert "coulomb_velocity" not in runs  # a number, not drawn
+    given = CAMPAIGN.replace("viscous = 1.5", "viscous = 1.5\ncoulomb_velocity = 5e-4")
+    assert parse_campaign(tomllib.loads(given), "c.toml").coulomb_velocity == 5e-4
 
 
 @pytest.mark.parametrize("text, words", [
@@ -175,6 +179,8 @@ def test_campaign_config_and_draws():
     ("[campaign]\nduration = 0", ["duration = 0", "(0, 3600]"]),
     ("[campaign]\ntrajectory = 'x.csv'", ["neither seed, aggressive nor a CSV file"]),
     ("[controller]\nkp = -1", ["kp = -1"]),
+    ("[true]\ncoulomb_velocity = 0", ["coulomb_velocity = 0", "(0, 1]"]),
+    ("[true]\ncoulomb_velocity = {uniform = [0, 1]}", ["coulomb_velocity"]),
     ("[errors]\nforce_noise = 'lots'", ["force_noise = 'lots'"]),
 ])
 def test_bad_campaign_config_is_one_line(text, words):
