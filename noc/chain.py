@@ -227,7 +227,7 @@ class ClosedChain:
 
     @property
     def velocity_names(self) -> list[str]:
-        """A label for each entry of dq: the joint name, with ``[k]`` for multi-dof joints."""
+        """A label for each entry of dq, the joint name (with ``[k]`` for multi-dof joints)."""
         labels = []
         for j in range(1, self.model.njoints):
             nv = self.model.joints[j].nv

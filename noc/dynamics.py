@@ -225,8 +225,8 @@ class InverseDynamicsResult:
     def constraint_residual(self) -> np.ndarray:
         """Norms of the position, velocity and acceleration closure residuals, (3,) or (N, 3).
 
-        Position: |phi(q)| [m, rad]; velocity: |Phi dq|; acceleration: |Phi ddq + gamma|,
-        all evaluated afresh by Pinocchio.
+        Position: ``|phi(q)|`` [m, rad]; velocity: ``|Phi dq|``; acceleration:
+        ``|Phi ddq + gamma|``, all evaluated afresh by Pinocchio.
         """
         from .complement import Phi, drift
 

@@ -275,8 +275,8 @@ class State(ForceTerms, BodyTerms, RateTerms):
         """X = Phi_u^+ Phi_a, (nv - na, na): dq_u = -X dq_a (eq. 9).
 
         With redundant closure rows (nc > nv - na), Phi_a must lie in the range of Phi_u
-        (checked per state: |Phi_a - Phi_u X| <= 1e-8 max(|Phi|, 1)); then rank Phi = nv - na
-        and L spans exactly the motions that keep the closures.
+        (checked per state: ``|Phi_a - Phi_u X|`` <= 1e-8 max(``|Phi|``, 1)); then
+        rank Phi = nv - na and L spans exactly the motions that keep the closures.
 
         Raises:
             SingularConfiguration: Phi_u is (nearly) singular, or the closures lock the

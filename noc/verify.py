@@ -130,13 +130,13 @@ class ConstraintDynamicsCheck:
 
     @property
     def acceleration_error(self) -> np.ndarray:
-        """Per sample, |ddq_pin - ddq_noc| / max(|ddq_noc|, 1), shape (N,)."""
+        """Per sample, ``|ddq_pin - ddq_noc|`` / max(``|ddq_noc|``, 1), shape (N,)."""
         diff = np.linalg.norm(self.ddq_pinocchio - self.ddq_noc, axis=-1)
         return diff / np.maximum(np.linalg.norm(self.ddq_noc, axis=-1), 1.0)
 
     @property
     def force_error(self) -> np.ndarray:
-        """Per sample, |lambda_pin - lambda_noc| / max(|lambda_noc|, 1), shape (N,)."""
+        """Per sample, ``|lambda_pin - lambda_noc|`` / max(``|lambda_noc|``, 1), shape (N,)."""
         diff = np.linalg.norm(self.lambda_pinocchio - self.lambda_noc, axis=-1)
         return diff / np.maximum(np.linalg.norm(self.lambda_noc, axis=-1), 1.0)
 

@@ -158,15 +158,15 @@ class SizingReport:
     Attributes:
         duration: ``t[-1] - t[0]`` [s].
         samples: the number of samples N.
-        peak_force: max |F| [N].
+        peak_force: max ``|F|`` [N].
         rms_force: RMS of F [N].
-        peak_power: max |F da| [W] (the mechanical power at the slider, driving or braking).
+        peak_power: max ``|F da|`` [W] (the mechanical power at the slider, driving or braking).
         rms_power: RMS of F da [W].
-        peak_speed: max |da| [m/s].
+        peak_speed: max ``|da|`` [m/s].
         screw: the ball screw used, or ``None``.
-        peak_torque: max |tau| at the motor [N m] (``None`` without a screw).
+        peak_torque: max ``|tau|`` at the motor [N m] (``None`` without a screw).
         rms_torque: RMS of tau [N m] (``None`` without a screw).
-        peak_motor_speed: max |dq_m| [rad/s] (``None`` without a screw).
+        peak_motor_speed: max ``|dq_m|`` [rad/s] (``None`` without a screw).
         peak_motor_rpm: the same in revolutions per minute [rpm] (``None`` without a screw).
     """
 

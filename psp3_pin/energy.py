@@ -5,7 +5,7 @@ in ``urdf/README.md``): each slider is a point mass m_s at its spherical-joint c
 along z; the platform has mass m_p at P and inertia I_p about P in {T}; every other body is
 massless. So
 
-    T = 1/2 m_s sum_i da_i^2 + 1/2 m_p |dP|^2 + 1/2 omega . (R I_p R^T) omega,
+    T = 1/2 m_s sum_i da_i^2 + 1/2 m_p ``|dP|^2`` + 1/2 omega . (R I_p R^T) omega,
     V = -g . (m_s sum_i S_i + m_p P),
 
 with omega the platform's angular velocity in {B}. The rates come from the closed-form rate

@@ -95,8 +95,8 @@ class InverseDynamicsRun:
         motor_torque: (N, 3) [N m] or None.
         sizing: peak and RMS figures per leg.
         checks: the independent checks.
-        over_force: per sample, whether some |force| exceeds ``actuator_effort``, (N,).
-        over_speed: per sample, whether some |speed| exceeds ``actuator_velocity``, (N,).
+        over_force: per sample, whether some ``|force|`` exceeds ``actuator_effort``, (N,).
+        over_speed: per sample, whether some ``|speed|`` exceeds ``actuator_velocity``, (N,).
         force_limit: the robot's ``actuator_effort`` [N].
         speed_limit: the robot's ``actuator_velocity`` [m/s].
     """

@@ -153,7 +153,7 @@ def check_limits(params: Psp3Params, pose: Pose) -> None:
 
 
 def closure_residual(params: Psp3Params, pose: Pose) -> np.ndarray:
-    """The loop-closure residual |P + b_i R e_i - S_i| of each leg, with S_i = V_i + a_i z.
+    """The loop-closure residual ``|P + b_i R e_i - S_i|`` of each leg, with S_i = V_i + a_i z.
 
     Args:
         params: the robot.
@@ -249,7 +249,7 @@ def inverse_kinematics(params: Psp3Params, z: object, theta: object, phi: object
     Raises:
         ShapeError: an input is not a finite scalar or (N,) array (the error names the row), or
             the lengths differ.
-        WorkspaceError: |theta| or |phi| >= pi/2, the isogonic point does not exist, the
+        WorkspaceError: ``|theta|`` or ``|phi|`` >= pi/2, the isogonic point does not exist, the
             closure check fails, or (with ``check_limits``) a joint limit is exceeded; the error
             names the first bad sample.
     """

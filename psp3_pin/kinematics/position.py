@@ -83,8 +83,9 @@ def inverse_kinematics_position(params: Psp3Params, x: float, y: float, z: float
     with rank A = 2, the true w is a multiple s of the null vector; s^2 solves
     ``w1^2 w3^2 s^4 - |w|^2 s^2 + 1 = 0`` (from sin^2 + cos^2 = 1) and both roots are taken, the
     sign of s is fixed by cos phi > 0, and both sign pairs of (sin theta, sin phi) with the
-    required product are tried. Only |theta|, |phi| < 90 deg are considered. Each candidate with
-    every b_i > 0 is polished by Newton steps on the horizontal closure, recomputed with
+    required product are tried. Only ``|theta|``, ``|phi|`` < 90 deg are considered. Each
+    candidate with every b_i > 0 is polished by Newton steps on the horizontal closure,
+    recomputed with
     :func:`inverse_kinematics`, verified (closure residual and position error < 1e-10 m, and
     :func:`direct_kinematics` of its a gives back the same P), deduplicated, and kept if it is
     within the joint limits. Poses come in pairs (theta, phi) and (-theta, -phi): both have the
@@ -102,7 +103,7 @@ def inverse_kinematics_position(params: Psp3Params, x: float, y: float, z: float
         y: y of P in {B} [m].
         z: z of P in {B} [m].
         check_limits: keep only the poses within the joint limits (otherwise every verified
-            pose with |theta|, |phi| < 90 deg).
+            pose with ``|theta|``, ``|phi|`` < 90 deg).
 
     Returns:
         the poses (unbatched), sorted by tilt magnitude theta^2 + phi^2 (near-level first).

@@ -40,7 +40,7 @@ class Pose:
             shape (..., 3, 3).
         angles: (theta, phi, lambda), shape (..., 3) [rad]. They are also the three angles of
             every spherical joint (each collar has the platform's orientation).
-        b: passive prismatic coordinates b_i = |S_i - P|, shape (..., 3) [m].
+        b: passive prismatic coordinates b_i = ``|S_i - P|``, shape (..., 3) [m].
         spheres: spherical-joint centres, ``spheres[..., i, :] = S_i``, in {B},
             shape (..., 3, 3) [m].
     """

@@ -89,7 +89,7 @@ def rotation(theta: object, phi: object, lam: object) -> np.ndarray:
 
 
 def angles_from_rotation(r: object) -> np.ndarray:
-    """The angles (theta, phi, lambda) of R = Rx(theta) Ry(phi) Rz(lambda), |phi| <= pi/2.
+    """The angles (theta, phi, lambda) of R = Rx(theta) Ry(phi) Rz(lambda), ``|phi|`` <= pi/2.
 
     Args:
         r: rotation matrix (or matrices), shape (3, 3) or (N, 3, 3).

@@ -47,7 +47,8 @@ class Psp3Params:
         gravity: gravity acceleration in {B}, shape (3,) [m/s^2].
         home_a: actuated positions of the home pose, shape (3,) [m].
         a_limits: (lower, upper) of each actuated joint a_i [m].
-        angle_limit: bound on |theta_i|, |phi_i|, |lambda_i| of each spherical joint [rad].
+        angle_limit: bound on ``|theta_i|``, ``|phi_i|``, ``|lambda_i|`` of each spherical
+            joint [rad].
         b_limits: (lower, upper) of each passive prismatic joint b_i [m].
         actuator_effort: force limit of each actuator, written to the URDF [N] (example value:
             the paper gives none).

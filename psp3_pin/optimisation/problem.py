@@ -65,8 +65,8 @@ class MotionProblem:
         objective: ``"energy"`` or ``"peak"`` (see the module docstring).
         basis: bumps per joint m, 1 to :data:`~.basis.MAX_BASIS`.
         samples: K, odd, 5 to :data:`MAX_SAMPLES`.
-        force_limit: bound on |F_i| [N] (``None``: ``params.actuator_effort``).
-        velocity_limit: bound on |da_i| [m/s] (``None``: ``params.actuator_velocity``).
+        force_limit: bound on ``|F_i|`` [N] (``None``: ``params.actuator_effort``).
+        velocity_limit: bound on ``|da_i|`` [m/s] (``None``: ``params.actuator_velocity``).
         margin: every limit is narrowed by this fraction of its range (>= 0, < 0.1).
 
     Raises:

@@ -40,7 +40,7 @@ class OptimisedMotion:
         tau: forces of the optimised motion at ``t``, (K, 3) [N] (slider force along +z).
         tau_baseline: forces of the quintic at ``t``, (K, 3) [N].
         cost, baseline_cost: the objective of both motions: the integral of sum F_i^2
-            [N^2 s] (``"energy"``) or the peak |F_i| over the samples [N] (``"peak"``).
+            [N^2 s] (``"energy"``) or the peak ``|F_i|`` over the samples [N] (``"peak"``).
         success: whether SLSQP reports convergence.
         message: SLSQP's message.
         iterations: SLSQP's iterations.

@@ -50,7 +50,7 @@ def aggressive(params: Psp3Params | None = None) -> TaskSpaceMotion:
     0.04 (5 pi)^2 = 9.87 m/s^2, about 1 g), ``theta = 18 deg sin(2 pi 1.5 t)``,
     ``phi = 15 deg cos(2 pi 1.0 t)``. ``z_home`` is the height of the home pose
     (0.5 m for the default parameters). With the default parameters it stays within the joint
-    limits: a in [0.381, 0.604] m, b in [0.175, 0.203] m, |lambda| <= 2.4 deg.
+    limits: a in [0.381, 0.604] m, b in [0.175, 0.203] m, ``|lambda|`` <= 2.4 deg.
 
     Args:
         params: the robot; default :class:`Psp3Params`.
