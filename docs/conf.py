@@ -49,7 +49,6 @@ myst_heading_anchors = 3
 
 # autodoc: the public-api directive lists what each page documents (its module's __all__)
 autodoc_default_options = {
-    "undoc-members": True,
     "show-inheritance": True,
     "member-order": "bysource",
 }
@@ -58,7 +57,9 @@ autoclass_content = "class"
 napoleon_google_docstring = True
 napoleon_numpy_docstring = False
 napoleon_use_rtype = False
-napoleon_use_ivar = True        # "Attributes:" as fields: autodoc documents the attributes once
+# "Attributes:" sections become attribute entries (targets with their descriptions); autodoc
+# adds no undocumented members, so that a dataclass field is described once
+napoleon_use_ivar = False
 typehints_use_signature = False
 typehints_use_signature_return = False
 always_document_param_types = False

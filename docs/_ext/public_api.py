@@ -22,7 +22,10 @@ from docutils import nodes
 from sphinx.application import Sphinx
 from sphinx.errors import PycodeError
 from sphinx.pycode import ModuleAnalyzer
+from sphinx.util import logging
 from sphinx.util.docutils import SphinxDirective
+
+logger = logging.getLogger(__name__)
 
 #: The modules of the API pages, in the order of the pages (the first public name is the home).
 API_MODULES = (
@@ -89,12 +92,21 @@ class PublicApi(SphinxDirective):
             lines.append(f".. auto{kind}:: {full}")
             if kind in ("class", "exception"):
                 lines.append("   :members:")
+                if kind == "class" and self._private_bases(obj, home_of):
+                    # State's methods live in private mixins (noc.bodies, noc.forces, ...)
+                    lines.append("   :inherited-members:")
             lines.append("")
         result: list[nodes.Node] = []
         if aliases:
             result += self._aliases(aliases)
         result += self.parse_text_to_nodes("\n".join(lines))
         return result
+
+    @staticmethod
+    def _private_bases(cls: type, home_of: dict[tuple, str]) -> bool:
+        """Whether some base of ``cls`` is one of our classes with no public name."""
+        return any(base.__module__.split(".")[0] in ("noc", "psp3_pin")
+                   and _key(base.__name__, base) not in home_of for base in cls.__mro__[1:])
 
     def _aliases(self, aliases: list[tuple[str, str, object]]) -> list[nodes.Node]:
         """A list of the names documented elsewhere, each a target in the Python domain."""
@@ -168,6 +180,30 @@ def _replace_napoleon(app: Sphinx) -> None:
             app.connect("autodoc-process-docstring", _napoleon_plain, listener.priority - 1)
 
 
+def _narrative_nitpick(app: Sphinx, env: object, node: nodes.Element,
+                       contnode: nodes.Node) -> None:
+    """A Python reference of a hand-written page that does not resolve is a warning.
+
+    Docstrings may name private modules and third-party types in passing (rendered as text);
+    the pages (the equation table, the guides) must name real public objects, so that a
+    renamed function breaks the ``-W`` build.
+    """
+    if node.get("refdomain") != "py" or str(node.get("refdoc", "")).startswith("api/"):
+        return
+    logger.warning("unresolved reference to %s %r: no such public object in the API pages",
+                   node.get("reftype"), node.get("reftarget"), location=node,
+                   type="ref", subtype="narrative")
+
+
+def _skip_tuple_fields(app: Sphinx, what: str, name: str, obj: object, skip: bool,
+                       options: object) -> bool | None:
+    """A NamedTuple's field accessors ("Alias for field number 0") are not documented:
+    the class's "Attributes:" section describes each field, once."""
+    if what == "class" and str(getattr(obj, "__doc__", "")).startswith("Alias for field number"):
+        return True
+    return None
+
+
 def _compute_homes(app: Sphinx) -> None:
     app.config._public_api_homes = homes()
 
@@ -178,5 +214,7 @@ def setup(app: Sphinx) -> dict:
     _replace_napoleon(app)
     app.add_directive("public-api", PublicApi)
     app.connect("builder-inited", _compute_homes)
+    app.connect("missing-reference", _narrative_nitpick)
+    app.connect("autodoc-skip-member", _skip_tuple_fields)
     app.connect("autodoc-process-docstring", _data_docstring, priority=400)
     return {"parallel_read_safe": True, "parallel_write_safe": True}
