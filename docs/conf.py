@@ -37,6 +37,7 @@ extensions = [
     "sphinx_copybutton",
     "myst_nb",                      # Markdown pages (it loads myst-parser) and the notebooks
     "public_api",                   # docs/_ext: every name of each __all__, each object once
+    "argparse_text",                # docs/_ext: the parsers' help as plain text, not reST
 ]
 
 source_suffix = {".md": "myst-nb", ".ipynb": "myst-nb", ".rst": "restructuredtext"}
@@ -72,6 +73,9 @@ nb_execution_timeout = 600
 nb_execution_raise_on_error = True
 nb_execution_show_tb = True
 nb_merge_streams = True
+
+# the pages are full of command lines: "--force" must not become an en dash
+smartquotes = False
 
 html_theme = "furo"
 html_title = f"psp3-noc {release}"
