@@ -38,8 +38,11 @@ API_MODULES = (
 
 
 def _key(name: str, obj: object) -> tuple:
-    """What makes two public names one object: identity for classes, functions and modules;
-    identity and the same name for data (two equal constants may be unrelated)."""
+    """What makes two public names one object.
+
+    Identity for classes, functions and modules; identity and the same name for data (two
+    equal constants may be unrelated).
+    """
     if isinstance(obj, type | types.FunctionType | types.ModuleType) or callable(obj):
         return ("object", id(obj))
     return ("data", name, id(obj))
@@ -73,7 +76,7 @@ class PublicApi(SphinxDirective):
 
     required_arguments = 1
 
-    def run(self) -> list[nodes.Node]:
+    def run(self) -> list[nodes.Node]:  # noqa: D102 (docutils' hook)
         modname = self.arguments[0]
         if modname not in API_MODULES:
             raise self.error(f"public-api: {modname} is not in API_MODULES of {__file__}")
@@ -122,7 +125,7 @@ class PublicApi(SphinxDirective):
             items += item
             # a class's canonical name (its module's) is registered by autodoc at the home
             canonical = f"{getattr(obj, '__module__', '')}.{getattr(obj, '__qualname__', '')}"
-            if kind != "module" and full != canonical:
+            if kind != "module" and not (kind in ("class", "exception") and full == canonical):
                 domain.note_object(full, kind, node_id, aliased=True, location=self.get_location())
         intro = self.parse_text_to_nodes("Also public here, documented at their home:")
         return [*intro, items]
@@ -197,8 +200,10 @@ def _narrative_nitpick(app: Sphinx, env: object, node: nodes.Element,
 
 def _skip_tuple_fields(app: Sphinx, what: str, name: str, obj: object, skip: bool,
                        options: object) -> bool | None:
-    """A NamedTuple's field accessors ("Alias for field number 0") are not documented:
-    the class's "Attributes:" section describes each field, once."""
+    """Leave out a NamedTuple's field accessors ("Alias for field number 0").
+
+    The class's "Attributes:" section describes each field, once.
+    """
     if what == "class" and str(getattr(obj, "__doc__", "")).startswith("Alias for field number"):
         return True
     return None

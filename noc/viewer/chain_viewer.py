@@ -118,12 +118,17 @@ class ChainViewer:
             a ``visual_model`` of another type or on joints the chain does not have.
         InvalidFile: ``visual_model`` is a file that cannot be read or does not fit the chain.
 
-    Example:
+    Example (from the repository's top folder):
+        >>> import tempfile
+        >>> from pathlib import Path
+        >>> import noc
         >>> chain = noc.chain_from_urdf("robots/fivebar/fivebar.urdf",
         ...                             closures="robots/fivebar/fivebar.yaml")
-        >>> with ChainViewer(chain) as viewer:                          # doctest: +SKIP
+        >>> with tempfile.TemporaryDirectory() as out, ChainViewer(chain) as viewer:
         ...     viewer.display(chain.assemble(chain.qa_of(chain.q_reference) + 0.1))
-        ...     viewer.export_html("fivebar.html")
+        ...     page = viewer.export_html(Path(out) / "fivebar.html")
+        ...     print(page.name, page.stat().st_size > 10_000)
+        fivebar.html True
     """
 
     def __init__(self, chain: ClosedChain, visual_model: pin.GeometryModel | str | os.PathLike

@@ -57,9 +57,14 @@ class FastDynamics:
         InvalidParameter: ``params`` is anything else (e.g. ``0`` or ``[]``).
 
     Example:
+        >>> import numpy as np
+        >>> from psp3_pin.trajectories import aggressive
+        >>> traj = aggressive().sample(5)           # a, da, dda: (5, 3) [m, m/s, m/s^2]
         >>> fast = FastDynamics()
-        >>> tau = fast.inverse(a, da, dda)      # (3,) or (N, 3) [N]
-        >>> dda = fast.forward(a, da, tau)      # (3,) or (N, 3) [m/s^2]
+        >>> tau = fast.inverse(traj.a, traj.da, traj.dda)      # (3,) or (N, 3) [N]
+        >>> dda = fast.forward(traj.a, traj.da, tau)           # (3,) or (N, 3) [m/s^2]
+        >>> bool(np.allclose(dda, traj.dda, rtol=1e-9, atol=1e-9))
+        True
     """
 
     def __init__(self, params: Psp3Params | Psp3 | None = None):

@@ -88,9 +88,14 @@ class Psp3Viewer(_Scene):
         InvalidParameter: an unknown cut, or a bad ``force_scale``.
 
     Example:
-        >>> with Psp3Viewer() as viewer:                         # doctest: +SKIP
+        >>> import math
+        >>> import tempfile
+        >>> from pathlib import Path
+        >>> with tempfile.TemporaryDirectory() as out, Psp3Viewer() as viewer:
         ...     viewer.display(task=(0.5, math.radians(15), 0.0))
-        ...     viewer.export_html("pose.html")
+        ...     page = viewer.export_html(Path(out) / "pose.html")
+        ...     print(page.name, page.stat().st_size > 10_000)
+        pose.html True
     """
 
     def __init__(self, robot: Psp3 | None = None, cut: str = "spherical", *,
