@@ -147,3 +147,28 @@ def test_a_blank_page_is_not_taken_for_a_rendered_one(chromium, tmp_path):
                      "</html>")
     assert not rendered(screenshot(chromium, blank, tmp_path))
     assert "sidebar-tree" not in dump_dom(chromium, blank, tmp_path)
+
+
+def code_cells(notebook: Path) -> int:
+    import json
+
+    return sum(c["cell_type"] == "code" for c in json.loads(notebook.read_text())["cells"])
+
+
+@pytest.mark.parametrize("notebook", sorted((ROOT / "notebooks").glob("*.ipynb")),
+                         ids=lambda p: p.stem)
+def test_each_notebook_is_rendered_with_its_outputs(site, notebook):
+    """Executed at build time: its page has outputs (the notebook itself has none)."""
+    page = site / "notebooks" / f"{notebook.stem}.html"
+    assert page.is_file(), f"{notebook.name} has no page: add it to a toctree"
+    html = page.read_text()
+    outputs = html.count('class="cell_output')
+    assert outputs >= code_cells(notebook) // 2, f"{page.name}: {outputs} outputs"
+    assert "Traceback" not in html
+
+
+@pytest.mark.parametrize("page", ["getting-started", "psp3", "noc-for-your-robot", "simulation",
+                                  "derivatives"])
+def test_the_guides_examples_ran_at_build_time(site, page):
+    html = (site / f"{page}.html").read_text()
+    assert html.count('class="cell_output') == html.count('class="cell docutils container"')
