@@ -50,7 +50,6 @@ myst_heading_anchors = 3
 
 # autodoc: the public-api directive lists what each page documents (its module's __all__)
 autodoc_default_options = {
-    "show-inheritance": True,
     "member-order": "bysource",
 }
 autodoc_member_order = "bysource"

@@ -98,6 +98,8 @@ class PublicApi(SphinxDirective):
                 if kind == "class" and self._private_bases(obj, home_of):
                     # State's methods live in private mixins (noc.bodies, noc.forces, ...)
                     lines.append("   :inherited-members:")
+                elif obj.__bases__ != (object,):
+                    lines.append("   :show-inheritance:")    # not "Bases: object"
             lines.append("")
         result: list[nodes.Node] = []
         if aliases:
