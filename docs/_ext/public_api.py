@@ -29,11 +29,12 @@ logger = logging.getLogger(__name__)
 
 #: The modules of the API pages, in the order of the pages (the first public name is the home).
 API_MODULES = (
-    "noc", "noc.loaders", "noc.viewer", "noc.validation",
+    "noc", "noc.loaders", "noc.viewer", "noc.validation", "noc.identification",
     "psp3_pin", "psp3_pin.model", "psp3_pin.kinematics", "psp3_pin.trajectories",
     "psp3_pin.fast", "psp3_pin.control", "psp3_pin.actuators", "psp3_pin.energy",
     "psp3_pin.checks", "psp3_pin.report", "psp3_pin.workspace", "psp3_pin.optimisation",
-    "psp3_pin.sweep", "psp3_pin.viz", "psp3_pin.validation", "psp3_pin.errors", "psp3_pin.cli",
+    "psp3_pin.identification", "psp3_pin.sweep", "psp3_pin.viz", "psp3_pin.validation",
+    "psp3_pin.errors", "psp3_pin.cli",
 )
 
 

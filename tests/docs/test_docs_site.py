@@ -168,7 +168,7 @@ def test_each_notebook_is_rendered_with_its_outputs(site, notebook):
 
 
 @pytest.mark.parametrize("page", ["getting-started", "psp3", "noc-for-your-robot", "simulation",
-                                  "derivatives"])
+                                  "identification", "derivatives"])
 def test_the_guides_examples_ran_at_build_time(site, page):
     html = (site / f"{page}.html").read_text()
     assert html.count('class="cell_output') == html.count('class="cell docutils container"')
