@@ -71,7 +71,7 @@ class Friction:
     c_v dq + c_c tanh(dq / v_c) (Simscape's form): exact sign(dq) makes the equations of
     motion discontinuous at each velocity reversal, where an adaptive integrator such as
     :func:`noc.simulate`'s crawls with tiny steps; tanh(dq / v_c) equals sign(dq) to within
-    2 exp(-2 |dq| / v_c) (to rounding beyond about 20 v_c).
+    2 exp(-2 ``|dq|`` / v_c) (to rounding beyond about 20 v_c).
 
     Attributes:
         viscous: joint name -> coefficient c_v >= 0 [N s/m or N m s/rad].
