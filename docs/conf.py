@@ -42,7 +42,7 @@ extensions = [
 
 source_suffix = {".md": "myst-nb", ".ipynb": "myst-nb", ".rst": "restructuredtext"}
 root_doc = "index"
-exclude_patterns = ["_build", "jupyter_execute", "**.ipynb_checkpoints", "README.md"]
+exclude_patterns = ["_build", "jupyter_execute", "**.ipynb_checkpoints"]
 
 # MyST: $...$ maths in the pages, ::: fences, anchors for the headings of the pages
 myst_enable_extensions = ["dollarmath", "colon_fence", "deflist"]
@@ -66,9 +66,10 @@ always_document_param_types = False
 typehints_defaults = None
 
 # myst-nb: execute the notebooks at build time (cached; a changed notebook runs again), fail
-# the build on an error in a cell, and stop a cell that runs for more than 10 minutes
+# the build on an error in a cell, and stop a cell that runs for more than 5 minutes (the
+# slowest notebook, 06, takes about 25 s in all; the whole site builds in 40-95 s)
 nb_execution_mode = "cache"
-nb_execution_timeout = 600
+nb_execution_timeout = 300
 nb_execution_raise_on_error = True
 nb_execution_show_tb = True
 nb_merge_streams = True
