@@ -71,7 +71,7 @@ class Friction:
     c_v dq + c_c tanh(dq / v_c) (Simscape's form): exact sign(dq) makes the equations of
     motion discontinuous at each velocity reversal, where an adaptive integrator such as
     :func:`noc.simulate`'s crawls with tiny steps; tanh(dq / v_c) equals sign(dq) to within
-    2 exp(-2 |dq| / v_c) (to rounding beyond about 20 v_c).
+    2 exp(-2 ``|dq|`` / v_c) (to rounding beyond about 20 v_c).
 
     Attributes:
         viscous: joint name -> coefficient c_v >= 0 [N s/m or N m s/rad].
@@ -245,8 +245,8 @@ class InverseDynamicsResult:
     def constraint_residual(self) -> np.ndarray:
         """Norms of the position, velocity and acceleration closure residuals, (3,) or (N, 3).
 
-        Position: |phi(q)| [m, rad]; velocity: |Phi dq|; acceleration: |Phi ddq + gamma|,
-        all evaluated afresh by Pinocchio.
+        Position: ``|phi(q)|`` [m, rad]; velocity: ``|Phi dq|``; acceleration:
+        ``|Phi ddq + gamma|``, all evaluated afresh by Pinocchio.
         """
         from .complement import Phi, drift
 
