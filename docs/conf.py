@@ -80,21 +80,3 @@ smartquotes = False
 html_theme = "furo"
 html_title = f"psp3-noc {release}"
 html_static_path = []
-
-
-# noc/identification/base.py belongs to the identification work (issue 15), whose files this
-# site's work does not edit. Its docstring of base_parameters writes the norm |R_kk|, which
-# reST reads as a substitution (an error under -W). Until that docstring writes ``|R_kk|``, the
-# site shows it as a literal; nothing else is rewritten (tests/docs checks that each entry still
-# matches its docstring, so that a fixed source leaves no stale entry here).
-DOCSTRING_FIXES = {"noc.base_parameters": [("|R_kk|", "``|R_kk|``")]}
-
-
-def _fix_docstring(app, what, name, obj, options, lines):
-    for old, new in DOCSTRING_FIXES.get(name, []):
-        lines[:] = [line.replace(old, new) for line in lines]
-
-
-def setup(app):
-    """The docstring fix-ups above."""
-    app.connect("autodoc-process-docstring", _fix_docstring)

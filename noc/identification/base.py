@@ -12,7 +12,7 @@ They are found numerically (Gautier's method): the regressor is stacked over ran
 states (:mod:`._sampling`), its columns are scaled to unit norm (columns of norm below 1e-10 of
 the largest are exactly zero: those parameters are unidentifiable), and a rank-revealing QR
 with column pivoting (``scipy.linalg.qr(..., pivoting=True)``) gives the rank b: the number of
-|R_kk| above ``tol`` |R_00| (default 1e-10, amid the gap between rounding, about 1e-15, and
+``|R_kk|`` above ``tol |R_00|`` (default 1e-10, amid the gap between rounding, about 1e-15, and
 the weakest real directions, about 1e-6 on the test chains). The independent columns are then
 chosen for readable names, as in Khalil's regrouping rules: inertias before first moments
 before masses, massive bodies before massless ones, then Pinocchio's order, each column kept
@@ -181,7 +181,7 @@ def base_parameters(chain: ClosedChain, *, friction: bool = False, samples: int 
         samples: the number of random states stacked (each gives na rows); at least
             ceil(p / na) so that the stack can have full column rank.
         seed: the seed of the random states (numpy's default_rng).
-        tol: the rank tolerance, relative to the largest |R_kk| of the pivoted QR of the
+        tol: the rank tolerance, relative to the largest ``|R_kk|`` of the pivoted QR of the
             unit-norm columns; default 1e-10.
 
     Returns:

@@ -24,7 +24,7 @@ All quantities are SI: metres, radians, seconds. Heights are along z of the base
 """
 
 from .base import Motion, Trajectory
-from .csv_reader import MIN_CSV_SAMPLES, _read_table, from_csv
+from .csv_reader import MIN_CSV_SAMPLES, from_csv
 from .fourier import FourierMotion
 from .interpolated import InterpolatedMotion
 from .joint import JointSinusoid, Quintic
@@ -45,7 +45,6 @@ __all__ = [
     "Sine",
     "TaskSpaceMotion",
     "Trajectory",
-    "_read_table",
     "aggressive",
     "from_csv",
     "named",

@@ -98,18 +98,3 @@ def test_a_missing_equation_and_a_renamed_function_are_caught():
     with pytest.raises(AttributeError):
         resolve("noc.State.twist")
     assert resolve("noc.State.twists") is importlib.import_module("noc").State.twists
-
-
-def test_each_docstring_fix_up_of_conf_py_still_matches_its_docstring():
-    """conf.py rewrites a few docstrings of files owned by other work (say why there): each
-    entry must still match, else the source was fixed and the entry must go."""
-    import ast
-    import inspect
-
-    tree = ast.parse((DOCS / "conf.py").read_text())
-    fixes = next(ast.literal_eval(node.value) for node in tree.body
-                 if isinstance(node, ast.Assign) and node.targets[0].id == "DOCSTRING_FIXES")
-    for name, pairs in fixes.items():
-        doc = inspect.getdoc(resolve(name))
-        for old, _ in pairs:
-            assert old in doc, f"{name}: {old!r} is gone from its docstring: drop the fix-up"
