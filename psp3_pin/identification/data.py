@@ -10,12 +10,12 @@ plain (``1_0`` is refused), every error names the line.
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from .._csv import read_table
 from .._io import short
 from ..errors import InvalidParameter
 
@@ -62,51 +62,13 @@ def read_measurements(path: str | Path) -> Measurements:
             does not increase (the line is named), or fewer than :data:`MIN_SAMPLES` rows.
     """
     path = Path(path)
-    if not path.is_file():
-        raise _bad(path, "is a directory; give a CSV file" if path.is_dir() else "no such file")
-    try:
-        with path.open("r", newline="", encoding="utf-8-sig") as fh:
-            reader = csv.reader(fh)
-            header, rows, lines = None, [], []
-            for raw in reader:
-                if not raw or all(not c.strip() for c in raw) or raw[0].lstrip()[:1] == "#":
-                    continue
-                if header is None:
-                    header = [c.strip() for c in raw]
-                    continue
-                rows.append(raw)
-                lines.append(reader.line_num)
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise _bad(path, f"cannot read the CSV file ({exc})") from None
-    if header is None:
-        raise _bad(path, "the file has no header line")
-    index = {h: k for k, h in enumerate(header)}
-    missing = [c for c in REQUIRED if c not in index]
-    if missing:
-        raise _bad(path, f"missing column(s) {', '.join(missing)}; the header must name "
-                   f"{', '.join(REQUIRED)} (got {', '.join(header)})")
-    present = [c for c in DERIVATIVES if c in index]
-    if present and len(present) != len(DERIVATIVES):
-        absent = [c for c in DERIVATIVES if c not in index]
-        raise _bad(path, f"has {', '.join(present)} but not {', '.join(absent)}: give all six "
-                   "of da1..3, dda1..3 or none")
-    wanted = list(REQUIRED) + present
-    if len(rows) < MIN_SAMPLES:
-        raise _bad(path, f"{len(rows)} samples; at least {MIN_SAMPLES} are needed (and three "
+    table = read_table(path, "data", short(path), REQUIRED, DERIVATIVES,
+                       "give all six of da1..3, dda1..3 or none")
+    values, lines, wanted = table.values, table.lines, list(table.columns)
+    present = table.has_group
+    if len(values) < MIN_SAMPLES:
+        raise _bad(path, f"{len(values)} samples; at least {MIN_SAMPLES} are needed (and three "
                    "times as many equations as base parameters)")
-    values = np.empty((len(rows), len(wanted)))
-    for r, (raw, line) in enumerate(zip(rows, lines, strict=True)):
-        if len(raw) != len(header):
-            raise _bad(path, f"line {line}: {len(raw)} fields, the header has {len(header)}")
-        for c, col in enumerate(wanted):
-            text = raw[index[col]].strip()
-            try:
-                if "_" in text:
-                    raise ValueError(text)
-                values[r, c] = float(text)
-            except ValueError:
-                raise _bad(path, f"line {line}: column {col}: cannot parse {text!r} as a "
-                           "number") from None
     bad = ~np.all(np.isfinite(values), axis=1)
     if np.any(bad):
         r = int(np.argmax(bad))
@@ -124,4 +86,4 @@ def read_measurements(path: str | Path) -> Measurements:
     def three(prefix: str) -> np.ndarray:
         return values[:, [col[f"{prefix}{i}"] for i in (1, 2, 3)]]
     return Measurements(t, three("a"), three("tau"), three("da") if present else None,
-                        three("dda") if present else None, np.array(lines))
+                        three("dda") if present else None, lines)

@@ -3,12 +3,12 @@
 :func:`from_csv` reads the columns ``t, a1, a2, a3`` (and optionally ``da1..3, dda1..3``) of a
 file into a :class:`~psp3_pin.trajectories.base.Trajectory`; missing derivatives come from a
 spline through the positions (interpolating quintic, or a cubic smoothing spline).
-:func:`_read_table` is the file parser. Units: SI (s, m, m/s, m/s^2).
+The file rules (header, comments, plain numbers, errors naming the line) are those of
+:mod:`psp3_pin._csv`. Units: SI (s, m, m/s, m/s^2).
 """
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 
@@ -16,6 +16,7 @@ import numpy as np
 
 from noc.errors import ShapeError
 
+from .._csv import read_table
 from ..errors import InvalidParameter
 from .base import Trajectory, _first_not_increasing
 
@@ -25,70 +26,6 @@ __all__ = ["MIN_CSV_SAMPLES", "from_csv"]
 MIN_CSV_SAMPLES = 6
 
 _DERIVATIVE_COLUMNS = ("da1", "da2", "da3", "dda1", "dda2", "dda3")
-
-
-
-def _read_table(path: Path) -> tuple[dict[str, int], list[list[float]], list[int]]:
-    """Header index, numeric rows and their line numbers, for the required columns."""
-    where = str(path)
-    if path.is_dir():
-        raise InvalidParameter("trajectory", where, "is a directory; give a CSV file")
-    if not path.is_file():
-        raise InvalidParameter("trajectory", where, "no such file")
-    try:
-        with path.open("r", newline="", encoding="utf-8-sig") as handle:
-            reader = csv.reader(handle)
-            header: list[str] | None = None
-            rows: list[list[str]] = []
-            lines: list[int] = []
-            for raw in reader:
-                if not raw or all(not cell.strip() for cell in raw) or raw[0].lstrip()[:1] == "#":
-                    continue
-                if header is None:
-                    header = [cell.strip() for cell in raw]
-                    continue
-                rows.append(raw)
-                lines.append(reader.line_num)
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise InvalidParameter("trajectory", where, f"cannot read the CSV file ({exc})") from None
-    if header is None:
-        raise InvalidParameter("trajectory", where, "the file has no header line")
-    duplicates = sorted({h for h in header if header.count(h) > 1})
-    if duplicates:
-        raise InvalidParameter("trajectory", where, f"duplicate columns {duplicates}")
-    index = {h: k for k, h in enumerate(header)}
-    missing = [c for c in ("t", "a1", "a2", "a3") if c not in index]
-    if missing:
-        raise InvalidParameter("trajectory", where,
-                               f"missing column(s) {', '.join(missing)}; the header must name "
-                               f"t, a1, a2, a3 (got {', '.join(header)})")
-    wanted = ["t", "a1", "a2", "a3"]
-    present = [c for c in _DERIVATIVE_COLUMNS if c in index]
-    if len(present) == len(_DERIVATIVE_COLUMNS):
-        wanted += list(_DERIVATIVE_COLUMNS)
-    elif present:
-        absent = [c for c in _DERIVATIVE_COLUMNS if c not in index]
-        raise InvalidParameter("trajectory", where, f"has the derivative column(s) "
-                               f"{', '.join(present)} but not {', '.join(absent)}: give all six "
-                               "of da1..3, dda1..3 (used as given) or none (derivatives from a "
-                               "spline through the positions)")
-    values: list[list[float]] = []
-    for raw, line in zip(rows, lines, strict=True):
-        if len(raw) != len(header):
-            raise InvalidParameter("trajectory", where, f"line {line}: {len(raw)} fields, the "
-                                   f"header has {len(header)}")
-        row = []
-        for col in wanted:
-            text = raw[index[col]].strip()
-            try:
-                if "_" in text:  # float() would read 1_0 as 10
-                    raise ValueError(text)
-                row.append(float(text))
-            except ValueError:
-                raise InvalidParameter("trajectory", where, f"line {line}: column {col}: cannot "
-                                       f"parse {text!r} as a number") from None
-        values.append(row)
-    return {c: k for k, c in enumerate(wanted)}, values, lines
 
 
 def from_csv(path: str | Path, *, smoothing: float | str | None = None) -> Trajectory:
@@ -142,11 +79,14 @@ def from_csv(path: str | Path, *, smoothing: float | str | None = None) -> Traje
         if not valid:
             raise InvalidParameter("smoothing", smoothing,
                                    'expected None, a finite number >= 0, or "gcv"')
-    cols, values, lines = _read_table(path)
-    if len(values) < MIN_CSV_SAMPLES:
-        raise InvalidParameter("trajectory", where, f"{len(values)} samples; at least "
+    table = read_table(path, "trajectory", where, ("t", "a1", "a2", "a3"),
+                       _DERIVATIVE_COLUMNS, "give all six of da1..3, dda1..3 (used as given) "
+                       "or none (derivatives from a spline through the positions)")
+    cols = {c: k for k, c in enumerate(table.columns)}
+    data, lines = table.values, table.lines
+    if len(data) < MIN_CSV_SAMPLES:
+        raise InvalidParameter("trajectory", where, f"{len(data)} samples; at least "
                                f"{MIN_CSV_SAMPLES} are needed")
-    data = np.array(values, dtype=float)
     bad = ~np.all(np.isfinite(data), axis=1)
     if np.any(bad):
         k = int(np.argmax(bad))
