@@ -56,3 +56,18 @@ def screenshot(browser: str, html: Path, tmp_path: Path) -> np.ndarray:
     image = matplotlib.image.imread(png)[..., :3]
     assert image.shape == (600, 800, 3)
     return image
+
+
+def dump_dom(browser: str, html: Path, tmp_path: Path) -> str:
+    """The DOM of a page after its scripts ran, by headless chromium."""
+    cmd = [browser, *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / ('dom-' + html.stem)}",
+           "--dump-dom", html.resolve().as_uri()]
+    proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        out, _ = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        pytest.fail("chromium did not dump the page within 60 s")
+    return out.decode(errors="replace")

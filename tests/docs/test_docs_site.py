@@ -6,17 +6,14 @@ real-browser tests do without chromium: see ``tests/browser.py``).
 """
 
 import importlib
-import os
 import pkgutil
 import re
-import signal
-import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-from browser import CHROMIUM_FLAGS, on_ci, screenshot
+from browser import dump_dom, on_ci, screenshot
 
 ROOT = Path(__file__).parents[2]
 HTML = ROOT / "docs" / "_build" / "html"
@@ -93,21 +90,6 @@ def test_the_search_index_lists_the_api(site):
     assert index.startswith("Search.setIndex(")
     for name in ("inverse_dynamics", "ClosedChain", "FastDynamics", "api/noc"):
         assert name in index
-
-
-def dump_dom(browser: str, html: Path, tmp_path: Path) -> str:
-    """The DOM of a page after its scripts ran, by headless chromium."""
-    cmd = [browser, *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / ('dom-' + html.stem)}",
-           "--dump-dom", html.resolve().as_uri()]
-    proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                            stderr=subprocess.DEVNULL, start_new_session=True)
-    try:
-        out, _ = proc.communicate(timeout=60)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.communicate()
-        pytest.fail("chromium did not dump the page within 60 s")
-    return out.decode(errors="replace")
 
 
 def rendered(image: np.ndarray) -> bool:
