@@ -33,6 +33,7 @@ extensions = [
     "sphinx.ext.napoleon",          # Google-style docstrings; before the typehints extension
     "sphinx_autodoc_typehints",
     "sphinx.ext.mathjax",
+    "sphinx-mathjax-offline",       # MathJax 3 copied into the site: formulas render offline
     "sphinxarg.ext",                # the command-line reference, from the argparse parsers
     "sphinx_copybutton",
     "myst_nb",                      # Markdown pages (it loads myst-parser) and the notebooks

@@ -123,6 +123,20 @@ def test_pages_render_in_a_real_browser(site, chromium, tmp_path, page, title, w
         assert entry in sidebar
 
 
+def test_the_formulas_render_offline(site, chromium, tmp_path):
+    """MathJax ships with the site (sphinx-mathjax-offline): no network needed, every formula
+    of the equation page typeset by the browser."""
+    html = site / "equations.html"
+    source = html.read_text()
+    scripts = re.findall(r'<script[^>]*src="([^"]*mathjax[^"]*)"', source)
+    assert scripts and all(not src.startswith(("http:", "https:", "//")) for src in scripts)
+    assert all((html.parent / src).is_file() for src in scripts)
+    spans = source.count('class="math notranslate nohighlight"')
+    assert spans > 50  # eq. 1-33 and the text around them
+    dom = dump_dom(chromium, html, tmp_path)
+    assert dom.count("<mjx-container") == spans
+
+
 def test_a_blank_page_is_not_taken_for_a_rendered_one(chromium, tmp_path):
     blank = tmp_path / "blank.html"
     blank.write_text("<!doctype html><html><head><title>psp3-noc</title></head><body></body>"
