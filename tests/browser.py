@@ -37,21 +37,28 @@ def find_chromium() -> str:
     pytest.skip(message)
 
 
+def _chromium(browser: str, html: Path, profile: Path, action: str, what: str
+              ) -> tuple[bytes, bytes]:
+    """Run headless chromium on a page (its own process group, killed after 60 s)."""
+    cmd = [browser, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", action,
+           html.resolve().as_uri()]
+    proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, start_new_session=True)
+    try:
+        return proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        pytest.fail(f"chromium did not {what} within 60 s")
+
+
 def screenshot(browser: str, html: Path, tmp_path: Path) -> np.ndarray:
     """An 800 x 600 screenshot of an HTML file by headless chromium, as RGB floats in [0, 1]."""
     import matplotlib.image
 
     png = tmp_path / f"{html.stem}.png"
-    cmd = [browser, *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / ('profile-' + html.stem)}",
-           f"--screenshot={png}", html.resolve().as_uri()]
-    proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, start_new_session=True)
-    try:
-        _, err = proc.communicate(timeout=60)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.communicate()
-        pytest.fail("chromium did not finish its screenshot within 60 s")
+    _, err = _chromium(browser, html, tmp_path / ("profile-" + html.stem),
+                       f"--screenshot={png}", "finish its screenshot")
     assert png.is_file(), err.decode(errors="replace")[-2000:]
     image = matplotlib.image.imread(png)[..., :3]
     assert image.shape == (600, 800, 3)
@@ -60,14 +67,6 @@ def screenshot(browser: str, html: Path, tmp_path: Path) -> np.ndarray:
 
 def dump_dom(browser: str, html: Path, tmp_path: Path) -> str:
     """The DOM of a page after its scripts ran, by headless chromium."""
-    cmd = [browser, *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / ('dom-' + html.stem)}",
-           "--dump-dom", html.resolve().as_uri()]
-    proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                            stderr=subprocess.DEVNULL, start_new_session=True)
-    try:
-        out, _ = proc.communicate(timeout=60)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.communicate()
-        pytest.fail("chromium did not dump the page within 60 s")
+    out, _ = _chromium(browser, html, tmp_path / ("dom-" + html.stem), "--dump-dom",
+                       "dump the page")
     return out.decode(errors="replace")

@@ -20,3 +20,21 @@ NONSYM = Psp3Params(rail_radii=(0.17, 0.19, 0.2), rail_angles=(0.0, 2.0, 4.3),
 def rel(a, b):
     """Largest difference relative to the largest reference value (at least 1)."""
     return float(np.abs(np.asarray(a) - np.asarray(b)).max() / max(np.abs(b).max(), 1.0))
+
+
+def one_line_error(capsys) -> str:
+    """The one line a command wrote on stderr (no traceback, exactly one non-blank line)."""
+    err = capsys.readouterr().err.strip()
+    assert "Traceback" not in err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1, err
+    return lines[0]
+
+
+def read_csv(path) -> tuple[list[str], np.ndarray]:
+    """The header and the numbers of a CSV file written by a command."""
+    import csv
+
+    with open(path) as fh:
+        rows = list(csv.reader(fh))
+    return rows[0], np.array(rows[1:], dtype=float)

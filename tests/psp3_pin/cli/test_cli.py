@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from common import ROOT
+from common import ROOT, one_line_error
 
 import noc
 from psp3_pin import Psp3
@@ -23,13 +23,6 @@ def read_csv(path):
     header, data = rows[0], np.array(rows[1:], dtype=float)
     return {name: data[:, k] for k, name in enumerate(header)}
 
-
-def one_line_error(capsys):
-    err = capsys.readouterr().err.strip()
-    assert "Traceback" not in err
-    lines = [line for line in err.splitlines() if line.strip()]
-    assert len(lines) == 1, err
-    return lines[0]
 
 
 def test_demo_writes_the_paper_example_and_prints_the_checks(tmp_path, capsys):

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import csv
 import json
 import re
 
 import numpy as np
 import pytest
+from common import one_line_error, read_csv
 
 import noc
 from psp3_pin import Psp3
@@ -19,10 +19,6 @@ EXCITE = ["excite", "--harmonics", "2", "--samples", "21", "--maxiter", "40", "-
           "--quiet", "--rate", "200"]
 
 
-def read(path):
-    with open(path) as fh:
-        rows = list(csv.reader(fh))
-    return rows[0], np.array(rows[1:], dtype=float)
 
 
 def write(path, cols):
@@ -35,13 +31,6 @@ def write(path, cols):
     return path
 
 
-def one_line_error(capsys):
-    err = capsys.readouterr().err.strip()
-    assert "Traceback" not in err
-    lines = [line for line in err.splitlines() if line.strip()]
-    assert len(lines) == 1, err
-    return lines[0]
-
 
 @pytest.fixture(scope="module")
 def excite_csv(tmp_path_factory):
@@ -51,13 +40,13 @@ def excite_csv(tmp_path_factory):
 
 
 def test_excite_writes_a_trajectory_that_inverse_dynamics_reads(excite_csv, tmp_path, capsys):
-    header, data = read(excite_csv)
+    header, data = read_csv(excite_csv)
     assert header == ["t", "a1", "a2", "a3", "da1", "da2", "da3", "dda1", "dda2", "dda3"]
     assert data.shape == (401, 10) and data[-1, 0] == 2.0
     np.testing.assert_allclose(data[-1, 1:], data[0, 1:], atol=1e-12)  # one whole period
     out = tmp_path / "f.csv"
     assert main(["inverse-dynamics", "-t", str(excite_csv), "-o", str(out), "--quiet"]) == 0
-    _, forces = read(out)
+    _, forces = read_csv(out)
     traj = from_csv(excite_csv)
     ref = noc.inverse_dynamics(Psp3().chain(), traj.a, traj.da, traj.dda)
     assert np.abs(forces[:, 10:13] - ref).max() < 1e-10 * np.abs(ref).max()
@@ -205,7 +194,7 @@ def test_inverse_dynamics_with_the_model(measured, model_json, tmp_path, capsys)
     captured = capsys.readouterr()
     assert "falls back" not in captured.out and "--method rnea" in captured.err
     assert "constraintDynamics reproduces the motion" in captured.out and "PASS" in captured.out
-    header, data = read(out)
+    header, data = read_csv(out)
     tau = data[:, header.index("tau1"):header.index("tau3") + 1]
     # the identified model (consistent set, friction) against an independent computation
     saved = json.loads(model_json.read_text())
@@ -270,7 +259,7 @@ def test_identify_bad_data_one_line_exit_2(tmp_path, capsys, content, message):
 
 
 def test_identify_too_few_samples_for_the_base_parameters(measured, tmp_path, capsys):
-    header, data = read(measured[1])
+    header, data = read_csv(measured[1])
     path = write(tmp_path / "few.csv", {h: data[:20, k] for k, h in enumerate(header)})
     assert main(["identify", "--data", str(path), "-o", str(tmp_path / "m.json")]) == 2
     assert "samples" in one_line_error(capsys)

@@ -1,10 +1,10 @@
 """psp3 optimise: the optimised motion against the quintic, its CSV, figure and errors."""
 
-import csv
 import math
 
 import numpy as np
 import pytest
+from common import one_line_error, read_csv
 
 import noc
 from psp3_pin import Psp3, Psp3Params
@@ -15,18 +15,7 @@ ARGS = ["optimise", "--start-task", "0.45", "-10", "5", "--goal-task", "0.55", "
         "--duration", "0.25", "--quiet"]
 
 
-def read_csv(path):
-    with open(path) as fh:
-        rows = list(csv.reader(fh))
-    return rows[0], np.array(rows[1:], dtype=float)
 
-
-def one_line_error(capsys):
-    err = capsys.readouterr().err.strip()
-    assert "Traceback" not in err
-    lines = [line for line in err.splitlines() if line.strip()]
-    assert len(lines) == 1, err
-    return lines[0]
 
 
 def test_writes_the_trajectory_and_the_figure_and_prints_the_saving(tmp_path, capsys):

@@ -26,7 +26,7 @@ from psp3_pin.trajectories import Trajectory, aggressive, seed
 pytest.importorskip("meshcat")
 
 from browser import screenshot  # noqa: E402
-from common import ROOT
+from common import ROOT, one_line_error
 from processes import alive, meshcat_children
 
 from psp3_pin.viz.viewer import MESHCAT_MISSING, Psp3Viewer  # noqa: E402
@@ -75,13 +75,6 @@ def within(seconds: float, fn, *args, **kwargs):
         raise error[0]
     return result[0]
 
-
-def one_line_error(capsys) -> str:
-    err = capsys.readouterr().err.strip()
-    assert "Traceback" not in err
-    lines = [line for line in err.splitlines() if line.strip()]
-    assert len(lines) == 1, err
-    return lines[0]
 
 
 @pytest.fixture(scope="module")
