@@ -40,35 +40,27 @@ from psp3_pin.sweep.runner import evaluate_chunk, sweep_task  # noqa: E402
 
 #: Two sweeps: masses only (one geometry: designs share the kinematics, the trajectory and
 #: the coverage within a chunk), and the geometry (every design its own kinematics).
-CONFIGS = {
-    "masses": """
+TEMPLATE = """
 [sweep]
 trajectories = ["seed"]
 samples = 201
 chunk_size = {chunk}
 coverage_resolution = 5
 [grid]
-slider_mass = {{min = 0.3, max = 0.7, n = {n}}}
-platform_mass = {{min = 0.8, max = 1.5, n = {n}}}
+{grid}
 [screw]
 lead = 0.005
-""",
-    "geometry": """
-[sweep]
-trajectories = ["seed"]
-samples = 201
-chunk_size = {chunk}
-coverage_resolution = 5
-[grid]
-rail_radii = {{min = 0.16, max = 0.2, n = {n}}}
-slider_mass = {{min = 0.3, max = 0.7, n = {n}}}
-[screw]
-lead = 0.005
-"""}
+"""
+GRIDS = {
+    "masses": ("slider_mass = {{min = 0.3, max = 0.7, n = {n}}}\n"
+               "platform_mass = {{min = 0.8, max = 1.5, n = {n}}}"),
+    "geometry": ("rail_radii = {{min = 0.16, max = 0.2, n = {n}}}\n"
+                 "slider_mass = {{min = 0.3, max = 0.7, n = {n}}}"),
+}
 
 
 def config(kind: str, designs: int, chunk: int):
-    text = CONFIGS[kind].format(chunk=chunk, n=designs)
+    text = TEMPLATE.format(chunk=chunk, grid=GRIDS[kind].format(n=designs))
     return parse_sweep(tomllib.loads(text), "bench")
 
 
@@ -134,7 +126,7 @@ def main() -> None:
         "machine": platform.processor() or platform.machine(), "cores": os.cpu_count(),
         "python": platform.python_version(), "load_average_before": os.getloadavg()[0]}
     started = time.perf_counter()
-    for kind in CONFIGS:
+    for kind in GRIDS:
         report[kind] = scenario(kind, args.quick)
     report["wall_s"] = time.perf_counter() - started
     report["load_average_after"] = os.getloadavg()[0]

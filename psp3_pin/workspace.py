@@ -41,7 +41,8 @@ from .kinematics.rotation import _angles, _rotation
 from .model import Psp3Params
 from .validation import callable_or_none, integer
 
-__all__ = ["CHUNK", "WorkspaceMap", "actuator_space_map", "margins", "task_space_map"]
+__all__ = ["CHUNK", "WorkspaceMap", "actuator_space_map", "margins", "task_space_map",
+           "velocity_map_conditions"]
 
 #: Samples evaluated together (about 2 kB of working memory each: some 35 MB per chunk).
 CHUNK = 16384
@@ -247,6 +248,21 @@ def _rate_matrix(u: np.ndarray, b: np.ndarray) -> np.ndarray:
         mat[:, o + 2, 3], mat[:, o + 2, 4] = bu[:, 1], -bu[:, 0]
         mat[:, o:o + 3, 6 + i] = u[:, i]
     return mat
+
+
+def velocity_map_conditions(params: Psp3Params, pose) -> np.ndarray:
+    """Condition number of the map da -> (dz, r dtheta, r dphi) at solved poses, (N,).
+
+    Args:
+        params: the robot's parameters.
+        pose: a batched :class:`~psp3_pin.kinematics.Pose` of N samples (from
+            :func:`psp3_pin.kinematics.direct_kinematics`).
+
+    Returns:
+        the condition numbers, inf where the rate system is singular (as in the maps).
+    """
+    return _conditions(params, _arm_vectors(params, np.asarray(pose.rotation)),
+                       np.asarray(pose.angles), np.asarray(pose.b))
 
 
 def _conditions(params: Psp3Params, u: np.ndarray, angles: np.ndarray, b: np.ndarray

@@ -11,10 +11,15 @@ physically consistent standard set with the same base values (:mod:`.consistent`
 from .base import BaseParameters, base_parameters
 from .consistent import ConsistentEstimate
 from .errors import ExcitationError
-from .identify import Identification, identify
+from .identify import (
+    REVERSAL_WINDOW,
+    Identification,
+    away_from_reversals,
+    identify,
+)
 from .parameters import INERTIAL_NAMES, parameter_names, parameters, with_parameters
 from .regressor import regressor
 
-__all__ = ["INERTIAL_NAMES", "BaseParameters", "ConsistentEstimate", "ExcitationError",
-           "Identification", "base_parameters", "identify", "parameter_names", "parameters",
-           "regressor", "with_parameters"]
+__all__ = ["INERTIAL_NAMES", "REVERSAL_WINDOW", "BaseParameters", "ConsistentEstimate",
+           "ExcitationError", "Identification", "away_from_reversals", "base_parameters",
+           "identify", "parameter_names", "parameters", "regressor", "with_parameters"]

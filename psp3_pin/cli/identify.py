@@ -80,9 +80,7 @@ def run(args: argparse.Namespace) -> None:
           + (", friction" if args.friction else "") + f"; derivatives {derivatives}")
     window = args.reversal_window
     if window is None:
-        from noc.identification.identify import REVERSAL_WINDOW
-
-        window = REVERSAL_WINDOW if args.friction and data.da is None else 0.0
+        window = noc.identification.REVERSAL_WINDOW if args.friction and data.da is None else 0.0
     left_out = (["the first and last 10 % of the time (the spline's end effects)"]
                 if data.da is None else [])
     if window > 0:

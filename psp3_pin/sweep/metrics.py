@@ -37,10 +37,9 @@ from .. import kinematics as kin
 from ..actuators import BallScrew
 from ..errors import InvalidParameter, SingularConfiguration, WorkspaceError
 from ..fast import FastDynamics
-from ..kinematics.pose import _arm_vectors
 from ..model import Psp3Params
 from ..trajectories import Trajectory, named
-from ..workspace import _conditions, task_space_map
+from ..workspace import task_space_map, velocity_map_conditions
 
 __all__ = ["KINEMATIC_FIELDS", "METRICS", "MetricOptions", "design_rows", "kinematic_metrics",
            "metrics", "status_of"]
@@ -99,8 +98,7 @@ def worst_condition(params: Psp3Params, pose: kin.Pose) -> float:
     Raises:
         SingularConfiguration: the rate system is singular at a pose.
     """
-    cond = _conditions(params, _arm_vectors(params, np.asarray(pose.rotation)),
-                       np.asarray(pose.angles), np.asarray(pose.b))
+    cond = velocity_map_conditions(params, pose)
     bad = np.flatnonzero(~np.isfinite(cond))
     if bad.size:
         raise SingularConfiguration(np.asarray(pose.a)[bad[0]], math.inf,
