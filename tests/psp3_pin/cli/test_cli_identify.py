@@ -323,3 +323,22 @@ def test_inverse_dynamics_takes_the_model_files_cut_without_cut(measured, model_
     assert main(["inverse-dynamics", "-t", str(measured[1]), "--quiet", "--no-check",
                  "-o", str(tmp_path / "h.csv")]) == 0
     assert "spherical cut" in capsys.readouterr().out
+
+
+def test_identify_reports_a_consistent_set_that_misses_the_base_values(measured, tmp_path,
+                                                                       capsys, monkeypatch):
+    """Planted fault: the consistent set misses two base values; the line says which."""
+    import dataclasses
+
+    real = noc.Identification.consistent
+
+    def missing(self, *args, **kwargs):
+        out = real(self, *args, **kwargs)
+        return dataclasses.replace(out, mismatched=[self.base.names[0], self.base.names[3]])
+
+    monkeypatch.setattr(noc.Identification, "consistent", missing)
+    assert main(["identify", "--data", str(measured[1]), "-o", str(tmp_path / "m.json")]) == 0
+    text = capsys.readouterr().out
+    names = noc.base_parameters(Psp3().chain("floating")).names
+    assert f"NOT matched within 3 std: {names[0]}, {names[3]}" in text
+    assert "every base value matched" not in text
