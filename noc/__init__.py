@@ -36,7 +36,6 @@ from .derivatives import (
     inverse_dynamics_derivatives,
 )
 from .dynamics import (
-    Friction,
     InverseDynamicsResult,
     JointSpaceModel,
     forward_dynamics,
@@ -54,6 +53,7 @@ from .errors import (
     SingularConfiguration,
     UnknownName,
 )
+from .friction import Friction
 from .identification import (
     BaseParameters,
     ConsistentEstimate,

@@ -15,8 +15,9 @@ import numpy as np
 
 from .chain import ClosedChain
 from .complement import complement
-from .dynamics import Friction, forward_dynamics
+from .dynamics import forward_dynamics
 from .errors import NocError, ShapeError, SimulationError
+from .friction import Friction
 
 __all__ = ["MAX_FAILED_EVALUATIONS", "Forces"]
 

@@ -12,8 +12,9 @@ tau_a = L^T (rnea(q, dq, ddq) + tau_f): ``method="fast"``. In joint space (eq. 3
     I ddqa + C dqa - tau_g = tau_a,  I = T^T M T,  C = T^T M T_dot + T^T Omega M T,
     tau_g = T^T w_g.
 
-Friction (eq. 27's w^f, dropped by the paper) is optional: viscous and Coulomb per joint,
-tau_f = c_v dq + c_c sign(dq), the force each joint's friction takes from the actuators.
+Friction (eq. 27's w^f, dropped by the paper) is optional: :class:`noc.Friction`, viscous and
+Coulomb per joint (:mod:`noc.friction`), the force each joint's friction takes from the
+actuators.
 
 Sizes: qa, dqa, ddqa, tau_a have na entries (the actuated joints are one-dof); the completed q
 has nq, dq, ddq, tau_f and the tree's forces nv (they differ when the tree has a free-flyer,
@@ -31,7 +32,7 @@ frame1, at the frame's origin, in {B} [N, N m]; the body of frame2 receives the 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -44,9 +45,9 @@ from .errors import (
     NocError,
     ShapeError,
     SingularConfiguration,
-    UnknownName,
     at_sample,
 )
+from .friction import Friction
 from .state import State
 from .validation import as_batch, as_vector, check_result, same_batch
 
@@ -61,72 +62,6 @@ __all__ = [
 ]
 
 Method = Literal["fast", "noc"]
-
-
-@dataclass(frozen=True)
-class Friction:
-    """Viscous and Coulomb friction per one-dof joint (eq. 27's w^f).
-
-    tau_f = c_v dq + c_c sign(dq), or with a Coulomb velocity v_c > 0 the smooth
-    c_v dq + c_c tanh(dq / v_c) (Simscape's form): exact sign(dq) makes the equations of
-    motion discontinuous at each velocity reversal, where an adaptive integrator such as
-    :func:`noc.simulate`'s crawls with tiny steps; tanh(dq / v_c) equals sign(dq) to within
-    2 exp(-2 ``|dq|`` / v_c) (to rounding beyond about 20 v_c).
-
-    Attributes:
-        viscous: joint name -> coefficient c_v >= 0 [N s/m or N m s/rad].
-        coulomb: joint name -> force c_c >= 0 [N or N m]; sign(0) = 0.
-        coulomb_velocity: v_c >= 0 [m/s or rad/s, each joint in its own unit]; 0 (default)
-            for the exact sign(dq). The regressor's Coulomb columns (:func:`noc.regressor`)
-            are sign(dq): identify on samples away from the reversals when v_c > 0.
-    """
-
-    viscous: Mapping[str, float] = field(default_factory=dict)
-    coulomb: Mapping[str, float] = field(default_factory=dict)
-    coulomb_velocity: float = 0.0
-
-    def __post_init__(self) -> None:
-        vc = self.coulomb_velocity
-        if (isinstance(vc, bool) or not isinstance(vc, (int, float, np.integer, np.floating))
-                or not np.isfinite(vc) or vc < 0):
-            raise ShapeError("coulomb_velocity", "a finite number >= 0 [m/s or rad/s]", vc)
-        for kind in ("viscous", "coulomb"):
-            for name, value in getattr(self, kind).items():
-                if not (isinstance(value, (int, float, np.floating)) and np.isfinite(value)
-                        and value >= 0):
-                    raise ShapeError(f"{kind} friction of {name}", "a finite number >= 0",
-                                     value)
-
-    def coefficients(self, chain: ClosedChain) -> tuple[np.ndarray, np.ndarray]:
-        """The coefficients as vectors over the chain's velocities (nv,), (nv,).
-
-        Raises:
-            UnknownName: a joint name is not in the chain's model.
-            InvalidChain: a joint is not a one-dof joint.
-        """
-        cv, cc = np.zeros(chain.nv), np.zeros(chain.nv)
-        for kind, out in (("viscous", cv), ("coulomb", cc)):
-            for name, value in getattr(self, kind).items():
-                if not chain.model.existJointName(name):
-                    raise UnknownName(name, "joint", list(chain.model.names)[1:])
-                joint = chain.model.joints[chain.model.getJointId(name)]
-                if joint.nv != 1:
-                    raise InvalidChain(f'friction needs a one-dof joint; "{name}" has '
-                                       f"nv={joint.nv}")
-                out[joint.idx_v] = float(value)
-        return cv, cc
-
-    def torques(self, chain: ClosedChain, dq: np.ndarray) -> np.ndarray:
-        """tau_f of the joints' velocities dq (nv,) or (N, nv), same shape [N or N m]."""
-        return self.law(chain)(dq)
-
-    def law(self, chain: ClosedChain) -> Callable[[np.ndarray], np.ndarray]:
-        """tau_f(dq) with the coefficients resolved once for the chain (see the class)."""
-        cv, cc = self.coefficients(chain)
-        vc = float(self.coulomb_velocity)
-        if vc > 0.0:
-            return lambda dq: cv * dq + cc * np.tanh(dq / vc)
-        return lambda dq: cv * dq + cc * np.sign(dq)
 
 
 # ------------------------------------------------------------------------------ the loop

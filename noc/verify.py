@@ -29,7 +29,8 @@ import numpy as np
 import pinocchio as pin
 
 from .chain import ClosedChain, check_chain
-from .dynamics import Friction, inverse_dynamics_result
+from .dynamics import inverse_dynamics_result
+from .friction import Friction
 from .state import State
 from .validation import as_batch, same_batch
 

@@ -48,8 +48,8 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ..chain import ClosedChain, check_chain
-from ..dynamics import Friction
 from ..errors import ShapeError
+from ..friction import Friction
 from ..validation import as_float_array
 from .parameters import friction_of, n_inertial, parameter_names, parameters, with_parameters
 from .records import check_base

@@ -29,8 +29,8 @@ import numpy as np
 import pinocchio as pin
 
 from ..chain import ClosedChain, check_chain
-from ..dynamics import Friction
 from ..errors import InvalidChain, ShapeError
+from ..friction import Friction
 from ..validation import as_float_array
 
 __all__ = ["INERTIAL_NAMES", "friction_of", "parameter_names", "parameters", "with_parameters"]
