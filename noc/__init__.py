@@ -13,36 +13,24 @@ as ``noc.ChainViewer``) shows any chain in Meshcat and exports an offline HTML p
 the regressor Y_a = L^T Y_tree, base parameters, weighted least squares, consistent sets.
 """
 
+import sys as _sys
+
 from . import validation
-from .assembly import assemble
-from .chain import ClosedChain, Completion, Mobility, check_chain
-from .closures import CLOSURE_FRAME_PATTERN, Closure, find_closures
-from .complement import (
-    Complement,
-    L,
-    L_dot,
-    L_dot_dqa,
-    Phi,
-    Phi_a,
-    Phi_dot,
-    Phi_u,
-    complement,
-    drift,
-)
-from .derivatives import (
-    ForwardDynamicsDerivatives,
-    InverseDynamicsDerivatives,
-    forward_dynamics_derivatives,
-    inverse_dynamics_derivatives,
-)
 from .dynamics import (
+    ForwardDynamicsDerivatives,
+    Friction,
+    InverseDynamicsDerivatives,
     InverseDynamicsResult,
     JointSpaceModel,
     forward_dynamics,
+    forward_dynamics_derivatives,
     inverse_dynamics,
+    inverse_dynamics_derivatives,
     inverse_dynamics_result,
     joint_space_model,
 )
+from .dynamics import derivatives as _derivatives
+from .dynamics import friction as _friction
 from .errors import (
     InvalidChain,
     InvalidFile,
@@ -53,7 +41,6 @@ from .errors import (
     SingularConfiguration,
     UnknownName,
 )
-from .friction import Friction
 from .identification import (
     BaseParameters,
     ConsistentEstimate,
@@ -67,9 +54,48 @@ from .identification import (
     with_parameters,
 )
 from .loaders import chain_from_mjcf, chain_from_urdf, read_urdf
+from .model import (
+    CLOSURE_FRAME_PATTERN,
+    ClosedChain,
+    Closure,
+    Completion,
+    Mobility,
+    assemble,
+    check_chain,
+    find_closures,
+)
+from .model import assembly as _assembly
+from .model import chain as _chain
+from .model import closures as _closures
+from .model import mobility as _mobility
+from .sample import (
+    Complement,
+    K,
+    K_dot,
+    L,
+    L_dot,
+    L_dot_dqa,
+    M,
+    Omega,
+    Phi,
+    Phi_a,
+    Phi_dot,
+    Phi_u,
+    State,
+    T,
+    complement,
+    drift,
+    twist_rates,
+    twists,
+    w_g,
+)
+from .sample import bodies as _bodies
+from .sample import complement as _complement
+from .sample import forces as _forces
+from .sample import rates as _rates
+from .sample import state as _state
+from .sample import twists as _twists
 from .simulate import SimulationError, SimulationResult, simulate
-from .state import State
-from .twists import K, K_dot, M, Omega, T, twist_rates, twists, w_g
 from .verify import (
     ConstraintDynamicsCheck,
     check_constraint_dynamics,
@@ -78,19 +104,34 @@ from .verify import (
     rigid_constraints,
 )
 
+#: The modules of noc 0.1's flat layout, each now in the subpackage of its stage: the old
+#: paths (``import noc.state``, ``from noc.assembly import ...``) stay importable, as the same
+#: module objects (``noc.dynamics`` is itself the subpackage of the same name).
+MOVED_MODULES = {
+    "assembly": _assembly, "bodies": _bodies, "chain": _chain, "closures": _closures,
+    "complement": _complement, "derivatives": _derivatives, "forces": _forces,
+    "friction": _friction, "mobility": _mobility, "rates": _rates, "state": _state,
+    "twists": _twists,
+}
+for _old, _module in MOVED_MODULES.items():
+    _sys.modules.setdefault(f"{__name__}.{_old}", _module)
+
 __version__ = "0.1.0"
 
 
 def __getattr__(name: str) -> object:
     """``noc.ChainViewer`` and ``noc.viewer``, imported on first use (``import noc`` stays light).
 
-    Meshcat itself is imported only when a viewer is made.
+    Meshcat itself is imported only when a viewer is made. The flat module paths of noc 0.1
+    that no public name shadows (``noc.state``, ``noc.chain``, ...) give the moved modules.
     """
     if name in ("ChainViewer", "viewer"):
         import importlib
 
         module = importlib.import_module(".viewer", __name__)
         return module if name == "viewer" else module.ChainViewer
+    if name in MOVED_MODULES:  # noc.state, noc.chain, ...: the moved modules (not shadowed)
+        return MOVED_MODULES[name]
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 

@@ -25,6 +25,9 @@ The solves are products with the explicit (pseudo-)inverse, nu x nc: LAPACK's so
 several right-hand sides (``dgetrs``, ``dtrtrs``) go through OpenBLAS's threaded triangular
 solve, which on a busy machine waits milliseconds for its threads even for a 6 x 6 matrix;
 the factorisations and small products are single-threaded.
+
+:func:`spd_solve` solves with a symmetric positive definite matrix (the generalized inertia
+I) by Cholesky and two triangular solves.
 """
 
 from __future__ import annotations
@@ -160,3 +163,26 @@ class PassiveFactor:
     def solve_transpose(self, c: np.ndarray) -> np.ndarray:
         """Solve: y = (Phi_u^+)^T c, (nc,) for c (nu,), the least-norm y with Phi_u^T y = c."""
         return self.pinv.T @ c
+
+
+def spd_solve(inertia: np.ndarray, rhs: np.ndarray, q: np.ndarray,
+              symmetric: bool = False) -> np.ndarray:
+    """The x with I x = rhs for a symmetric positive definite I (na, na), by Cholesky.
+
+    I is symmetrized first unless ``symmetric`` says it already is.
+
+    Raises:
+        SingularConfiguration: I is not positive definite (its condition number is reported).
+    """
+    sym = inertia if symmetric else 0.5 * (inertia + inertia.T)
+    c, info = lapack.dpotrf(sym, lower=1)
+    if info == 0:  # two triangular solves; LAPACK's would thread (see noc._linalg)
+        y, info = lapack.dtrtrs(c, rhs, lower=1)
+        if info == 0:
+            x, info = lapack.dtrtrs(c, y, lower=1, trans=1)
+            if info == 0:
+                return x
+    eig = np.linalg.eigvalsh(sym)
+    cond = float("inf") if eig[0] <= 0 else float(eig[-1] / eig[0])
+    raise SingularConfiguration(q, cond, float("inf"),
+                                what="the generalized inertia I (not positive definite)")

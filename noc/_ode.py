@@ -13,11 +13,11 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .chain import ClosedChain
-from .complement import complement
-from .dynamics import forward_dynamics
+from .dynamics.forward import forward_dynamics
+from .dynamics.friction import Friction
 from .errors import NocError, ShapeError, SimulationError
-from .friction import Friction
+from .model.chain import ClosedChain
+from .sample.complement import complement
 
 __all__ = ["MAX_FAILED_EVALUATIONS", "Forces"]
 

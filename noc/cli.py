@@ -40,10 +40,10 @@ import pinocchio as pin
 from scipy.interpolate import make_interp_spline
 
 from .assembly import residual_and_jacobian
-from .chain import ClosedChain
-from .dynamics import inverse_dynamics
+from .dynamics.inverse import inverse_dynamics
 from .errors import NocError
 from .loaders import chain_from_mjcf, chain_from_urdf
+from .model.chain import ClosedChain
 
 __all__ = ["UsageError", "get_argument_parser", "joint_unit", "main"]
 

@@ -38,10 +38,10 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ._ode import MAX_FAILED_EVALUATIONS, Forces, _Abort, _failed_run, _System  # noqa: F401
-from .chain import ClosedChain, check_chain
+from .dynamics.friction import Friction
 from .errors import InvalidChain, NocError, ShapeError, SimulationError
-from .friction import Friction
-from .state import State
+from .model.chain import ClosedChain, check_chain
+from .sample.state import State
 from .validation import as_float_array, as_vector
 from .verify import energy
 

@@ -28,10 +28,10 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .chain import ClosedChain, check_chain
-from .dynamics import inverse_dynamics_result
-from .friction import Friction
-from .state import State
+from .dynamics.friction import Friction
+from .dynamics.inverse import inverse_dynamics_result
+from .model.chain import ClosedChain, check_chain
+from .sample.state import State
 from .validation import as_batch, same_batch
 
 __all__ = ["ConstraintDynamicsCheck", "check_constraint_dynamics", "energy",

@@ -10,6 +10,9 @@ paper's example motion and others (:mod:`psp3_pin.trajectories`), ball-screw con
 
 __version__ = "0.1.0"
 
+import sys as _sys
+
+from . import robot as _robot
 from .actuators import BallScrew, SizingReport, sizing
 from .errors import (
     InvalidParameter,
@@ -23,7 +26,10 @@ from .errors import (
 )
 from .kinematics import Pose, PoseRates
 from .model import Psp3Params
-from .model.robot import ACTUATED, Psp3
+from .robot import ACTUATED, Psp3
+
+# the robot was psp3_pin.model.robot: that path stays importable (the same module)
+_sys.modules.setdefault(f"{__name__}.model.robot", _robot)
 
 __all__ = [
     "ACTUATED",

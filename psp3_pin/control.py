@@ -26,7 +26,7 @@ import numpy as np
 import noc
 
 from .errors import InvalidParameter
-from .model.robot import Psp3
+from .robot import Psp3
 from .trajectories import InterpolatedMotion, Motion
 
 __all__ = ["ComputedTorque", "Feedforward", "InterpolatedMotion", "with_payload"]

@@ -53,7 +53,7 @@ from .energy import chunk_pose, energy_rate
 from .energy import energy as closed_form_energy
 from .errors import InvalidParameter
 from .fast import FastDynamics
-from .model.robot import Psp3
+from .robot import Psp3
 from .trajectories import Trajectory
 
 __all__ = ["MAX_POWER_THRESHOLD", "METHODS", "MIN_POWER_SAMPLES", "POWER_SAFETY",

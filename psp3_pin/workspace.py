@@ -35,7 +35,7 @@ import numpy as np
 
 from . import kinematics as kin
 from .errors import InvalidParameter
-from .kinematics.pose import _arm_vectors, _opposite_arm_angles
+from .kinematics.pose import _arm_vectors, opposite_arm_angles
 from .kinematics.records import _CLOSURE_TOL, MAX_POSITION
 from .kinematics.rotation import _angles, _rotation
 from .model import Psp3Params
@@ -156,7 +156,7 @@ def _task_poses(params: Psp3Params, v: np.ndarray) -> tuple[np.ndarray, ...]:
     rail = params.rail_points
     w = np.zeros((n, 3, 3))
     w[:, :, :2] = np.einsum("nij,kj->nki", q2inv, rail[:, :2])
-    p, _, exists = _isogonic(w, _opposite_arm_angles(params))
+    p, _, exists = _isogonic(w, opposite_arm_angles(params))
     ok &= exists
     rel = w[:, 0, :2] - p[:, :2]
     lam = np.arctan2(rel[:, 1], rel[:, 0]) - params.arm_angles[0]
@@ -175,7 +175,7 @@ def _actuator_poses(params: Psp3Params, v: np.ndarray) -> tuple[np.ndarray, ...]
     """Direct kinematics of rows (a1, a2, a3): mask, a, arms u_i = R e_i, angles, b."""
     ok = np.all(np.abs(v) <= MAX_POSITION, axis=1)
     s = params.rail_points[None] + v[:, :, None] * _EZ
-    p, normal, exists = _isogonic(s, _opposite_arm_angles(params))
+    p, normal, exists = _isogonic(s, opposite_arm_angles(params))
     ok &= exists & (normal[:, 2] > 0.0)  # not flipped
     b = np.linalg.norm(s - p[:, None, :], axis=2)
     u1 = (s[:, 0] - p) / b[:, :1]

@@ -1,6 +1,6 @@
 """``.. public-api:: package``: document every name of a package's ``__all__``, each object once.
 
-The packages re-export their names (``noc.ClosedChain`` is ``noc.chain.ClosedChain``,
+The packages re-export their names (``noc.ClosedChain`` is ``noc.model.chain.ClosedChain``,
 ``psp3_pin.ShapeError`` is ``noc.ShapeError``, ``psp3_pin.Pose`` is
 ``psp3_pin.kinematics.Pose``). Documenting an object twice would give Sphinx two descriptions
 of one canonical name (a warning, and cross-references with two targets). So each class,
@@ -29,7 +29,8 @@ logger = logging.getLogger(__name__)
 
 #: The modules of the API pages, in the order of the pages (the first public name is the home).
 API_MODULES = (
-    "noc", "noc.loaders", "noc.viewer", "noc.validation", "noc.identification",
+    "noc", "noc.model", "noc.sample", "noc.dynamics", "noc.loaders", "noc.viewer",
+    "noc.validation", "noc.identification",
     "psp3_pin", "psp3_pin.model", "psp3_pin.kinematics", "psp3_pin.trajectories",
     "psp3_pin.fast", "psp3_pin.control", "psp3_pin.actuators", "psp3_pin.energy",
     "psp3_pin.checks", "psp3_pin.report", "psp3_pin.workspace", "psp3_pin.optimisation",

@@ -17,9 +17,9 @@ import math
 
 import numpy as np
 
-from ..chain import ClosedChain
 from ..errors import InvalidChain, NocError
-from ..state import State
+from ..model.chain import ClosedChain
+from ..sample.state import State
 
 __all__ = ["random_states"]
 

@@ -29,8 +29,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from ..chain import ClosedChain, check_chain
 from ..errors import ShapeError
+from ..model.chain import ClosedChain, check_chain
 from ..validation import as_float_array
 from ._sampling import random_states
 from .parameters import parameter_names

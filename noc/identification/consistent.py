@@ -42,22 +42,35 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..chain import ClosedChain, check_chain
+from ..dynamics.friction import Friction
 from ..errors import ShapeError
-from ..friction import Friction
+from ..model.chain import ClosedChain, check_chain
 from ..validation import as_float_array
+from .base import BaseParameters
 from .parameters import friction_of, n_inertial, parameter_names, parameters, with_parameters
 from .records import check_base
 
-if TYPE_CHECKING:
-    from .identify import Identification
+__all__ = ["ConsistentEstimate", "Identified", "consistent_estimate", "pseudo_inertia",
+           "theta_of_log_cholesky"]
 
-__all__ = ["ConsistentEstimate", "consistent_estimate", "pseudo_inertia", "theta_of_log_cholesky"]
+
+class Identified(Protocol):
+    """What the consistent set reads of an identification (:class:`noc.Identification` is one).
+
+    Attributes:
+        base: the base parameters identified.
+        estimate: their estimate, (nb,).
+        std: its standard deviations, (nb,).
+    """
+
+    base: BaseParameters
+    estimate: np.ndarray
+    std: np.ndarray
 
 _MU = 1e-2
 #: the base residuals' weights are at most 1 / (this fraction of their natural scale)
@@ -160,7 +173,7 @@ def log_cholesky_of(J: np.ndarray) -> np.ndarray:
     return x
 
 
-def consistent_estimate(ident: Identification, chain: ClosedChain,
+def consistent_estimate(ident: Identified, chain: ClosedChain,
                         nominal: np.ndarray | None) -> ConsistentEstimate:
     """The consistent set of :meth:`noc.Identification.consistent` (see the module notes).
 

@@ -26,24 +26,21 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.linalg
 
-from ..chain import ClosedChain, check_chain
-from ..dynamics import validated
+from ..dynamics.samples import validated
 from ..errors import ShapeError
+from ..model.chain import ClosedChain, check_chain
 from ..validation import as_float_array, as_vector, check_finite
 from ._smoothing import EDGE, check_smoothing, spline_derivatives
 from .base import BaseParameters, base_parameters
+from .consistent import ConsistentEstimate, consistent_estimate
 from .errors import ExcitationError
 from .parameters import parameter_names
 from .records import base_from_dict, base_to_dict, check_base
 from .regressor import regressor_batch
-
-if TYPE_CHECKING:
-    from .consistent import ConsistentEstimate
 
 __all__ = ["REVERSAL_WINDOW", "Identification", "away_from_reversals", "identify"]
 
@@ -146,8 +143,6 @@ class Identification:
     def consistent(self, chain: ClosedChain | None = None, *,
                    nominal: np.ndarray | None = None) -> ConsistentEstimate:
         """A physically consistent standard set with these base values (:mod:`.consistent`)."""
-        from .consistent import consistent_estimate
-
         return consistent_estimate(self, self.chain if chain is None else chain, nominal)
 
     def to_dict(self) -> dict:

@@ -28,9 +28,9 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from ..chain import ClosedChain, check_chain
+from ..dynamics.friction import Friction
 from ..errors import InvalidChain, ShapeError
-from ..friction import Friction
+from ..model.chain import ClosedChain, check_chain
 from ..validation import as_float_array
 
 __all__ = ["INERTIAL_NAMES", "friction_of", "parameter_names", "parameters", "with_parameters"]

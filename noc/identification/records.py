@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..chain import ClosedChain
 from ..errors import InvalidChain, ShapeError
+from ..model.chain import ClosedChain
 from ..validation import as_float_array
 from .base import BaseParameters, combination_name
 from .parameters import parameter_names

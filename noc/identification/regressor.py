@@ -20,10 +20,10 @@ import weakref
 import numpy as np
 import pinocchio as pin
 
-from ..chain import ClosedChain
-from ..dynamics import for_each_sample, validated
+from ..dynamics.samples import for_each_sample, validated
 from ..errors import ShapeError, at_sample
-from ..state import State
+from ..model.chain import ClosedChain
+from ..sample.state import State
 from .parameters import n_inertial
 
 __all__ = ["regressor", "regressor_batch"]

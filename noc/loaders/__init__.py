@@ -21,7 +21,7 @@ them (and :class:`~noc.chain.ClosedChain`) from this package at call time, so th
 # pin and ClosedChain are attributes of the package: the loaders look ClosedChain up here
 import pinocchio as pin  # noqa: F401
 
-from ..chain import ClosedChain  # noqa: F401
+from ..model.chain import ClosedChain  # noqa: F401
 from .closure_file import JOINT_TYPES, ClosureFile, read_closure_file
 from .conventions import ONSHAPE_FRAME_PATTERN, detect_closures, onshape_closures
 from .mjcf import chain_from_mjcf, read_mjcf

@@ -17,10 +17,10 @@ from types import ModuleType
 import numpy as np
 import pinocchio as pin
 
-from ..assembly import assemble, solve_closure
-from ..chain import ClosedChain, Completion
-from ..closures import Closure
 from ..errors import InvalidFile, NotConverged
+from ..model.assembly import assemble, solve_closure
+from ..model.chain import ClosedChain, Completion
+from ..model.closures import Closure
 
 __all__ = ["closest", "make_chain", "read_text", "settings"]
 

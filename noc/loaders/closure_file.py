@@ -34,8 +34,8 @@ from dataclasses import dataclass, field
 import pinocchio as pin
 import yaml
 
-from ..closures import Closure
 from ..errors import InvalidFile
+from ..model.closures import Closure
 from ._common import closest, read_text
 
 __all__ = ["JOINT_TYPES", "ClosureFile", "read_closure_file"]

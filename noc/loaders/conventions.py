@@ -23,8 +23,8 @@ from typing import Literal
 
 import pinocchio as pin
 
-from ..closures import Closure, find_closures
 from ..errors import InvalidChain
+from ..model.closures import Closure, find_closures
 
 __all__ = ["ONSHAPE_FRAME_PATTERN", "OnshapeKind", "detect_closures", "onshape_closures"]
 

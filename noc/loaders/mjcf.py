@@ -36,9 +36,9 @@ from xml.etree.ElementTree import Element
 import numpy as np
 import pinocchio as pin
 
-from ..chain import ClosedChain, Completion
-from ..closures import Closure
 from ..errors import InvalidChain, InvalidFile
+from ..model.chain import ClosedChain, Completion
+from ..model.closures import Closure
 from ._common import check_actuated, check_closures, make_chain, read_text, settings
 from .urdf import screen
 

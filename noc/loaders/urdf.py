@@ -41,9 +41,9 @@ import pinocchio as pin
 from defusedxml import DefusedXmlException
 from defusedxml.ElementTree import DefusedXMLParser
 
-from ..chain import ClosedChain, Completion
-from ..closures import Closure
 from ..errors import InvalidChain, InvalidFile
+from ..model.chain import ClosedChain, Completion
+from ..model.closures import Closure
 from ._common import check_actuated, check_closures, make_chain, settings
 from .closure_file import read_closure_file
 from .conventions import OnshapeKind, detect_closures

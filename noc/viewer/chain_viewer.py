@@ -28,8 +28,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ..chain import ClosedChain, check_chain
 from ..errors import NocError, at_sample
+from ..model.chain import ClosedChain, check_chain
 from ..validation import as_vector
 from ._export import check_output, write_atomic
 from ._motion import MAX_FRAMES, frame_times, positive, sample_times, samples

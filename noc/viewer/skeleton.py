@@ -25,9 +25,9 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from ..chain import ClosedChain, check_chain
 from ..errors import InvalidFile, ShapeError
 from ..loaders import read_mjcf, read_urdf
+from ..model.chain import ClosedChain, check_chain
 
 __all__ = ["mjcf_visual_model", "skeleton_model", "urdf_visual_model"]
 

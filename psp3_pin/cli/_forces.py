@@ -83,8 +83,8 @@ def run_and_write(args, name: str, params, smoothing, csv_path: Path, png_path: 
     checks, the CSV and the figures (a CSV trajectory is read before the bar starts).
     """
     from .. import trajectories
-    from ..model.robot import Psp3
     from ..report import planned_work, run_inverse_dynamics
+    from ..robot import Psp3
     from ..viz import plots
 
     if args.cut is None:
@@ -203,7 +203,7 @@ def run_with_model(args, name: str, params, smoothing, csv_path: Path, png_path:
     from ..actuators import sizing
     from ..energy import CHUNK, chunk_pose
     from ..identification.model_file import model_cut, read_model
-    from ..model.robot import Psp3
+    from ..robot import Psp3
     from ..viz import plots
 
     robot = Psp3(params)

@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> None:
     from ..identification import read_measurements
     from ..identification.model_file import write_model
     from ..identification.table import nominal_base, table
-    from ..model.robot import Psp3
+    from ..robot import Psp3
 
     params = cli_params(args.param)
     paths = outputs({"--data": args.data}, {"--output": args.output}, args.force,

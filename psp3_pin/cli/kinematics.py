@@ -56,7 +56,7 @@ def _print_pose(pose) -> None:
 
 def run(args: argparse.Namespace) -> None:
     """Closed-form direct and inverse kinematics."""
-    from ..model.robot import Psp3
+    from ..robot import Psp3
 
     robot = Psp3(cli_params(args.param))
     if args.kind == "direct":

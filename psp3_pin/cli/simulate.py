@@ -101,7 +101,7 @@ class _Progress:
 def run(args: argparse.Namespace) -> None:
     """Simulate a trajectory open loop or under computed-torque control; write CSV and plot."""
     from ..control import ComputedTorque, Feedforward, InterpolatedMotion, with_payload
-    from ..model.robot import Psp3
+    from ..robot import Psp3
 
     _check_args(args)
     paths = outputs({"--trajectory": args.trajectory},

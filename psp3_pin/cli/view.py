@@ -119,7 +119,7 @@ def _check_args(args: argparse.Namespace) -> None:
 
 def run(args: argparse.Namespace) -> None:
     """Run ``psp3 view``: validate everything, then show, export or serve."""
-    from ..model.robot import Psp3
+    from ..robot import Psp3
     from ..viz.viewer import Psp3Viewer
 
     _check_args(args)

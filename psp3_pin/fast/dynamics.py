@@ -20,6 +20,8 @@ A :class:`FastDynamics` keeps one work buffer: use one object per thread. Batche
 
 from __future__ import annotations
 
+from typing import Protocol
+
 import numpy as np
 
 from noc.errors import ShapeError
@@ -28,11 +30,16 @@ from noc.validation import as_batch, same_batch
 from .. import kinematics as kin
 from ..errors import InvalidParameter, SingularConfiguration, WorkspaceError
 from ..model import Psp3Params
-from ..model.robot import Psp3
 from . import layout as L
 from .layout import buffers, pack
 
-__all__ = ["PARALLEL_MIN", "FastDynamics"]
+__all__ = ["PARALLEL_MIN", "FastDynamics", "Psp3Like"]
+
+
+class Psp3Like(Protocol):
+    """A robot that carries its parameters (:class:`psp3_pin.Psp3` is one)."""
+
+    params: Psp3Params
 
 _F64 = np.dtype(np.float64)
 
@@ -67,10 +74,10 @@ class FastDynamics:
         True
     """
 
-    def __init__(self, params: Psp3Params | Psp3 | None = None):
+    def __init__(self, params: Psp3Params | Psp3Like | None = None):
         if params is None:
             params = Psp3Params()
-        elif isinstance(params, Psp3):
+        elif isinstance(getattr(params, "params", None), Psp3Params):  # a psp3_pin.Psp3
             params = params.params
         elif not isinstance(params, Psp3Params):
             raise InvalidParameter("params", params, "expected a Psp3Params, a Psp3 robot, or "

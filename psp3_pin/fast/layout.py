@@ -38,8 +38,8 @@ import math
 import numpy as np
 
 from .. import kinematics as kin
-from ..kinematics.pose import _opposite_arm_angles
-from ..kinematics.records import _LIMIT_TOL, MAX_ACCELERATION, MAX_POSITION, MAX_VELOCITY
+from ..kinematics.pose import opposite_arm_angles
+from ..kinematics.records import LIMIT_TOL, MAX_ACCELERATION, MAX_POSITION, MAX_VELOCITY
 from ..model import Psp3Params
 
 __all__ = ["NPAR", "NWORK", "PIVOT_RATIO", "TASK_NPAR", "TASK_NWORK", "buffers", "pack",
@@ -59,10 +59,10 @@ W_P, W_R, W_B, W_S, W_ANG, W_U, W_G, W_X, W_Y, W_C, W_T, NWORK = (
 
 def pack(params: Psp3Params) -> np.ndarray:
     """The parameter vector of the kernels, shape (49,) (layout in the module docstring)."""
-    beta = _opposite_arm_angles(params)
+    beta = opposite_arm_angles(params)
     c, s = math.cos(params.arm_angles[0]), math.sin(params.arm_angles[0])
     rz1 = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
-    tol = _LIMIT_TOL
+    tol = LIMIT_TOL
     parts = [params.rail_points.reshape(-1), np.cos(beta) / np.sin(beta), rz1.reshape(-1),
              params.arm_directions.reshape(-1), [params.slider_mass, params.platform_mass],
              params.inertia_matrix.reshape(-1), params.gravity_vector,
@@ -96,7 +96,7 @@ def pack_task(params: Psp3Params) -> np.ndarray:
     """The task kernel's parameter vector, shape (:data:`TASK_NPAR`,) (layout ``P_*``)."""
     al = np.asarray(params.arm_angles, dtype=float)
     beta = np.mod(np.array([al[2] - al[1], al[0] - al[2], al[1] - al[0]]), 2.0 * math.pi)
-    tol = _LIMIT_TOL - LIMIT_MARGIN
+    tol = LIMIT_TOL - LIMIT_MARGIN
     (alo, ahi), (blo, bhi) = params.a_limits, params.b_limits
     parts = [np.asarray(params.rail_points, dtype=float).reshape(-1),
              np.cos(beta) / np.sin(beta),

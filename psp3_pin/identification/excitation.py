@@ -235,7 +235,7 @@ def optimise_excitation(params: Psp3Params | None = None, *, harmonics: int = 3,
             the seed robot) so there is nothing feasible to start from.
     """
     from ..model import CUTS
-    from ..model.robot import Psp3
+    from ..robot import Psp3
 
     params = Psp3Params() if params is None else params
     if not isinstance(params, Psp3Params):

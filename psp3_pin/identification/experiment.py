@@ -30,7 +30,7 @@ import noc
 
 from ..control import ComputedTorque
 from ..fast import FastDynamics
-from ..model.robot import Psp3
+from ..robot import Psp3
 from ..trajectories import Motion
 from .explain import roles
 

@@ -25,8 +25,8 @@ from .pose import check_limits, closure_residual, direct_kinematics, inverse_kin
 from .position import inverse_kinematics_position
 from .rates import rates_from_actuated, rates_from_task
 from .records import (
-    _LIMIT_TOL,  # noqa: F401 (used by psp3_pin.fast.layout)
     CONDITION_THRESHOLD,
+    LIMIT_TOL,  # noqa: F401 (used by psp3_pin.fast.layout)
     Pose,
     PoseRates,
 )

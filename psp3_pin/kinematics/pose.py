@@ -19,7 +19,7 @@ from psp3_pin.model import Psp3Params
 from .records import (
     _CLOSURE_TOL,
     _EZ,
-    _LIMIT_TOL,
+    LIMIT_TOL,
     MAX_POSITION,
     Pose,
     _check_magnitude,
@@ -39,7 +39,7 @@ __all__ = ["check_limits", "closure_residual", "direct_kinematics", "inverse_kin
 # ------------------------------------------------------------------- isogonic point core
 
 
-def _opposite_arm_angles(params: Psp3Params) -> np.ndarray:
+def opposite_arm_angles(params: Psp3Params) -> np.ndarray:
     """beta_i: the CCW angle between the two arms other than i, shape (3,) [rad]."""
     al = np.asarray(params.arm_angles)
     return np.mod(np.array([al[2] - al[1], al[0] - al[2], al[1] - al[0]]), 2.0 * math.pi)
@@ -129,9 +129,9 @@ def check_limits(params: Psp3Params, pose: Pose) -> None:
     arrs, single = _pose_arrays(pose)
     a, b, ang = arrs["a"], arrs["b"], arrs["angles"]
     (alo, ahi), (blo, bhi), lim = params.a_limits, params.b_limits, params.angle_limit
-    bad_a = (a < alo - _LIMIT_TOL) | (a > ahi + _LIMIT_TOL)
-    bad_b = (b < blo - _LIMIT_TOL) | (b > bhi + _LIMIT_TOL)
-    bad_ang = np.abs(ang) > lim + _LIMIT_TOL
+    bad_a = (a < alo - LIMIT_TOL) | (a > ahi + LIMIT_TOL)
+    bad_b = (b < blo - LIMIT_TOL) | (b > bhi + LIMIT_TOL)
+    bad_ang = np.abs(ang) > lim + LIMIT_TOL
     bad = np.any(bad_a, axis=1) | np.any(bad_b, axis=1) | np.any(bad_ang, axis=1)
     if not np.any(bad):
         return
@@ -199,7 +199,7 @@ def direct_kinematics(params: Psp3Params, a: object, *, check_limits: bool = Tru
     a_b, single = as_batch(a, 3, "a")
     _check_magnitude(a_b, "a", MAX_POSITION, "m", single)
     s = params.rail_points[None] + a_b[:, :, None] * _EZ
-    beta = _opposite_arm_angles(params)
+    beta = opposite_arm_angles(params)
     p, n = _isogonic(s, beta, "S", single, a_b)
     flipped = ~(n[:, 2] > 0.0)
     if np.any(flipped):
@@ -270,7 +270,7 @@ def inverse_kinematics(params: Psp3Params, z: object, theta: object, phi: object
     v = params.rail_points
     w = np.zeros((n, 3, 3))
     w[:, :, :2] = np.einsum("nij,kj->nki", q2inv, v[:, :2])
-    p, _ = _isogonic(w, _opposite_arm_angles(params), "W", single, values)
+    p, _ = _isogonic(w, opposite_arm_angles(params), "W", single, values)
     rel = w[:, 0, :2] - p[:, :2]
     lam = np.arctan2(rel[:, 1], rel[:, 0]) - params.arm_angles[0]
     lam = np.arctan2(np.sin(lam), np.cos(lam))

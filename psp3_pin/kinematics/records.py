@@ -20,7 +20,8 @@ CONDITION_THRESHOLD = 1e10
 
 _CLOSURE_TOL = 1e-9  # [m] largest closure residual accepted by the closed forms
 _POSITION_IK_TOL = 1e-10  # [m] closure / position residual accepted by the position IK
-_LIMIT_TOL = 1e-12  # slack on the joint limits against round-off [m] / [rad]
+#: Slack on the joint limits against round-off [m] / [rad].
+LIMIT_TOL = 1e-12
 _EZ = np.array([0.0, 0.0, 1.0])
 
 

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from noc.closures import Closure, find_closures
+from noc.model.closures import Closure, find_closures
 
 from ..errors import InvalidParameter
 from ._urdf import urdf_string

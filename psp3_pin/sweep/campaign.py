@@ -36,7 +36,7 @@ from ..control import ComputedTorque, InterpolatedMotion
 from ..errors import InvalidParameter
 from ..fast import FastDynamics
 from ..model import Psp3Params
-from ..model.robot import Psp3
+from ..robot import Psp3
 from ..trajectories import Motion, from_csv, named
 from .campaign_config import TRUE_KEYS, CampaignConfig, load_campaign
 from .engine import chunks, run_job

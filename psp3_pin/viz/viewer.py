@@ -43,7 +43,7 @@ from noc.viewer.server import page_html
 
 from .._io import check_writable, write_atomic
 from ..errors import InvalidParameter, Psp3Error
-from ..model.robot import Psp3
+from ..robot import Psp3
 from ..trajectories import Trajectory
 from ._meshcat_server import (
     LOOPBACK,

@@ -14,7 +14,7 @@ from common import rel
 
 import noc
 from psp3_pin.model._urdf import committed_urdf_path
-from psp3_pin.model.robot import FREE_FLYER
+from psp3_pin.robot import FREE_FLYER
 from psp3_pin.trajectories import aggressive, seed
 
 CUT = "floating"

@@ -9,21 +9,40 @@ with :class:`~noc.errors.MobilityError`, which gives the count and what to do.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
-from .errors import MobilityError
-
-if TYPE_CHECKING:
-    from .chain import ClosedChain
+from ..errors import MobilityError
 
 __all__ = ["RANK_RTOL", "Mobility", "check_mobility", "count_mobility"]
 
 #: Singular values of Phi below RANK_RTOL times the largest count as zero: a pose closed to
 #: 1e-12 perturbs a redundant row by about that; Phi_u is refused beyond cond 1e8 by default.
 RANK_RTOL = 1e-9
+
+
+class Counted(Protocol):
+    """What the count reads of a chain (:class:`noc.ClosedChain` is one)."""
+
+    nc: int
+    actuated: Sequence[str]
+
+    @property
+    def nv(self) -> int:
+        """Size of the velocity vector dq."""
+
+    @property
+    def na(self) -> int:
+        """Number of actuated coordinates."""
+
+    def _normalized(self, q: object, name: str) -> np.ndarray:
+        """The configuration (nq,), checked and on the manifold."""
+
+    def _evaluate(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The closure residual (nc,) and Phi (nc, nv) in the closure frames."""
 
 
 @dataclass(frozen=True)
@@ -47,7 +66,7 @@ class Mobility:
     where: str
 
 
-def count_mobility(chain: ClosedChain, q: np.ndarray, where: str = "reference") -> Mobility:
+def count_mobility(chain: Counted, q: np.ndarray, where: str = "reference") -> Mobility:
     """The degrees of freedom at q (nq,): nv - rank(Phi(q)), by an SVD of Phi.
 
     q should close the loops and be a regular pose (at a singularity the rank drops).
@@ -65,7 +84,7 @@ def count_mobility(chain: ClosedChain, q: np.ndarray, where: str = "reference") 
     return Mobility(rank, chain.nv - rank, chain.nc - rank, q, where)
 
 
-def check_mobility(chain: ClosedChain, mobility: Mobility) -> None:
+def check_mobility(chain: Counted, mobility: Mobility) -> None:
     """Raise :class:`~noc.errors.MobilityError` if the count differs from the actuated joints."""
     if mobility.dof != chain.na:
         where = ("at q_reference" if mobility.where == "reference"

@@ -27,11 +27,11 @@ import pinocchio as pin
 import noc
 from noc.validation import as_batch
 
-from .. import kinematics as kin
-from ..errors import InvalidParameter
-from .builder import BuiltModel, build_model
-from .cuts import ACTUATED, FREE_FLYER, check_cut
-from .params import Psp3Params
+from . import kinematics as kin
+from .errors import InvalidParameter
+from .model.builder import BuiltModel, build_model
+from .model.cuts import ACTUATED, FREE_FLYER, check_cut
+from .model.params import Psp3Params
 
 __all__ = ["ACTUATED", "FREE_FLYER", "Psp3"]
 
@@ -103,8 +103,8 @@ class Psp3:
         gather from it (this runs once per sample of every generic noc call).
         """
         if self._kernel is None:
-            from ..fast.kernels import load
-            from ..fast.layout import buffers, pack
+            from .fast.kernels import load
+            from .fast.layout import buffers, pack
 
             buf = np.zeros(25)
             self._kernel = (load("_pose").pose_batch, pack(self.params), buffers()[0],

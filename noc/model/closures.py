@@ -18,7 +18,7 @@ from typing import Literal
 
 import pinocchio as pin
 
-from .errors import InvalidChain, UnknownName
+from ..errors import InvalidChain, UnknownName
 
 __all__ = ["CLOSURE_FRAME_PATTERN", "Closure", "find_closures"]
 

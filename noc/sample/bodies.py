@@ -14,15 +14,11 @@ the bodies that carry mass; the others have M_i = 0 and add exactly nothing.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 import pinocchio as pin
 
-from .chain import ClosedChain
-
-if TYPE_CHECKING:
-    from .state import State
+from ..model.chain import ClosedChain
+from .protocol import Sample
 
 __all__ = ["BodyTerms", "w_g_of"]
 
@@ -112,7 +108,7 @@ class BodyTerms:
         """The gravity wrench (eq. 28): [0; m_i g] per body, (6 nb,) [N m, N]."""
         return w_g_of(self.chain)
 
-    def _literal_forces(self: State) -> np.ndarray:
+    def _literal_forces(self: Sample) -> np.ndarray:
         """T^T (M t_dot + Omega M t - w_g) over the bodies that carry mass (eq. 30), (na,).
 
         Per body, in Pinocchio's [linear; angular] order (the sum does not depend on the

@@ -1,37 +1,34 @@
-"""Assembly: a configuration that closes the loops, with the actuated coordinates held.
+"""Closing the loops from afar: Levenberg-Marquardt on the configuration manifold.
 
-:func:`assemble` solves the closure equations phi(q) = 0 (the paper's eq. 2) for the passive
-coordinates by damped Newton (Levenberg-Marquardt) steps on the configuration manifold:
-q <- ``pin.integrate(model, q, dv)`` with dv in the tangent space (nv) of the passive joints.
-Each step is the damped least-squares solution of Phi_u dv = -phi from the SVD of Phi_u, with
-the singular values below :data:`RCOND` times the largest cut off, so that redundant closure
-rows (a planar loop closed by a 3-D point has a zero row) or a rank-deficient Phi_u along the
-way do not stop it. The damping shrinks after a step that reduces ||phi|| and grows after one
-that does not; at a stationary point that does not close the loops the iteration restarts from
-a perturbed iterate.
-
-Unlike :meth:`noc.ClosedChain.complete` (Newton for a q near a known assembly, sample after
-sample), this is meant for a start far from closure: a CAD export's reference pose, a
-perturbed pose. The loaders use it when a file's reference pose does not close the loops.
+:func:`solve_closure` solves the closure equations phi(q) = 0 (the paper's eq. 2) for the
+chosen tangent coordinates by damped Newton (Levenberg-Marquardt) steps:
+q <- ``pin.integrate(model, q, dv)`` with dv in the tangent space (nv). Each step is the damped
+least-squares solution of Phi_free dv = -phi from the SVD of Phi_free, with the singular values
+below :data:`RCOND` times the largest cut off, so that redundant closure rows (a planar loop
+closed by a 3-D point has a zero row) or a rank-deficient Phi along the way do not stop it.
+The damping shrinks after a step that reduces ||phi|| and grows after one that does not; at a
+stationary point that does not close the loops the iteration restarts from a perturbed
+iterate.
 
 The residual rows are those of :meth:`noc.ClosedChain.residual`, in {B}: p1 - p2 for a point
 and [p1 - p2; log3(R1 R2^T)] for a weld [m, rad]; their Jacobian is exact (``pin.Jlog3`` for
-the rotation rows).
+the rotation rows). The solvers read the chain through :class:`Closable`; the public entry is
+:func:`noc.assemble` (:mod:`noc.model.assembly`), which also holds the actuated coordinates.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
 
-from .chain import ClosedChain, check_chain
-from .errors import NotConverged, ShapeError
-from .validation import as_vector
+from ..errors import NotConverged
+from .closures import Closure
 
-__all__ = ["MAX_ITER", "RCOND", "RESTARTS", "assemble", "residual_and_jacobian",
-           "solve_closure"]
+__all__ = ["MAX_ITER", "RCOND", "RESTARTS", "Closable", "residual_and_jacobian", "solve_closure"]
 
 #: Singular values of Phi_u below RCOND times the largest are treated as zero (redundant rows).
 RCOND = 1e-10
@@ -45,7 +42,22 @@ RESTARTS = 5
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
-def residual_and_jacobian(chain: ClosedChain, q: np.ndarray, data: pin.Data | None = None
+class Closable(Protocol):
+    """What the solvers read of a chain (:class:`noc.ClosedChain` is one)."""
+
+    model: pin.Model
+    data: pin.Data
+    nc: int
+    closures: Sequence[Closure]
+    closure_frames: Sequence[tuple[int, int]]
+    closure_rows: Sequence[slice]
+
+    @property
+    def nv(self) -> int:
+        """Size of the velocity vector dq."""
+
+
+def residual_and_jacobian(chain: Closable, q: np.ndarray, data: pin.Data | None = None
                           ) -> tuple[np.ndarray, np.ndarray]:
     """The closure residual phi(q) and its Jacobian, in {B}.
 
@@ -90,7 +102,7 @@ def _damped_step(A: np.ndarray, r: np.ndarray, damping: float) -> np.ndarray:
     return -(Vt.T @ ((s / (s * s + damping)) * (U.T @ r)))
 
 
-def solve_closure(chain: ClosedChain, q0: np.ndarray, free: np.ndarray, tol: float,
+def solve_closure(chain: Closable, q0: np.ndarray, free: np.ndarray, tol: float,
                   max_iter: int = MAX_ITER, restarts: int = RESTARTS) -> np.ndarray:
     """Levenberg-Marquardt on the tangent coordinates ``free`` (indices into nv) from q0.
 
@@ -161,47 +173,3 @@ def solve_closure(chain: ClosedChain, q0: np.ndarray, free: np.ndarray, tol: flo
     return q
 
 
-def assemble(chain: ClosedChain, qa: np.ndarray, q_guess: np.ndarray | None = None, *,
-             tol: float | None = None, max_iter: int = MAX_ITER) -> np.ndarray:
-    """The full configuration (nq,) that closes the loops with the actuated coordinates at qa.
-
-    Damped Newton (Levenberg-Marquardt) on the passive coordinates, on the configuration
-    manifold (``pin.integrate``), from ``q_guess`` or else ``chain.q_reference``; the start's
-    actuated entries are replaced by ``qa`` and held. The start picks the assembly mode: the
-    result is the closed configuration the iteration reaches from it. Robust to redundant
-    closure rows (least-squares steps with an SVD cut-off, :data:`RCOND`); from a stationary
-    point that does not close the loops (a linkage stretched straight) it restarts from a
-    perturbed iterate (:data:`RESTARTS` times at most, with a fixed seed). Uses
-    ``chain.data``.
-
-    Args:
-        chain: the closed chain (:class:`~noc.chain.ClosedChain`).
-        qa: actuated coordinates, shape (na,), in the order of ``chain.actuated`` [m or rad].
-        q_guess: a start (nq,), normalized on the way in (``pin.normalize``); default
-            ``chain.q_reference``.
-        tol: the closure residual accepted, ||phi(q)|| [m, rad]; default ``chain.tol``.
-        max_iter: steps before giving up (default :data:`MAX_ITER`).
-
-    Returns:
-        q, shape (nq,), with ``q[chain.idx_qa] == qa`` and ||phi(q)|| <= tol.
-
-    Raises:
-        InvalidChain: ``chain`` is not a :class:`~noc.chain.ClosedChain`.
-        ShapeError: qa or q_guess of the wrong shape or not finite, q_guess with a zero
-            quaternion, or tol not a positive finite number.
-        NotConverged: the residual did not fall below ``tol`` (its norm, the iterations and
-            the last iterate are attributes): qa may be outside the workspace, or the start
-            too far from an assembly; give another ``q_guess``.
-    """
-    chain = check_chain(chain)
-    qa = as_vector(qa, chain.na, "qa")
-    start = chain.q_reference if q_guess is None else as_vector(q_guess, chain.nq, "q_guess")
-    tol = chain.tol if tol is None else float(tol)
-    if not (math.isfinite(tol) and tol > 0.0):
-        raise ShapeError("tol", "a positive finite number [m, rad]", tol)
-    q = pin.normalize(chain.model, np.array(start, dtype=float))
-    if not pin.isNormalized(chain.model, q, 1e-10):
-        raise ShapeError("q_guess", "a configuration whose quaternion and unit-complex blocks "
-                         "are non-zero", "a zero block")
-    q[chain.idx_qa] = qa
-    return solve_closure(chain, q, chain.idx_u, tol, int(max_iter))

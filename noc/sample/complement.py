@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .chain import ClosedChain, check_chain
+from ..model.chain import ClosedChain, check_chain
 from .state import State
 
 __all__ = [

@@ -19,13 +19,12 @@ which of its components all solutions share.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Literal
+from typing import Literal
 
 import numpy as np
 import pinocchio as pin
 
-if TYPE_CHECKING:
-    from .state import State
+from .protocol import Sample
 
 __all__ = ["DETERMINED_TOL", "ForceTerms", "Method"]
 
@@ -40,7 +39,7 @@ DETERMINED_TOL = 1e-8
 class ForceTerms:
     """Forces of a :class:`noc.State` (a mixin: the state supplies q, dq, ddq and L)."""
 
-    def tree_forces(self: State, tau_f: np.ndarray | None = None) -> np.ndarray:
+    def tree_forces(self: Sample, tau_f: np.ndarray | None = None) -> np.ndarray:
         """rnea(q, dq, ddq) + tau_f, (nv,): the tree's joint forces for this motion."""
         tree = self._cache.get("rnea")
         if tree is None:
@@ -51,7 +50,7 @@ class ForceTerms:
             tree = self._cache["rnea"] = pin.rnea(chain.model, data, self.q, self.dq, self.ddq)
         return tree if tau_f is None else tree + tau_f  # type: ignore[operator]
 
-    def inverse_dynamics(self: State, tau_f: np.ndarray | None = None,
+    def inverse_dynamics(self: Sample, tau_f: np.ndarray | None = None,
                          method: Method = "fast") -> np.ndarray:
         """Actuator forces (eq. 27, 29, 30), (na,) [N or N m].
 
@@ -71,7 +70,7 @@ class ForceTerms:
         lam = tree[chain.idx_u] @ (self._factor or self.factor).pinv
         return (tree - lam @ self._P)[chain.idx_a]
 
-    def closure_forces(self: State, tau_f: np.ndarray | None = None) -> np.ndarray:
+    def closure_forces(self: Sample, tau_f: np.ndarray | None = None) -> np.ndarray:
         """The closure forces lambda, (nc,) [N, N m]: on frame1's body, at its origin, in {B}.
 
         The least-squares solution of Phi_u^T lambda = (rnea + tau_f)[u] (the passive rows
@@ -87,7 +86,7 @@ class ForceTerms:
         return self._to_world(self.factor.solve_transpose(tree[chain.idx_u]))
 
     @property
-    def rank(self: State) -> int:
+    def rank(self: Sample) -> int:
         """The rank of Phi here, nv - na, known from the factorisation (no SVD).
 
         Raises:
@@ -97,11 +96,11 @@ class ForceTerms:
         return len(self.chain.idx_u)
 
     @property
-    def redundant_rows(self: State) -> int:
+    def redundant_rows(self: Sample) -> int:
         """The number of redundant closure rows here, nc - rank (0: none)."""
         return self.chain.nc - self.rank
 
-    def closure_force_null_space(self: State) -> np.ndarray:
+    def closure_force_null_space(self: Sample) -> np.ndarray:
         """An orthonormal basis of the null space of Phi^T in {B}, (nc, nc - rank).
 
         The statically indeterminate closure forces: lambda + N c for any c (nc - rank,) is
@@ -121,7 +120,7 @@ class ForceTerms:
             self._cache["null_PhiT"] = basis
         return basis  # type: ignore[return-value]
 
-    def closure_forces_determined(self: State) -> np.ndarray:
+    def closure_forces_determined(self: Sample) -> np.ndarray:
         """Which components of :meth:`closure_forces` are determined, (nc,) bool, in {B}.
 
         Component i is determined when every solution lambda agrees on it, i.e. e_i is
@@ -135,7 +134,7 @@ class ForceTerms:
             return np.ones(self.chain.nc, dtype=bool)
         return np.sqrt(np.einsum("ij,ij->i", N, N)) <= DETERMINED_TOL
 
-    def bias(self: State, tau_f: np.ndarray | None = None) -> np.ndarray:
+    def bias(self: Sample, tau_f: np.ndarray | None = None) -> np.ndarray:
         """The actuator forces at ddqa = 0 for this q, dq, (na,): tau_a = I ddqa + bias.
 
         From rnea at ddq = [0; -Phi_u^+ gamma] (eq. 33's C dqa - tau_g, plus L^T tau_f).
@@ -154,7 +153,7 @@ class ForceTerms:
         zero = self._cache[key]
         return zero.inverse_dynamics(tau_f)  # type: ignore[union-attr]
 
-    def forward_dynamics(self: State, tau_a: np.ndarray, tau_f: np.ndarray | None = None
+    def forward_dynamics(self: Sample, tau_a: np.ndarray, tau_f: np.ndarray | None = None
                          ) -> np.ndarray:
         """The actuated accelerations under tau_a (eq. 33 solved), (na,).
 
@@ -163,12 +162,12 @@ class ForceTerms:
         Raises:
             SingularConfiguration: I is not positive definite.
         """
-        from .dynamics import spd_solve
+        from .._linalg import spd_solve
 
         rhs = np.asarray(tau_a, dtype=float) - self.bias(tau_f)
         return spd_solve(self.generalized_inertia(), rhs, self.q, symmetric=True)
 
-    def generalized_inertia(self: State) -> np.ndarray:
+    def generalized_inertia(self: Sample) -> np.ndarray:
         """I = L^T M(q) L (eq. 32), (na, na), from one crba."""
         inertia = self._cache.get("I")
         if inertia is None:

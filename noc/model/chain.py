@@ -37,11 +37,13 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import pinocchio as pin
 
-from ._linalg import least_squares
+from .._linalg import least_squares
+from ..errors import InvalidChain, MobilityError, NotConverged, ShapeError, UnknownName
+from ..validation import as_vector
+from .closing import MAX_ITER, solve_closure
 from .closures import Closure
-from .errors import InvalidChain, MobilityError, NotConverged, ShapeError, UnknownName
+from .equations import ClosureEquations
 from .mobility import RANK_RTOL, Mobility, check_mobility, count_mobility  # noqa: F401
-from .validation import as_vector
 
 __all__ = ["RANK_RTOL", "ClosedChain", "Completion", "Mobility", "check_chain"]
 
@@ -69,7 +71,7 @@ def check_chain(chain: object, name: str = "chain") -> ClosedChain:
     raise InvalidChain(f"{name} must be a noc.ClosedChain{hint}; got {kind}")
 
 
-class ClosedChain:
+class ClosedChain(ClosureEquations):
     """A Pinocchio tree, its loop closures and its actuated joints.
 
     Args:
@@ -139,7 +141,7 @@ class ClosedChain:
     # --------------------------------------------------------------------------- mobility
 
     def count_mobility(self, q: np.ndarray, where: str = "reference") -> Mobility:
-        """The degrees of freedom at q (nq,): :func:`noc.mobility.count_mobility`."""
+        """The degrees of freedom at q (nq,): :func:`noc.model.mobility.count_mobility`."""
         return count_mobility(self, q, where)
 
     def _set_mobility(self, mobility: Mobility) -> None:
@@ -179,30 +181,6 @@ class ClosedChain:
                               pin.FrameType.OP_FRAME)
             self.com_frames.append(self.model.addFrame(frame, False))
 
-    def _index_closures(self) -> None:
-        self.closure_frames: list[tuple[int, int]] = []
-        self.closure_rows: list[slice] = []
-        #: Pinocchio 4 anchor constraints of the closures (PointAnchor / FrameAnchor), with
-        #: their datas: residual and Jacobian in one pass (see :meth:`_evaluate`).
-        self._anchors: list[tuple[object, object, slice, bool]] = []
-        row = 0
-        for c in self.closures:
-            f1, f2 = c.frame_ids(self.model)
-            self.closure_frames.append((f1, f2))
-            rows = slice(row, row + c.size)
-            self.closure_rows.append(rows)
-            F1, F2 = self.model.frames[f1], self.model.frames[f2]
-            kind = (pin.PointAnchorConstraintModel if c.kind == "point"
-                    else pin.FrameAnchorConstraintModel)
-            cm = kind(self.model, F1.parentJoint, F1.placement, F2.parentJoint, F2.placement)
-            self._anchors.append((cm, cm.createData(), rows, c.kind == "frame"))
-            row += c.size
-        self.nc = row
-        self._has_weld = any(c.kind == "frame" for c in self.closures)
-        #: the closure of every 3-row block of Phi (a weld has two blocks)
-        self._block_owner = np.array([k for k, c in enumerate(self.closures)
-                                      for _ in range(c.size // 3)], dtype=int)
-
     # --------------------------------------------------------------------------- sizes, names
 
     @property
@@ -214,11 +192,6 @@ class ClosedChain:
     def nq(self) -> int:
         """Size of the configuration vector q."""
         return self.model.nq
-
-    @property
-    def nv(self) -> int:
-        """Size of the velocity vector dq (the tangent space)."""
-        return self.model.nv
 
     @property
     def body_names(self) -> list[str]:
@@ -256,80 +229,27 @@ class ClosedChain:
                              "non-zero", "a zero block")
         return out
 
-    # --------------------------------------------------------------------------- closures
-
-    def residual(self, q: np.ndarray) -> np.ndarray:
-        """The closure residual phi(q) (eq. 2), shape (nc,) [m, rad].
-
-        Rows of closure k are ``chain.closure_rows[k]``. A point closure gives p1 - p2 in {B};
-        a weld gives [p1 - p2; log3(R1 R2^T)] in {B}.
-
-        Raises:
-            ShapeError: q is not a finite configuration of shape (nq,).
-        """
-        q = self._normalized(q, "q")
-        pin.framesForwardKinematics(self.model, self.data, q)
-        return self._residual_from_data()
-
-    def _residual_from_data(self) -> np.ndarray:
-        r = np.empty(self.nc)
-        for c, (f1, f2), rows in zip(self.closures, self.closure_frames, self.closure_rows,
-                                     strict=True):
-            o1, o2 = self.data.oMf[f1], self.data.oMf[f2]
-            r[rows.start:rows.start + 3] = o1.translation - o2.translation
-            if c.kind == "frame":
-                r[rows.start + 3:rows.stop] = pin.log3(o1.rotation @ o2.rotation.T)
-        return r
-
-    def _evaluate(self, q: np.ndarray, data: pin.Data | None = None, exact: bool = True
-                  ) -> tuple[np.ndarray, np.ndarray]:
-        """The closure residual and Jacobian in the closures' own frames, from one pass.
-
-        One ``computeJointJacobians`` and, per closure, the anchor constraint's ``calc`` and
-        ``jacobian``. Closure k's rows are expressed in the frame c1 of its ``frame1``, with the
-        sign p2 - p1: the residual is [c1Mc2.translation; log3(c1Mc2.rotation)] (a point: the
-        translation only) and the Jacobian the matching velocity rows. Both are the {B} rows of
-        :meth:`residual` and :func:`noc.Phi` premultiplied by -diag(R1^T, R1^T), an orthogonal
-        change of the rows: their norms, least-squares solutions and L are the same. q (nq,)
-        must be normalized. The datas of the anchors then hold this pass. With ``exact``
-        False, a weld's residual is the anchor's own error (its translation part differs at
-        second order): enough to check a closed form, not for Newton's steps.
-
-        Returns:
-            r_local (nc,) [m, rad] and Phi_local (nc, nv).
-        """
-        model = self.model
-        data = self.data if data is None else data
-        self._state_owner = None
-        pin.computeJointJacobians(model, data, q)
-        r = np.empty(self.nc)
-        P = np.empty((self.nc, self.nv))
-        for cm, cd, rows, weld in self._anchors:
-            cm.calc(model, data, cd)
-            P[rows] = cm.jacobian(model, data, cd)
-            if weld and exact:
-                c1Mc2 = cd.c1Mc2
-                r[rows.start:rows.start + 3] = c1Mc2.translation
-                r[rows.start + 3:rows.stop] = pin.log3(c1Mc2.rotation)
-            else:
-                r[rows] = cd.constraint_position_error
-        return r, P
-
-    def _rotations(self) -> list[np.ndarray]:
-        """R1 of every closure (c1 to {B}) from the anchors' datas of the last pass."""
-        return [cd.oMc1.rotation for _, cd, _, _ in self._anchors]
-
     # --------------------------------------------------------------------------- completion
 
-    def assemble(self, qa: np.ndarray, q_guess: np.ndarray | None = None) -> np.ndarray:
-        """A q (nq,) closing the loops at qa from afar (:func:`noc.assembly.assemble`).
+    def assemble(self, qa: np.ndarray, q_guess: np.ndarray | None = None, *,
+                 tol: float | None = None, max_iter: int = MAX_ITER) -> np.ndarray:
+        """A q (nq,) closing the loops at qa from afar: :func:`noc.assemble`.
 
-        Damped Newton on the passive coordinates; :meth:`complete` is cheaper near a known
-        assembly.
+        Damped Newton on the passive coordinates (:func:`noc.model.closing.solve_closure`);
+        :meth:`complete` is cheaper near a known assembly. Arguments, result and errors as
+        :func:`noc.assemble`.
         """
-        from .assembly import assemble  # noc.assembly imports this module
-
-        return assemble(self, qa, q_guess)
+        qa = as_vector(qa, self.na, "qa")
+        start = self.q_reference if q_guess is None else as_vector(q_guess, self.nq, "q_guess")
+        tol = self.tol if tol is None else float(tol)
+        if not (math.isfinite(tol) and tol > 0.0):
+            raise ShapeError("tol", "a positive finite number [m, rad]", tol)
+        q = pin.normalize(self.model, np.array(start, dtype=float))
+        if not pin.isNormalized(self.model, q, 1e-10):
+            raise ShapeError("q_guess", "a configuration whose quaternion and unit-complex blocks "
+                             "are non-zero", "a zero block")
+        q[self.idx_qa] = qa
+        return solve_closure(self, q, self.idx_u, tol, int(max_iter))
 
     def complete(self, qa: np.ndarray, q_guess: np.ndarray | None = None) -> np.ndarray:
         """The full configuration q (nq,) that closes the loops with the given actuated qa.

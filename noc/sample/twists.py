@@ -15,7 +15,7 @@ Conventions:
     Bodies are Pinocchio's: body i moves with joint i (``chain.body_names``), including
     massless ones (their blocks are zero). K has 6 rows per body, [omega; v] in {B}; its
     columns are in Pinocchio's velocity order. Pinocchio's motion vectors are
-    [linear; angular]: the swap to the paper's order happens in :mod:`noc.bodies`, which
+    [linear; angular]: the swap to the paper's order happens in :mod:`noc.sample.bodies`, which
     these functions call through a :class:`noc.State` built for the one call (several
     quantities at one sample: build the state once and ask it).
 """
@@ -24,8 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..model.chain import ClosedChain, check_chain
 from .bodies import w_g_of
-from .chain import ClosedChain, check_chain
 from .state import State
 
 __all__ = ["K", "M", "T", "K_dot", "Omega", "twist_rates", "twists", "w_g"]

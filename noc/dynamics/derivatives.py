@@ -61,10 +61,10 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from ._linalg import PassiveFactor
-from .chain import ClosedChain
-from .dynamics import for_each_sample, spd_solve, validated
-from .state import State
+from .._linalg import PassiveFactor, spd_solve
+from ..model.chain import ClosedChain
+from ..sample.state import State
+from .samples import for_each_sample, validated
 
 __all__ = [
     "ForwardDynamicsDerivatives",

@@ -20,8 +20,8 @@ Redundant closure rows (nc > nv - na: a planar loop closed by a point or a weld,
 overconstrained parallelogram) are checked per sample at little cost: Phi_a must lie in the
 range of Phi_u (|Phi - Phi_u Phi_u^+ Phi| <= 1e-8), so that rank Phi = nv - na and L spans
 exactly the motions that keep the closures; the closure forces are then the minimum-norm ones
-(:mod:`noc.forces`). The chain's first closed state also counts its degrees of freedom
-(:mod:`noc.chain`).
+(:mod:`noc.sample.forces`). The chain's first closed state also counts its degrees of freedom
+(:mod:`noc.model.mobility`).
 
 Frames: internally the closure rows are in each closure's frame c1 (the anchors' convention,
 sign p2 - p1), an orthogonal change of rows that changes neither L nor any least-squares
@@ -41,21 +41,19 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg import lapack
 
-from ._linalg import PassiveFactor
+from .._linalg import PassiveFactor
+from ..errors import MobilityError, ShapeError, SingularConfiguration
+from ..model.chain import ClosedChain, check_chain
+from ..model.mobility import Mobility
+from ..validation import as_vector
 from .bodies import BodyTerms
-from .chain import ClosedChain, Mobility, check_chain
-from .errors import MobilityError, ShapeError, SingularConfiguration
 from .forces import ForceTerms
+from .rates import CONSISTENCY as _CONSISTENCY
 from .rates import RateTerms
-from .validation import as_vector
 
 __all__ = ["State"]
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
-_dlange = lapack.dlange  # the largest |entry| with "M"
-
-#: |Phi_a + Phi_u X| above this (relative to max |Phi|) means the closures lock the actuators.
-_CONSISTENCY = 1e-8
 
 
 class State(ForceTerms, BodyTerms, RateTerms):
@@ -232,7 +230,7 @@ class State(ForceTerms, BodyTerms, RateTerms):
         Raises:
             SingularConfiguration: Phi_u is (nearly) rank deficient here.
             MobilityError: so, at the chain's first closed state, because the chain's degrees
-                of freedom differ from its actuated joints (:mod:`noc.chain`).
+                of freedom differ from its actuated joints (:mod:`noc.model.chain`).
         """
         if self._factor is None:
             chain = self.chain
@@ -356,56 +354,6 @@ class State(ForceTerms, BodyTerms, RateTerms):
         if not self.chain.nc:
             return np.zeros((len(self.chain.idx_u), *np.shape(rhs)[1:]))
         return self.factor.solve(self._to_local(np.asarray(rhs, dtype=float)))
-
-    # ------------------------------------------------------------------ velocities
-
-    def _actuated_rates(self, dqa: np.ndarray, ddqa: np.ndarray | None,
-                        owned: bool = False) -> None:
-        """Set dq = L dqa and, with ddqa, ddq from one forwardKinematics(q, dq, [ddqa; 0]).
-
-        dq_u = -Phi_u^+ Phi_a dqa (eq. 9) is computed as -Phi_u^+ (Phi v) with v = [dqa; 0]
-        (no explicit X); the anchors' acceleration errors at [ddqa; 0] are
-        Phi_a ddqa + gamma in the closure frames, so ddq_u = -Phi_u^+ (Phi_a ddqa + gamma):
-        eq. 10 differentiated.
-        """
-        chain = self.chain
-        idx_a, idx_u, nv = chain.idx_a, chain.idx_u, chain.nv
-        dq = np.zeros(nv)
-        dq[idx_a] = dqa
-        nc = chain.nc
-        if nc:
-            pinv = (self._factor or self.factor).pinv
-            if nc == len(idx_u):
-                dq[idx_u] = -(pinv @ (self._P @ dq))
-                if chain._count_pending and self._closed:  # Phi_u invertible: dof = na
-                    chain._set_mobility(Mobility(nc, chain.na, 0, self.q.copy(),
-                                                 "first state"))
-            else:  # redundant rows: check that Phi_a is in the range of Phi_u
-                M = pinv @ self._P
-                # the gap of _check_range, inline (the per-sample path)
-                if _dlange("M", (self._P - self._factor.Phi_u @ M).T) > _CONSISTENCY:
-                    self._check_range(M)
-                dq[idx_u] = -(M @ dq)
-                if chain._count_pending and self._closed:  # the NOC solves: dof = na
-                    nu = len(idx_u)
-                    chain._set_mobility(Mobility(nu, chain.na, nc - nu, self.q.copy(),
-                                                 "first state"))
-        self.dq = dq
-        if ddqa is None:
-            self.ddq = None
-            return
-        ddq = np.zeros(nv)
-        ddq[idx_a] = ddqa
-        self._at_rest = not any(ddqa.tolist())  # ddqa = 0: the forces are the bias
-        if nc:
-            model, data = chain.model, self._data if owned else self._own("jac")
-            pin.forwardKinematics(model, data, self.q, dq, ddq)
-            e = np.empty(nc)
-            for cm, cd, rows, _ in chain._anchors:
-                cm.calc(model, data, cd)
-                e[rows] = cd.constraint_acceleration_error
-            ddq[idx_u] = -(pinv @ e)
-        self.ddq = ddq
 
     def _need(self, name: str) -> np.ndarray:
         value = getattr(self, name)

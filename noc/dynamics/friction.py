@@ -1,8 +1,8 @@
 """Joint friction: viscous and Coulomb per one-dof joint (eq. 27's w^f, dropped by the paper).
 
 tau_f = c_v dq + c_c sign(dq), or c_c tanh(dq / v_c) with a Coulomb velocity, the force each
-joint's friction takes from the actuators; :mod:`noc.dynamics`, :func:`noc.simulate` and the
-regressor's friction columns use it.
+joint's friction takes from the actuators; the dynamics (:mod:`noc.dynamics`),
+:func:`noc.simulate` and the regressor's friction columns use it.
 """
 
 from __future__ import annotations
@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .chain import ClosedChain
-from .errors import InvalidChain, ShapeError, UnknownName
+from ..errors import InvalidChain, ShapeError, UnknownName
+from ..model.chain import ClosedChain
 
 __all__ = ["Friction"]
 

@@ -1,0 +1,69 @@
+"""Forward dynamics of a closed chain: eq. 33 solved for the actuated accelerations.
+
+I ddqa = tau_a - b, with I = L^T crba L and the bias b (the actuator forces at ddqa = 0) from
+rnea (``method="fast"``), or I, C, tau_g of the joint-space model (``method="noc"``); both by
+Cholesky (:func:`noc._linalg.spd_solve`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._linalg import spd_solve
+from ..model.chain import ClosedChain
+from ..sample.state import State
+from ..validation import check_result
+from .friction import Friction
+from .samples import Method, check_method, for_each_sample, friction_law, validated
+
+__all__ = ["forward_dynamics"]
+
+
+def forward_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, tau_a: np.ndarray,
+                     *, method: Method = "fast", friction: Friction | None = None,
+                     q_guess: np.ndarray | None = None) -> np.ndarray:
+    """Actuated accelerations under given actuator forces (eq. 33 solved for ddqa).
+
+    ``method="fast"``: I = L^T crba L and the bias b = tau_a(ddqa = 0) from rnea;
+    ``method="noc"``: I, C, tau_g of :func:`joint_space_model`. Both solve
+    I ddqa = tau_a - b by Cholesky.
+
+    Args:
+        chain: the closed chain.
+        qa, dqa: actuated positions and velocities, (na,) or (N, na).
+        tau_a: actuator forces, same shape [N or N m].
+        method, friction, q_guess: as in :func:`inverse_dynamics`.
+
+    Returns:
+        ddqa, (na,) or (N, na).
+
+    Raises:
+        InvalidChain, ShapeError, NotConverged, SingularConfiguration: as
+            :func:`inverse_dynamics`; also SingularConfiguration if the generalized inertia I
+            is not positive definite.
+    """
+    check_method(method)
+    (qa_b, dqa_b, tau_b), single, guess = validated(
+        chain, {"qa": qa, "dqa": dqa, "tau_a": tau_a}, q_guess)
+    fric = friction_law(chain, friction)
+    out = np.empty((len(qa_b), chain.na))
+
+    def step(k: int, s: State) -> tuple[np.ndarray, ...]:
+        tau_f = None if fric is None else fric(s.dq)
+        if method == "fast":
+            bias = s.bias(tau_f)  # tau_a at ddqa = 0 (the state has ddqa = 0)
+            inertia = s.generalized_inertia()  # symmetric
+        else:
+            inertia, coriolis, tau_g = s.joint_space_model()
+            bias = coriolis @ dqa_b[k] - tau_g
+            if tau_f is not None:
+                bias = bias + s.L.T @ tau_f
+        rhs = tau_b[k] - bias
+        check_result((rhs,), "qa, dqa, tau_a", None)
+        out[k] = spd_solve(inertia, rhs, s.q, symmetric=True)
+        return (out[k],)
+
+    # the fast bias needs ddq at ddqa = 0; the joint-space route needs no ddq
+    zero = np.zeros((len(qa_b), chain.na)) if method == "fast" else None
+    for_each_sample(chain, qa_b, dqa_b, zero, guess, single, "qa, dqa, tau_a", step)
+    return out[0] if single else out

@@ -1,0 +1,161 @@
+"""Inverse dynamics of a closed chain by the natural orthogonal complement (eq. 27-30).
+
+The power balance of all bodies with the constraint forces eliminated (eq. 23-27) gives the
+actuator forces
+
+    tau_a = T^T (M t_dot + Omega M t - w_g) + L^T tau_f                      (eq. 27, 29, 30)
+
+which is ``method="noc"``, the paper's literal form. Since the sum over bodies of
+K_i^T (M_i t_dot_i + Omega_i M_i t_i - w_i^g) is the tree's inverse dynamics, the same forces are
+tau_a = L^T (rnea(q, dq, ddq) + tau_f): ``method="fast"``.
+
+The closure forces that the NOC eliminates are recovered afterwards from the tree equation
+M ddq + h + tau_f = S^T tau_a + Phi^T lambda (least squares on the passive rows). Redundant
+closure rows (rank Phi < nc) leave the actuator forces unique but the closure forces
+statically indeterminate along the null space of Phi^T: the minimum-norm lambda is returned,
+with a mask of the determined components (:class:`InverseDynamicsResult`).
+lambda_k is the force (and, for a weld, the moment) that closure k exerts on the body of its
+frame1, at the frame's origin, in {B} [N, N m]; the body of frame2 receives the opposite.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..model.chain import ClosedChain
+from ..sample.complement import Phi, drift
+from ..sample.state import State
+from .friction import Friction
+from .samples import Method, check_method, for_each_sample, friction_law, validated
+
+__all__ = ["InverseDynamicsResult", "inverse_dynamics", "inverse_dynamics_result"]
+
+
+@dataclass(frozen=True)
+class InverseDynamicsResult:
+    """Actuator forces with the full state and the closure forces, for one sample or a batch.
+
+    Shapes have a leading batch axis (N, ...) if the inputs had one.
+
+    Attributes:
+        tau_a: actuator forces, (na,) [N or N m].
+        q: full configuration, (nq,).
+        dq: full velocity, (nv,).
+        ddq: full acceleration, (nv,).
+        closure_forces: stacked lambda_k of all closures, (nc,) [N, N m]: on frame1's body, at
+            its origin, in {B}; rows as ``chain.closure_rows``. With redundant closure rows,
+            the minimum-norm solution.
+        chain: the chain used.
+        closure_forces_determined: which components of ``closure_forces`` are determined,
+            (nc,) bool: True where all solutions agree (orthogonal to the null space of
+            Phi^T, from an SVD of Phi at the sample; :meth:`noc.State.closure_forces_determined`),
+            False where the component is statically indeterminate. All True without
+            redundant rows.
+    """
+
+    tau_a: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+    closure_forces: np.ndarray
+    chain: ClosedChain = field(repr=False, compare=False)
+    closure_forces_determined: np.ndarray = field(default=None, repr=False)  # type: ignore
+
+    def closure_force(self, k: int) -> np.ndarray:
+        """Lambda of closure k, (3,) for a point, (6,) [force; moment] for a weld (or (N, .))."""
+        return self.closure_forces[..., self.chain.closure_rows[k]]
+
+    def constraint_residual(self) -> np.ndarray:
+        """Norms of the position, velocity and acceleration closure residuals, (3,) or (N, 3).
+
+        Position: ``|phi(q)|`` [m, rad]; velocity: ``|Phi dq|``; acceleration:
+        ``|Phi ddq + gamma|``, all evaluated afresh by Pinocchio.
+        """
+        q, dq, ddq = (np.atleast_2d(x) for x in (self.q, self.dq, self.ddq))
+        out = np.zeros((q.shape[0], 3))
+        if self.chain.nc:
+            for k in range(q.shape[0]):
+                P = Phi(self.chain, q[k])
+                out[k] = (np.linalg.norm(self.chain.residual(q[k])),
+                          np.linalg.norm(P @ dq[k]),
+                          np.linalg.norm(P @ ddq[k] + drift(self.chain, q[k], dq[k])))
+        return out[0] if self.tau_a.ndim == 1 else out
+
+
+def inverse_dynamics_result(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
+                            ddqa: np.ndarray, *, method: Method = "fast",
+                            friction: Friction | None = None,
+                            q_guess: np.ndarray | None = None) -> InverseDynamicsResult:
+    """Like :func:`inverse_dynamics`, returning the full state and the closure forces too."""
+    check_method(method)
+    (qa_b, dqa_b, ddqa_b), single, guess = validated(
+        chain, {"qa": qa, "dqa": dqa, "ddqa": ddqa}, q_guess)
+    fric = friction_law(chain, friction)
+    n = len(qa_b)
+    tau = np.empty((n, chain.na))
+    Q, V, A = np.empty((n, chain.nq)), np.empty((n, chain.nv)), np.empty((n, chain.nv))
+    lam = np.empty((n, chain.nc))
+    determined = np.ones((n, chain.nc), dtype=bool)
+    redundant = chain.nc > chain.nv - chain.na  # else every component is determined
+
+    def step(k: int, s: State) -> tuple[np.ndarray, ...]:
+        tau_f = None if fric is None else fric(s.dq)
+        tau[k] = s.inverse_dynamics(tau_f, method)
+        lam[k] = s.closure_forces(tau_f)
+        if redundant:
+            determined[k] = s.closure_forces_determined()
+        Q[k], V[k], A[k] = s.q, s.dq, s.ddq
+        return tau[k], lam[k], V[k], A[k]
+
+    for_each_sample(chain, qa_b, dqa_b, ddqa_b, guess, single, "qa, dqa, ddqa", step)
+    if single:
+        return InverseDynamicsResult(tau[0], Q[0], V[0], A[0], lam[0], chain, determined[0])
+    return InverseDynamicsResult(tau, Q, V, A, lam, chain, determined)
+
+
+def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: np.ndarray,
+                     *, method: Method = "fast", friction: Friction | None = None,
+                     q_guess: np.ndarray | None = None) -> np.ndarray:
+    """Actuator forces for a motion of the independent coordinates (eq. 27, 29, 30).
+
+    Args:
+        chain: the closed chain.
+        qa: actuated positions, (na,) or (N, na) [m or rad].
+        dqa: actuated velocities, same shape [m/s or rad/s].
+        ddqa: actuated accelerations, same shape [m/s^2 or rad/s^2].
+        method: ``"fast"`` for L^T rnea(q, dq, ddq), ``"noc"`` for the paper's literal
+            T^T (M t_dot + Omega M t - w_g). They agree to rounding.
+        friction: optional joint friction; default none.
+        q_guess: full configuration (nq,) to start the completion from (picks the assembly
+            mode); along a batch each sample then starts from the previous solution. Without
+            it, the chain's closed form (if any) or Newton from ``chain.q_reference``.
+
+    Returns:
+        tau_a, the generalized force of each actuated joint, (na,) or (N, na) [N or N m].
+
+    Raises:
+        InvalidChain: ``chain`` is not a :class:`noc.ClosedChain`, or an unknown method.
+        ShapeError: inputs of the wrong shape, mismatched batches, NaN or inf, or so large
+            that the results overflow (the error names the sample).
+        NotConverged: the loops could not be closed for some sample.
+        SingularConfiguration: Phi_u is singular at some sample, or (redundant closure rows)
+            the closures lock the actuated joints there.
+        MobilityError: the chain's degrees of freedom, counted at the first state that closes
+            the loops (unless counted at construction), differ from its actuated joints
+            (redundant actuation is not supported: no minimum-norm actuator forces).
+        In a batch, every error has ``sample`` set to the offending row.
+    """
+    check_method(method)
+    (qa_b, dqa_b, ddqa_b), single, guess = validated(
+        chain, {"qa": qa, "dqa": dqa, "ddqa": ddqa}, q_guess)
+    fric = friction_law(chain, friction)
+    tau = np.empty((len(qa_b), chain.na))
+
+    def step(k: int, s: State) -> tuple[np.ndarray, ...]:
+        tau[k] = s.inverse_dynamics(None if fric is None else fric(s.dq), method)
+        return (tau[k],)
+
+    for_each_sample(chain, qa_b, dqa_b, ddqa_b, guess, single, "qa, dqa, ddqa", step)
+    return tau[0] if single else tau

@@ -1,0 +1,95 @@
+"""The one per-sample loop of the public dynamics functions.
+
+:func:`validated` checks the inputs of a public function once (batches (N, na), a single
+sample, the q_guess); :func:`for_each_sample` completes one :class:`noc.State` per sample from
+them and runs a step on it, reporting any error with the row of the batch.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from ..errors import InvalidChain, NocError, ShapeError, at_sample
+from ..model.chain import ClosedChain, check_chain
+from ..sample.forces import Method
+from ..sample.state import State
+from ..validation import as_batch, as_vector, check_result, same_batch
+from .friction import Friction
+
+__all__ = ["Method", "check_method", "for_each_sample", "friction_law", "validated"]
+
+def check_method(method: str) -> None:
+    """Refuse a method other than ``"fast"`` and ``"noc"`` (:class:`~noc.errors.InvalidChain`)."""
+    if method not in ("fast", "noc"):
+        raise InvalidChain(f'method must be "fast" or "noc"; got {method!r}')
+
+
+def friction_law(chain: ClosedChain, friction: Friction | None
+                 ) -> Callable[[np.ndarray], np.ndarray] | None:
+    """tau_f(dq) with the coefficients resolved once, or None."""
+    if friction is None:
+        return None
+    if not isinstance(friction, Friction):
+        raise ShapeError("friction", "a noc.Friction or None", type(friction).__name__)
+    return friction.law(chain)
+
+
+def validated(chain: ClosedChain, named: dict[str, object], q_guess: object
+              ) -> tuple[list[np.ndarray], bool, np.ndarray | None]:
+    """The inputs of a public function checked once: batches (N, na), single, q_guess.
+
+    A single sample comes back as a list holding its vector (indexable and sized like a batch
+    of one, without a copy).
+
+    Raises:
+        InvalidChain: ``chain`` is not a :class:`noc.ClosedChain`.
+        ShapeError: wrong shapes, batches of different lengths, NaN or inf (naming the row).
+    """
+    check_chain(chain)
+    na = chain.na
+    if q_guess is None:
+        # single float64 samples, the common case: one finiteness pass over all of them
+        shape, flat, rows = (na,), [], []
+        for v in named.values():
+            if type(v) is not np.ndarray or v.dtype != np.float64 or v.shape != shape:
+                break
+            flat += v.tolist()
+            rows.append([v])  # a batch of one: indexable like the (N, na) arrays
+        else:
+            if all(map(math.isfinite, flat)):
+                return rows, True, None
+    batches = [as_batch(v, na, k) for k, v in named.items()]
+    _, single = same_batch(batches, list(named))
+    guess = None if q_guess is None else as_vector(q_guess, chain.nq, "q_guess")
+    return [b for b, _ in batches], single, guess
+
+
+def for_each_sample(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
+                    ddqa: np.ndarray | None, guess: np.ndarray | None, single: bool,
+                    names: str, step: Callable[[int, State], tuple[np.ndarray, ...]]) -> None:
+    """Run ``step(k, state)`` on the state of every sample of validated batches.
+
+    The one per-sample loop of the public functions. qa, dqa (and ddqa, or None for states
+    without accelerations) are (N, na); sample k's state is completed from them; with a
+    guess, each sample starts Newton from the previous sample's q (continuation along the
+    batch keeps the assembly mode). ``step`` returns the arrays it computed, which must be
+    finite (else an overflow is reported); they must include dq and ddq where these are
+    returned to the caller (an overflow in them reaches the forces too).
+
+    Raises:
+        NocError: any error of a sample; in a batch with ``sample`` set to its row.
+    """
+    complete = State._complete
+    with np.errstate(over="ignore", invalid="ignore"):
+        for k in range(len(qa)):
+            row = None if single else k
+            try:
+                s = complete(chain, qa[k], dqa[k], None if ddqa is None else ddqa[k], guess)
+                check_result(step(k, s), names, row)
+            except NocError as exc:
+                raise at_sample(exc, row) from None
+            if guess is not None:
+                guess = s.q

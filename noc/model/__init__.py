@@ -1,0 +1,30 @@
+"""The mechanism: a Pinocchio tree, its loop closures and its actuated joints (eq. 1-11).
+
+- :mod:`~noc.model.closures`: a loop closure (:class:`~noc.Closure`, a point or a weld) and
+  finding them by frame name;
+- :mod:`~noc.model.equations`: the closure residual phi(q) and its Jacobian Phi;
+- :mod:`~noc.model.chain`: :class:`~noc.ClosedChain`, the tree with its closures and its split
+  into actuated and passive joints, completed by a closed form or by Newton's method;
+- :mod:`~noc.model.mobility`: the degrees of freedom, nv - rank Phi;
+- :mod:`~noc.model.closing` and :mod:`~noc.model.assembly`: closing the loops from afar
+  (Levenberg-Marquardt), the actuated coordinates held: :func:`~noc.assemble`.
+
+Nothing here knows of one sample's state (:mod:`noc.sample`) or of the dynamics.
+"""
+
+from .assembly import assemble
+from .chain import ClosedChain, Completion, check_chain
+from .closures import CLOSURE_FRAME_PATTERN, Closure, find_closures
+from .mobility import RANK_RTOL, Mobility
+
+__all__ = [
+    "CLOSURE_FRAME_PATTERN",
+    "RANK_RTOL",
+    "ClosedChain",
+    "Closure",
+    "Completion",
+    "Mobility",
+    "assemble",
+    "check_chain",
+    "find_closures",
+]
