@@ -60,7 +60,11 @@ def frame_times(t: np.ndarray, speed: float, fps: float) -> tuple[np.ndarray, np
         raise ViewerError(f"the animation would have more than {MAX_FRAMES} frames: raise "
                           "speed or lower fps")
     count = int(math.floor(last + 1e-9)) + 1
+    extra = last - (count - 1) > 1e-6
+    if count + extra > MAX_FRAMES:
+        raise ViewerError(f"the animation would have {count + extra} frames (at most "
+                          f"{MAX_FRAMES}): raise speed or lower fps")
     frames = np.arange(count, dtype=float)
-    if last - (count - 1) > 1e-6:
+    if extra:
         frames = np.append(frames, last)
     return frames, np.minimum(t[0] + frames / fps * speed, t[-1])

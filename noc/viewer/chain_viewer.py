@@ -4,9 +4,10 @@
 :class:`pinocchio.visualize.MeshcatVisualizer`, in a meshcat server of its own
 (:class:`noc.viewer.server.MeshcatServer`: web page on 127.0.0.1 unless ``host`` says
 otherwise, stopped by :meth:`ChainViewer.close`, the context manager, the garbage collector,
-interpreter exit, and by itself if this process dies). The geometry is a ``pin.GeometryModel``
-given by the caller, the ``<visual>`` elements of a URDF, or the chain's skeleton
-(:mod:`noc.viewer.skeleton`); the chain itself keeps no geometry.
+interpreter exit, and by itself if this process dies): the lifecycle of
+:class:`noc.viewer.lifecycle.MeshcatViewer`, which this class extends with the chain's scene.
+The geometry is a ``pin.GeometryModel`` given by the caller, the ``<visual>`` elements of a
+URDF, or the chain's skeleton (:mod:`noc.viewer.skeleton`); the chain itself keeps no geometry.
 
 Meshcat 0.3.2 workarounds (as in ``psp3_pin.viz``): the camera is set as a property of
 ``/Cameras/default/rotated/<object>`` (y up: (x, y, z) of the base frame -> (x, z, -y)), never
@@ -17,11 +18,8 @@ a browser) is never called.
 
 from __future__ import annotations
 
-import contextlib
 import math
 import os
-import weakref
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -31,19 +29,9 @@ import pinocchio as pin
 from ..errors import NocError, at_sample
 from ..model.chain import ClosedChain, check_chain
 from ..validation import as_vector
-from ._export import check_output, write_atomic
-from ._motion import MAX_FRAMES, frame_times, positive, sample_times, samples
-from .server import (
-    LOOPBACK,
-    SERVER_REPLY_TIMEOUT,
-    MeshcatServer,
-    ViewerError,
-    check_host,
-    client_window,
-    import_meshcat,
-    page_html,
-    shutdown,
-)
+from ._motion import MAX_FRAMES, positive, sample_times, samples
+from .lifecycle import MeshcatViewer
+from .server import LOOPBACK, ViewerError, check_host
 from .skeleton import mjcf_visual_model, skeleton_model, urdf_visual_model
 
 __all__ = ["MAX_FRAMES", "ChainViewer"]
@@ -91,7 +79,7 @@ def _visual_model(chain: ClosedChain, visual_model: object) -> pin.GeometryModel
                       f"{type(visual_model).__name__}")
 
 
-class ChainViewer:
+class ChainViewer(MeshcatViewer):
     """A live Meshcat view of a closed chain, with an HTML export that works offline.
 
     The viewer starts its own meshcat server and shows the chain at ``chain.q_reference``,
@@ -136,81 +124,20 @@ class ChainViewer:
         self.chain = check_chain(chain)
         self.visual_model = _visual_model(self.chain, visual_model)
         host = check_host(host)
-        meshcat, zmq, visualizer_class = import_meshcat()
-        self._meshcat, self._zmq = meshcat, zmq
-        self._closed = False
-        self._has_animation = False
-        self._server = MeshcatServer(meshcat, host)
-        self._sockets: list = []
-        # close() runs it; so do the garbage collector and the interpreter's exit
-        self._finalizer = weakref.finalize(self, shutdown, self._server, self._sockets)
+        visualizer_class = self._import_meshcat()
+        self._start(self.chain.model, self.visual_model, host, _ROOT, visualizer_class)
         try:
-            window = client_window(meshcat, zmq, self._server.zmq_url, self._server.web_url)
-            self._sockets.append(window.zmq_socket)
-            self._viz = visualizer_class(self.chain.model, None, self.visual_model)
-            with self._talking():
-                self._viz.initViewer(viewer=meshcat.Visualizer(window=window))
-                self._viz.loadViewerModel(rootNodeName=_ROOT)
             self.display(self.chain.q_reference)
             self.frame_camera()
         except BaseException:
             self.close()
             raise
 
-    # ------------------------------------------------------------------ lifecycle
-
-    def __enter__(self) -> ChainViewer:
-        return self
-
-    def __exit__(self, *exc_info: object) -> None:
-        self.close()
+    _closed_hint = "; make a new ChainViewer"
 
     def __repr__(self) -> str:
         state = "closed" if self._closed else self._server.web_url
         return f"<ChainViewer nq={self.chain.nq}, {self.visual_model.ngeoms} visuals, {state}>"
-
-    @property
-    def url(self) -> str:
-        """The address of the live viewer, e.g. ``http://127.0.0.1:7000/static/``."""
-        self._check_open()
-        return self._server.web_url
-
-    @property
-    def server_pid(self) -> int:
-        """The process id of the meshcat server (which :meth:`close` stops)."""
-        return self._server.pid
-
-    @property
-    def closed(self) -> bool:
-        """Whether :meth:`close` has been called."""
-        return self._closed
-
-    def server_alive(self) -> bool:
-        """Whether the meshcat server process is running."""
-        return self._server.alive()
-
-    def close(self) -> None:
-        """Stop the meshcat server (terminate by pid, then wait for it). Idempotent."""
-        self._closed = True
-        self._finalizer()
-
-    def _check_open(self) -> None:
-        if self._closed:
-            raise ViewerError("the viewer is closed; make a new ChainViewer")
-        if not self._server.alive():
-            raise ViewerError(f"the meshcat server (pid {self._server.pid}) is no longer "
-                              "running; close the viewer and make a new one")
-
-    @contextlib.contextmanager
-    def _talking(self) -> Iterator[None]:
-        """Turn a lost or silent server into a ViewerError (never a hang)."""
-        self._check_open()
-        try:
-            yield
-        except self._zmq.ZMQError as exc:
-            raise ViewerError(f"the meshcat server (pid {self._server.pid}) did not answer "
-                              f"within {SERVER_REPLY_TIMEOUT:g} s ({exc}); close the viewer "
-                              "and make a new one") from None
 
     # ------------------------------------------------------------------ poses
 
@@ -232,10 +159,9 @@ class ChainViewer:
             ViewerError: the viewer is closed, or its server does not answer.
         """
         q = self._configuration(q)
+        self._check_open()
+        self._clear_animation()
         with self._talking():
-            if self._has_animation:
-                self._viz.viewer.set_animation(self._meshcat.animation.Animation(), play=False)
-                self._has_animation = False
             self._viz.display(q)
 
     def frame_camera(self, *, azimuth: float = math.radians(-60.0),
@@ -351,7 +277,7 @@ class ChainViewer:
         else:
             qs = [self._configuration(row, "q") for row in samples(q, len(t), chain.nq, "q")]
         self._check_open()
-        frames, times = frame_times(t, speed, fps)
+        frames, times = self._frames(t, speed, fps)
         configurations = []
         for time in times:
             k = min(int(np.searchsorted(t, time, side="right")) - 1, len(t) - 2)
@@ -360,7 +286,7 @@ class ChainViewer:
             if qa is not None and 0.0 < u < 1.0:
                 q_frame = chain.complete(qa[k] + u * (qa[k + 1] - qa[k]), q_frame)
             configurations.append(q_frame)
-        animation = self._meshcat.animation.Animation(default_framerate=fps)
+        animation = self._animation(fps)
         data, visual_data = model.createData(), self.visual_model.createData()
         nodes = [(k, self._viz.getViewerNodeName(g, pin.GeometryType.VISUAL),
                   np.asarray(g.meshScale, dtype=float))
@@ -373,47 +299,5 @@ class ChainViewer:
                 for k, name, scale in nodes:
                     at[name].set_transform(_homogeneous(visual_data.oMg[k], scale))
         self.display(configurations[0])
-        with self._talking():
-            viewer.set_animation(animation, play=True, repetitions=2**31 - 1 if loop else 1)
-        self._has_animation = True
+        self._play(animation, loop)
         return len(frames)
-
-    # ------------------------------------------------------------------ export
-
-    def html(self, title: str = "noc viewer", *, controls: bool = True) -> str:
-        """The scene as one self-contained HTML page (JavaScript inlined, animation included).
-
-        Args:
-            title: the page's title.
-            controls: keep meshcat's control panel (scene tree, animation play / pause);
-                without it the page shows the scene only (e.g. for screenshots).
-
-        Raises:
-            ViewerError: the viewer is closed, or its server does not answer.
-        """
-        with self._talking():
-            return page_html(self._viz.viewer.static_html(), title, controls)
-
-    def export_html(self, path: str | os.PathLike, *, title: str = "noc viewer",
-                    controls: bool = True, overwrite: bool = True) -> Path:
-        """Write the scene to an HTML file that opens offline, atomically.
-
-        The page is written to a temporary file beside ``path`` and then moved onto it, so
-        that a failure never leaves half a page (nor a temporary file).
-
-        Args:
-            path: the file to write (its folder must exist).
-            title: the page's title.
-            controls: keep meshcat's control panel (see :meth:`html`).
-            overwrite: replace an existing file (default); if false, an existing file, also
-                one made meanwhile by another process, raises :class:`ViewerError`.
-
-        Returns:
-            the path written.
-
-        Raises:
-            ViewerError: the path is a folder, its folder does not exist, the file exists and
-                ``overwrite`` is false, the file cannot be written, or the viewer is closed.
-        """
-        target = check_output(path, overwrite)
-        return write_atomic(target, self.html(title, controls=controls), overwrite)

@@ -29,42 +29,26 @@ Meshcat is imported only when a viewer is made; without it :class:`Psp3Viewer` r
 
 from __future__ import annotations
 
-import contextlib
 import math
 import os
-import weakref
 import webbrowser
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 
-from noc.viewer.server import page_html
+from noc.viewer import MAX_FRAMES, MeshcatViewer, ViewerError  # noqa: F401 (MAX_FRAMES)
 
 from .._io import check_writable, write_atomic
 from ..errors import InvalidParameter, Psp3Error
 from ..robot import Psp3
 from ..trajectories import Trajectory
-from ._meshcat_server import (
-    LOOPBACK,
-    MESHCAT_MISSING,
-    SERVER_REPLY_TIMEOUT,
-    _can_open_a_browser,
-    _import_meshcat,
-    _Server,
-    _shutdown,
-    _window,
-)
+from ._meshcat_server import LOOPBACK, MESHCAT_MISSING, _can_open_a_browser
 from .scene import _ROOT, _number, _Scene, _transform
 
 __all__ = ["MESHCAT_MISSING", "Psp3Viewer"]
 
 
-
-#: Most frames an animation may have (about 20 min at 30 fps).
-MAX_FRAMES = 36_000
-
-class Psp3Viewer(_Scene):
+class Psp3Viewer(MeshcatViewer, _Scene):
     """A live Meshcat view of the robot, with an HTML export that works offline.
 
     The viewer starts its own meshcat server (listening on 127.0.0.1 only, unless ``host`` says
@@ -101,14 +85,13 @@ class Psp3Viewer(_Scene):
     def __init__(self, robot: Psp3 | None = None, cut: str = "spherical", *,
                  open_browser: bool = False, force_scale: float = 0.005,
                  host: str = LOOPBACK):
-        meshcat, zmq, visualizer_class = _import_meshcat()
+        visualizer_class = self._import_meshcat()
         if robot is not None and not isinstance(robot, Psp3):
             raise InvalidParameter("robot", robot, "expected a Psp3 or None")
         self.robot = robot or Psp3()
         self.cut = cut
         built = self.robot.built(cut)  # validates the cut
         self.force_scale = _number("force_scale", force_scale, 0.0, math.inf, closed=False)
-        self._meshcat, self._zmq = meshcat, zmq
         self._model = built.model
         self._visual_model = built.visual_model
         self._platform_frame = next(
@@ -119,22 +102,12 @@ class Psp3Viewer(_Scene):
                               if self._visual_model.existGeometryName(f"slider{i}_0") else None
                               for i in (1, 2, 3)]
         self._visible: dict[str, bool] = {}
-        self._has_animation = False
-        self._closed = False
         if not isinstance(host, str) or not host.strip() or len(host) > 255:
             raise InvalidParameter("host", host, "expected an interface address or name, "
                                    "e.g. 127.0.0.1 (this machine only) or 0.0.0.0 (all)")
-        self._server = _Server(meshcat, host.strip())
-        self._sockets: list = []
-        # close() runs it; so do the garbage collector and the interpreter's exit
-        self._finalizer = weakref.finalize(self, _shutdown, self._server, self._sockets)
+        self._start(self._model, self._visual_model, host.strip(), _ROOT, visualizer_class)
         try:
-            window = _window(meshcat, zmq, self._server.zmq_url, self._server.web_url)
-            self._sockets.append(window.zmq_socket)
-            self._viz = visualizer_class(self._model, None, self._visual_model)
             with self._talking():
-                self._viz.initViewer(viewer=meshcat.Visualizer(window=window))
-                self._viz.loadViewerModel(rootNodeName=_ROOT)
                 home = self.robot.configuration(np.array(self.robot.params.home_a), cut)
                 self._kinematics(home, self._viz.data, self._viz.visual_data)
                 self._build_scene(*self._bounds(self._viz.visual_data))
@@ -148,35 +121,15 @@ class Psp3Viewer(_Scene):
 
     # ------------------------------------------------------------------ lifecycle
 
-    def __enter__(self) -> Psp3Viewer:
-        return self
-
-    def __exit__(self, *exc_info) -> None:
-        self.close()
+    error = Psp3Error
+    title = "psp3 viewer"
+    _closed_hint = ""
+    _lost_hint = ""
+    _silent_hint = "close the viewer and open a new one"
 
     def __repr__(self) -> str:
         state = "closed" if self._closed else self._server.web_url
         return f"<Psp3Viewer {self.cut} cut, {state}>"
-
-    @property
-    def url(self) -> str:
-        """The address of the live viewer, e.g. ``http://127.0.0.1:7000/static/``."""
-        self._check_open()
-        return self._server.web_url
-
-    @property
-    def server_pid(self) -> int:
-        """The process id of the meshcat server (which :meth:`close` stops)."""
-        return self._server.pid
-
-    @property
-    def closed(self) -> bool:
-        """Whether :meth:`close` has been called."""
-        return self._closed
-
-    def server_alive(self) -> bool:
-        """Whether the meshcat server process is running."""
-        return self._server.alive()
 
     def open_browser(self) -> bool:
         """Open :attr:`url` in a graphical web browser, if one can be expected.
@@ -204,35 +157,7 @@ class Psp3Viewer(_Scene):
             raise Psp3Error("jupyter_cell needs IPython (run it inside a notebook)") from None
         return IFrame(self.url, width="100%", height=height)
 
-    def close(self) -> None:
-        """Stop the meshcat server (terminate by pid, then wait for it). Idempotent."""
-        self._closed = True
-        self._finalizer()
-
-    def _check_open(self) -> None:
-        if self._closed:
-            raise Psp3Error("the viewer is closed")
-        if not self._server.alive():
-            raise Psp3Error(f"the meshcat server (pid {self._server.pid}) is no longer running")
-
-    @contextlib.contextmanager
-    def _talking(self) -> Iterator[None]:
-        """Turn a lost or silent server into a Psp3Error (never a hang)."""
-        self._check_open()
-        try:
-            yield
-        except self._zmq.ZMQError as exc:
-            raise Psp3Error(f"the meshcat server (pid {self._server.pid}) did not answer "
-                            f"within {SERVER_REPLY_TIMEOUT:g} s ({exc}); close the viewer and "
-                            "open a new one") from None
-
     # ------------------------------------------------------------------ scene
-
-    def _clear_animation(self) -> None:
-        if self._has_animation:
-            with self._talking():
-                self._viz.viewer.set_animation(self._meshcat.animation.Animation(), play=False)
-            self._has_animation = False
 
     def display(self, a: object = None, *, task: object = None, forces: object = None,
                 show_frames: bool = False) -> None:
@@ -294,25 +219,15 @@ class Psp3Viewer(_Scene):
         forces = self._forces(forces, len(t))
         self._check_open()
         self.robot.configuration(trajectory.a, self.cut)  # errors name the trajectory's sample
-        play = (t[-1] - t[0]) / speed  # [s] of animation
-        last = play * fps  # the last sample's frame number (not always a whole number)
-        if not last < MAX_FRAMES:  # before any integer conversion: a tiny speed is huge here
-            raise InvalidParameter("speed", speed, f"the animation would have more than "
-                                   f"{MAX_FRAMES} frames: raise speed or lower fps")
-        count = int(math.floor(last + 1e-9)) + 1
-        extra = last - (count - 1) > 1e-6
-        if count + extra > MAX_FRAMES:
-            raise InvalidParameter("speed", speed, f"the animation would have {count + extra} "
-                                   f"frames (at most {MAX_FRAMES}): raise speed or lower fps")
-        frames = np.arange(count, dtype=float)
-        if extra:
-            frames = np.append(frames, last)
-        times = np.minimum(t[0] + frames / fps * speed, t[-1])
+        try:
+            frames, times = self._frames(t, speed, fps)
+        except ViewerError as exc:
+            raise InvalidParameter("speed", speed, str(exc)) from None
         a = np.column_stack([np.interp(times, t, trajectory.a[:, i]) for i in range(3)])
         f = None if forces is None else np.column_stack(
             [np.interp(times, t, forces[:, i]) for i in range(3)])
         q = self.robot.configuration(a, self.cut)
-        animation = self._meshcat.animation.Animation(default_framerate=fps)
+        animation = self._animation(fps)
         data = self._model.createData()
         visual_data = self._visual_model.createData()
         nodes = self._visual_nodes()
@@ -331,45 +246,16 @@ class Psp3Viewer(_Scene):
                     if path.endswith(("/shaft", "/head")):
                         at[path].set_property("scale", "vector3", [float(s) for s in scale])
         self._show(a[0], None if f is None else f[0], show_frames)
-        with self._talking():
-            viewer.set_animation(animation, play=True, repetitions=2**31 - 1 if loop else 1)
-        self._has_animation = True
+        self._play(animation, loop)
         return len(frames)
 
     # ------------------------------------------------------------------ export
 
-    def html(self, title: str = "psp3 viewer", *, controls: bool = True) -> str:
-        """The scene as one self-contained HTML page (JavaScript inlined, animation included).
+    def _page_target(self, path: str | os.PathLike, overwrite: bool) -> Path:
+        """``path`` as a Path if a page may be written there (psp3's output rules)."""
+        return check_writable(path, force=overwrite)
 
-        Args:
-            title: the page's title.
-            controls: keep meshcat's control panel (scene tree, animation play / pause); without
-                it the page shows the scene only (e.g. for screenshots).
-        """
-        with self._talking():
-            return page_html(self._viz.viewer.static_html(), title, controls)
-
-    def export_html(self, path: str | os.PathLike, *, title: str = "psp3 viewer",
-                    controls: bool = True, overwrite: bool = True) -> Path:
-        """Write the scene to an HTML file that opens offline (written atomically, replaced).
-
-        Args:
-            path: the file to write (its directory must exist).
-            title: the page's title.
-            controls: keep meshcat's control panel (see :meth:`html`).
-            overwrite: replace an existing file (default); if false, an existing file, also
-                one made meanwhile by another process, raises ``OutputExists``.
-
-        Returns:
-            the path written.
-
-        Raises:
-            Psp3Error: the path is a directory or its directory does not exist, or the viewer
-                is closed.
-            OSError: the file cannot be written.
-        """
-        target = check_writable(path, force=overwrite)
-        text = self.html(title, controls=controls)
+    def _write_page(self, target: Path, text: str, overwrite: bool) -> Path:
+        """Write ``text`` to ``target`` atomically (psp3's output rules); return ``target``."""
         return write_atomic(target, lambda tmp: tmp.write_text(text, encoding="utf-8"),
                             overwrite=overwrite)
-
