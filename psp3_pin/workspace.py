@@ -35,9 +35,19 @@ import numpy as np
 
 from . import kinematics as kin
 from .errors import InvalidParameter
-from .kinematics.pose import _arm_vectors, opposite_arm_angles
-from .kinematics.records import _CLOSURE_TOL, MAX_POSITION
-from .kinematics.rotation import _angles, _rotation
+from .kinematics.batch import (
+    arm_vectors,
+    closes,
+    direct_frame,
+    isogonic_excess,
+    isogonic_point,
+    opposite_arm_angles,
+    planar_rails,
+    rotation_angles,
+    task_pose,
+    triangle,
+)
+from .kinematics.records import MAX_POSITION
 from .model import Psp3Params
 from .validation import callable_or_none, integer
 
@@ -120,26 +130,11 @@ def _margins(params: Psp3Params, a: np.ndarray, b: np.ndarray, angles: np.ndarra
 
 def _isogonic(pts: np.ndarray, beta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Generalized isogonic point (N, 3), unit normal (N, 3) and existence mask (N,)."""
-    d12 = pts[:, 1] - pts[:, 0]
-    d13 = pts[:, 2] - pts[:, 0]
-    d23 = pts[:, 2] - pts[:, 1]
-    cr = np.cross(d12, d13)
-    twice_area = np.linalg.norm(cr, axis=1)
-    side2 = np.max(np.stack([np.sum(d * d, axis=1) for d in (d12, d13, d23)]), axis=0)
+    cr, twice_area, side2, dots = triangle(pts)
     ok = twice_area > 1e-12 * side2
-    dots = np.stack([np.sum(d12 * d13, axis=1), -np.sum(d12 * d23, axis=1),
-                     np.sum(d13 * d23, axis=1)], axis=1)
-    cot_a = dots / twice_area[:, None]
-    diff = cot_a - np.cos(beta) / np.sin(beta)
+    diff = isogonic_excess(dots, twice_area, beta)
     ok &= np.all(diff > 1e-12, axis=1)
-    w = 1.0 / diff
-    point = np.einsum("ni,nij->nj", w, pts) / np.sum(w, axis=1)[:, None]
-    return point, cr / twice_area[:, None], ok
-
-
-def _closes(p: np.ndarray, u: np.ndarray, b: np.ndarray, s: np.ndarray) -> np.ndarray:
-    res = np.linalg.norm(p[:, None, :] + b[:, :, None] * u - s, axis=2)
-    return np.max(res, axis=1) < _CLOSURE_TOL
+    return isogonic_point(pts, diff), cr / twice_area[:, None], ok
 
 
 def _task_poses(params: Psp3Params, v: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -147,28 +142,12 @@ def _task_poses(params: Psp3Params, v: np.ndarray) -> tuple[np.ndarray, ...]:
     zz, th, ph = v[:, 0], v[:, 1], v[:, 2]
     ok = np.all(np.abs(v) <= MAX_POSITION, axis=1)
     ok &= (np.abs(th) < 0.5 * math.pi) & (np.abs(ph) < 0.5 * math.pi)
-    ct, st, cp, sp = np.cos(th), np.sin(th), np.cos(ph), np.sin(ph)
-    n = v.shape[0]
-    q2 = np.zeros((n, 2, 2))
-    q2[:, 0, 0], q2[:, 1, 0], q2[:, 1, 1] = cp, st * sp, ct
-    q2inv = np.zeros((n, 2, 2))
-    q2inv[:, 0, 0], q2inv[:, 1, 0], q2inv[:, 1, 1] = 1.0 / cp, -st * sp / (ct * cp), 1.0 / ct
-    rail = params.rail_points
-    w = np.zeros((n, 3, 3))
-    w[:, :, :2] = np.einsum("nij,kj->nki", q2inv, rail[:, :2])
+    q2, w = planar_rails(params, th, ph)
     p, _, exists = _isogonic(w, opposite_arm_angles(params))
     ok &= exists
-    rel = w[:, 0, :2] - p[:, :2]
-    lam = np.arctan2(rel[:, 1], rel[:, 0]) - params.arm_angles[0]
-    lam = np.arctan2(np.sin(lam), np.cos(lam))
-    b = np.linalg.norm(w[:, :, :2] - p[:, None, :2], axis=2)
-    xy = np.einsum("nij,nj->ni", q2, p[:, :2])
-    pos = np.concatenate([xy, zz[:, None]], axis=1)
-    u = _arm_vectors(params, _rotation(th, ph, lam))
-    a = zz[:, None] + b * u[:, :, 2]
-    s = rail[None] + a[:, :, None] * _EZ
-    ok &= _closes(pos, u, b, s)
-    return ok, a, u, np.stack([th, ph, lam], axis=1), b
+    pos, _, angles, b, u, a, s = task_pose(params, zz, th, ph, q2, w, p)
+    ok &= closes(pos, u, b, s)
+    return ok, a, u, angles, b
 
 
 def _actuator_poses(params: Psp3Params, v: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -177,17 +156,10 @@ def _actuator_poses(params: Psp3Params, v: np.ndarray) -> tuple[np.ndarray, ...]
     s = params.rail_points[None] + v[:, :, None] * _EZ
     p, normal, exists = _isogonic(s, opposite_arm_angles(params))
     ok &= exists & (normal[:, 2] > 0.0)  # not flipped
-    b = np.linalg.norm(s - p[:, None, :], axis=2)
-    u1 = (s[:, 0] - p) / b[:, :1]
-    frame = np.stack([u1, np.cross(normal, u1), normal], axis=2)
-    al1 = params.arm_angles[0]
-    rz = np.array([[math.cos(al1), math.sin(al1), 0.0],
-                   [-math.sin(al1), math.cos(al1), 0.0],
-                   [0.0, 0.0, 1.0]])
-    r = frame @ rz
-    u = _arm_vectors(params, r)
-    ok &= _closes(p, u, b, s)
-    return ok, v, u, _angles(r), b
+    b, r = direct_frame(params, s, p, normal)
+    u = arm_vectors(params, r)
+    ok &= closes(p, u, b, s)
+    return ok, v, u, rotation_angles(r), b
 
 
 # ------------------------------------------------------------------------- conditioning
@@ -261,7 +233,7 @@ def velocity_map_conditions(params: Psp3Params, pose) -> np.ndarray:
     Returns:
         the condition numbers, inf where the rate system is singular (as in the maps).
     """
-    return _conditions(params, _arm_vectors(params, np.asarray(pose.rotation)),
+    return _conditions(params, arm_vectors(params, np.asarray(pose.rotation)),
                        np.asarray(pose.angles), np.asarray(pose.b))
 
 

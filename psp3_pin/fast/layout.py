@@ -38,7 +38,7 @@ import math
 import numpy as np
 
 from .. import kinematics as kin
-from ..kinematics.pose import opposite_arm_angles
+from ..kinematics.batch import opposite_arm_angles
 from ..kinematics.records import LIMIT_TOL, MAX_ACCELERATION, MAX_POSITION, MAX_VELOCITY
 from ..model import Psp3Params
 

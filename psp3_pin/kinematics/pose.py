@@ -16,6 +16,16 @@ from noc.validation import as_batch
 from psp3_pin.errors import WorkspaceError
 from psp3_pin.model import Psp3Params
 
+from .batch import (
+    arm_vectors,
+    direct_frame,
+    isogonic_excess,
+    isogonic_point,
+    opposite_arm_angles,
+    planar_rails,
+    task_pose,
+    triangle,
+)
 from .records import (
     _CLOSURE_TOL,
     _EZ,
@@ -29,7 +39,7 @@ from .records import (
     _sample,
     _scalars,
 )
-from .rotation import _angles, _rotation
+from .rotation import _angles
 
 __all__ = ["check_limits", "closure_residual", "direct_kinematics", "inverse_kinematics"]
 
@@ -39,12 +49,6 @@ __all__ = ["check_limits", "closure_residual", "direct_kinematics", "inverse_kin
 # ------------------------------------------------------------------- isogonic point core
 
 
-def opposite_arm_angles(params: Psp3Params) -> np.ndarray:
-    """beta_i: the CCW angle between the two arms other than i, shape (3,) [rad]."""
-    al = np.asarray(params.arm_angles)
-    return np.mod(np.array([al[2] - al[1], al[0] - al[2], al[1] - al[0]]), 2.0 * math.pi)
-
-
 def _isogonic(pts: np.ndarray, beta: np.ndarray, label: str, single: bool,
               values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Generalized isogonic point of each triangle ``pts[k]`` (N, 3, 3).
@@ -52,21 +56,13 @@ def _isogonic(pts: np.ndarray, beta: np.ndarray, label: str, single: bool,
     Returns the point (N, 3) and the unit normal (N, 3) of the triangle (vertices CCW about it).
     Raises WorkspaceError for a degenerate triangle or when the point does not exist.
     """
-    d12 = pts[:, 1] - pts[:, 0]
-    d13 = pts[:, 2] - pts[:, 0]
-    d23 = pts[:, 2] - pts[:, 1]
-    cr = np.cross(d12, d13)
-    twice_area = np.linalg.norm(cr, axis=1)
-    side2 = np.max(np.stack([np.sum(d * d, axis=1) for d in (d12, d13, d23)]), axis=0)
+    cr, twice_area, side2, dots = triangle(pts)
     flat = ~(twice_area > 1e-12 * side2)
     if np.any(flat):
         k = int(np.argmax(flat))
         raise WorkspaceError(f"the triangle {label}_1 {label}_2 {label}_3 is degenerate "
                              "(its vertices are collinear)", _sample(k, single), values[k])
-    dots = np.stack([np.sum(d12 * d13, axis=1), -np.sum(d12 * d23, axis=1),
-                     np.sum(d13 * d23, axis=1)], axis=1)
-    cot_a = dots / twice_area[:, None]
-    diff = cot_a - np.cos(beta) / np.sin(beta)
+    diff = isogonic_excess(dots, twice_area, beta)
     bad = ~(diff > 1e-12)
     if np.any(bad):
         k = int(np.argmax(np.any(bad, axis=1)))
@@ -78,20 +74,13 @@ def _isogonic(pts: np.ndarray, beta: np.ndarray, label: str, single: bool,
             f"{label}_3 does not exist: triangle angle at {label}_{i + 1} is {angle:.4g} deg "
             f">= {math.degrees(beta[i]):.4g} deg, the angle between arms {j} and {m}",
             _sample(k, single), values[k])
-    w = 1.0 / diff
-    point = np.einsum("ni,nij->nj", w, pts) / np.sum(w, axis=1)[:, None]
-    return point, cr / twice_area[:, None]
-
-
-def _arm_vectors(params: Psp3Params, r: np.ndarray) -> np.ndarray:
-    """u_i = R e_i, shape (N, 3, 3) with u[:, i] the arm i in {B}."""
-    return np.einsum("nkj,ij->nik", r, params.arm_directions)
+    return isogonic_point(pts, diff), cr / twice_area[:, None]
 
 
 def _residual(p: np.ndarray, r: np.ndarray, b: np.ndarray, s: np.ndarray,
               params: Psp3Params) -> np.ndarray:
     """|P + b_i R e_i - S_i| per sample and leg, shape (N, 3) [m]."""
-    u = _arm_vectors(params, r)
+    u = arm_vectors(params, r)
     return np.linalg.norm(p[:, None, :] + b[:, :, None] * u - s, axis=2)
 
 
@@ -206,14 +195,7 @@ def direct_kinematics(params: Psp3Params, a: object, *, check_limits: bool = Tru
         k = int(np.argmax(flipped))
         raise WorkspaceError("the platform would be flipped (the triangle S_1 S_2 S_3 is not "
                              "counter-clockwise seen from above)", _sample(k, single), a_b[k])
-    b = np.linalg.norm(s - p[:, None, :], axis=2)
-    u1 = (s[:, 0] - p) / b[:, :1]
-    frame = np.stack([u1, np.cross(n, u1), n], axis=2)
-    al1 = params.arm_angles[0]
-    rz = np.array([[math.cos(al1), math.sin(al1), 0.0],
-                   [-math.sin(al1), math.cos(al1), 0.0],
-                   [0.0, 0.0, 1.0]])
-    r = frame @ rz
+    b, r = direct_frame(params, s, p, n)
     angles = _angles(r)
     _check_residual(_residual(p, r, b, s, params), single, a_b, "direct kinematics")
     pose = _make_pose(a_b, p, r, angles, b, s, single)
@@ -261,28 +243,10 @@ def inverse_kinematics(params: Psp3Params, z: object, theta: object, phi: object
         k = int(np.argmax(steep))
         raise WorkspaceError("|theta| and |phi| must be below 90 deg (gimbal singularity)",
                              _sample(k, single), values[k])
-    ct, st, cp, sp = np.cos(th), np.sin(th), np.cos(ph), np.sin(ph)
-    n = zz.shape[0]
-    q2 = np.zeros((n, 2, 2))
-    q2[:, 0, 0], q2[:, 1, 0], q2[:, 1, 1] = cp, st * sp, ct
-    q2inv = np.zeros((n, 2, 2))
-    q2inv[:, 0, 0], q2inv[:, 1, 0], q2inv[:, 1, 1] = 1.0 / cp, -st * sp / (ct * cp), 1.0 / ct
-    v = params.rail_points
-    w = np.zeros((n, 3, 3))
-    w[:, :, :2] = np.einsum("nij,kj->nki", q2inv, v[:, :2])
+    q2, w = planar_rails(params, th, ph)
     p, _ = _isogonic(w, opposite_arm_angles(params), "W", single, values)
-    rel = w[:, 0, :2] - p[:, :2]
-    lam = np.arctan2(rel[:, 1], rel[:, 0]) - params.arm_angles[0]
-    lam = np.arctan2(np.sin(lam), np.cos(lam))
-    b = np.linalg.norm(w[:, :, :2] - p[:, None, :2], axis=2)
-    xy = np.einsum("nij,nj->ni", q2, p[:, :2])
-    pos = np.concatenate([xy, zz[:, None]], axis=1)
-    r = _rotation(th, ph, lam)
-    u = _arm_vectors(params, r)
-    a = zz[:, None] + b * u[:, :, 2]
-    s = v[None] + a[:, :, None] * _EZ
+    pos, r, angles, b, _, a, s = task_pose(params, zz, th, ph, q2, w, p)
     _check_residual(_residual(pos, r, b, s, params), single, values, "inverse kinematics")
-    angles = np.stack([th, ph, lam], axis=1)
     pose = _make_pose(a, pos, r, angles, b, s, single)
     if check_limits:
         _check_limits(params, pose)

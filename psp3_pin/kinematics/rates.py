@@ -13,7 +13,7 @@ from noc.validation import as_batch
 from psp3_pin.errors import ShapeError, SingularConfiguration
 from psp3_pin.model import Psp3Params
 
-from .pose import _arm_vectors
+from .batch import arm_vectors
 from .records import (
     _EZ,
     CONDITION_THRESHOLD,
@@ -139,7 +139,7 @@ def rates_from_actuated(params: Psp3Params, pose: Pose, da: object, dda: object 
     n = a.shape[0]
     da_b = _rates_input(da, "da", n, single)
     dda_b = np.zeros_like(da_b) if dda is None else _rates_input(dda, "dda", n, single)
-    u = _arm_vectors(params, r)
+    u = arm_vectors(params, r)
     mat = np.zeros((n, 9, 9))
     for i in range(3):
         rows = slice(3 * i, 3 * i + 3)
@@ -211,7 +211,7 @@ def rates_from_task(params: Psp3Params, pose: Pose, dz: object, dtheta: object, 
                      "m/s or rad/s", single)
     _check_magnitude(np.stack([ddz_, ddth, ddph], axis=1), "ddz, ddtheta, ddphi",
                      MAX_ACCELERATION, "m/s^2 or rad/s^2", single)
-    u = _arm_vectors(params, r)
+    u = arm_vectors(params, r)
     e = _check_e(ang[:, 0], ang[:, 1], a)
     mat = np.zeros((n, 9, 9))
     e2u = np.cross(e[:, None, :, 2], u)
