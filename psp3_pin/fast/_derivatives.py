@@ -29,8 +29,8 @@ from numba import njit
 
 from ._dynamics import _forces, inverse_one
 from ._linalg import _lu
-from ._pose import _rate_matrix, _velocities
-from .layout import BC0, MP, MS, NONFINITE, NWORK, OK, RZ0, V0, W_B, W_P, W_R, W_S, W_T, W_X
+from ._pose import _rate_matrix, _velocities, place, triangle
+from .layout import BC0, MP, MS, NONFINITE, NWORK, OK, V0, W_S, W_T, W_X
 
 _CACHE = True  # numba caches the compiled kernels on disk beside this file
 
@@ -48,11 +48,7 @@ def pose_c(par, a, w):
         w[W_S + 3 * i] = par[V0 + 3 * i]
         w[W_S + 3 * i + 1] = par[V0 + 3 * i + 1]
         w[W_S + 3 * i + 2] = par[V0 + 3 * i + 2] + a[i]
-    s = W_S
-    e1x, e1y, e1z = w[s + 3] - w[s], w[s + 4] - w[s + 1], w[s + 5] - w[s + 2]
-    e2x, e2y, e2z = w[s + 6] - w[s], w[s + 7] - w[s + 1], w[s + 8] - w[s + 2]
-    e3x, e3y, e3z = w[s + 6] - w[s + 3], w[s + 7] - w[s + 4], w[s + 8] - w[s + 5]
-    nx, ny, nz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+    e1x, e1y, e1z, e2x, e2y, e2z, e3x, e3y, e3z, nx, ny, nz = triangle(w)
     area2 = cmath.sqrt(nx * nx + ny * ny + nz * nz)
     nx, ny, nz = nx / area2, ny / area2, nz / area2
     d0 = e1x * e2x + e1y * e2y + e1z * e2z
@@ -61,23 +57,7 @@ def pose_c(par, a, w):
     w0 = 1.0 / (d0 / area2 - par[BC0])
     w1 = 1.0 / (d1 / area2 - par[BC0 + 1])
     w2 = 1.0 / (d2 / area2 - par[BC0 + 2])
-    tot = w0 + w1 + w2
-    for c in range(3):
-        w[W_P + c] = (w0 * w[s + c] + w1 * w[s + 3 + c] + w2 * w[s + 6 + c]) / tot
-    for i in range(3):
-        dx = w[s + 3 * i] - w[W_P]
-        dy = w[s + 3 * i + 1] - w[W_P + 1]
-        dz = w[s + 3 * i + 2] - w[W_P + 2]
-        w[W_B + i] = cmath.sqrt(dx * dx + dy * dy + dz * dz)
-    ux = (w[s] - w[W_P]) / w[W_B]
-    uy = (w[s + 1] - w[W_P + 1]) / w[W_B]
-    uz = (w[s + 2] - w[W_P + 2]) / w[W_B]
-    mx, my, mz = ny * uz - nz * uy, nz * ux - nx * uz, nx * uy - ny * ux
-    for c in range(3):  # R = [u, m, n] Rz(-alpha_1)
-        r0, r1, r2 = par[RZ0 + c], par[RZ0 + 3 + c], par[RZ0 + 6 + c]
-        w[W_R + c] = ux * r0 + mx * r1 + nx * r2
-        w[W_R + 3 + c] = uy * r0 + my * r1 + ny * r2
-        w[W_R + 6 + c] = uz * r0 + mz * r1 + nz * r2
+    place(par, w, w0, w1, w2, nx, ny, nz)
 
 
 @njit(cache=_CACHE, error_model="numpy")

@@ -177,47 +177,59 @@ def forward_one(par, a, da, f, dda, w, piv):
     return OK
 
 
+#: Samples per chunk of the parallel batches (one work buffer each).
+_CHUNK = 512
+
+
 @njit(cache=_CACHE, error_model="numpy")
-def inverse_batch(par, a, da, dda, tau, w, piv):
-    """Loop of :func:`inverse_one` over N samples; returns the first failing index or -1."""
+def _one(par, a, da, x, out, w, piv, forward):
+    """:func:`forward_one` (x = f, out = dda) or :func:`inverse_one` (x = dda, out = tau)."""
+    if forward:
+        return forward_one(par, a, da, x, out, w, piv)
+    return inverse_one(par, a, da, x, out, w, piv)
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def _serial(par, a, da, x, out, w, piv, forward):
+    """:func:`_one` over N samples; the first failing index (its status in w[-1]) or -1."""
     for k in range(a.shape[0]):
-        st = inverse_one(par, a[k], da[k], dda[k], tau[k], w, piv)
+        st = _one(par, a[k], da[k], x[k], out[k], w, piv, forward)
         if st != OK:
             w[NWORK - 1] = st
             return k
     return -1
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def _chunk(par, a, da, x, out, status, c, forward):
+    """:func:`_one` over the samples of chunk c, with a work buffer of its own."""
+    w = np.empty(NWORK)
+    piv = np.empty(9, dtype=np.int64)
+    for k in range(c * _CHUNK, min(a.shape[0], (c + 1) * _CHUNK)):
+        status[k] = _one(par, a[k], da[k], x[k], out[k], w, piv, forward)
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def inverse_batch(par, a, da, dda, tau, w, piv):
+    """Loop of :func:`inverse_one` over N samples; returns the first failing index or -1."""
+    return _serial(par, a, da, dda, tau, w, piv, False)
 
 
 @njit(cache=_CACHE, error_model="numpy")
 def forward_batch(par, a, da, f, dda, w, piv):
     """Loop of :func:`forward_one` over N samples; returns the first failing index or -1."""
-    for k in range(a.shape[0]):
-        st = forward_one(par, a[k], da[k], f[k], dda[k], w, piv)
-        if st != OK:
-            w[NWORK - 1] = st
-            return k
-    return -1
+    return _serial(par, a, da, f, dda, w, piv, True)
 
 
 @njit(cache=_CACHE, parallel=True, error_model="numpy")
 def inverse_batch_parallel(par, a, da, dda, tau, status):
     """:func:`inverse_one` over N samples on all cores, in chunks; per-sample status codes."""
-    n = a.shape[0]
-    chunk = 512
-    for c in prange((n + chunk - 1) // chunk):
-        w = np.empty(NWORK)
-        piv = np.empty(9, dtype=np.int64)
-        for k in range(c * chunk, min(n, (c + 1) * chunk)):
-            status[k] = inverse_one(par, a[k], da[k], dda[k], tau[k], w, piv)
+    for c in prange((a.shape[0] + _CHUNK - 1) // _CHUNK):
+        _chunk(par, a, da, dda, tau, status, c, False)
 
 
 @njit(cache=_CACHE, parallel=True, error_model="numpy")
 def forward_batch_parallel(par, a, da, f, dda, status):
     """:func:`forward_one` over N samples on all cores, in chunks; per-sample status codes."""
-    n = a.shape[0]
-    chunk = 512
-    for c in prange((n + chunk - 1) // chunk):
-        w = np.empty(NWORK)
-        piv = np.empty(9, dtype=np.int64)
-        for k in range(c * chunk, min(n, (c + 1) * chunk)):
-            status[k] = forward_one(par, a[k], da[k], f[k], dda[k], w, piv)
+    for c in prange((a.shape[0] + _CHUNK - 1) // _CHUNK):
+        _chunk(par, a, da, f, dda, status, c, True)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from ._linalg import _dot3, _lu, _solve
@@ -50,6 +51,47 @@ _CACHE = True  # numba caches the compiled kernels on disk beside this file
 
 
 @njit(cache=_CACHE, error_model="numpy")
+def triangle(w):
+    """The sides e1 = S_2 - S_1, e2 = S_3 - S_1, e3 = S_3 - S_2 and e1 x e2, from the S_i in w.
+
+    Real or complex (the complex-step derivatives use it too): 12 numbers, e1, e2, e3, n.
+    """
+    s = W_S
+    e1x, e1y, e1z = w[s + 3] - w[s], w[s + 4] - w[s + 1], w[s + 5] - w[s + 2]
+    e2x, e2y, e2z = w[s + 6] - w[s], w[s + 7] - w[s + 1], w[s + 8] - w[s + 2]
+    e3x, e3y, e3z = w[s + 6] - w[s + 3], w[s + 7] - w[s + 4], w[s + 8] - w[s + 5]
+    nx, ny, nz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+    return e1x, e1y, e1z, e2x, e2y, e2z, e3x, e3y, e3z, nx, ny, nz
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def place(par, w, w0, w1, w2, nx, ny, nz):
+    """P, b and R into w from the isogonic weights w_i and the unit normal n of the S_i.
+
+    P = sum w_i S_i / sum w_i, b_i = |S_i - P|, R = [u, n x u, n] Rz(-alpha_1) with
+    u = (S_1 - P) / b_1. Real or complex (``np.sqrt`` serves both).
+    """
+    s = W_S
+    tot = w0 + w1 + w2
+    for c in range(3):
+        w[W_P + c] = (w0 * w[s + c] + w1 * w[s + 3 + c] + w2 * w[s + 6 + c]) / tot
+    for i in range(3):
+        dx = w[s + 3 * i] - w[W_P]
+        dy = w[s + 3 * i + 1] - w[W_P + 1]
+        dz = w[s + 3 * i + 2] - w[W_P + 2]
+        w[W_B + i] = np.sqrt(dx * dx + dy * dy + dz * dz)
+    ux = (w[s] - w[W_P]) / w[W_B]
+    uy = (w[s + 1] - w[W_P + 1]) / w[W_B]
+    uz = (w[s + 2] - w[W_P + 2]) / w[W_B]
+    mx, my, mz = ny * uz - nz * uy, nz * ux - nx * uz, nx * uy - ny * ux
+    for c in range(3):  # R = [u, m, n] Rz(-alpha_1)
+        r0, r1, r2 = par[RZ0 + c], par[RZ0 + 3 + c], par[RZ0 + 6 + c]
+        w[W_R + c] = ux * r0 + mx * r1 + nx * r2
+        w[W_R + 3 + c] = uy * r0 + my * r1 + ny * r2
+        w[W_R + 6 + c] = uz * r0 + mz * r1 + nz * r2
+
+
+@njit(cache=_CACHE, error_model="numpy")
 def pose(par, a, w):
     """Closed-form direct kinematics into w: P, R (row-major), b, S, angles; status code."""
     for i in range(3):
@@ -59,10 +101,7 @@ def pose(par, a, w):
         w[W_S + 3 * i + 1] = par[V0 + 3 * i + 1]
         w[W_S + 3 * i + 2] = par[V0 + 3 * i + 2] + a[i]
     s = W_S
-    e1x, e1y, e1z = w[s + 3] - w[s], w[s + 4] - w[s + 1], w[s + 5] - w[s + 2]
-    e2x, e2y, e2z = w[s + 6] - w[s], w[s + 7] - w[s + 1], w[s + 8] - w[s + 2]
-    e3x, e3y, e3z = w[s + 6] - w[s + 3], w[s + 7] - w[s + 4], w[s + 8] - w[s + 5]
-    nx, ny, nz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+    e1x, e1y, e1z, e2x, e2y, e2z, e3x, e3y, e3z, nx, ny, nz = triangle(w)
     area2 = math.sqrt(nx * nx + ny * ny + nz * nz)
     side2 = max(e1x * e1x + e1y * e1y + e1z * e1z,
                 max(e2x * e2x + e2y * e2y + e2z * e2z, e3x * e3x + e3y * e3y + e3z * e3z))
@@ -80,24 +119,7 @@ def pose(par, a, w):
     w2 = d2 / area2 - par[BC0 + 2]
     if not (w0 > 1e-12 and w1 > 1e-12 and w2 > 1e-12):  # same margin as kinematics.py
         return NO_ISOGONIC
-    w0, w1, w2 = 1.0 / w0, 1.0 / w1, 1.0 / w2
-    tot = w0 + w1 + w2
-    for c in range(3):
-        w[W_P + c] = (w0 * w[s + c] + w1 * w[s + 3 + c] + w2 * w[s + 6 + c]) / tot
-    for i in range(3):
-        dx = w[s + 3 * i] - w[W_P]
-        dy = w[s + 3 * i + 1] - w[W_P + 1]
-        dz = w[s + 3 * i + 2] - w[W_P + 2]
-        w[W_B + i] = math.sqrt(dx * dx + dy * dy + dz * dz)
-    ux = (w[s] - w[W_P]) / w[W_B]
-    uy = (w[s + 1] - w[W_P + 1]) / w[W_B]
-    uz = (w[s + 2] - w[W_P + 2]) / w[W_B]
-    mx, my, mz = ny * uz - nz * uy, nz * ux - nx * uz, nx * uy - ny * ux
-    for c in range(3):  # R = [u, m, n] Rz(-alpha_1)
-        r0, r1, r2 = par[RZ0 + c], par[RZ0 + 3 + c], par[RZ0 + 6 + c]
-        w[W_R + c] = ux * r0 + mx * r1 + nx * r2
-        w[W_R + 3 + c] = uy * r0 + my * r1 + ny * r2
-        w[W_R + 6 + c] = uz * r0 + mz * r1 + nz * r2
+    place(par, w, 1.0 / w0, 1.0 / w1, 1.0 / w2, nx, ny, nz)
     err = 0.0
     for i in range(3):
         for r in range(3):
