@@ -26,7 +26,7 @@ The batch is processed in chunks, so that the memory stays at the size of the ou
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 import numpy as np
 
@@ -54,6 +54,15 @@ def chunk_pose(params: Psp3Params, a: np.ndarray, sl: slice) -> kin.Pose:
         raise WorkspaceError(exc.reason, row, exc.value) from None
 
 
+def _chunks(params: Psp3Params, a: np.ndarray, chunk: int
+            ) -> Iterator[tuple[slice, kin.Pose]]:
+    """Slices of at most ``chunk`` samples of a (N, 3), each with its pose (:func:`chunk_pose`)."""
+    n = a.shape[0]
+    for start in range(0, n, chunk):
+        sl = slice(start, min(start + chunk, n))
+        yield sl, chunk_pose(params, a, sl)
+
+
 def energy(params: Psp3Params, a: np.ndarray, da: np.ndarray, *, chunk: int = CHUNK,
            progress: Callable[[int], None] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Kinetic and potential energy of the robot at each sample.
@@ -78,9 +87,7 @@ def energy(params: Psp3Params, a: np.ndarray, da: np.ndarray, *, chunk: int = CH
     kinetic, potential = np.empty(n), np.empty(n)
     g, inertia = params.gravity_vector, params.inertia_matrix
     ms, mp = params.slider_mass, params.platform_mass
-    for start in range(0, n, chunk):
-        sl = slice(start, min(start + chunk, n))
-        pose = chunk_pose(params, a, sl)
+    for sl, pose in _chunks(params, a, chunk):
         rates = kin.rates_from_actuated(params, pose, da[sl], np.zeros_like(da[sl]))
         w = rates.angular_velocity
         iw = np.einsum("nij,jk,nlk,nl->ni", pose.rotation, inertia, pose.rotation, w)
@@ -116,9 +123,7 @@ def energy_rate(params: Psp3Params, a: np.ndarray, da: np.ndarray, dda: np.ndarr
     rate, scale = np.empty(n), np.empty(n)
     g, inertia = params.gravity_vector, params.inertia_matrix
     ms, mp = params.slider_mass, params.platform_mass
-    for start in range(0, n, chunk):
-        sl = slice(start, min(start + chunk, n))
-        pose = chunk_pose(params, a, sl)
+    for sl, pose in _chunks(params, a, chunk):
         r = kin.rates_from_actuated(params, pose, da[sl], dda[sl])
         w, dw = r.angular_velocity, r.angular_acceleration
         idw = np.einsum("nij,jk,nlk,nl->ni", pose.rotation, inertia, pose.rotation, dw)

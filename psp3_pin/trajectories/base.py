@@ -202,14 +202,26 @@ class Motion(abc.ABC):
     def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position, velocity and acceleration at one time, for controllers and simulators.
 
+        As :meth:`evaluate` gives them; a motion with a lean path (:meth:`_state_at`) builds
+        no :class:`Trajectory` for a finite time.
+
         Args:
             t: the time [s].
 
         Returns:
             (a, da, dda), each of shape (3,) [m, m/s, m/s^2].
         """
-        traj = self.evaluate(float(t))
+        tt = float(t)
+        if math.isfinite(tt):
+            lean = self._state_at(tt)
+            if lean is not None:
+                return lean
+        traj = self.evaluate(tt)  # a time that is not finite: the documented error
         return traj.a[0], traj.da[0], traj.dda[0]
+
+    def _state_at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """(a, da, dda) at a finite time t [s] without a Trajectory, or None (no lean path)."""
+        return None
 
     def sample(self, samples: int = 2001) -> Trajectory:
         """The motion on a uniform grid of ``samples`` times over [0, duration], both ends in.

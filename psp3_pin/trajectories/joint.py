@@ -10,7 +10,6 @@ Velocities and accelerations are the exact derivatives. Units: m, m/s, m/s^2 alo
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,20 +56,8 @@ class JointSinusoid(Motion):
         object.__setattr__(self, "_coef", (np.asarray(self.offset), amp, om,
                                            np.asarray(self.phase), amp * om, -amp * om**2))
 
-    def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Position, velocity and acceleration at one time, as :meth:`evaluate` gives them.
-
-        A lean path for controllers and simulators (no :class:`Trajectory` is built).
-
-        Args:
-            t: the time [s].
-
-        Returns:
-            (a, da, dda), each of shape (3,) [m, m/s, m/s^2].
-        """
-        tt = float(t)
-        if not math.isfinite(tt):
-            return super().state(tt)  # evaluate() raises the documented error
+    def _state_at(self, tt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(a, da, dda) at a finite time [s], as :meth:`evaluate` gives them (the lean path)."""
         offset, amp, om, phase, amp_om, amp_om2 = self._coef  # type: ignore[attr-defined]
         arg = tt * om + phase
         sin = np.sin(arg)
@@ -120,20 +107,8 @@ class Quintic(Motion):
         start = np.asarray(self.start)
         object.__setattr__(self, "_coef", (start, np.asarray(self.goal) - start))
 
-    def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Position, velocity and acceleration at one time, as :meth:`evaluate` gives them.
-
-        A lean path for controllers and simulators (no :class:`Trajectory` is built).
-
-        Args:
-            t: the time [s].
-
-        Returns:
-            (a, da, dda), each of shape (3,) [m, m/s, m/s^2].
-        """
-        tt = float(t)
-        if not math.isfinite(tt):
-            return super().state(tt)  # evaluate() raises the documented error
+    def _state_at(self, tt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(a, da, dda) at a finite time [s], as :meth:`evaluate` gives them (the lean path)."""
         start, delta = self._coef  # type: ignore[attr-defined]
         p, dp, ddp = _smoothstep_at(tt, self.duration)
         return start + p * delta, dp * delta, ddp * delta
