@@ -11,6 +11,12 @@ the input checks, public for packages built on noc. :mod:`noc.viewer` (imported 
 as ``noc.ChainViewer``) shows any chain in Meshcat and exports an offline HTML page.
 :mod:`noc.identification` identifies the dynamic parameters from measured motions and forces:
 the regressor Y_a = L^T Y_tree, base parameters, weighted least squares, consistent sets.
+
+The subpackages follow the stages of the method, each importing only the ones below it:
+:mod:`noc.model` (the mechanism: closures, the chain, mobility, assembly), :mod:`noc.sample`
+(the state of one sample and its terms), :mod:`noc.dynamics` (inverse and forward dynamics,
+the joint-space model, derivatives, friction), and their users (:mod:`noc.verify`,
+:mod:`noc.simulate`, :mod:`noc.identification`, :mod:`noc.loaders`, :mod:`noc.viewer`).
 """
 
 import sys as _sys
@@ -29,8 +35,6 @@ from .dynamics import (
     inverse_dynamics_result,
     joint_space_model,
 )
-from .dynamics import derivatives as _derivatives
-from .dynamics import friction as _friction
 from .errors import (
     InvalidChain,
     InvalidFile,
@@ -64,10 +68,6 @@ from .model import (
     check_chain,
     find_closures,
 )
-from .model import assembly as _assembly
-from .model import chain as _chain
-from .model import closures as _closures
-from .model import mobility as _mobility
 from .sample import (
     Complement,
     K,
@@ -89,12 +89,6 @@ from .sample import (
     twists,
     w_g,
 )
-from .sample import bodies as _bodies
-from .sample import complement as _complement
-from .sample import forces as _forces
-from .sample import rates as _rates
-from .sample import state as _state
-from .sample import twists as _twists
 from .simulate import SimulationError, SimulationResult, simulate
 from .verify import (
     ConstraintDynamicsCheck,
@@ -104,16 +98,18 @@ from .verify import (
     rigid_constraints,
 )
 
-#: The modules of noc 0.1's flat layout, each now in the subpackage of its stage: the old
-#: paths (``import noc.state``, ``from noc.assembly import ...``) stay importable, as the same
-#: module objects (``noc.dynamics`` is itself the subpackage of the same name).
-MOVED_MODULES = {
-    "assembly": _assembly, "bodies": _bodies, "chain": _chain, "closures": _closures,
-    "complement": _complement, "derivatives": _derivatives, "forces": _forces,
-    "friction": _friction, "mobility": _mobility, "rates": _rates, "state": _state,
-    "twists": _twists,
+# The modules of noc 0.1's flat layout, each now in the subpackage of its stage: the old
+# paths (``import noc.state``, ``from noc.assembly import ...``) stay importable, as the same
+# module objects (``noc.dynamics`` is itself the subpackage of the same name).
+_MOVED_MODULES = {
+    old: _sys.modules[f"{__name__}.{new}"] for old, new in (
+        ("assembly", "model.assembly"), ("bodies", "sample.bodies"), ("chain", "model.chain"),
+        ("closures", "model.closures"), ("complement", "sample.complement"),
+        ("derivatives", "dynamics.derivatives"), ("forces", "sample.forces"),
+        ("friction", "dynamics.friction"), ("mobility", "model.mobility"),
+        ("rates", "sample.rates"), ("state", "sample.state"), ("twists", "sample.twists"))
 }
-for _old, _module in MOVED_MODULES.items():
+for _old, _module in _MOVED_MODULES.items():
     _sys.modules.setdefault(f"{__name__}.{_old}", _module)
 
 __version__ = "0.1.0"
@@ -130,8 +126,8 @@ def __getattr__(name: str) -> object:
 
         module = importlib.import_module(".viewer", __name__)
         return module if name == "viewer" else module.ChainViewer
-    if name in MOVED_MODULES:  # noc.state, noc.chain, ...: the moved modules (not shadowed)
-        return MOVED_MODULES[name]
+    if name in _MOVED_MODULES:  # noc.state, noc.chain, ...: the moved modules (not shadowed)
+        return _MOVED_MODULES[name]
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 

@@ -257,3 +257,88 @@ def test_the_real_house_with_a_planted_arrow_fails(graph):
     assert ["noc.model.chain", "noc.sample.state"] in [
         [m for m in c if m in ("noc.model.chain", "noc.sample.state")] for c in cycles(planted)]
     assert ["noc.model", "noc.sample"] in cycles(group_graph(planted))
+
+
+# ---------------------------------------------------------------------------- old paths, protocols
+
+
+OLD_PATHS = {
+    "noc.assembly": "noc.model.assembly", "noc.bodies": "noc.sample.bodies",
+    "noc.chain": "noc.model.chain", "noc.closures": "noc.model.closures",
+    "noc.complement": "noc.sample.complement", "noc.derivatives": "noc.dynamics.derivatives",
+    "noc.forces": "noc.sample.forces", "noc.friction": "noc.dynamics.friction",
+    "noc.mobility": "noc.model.mobility", "noc.rates": "noc.sample.rates",
+    "noc.state": "noc.sample.state", "noc.twists": "noc.sample.twists",
+    "psp3_pin.model.robot": "psp3_pin.robot",
+}
+
+
+@pytest.mark.parametrize("old", sorted(OLD_PATHS))
+def test_the_old_module_paths_still_import(old):
+    import importlib
+
+    assert importlib.import_module(old) is importlib.import_module(OLD_PATHS[old])
+
+
+def test_the_old_names_of_noc_dynamics_stay():
+    import noc
+    import noc.dynamics
+    from noc.assembly import residual_and_jacobian
+    from noc.dynamics import Friction, inverse_dynamics, spd_solve, validated  # noqa: F401
+
+    assert Friction is noc.Friction and inverse_dynamics is noc.inverse_dynamics
+    assert residual_and_jacobian is noc.model.closing.residual_and_jacobian
+    assert noc.chain is noc.model.chain and noc.state.State is noc.State
+    assert callable(noc.complement) and callable(noc.twists)  # the functions, not the modules
+
+
+def missing_members(protocol: type, cls: type) -> list[str]:
+    """The members of ``protocol`` that ``cls`` neither has nor assigns to its instances."""
+    import typing
+
+    members = set(typing.get_type_hints(protocol)) | {
+        n for n, v in vars(protocol).items() if callable(v) or isinstance(v, property)}
+    members -= set(vars(typing.Protocol)) | {"__init__"}
+    return sorted(m for m in members if not (hasattr(cls, m) or m in _instance_attrs(cls)))
+
+
+def _instance_attrs(cls: type) -> set[str]:
+    """The attributes that ``cls`` (and its bases) declare or its methods assign to ``self``."""
+    import inspect
+    import textwrap
+
+    names = set()
+    for klass in cls.__mro__[:-1]:  # not object
+        names |= set(vars(klass).get("__annotations__", {}))
+        tree = ast.parse(textwrap.dedent(inspect.getsource(klass)))
+        names |= {node.attr for node in ast.walk(tree)
+                  if isinstance(node, ast.Attribute) and isinstance(node.ctx, ast.Store)
+                  and isinstance(node.value, ast.Name) and node.value.id == "self"}
+    return names
+
+
+def test_the_chain_and_the_state_satisfy_the_protocols_read_below_them():
+    import noc
+    from noc.identification.consistent import Identified
+    from noc.model.closing import Closable
+    from noc.model.mobility import Counted
+    from noc.sample.protocol import Sample
+
+    for protocol, cls in ((Sample, noc.State), (Closable, noc.ClosedChain),
+                          (Counted, noc.ClosedChain), (Identified, noc.Identification)):
+        assert missing_members(protocol, cls) == [], protocol.__name__
+
+
+def test_a_planted_missing_protocol_member_is_found():
+    from typing import Protocol
+
+    import noc
+    from noc.sample.protocol import Sample
+
+    class Wider(Sample, Protocol):
+        _not_there: int
+
+        def nor_this(self) -> None:
+            """A member noc.State does not have."""
+
+    assert missing_members(Wider, noc.State) == ["_not_there", "nor_this"]

@@ -14,7 +14,7 @@ from ..model.chain import ClosedChain
 from ..sample.state import State
 from ..validation import check_result
 from .friction import Friction
-from .samples import Method, check_method, for_each_sample, friction_law, validated
+from .samples import Method, checked, for_each_sample
 
 __all__ = ["forward_dynamics"]
 
@@ -42,10 +42,8 @@ def forward_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, tau_a:
             :func:`inverse_dynamics`; also SingularConfiguration if the generalized inertia I
             is not positive definite.
     """
-    check_method(method)
-    (qa_b, dqa_b, tau_b), single, guess = validated(
-        chain, {"qa": qa, "dqa": dqa, "tau_a": tau_a}, q_guess)
-    fric = friction_law(chain, friction)
+    (qa_b, dqa_b, tau_b), single, guess, fric = checked(
+        chain, {"qa": qa, "dqa": dqa, "tau_a": tau_a}, q_guess, method, friction)
     out = np.empty((len(qa_b), chain.na))
 
     def step(k: int, s: State) -> tuple[np.ndarray, ...]:

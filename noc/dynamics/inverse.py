@@ -28,7 +28,7 @@ from ..model.chain import ClosedChain
 from ..sample.complement import Phi, drift
 from ..sample.state import State
 from .friction import Friction
-from .samples import Method, check_method, for_each_sample, friction_law, validated
+from .samples import Method, checked, for_each_sample
 
 __all__ = ["InverseDynamicsResult", "inverse_dynamics", "inverse_dynamics_result"]
 
@@ -89,10 +89,8 @@ def inverse_dynamics_result(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
                             friction: Friction | None = None,
                             q_guess: np.ndarray | None = None) -> InverseDynamicsResult:
     """Like :func:`inverse_dynamics`, returning the full state and the closure forces too."""
-    check_method(method)
-    (qa_b, dqa_b, ddqa_b), single, guess = validated(
-        chain, {"qa": qa, "dqa": dqa, "ddqa": ddqa}, q_guess)
-    fric = friction_law(chain, friction)
+    (qa_b, dqa_b, ddqa_b), single, guess, fric = checked(
+        chain, {"qa": qa, "dqa": dqa, "ddqa": ddqa}, q_guess, method, friction)
     n = len(qa_b)
     tau = np.empty((n, chain.na))
     Q, V, A = np.empty((n, chain.nq)), np.empty((n, chain.nv)), np.empty((n, chain.nv))
@@ -147,10 +145,8 @@ def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: 
             (redundant actuation is not supported: no minimum-norm actuator forces).
         In a batch, every error has ``sample`` set to the offending row.
     """
-    check_method(method)
-    (qa_b, dqa_b, ddqa_b), single, guess = validated(
-        chain, {"qa": qa, "dqa": dqa, "ddqa": ddqa}, q_guess)
-    fric = friction_law(chain, friction)
+    (qa_b, dqa_b, ddqa_b), single, guess, fric = checked(
+        chain, {"qa": qa, "dqa": dqa, "ddqa": ddqa}, q_guess, method, friction)
     tau = np.empty((len(qa_b), chain.na))
 
     def step(k: int, s: State) -> tuple[np.ndarray, ...]:

@@ -19,7 +19,7 @@ from ..sample.state import State
 from ..validation import as_batch, as_vector, check_result, same_batch
 from .friction import Friction
 
-__all__ = ["Method", "check_method", "for_each_sample", "friction_law", "validated"]
+__all__ = ["Method", "check_method", "checked", "for_each_sample", "friction_law", "validated"]
 
 def check_method(method: str) -> None:
     """Refuse a method other than ``"fast"`` and ``"noc"`` (:class:`~noc.errors.InvalidChain`)."""
@@ -65,6 +65,23 @@ def validated(chain: ClosedChain, named: dict[str, object], q_guess: object
     _, single = same_batch(batches, list(named))
     guess = None if q_guess is None else as_vector(q_guess, chain.nq, "q_guess")
     return [b for b, _ in batches], single, guess
+
+
+def checked(chain: ClosedChain, named: dict[str, object], q_guess: object, method: str,
+            friction: Friction | None
+            ) -> tuple[list[np.ndarray], bool, np.ndarray | None,
+                       Callable[[np.ndarray], np.ndarray] | None]:
+    """The inputs of a dynamics function checked once: validated's three and the friction law.
+
+    In this order: the method, the samples (:func:`validated`), the friction.
+
+    Raises:
+        InvalidChain: an unknown method, or ``chain`` is not a :class:`noc.ClosedChain`.
+        ShapeError: as :func:`validated`, or ``friction`` is not a :class:`noc.Friction`.
+    """
+    check_method(method)
+    batches, single, guess = validated(chain, named, q_guess)
+    return batches, single, guess, friction_law(chain, friction)
 
 
 def for_each_sample(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,

@@ -14,6 +14,8 @@ the bodies that carry mass; the others have M_i = 0 and add exactly nothing.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pinocchio as pin
 
@@ -31,27 +33,15 @@ class BodyTerms:
     def K(self) -> np.ndarray:
         """The twist map (eq. 14-16), (6 nb, nv): t = K dq, rows [omega; v_com] in {B}."""
         if "K" not in self._cache:
-            chain = self.chain
-            model, data = chain.model, self._own("jac")
-            out = np.empty((6 * len(chain.com_frames), chain.nv))
-            for i, f in enumerate(chain.com_frames):
-                J = pin.getFrameJacobian(model, data, f, _LWA)
-                out[6 * i:6 * i + 3] = J[3:6]
-                out[6 * i + 3:6 * i + 6] = J[0:3]
-            self._cache["K"] = out
+            self._cache["K"] = _twist_rows(self.chain, self._own("jac"),
+                                           pin.getFrameJacobian)
         return self._cache["K"]  # type: ignore[return-value]
 
     def K_dot(self) -> np.ndarray:
         """The time derivative of K along dq, (6 nb, nv); t_dot = K ddq + K_dot dq."""
         if "K_dot" not in self._cache:
-            chain = self.chain
-            model, data = chain.model, self._time_variation()
-            out = np.empty((6 * len(chain.com_frames), chain.nv))
-            for i, f in enumerate(chain.com_frames):
-                J = pin.getFrameJacobianTimeVariation(model, data, f, _LWA)
-                out[6 * i:6 * i + 3] = J[3:6]
-                out[6 * i + 3:6 * i + 6] = J[0:3]
-            self._cache["K_dot"] = out
+            self._cache["K_dot"] = _twist_rows(self.chain, self._time_variation(),
+                                               pin.getFrameJacobianTimeVariation)
         return self._cache["K_dot"]  # type: ignore[return-value]
 
     def T(self) -> np.ndarray:
@@ -186,6 +176,21 @@ class BodyTerms:
 
 
 # ---------------------------------------------------------------------- per-chain constants
+
+
+def _twist_rows(chain: ClosedChain, data: pin.Data, jacobian: Callable) -> np.ndarray:
+    """The centre-of-mass frames' Jacobians (or their rates) in the paper's order, (6 nb, nv).
+
+    ``jacobian(model, data, frame, LOCAL_WORLD_ALIGNED)`` gives Pinocchio's rows [linear;
+    angular]; each body's block becomes [angular; linear] (the paper's [omega; v]).
+    """
+    model = chain.model
+    out = np.empty((6 * len(chain.com_frames), chain.nv))
+    for i, f in enumerate(chain.com_frames):
+        J = jacobian(model, data, f, _LWA)
+        out[6 * i:6 * i + 3] = J[3:6]
+        out[6 * i + 3:6 * i + 6] = J[0:3]
+    return out
 
 
 def _inertias(chain: ClosedChain) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,30 @@
+"""One viewer lifecycle: noc.viewer.MeshcatViewer under ChainViewer and Psp3Viewer."""
+
+import numpy as np
+import pytest
+
+from noc.viewer import ChainViewer, ViewerError
+
+
+def test_one_lifecycle_serves_both_viewers():
+    from noc.viewer import MeshcatViewer
+    from psp3_pin import Psp3Error
+    from psp3_pin.viz import Psp3Viewer
+
+    for cls, error in ((ChainViewer, ViewerError), (Psp3Viewer, Psp3Error)):
+        assert issubclass(cls, MeshcatViewer) and cls.error is error
+        for name in ("close", "url", "server_pid", "server_alive", "html", "export_html",
+                     "_start", "_talking", "_frames", "_play"):
+            assert getattr(cls, name) is getattr(MeshcatViewer, name), (cls, name)
+
+
+def test_the_frames_of_an_animation_stop_at_max_frames():
+    from noc.viewer._motion import MAX_FRAMES, frame_times
+
+    t = np.array([0.0, (MAX_FRAMES - 1) / 30.0])  # exactly MAX_FRAMES frames at 30 fps
+    frames, times = frame_times(t, 1.0, 30.0)
+    assert len(frames) == MAX_FRAMES and times[-1] == t[-1]
+    with pytest.raises(ViewerError, match=f"{MAX_FRAMES + 1} frames"):  # one past the last
+        frame_times(np.array([0.0, (MAX_FRAMES - 0.5) / 30.0]), 1.0, 30.0)
+    with pytest.raises(ViewerError, match="more than"):
+        frame_times(t, 1e-9, 30.0)
