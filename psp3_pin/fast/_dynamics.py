@@ -103,12 +103,18 @@ def _forces(par, da, dda, w, piv, tau):
 
 
 @njit(cache=_CACHE, error_model="numpy")
+def _start(par, a, da, x, w, piv):
+    """Refuse a non-finite da or x (3,) (NONFINITE), else prepare the pose of a (_prepare)."""
+    for i in range(3):
+        if not (math.isfinite(da[i]) and math.isfinite(x[i])):
+            return NONFINITE
+    return _prepare(par, a, w, piv)
+
+
+@njit(cache=_CACHE, error_model="numpy")
 def inverse_one(par, a, da, dda, tau, w, piv):
     """Actuator forces of one sample into tau (3,); returns a status code."""
-    for i in range(3):
-        if not (math.isfinite(da[i]) and math.isfinite(dda[i])):
-            return NONFINITE
-    st = _prepare(par, a, w, piv)
+    st = _start(par, a, da, dda, w, piv)
     if st != OK:
         return st
     _forces(par, da, dda, w, piv, tau)
@@ -121,10 +127,7 @@ def inverse_one(par, a, da, dda, tau, w, piv):
 @njit(cache=_CACHE, error_model="numpy")
 def forward_one(par, a, da, f, dda, w, piv):
     """Actuator accelerations under forces f (3,) into dda (3,); returns a status code."""
-    for i in range(3):
-        if not (math.isfinite(da[i]) and math.isfinite(f[i])):
-            return NONFINITE
-    st = _prepare(par, a, w, piv)
+    st = _start(par, a, da, f, w, piv)
     if st != OK:
         return st
     zero = np.zeros(3)
