@@ -1,4 +1,4 @@
-"""The robot's model: parameters, cuts, URDF, Pinocchio models, and the robot itself.
+"""The robot's model: parameters, cuts, URDF and MJCF, and the Pinocchio models of each cut.
 
 - :mod:`.params`: :class:`Psp3Params`, every number of the robot, validated, with units and
   ranges (:data:`PARAMETER_INFO`);
@@ -6,13 +6,11 @@
 - :mod:`._urdf`: the URDF of each cut, from the parametric xacro;
 - :mod:`.builder`: the Pinocchio models and closures of a cut (:func:`build_model`);
 - :mod:`.mjcf`: the robot in MJCF, for MuJoCo (the spherical cut with two connects; the
-  committed ``robots/psp3/psp3.xml``);
-- :mod:`.robot`: :class:`~psp3_pin.Psp3`, the robot: models, closed-form kinematics,
-  configurations and the closed chains of :mod:`noc`.
+  committed ``robots/psp3/psp3.xml``).
 
-:class:`Psp3` is exported by :mod:`psp3_pin` itself (``from psp3_pin import Psp3``): this
-package's ``__init__`` does not import :mod:`.robot`, which needs :mod:`psp3_pin.kinematics`,
-which needs :mod:`.params`.
+The robot itself, :class:`~psp3_pin.Psp3` (models, closed-form kinematics, configurations and
+the closed chains of :mod:`noc`), is :mod:`psp3_pin.robot`, a stage above: it uses
+:mod:`psp3_pin.kinematics` and the compiled kernels, which use these parameters.
 """
 
 from __future__ import annotations
