@@ -52,11 +52,9 @@ class MeshcatViewer:
     A subclass calls :meth:`_import_meshcat` first, then :meth:`_start` with its model, its
     geometry and the validated host, and draws its scene in the running viewer; everything
     else (the address, the server's process, closing, the HTML page) is here.
-
-    Attributes:
-        error: the class of the errors the lifecycle raises (:class:`ViewerError` here).
     """
 
+    #: the class of the errors the lifecycle raises (:class:`ViewerError` here)
     error: ClassVar[type[Exception]] = ViewerError
     #: the page title of :meth:`html` and :meth:`export_html` by default
     title: ClassVar[str] = "noc viewer"
