@@ -11,21 +11,23 @@ owner for each rule of the command line, so that the commands cannot drift apart
 - a run that would not fit in the memory is refused before it starts (:func:`check_memory`);
 - SIGTERM and SIGHUP end a command like Ctrl-C, so its temporary files are removed
   (:func:`terminate_as_interrupt`).
+
+The generic rules (outputs, signals, progress bars, the memory check) are those of the
+``noc`` command too: :mod:`noc.cli.output`, :mod:`noc.cli.signals` and
+:mod:`noc.cli.resources`, re-exported here.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import math
-import os
-import signal
-import sys
-import threading
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
+
+from noc.cli.resources import Progress, available_memory, check_memory
+from noc.cli.signals import Terminated, terminate_as_interrupt
 
 from .._io import check_distinct, check_writable, short
 from ..errors import UsageError
@@ -33,7 +35,7 @@ from ..model import Psp3Params
 from ._overrides import params_from_overrides
 
 __all__ = ["ANGLE", "LENGTH", "MAX_SAMPLES", "CheckFailed", "Progress", "Terminated",
-           "add_common", "check_memory",
+           "add_common", "available_memory", "check_memory",
            "image_output", "load_trajectory", "number", "outputs", "params", "samples_option",
            "terminate_as_interrupt"]
 
@@ -48,10 +50,6 @@ TRAJECTORY_CHUNK = 20_000
 
 class CheckFailed(UsageError):
     """An independent check of a run failed (exit status 1)."""
-
-
-class Terminated(BaseException):
-    """SIGTERM or SIGHUP arrived: the command stops as after Ctrl-C (exit status 143)."""
 
 
 # ---------------------------------------------------------------------------- numbers
@@ -184,34 +182,6 @@ def outputs(inputs: Mapping[str, str | None], files: Mapping[str, str | None], f
     return checked
 
 
-# ---------------------------------------------------------------------------- sizes
-
-
-def available_memory() -> int:
-    """Bytes of memory available to a new computation (Linux ``MemAvailable``)."""
-    with contextlib.suppress(OSError, ValueError, IndexError):
-        with open("/proc/meminfo") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    try:
-        return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
-    except (ValueError, OSError, AttributeError):  # pragma: no cover - not Linux
-        return 1 << 62
-
-
-def check_memory(count: int, bytes_each: int, what: str) -> None:
-    """Refuse a run whose estimated memory exceeds 80 % of what is available.
-
-    Raises:
-        UsageError: with the estimate, what is available and what to do.
-    """
-    need, have = count * bytes_each, available_memory()
-    if need > 0.8 * have:
-        raise UsageError(f"{count:,} {what} need about {need / 2**30:.3g} GiB of memory and "
-                         f"{have / 2**30:.3g} GiB are available; use fewer samples")
-
-
 # ---------------------------------------------------------------------------- trajectories
 
 
@@ -248,55 +218,3 @@ def load_trajectory(name: str, params_: Psp3Params, samples: int | None,
                          + ", not to a CSV file")
     return trajectories.from_csv(path, smoothing=smoothing)
 
-
-# ---------------------------------------------------------------------------- progress
-
-
-class Progress:
-    """A tqdm bar on stderr over a known amount of work (``enabled=False``: nothing)."""
-
-    def __init__(self, total: float, label: str, enabled: bool, unit: str = "sample"):
-        self.bar = None
-        if enabled:
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total, desc=label, unit=unit, file=sys.stderr,
-                            disable=None, leave=False)
-
-    def __call__(self, done: float) -> None:
-        """Add ``done`` units."""
-        if self.bar is not None:
-            self.bar.update(done)
-
-    def close(self) -> None:
-        """Remove the bar."""
-        if self.bar is not None:
-            self.bar.close()
-
-
-# ---------------------------------------------------------------------------- signals
-
-
-@contextlib.contextmanager
-def terminate_as_interrupt(raise_: type[BaseException] = Terminated) -> Iterator[None]:
-    """Turn SIGTERM and SIGHUP into an exception while a command runs.
-
-    The exception (:class:`Terminated` by default; the live viewer asks for
-    ``KeyboardInterrupt``, so that it stops as after Ctrl-C) unwinds the command, so the
-    ``finally`` blocks run: temporary output files are removed, servers stopped. In a thread
-    other than the main one (where signals cannot be handled) nothing changes.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def handler(signum, frame):
-        raise raise_()
-
-    names = [n for n in ("SIGTERM", "SIGHUP") if hasattr(signal, n)]
-    previous = {n: signal.signal(getattr(signal, n), handler) for n in names}
-    try:
-        yield
-    finally:
-        for n, old in previous.items():
-            signal.signal(getattr(signal, n), old)

@@ -69,7 +69,9 @@ def test_inverse_dynamics_with_derivative_columns(tmp_path, capsys, robot):
     out = tmp_path / "forces.csv"
     status, stdout, err = run(["inverse-dynamics", *robot, "--trajectory", str(traj),
                                "--output", str(out)], capsys)
-    assert status == 0 and err == "" and f"wrote {out}" in stdout
+    assert status == 0 and f"wrote {out}" in stdout
+    # the EPR fixture's URDF states effort="1": the forces exceed it (a warning, not an error)
+    assert err == "" or err.startswith("noc inverse-dynamics: warning: crank: peak |tau|")
     header, data = read(out)
     assert header == ["t", "tau_crank"]
     assert np.array_equal(data[:, 0], T)
@@ -105,13 +107,13 @@ def test_outputs_are_never_overwritten_without_force_nor_an_input(tmp_path, caps
     before = traj.read_text()
     status, _, err = run(["inverse-dynamics", *MJCF, "--trajectory", str(traj), "--output",
                           str(traj), "--force"], capsys)
-    assert status == 2 and "is an input" in err and traj.read_text() == before
+    assert status == 2 and "is the input file of --trajectory" in err and traj.read_text() == before
     status, _, err = run(["inverse-dynamics", *MJCF, "--trajectory", str(traj), "--output",
                           str(LOADERS / "fourbar.xml"), "--force"], capsys)
-    assert status == 2 and "is an input" in err
+    assert status == 2 and "is the input file of --mjcf" in err
     status, _, err = run(["inverse-dynamics", *MJCF, "--trajectory", str(traj), "--output",
                           str(tmp_path), "--force"], capsys)
-    assert status == 2 and "not a regular file" in err
+    assert status == 2 and "is a directory; an output must be a regular file" in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["forces.csv", "motion.csv"]
 
 
@@ -122,9 +124,9 @@ BAD_TRAJECTORIES = [
      "derivative columns ddcrank are missing"),
     ("t,crank\n" + "".join(f"{i},0\n" for i in range(5)), "5 rows; at least 6 are needed"),
     ("t,crank\n" + "".join(f"{i},{'nan' if i == 3 else 0}\n" for i in range(8)),
-     "row 4, column crank: 'nan' is not a finite decimal number"),
+     "line 5, column crank: 'nan' is not a finite decimal number"),
     ("t,crank\n" + "".join(f"{i % 4},0\n" for i in range(8)), "t must increase strictly"),
-    ("t,crank\n0,1,2\n", "row 1 has 3 cells, the header 2"),
+    ("t,crank\n0,1,2\n", "line 2 has 3 cells, the header 2"),
     ("", "empty"),
 ]
 
@@ -143,7 +145,7 @@ def test_bad_trajectories_are_one_line_errors(tmp_path, capsys, text, message):
 
 def test_a_trajectory_beyond_the_size_limit_is_refused_unread(tmp_path, capsys, monkeypatch):
     traj = write(tmp_path / "motion.csv", ["t", "crank"], [T, QA])
-    monkeypatch.setattr(noc.cli, "MAX_CSV_BYTES", 100)
+    monkeypatch.setattr(noc.cli._trajectory, "MAX_CSV_BYTES", 100)
     status, _, err = run(["inverse-dynamics", *MJCF, "--trajectory", str(traj), "--output",
                           str(tmp_path / "f.csv")], capsys)
     assert status == 2 and f"{traj.stat().st_size} bytes; at most 100 are accepted" in err

@@ -22,7 +22,7 @@ import pytest
 from common import ROOT
 from processes import listening
 
-import psp3_pin.cli._common as common
+import noc.cli.resources
 from psp3_pin import Psp3, Psp3Params
 from psp3_pin._io import OutputExists, atomic_path, write_csv
 from psp3_pin.cli import main
@@ -162,7 +162,7 @@ def fast_motion_csv(path):
 def test_every_audit_case_in_one_go(files, capsys, monkeypatch):
     d = files
     fast_motion_csv(d / "fast.csv")
-    monkeypatch.setattr(common, "available_memory", lambda: 8 * 2**30)
+    monkeypatch.setattr(noc.cli.resources, "available_memory", lambda: 8 * 2**30)
     failures = []
     for argv, status, words in CASES:
         argv = [a.replace("{d}", str(d)).replace("{name}", d.name) for a in argv]
@@ -227,7 +227,7 @@ def test_demo_with_three_samples_says_the_power_balance_cannot_be_judged(tmp_pat
 
 
 def test_demo_leaves_no_empty_directory_behind_a_failure(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(common, "available_memory", lambda: 2**30)
+    monkeypatch.setattr(noc.cli.resources, "available_memory", lambda: 2**30)
     out = tmp_path / "new"
     assert main(["demo", "-o", str(out), "--samples", "50000000"]) == 2
     assert "GiB" in stderr_line(capsys)
@@ -284,7 +284,7 @@ def test_exclusive_create_when_another_run_wrote_the_file_meanwhile(tmp_path):
 
 def test_sigterm_while_writing_removes_the_temporary_file(tmp_path):
     out = tmp_path / "forces.csv"
-    code = ("import sys, time; import psp3_pin._io as io, psp3_pin.cli._common as c\n"
+    code = ("import sys, time; import noc.cli.output as io, psp3_pin.cli._common as c\n"
             "io.CSV_CHUNK = 20\n"
             "c.Progress.__call__ = lambda self, done: time.sleep(0.02)\n"
             "from psp3_pin.cli import main\n"
