@@ -42,10 +42,11 @@ CHUNK = 2_000
 #: Runs of at least this many samples show a progress bar also when stderr is not a terminal.
 LONG_RUN = 100_000
 #: Memory per sample of a run [bytes], measured: the peak RSS (``resource.getrusage``,
-#: ``ru_maxrss``) of ``noc inverse-dynamics`` on the four-bar fixture with spline
-#: derivatives at 20,000 and 200,000 samples differed by 39 MB, about 215 bytes per sample
-#: (the trajectory's arrays, their line numbers, the spline's derivatives); twice that,
-#: for robots with more actuated joints and for the arrays the spline makes on the way.
+#: ``ru_maxrss``) of ``noc inverse-dynamics`` (checks on) on the four-bar fixture
+#: (``tests/data/loaders/fourbar.xml``) with spline derivatives was 164,340 KiB at 20,000
+#: samples and 181,116 KiB at 100,000: 16,776 KiB over 80,000 samples, 215 bytes per sample
+#: (the trajectory's arrays, their line numbers, the spline's derivatives). The estimate
+#: takes about twice that, for robots with more actuated joints (each adds three columns).
 BYTES_PER_SAMPLE = 450
 
 
