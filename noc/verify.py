@@ -146,6 +146,14 @@ class ConstraintDynamicsCheck:
         errs = np.concatenate([self.acceleration_error, self.force_error])
         return bool(np.all(np.isfinite(errs)) and np.all(errs <= rtol))
 
+    def __repr__(self) -> str:
+        """A short summary: the samples, the largest errors and the verdict at 1e-9."""
+        acc, lam = float(np.max(self.acceleration_error)), float(np.max(self.force_error))
+        extra = f", regularized {list(self.regularized)}" if self.regularized else ""
+        return (f"ConstraintDynamicsCheck({self.tau_a.shape[0]} samples: acceleration error "
+                f"{acc:.2e}, force error {lam:.2e}, {'PASS' if self.ok() else 'FAIL'} at "
+                f"1e-9{extra})")
+
 
 def check_constraint_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
                               ddqa: np.ndarray, *, friction: Friction | None = None,

@@ -61,7 +61,8 @@ class ViewerError(NocError, RuntimeError):
 
 
 #: The message of the error raised when meshcat is not installed.
-MESHCAT_MISSING = 'meshcat is needed for viewing: pip install "psp3-noc[viz]"'
+MESHCAT_MISSING = ('meshcat is needed for viewing: pip install "psp3-noc[viz]", or from a '
+                   'checkout of the project: pip install ".[viz]"')
 #: Seconds to wait for the meshcat server to start, and for each of its replies.
 SERVER_START_TIMEOUT = 30.0
 SERVER_REPLY_TIMEOUT = 20.0

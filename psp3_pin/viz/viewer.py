@@ -24,7 +24,8 @@ Meshcat 0.3.2 needs a few workarounds, all inside this module:
   :class:`psp3_pin.errors.Psp3Error` instead of hanging.
 
 Meshcat is imported only when a viewer is made; without it :class:`Psp3Viewer` raises
-``Psp3Error('meshcat is needed for viewing: pip install "psp3-noc[viz]"')``.
+``Psp3Error`` with :data:`noc.viewer.MESHCAT_MISSING` (both install commands:
+``pip install "psp3-noc[viz]"``, and from a checkout ``pip install ".[viz]"``).
 """
 
 from __future__ import annotations

@@ -317,3 +317,24 @@ def test_the_live_view_listens_on_loopback_only_and_stops_on_sigterm(tmp_path):
     while alive(pid) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not alive(pid)
+
+
+def test_the_missing_viewer_hint_gives_both_install_commands(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "meshcat", None)
+    status, _, err = run(["view", *MJCF, "--html", str(tmp_path / "v.html")], capsys)
+    assert status == 2 and err.count("\n") == 1
+    assert 'pip install "psp3-noc[viz]"' in err and 'pip install ".[viz]"' in err
+    assert not (tmp_path / "v.html").exists()
+
+
+def test_a_check_object_prints_a_short_summary():
+    chain = noc.chain_from_mjcf(FOURBAR)
+    qa, dqa, ddqa = QA[:50, None], DQA[:50, None], DDQA[:50, None]
+    check = noc.check_constraint_dynamics(chain, qa, dqa, ddqa)
+    text = repr(check)
+    assert text.startswith("ConstraintDynamicsCheck(50 samples: acceleration error ")
+    assert text.endswith("PASS at 1e-9)") and len(text) < 200 and "array" not in text
+    assert f"{check.acceleration_error.max():.2e}" in text
+    tau = noc.inverse_dynamics(chain, qa, dqa, ddqa) + 1e-6  # a planted fault
+    bad = noc.check_constraint_dynamics(chain, qa, dqa, ddqa, tau_a=tau)
+    assert repr(bad).endswith("FAIL at 1e-9)") and str(bad) == repr(bad)

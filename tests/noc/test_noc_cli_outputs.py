@@ -153,7 +153,38 @@ def test_memory_stays_flat_with_ten_times_the_samples(tmp_path):
     small, large = 2_000, 20_000
     rss_small, rss_large = _peak_rss(tmp_path, small), _peak_rss(tmp_path, large)
     assert rss_large < 1.5 * rss_small, (rss_small, rss_large)
-    # and the growth per sample is within what the memory estimate assumes
+    # the growth per sample: about 135 bytes measured (the arrays of the motion); the command
+    # before it streamed (every row a Python list, the output text built whole) measured 415
     per_sample = (rss_large - rss_small) / (large - small)
-    assert per_sample < inverse_dynamics_command.BYTES_PER_SAMPLE, per_sample
+    assert per_sample < 300, per_sample
+    assert per_sample < inverse_dynamics_command.BYTES_PER_SAMPLE  # the estimate is an upper bound
     assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss > 0
+
+
+def test_a_long_run_shows_a_progress_bar_unless_quiet(tmp_path, capsys, monkeypatch):
+    traj = motion(tmp_path / "motion.csv", 300)
+    monkeypatch.setattr(inverse_dynamics_command, "LONG_RUN", 100)  # this run is "long"
+    monkeypatch.setattr(inverse_dynamics_command, "CHUNK", 50)
+    args = ["inverse-dynamics", *MJCF, "--trajectory", str(traj), "--force", "-o",
+            str(tmp_path / "f.csv")]
+    assert noc_main(args) == 0
+    err = capsys.readouterr().err
+    assert "inverse dynamics: " in err and "/300 [" in err  # tqdm's bar, on stderr
+    assert noc_main([*args, "--quiet"]) == 0
+    assert capsys.readouterr().err == ""
+    monkeypatch.setattr(inverse_dynamics_command, "LONG_RUN", 10_000)  # short, not a TTY
+    assert noc_main(args) == 0
+    assert capsys.readouterr().err == ""
+
+
+def test_a_run_beyond_the_memory_is_refused_before_it_starts(tmp_path, capsys, monkeypatch):
+    import noc.cli.resources
+
+    traj = motion(tmp_path / "motion.csv", 300)
+    monkeypatch.setattr(noc.cli.resources, "available_memory", lambda: 100_000)
+    out = tmp_path / "f.csv"
+    assert noc_main(["inverse-dynamics", *MJCF, "--trajectory", str(traj), "-o",
+                     str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("noc inverse-dynamics: error: 300 samples need about ")
+    assert "use fewer samples" in err and err.count("\n") == 1 and not out.exists()
