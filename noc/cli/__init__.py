@@ -36,8 +36,10 @@ from ._common import CheckFailed, Parser, UsageError, joint_unit
 from .output import short
 from .signals import INTERRUPTED, TERMINATED, Terminated, terminate_as_interrupt
 
-__all__ = ["COMMANDS", "CheckFailed", "UsageError", "get_argument_parser", "joint_unit",
-           "main"]
+# UsageError and CheckFailed stay importable from here (noc.cli.UsageError), but are not
+# listed: psp3_pin has errors of the same names, and the API pages would then have two
+# targets for one short name.
+__all__ = ["get_argument_parser", "joint_unit", "main"]
 
 #: The command modules, in the order of ``noc --help``.
 COMMANDS = (info, inverse_dynamics, view)

@@ -338,3 +338,20 @@ def test_a_check_object_prints_a_short_summary():
     tau = noc.inverse_dynamics(chain, qa, dqa, ddqa) + 1e-6  # a planted fault
     bad = noc.check_constraint_dynamics(chain, qa, dqa, ddqa, tau_a=tau)
     assert repr(bad).endswith("FAIL at 1e-9)") and str(bad) == repr(bad)
+
+
+def test_speeds_beyond_the_urdf_velocity_limit_are_named(tmp_path, capsys):
+    t = np.linspace(0.0, 2.0, 201)
+    qa, dqa, ddqa = 0.3 * np.sin(5 * t), 1.5 * np.cos(5 * t), -7.5 * np.sin(5 * t)
+    traj = write(tmp_path / "fast.csv", ["t", "crank", "dcrank", "ddcrank"], [t, qa, dqa, ddqa])
+    status, _, err = run(["inverse-dynamics", *EPR, "--trajectory", str(traj), "-o",
+                          str(tmp_path / "f.csv")], capsys)
+    over = np.flatnonzero(np.abs(dqa) > 1.0)
+    k = int(np.argmax(np.abs(dqa)))
+    assert status == 0
+    line = next(ln for ln in err.splitlines() if "|speed|" in ln)
+    assert line == (
+        f"noc inverse-dynamics: warning: crank: peak |speed| {abs(dqa[k]):.6g} rad/s at t = "
+        f"{t[k]:.6g} s exceeds the limit 1 rad/s ({EPR[1]} <limit velocity>) at {over.size} of "
+        f"201 samples, lines {over[0] + 2} to {over[-1] + 2} (t = {t[over[0]]:.6g} to "
+        f"{t[over[-1]]:.6g} s)")
