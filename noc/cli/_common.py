@@ -83,7 +83,9 @@ def add_robot(p: argparse.ArgumentParser, q_guess: bool = True) -> None:
                        help="a full configuration near the assembly mode wanted: nq numbers, "
                             "comma-separated, in the order of the configuration names that "
                             "'noc info' prints [m, rad]; the first sample starts from it and "
-                            "each later one from the previous (default: the file's pose)")
+                            "each later one from the previous (default: each sample from the "
+                            "reference pose that 'noc info' prints); write --q-guess=-0.5,... "
+                            "when the first value is negative")
     p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                    help="show the traceback on errors")
 

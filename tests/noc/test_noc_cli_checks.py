@@ -198,6 +198,13 @@ def test_q_guess_picks_the_other_assembly_as_the_api_does(tmp_path, capsys):
     assert np.abs(default - tau).max() > 0.1  # the other mode's forces really differ
 
 
+def test_a_negative_first_value_of_q_guess_is_taken_with_an_equals_sign(tmp_path, capsys):
+    status, stdout, err = run(["inverse-dynamics", *MJCF, "--trajectory", str(motion(tmp_path)),
+                               "-o", str(tmp_path / "f.csv"), "--q-guess=-0.0,0.63,1.09"],
+                              capsys)
+    assert status == 0 and "knee = 0.634184" in stdout, err
+
+
 def test_q_guess_is_carried_over_the_chunks(tmp_path, capsys, monkeypatch):
     import noc.cli.inverse_dynamics as command
 
