@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import csv
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,7 +21,8 @@ from scipy.interpolate import make_interp_spline
 from ._common import UsageError, number
 from .output import short
 
-__all__ = ["CHUNK", "MAX_CSV_BYTES", "MAX_SAMPLES", "Trajectory", "read_trajectory"]
+__all__ = ["CHUNK", "MAX_CSV_BYTES", "MAX_SAMPLES", "Trajectory", "estimated_rows",
+           "read_trajectory"]
 
 #: The most rows of a trajectory CSV, and its largest size [bytes].
 MAX_SAMPLES = 10_000_000
@@ -78,12 +79,29 @@ def _header(path: str, first: list[str], joints: Sequence[str]) -> tuple[list[st
     return header, bool(present)
 
 
-def read_trajectory(path: str, joints: Sequence[str]) -> Trajectory:
+def estimated_rows(path: str) -> int:
+    """The data rows of a CSV, estimated from its size and its first 64 kB (0 if unreadable)."""
+    try:
+        size = os.stat(path).st_size
+        with open(path, "rb") as fh:
+            head = fh.read(65_536)
+    except OSError:
+        return 0
+    lines = head.count(b"\n")
+    if size > len(head) and lines >= 2:
+        lines = int(size / (len(head) / lines))
+    return max(lines - 1, 0)  # without the header
+
+
+def read_trajectory(path: str, joints: Sequence[str],
+                    before: Callable[[int], None] | None = None) -> Trajectory:
     """The samples of a trajectory CSV, read in chunks of :data:`CHUNK` rows.
 
     Args:
         path: the CSV file.
         joints: the actuated joints, the names of the position columns.
+        before: called with the estimated number of rows (:func:`estimated_rows`) before the
+            rows are read, e.g. to refuse a run larger than the memory before it starts.
 
     Raises:
         UsageError: naming the file (and the line): unreadable, too large, no header, a
@@ -97,6 +115,8 @@ def read_trajectory(path: str, joints: Sequence[str]) -> Trajectory:
         size = os.stat(path).st_size
         if size > MAX_CSV_BYTES:
             raise UsageError(f"{name}: {size} bytes; at most {MAX_CSV_BYTES} are accepted")
+        if before is not None:
+            before(estimated_rows(path))
         with open(path, newline="", encoding="utf-8") as f:
             reader = csv.reader(f)
             first = next(reader, None)

@@ -46,7 +46,7 @@ LONG_RUN = 100_000
 #: (``tests/data/loaders/fourbar.xml``) with spline derivatives was 164,340 KiB at 20,000
 #: samples and 181,116 KiB at 100,000: 16,776 KiB over 80,000 samples, 215 bytes per sample
 #: (the trajectory's arrays, their line numbers, the spline's derivatives). The estimate
-#: takes about twice that, for robots with more actuated joints (each adds three columns).
+#: takes about twice that per actuated joint (each adds three columns and a spline).
 BYTES_PER_SAMPLE = 450
 
 
@@ -195,9 +195,11 @@ def run(args: argparse.Namespace) -> None:
     report = sys.stderr if str(out) == STDOUT else sys.stdout
     chain = load_robot(args)
     q_guess = parse_q_guess(args.q_guess, chain)
-    traj = read_trajectory(args.trajectory, chain.actuated)
+    per_sample = BYTES_PER_SAMPLE * max(1, chain.na)
+    traj = read_trajectory(args.trajectory, chain.actuated,  # refused before it is read
+                           before=lambda rows: check_memory(rows, per_sample, "samples"))
     n = len(traj.t)
-    check_memory(n, BYTES_PER_SAMPLE, "samples")
+    check_memory(n, per_sample, "samples")
     joints = list(chain.actuated)
     units = [joint_unit(chain.model, a) for a in joints]
     efforts, speeds = file_limits(chain, args.urdf, args.mjcf)

@@ -188,3 +188,21 @@ def test_a_run_beyond_the_memory_is_refused_before_it_starts(tmp_path, capsys, m
     err = capsys.readouterr().err
     assert err.startswith("noc inverse-dynamics: error: 300 samples need about ")
     assert "use fewer samples" in err and err.count("\n") == 1 and not out.exists()
+
+
+def test_the_memory_check_comes_before_the_file_is_parsed(tmp_path, capsys, monkeypatch):
+    import noc.cli.resources
+
+    traj = motion(tmp_path / "motion.csv", 5_000)
+    with open(traj, "a") as fh:
+        fh.write("oops,1\n")  # parsing would stop here with another error
+    need = 5_000 * inverse_dynamics_command.BYTES_PER_SAMPLE
+    monkeypatch.setattr(noc.cli.resources, "available_memory", lambda: need)
+    assert noc_main(["inverse-dynamics", *MJCF, "--trajectory", str(traj), "-o",
+                     str(tmp_path / "f.csv")]) == 2
+    err = capsys.readouterr().err
+    assert "samples need about" in err and "oops" not in err
+    monkeypatch.setattr(noc.cli.resources, "available_memory", lambda: 100 * need)
+    assert noc_main(["inverse-dynamics", *MJCF, "--trajectory", str(traj), "-o",
+                     str(tmp_path / "f.csv")]) == 2
+    assert "line 5002, column t: 'oops' is not a finite decimal number" in capsys.readouterr().err
