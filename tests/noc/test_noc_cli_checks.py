@@ -290,6 +290,9 @@ def test_view_exports_a_self_contained_page_in_the_completed_assembly(tmp_path, 
     assert status == 2 and "exists; use --force" in err
     status, out, _ = run(["view", *MJCF, "--html", str(page), "--force"], capsys)
     assert status == 0 and "knee = -0.634184, rocker = -1.09468" in out
+    status, out, _ = run(["view", *MJCF, "--html", str(page), "--force", "--q-guess",
+                          OTHER_MODE], capsys)  # a pose, no motion: the other assembly
+    assert status == 0 and "knee = 0.634184, rocker = 1.09468" in out
     status, _, err = run(["view", *MJCF, "--html", str(tmp_path / "v.txt")], capsys)
     assert status == 2 and "must end in .html" in err
 
