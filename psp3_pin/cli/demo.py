@@ -43,10 +43,10 @@ def run(args: argparse.Namespace) -> None:
         paths = outputs({}, {f"--output {name}": str(out / name)
                              for name in ("forces.csv", "forces.png", "parasitic.png")},
                         args.force, images=("--output forces.png", "--output parasitic.png"))
-        title = ("The paper's example: Table 3 motion (cm from home), seed robot, "
-                 f"{args.cut} cut")
+        # made when run_and_write asks for it, once it has set --cut's default
         run_and_write(args, "seed", params, None, *paths.values(),
-                       title_of=lambda traj: title)
+                      title_of=lambda traj: "The paper's example: Table 3 motion (cm from "
+                      f"home), seed robot, {args.cut} cut")
     except BaseException:
         if made and out.is_dir() and not any(out.iterdir()):
             out.rmdir()  # leave no empty directory behind a failed run

@@ -251,3 +251,25 @@ def test_csv_with_a_byte_order_mark(tmp_path):
     write_positions(src, traj.t, traj.a)
     src.write_bytes(b"\xef\xbb\xbf" + src.read_bytes())
     assert np.abs(from_csv(src).a - traj.a).max() == 0.0
+
+
+@pytest.mark.parametrize("options, cut", [([], "spherical"), (["--cut", "platform"], "platform")])
+def test_demo_header_and_figure_title_name_the_cut(tmp_path, capsys, monkeypatch, options, cut):
+    """Issue 29: the default cut was printed as "None cut" (header and forces.png)."""
+    from psp3_pin.viz import plots
+
+    titles = []
+    save = plots.save
+
+    def recording_save(fig, path, **kwargs):
+        titles.append(fig._suptitle.get_text() if fig._suptitle is not None else "")
+        return save(fig, path, **kwargs)
+
+    monkeypatch.setattr(plots, "save", recording_save)
+    out = tmp_path / "demo"
+    assert main(["demo", "--output", str(out), "--quiet", "--samples", "51", *options]) == 0
+    header = capsys.readouterr().out.splitlines()[0]
+    expected = f"The paper's example: Table 3 motion (cm from home), seed robot, {cut} cut"
+    assert header == expected
+    assert titles[0] == expected  # forces.png; parasitic.png has its own title
+    assert not any("None" in title for title in titles)
