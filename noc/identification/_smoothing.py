@@ -2,15 +2,18 @@
 
 Each actuated joint's positions are fitted by ``scipy.interpolate.make_smoothing_spline(t, q,
 lam=lam)`` (with the samples' least-squares line taken out and put back: the penalty does not
-see a line, and scipy's GCV misbehaves on samples with a large offset); the positions are
+see a line, and it keeps the numbers that scipy's GCV works on small); the positions are
 replaced by the spline's values and the derivatives are the spline's.
 
 With ``lam=None`` the smoothing is scipy's generalized cross-validation (GCV) choice, checked
 against the noise level that the fourth differences of the samples give, sigma^2 =
 mean((Delta^4 q)^2) / 70 (white noise; a smooth motion sampled densely adds little). GCV is
-ill-posed on nearly noise-free data, where scipy's choice is too smooth: when the GCV fit's
-residual RMS exceeds 10 sigma, lam is chosen instead so that the residual RMS equals sigma
-(Morozov's discrepancy principle, by ``scipy.optimize.brentq`` on log lam).
+ill-posed on nearly noise-free data, and scipy finds its minimum by a bounded scalar search
+over lam in (0, N), whose choice there varies with the release and the rounding. So the GCV
+fit stands only when its residual RMS lies between sigma / 10 and 10 sigma; otherwise lam is
+chosen so that the residual RMS equals sigma (Morozov's discrepancy principle, by
+``scipy.optimize.brentq`` on log lam). Whatever scipy's search gives, the fit's residual is at
+the noise level.
 
 It is a natural cubic spline: its accelerations are forced to zero at the first and last
 sample, so they are biased within a boundary layer at each end (on a smooth motion sampled at
@@ -32,7 +35,8 @@ __all__ = ["EDGE", "check_smoothing", "noise_level", "smoothing_spline", "spline
 #: The fraction of the time span left out at each end with spline derivatives.
 EDGE = 0.1
 
-#: A GCV fit whose residual RMS exceeds this many noise levels is refitted (discrepancy).
+#: A GCV fit whose residual RMS is more than this many noise levels, or less than the noise
+#: level over this, is refitted (discrepancy).
 _GCV_TRUST = 10.0
 
 
@@ -76,13 +80,13 @@ def _fit(t: np.ndarray, y: np.ndarray, lam: float | None):
         return math.log(math.sqrt(float(r @ r) / len(r)) + 1e-300) - math.log(sigma)
 
     r = spline(t) - y
-    if math.sqrt(float(r @ r) / len(r)) <= _GCV_TRUST * sigma:
+    if sigma / _GCV_TRUST <= math.sqrt(float(r @ r) / len(r)) <= _GCV_TRUST * sigma:
         return spline
     lo, hi = -30.0, 10.0  # the residual grows with lam: from interpolation to a line
     if misfit(lo) >= 0.0:
         return make_smoothing_spline(t, y, lam=10.0 ** lo)
     if misfit(hi) <= 0.0:
-        return spline
+        return make_smoothing_spline(t, y, lam=10.0 ** hi)
     return make_smoothing_spline(t, y, lam=10.0 ** brentq(misfit, lo, hi, xtol=1e-3))
 
 

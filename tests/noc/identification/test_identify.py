@@ -101,33 +101,79 @@ def test_spline_derivatives_of_dense_smooth_positions(psp3):
     assert base_error(exact.estimate, psp3.theta_b)[0] < 1e-8
 
 
+def rms(r):
+    return float(np.sqrt(np.mean(r ** 2)))
+
+
+def planted_gcv(monkeypatch, choice):
+    """scipy's GCV replaced by a fixed lam, ``choice`` (what another release might choose)."""
+    import scipy.interpolate
+
+    real = scipy.interpolate.make_smoothing_spline
+
+    def planted(x, y, w=None, lam=None, **kwargs):
+        return real(x, y, w, choice if lam is None else lam, **kwargs)
+
+    monkeypatch.setattr(scipy.interpolate, "make_smoothing_spline", planted)
+
+
+W = 2 * np.pi
+
+
+def clean_sine():
+    t = np.linspace(0.0, 4.0, 4001)
+    return t, 0.5 + 0.04 * np.sin(W * t), -0.04 * W * W * np.sin(W * t)
+
+
+def noisy_sine():
+    t = np.linspace(0.0, 2.0, 1001)
+    rng = np.random.default_rng(3)
+    return t, 0.5 + 0.04 * np.sin(W * t + 0.1) + 1e-5 * rng.standard_normal(len(t))
+
+
 def test_gcv_is_checked_against_the_noise_level():
+    """Whatever this scipy's GCV search chooses, the fit's residual is at the noise level that
+    the fourth differences give, and the derivatives are right (issue 29: what GCV chooses on
+    noise-free samples changed with scipy's releases)."""
     from scipy.interpolate import make_smoothing_spline
 
-    t = np.linspace(0.0, 4.0, 4001)
-    w = 2 * np.pi
-    y = 0.5 + 0.04 * np.sin(w * t)
-    dd = -0.04 * w * w * np.sin(w * t)
-    # scipy's GCV on these samples (a sine with an offset) is nearly a straight line
-    raw = make_smoothing_spline(t, y)
-    assert np.abs(raw(t) - y).max() > 1e-2
-    # the line taken out, and (noise-free samples: GCV oversmooths) refitted to the noise level
-    fixed = smoothing_spline(t, y, None)
-    assert np.sqrt(np.mean((fixed(t) - y) ** 2)) == pytest.approx(noise_level(y), rel=0.01)
-    assert np.abs(fixed.derivative(2)(t) - dd)[400:-400].max() < 1e-4 * np.abs(dd).max()
-    t = np.linspace(0.0, 2.0, 1001)
-    y = 0.5 + 0.04 * np.sin(w * t + 0.1)
-    # with noise, GCV's own choice (on the samples less their line) stands: its residual is
-    # at the noise level
-    rng = np.random.default_rng(3)
-    noisy = y + 1e-5 * rng.standard_normal(len(t))
+    t, y, dd = clean_sine()
+    sigma = noise_level(y)
+    fit = smoothing_spline(t, y, None)
+    residual = rms(fit(t) - y)
+    assert sigma / 10 <= residual <= 10 * sigma
+    assert np.abs(fit.derivative(2)(t) - dd)[400:-400].max() < 1e-4 * np.abs(dd).max()
+    # with noise, GCV's own choice (on the samples less their line) stands, at the noise level
+    t, noisy = noisy_sine()
     assert noise_level(noisy) == pytest.approx(1e-5, rel=0.1)
     fit = smoothing_spline(t, noisy, None)
-    assert np.sqrt(np.mean((fit(t) - noisy) ** 2)) == pytest.approx(1e-5, rel=0.1)
+    assert rms(fit(t) - noisy) == pytest.approx(1e-5, rel=0.1)
     line = np.polynomial.polynomial.polyval(t, np.polynomial.polynomial.polyfit(t, noisy, 1))
     gcv = make_smoothing_spline(t, noisy - line)
     assert np.abs(fit(t) - gcv(t) - line).max() < 1e-12
     assert np.abs(fit.derivative(2)(t) - gcv.derivative(2)(t)).max() < 1e-9
+
+
+@pytest.mark.parametrize("data, lam", [
+    ("clean", 1e3),     # nearly a straight line: far too smooth
+    ("clean", 1e-6),    # too smooth still, for noise-free samples (5e-12 is their noise)
+    ("noisy", 1e3),     # too smooth for 1e-5 noise
+    ("noisy", 1e-25),   # interpolates the noise: too rough
+])
+def test_a_gcv_choice_off_the_noise_level_is_refitted_to_it(monkeypatch, data, lam):
+    t, y = noisy_sine() if data == "noisy" else clean_sine()[:2]
+    sigma = noise_level(y)
+    planted_gcv(monkeypatch, lam)
+    line = np.polynomial.polynomial.polyval(t, np.polynomial.polynomial.polyfit(t, y, 1))
+    from scipy.interpolate import make_smoothing_spline
+
+    off = rms(make_smoothing_spline(t, y - line)(t) - (y - line))  # the planted choice
+    assert not sigma / 10 <= off <= 10 * sigma
+    fit = smoothing_spline(t, y, None)
+    assert rms(fit(t) - y) == pytest.approx(sigma, rel=0.01)
+    # the check is what catches it: without it, the planted choice stands
+    monkeypatch.setattr("noc.identification._smoothing._GCV_TRUST", np.inf)
+    assert rms(smoothing_spline(t, y, None)(t) - y) == pytest.approx(off, rel=1e-6)
 
 
 def test_force_noise_of_known_sigma(psp3):
