@@ -10,6 +10,30 @@ sys.path.insert(0, str(Path(__file__).parent))
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 
+class MissingExtra(pytest.Module):
+    """A test file that cannot run here: skipped (or failed, see tests/extras.py) with why."""
+
+    reason = ""
+    fail = False
+
+    def collect(self):
+        if self.fail:
+            pytest.fail(self.reason, pytrace=False)
+        pytest.skip(self.reason)
+
+
+def pytest_pycollect_makemodule(module_path, parent):
+    """A file that needs an absent optional extra is not imported: see tests/extras.py."""
+    from extras import missing
+
+    why = missing(Path(module_path))
+    if why is None:
+        return None
+    module = MissingExtra.from_parent(parent, path=Path(module_path))
+    module.reason, module.fail = why
+    return module
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261213)

@@ -137,5 +137,22 @@ def test_the_readme_gives_the_docs_build_command_and_ci_runs_it():
     build = "sphinx-build -W -b html docs docs/_build/html"
     lines = [line.strip() for line in ci.splitlines()]
     assert build in lines
-    # the site is built before the test command, so that the tests check the real build
-    assert lines.index(build) < lines.index('pip install -e ".[test]" && pytest')
+    # the README's test command runs first, in a venv that has nothing else (issue 29: it
+    # must pass without the docs extra); the site tests run after the build, required
+    test = lines.index('pip install -e ".[test]" && pytest')
+    before = [line for line in lines[:test] if line.startswith(("pip ", "python -m pip"))]
+    assert before == []
+    assert test < lines.index('pip install -q -e ".[docs]"') < lines.index(build)
+    assert lines.index(build) < lines.index("PSP3_REQUIRE_EXTRAS=docs pytest -p no:cacheprovider "
+                                            "tests/docs")
+
+
+def test_ci_also_tests_the_newest_release_of_every_dependency():
+    lines = [line.strip() for line in (ROOT / ".ci" / "run").read_text().splitlines()]
+    eager = ('pip install -q --no-cache-dir --upgrade --upgrade-strategy eager -e ".[test]"')
+    assert eager in lines
+    after = lines[lines.index(eager):]
+    assert "pytest -p no:cacheprovider" in after
+    printed = after[:after.index("pytest -p no:cacheprovider")]
+    for name in ("pin", "numpy", "scipy", "mujoco", "numba"):
+        assert any(f'"{name}"' in line for line in printed)
