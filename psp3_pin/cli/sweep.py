@@ -14,7 +14,7 @@ import dataclasses
 from collections.abc import Callable
 
 from .._io import short
-from ._common import Progress, integer, number
+from ._common import CheckFailed, Progress, integer, number
 
 __all__ = ["add_options", "launch", "register", "run"]
 
@@ -59,9 +59,11 @@ def launch(args: argparse.Namespace, config, entry: Callable, chunks: int, label
            figure: Callable, figure_name: str, summary: Callable[[object], str]) -> None:
     """Check the folder, connect, run ``entry``, print the summary and write the figure.
 
-    Each error (the folder, then the scheduler) is one line before any work.
+    Each error (the folder, then the scheduler) is one line before any work. A run in which
+    every row failed writes its results, then raises ``CheckFailed`` (exit status 1).
     """
     from ..sweep.engine import OutputDir, connect
+    from ..sweep.report import all_failed
     from ..viz.plots import save
 
     if args.csv:
@@ -70,7 +72,7 @@ def launch(args: argparse.Namespace, config, entry: Callable, chunks: int, label
     bar = Progress(chunks, label, not args.quiet, unit="chunk")
     try:
         with connect(args.scheduler, args.workers or config.workers, timeout=args.timeout,
-                     echo=print) as client:
+                     echo=print, scratch=args.output) as client:
             table = entry(config, client, output=args.output, resume=args.resume,
                           force=args.force, progress=bar)
     finally:
@@ -84,6 +86,9 @@ def launch(args: argparse.Namespace, config, entry: Callable, chunks: int, label
     save(figure(table), path, overwrite=True)
     written.append(path)
     print("wrote " + ", ".join(short(p) for p in written))
+    failed = all_failed(table, "runs" if label == "campaign" else "rows")
+    if failed is not None:  # the results are written: they say why
+        raise CheckFailed(failed)
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:

@@ -3,7 +3,10 @@
 - :func:`connect` gives a client: a :class:`distributed.LocalCluster` of processes with one
   thread each (Pinocchio and numpy hold the GIL), its scheduler, workers and dashboard on
   127.0.0.1 only; or an existing scheduler (``tcp://HOST:8786``), refused in one line within
-  a short timeout when it cannot be reached, before any work.
+  a short timeout when it cannot be reached, before any work. The local cluster's scratch
+  files (Dask's ``local_directory``: lock files, spilled data) go in a folder of their own,
+  under the run's output folder when there is one (``DIR/.dask-scratch-*``), and the folder is
+  removed when the cluster closes: nothing is left in the system temp folder.
 - :func:`execute` submits one task per chunk ``func(shared, start, stop) -> DataFrame``
   (``shared`` scattered once to the workers: plain parameters, never a Pinocchio model; each
   worker builds its robots from :class:`~psp3_pin.model.params.Psp3Params`). As the chunks
@@ -21,6 +24,8 @@ from __future__ import annotations
 import contextlib
 import logging
 import re
+import shutil
+import tempfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -34,6 +39,9 @@ __all__ = ["LOOPBACK", "OutputDir", "SchedulerUnreachable", "chunks", "connect",
 LOOPBACK = "127.0.0.1"
 #: Seconds to wait for an existing scheduler before giving up.
 CONNECT_TIMEOUT = 5.0
+
+#: The name of a local cluster's scratch folder in the output folder begins with this.
+SCRATCH_PREFIX = ".dask-scratch-"
 
 _ADDRESS = re.compile(r"^(tcp|tls)://[A-Za-z0-9.\-\[\]:]+:\d{1,5}$")
 _PART = "part-{:06d}.parquet"
@@ -53,9 +61,33 @@ def _need_dask():
 
 
 @contextlib.contextmanager
+def _scratch_folder(under: str | Path | None) -> Iterator[str]:
+    """A new folder for a local cluster's scratch files, removed on exit.
+
+    ``under``: where (``None``: the system temp folder); made if absent, and then removed too
+    if it is left empty.
+    """
+    made = None
+    if under is not None:
+        under = Path(under)
+        if not under.exists():
+            under.mkdir()  # the output folder, checked before (OutputDir), made a little early
+            made = under
+    path = tempfile.mkdtemp(prefix=SCRATCH_PREFIX if under is not None else "psp3-dask-",
+                            dir=under)
+    try:
+        yield path
+    finally:
+        shutil.rmtree(path, ignore_errors=True)
+        if made is not None:
+            with contextlib.suppress(OSError):
+                made.rmdir()  # only if empty: a run that wrote nothing leaves no folder
+
+
+@contextlib.contextmanager
 def connect(scheduler: str | None = None, workers: int = 2, *,
-            timeout: float = CONNECT_TIMEOUT, echo: Callable[[str], None] | None = print
-            ) -> Iterator[object]:
+            timeout: float = CONNECT_TIMEOUT, echo: Callable[[str], None] | None = print,
+            scratch: str | Path | None = None) -> Iterator[object]:
     """A ``distributed.Client``, closed (with its local cluster) on exit.
 
     Args:
@@ -64,6 +96,9 @@ def connect(scheduler: str | None = None, workers: int = 2, *,
         workers: processes of the local cluster.
         timeout: seconds to wait for an existing scheduler.
         echo: receives the line with the dashboard's address (``None``: silent).
+        scratch: the folder under which the local cluster keeps its scratch files, in a
+            folder of their own removed on exit (the run's output folder; ``None``: the system
+            temp folder). An existing scheduler's workers keep their own.
 
     Raises:
         UsageError: a malformed address.
@@ -71,30 +106,37 @@ def connect(scheduler: str | None = None, workers: int = 2, *,
     """
     distributed = _need_dask()
     cluster = None
-    if scheduler is not None:
-        if not _ADDRESS.match(scheduler):
-            raise UsageError(f"--scheduler {short(scheduler, 60)!r}: expected an address "
-                             "such as tcp://HOST:8786")
+    with contextlib.ExitStack() as stack:  # its last exit: the scratch folder removed
+        if scheduler is not None:
+            if not _ADDRESS.match(scheduler):
+                raise UsageError(f"--scheduler {short(scheduler, 60)!r}: expected an address "
+                                 "such as tcp://HOST:8786")
+            try:
+                client = distributed.Client(scheduler, timeout=timeout)
+            except (OSError, TimeoutError) as exc:
+                raise SchedulerUnreachable(
+                    f"cannot reach the scheduler at {scheduler} within {timeout:g} s "
+                    f"({type(exc).__name__}); start it (dask scheduler) or check the address"
+                ) from None
+        else:
+            import dask
+
+            folder = stack.enter_context(_scratch_folder(scratch))
+            # the scheduler's and the workers' lock files too (dask's temporary-directory)
+            stack.enter_context(dask.config.set({"temporary-directory": folder}))
+            cluster = distributed.LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=True, host=LOOPBACK,
+                dashboard_address=f"{LOOPBACK}:0", silence_logs=logging.ERROR,
+                local_directory=folder)
+            client = distributed.Client(cluster)
         try:
-            client = distributed.Client(scheduler, timeout=timeout)
-        except (OSError, TimeoutError) as exc:
-            raise SchedulerUnreachable(
-                f"cannot reach the scheduler at {scheduler} within {timeout:g} s "
-                f"({type(exc).__name__}); start it (dask scheduler) or check the address"
-            ) from None
-    else:
-        cluster = distributed.LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, host=LOOPBACK,
-            dashboard_address=f"{LOOPBACK}:0", silence_logs=logging.ERROR)
-        client = distributed.Client(cluster)
-    try:
-        if echo is not None:
-            echo(f"dask dashboard: {client.dashboard_link}")
-        yield client
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+            if echo is not None:
+                echo(f"dask dashboard: {client.dashboard_link}")
+            yield client
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
 
 
 def chunks(count: int, size: int) -> list[tuple[int, int]]:
@@ -130,7 +172,8 @@ class OutputDir:
             raise UsageError(f"the folder {short(self.path.parent)} does not exist; create it "
                              "first")
         self.resume = resume and (self.path / "config.json").is_file()
-        if self.path.is_dir() and any(self.path.iterdir()):
+        if self.path.is_dir() and any(not p.name.startswith(SCRATCH_PREFIX)
+                                      for p in self.path.iterdir()):
             if resume and not self.resume:
                 raise UsageError(f"{short(self.path)} holds no run to resume (no config.json);"
                                  " choose another --output")
@@ -268,5 +311,5 @@ def run_job(func: Callable, shared: object, ranges: list[tuple[int, int]], canon
 
     if client is not None:
         return go(client)
-    with connect(scheduler, workers, echo=echo) as own:
+    with connect(scheduler, workers, echo=echo, scratch=output) as own:
         return go(own)

@@ -5,14 +5,15 @@
   design), the second maximised; :func:`pareto_figure` plots every design and highlights them.
 - :func:`summary`: a few lines on the run and the best designs (the front, by peak force).
 - :func:`histograms`: the distribution of each outcome of a campaign.
+- :func:`all_failed`: the line that says that every row failed (the command then exits 1).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["by_design", "campaign_summary", "histograms", "pareto_figure", "pareto_front",
-           "summary"]
+__all__ = ["all_failed", "by_design", "campaign_summary", "histograms", "pareto_figure",
+           "pareto_front", "summary"]
 
 _FORCES = ["peak_force_1", "peak_force_2", "peak_force_3"]
 
@@ -128,3 +129,19 @@ def campaign_summary(table) -> str:
             v = ok[column].to_numpy(dtype=float) * scale
             lines.append(f"{label:26s}{np.median(v):12.4g}{v.max():12.4g}")
     return "\n".join(lines)
+
+
+def all_failed(table, rows: str = "runs") -> str | None:
+    """None if some row's status is ``ok``; else why the whole run is a failure, in one line.
+
+    The line gives the count of rows and of each kind of failure, and the first reason;
+    ``rows`` is what a row is ("runs" or "rows").
+    """
+    if len(table) and (table["status"] == "ok").any():
+        return None
+    if not len(table):
+        return f"no {rows}: nothing was computed"
+    counts = table["status"].map(lambda s: s.split(":")[0]).value_counts()
+    reasons = ", ".join(f"{n} {k}" for k, n in counts.items())
+    return (f"all {len(table)} {rows} failed ({reasons}); the first: "
+            f"{table['status'].iloc[0]} (the status column of results.parquet gives each)")
