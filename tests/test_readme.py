@@ -156,3 +156,9 @@ def test_ci_also_tests_the_newest_release_of_every_dependency():
     printed = after[:after.index("pytest -p no:cacheprovider")]
     for name in ("pin", "numpy", "scipy", "mujoco", "numba"):
         assert any(f'"{name}"' in line for line in printed)
+
+
+def test_the_first_screen_links_the_your_own_robot_page():
+    first_screen = "\n".join(README.splitlines()[:25])
+    assert "(docs/your-own-robot.md)" in first_screen
+    assert (ROOT / "docs" / "your-own-robot.md").is_file()

@@ -163,8 +163,11 @@ def test_each_notebook_is_rendered_with_its_outputs(site, notebook):
     assert "Traceback" not in html
 
 
-@pytest.mark.parametrize("page", ["getting-started", "psp3", "noc-for-your-robot", "simulation",
-                                  "identification", "derivatives"])
+@pytest.mark.parametrize("page", ["getting-started", "your-own-robot", "psp3",
+                                  "noc-for-your-robot", "simulation", "identification",
+                                  "derivatives"])
 def test_the_guides_examples_ran_at_build_time(site, page):
     html = (site / f"{page}.html").read_text()
-    assert html.count('class="cell_output') == html.count('class="cell docutils container"')
+    # every cell shown has an output (a cell tagged remove-input shows its output only)
+    cells = re.findall(r'class="cell(?: tag_[\w-]+)* docutils container"', html)
+    assert cells and html.count('class="cell_output') == len(cells)
