@@ -48,6 +48,7 @@ OPTIONAL: dict[str, tuple[str, ...]] = {
 NEEDS: dict[str, tuple[str, ...]] = {
     "psp3_pin/sweep": ("distributed", "pandas", "pyarrow", "bokeh"),
     "docs/test_docs_site.py": ("sphinx", "myst_nb", "furo"),  # through docs/_ext/public_api.py
+    "docs/test_docs_own_robot.py": ("meshcat",),  # the page's viewer cell
 }
 
 
