@@ -8,12 +8,12 @@ replaced by the spline's values and the derivatives are the spline's.
 With ``lam=None`` the smoothing is scipy's generalized cross-validation (GCV) choice, checked
 against the noise level that the fourth differences of the samples give, sigma^2 =
 mean((Delta^4 q)^2) / 70 (white noise; a smooth motion sampled densely adds little). GCV is
-ill-posed on nearly noise-free data, and scipy finds its minimum by a bounded scalar search
-over lam in (0, N), whose choice there varies with the release and the rounding. So the GCV
-fit stands only when its residual RMS lies between sigma / 10 and 10 sigma; otherwise lam is
-chosen so that the residual RMS equals sigma (Morozov's discrepancy principle, by
-``scipy.optimize.brentq`` on log lam). Whatever scipy's search gives, the fit's residual is at
-the noise level.
+ill-posed on nearly noise-free data (its criterion is flat there), and scipy finds its
+minimum by a bounded scalar search over lam in (0, N), whose choice is then not to be relied
+on. So the GCV fit stands only when its residual RMS lies between sigma / 10 and 10 sigma;
+otherwise lam is chosen so that the residual RMS equals sigma (Morozov's discrepancy
+principle, by ``scipy.optimize.brentq`` on log lam). Whatever scipy's search gives, the fit's
+residual is at the noise level.
 
 It is a natural cubic spline: its accelerations are forced to zero at the first and last
 sample, so they are biased within a boundary layer at each end (on a smooth motion sampled at

@@ -133,8 +133,8 @@ def noisy_sine():
 
 def test_gcv_is_checked_against_the_noise_level():
     """Whatever this scipy's GCV search chooses, the fit's residual is at the noise level that
-    the fourth differences give, and the derivatives are right (issue 29: what GCV chooses on
-    noise-free samples changed with scipy's releases)."""
+    the fourth differences give, and the derivatives are right (issue 29: this test asserted
+    scipy's own choice on noise-free samples, which scipy 1.17.1 does not make)."""
     from scipy.interpolate import make_smoothing_spline
 
     t, y, dd = clean_sine()
