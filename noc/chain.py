@@ -39,7 +39,15 @@ import pinocchio as pin
 
 from ._linalg import least_squares
 from .closures import Closure
-from .errors import InvalidChain, MobilityError, NotConverged, ShapeError, UnknownName
+from .errors import (
+    INTERNAL_FRAME_PREFIX,
+    InvalidChain,
+    MobilityError,
+    NotConverged,
+    ShapeError,
+    UnknownName,
+    shown,
+)
 from .mobility import RANK_RTOL, Mobility, check_mobility, count_mobility  # noqa: F401
 from .validation import as_vector
 
@@ -48,7 +56,7 @@ __all__ = ["RANK_RTOL", "ClosedChain", "Completion", "Mobility", "check_chain"]
 #: A closed-form completion: actuated coordinates (na,) -> full configuration (nq,).
 Completion = Callable[[np.ndarray], np.ndarray]
 
-_COM_FRAME = "noc_com_{}"
+_COM_FRAME = INTERNAL_FRAME_PREFIX + "{}"
 
 
 #: Residual below which a converged Newton iterate is not polished further [m, rad].
@@ -109,7 +117,7 @@ class ClosedChain:
         self.closures: tuple[Closure, ...] = tuple(closures)
         for c in self.closures:
             if not isinstance(c, Closure):
-                raise InvalidChain(f"closures must be noc.Closure objects; got {c!r}")
+                raise InvalidChain(f"closures must be noc.Closure objects; got {shown(c)}")
         self.actuated: tuple[str, ...] = tuple(actuated)
         self.completion = completion
         self.singular_threshold = float(singular_threshold)

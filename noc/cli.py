@@ -42,7 +42,7 @@ from scipy.interpolate import make_interp_spline
 from .assembly import residual_and_jacobian
 from .chain import ClosedChain
 from .dynamics import inverse_dynamics
-from .errors import NocError
+from .errors import NocError, one_line
 from .loaders import chain_from_mjcf, chain_from_urdf
 
 __all__ = ["UsageError", "get_argument_parser", "joint_unit", "main"]
@@ -356,7 +356,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = parser.parse_args(words)
     except UsageError as exc:
-        print(f"{prog}: error: {exc}", file=sys.stderr)
+        print(f"{prog}: error: {one_line(str(exc))}", file=sys.stderr)
         return 2
     if args.command is None:
         parser.print_help()
@@ -372,7 +372,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         text = str(exc) if isinstance(exc, NocError) else f"{exc.strerror or exc} " \
             f"({exc.filename or ''})"
-        print(f"{prog}: error: {' '.join(text.split())}", file=sys.stderr)
+        print(f"{prog}: error: {one_line(text)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)

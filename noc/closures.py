@@ -18,7 +18,7 @@ from typing import Literal
 
 import pinocchio as pin
 
-from .errors import InvalidChain, UnknownName
+from .errors import InvalidChain, UnknownName, shown
 
 __all__ = ["CLOSURE_FRAME_PATTERN", "Closure", "find_closures"]
 
@@ -48,10 +48,10 @@ class Closure:
 
     def __post_init__(self) -> None:
         if self.kind not in _SIZES:
-            raise InvalidChain(f'closure kind must be "point" or "frame"; got {self.kind!r}')
+            raise InvalidChain(f'closure kind must be "point" or "frame"; got {shown(self.kind)}')
         if not isinstance(self.frame1, str) or not isinstance(self.frame2, str):
-            raise InvalidChain(f"closure frames must be names (str); got {self.frame1!r}, "
-                               f"{self.frame2!r}")
+            raise InvalidChain(f"closure frames must be names (str); got {shown(self.frame1)}, "
+                               f"{shown(self.frame2)}")
         if self.frame1 == self.frame2:
             raise InvalidChain(f'a closure joins two different frames; got "{self.frame1}" twice')
 

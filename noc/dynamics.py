@@ -46,6 +46,7 @@ from .errors import (
     ShapeError,
     SingularConfiguration,
     at_sample,
+    shown,
 )
 from .friction import Friction
 from .state import State
@@ -69,7 +70,7 @@ Method = Literal["fast", "noc"]
 
 def _check_method(method: str) -> None:
     if method not in ("fast", "noc"):
-        raise InvalidChain(f'method must be "fast" or "noc"; got {method!r}')
+        raise InvalidChain(f'method must be "fast" or "noc"; got {shown(method)}')
 
 
 def _friction(chain: ClosedChain, friction: Friction | None

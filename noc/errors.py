@@ -7,11 +7,16 @@ offending values as attributes and says in its message what is valid.
 
 from __future__ import annotations
 
+import difflib
+import reprlib
 from collections.abc import Sequence
 
 import numpy as np
 
 __all__ = [
+    "INTERNAL_FRAME_PREFIX",
+    "MAX_MESSAGE",
+    "MAX_SHOWN",
     "InvalidChain",
     "InvalidFile",
     "MobilityError",
@@ -22,7 +27,71 @@ __all__ = [
     "SingularConfiguration",
     "UnknownName",
     "at_sample",
+    "one_line",
+    "shown",
 ]
+
+#: The most characters of one value (a name, a number as written, a YAML item) shown in a
+#: message; a longer one is cut in the middle (:func:`shown`).
+MAX_SHOWN = 80
+
+#: The most characters of an error message as a command line prints it (:func:`one_line`).
+MAX_MESSAGE = 2000
+
+#: The prefix of the frames that :class:`noc.ClosedChain` adds to its model (one at the centre
+#: of mass of each body); they are never offered as names to choose.
+INTERNAL_FRAME_PREFIX = "noc_com_"
+
+_LISTED = 20  # the most names an error lists
+
+_REPR = reprlib.Repr()  # attributes, not keywords: Python 3.11's Repr() takes none
+_REPR.maxlevel, _REPR.maxstring, _REPR.maxlong, _REPR.maxother = 3, MAX_SHOWN, 40, MAX_SHOWN
+_REPR.maxtuple = _REPR.maxlist = _REPR.maxarray = _REPR.maxdict = _REPR.maxset = 6
+_REPR.maxfrozenset = _REPR.maxdeque = 6
+
+
+def _cut(text: str, limit: int) -> str:
+    """``text`` cut in the middle to at most about ``limit`` characters, saying how much."""
+    if len(text) <= limit:
+        return text
+    keep = max(limit // 2 - 12, 1)
+    return f"{text[:keep]}...[{len(text) - 2 * keep} characters]...{text[-keep:]}"
+
+
+def shown(value: object, limit: int = MAX_SHOWN) -> str:
+    """``repr(value)`` bounded for a message: at most about ``limit`` characters.
+
+    Containers show their first items and nesting levels only (:mod:`reprlib`), strings and
+    other values are cut in the middle, saying how many characters were left out, so that a
+    value from a hostile file (a megabyte string, a deeply nested list) never makes a message
+    long. Use it for every value from user input that a message shows.
+
+    >>> shown("crank")
+    "'crank'"
+    >>> len(shown("x" * 10**6)) <= 80
+    True
+    >>> shown([[[[1]]]])
+    '[[[[...]]]]'
+    """
+    try:
+        text = _REPR.repr(value)
+    except Exception:  # noqa: BLE001 (a hostile __repr__: show the type only)
+        text = f"<{type(value).__name__}>"
+    return _cut(text, limit)
+
+
+def one_line(text: str, limit: int = MAX_MESSAGE) -> str:
+    r"""An error message as one line of at most about ``limit`` characters.
+
+    Runs of white space (new lines included) become one space, and a longer text is cut in
+    the middle. The command lines print every error through it.
+
+    >>> one_line("a\n   b")
+    'a b'
+    >>> len(one_line("y" * 10**6)) <= 2000
+    True
+    """
+    return _cut(" ".join(str(text).split()), limit)
 
 
 class NocError(Exception):
@@ -82,9 +151,18 @@ class UnknownName(NocError, LookupError):
     """
 
     def __init__(self, name: str, kind: str, valid: Sequence[str]):
-        self.name, self.kind, self.valid = name, kind, list(valid)
-        super().__init__(f'"{name}" is not a {kind} name of the model; valid {kind} names: '
-                         f"{', '.join(self.valid)}")
+        self.name, self.kind = name, kind
+        # the frames noc adds to a chain's model are not names a user can choose
+        self.valid = [str(v) for v in dict.fromkeys(valid)
+                      if not (kind == "frame" and str(v).startswith(INTERNAL_FRAME_PREFIX))]
+        near = difflib.get_close_matches(str(name), self.valid, n=5, cutoff=0.6)
+        listed = near or self.valid[:_LISTED]
+        more = len(self.valid) - len(listed)
+        names = ", ".join(_cut(v, MAX_SHOWN) for v in listed) + (f" and {more} more"
+                                                                  if more > 0 else "")
+        what = f"the closest {kind} names" if near else f"valid {kind} names"
+        super().__init__(f'"{_cut(str(name), MAX_SHOWN)}" is not a {kind} name of the model; '
+                         f"{what}: {names}")
 
     def __str__(self) -> str:  # LookupError's str() would add quotes around the message
         return self.args[0]
@@ -191,7 +269,9 @@ class InvalidFile(NocError, ValueError):
 
     def __init__(self, path: str, reason: str, line: int | None = None,
                  column: int | None = None):
-        self.path, self.reason, self.line, self.column = str(path), reason, line, column
+        # bounded here, so that no file error is ever megabytes, whatever its parts
+        self.path, self.reason = _cut(str(path), 4 * MAX_SHOWN), _cut(str(reason), MAX_MESSAGE)
+        self.line, self.column = line, column
         where = self.path
         if line is not None:
             where += f":{line}" + (f":{column}" if column is not None else "")

@@ -39,7 +39,7 @@ from scipy.integrate import solve_ivp
 
 from ._ode import MAX_FAILED_EVALUATIONS, Forces, _Abort, _failed_run, _System  # noqa: F401
 from .chain import ClosedChain, check_chain
-from .errors import InvalidChain, NocError, ShapeError, SimulationError
+from .errors import InvalidChain, NocError, ShapeError, SimulationError, shown
 from .friction import Friction
 from .state import State
 from .validation import as_float_array, as_vector
@@ -214,7 +214,7 @@ def simulate(chain: ClosedChain, qa0: np.ndarray, dqa0: np.ndarray, t_span: tupl
     times = _check_eval(t_eval, t0, t1)
     rtol, atol = _check_tolerance(rtol, "rtol"), _check_tolerance(atol, "atol")
     if method not in METHODS:
-        raise InvalidChain(f"method must be one of {', '.join(METHODS)}; got {method!r}")
+        raise InvalidChain(f"method must be one of {', '.join(METHODS)}; got {shown(method)}")
     if not callable(forces):
         raise ShapeError("forces", "a callable (t, qa, dqa) -> tau_a", type(forces).__name__)
     if progress is not None and not callable(progress):

@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from noc.errors import shown
+
 from .errors import InvalidParameter
 
 __all__ = ["Table", "read_table"]
@@ -120,6 +122,6 @@ def read_table(path: Path, what: str, where: str, required: Sequence[str],
                     raise ValueError(text)
                 values[r, c] = float(text)
             except ValueError:
-                raise bad(f"line {line}: column {col}: cannot parse {text!r} as a "
+                raise bad(f"line {line}: column {col}: cannot parse {shown(text)} as a "
                           "number") from None
     return Table(tuple(wanted), values, np.array(lines, dtype=int), bool(present))

@@ -20,7 +20,7 @@ import pinocchio as pin
 from ..assembly import assemble, solve_closure
 from ..chain import ClosedChain, Completion
 from ..closures import Closure
-from ..errors import InvalidFile, NotConverged
+from ..errors import InvalidFile, NotConverged, shown
 
 __all__ = ["closest", "make_chain", "read_text", "settings"]
 
@@ -78,7 +78,7 @@ def check_actuated(model: pin.Model, actuated: Sequence[str], name: str, key: st
     for k, joint in enumerate(actuated):
         where = f"{key}[{k}]"
         if not isinstance(joint, str):
-            raise InvalidFile(name, f"{where}: {joint!r} is not a joint name (a string)")
+            raise InvalidFile(name, f"{where}: {shown(joint)} is not a joint name (a string)")
         if not model.existJointName(joint):
             raise InvalidFile(name, f'{where}: "{joint}" is not a joint of the model'
                               + closest(joint, joints, "joint"))

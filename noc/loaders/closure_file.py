@@ -35,7 +35,7 @@ import pinocchio as pin
 import yaml
 
 from ..closures import Closure
-from ..errors import InvalidFile
+from ..errors import InvalidFile, shown
 from ._common import closest, read_text
 
 __all__ = ["JOINT_TYPES", "ClosureFile", "read_closure_file"]
@@ -149,7 +149,7 @@ def _names(data: dict, key: str, name: str) -> list[str]:
         raise InvalidFile(name, f"{key}: must be a list; got {type(value).__name__}")
     for k, item in enumerate(value):
         if not isinstance(item, str) or not item:
-            raise InvalidFile(name, f"{key}[{k}]: {item!r} is not a name (a non-empty string)")
+            raise InvalidFile(name, f"{key}[{k}]: {shown(item)} is not a name (a non-empty string)")
     return value
 
 
@@ -191,14 +191,15 @@ def read_closure_file(path: str | os.PathLike) -> ClosureFile:
     for k, (pair, kind) in enumerate(zip(pairs, kinds, strict=True)):
         key = f"closed_loop[{k}]"
         if not (isinstance(pair, list) and len(pair) == 2):
-            raise InvalidFile(name, f"{key}: must be a pair of frame names [A, B]; got {pair!r}")
+            raise InvalidFile(name, f"{key}: must be a pair of frame names [A, B]; got "
+                              f"{shown(pair)}")
         for side, frame in enumerate(pair):
             if not isinstance(frame, str) or not frame:
-                raise InvalidFile(name, f"{key}[{side}]: {frame!r} is not a frame name")
+                raise InvalidFile(name, f"{key}[{side}]: {shown(frame)} is not a frame name")
         if pair[0] == pair[1]:
             raise InvalidFile(name, f'{key}: the pair joins frame "{pair[0]}" to itself')
         if kind.lower() not in _KINDS:
-            raise InvalidFile(name, f"type[{k}]: unknown closure type {kind!r}; give 3d (a "
+            raise InvalidFile(name, f"type[{k}]: unknown closure type {shown(kind)}; give 3d (a "
                               "point closure) or 6d (a 6-D weld)")
         closures.append(Closure(pair[0], pair[1], _KINDS[kind.lower()]))  # type: ignore[arg-type]
         keys.append(key)
@@ -216,7 +217,7 @@ def read_closure_file(path: str | os.PathLike) -> ClosureFile:
                               f"{len(types)}; give one type per joint")
         for k, (joint, kind) in enumerate(zip(joints, types, strict=True)):
             if kind not in JOINT_TYPES:
-                raise InvalidFile(name, f"joint_type[{k}]: unknown joint type {kind!r}; the "
+                raise InvalidFile(name, f"joint_type[{k}]: unknown joint type {shown(kind)}; the "
                                   f"types are {', '.join(JOINT_TYPES)}")
             if joint in joint_types:
                 raise InvalidFile(name, f'joint_name[{k}]: joint "{joint}" is given twice')

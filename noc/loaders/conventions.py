@@ -24,7 +24,7 @@ from typing import Literal
 import pinocchio as pin
 
 from ..closures import Closure, find_closures
-from ..errors import InvalidChain
+from ..errors import InvalidChain, shown
 
 __all__ = ["ONSHAPE_FRAME_PATTERN", "OnshapeKind", "detect_closures", "onshape_closures"]
 
@@ -49,7 +49,7 @@ def onshape_closures(model: pin.Model, kind: OnshapeKind = "point") -> tuple[Clo
         InvalidChain: ``kind`` is neither, or a pair has only one of its two frames.
     """
     if kind not in ("point", "frame"):
-        raise InvalidChain(f'onshape_kind must be "point" or "frame"; got {kind!r}')
+        raise InvalidChain(f'onshape_kind must be "point" or "frame"; got {shown(kind)}')
     pairs: dict[str, dict[str, str]] = {}
     for frame in model.frames:
         match = ONSHAPE_FRAME_PATTERN.match(frame.name)

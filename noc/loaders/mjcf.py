@@ -38,7 +38,7 @@ import pinocchio as pin
 
 from ..chain import ClosedChain, Completion
 from ..closures import Closure
-from ..errors import InvalidChain, InvalidFile
+from ..errors import InvalidChain, InvalidFile, shown
 from ._common import check_actuated, check_closures, make_chain, read_text, settings
 from .urdf import screen
 
@@ -62,14 +62,14 @@ def _check_numbers(root: Element, name: str, lines: dict[Element, int]) -> None:
             where = f'<{elem.tag}{" " + elem.get("name") if elem.get("name") else ""}> {key}'
             tokens = raw.split()
             if not tokens or not all(_TOKEN.fullmatch(t) for t in tokens):
-                raise InvalidFile(name, f"{where}={raw!r} is not a list of numbers",
+                raise InvalidFile(name, f"{where}={shown(raw)} is not a list of numbers",
                                   lines.get(elem))
             values = [float(t) for t in tokens]
             if not all(math.isfinite(v) for v in values):
-                raise InvalidFile(name, f"{where}={raw!r} is not finite; give finite numbers",
+                raise InvalidFile(name, f"{where}={shown(raw)} is not finite; give finite numbers",
                                   lines.get(elem))
             if key in ("mass", "diaginertia", "density") and min(values) < 0.0:
-                raise InvalidFile(name, f"{where}={raw!r} is negative; a mass, density or "
+                raise InvalidFile(name, f"{where}={shown(raw)} is negative; a mass, density or "
                                   "principal moment of inertia must be >= 0", lines.get(elem))
 
 
@@ -89,7 +89,7 @@ def _screen_mjcf(text: str, name: str) -> tuple[Element, dict[Element, int]]:
     root, lines = screen(text, name, "mujoco", "an MJCF file")
     include = root.find(".//include")
     if include is not None:
-        raise InvalidFile(name, f"<include file={include.get('file')!r}> is not supported; "
+        raise InvalidFile(name, f"<include file={shown(include.get('file'))}> is not supported; "
                           "inline the included file", lines.get(include))
     bodies = [b for wb in root.findall("worldbody") for b in _top_level_bodies(wb)]
     if len(bodies) > 1:

@@ -43,7 +43,7 @@ from defusedxml.ElementTree import DefusedXMLParser
 
 from ..chain import ClosedChain, Completion
 from ..closures import Closure
-from ..errors import InvalidChain, InvalidFile
+from ..errors import InvalidChain, InvalidFile, shown
 from ._common import check_actuated, check_closures, make_chain, settings
 from .closure_file import read_closure_file
 from .conventions import OnshapeKind, detect_closures
@@ -137,9 +137,9 @@ def _number(elem: Element, key: str, what: str, name: str, lines: dict[Element, 
     try:
         value = _parse_number(raw)
     except ValueError:
-        raise InvalidFile(name, f"{what}: {key}={raw!r} is not a number", line) from None
+        raise InvalidFile(name, f"{what}: {key}={shown(raw)} is not a number", line) from None
     if not math.isfinite(value):
-        raise InvalidFile(name, f"{what}: {key}={raw!r} is not finite; give a finite number",
+        raise InvalidFile(name, f"{what}: {key}={shown(raw)} is not finite; give a finite number",
                           line)
     return value
 
@@ -175,7 +175,7 @@ def _check_inertial(link: Element, name: str, lines: dict[Element, int]) -> floa
             except ValueError:
                 values = []
             if len(values) != 3 or not all(math.isfinite(v) for v in values):
-                raise InvalidFile(name, f"{what}: inertial origin {key}={raw!r} must be three "
+                raise InvalidFile(name, f"{what}: inertial origin {key}={shown(raw)} must be three "
                                   "finite numbers", lines.get(origin))
     inertia = inertial.find("inertia")
     if inertia is None:

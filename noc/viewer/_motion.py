@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from ..errors import ShapeError
+from ..errors import ShapeError, shown
 from ..validation import as_float_array, check_finite
 from .server import ViewerError
 
@@ -45,7 +45,7 @@ def positive(name: str, value: object, high: float) -> float:
     except (TypeError, ValueError):
         x = math.nan
     if not (0.0 < x <= high) or isinstance(value, bool):
-        raise ViewerError(f"{name} must be a number in (0, {high:g}]; got {value!r}")
+        raise ViewerError(f"{name} must be a number in (0, {high:g}]; got {shown(value)}")
     return x
 
 

@@ -29,7 +29,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..chain import ClosedChain, check_chain
-from ..errors import NocError, at_sample
+from ..errors import NocError, at_sample, shown
 from ..validation import as_vector
 from ._export import check_output, write_atomic
 from ._motion import MAX_FRAMES, frame_times, positive, sample_times, samples
@@ -261,7 +261,7 @@ class ChainViewer:
             x = float(value) if isinstance(value, (int, float)) else math.nan
             if not (low < x < high or (name == "fill" and x == 1.0)) or not math.isfinite(x):
                 raise ViewerError(f"{name} must be a finite number in ({low:g}, {high:g}); "
-                                  f"got {value!r}")
+                                  f"got {shown(value)}")
         points = self._points()
         centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
         back = np.array([math.cos(elevation) * math.cos(azimuth),

@@ -34,7 +34,7 @@ from collections.abc import Callable
 from types import ModuleType
 from typing import Any
 
-from ..errors import NocError
+from ..errors import NocError, shown
 
 __all__ = [
     "LOOPBACK",
@@ -273,7 +273,7 @@ def check_host(host: object) -> str:
     """
     if not isinstance(host, str) or not host.strip() or len(host) > 255:
         raise ViewerError(f"host must be an interface address or name, e.g. 127.0.0.1 (this "
-                          f"machine only) or 0.0.0.0 (all); got {host!r}")
+                          f"machine only) or 0.0.0.0 (all); got {shown(host)}")
     return host.strip()
 
 

@@ -15,6 +15,7 @@ import sys
 from collections.abc import Sequence
 
 import noc
+from noc.errors import one_line
 
 from .. import __version__
 from .._io import short
@@ -102,7 +103,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except _ArgumentError as exc:
         words = list(sys.argv[1:] if argv is None else argv)
         command = next((w for w in words if w in parser.commands), None)
-        print(f"psp3{' ' + command if command else ''}: error: {exc}", file=sys.stderr)
+        print(f"psp3{' ' + command if command else ''}: error: {one_line(str(exc))}",
+              file=sys.stderr)
         return 2
     if args.command is None:
         parser.print_help()
@@ -112,14 +114,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         with terminate_as_interrupt():
             args.func(args)
     except CheckFailed as exc:
-        print(f"psp3 {args.command}: error: {exc}", file=sys.stderr)
+        print(f"psp3 {args.command}: error: {one_line(str(exc))}", file=sys.stderr)
         return 1
     except (noc.NocError, InvalidParameter, OSError) as exc:
         if debug:
             raise
         text = str(exc) if not isinstance(exc, OSError) or isinstance(exc, noc.NocError) \
             else f"{exc.strerror or exc} ({short(exc.filename or '')})"
-        print(f"psp3 {args.command}: error: {text}", file=sys.stderr)
+        print(f"psp3 {args.command}: error: {one_line(text)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"psp3 {args.command}: interrupted", file=sys.stderr)

@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from noc.errors import shown
+
 from .._io import short, write_csv
 from ..actuators import MIN_EFFICIENCY, MIN_LEAD
 from ..errors import InvalidParameter, UsageError
@@ -43,9 +45,9 @@ def smoothing(text: str | None) -> float | str | None:
     try:
         value = parse_number(text, "--smoothing")
     except InvalidParameter:
-        raise UsageError(f"--smoothing expects a number >= 0 or 'gcv'; got {text!r}") from None
+        raise UsageError(f"--smoothing expects a number >= 0 or 'gcv'; got {shown(text)}") from None
     if not value >= 0.0:
-        raise UsageError(f"--smoothing expects a number >= 0 or 'gcv'; got {text!r}")
+        raise UsageError(f"--smoothing expects a number >= 0 or 'gcv'; got {shown(text)}")
     return value
 
 

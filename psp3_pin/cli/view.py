@@ -17,6 +17,7 @@ from collections.abc import Sequence
 import numpy as np
 
 import noc
+from noc.errors import shown
 
 from .._io import short
 from ..errors import UsageError
@@ -94,9 +95,9 @@ def _three_numbers(option: str, values: Sequence[str], names: str) -> np.ndarray
         try:
             number = float(text)
         except ValueError:
-            raise UsageError(f"{option}: {text!r} is not a number") from None
+            raise UsageError(f"{option}: {shown(text)} is not a number") from None
         if not math.isfinite(number):
-            raise UsageError(f"{option}: {text!r} is not a finite number")
+            raise UsageError(f"{option}: {shown(text)} is not a finite number")
         out.append(number)
     return np.array(out)
 

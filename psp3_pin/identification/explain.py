@@ -47,6 +47,7 @@ from __future__ import annotations
 import numpy as np
 
 import noc
+from noc.errors import shown
 
 from ..model import CUTS
 
@@ -70,7 +71,7 @@ def roles(cut: str) -> dict[str, str | list[str]]:
         (first, second) joint names per leg that has them).
     """
     if cut not in CUTS:
-        raise ValueError(f"unknown cut {cut!r}; one of {', '.join(CUTS)}")
+        raise ValueError(f"unknown cut {shown(cut)}; one of {', '.join(CUTS)}")
     out: dict[str, str | list[str]] = {f"slider{i}": f"a{i}" for i in (1, 2, 3)}
     if cut == "floating":
         out.update({f"collar{i}": f"b{i}" for i in (1, 2, 3)}, platform="platform_free",

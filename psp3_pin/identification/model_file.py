@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 import noc
+from noc.errors import shown
 
 from .._io import short, write_atomic
 from ..errors import Psp3Error
@@ -166,7 +167,8 @@ def read_model(path: str | Path, params: Psp3Params, cut: str,
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise _fail(path, f'not a model file of psp3 identify (no "format": "{FORMAT}")')
     if data.get("version") != VERSION:
-        raise _fail(path, f"version {data.get('version')!r}; this psp3 reads version {VERSION}")
+        raise _fail(path, f"version {shown(data.get('version'))}; this psp3 reads version "
+                    f"{VERSION}")
     try:
         robot, ident, cons = data["robot"], data["identification"], data["consistent"]
         file_params, file_cut = robot["params"], robot["cut"]

@@ -11,6 +11,8 @@ import tomllib
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
+from noc.errors import shown
+
 from .._io import short
 from ..errors import UsageError
 
@@ -69,7 +71,7 @@ class Table:
         self.data = dict(data)
         unknown = sorted(set(self.data) - set(known))
         if unknown:
-            raise self.error(f"[{name}] has unknown key {unknown[0]!r}; valid keys: "
+            raise self.error(f"[{name}] has unknown key {shown(unknown[0])}; valid keys: "
                              + ", ".join(known))
 
     def error(self, text: str) -> ConfigError:
@@ -90,7 +92,7 @@ class Table:
         ok = is_number(value) and (value > low if low_open else value >= low) and value <= high
         if not ok:
             lb = "(" if low_open else "["
-            raise self.error(f"[{self.name}] {key} = {value!r}: expected a number in "
+            raise self.error(f"[{self.name}] {key} = {shown(value)}: expected a number in "
                              f"{lb}{low:g}, {high:g}]" + (f" [{unit}]" if unit else ""))
         return float(value)
 
@@ -98,7 +100,7 @@ class Table:
         """An integer within [low, high]."""
         value = self.data.get(key, default)
         if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-            raise self.error(f"[{self.name}] {key} = {value!r}: expected an integer in "
+            raise self.error(f"[{self.name}] {key} = {shown(value)}: expected an integer in "
                              f"[{low:,}, {high:,}]")
         return value
 
@@ -106,7 +108,7 @@ class Table:
         """True or false."""
         value = self.data.get(key, default)
         if not isinstance(value, bool):
-            raise self.error(f"[{self.name}] {key} = {value!r}: expected true or false")
+            raise self.error(f"[{self.name}] {key} = {shown(value)}: expected true or false")
         return value
 
     def string(self, key: str, default: str, choices: Iterable[str]) -> str:
@@ -114,7 +116,7 @@ class Table:
         value = self.data.get(key, default)
         choices = tuple(choices)
         if value not in choices:
-            raise self.error(f"[{self.name}] {key} = {value!r}: expected one of "
+            raise self.error(f"[{self.name}] {key} = {shown(value)}: expected one of "
                              + ", ".join(choices))
         return value
 
@@ -125,6 +127,6 @@ class Table:
             value = [value]
         if not isinstance(value, list) or not value \
                 or not all(isinstance(v, str) and v.strip() for v in value):
-            raise self.error(f"[{self.name}] {key} = {value!r}: expected a non-empty list "
+            raise self.error(f"[{self.name}] {key} = {shown(value)}: expected a non-empty list "
                              "of names")
         return tuple(value)

@@ -44,6 +44,8 @@ from pathlib import Path
 
 import numpy as np
 
+from noc.errors import shown
+
 from .._io import short
 from ..trajectories import NAMES
 from ._toml import Table, is_number, read
@@ -136,7 +138,7 @@ def _distribution(table: Table, key: str, default: float) -> Distribution:
             if kind == "uniform" and not a <= b:
                 raise table.error(f"[{table.name}] {key}: uniform needs min <= max")
             return Distribution(kind, a, b)
-    raise table.error(f"[{table.name}] {key} = {value!r}: expected a number, "
+    raise table.error(f"[{table.name}] {key} = {shown(value)}: expected a number, "
                       "{normal = [mean, std]} or {uniform = [min, max]}")
 
 
@@ -153,11 +155,11 @@ def parse_campaign(data: dict, where: str = "config", base: Path | None = None
                "chunk_size", "workers", "csv"))
     name = c.data.get("trajectory", "aggressive")
     if not isinstance(name, str) or not name.strip():
-        raise c.error(f"[campaign] trajectory = {name!r}: expected a name or a CSV file")
+        raise c.error(f"[campaign] trajectory = {shown(name)}: expected a name or a CSV file")
     if name not in NAMES:
         path = Path(name) if Path(name).is_absolute() else (base or Path.cwd()) / name
         if not path.is_file():
-            raise c.error(f"[campaign] trajectory {name!r} is neither " + ", ".join(NAMES)
+            raise c.error(f"[campaign] trajectory {shown(name)} is neither " + ", ".join(NAMES)
                           + f" nor a CSV file ({short(path)} does not exist)")
         name = str(path)
     ctrl = Table(where, "controller", data.get("controller"), ("kp", "kd"))

@@ -37,6 +37,8 @@ from pathlib import Path
 
 import numpy as np
 
+from noc.errors import shown
+
 from .._io import short
 from ..actuators import BallScrew
 from ..errors import InvalidParameter
@@ -126,22 +128,22 @@ def _shape_value(where: Table, name: str, value: object) -> object:
             return (float(value),) * 3
         if isinstance(value, list) and len(value) == 3 and all(map(is_number, value)):
             return tuple(float(v) for v in value)
-        raise where.error(f"[grid] {name}: {value!r} is not a number (all three) or 3 numbers")
+        raise where.error(f"[grid] {name}: {shown(value)} is not a number (all three) or 3 numbers")
     if name in _PAIRS:
         if isinstance(value, list) and len(value) == 2 and all(map(is_number, value)):
             return tuple(float(v) for v in value)
-        raise where.error(f"[grid] {name}: {value!r} is not a [lower, upper] pair")
+        raise where.error(f"[grid] {name}: {shown(value)} is not a [lower, upper] pair")
     if name == "platform_inertia":
         flat = np.asarray(value, dtype=object).ravel().tolist() if isinstance(value, list) \
             else None
         if flat is not None and len(flat) in (3, 9) and all(map(is_number, flat)):
             arr = np.diag(flat) if len(flat) == 3 else np.reshape(flat, (3, 3))
             return tuple(tuple(float(v) for v in row) for row in arr.tolist())
-        raise where.error(f"[grid] platform_inertia: {value!r} is not 3 (diagonal) or 3x3 "
+        raise where.error(f"[grid] platform_inertia: {shown(value)} is not 3 (diagonal) or 3x3 "
                           "numbers [kg m^2]")
     if is_number(value):
         return float(value)
-    raise where.error(f"[grid] {name}: {value!r} is not a number")
+    raise where.error(f"[grid] {name}: {shown(value)} is not a number")
 
 
 def _check_value(where: Table, name: str, value: object, label: str) -> None:
@@ -157,7 +159,7 @@ def _check_value(where: Table, name: str, value: object, label: str) -> None:
 def _axis(where: Table, name: str, value: object) -> Axis:
     fields = Psp3Params.field_names()
     if name not in fields:
-        raise where.error(f"[grid] has unknown parameter {name!r}; valid names: "
+        raise where.error(f"[grid] has unknown parameter {shown(name)}; valid names: "
                           + ", ".join(fields))
     if isinstance(value, dict):
         keys = sorted(value)
@@ -168,13 +170,13 @@ def _axis(where: Table, name: str, value: object) -> Axis:
                               "give a list of values")
         low, high, n = value["min"], value["max"], value["n"]
         if not (is_number(low) and is_number(high) and low < high):
-            raise where.error(f"[grid] {name}: min {low!r} and max {high!r} must be numbers "
-                              "with min < max")
+            raise where.error(f"[grid] {name}: min {shown(low)} and max {shown(high)} must be "
+                              "numbers with min < max")
         if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_DESIGNS:
-            raise where.error(f"[grid] {name}: n = {n!r} must be an integer in "
+            raise where.error(f"[grid] {name}: n = {shown(n)} must be an integer in "
                               f"[1, {MAX_DESIGNS:,}]")
         for bound, label in ((low, "min"), (high, "max")):
-            _check_value(where, name, _shape_value(where, name, bound), f"{label} = {bound!r}")
+            _check_value(where, name, _shape_value(where, name, bound), f"{label} = {shown(bound)}")
         return Axis(name, low=float(low), high=float(high), n=n)
     items = value if isinstance(value, list) and not (
         name in _PAIRS and len(value) == 2 and all(map(is_number, value))) else [value]
@@ -185,7 +187,7 @@ def _axis(where: Table, name: str, value: object) -> Axis:
         raise where.error(f"[grid] {name} is an empty list; give at least one value")
     values = tuple(_shape_value(where, name, v) for v in items)
     for k, v in enumerate(values):
-        _check_value(where, name, v, f"value {k + 1} ({items[k]!r})")
+        _check_value(where, name, v, f"value {k + 1} ({shown(items[k])})")
     return Axis(name, values=values)
 
 
@@ -208,7 +210,7 @@ def _trajectories(table: Table, base: Path) -> tuple[str, ...]:
             continue
         path = Path(name) if Path(name).is_absolute() else base / name
         if not path.is_file():
-            raise table.error(f"[sweep] trajectory {name!r} is neither " + ", ".join(NAMES)
+            raise table.error(f"[sweep] trajectory {shown(name)} is neither " + ", ".join(NAMES)
                               + f" nor a CSV file ({short(path)} does not exist)")
         out.append(str(path))
     return tuple(out)

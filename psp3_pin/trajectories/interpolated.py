@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from noc.errors import ShapeError
+from noc.errors import ShapeError, shown
 from noc.validation import as_float_array
 
 from ..errors import InvalidParameter
@@ -80,7 +80,7 @@ class InterpolatedMotion(Motion):
         slack = 1e-12 * max(1.0, abs(t0), abs(t1))  # rounding of start + duration
         if tt.min() < t0 - slack or tt.max() > t1 + slack:
             raise InvalidParameter("t", float(tt.min() if tt.min() < t0 else tt.max()),
-                                   f"the interpolated trajectory {self.name!r} is defined on "
+                                   f"the interpolated trajectory {shown(self.name)} is defined on "
                                    f"[{t0:g}, {t1:g}] s only")
         te = np.clip(tt, t0, float(self.samples.t[-1]))
         polys = self._polys  # type: ignore[attr-defined]
