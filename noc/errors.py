@@ -51,15 +51,15 @@ _REPR.maxfrozenset = _REPR.maxdeque = 6
 
 
 def _cut(text: str, limit: int) -> str:
-    """``text`` cut in the middle to at most about ``limit`` characters, saying how much."""
+    """``text`` cut in the middle to at most ``limit`` characters, saying how much."""
     if len(text) <= limit:
         return text
-    keep = max(limit // 2 - 12, 1)
+    keep = max((limit - 34) // 2, 1)  # the marker takes at most 34 characters
     return f"{text[:keep]}...[{len(text) - 2 * keep} characters]...{text[-keep:]}"
 
 
 def shown(value: object, limit: int = MAX_SHOWN) -> str:
-    """``repr(value)`` bounded for a message: at most about ``limit`` characters.
+    """``repr(value)`` bounded for a message: at most ``limit`` characters.
 
     Containers show their first items and nesting levels only (:mod:`reprlib`), strings and
     other values are cut in the middle, saying how many characters were left out, so that a
@@ -81,7 +81,7 @@ def shown(value: object, limit: int = MAX_SHOWN) -> str:
 
 
 def one_line(text: str, limit: int = MAX_MESSAGE) -> str:
-    r"""An error message as one line of at most about ``limit`` characters.
+    r"""An error message as one line of at most ``limit`` characters.
 
     Runs of white space (new lines included) become one space, and a longer text is cut in
     the middle. The command lines print every error through it.
