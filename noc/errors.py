@@ -27,6 +27,7 @@ __all__ = [
     "SingularConfiguration",
     "UnknownName",
     "at_sample",
+    "bounded",
     "one_line",
     "shown",
 ]
@@ -78,6 +79,17 @@ def shown(value: object, limit: int = MAX_SHOWN) -> str:
     except Exception:  # noqa: BLE001 (a hostile __repr__: show the type only)
         text = f"<{type(value).__name__}>"
     return _cut(text, limit)
+
+
+def bounded(text: object, limit: int = MAX_SHOWN) -> str:
+    """``str(text)`` cut in the middle to at most ``limit`` characters (a name in a message).
+
+    >>> bounded("tip2")
+    'tip2'
+    >>> len(bounded("n" * 10**6))
+    80
+    """
+    return _cut(str(text), limit)
 
 
 def one_line(text: str, limit: int = MAX_MESSAGE) -> str:

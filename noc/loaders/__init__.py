@@ -27,18 +27,55 @@ from .conventions import ONSHAPE_FRAME_PATTERN, detect_closures, onshape_closure
 from .mjcf import chain_from_mjcf, read_mjcf
 from .urdf import INERTIA_RTOL, chain_from_urdf, read_urdf
 
-__all__ = ["INERTIA_RTOL", "JOINT_TYPES", "MAX_CHAIN_NV", "MAX_FILE_BYTES", "MAX_JOINTS",
-           "ONSHAPE_FRAME_PATTERN", "ClosureFile", "chain_from_mjcf", "chain_from_urdf",
-           "detect_closures", "onshape_closures", "read_closure_file", "read_mjcf",
-           "read_urdf"]
+__all__ = ["INERTIA_RTOL", "JOINT_TYPES", "MAX_BODIES", "MAX_CHAIN_NV", "MAX_CLOSURES",
+           "MAX_DEPTH", "MAX_ELEMENTS", "MAX_FILE_BYTES", "MAX_JOINTS", "MAX_YAML_BYTES",
+           "MAX_YAML_DEPTH", "MAX_YAML_NODES", "ONSHAPE_FRAME_PATTERN", "ClosureFile",
+           "chain_from_mjcf", "chain_from_urdf", "detect_closures", "onshape_closures",
+           "read_closure_file", "read_mjcf", "read_urdf"]
 
-#: The most joints a file may have (a URDF also at most ``MAX_JOINTS + 1`` links); larger
-#: files are refused before Pinocchio parses them.
+# The limits below were measured on Pinocchio 4.1's parsers (benchmarks/hostile.py, each file
+# parsed in a subprocess under a memory limit): its MJCF parser takes memory cubic in the
+# velocity coordinates (200 hinges 0.36 GB, 300 0.97 GB, 999 24 GB), and both parsers recurse
+# through the tree (a URDF chain of 4,000 links, an MJCF of 10,000 nested bodies crash the
+# process). Every limit is checked before Pinocchio reads the file, in a pass that does not
+# recurse.
+
+#: The most joints a file may have (URDF ``<joint>``, fixed ones included; MJCF ``<joint>``
+#: and ``<freejoint>``).
 MAX_JOINTS = 1000
 
+#: The most bodies a file may have (URDF ``<link>``, MJCF ``<body>``).
+MAX_BODIES = 1001
+
+#: The deepest nesting accepted: of the elements of an XML file (an MJCF body inside its
+#: parent is one level), and of the links of a URDF's tree (a chain of joints from the root).
+#: Pinocchio's parsers crash at about 4,000 (URDF) and 10,000 (MJCF).
+MAX_DEPTH = 1000
+
+#: The most XML elements of a file (visuals, geoms, sites and materials included): the parsed
+#: tree takes about 1 kB per element.
+MAX_ELEMENTS = 200_000
+
+#: The most closures of a chain (MJCF ``<connect>`` and ``<weld>``, the pairs of a closure
+#: file, the frame pairs of a URDF); more closures than velocity coordinates
+#: (``MAX_CHAIN_NV``) cannot all close a loop.
+MAX_CLOSURES = 200
+
 #: The most velocity coordinates (``model.nv``) of a chain made by a loader: the chain's
-#: ``pin.Data`` takes about 64 nv^3 bytes (0.5 GB at 200).
+#: ``pin.Data`` takes about 64 nv^3 bytes (0.5 GB at 200). An MJCF file's joints are counted
+#: before Pinocchio parses it, as its MJCF parser takes about as much.
 MAX_CHAIN_NV = 200
 
 #: The largest file accepted, in bytes (or characters of URDF text).
 MAX_FILE_BYTES = 50_000_000
+
+#: The largest closure file (YAML) accepted [bytes]: a closure file holds a few lines per
+#: closure, and the YAML parser reads about 1 MB/s.
+MAX_YAML_BYTES = 1_000_000
+
+#: The most values (YAML nodes) of a closure file, counted with its aliases expanded; a
+#: file of nested aliases that expands beyond it is refused as soon as it passes it.
+MAX_YAML_NODES = 10_000
+
+#: The deepest nesting of a closure file (it is a mapping of lists of names: 3 levels).
+MAX_YAML_DEPTH = 20

@@ -20,7 +20,7 @@ import pinocchio as pin
 from ..assembly import assemble, solve_closure
 from ..chain import ClosedChain, Completion
 from ..closures import Closure
-from ..errors import InvalidFile, NotConverged, shown
+from ..errors import InvalidFile, NotConverged, bounded, shown
 
 __all__ = ["closest", "make_chain", "read_text", "settings"]
 
@@ -33,28 +33,39 @@ def settings() -> ModuleType:
 def closest(name: str, valid: Sequence[str], what: str) -> str:
     """``"; the closest <what> names: a, b"`` for a misspelt name, or the list of names."""
     valid = list(dict.fromkeys(valid))  # each name once, in order
-    near = difflib.get_close_matches(name, valid, n=5, cutoff=0.6)
+    near = difflib.get_close_matches(str(name), valid, n=5, cutoff=0.6)
     if near:
-        return f"; the closest {what} names: {', '.join(near)}"
-    shown = valid[:20]
+        return f"; the closest {what} names: {', '.join(bounded(n) for n in near)}"
+    if not valid:
+        return f"; the file has no {what} names"
+    listed = valid[:20]
     more = f" and {len(valid) - 20} more" if len(valid) > 20 else ""
-    return f"; no {what} name is close; the {what} names are: {', '.join(shown)}{more}"
+    return (f"; no {what} name is close; the {what} names are: "
+            f"{', '.join(bounded(n) for n in listed)}{more}")
 
 
-def read_text(path: str | Path, what: str) -> tuple[str, str]:
-    """The text of a file and its name for errors, within ``MAX_FILE_BYTES``.
+def read_text(path: str | Path, what: str, limit: int | None = None,
+              limit_name: str = "MAX_FILE_BYTES") -> tuple[str, str]:
+    """The text of a file and its name for errors, within ``limit`` bytes.
+
+    Args:
+        path: the file.
+        what: what it should be, for errors (``"MJCF file"``).
+        limit: the largest size accepted [bytes]; default ``noc.loaders.MAX_FILE_BYTES``.
+        limit_name: the name of the limit in :mod:`noc.loaders`, for errors.
 
     Raises:
         InvalidFile: missing, unreadable, not UTF-8, or larger than the limit.
     """
     path = Path(path)
     name = str(path)
-    limit = settings().MAX_FILE_BYTES
+    if limit is None:
+        limit = settings().MAX_FILE_BYTES
     try:
         size = path.stat().st_size
         if size > limit:
             raise InvalidFile(name, f"too large: {size} bytes; at most {limit} are accepted "
-                              "(noc.loaders.MAX_FILE_BYTES)")
+                              f"(noc.loaders.{limit_name})")
         if not path.is_file():
             raise InvalidFile(name, f"not a regular file; give the path of a {what}")
         return path.read_text(encoding="utf-8"), name

@@ -21,7 +21,10 @@ revolute joints about the joint frame's axes A then B, named ``<joint>_<A>`` and
 joint at zero (``pin.buildReducedModel``). Retyped models keep their inertias and frames but
 not their joint limits (which the dynamics does not use).
 
-Read with ``yaml.safe_load``; every error is an :class:`~noc.errors.InvalidFile` naming the
+Read with ``yaml.SafeLoader``, within limits: at most ``noc.loaders.MAX_YAML_BYTES``, nested at
+most ``MAX_YAML_DEPTH`` levels, and at most ``MAX_YAML_NODES`` values once the aliases are
+expanded (counted as the file is read, so that a file of nested aliases is refused at once);
+every error is an :class:`~noc.errors.InvalidFile` naming the
 file and the key (``closed_loop[2][1]``, ``type[0]``, ...).
 """
 
@@ -36,7 +39,7 @@ import yaml
 
 from ..closures import Closure
 from ..errors import InvalidFile, shown
-from ._common import closest, read_text
+from ._common import closest, read_text, settings
 
 __all__ = ["JOINT_TYPES", "ClosureFile", "read_closure_file"]
 
@@ -124,11 +127,75 @@ def _retype(model: pin.Model, joint_types: dict[str, str]) -> pin.Model:
     return new
 
 
+class _TooLarge(yaml.MarkedYAMLError):
+    """The document expands beyond the limits (nodes counted with their aliases, or depth)."""
+
+
+class _BoundedLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that counts the nodes as it composes them, aliases expanded.
+
+    An alias counts as the whole node it refers to, so a document of nested aliases (a
+    "billion laughs") is refused when its expanded size passes ``MAX_YAML_NODES``, after
+    composing at most that many nodes; the nesting depth is bounded by ``MAX_YAML_DEPTH``
+    before the (recursive) composer goes deeper.
+    """
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        pkg = settings()
+        self._max_nodes, self._max_depth = pkg.MAX_YAML_NODES, pkg.MAX_YAML_DEPTH
+        self._nodes = self._depth = 0
+        self._sizes: dict[int, int] = {}  # id(node) -> its expanded size
+
+    def _count(self, n: int, mark: yaml.Mark | None) -> None:
+        self._nodes += n
+        if self._nodes > self._max_nodes:
+            raise _TooLarge(problem=f"more than {self._max_nodes} values once its aliases are "
+                            "expanded (noc.loaders.MAX_YAML_NODES); a closure file needs a "
+                            "few per closure: write the values out, without nested aliases",
+                            problem_mark=mark)
+
+    def compose_node(self, parent: yaml.Node | None, index: object) -> yaml.Node:
+        """Compose a node (see ``yaml.composer.Composer``), counting it and its aliases."""
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent):
+            anchored = self.anchors.get(event.anchor)
+            self._count(1 if anchored is None else self._sizes.get(id(anchored), 1),
+                        event.start_mark)
+            return super().compose_node(parent, index)
+        self._depth += 1
+        if self._depth > self._max_depth:
+            raise _TooLarge(problem=f"nested more than {self._max_depth} levels deep "
+                            "(noc.loaders.MAX_YAML_DEPTH); a closure file is a mapping of "
+                            "lists of names", problem_mark=event.start_mark)
+        before = self._nodes
+        self._count(1, event.start_mark)
+        node = super().compose_node(parent, index)
+        self._sizes[id(node)] = self._nodes - before
+        self._depth -= 1
+        return node
+
+
 def _load(path: str | os.PathLike) -> tuple[dict, str]:
-    """The top-level mapping of a YAML file, read with ``yaml.safe_load``."""
-    text, name = read_text(path, "closure file (YAML)")
+    """The top-level mapping of a YAML file, read safely within the limits.
+
+    ``yaml.SafeLoader`` (no Python objects), the expanded node count and the depth bounded
+    (:class:`_BoundedLoader`), the file at most ``MAX_YAML_BYTES``.
+    """
+    pkg = settings()
+    limit, limit_name = min((pkg.MAX_YAML_BYTES, "MAX_YAML_BYTES"),
+                            (pkg.MAX_FILE_BYTES, "MAX_FILE_BYTES"))
+    text, name = read_text(path, "closure file (YAML)", limit, limit_name)
     try:
-        data = yaml.safe_load(text)
+        loader = _BoundedLoader(text)
+        try:
+            data = loader.get_single_data()
+        finally:
+            loader.dispose()
+    except _TooLarge as exc:
+        mark = exc.problem_mark
+        raise InvalidFile(name, f"refused: {exc.problem}", None if mark is None else mark.line + 1,
+                          None if mark is None else mark.column + 1) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark
         raise InvalidFile(name, f"malformed YAML: {exc.problem}",
@@ -183,6 +250,10 @@ def read_closure_file(path: str | os.PathLike) -> ClosureFile:
     if not isinstance(pairs, list):
         raise InvalidFile(name, f"closed_loop: must be a list of frame pairs; got "
                           f"{type(pairs).__name__}")
+    if len(pairs) > settings().MAX_CLOSURES:
+        raise InvalidFile(name, f"too many closures: closed_loop has {len(pairs)} pairs; at "
+                          f"most {settings().MAX_CLOSURES} are accepted "
+                          "(noc.loaders.MAX_CLOSURES)")
     kinds = _names(data, "type", name)
     if len(kinds) != len(pairs):
         raise InvalidFile(name, f"closed_loop has {len(pairs)} pairs but type has "

@@ -12,13 +12,22 @@ zero pose, the anchor on body2 being where body1's anchor is at that pose; with
 ``joint`` of each element of ``<actuator>``, in the file's order. Gravity is the file's
 ``<option gravity>`` (default 0 0 -9.81 m/s^2).
 
-The file is screened before Pinocchio reads it (defusedxml, as URDF files; the size limits of
-:mod:`noc.loaders`), numbers must be finite and masses and inertias non-negative, and:
+The file is screened before Pinocchio reads it (:mod:`noc.loaders._mjcf_checks`): its size,
+XML safety, nesting depth and counts of bodies, joints, velocity coordinates and closures within
+the limits of :mod:`noc.loaders`, in one pass that does not recurse; numbers finite, masses and
+inertias physical (mass >= 0; ``diaginertia`` or ``fullinertia`` positive semi-definite and
+within the triangle inequality: the validation the URDF loader uses); and every name an
+element refers to (``site1``/``site2``, ``body1``/``body2``, ``joint1``/``joint2`` of an
+``<equality>``, an actuator's ``joint``, a tendon's, a sensor's, a class, an asset) defined in
+the file, as MuJoCo requires: Pinocchio would join a missing site to the world. Also:
 
 - Pinocchio 4.1's parser reads only the **first** body under ``<worldbody>`` and silently
   drops the others (a four-bar with its crank and rocker as two top-level bodies loads with
   2 joints of 3). A file with more than one top-level body is refused with the fix: nest them
   under one world-fixed root body (a ``<body>`` without joint, which changes nothing).
+- A static body (no joint in it or above it) needs no ``<inertial>``, as in MuJoCo, also under
+  ``<compiler inertiafromgeom="false">``, where Pinocchio's parser would refuse it (it is
+  given a zero one in a copy that Pinocchio reads); a moving body there needs one.
 - ``<include>`` is refused (inline the file): the screening could not see what it includes.
 - after Pinocchio, every named body must be in the model, and every body with joints must
   have given one joint (several joints in one body make a Pinocchio composite joint, which
@@ -29,8 +38,9 @@ from __future__ import annotations
 
 import math
 import os
-import re
+import tempfile
 from collections.abc import Sequence
+from pathlib import Path
 from xml.etree.ElementTree import Element
 
 import numpy as np
@@ -38,73 +48,14 @@ import pinocchio as pin
 
 from ..chain import ClosedChain, Completion
 from ..closures import Closure
-from ..errors import InvalidChain, InvalidFile, shown
-from ._common import check_actuated, check_closures, make_chain, read_text, settings
-from .urdf import screen
+from ..errors import InvalidChain, InvalidFile
+from ._common import check_actuated, check_closures, make_chain, read_text
+from ._mjcf_checks import screen_mjcf, text_for_pinocchio
 
 __all__ = ["chain_from_mjcf", "read_mjcf"]
 
-_NUMERIC = ("pos", "quat", "euler", "axisangle", "xyaxes", "zaxis", "axis", "mass",
-            "diaginertia", "fullinertia", "anchor", "relpose", "range", "ref", "gravity",
-            "fromto", "size", "density", "gear")
-_TOKEN = re.compile(r"[+-]?((\d+\.?\d*|\.\d+)([eE][+-]?\d+)?|nan|inf|infinity)", re.IGNORECASE)
 _ACTUATORS = ("motor", "position", "velocity", "general", "intvelocity", "damper", "cylinder",
               "muscle", "adhesion")
-
-
-def _check_numbers(root: Element, name: str, lines: dict[Element, int]) -> None:
-    """Numeric attributes must be finite decimals; masses and inertias non-negative."""
-    for elem in root.iter():
-        for key in _NUMERIC:
-            raw = elem.get(key)
-            if raw is None:
-                continue
-            where = f'<{elem.tag}{" " + elem.get("name") if elem.get("name") else ""}> {key}'
-            tokens = raw.split()
-            if not tokens or not all(_TOKEN.fullmatch(t) for t in tokens):
-                raise InvalidFile(name, f"{where}={shown(raw)} is not a list of numbers",
-                                  lines.get(elem))
-            values = [float(t) for t in tokens]
-            if not all(math.isfinite(v) for v in values):
-                raise InvalidFile(name, f"{where}={shown(raw)} is not finite; give finite numbers",
-                                  lines.get(elem))
-            if key in ("mass", "diaginertia", "density") and min(values) < 0.0:
-                raise InvalidFile(name, f"{where}={shown(raw)} is negative; a mass, density or "
-                                  "principal moment of inertia must be >= 0", lines.get(elem))
-
-
-def _top_level_bodies(worldbody: Element) -> list[Element]:
-    """The bodies directly under ``<worldbody>`` (also through ``<frame>`` elements)."""
-    found = []
-    for child in worldbody:
-        if child.tag == "body":
-            found.append(child)
-        elif child.tag == "frame":
-            found += _top_level_bodies(child)
-    return found
-
-
-def _screen_mjcf(text: str, name: str) -> tuple[Element, dict[Element, int]]:
-    """Parse and check the MJCF text before Pinocchio reads it."""
-    root, lines = screen(text, name, "mujoco", "an MJCF file")
-    include = root.find(".//include")
-    if include is not None:
-        raise InvalidFile(name, f"<include file={shown(include.get('file'))}> is not supported; "
-                          "inline the included file", lines.get(include))
-    bodies = [b for wb in root.findall("worldbody") for b in _top_level_bodies(wb)]
-    if len(bodies) > 1:
-        names = ", ".join(f'"{b.get("name", "?")}" (line {lines.get(b)})' for b in bodies[1:])
-        raise InvalidFile(
-            name, f"{len(bodies)} top-level bodies under <worldbody>: Pinocchio's MJCF parser "
-            f"reads only the first one and would silently drop {names}. Nest all of them under "
-            'one world-fixed root body (a <body name="base"> with no joint), which changes '
-            "nothing physically", lines.get(bodies[1]))
-    n_joints = sum(1 for _ in root.iter("joint")) + sum(1 for _ in root.iter("freejoint"))
-    if n_joints > settings().MAX_JOINTS:
-        raise InvalidFile(name, f"too large: {n_joints} joints; at most {settings().MAX_JOINTS} "
-                          "are accepted (noc.loaders.MAX_JOINTS)")
-    _check_numbers(root, name, lines)
-    return root, lines
 
 
 def _check_model(root: Element, model: pin.Model, name: str, lines: dict[Element, int]) -> None:
@@ -140,10 +91,14 @@ def read_mjcf(path: str | os.PathLike) -> tuple[pin.Model, tuple[Closure, ...], 
 
     Raises:
         InvalidFile: a missing, unreadable or too large file, malformed XML, forbidden XML
-            constructs, a root other than ``<mujoco>``, ``<include>``, more than one top-level
-            body, a non-finite number or a negative mass or inertia, a file Pinocchio cannot
-            read (or drops bodies of), a constraint with an offset or joining two frames of
-            one body.
+            constructs, a root other than ``<mujoco>``, a file beyond the limits of
+            :mod:`noc.loaders` (depth, elements, bodies, joints, velocity coordinates,
+            closures), ``<include>``, more than one top-level body, a non-finite number, a
+            negative mass, an inertia that is not positive semi-definite or violates the
+            triangle inequality, a reference to a name that the file does not define (with
+            the closest names), a moving body without ``<inertial>`` under
+            ``inertiafromgeom="false"``, a file Pinocchio cannot read (or drops bodies of), a
+            constraint with an offset or joining two frames of one body.
     """
     model, closures, root, _ = _read(path)
     return model, closures, root
@@ -153,11 +108,20 @@ def _read(path: str | os.PathLike
           ) -> tuple[pin.Model, tuple[Closure, ...], Element, dict[Element, int]]:
     """:func:`read_mjcf`, with the parsed root element and the line of each element."""
     text, name = read_text(path, "MJCF file")
-    root, lines = _screen_mjcf(text, name)
+    screened = screen_mjcf(text, name)
+    root, lines = screened.root, screened.lines
+    patched = text_for_pinocchio(text, screened, name)
     try:
-        model, points, welds = pin.buildModelAndConstraintsFromMJCF(os.fspath(path))
+        if patched is None:
+            model, points, welds = pin.buildModelAndConstraintsFromMJCF(os.fspath(path))
+        else:  # static bodies given a zero <inertial>, in a copy: the file is not changed
+            with tempfile.TemporaryDirectory(prefix="noc-mjcf-") as folder:
+                copy = Path(folder) / "model.xml"
+                copy.write_bytes(patched)
+                model, points, welds = pin.buildModelAndConstraintsFromMJCF(str(copy))
     except (RuntimeError, ValueError) as exc:
-        raise InvalidFile(name, f"Pinocchio cannot build a model from it: {exc}") from None
+        raise InvalidFile(name, "Pinocchio cannot build a model from it: "
+                          f"{_pinocchio_message(exc)}") from None
     except MemoryError:
         raise InvalidFile(name, "Pinocchio ran out of memory building the model") from None
     _check_model(root, model, name, lines)
@@ -182,6 +146,12 @@ def _read(path: str | os.PathLike
             keys.append(key)
     check_closures(model, closures, name, keys)
     return model, tuple(closures), root, lines
+
+
+def _pinocchio_message(exc: BaseException) -> str:
+    """The message of a Pinocchio error without its C++ location (the last lines)."""
+    text = str(exc)
+    return text.split("message:", 1)[1].strip() if "message:" in text else text
 
 
 def _anchor_frame(model: pin.Model, joint: int, placement: pin.SE3, new_name: str,

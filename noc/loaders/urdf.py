@@ -34,26 +34,22 @@ import os
 import re
 from collections.abc import Sequence
 from pathlib import Path
-from xml.etree.ElementTree import Element, ParseError, TreeBuilder
+from xml.etree.ElementTree import Element
 
 import numpy as np
 import pinocchio as pin
-from defusedxml import DefusedXmlException
-from defusedxml.ElementTree import DefusedXMLParser
 
 from ..chain import ClosedChain, Completion
 from ..closures import Closure
 from ..errors import InvalidChain, InvalidFile, shown
 from ._common import check_actuated, check_closures, make_chain, settings
+from ._inertia import INERTIA_RTOL, check_inertia, check_mass, full_inertia
+from ._references import check_urdf_tree
+from ._screen import screen
 from .closure_file import read_closure_file
 from .conventions import OnshapeKind, detect_closures
 
 __all__ = ["INERTIA_RTOL", "chain_from_urdf", "read_urdf"]
-
-#: Tolerance of the inertia checks, relative to the trace of the inertia matrix: the smallest
-#: eigenvalue may be down to -INERTIA_RTOL * trace, and each principal moment may exceed the sum
-#: of the other two by as much (rounded numbers in files).
-INERTIA_RTOL = 1e-6
 
 _INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 # a number as URDF parsers read it (no underscores, no padding); nan and inf are read to be
@@ -71,61 +67,6 @@ def _parse_number(raw: str) -> float:
     if _NUMBER.fullmatch(raw) is None:
         raise ValueError(raw)
     return float(raw)
-
-
-class _LineTreeBuilder(TreeBuilder):
-    """A tree builder that records the line of each element's start tag (1-based)."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.parser: object | None = None  # the expat parser, set once it exists
-        self.lines: dict[Element, int] = {}
-
-    def start(self, tag: str, attrs: dict[str, str]) -> Element:
-        """Start an element and record the line of its start tag."""
-        elem = super().start(tag, attrs)
-        line = getattr(self.parser, "CurrentLineNumber", None)
-        if line is not None:
-            self.lines[elem] = int(line)
-        return elem
-
-
-def screen(text: str, name: str, root_tag: str = "robot", what: str = "a URDF"
-           ) -> tuple[Element, dict[Element, int]]:
-    """Parse XML text safely (defusedxml); return its root and the line of each element.
-
-    Raises:
-        InvalidFile: malformed XML (with line and column), a forbidden construct (entity
-            declarations, external references), or a root element other than ``root_tag``.
-    """
-    builder = _LineTreeBuilder()
-    try:
-        parser = DefusedXMLParser(target=builder, forbid_dtd=False, forbid_entities=True,
-                                  forbid_external=True)
-        builder.parser = getattr(parser, "parser", None)
-        parser.feed(text)
-        root = parser.close()
-    except ParseError as exc:
-        line, column = exc.position
-        raise InvalidFile(name, f"malformed XML: {exc.msg if hasattr(exc, 'msg') else exc}",
-                          line, column + 1) from None
-    except DefusedXmlException as exc:
-        raise InvalidFile(name, f"forbidden XML construct ({type(exc).__name__}): entity "
-                          "declarations and external references are not accepted") from None
-    if root.tag != root_tag:
-        raise InvalidFile(name, f"not {what}: the root element is <{root.tag}>, not "
-                          f"<{root_tag}>")
-    return root, builder.lines
-
-
-def _check_size(root: Element, name: str) -> None:
-    """Refuse a URDF with more than ``MAX_JOINTS`` joints or ``MAX_JOINTS + 1`` links."""
-    n_joints, n_links = len(root.findall("joint")), len(root.findall("link"))
-    limit = settings().MAX_JOINTS
-    if n_joints > limit or n_links > limit + 1:
-        raise InvalidFile(name, f"too large: {n_links} links and {n_joints} joints; at most "
-                          f"{limit + 1} links and {limit} joints are accepted "
-                          "(noc.loaders.MAX_JOINTS); split the model or reduce it")
 
 
 def _number(elem: Element, key: str, what: str, name: str, lines: dict[Element, int]) -> float:
@@ -160,10 +101,8 @@ def _check_inertial(link: Element, name: str, lines: dict[Element, int]) -> floa
     if mass_elem is None:
         raise InvalidFile(name, f"{what}: <inertial> has no <mass>; give <mass value=...> [kg]",
                           lines.get(inertial))
-    mass = _number(mass_elem, "value", what + " mass", name, lines)
-    if mass < 0.0:
-        raise InvalidFile(name, f"{what}: mass {mass:g} kg is negative; a mass must be >= 0 "
-                          "(0 for a massless link)", lines.get(mass_elem))
+    mass = check_mass(_number(mass_elem, "value", what + " mass", name, lines), name, what,
+                      lines.get(mass_elem))
     origin = inertial.find("origin")
     if origin is not None:
         for key in ("xyz", "rpy"):
@@ -183,18 +122,7 @@ def _check_inertial(link: Element, name: str, lines: dict[Element, int]) -> floa
                           "iyz, izz [kg m^2]", lines.get(inertial))
     ixx, ixy, ixz, iyy, iyz, izz = (_number(inertia, k, what + " inertia", name, lines)
                                     for k in _INERTIA_KEYS)
-    matrix = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
-    moments = np.linalg.eigvalsh(matrix)  # principal moments, ascending [kg m^2]
-    tol = INERTIA_RTOL * max(abs(ixx) + abs(iyy) + abs(izz), np.finfo(float).tiny)
-    line = lines.get(inertia)
-    if moments[0] < -tol:
-        raise InvalidFile(name, f"{what}: the inertia matrix is not positive semi-definite "
-                          f"(principal moments {moments.tolist()} kg m^2); a physical inertia "
-                          "has moments >= 0", line)
-    if moments[2] > moments[0] + moments[1] + tol:
-        raise InvalidFile(name, f"{what}: the principal moments {moments.tolist()} kg m^2 "
-                          "violate the triangle inequality (the largest exceeds the sum of the "
-                          "other two), which no physical body can have", line)
+    check_inertia(full_inertia(ixx, iyy, izz, ixy, ixz, iyz), name, what, lines.get(inertia))
     return mass
 
 
@@ -272,8 +200,12 @@ def _read(source: str | os.PathLike) -> tuple[pin.Model, str, str]:
             raise InvalidFile(name, "no such file") from None
         except (OSError, UnicodeDecodeError) as exc:
             raise InvalidFile(name, f"cannot be read ({exc})") from None
-    root, lines = screen(text, name)
-    _check_size(root, name)
+    pkg = settings()
+    screened = screen(text, name, "robot", "a URDF",
+                      {"link": (pkg.MAX_BODIES, "MAX_BODIES", "links"),
+                       "joint": (pkg.MAX_JOINTS, "MAX_JOINTS", "joints")})
+    root, lines = screened.root, screened.lines
+    check_urdf_tree(root, name, lines)
     # before Pinocchio, whose URDF parser drops a bad inertial with a message on stderr only
     masses = [(link, _check_inertial(link, name, lines)) for link in root.findall("link")]
     try:
@@ -372,9 +304,30 @@ def chain_from_urdf(source: str | os.PathLike, actuated: Sequence[str] | None = 
         found = tuple(closures)
     if closures is None or not isinstance(closures, (str, os.PathLike)):
         check_closures(model, found, name, [f"closure {c.frame1} / {c.frame2}" for c in found])
+    limit = settings().MAX_CLOSURES
+    if len(found) > limit:
+        raise InvalidFile(name, f"too many closures: {len(found)}; at most {limit} are "
+                          "accepted (noc.loaders.MAX_CLOSURES)")
+    none_found = closures is None and not found
     if actuated is None:
-        raise InvalidChain(f"{name}: give the actuated joints (actuated=[...], or --actuated on "
-                           "the command line); only a closure file (closures=robot.yaml) gives "
-                           "them by default, as its name_mot")
-    return make_chain(model, found, actuated, name, completion=completion,
-                      q_reference=q_reference, gravity=gravity)
+        raise InvalidChain(f"{name}: " + (f"{NO_CLOSURE}; and give the actuated joints "
+                                          if none_found else "give the actuated joints ")
+                           + "(actuated=[...], or --actuated on the command line); only a "
+                           "closure file (closures=robot.yaml) gives them by default, as its "
+                           "name_mot")
+    try:
+        return make_chain(model, found, actuated, name, completion=completion,
+                          q_reference=q_reference, gravity=gravity)
+    except InvalidChain as exc:
+        if none_found and exc.args and isinstance(exc.args[0], str):
+            exc.args = (f"{name}: {NO_CLOSURE}; {exc.args[0]}", *exc.args[1:])
+        raise
+
+
+#: What a URDF without closures is told (before any count of degrees of freedom).
+NO_CLOSURE = ("no closure found: a URDF is a tree, and none of its frames is a closure pair "
+              "(loop_<id>_point_1/_2 or loop_<id>_frame_1/_2, or onshape-to-robot's "
+              "closing_<name>_1/_2); give the closures as a closure file (closures=robot.yaml, "
+              "or --closures robot.yaml on the command line, with closed_loop, type and "
+              "name_mot), as a list of noc.Closure, or name frame pairs by a convention. "
+              "Without closures the chain is the open tree")

@@ -66,8 +66,17 @@ def test_other_bad_files(tmp_path):
               '<parent link="a"/><child link="nowhere"/><axis xyz="0 0 1"/>'
               '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>')
     (tmp_path / "broken.urdf").write_text(broken)
-    with pytest.raises(noc.InvalidFile, match="Pinocchio"):
+    # refused before Pinocchio reads it, with the name and the closest names
+    with pytest.raises(noc.InvalidFile,
+                       match='<joint j> <child link="nowhere">: no link of that name in the '
+                             "file; no link name is close; the link names are: a"):
         noc.read_urdf(tmp_path / "broken.urdf")
+    (tmp_path / "badtype.urdf").write_text(broken.replace('link="nowhere"', 'link="b"')
+                                           .replace('type="revolute"', 'type="bogus"')
+                                           .replace("<link name=\"a\"/>",
+                                                    '<link name="a"/><link name="b"/>'))
+    with pytest.raises(noc.InvalidFile, match="Pinocchio"):
+        noc.read_urdf(tmp_path / "badtype.urdf")
     (tmp_path / "binary.urdf").write_bytes(b"\xff\xfe\x00<robot")
     with pytest.raises(noc.InvalidFile):
         noc.read_urdf(tmp_path / "binary.urdf")

@@ -216,9 +216,10 @@ def test_a_3000_link_urdf_is_refused_before_pinocchio(tmp_path, monkeypatch):
 
     monkeypatch.setattr(loaders.pin, "buildModelFromXML", never)
     for err in (refused(noc.read_urdf, path), refused(noc.chain_from_urdf, path, ["j1"])):
-        assert "too large" in err.reason and "3001 links and 3000 joints" in err.reason
-        assert f"{loaders.MAX_JOINTS} joints are accepted" in err.reason
-        assert err.path == str(path)
+        # refused in the streaming pass, at the first link beyond the limit (its line)
+        assert err.reason == (f"too large: more than {loaders.MAX_BODIES} links; at most "
+                              f"{loaders.MAX_BODIES} are accepted (noc.loaders.MAX_BODIES)")
+        assert err.path == str(path) and err.line == 2 * loaders.MAX_BODIES + 1  # link l1001
 
 
 def test_the_joint_limit_is_generous_and_exact():
@@ -228,7 +229,7 @@ def test_the_joint_limit_is_generous_and_exact():
     assert sum(model.inertias[j].mass for j in range(model.njoints)) == pytest.approx(
         loaders.MAX_JOINTS + 1, rel=1e-12)
     err = refused(noc.read_urdf, serial_urdf(loaders.MAX_JOINTS + 1))
-    assert f"{loaders.MAX_JOINTS + 1} joints" in err.reason
+    assert f"more than {loaders.MAX_BODIES} links" in err.reason
 
 
 def test_a_chain_too_large_for_pinocchios_data_is_refused_before_making_it(monkeypatch):
