@@ -18,7 +18,7 @@ from typing import Literal
 
 import pinocchio as pin
 
-from .errors import InvalidChain, UnknownName, shown
+from .errors import InvalidChain, UnknownName, bounded, shown
 
 __all__ = ["CLOSURE_FRAME_PATTERN", "Closure", "find_closures"]
 
@@ -53,7 +53,8 @@ class Closure:
             raise InvalidChain(f"closure frames must be names (str); got {shown(self.frame1)}, "
                                f"{shown(self.frame2)}")
         if self.frame1 == self.frame2:
-            raise InvalidChain(f'a closure joins two different frames; got "{self.frame1}" twice')
+            raise InvalidChain("a closure joins two different frames; got "
+                               f'"{bounded(self.frame1)}" twice')
 
     @property
     def size(self) -> int:

@@ -281,13 +281,13 @@ class InvalidFile(NocError, ValueError):
 
     def __init__(self, path: str, reason: str, line: int | None = None,
                  column: int | None = None):
-        # bounded here, so that no file error is ever megabytes, whatever its parts
-        self.path, self.reason = _cut(str(path), 4 * MAX_SHOWN), _cut(str(reason), MAX_MESSAGE)
+        # one line, bounded here, so that no file error is ever megabytes, whatever its parts
+        self.path, self.reason = str(path), one_line(reason)
         self.line, self.column = line, column
-        where = self.path
+        where = _cut(self.path, 4 * MAX_SHOWN)
         if line is not None:
             where += f":{line}" + (f":{column}" if column is not None else "")
-        super().__init__(f"{where}: {reason}")
+        super().__init__(f"{where}: {self.reason}")
 
 
 class SimulationError(NocError, RuntimeError):

@@ -91,15 +91,16 @@ def check_actuated(model: pin.Model, actuated: Sequence[str], name: str, key: st
         if not isinstance(joint, str):
             raise InvalidFile(name, f"{where}: {shown(joint)} is not a joint name (a string)")
         if not model.existJointName(joint):
-            raise InvalidFile(name, f'{where}: "{joint}" is not a joint of the model'
+            raise InvalidFile(name, f'{where}: "{bounded(joint)}" is not a joint of the model'
                               + closest(joint, joints, "joint"))
         if joint in seen:
-            raise InvalidFile(name, f'{where}: joint "{joint}" is given twice')
+            raise InvalidFile(name, f'{where}: joint "{bounded(joint)}" is given twice')
         seen.add(joint)
         jm = model.joints[model.getJointId(joint)]
         if jm.nq != 1 or jm.nv != 1:
-            raise InvalidFile(name, f'{where}: joint "{joint}" has nq={jm.nq}, nv={jm.nv}; an '
-                              "actuated joint must be a one-dof joint (prismatic or revolute)")
+            raise InvalidFile(name, f'{where}: joint "{bounded(joint)}" has nq={jm.nq}, '
+                              f"nv={jm.nv}; an actuated joint must be a one-dof joint "
+                              "(prismatic or revolute)")
 
 
 def check_closures(model: pin.Model, closures: Sequence[Closure], name: str,
@@ -114,14 +115,15 @@ def check_closures(model: pin.Model, closures: Sequence[Closure], name: str,
     for c, key in zip(closures, keys, strict=True):
         for side, frame in enumerate((c.frame1, c.frame2)):
             if not model.existFrame(frame):
-                raise InvalidFile(name, f'{key}[{side}]: "{frame}" is not a frame of the model'
-                                  + closest(frame, frames, "frame"))
+                raise InvalidFile(name, f'{key}[{side}]: "{bounded(frame)}" is not a frame of '
+                                  "the model" + closest(frame, frames, "frame"))
         j1 = model.frames[model.getFrameId(c.frame1)].parentJoint
         j2 = model.frames[model.getFrameId(c.frame2)].parentJoint
         if j1 == j2:
-            raise InvalidFile(name, f'{key}: frames "{c.frame1}" and "{c.frame2}" are on the '
-                              f'same body (joint "{model.names[j1]}"), so the closure cannot '
-                              "close a loop; join frames of two different bodies")
+            raise InvalidFile(name, f'{key}: frames "{bounded(c.frame1)}" and '
+                              f'"{bounded(c.frame2)}" are on the same body (joint '
+                              f'"{bounded(model.names[j1])}"), so the closure cannot close a '
+                              "loop; join frames of two different bodies")
 
 
 def make_chain(model: pin.Model, closures: Sequence[Closure], actuated: Sequence[str],

@@ -160,6 +160,14 @@ def screen_mjcf(text: str, name: str) -> Screened:
                           f"most {pkg.MAX_CHAIN_NV} are accepted (noc.loaders.MAX_CHAIN_NV), "
                           "as Pinocchio's MJCF parser takes memory cubic in them (0.4 GB at "
                           "200, 24 GB at 1000)")
+    for block in root.findall("equality"):
+        for elem in block:
+            if elem.tag not in ("connect", "weld"):
+                raise InvalidFile(name, f"{_label(elem)} in <equality> is not supported: noc "
+                                  "reads <connect> and <weld> only, and Pinocchio ignores the "
+                                  "others without a word, which would make another mechanism; "
+                                  "remove it or write it as a connect or weld",
+                                  lines.get(elem))
     n_closures = sum(1 for block in root.findall("equality") for e in block
                      if e.tag in ("connect", "weld"))
     if n_closures > pkg.MAX_CLOSURES:

@@ -38,7 +38,7 @@ import pinocchio as pin
 import yaml
 
 from ..closures import Closure
-from ..errors import InvalidFile, shown
+from ..errors import InvalidFile, bounded, shown
 from ._common import closest, read_text, settings
 
 __all__ = ["JOINT_TYPES", "ClosureFile", "read_closure_file"]
@@ -83,12 +83,12 @@ class ClosureFile:
         names = list(model.names)[1:]
         for k, joint in enumerate(self.joint_types):
             if not model.existJointName(joint):
-                raise InvalidFile(self.path, f'joint_name[{k}]: "{joint}" is not a joint of the '
-                                  "model" + closest(joint, names, "joint"))
+                raise InvalidFile(self.path, f'joint_name[{k}]: "{bounded(joint)}" is not a '
+                                  "joint of the model" + closest(joint, names, "joint"))
             jm = model.joints[model.getJointId(joint)]
             if jm.nv != 1:
-                raise InvalidFile(self.path, f'joint_name[{k}]: joint "{joint}" has nv={jm.nv}; '
-                                  "only a one-dof joint can be retyped")
+                raise InvalidFile(self.path, f'joint_name[{k}]: joint "{bounded(joint)}" has '
+                                  f"nv={jm.nv}; only a one-dof joint can be retyped")
         return _retype(model, self.joint_types)
 
 
@@ -268,7 +268,7 @@ def read_closure_file(path: str | os.PathLike) -> ClosureFile:
             if not isinstance(frame, str) or not frame:
                 raise InvalidFile(name, f"{key}[{side}]: {shown(frame)} is not a frame name")
         if pair[0] == pair[1]:
-            raise InvalidFile(name, f'{key}: the pair joins frame "{pair[0]}" to itself')
+            raise InvalidFile(name, f'{key}: the pair joins frame "{bounded(pair[0])}" to itself')
         if kind.lower() not in _KINDS:
             raise InvalidFile(name, f"type[{k}]: unknown closure type {shown(kind)}; give 3d (a "
                               "point closure) or 6d (a 6-D weld)")
@@ -291,6 +291,6 @@ def read_closure_file(path: str | os.PathLike) -> ClosureFile:
                 raise InvalidFile(name, f"joint_type[{k}]: unknown joint type {shown(kind)}; the "
                                   f"types are {', '.join(JOINT_TYPES)}")
             if joint in joint_types:
-                raise InvalidFile(name, f'joint_name[{k}]: joint "{joint}" is given twice')
+                raise InvalidFile(name, f'joint_name[{k}]: joint "{bounded(joint)}" is given twice')
             joint_types[joint] = kind
     return ClosureFile(name, tuple(closures), tuple(keys), actuated, joint_types)

@@ -48,7 +48,7 @@ import pinocchio as pin
 
 from ..chain import ClosedChain, Completion
 from ..closures import Closure
-from ..errors import InvalidChain, InvalidFile
+from ..errors import InvalidChain, InvalidFile, bounded
 from ._common import check_actuated, check_closures, make_chain, read_text
 from ._mjcf_checks import screen_mjcf, text_for_pinocchio
 
@@ -64,8 +64,8 @@ def _check_model(root: Element, model: pin.Model, name: str, lines: dict[Element
     for body in bodies:
         body_name = body.get("name")
         if body_name and not model.existFrame(body_name, pin.FrameType.BODY):
-            raise InvalidFile(name, f'Pinocchio dropped body "{body_name}": it is not in the '
-                              "model built from the file", lines.get(body))
+            raise InvalidFile(name, f'Pinocchio dropped body "{bounded(body_name)}": it is not '
+                              "in the model built from the file", lines.get(body))
     moving = sum(1 for b in bodies if b.find("joint") is not None or b.find("freejoint")
                  is not None)
     if model.njoints - 1 != moving:
@@ -76,7 +76,7 @@ def _check_model(root: Element, model: pin.Model, name: str, lines: dict[Element
         if not (math.isfinite(inertia.mass) and np.all(np.isfinite(inertia.inertia))
                 and np.all(np.isfinite(inertia.lever))):
             raise InvalidFile(name, f'the model Pinocchio built has a non-finite inertia on '
-                              f'joint "{model.names[j]}"')
+                              f'joint "{bounded(model.names[j])}"')
 
 
 def read_mjcf(path: str | os.PathLike) -> tuple[pin.Model, tuple[Closure, ...], Element]:
@@ -136,7 +136,7 @@ def _read(path: str | os.PathLike
                 raise InvalidFile(name, f"{key}: a constraint with an offset is not supported")
             if cm.joint1_id == cm.joint2_id:
                 raise InvalidFile(name, f'{key}: both anchors are on the body of joint '
-                                  f'"{model.names[cm.joint1_id]}", so it closes no loop')
+                                  f'"{bounded(model.names[cm.joint1_id])}", so it closes no loop')
             frames = [_anchor_frame(model, joint, placement, f"mjcf_{tag}_{k}_{side}",
                                     sites[side - 1])
                       for side, (joint, placement) in enumerate(

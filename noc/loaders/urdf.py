@@ -41,7 +41,7 @@ import pinocchio as pin
 
 from ..chain import ClosedChain, Completion
 from ..closures import Closure
-from ..errors import InvalidChain, InvalidFile, shown
+from ..errors import InvalidChain, InvalidFile, bounded, shown
 from ._common import check_actuated, check_closures, make_chain, settings
 from ._inertia import INERTIA_RTOL, check_inertia, check_mass, full_inertia
 from ._references import check_urdf_tree
@@ -96,7 +96,7 @@ def _check_inertial(link: Element, name: str, lines: dict[Element, int]) -> floa
     inertial = link.find("inertial")
     if inertial is None:
         return 0.0
-    what = f'link "{link.get("name")}"'
+    what = f'link "{bounded(link.get("name"))}"'
     mass_elem = inertial.find("mass")
     if mass_elem is None:
         raise InvalidFile(name, f"{what}: <inertial> has no <mass>; give <mass value=...> [kg]",
@@ -151,9 +151,9 @@ def _check_masses(masses: list[tuple[Element, float]], model: pin.Model, name: s
         if mass == 0.0:
             continue
         if not model.existFrame(link_name, pin.FrameType.BODY):
-            raise InvalidFile(name, f'Pinocchio dropped link "{link_name}" (mass {mass:g} kg): '
-                              "it is not in the model built from the file; check that it is "
-                              "connected to the tree by a joint", lines.get(link))
+            raise InvalidFile(name, f'Pinocchio dropped link "{bounded(link_name)}" (mass '
+                              f"{mass:g} kg): it is not in the model built from the file; "
+                              "check that it is connected to the tree by a joint", lines.get(link))
         expected[model.frames[model.getFrameId(link_name, pin.FrameType.BODY)].parentJoint] \
             += mass
     total = float(expected.sum())
@@ -163,15 +163,16 @@ def _check_masses(masses: list[tuple[Element, float]], model: pin.Model, name: s
         if not (math.isfinite(got) and np.all(np.isfinite(inertia.lever))
                 and np.all(np.isfinite(inertia.inertia))):
             raise InvalidFile(name, f'the model Pinocchio built has a non-finite inertia on '
-                              f'joint "{model.names[j]}"')
+                              f'joint "{bounded(model.names[j])}"')
         if not math.isclose(got, expected[j], rel_tol=1e-9, abs_tol=1e-12 * total):
             carried = [f.name for f in model.frames
                        if f.type == pin.FrameType.BODY and f.parentJoint == j
                        and f.name in links]
             raise InvalidFile(
-                name, f'Pinocchio dropped or changed an inertial: joint "{model.names[j]}" '
-                f"carries {got:g} kg, but its links {carried} have {expected[j]:g} kg in the "
-                "file; check their <inertial> elements",
+                name, "Pinocchio dropped or changed an inertial: joint "
+                f'"{bounded(model.names[j])}" carries {got:g} kg, but its links '
+                f"{[bounded(c) for c in carried]} have {expected[j]:g} kg in the file; check "
+                "their <inertial> elements",
                 lines.get(links[carried[0]]) if carried else None)
     got_total = float(sum(model.inertias[j].mass for j in range(model.njoints)))
     if not math.isclose(got_total, total, rel_tol=1e-9, abs_tol=1e-12):

@@ -30,8 +30,8 @@ from .._io import short, write_atomic
 from ..errors import Psp3Error
 from ..model import CUTS, Psp3Params
 
-__all__ = ["FORMAT", "GEOMETRY", "VERSION", "IdentifiedModel", "ModelFileError", "model_cut",
-           "model_dict", "read_model", "write_model"]
+__all__ = ["FORMAT", "GEOMETRY", "MAX_MODEL_BYTES", "VERSION", "IdentifiedModel",
+           "ModelFileError", "model_cut", "model_dict", "read_model", "write_model"]
 
 FORMAT = "psp3-identified-model"
 VERSION = 1
@@ -129,6 +129,35 @@ def _numbers(path: Path, value: object, n: int, what: str) -> np.ndarray:
     return np.array(value, dtype=float)
 
 
+#: The largest model file accepted [bytes] (one is a few kB).
+MAX_MODEL_BYTES = 10_000_000
+
+
+def _load_json(path: Path) -> object:
+    """The JSON value of a model file.
+
+    Raises:
+        ModelFileError: larger than ``MAX_MODEL_BYTES``, unreadable, not UTF-8, not JSON, or
+            nested too deeply for the parser (a hostile file: one line, not a traceback).
+    """
+    try:
+        size = path.stat().st_size
+    except OSError as exc:
+        raise _fail(path, f"cannot be read ({shown(str(exc), 200)})") from None
+    if size > MAX_MODEL_BYTES:
+        raise _fail(path, f"too large: {size} bytes; a model file is a few kB (at most "
+                    f"{MAX_MODEL_BYTES} bytes are accepted)")
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise _fail(path, f"not a JSON file ({shown(str(exc), 200)})") from None
+    except RecursionError:
+        raise _fail(path, "not a model file: its JSON is nested too deeply (a model file is "
+                    "nested 4 levels)") from None
+    except MemoryError:
+        raise _fail(path, "not a model file: its JSON does not fit in memory") from None
+
+
 def model_cut(path: str | Path) -> str | None:
     """The cut a model file was identified on, or None if the file does not say.
 
@@ -136,9 +165,9 @@ def model_cut(path: str | Path) -> str | None:
     then reports what is wrong.
     """
     try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-        cut = data["robot"]["cut"]
-    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
+        data = _load_json(Path(path))
+        cut = data["robot"]["cut"]  # type: ignore[index]
+    except (ModelFileError, KeyError, TypeError):
         return None
     return cut if isinstance(cut, str) and cut in CUTS else None
 
@@ -155,15 +184,13 @@ def read_model(path: str | Path, params: Psp3Params, cut: str,
 
     Raises:
         ModelFileError: the file is missing, not JSON, not a model file, malformed (names the
-            field), of another robot (names the field that differs) or of another cut.
+            field), of another robot (names the field that differs) or of another cut, larger
+            than ``MAX_MODEL_BYTES`` or nested too deeply.
     """
     path = Path(path)
     if not path.is_file():
         raise _fail(path, "no such file" if not path.exists() else "not a regular file")
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise _fail(path, f"not a JSON file ({exc})") from None
+    data = _load_json(path)
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise _fail(path, f'not a model file of psp3 identify (no "format": "{FORMAT}")')
     if data.get("version") != VERSION:

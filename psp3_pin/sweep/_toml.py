@@ -27,7 +27,8 @@ def read(path: str | Path) -> tuple[dict, str]:
     """The parsed TOML file and its text.
 
     Raises:
-        ConfigError: the file does not exist, cannot be read, or is not valid TOML.
+        ConfigError: the file does not exist, cannot be read, is not valid TOML, or is nested
+            too deeply for the parser.
     """
     p = Path(path)
     if p.is_dir():
@@ -43,7 +44,10 @@ def read(path: str | Path) -> tuple[dict, str]:
     try:
         return tomllib.loads(text), text
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{short(p)}: not valid TOML ({exc})") from None
+        raise ConfigError(f"{short(p)}: not valid TOML ({shown(str(exc), 200)})") from None
+    except RecursionError:
+        raise ConfigError(f"{short(p)}: not a configuration: its TOML is nested too deeply "
+                          "(a configuration is nested 2 levels)") from None
 
 
 def is_number(value: object) -> bool:
