@@ -169,7 +169,7 @@ class UnknownName(NocError, LookupError):
                       if not (kind == "frame" and str(v).startswith(INTERNAL_FRAME_PREFIX))]
         near = difflib.get_close_matches(str(name), self.valid, n=5, cutoff=0.6)
         listed = near or self.valid[:_LISTED]
-        more = len(self.valid) - len(listed)
+        more = 0 if near else len(self.valid) - len(listed)
         names = ", ".join(_cut(v, MAX_SHOWN) for v in listed) + (f" and {more} more"
                                                                   if more > 0 else "")
         what = f"the closest {kind} names" if near else f"valid {kind} names"

@@ -232,8 +232,8 @@ def mjcf_deep(tens, kind):
     path = write("deep.xml", text)
     t = time.perf_counter()
     err = outcome(read_mjcf, path)
-    # the outermost body, the world and the <mujoco>, <worldbody> elements
-    admitted = depth + 2 <= loaders.MAX_DEPTH and depth <= loaders.MAX_BODIES
+    # <mujoco>, <worldbody>, the bodies and the innermost one's <inertial>
+    admitted = depth + 3 <= loaders.MAX_DEPTH and depth <= loaders.MAX_BODIES
     assert (err is None) == admitted, (depth, err)
     if err is not None:
         assert "noc.loaders.MAX_" in err.reason and time.perf_counter() - t < 2.0
