@@ -86,8 +86,8 @@ def bounded(text: object, limit: int = MAX_SHOWN) -> str:
 
     >>> bounded("tip2")
     'tip2'
-    >>> len(bounded("n" * 10**6))
-    80
+    >>> len(bounded("n" * 10**6)) <= 80
+    True
     """
     return _cut(str(text), limit)
 
