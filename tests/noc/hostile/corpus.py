@@ -329,9 +329,60 @@ def yaml_long_values(size, key):
     raise AssertionError("a missing name was accepted")
 
 
+@examples(8)
+@given(st.integers(loaders.MAX_JOINTS - 2, 6 * loaders.MAX_JOINTS), st.booleans())
+def urdf_many_links(n, deep):
+    """A URDF of n joints, as one chain or a star: loaded within the limits, refused beyond."""
+    link = '<link name="l{}"/>'
+    joint = ('<joint name="j{0}" type="fixed"><parent link="l{1}"/><child link="l{0}"/>'
+             "</joint>")
+    text = ('<robot name="many">' + "".join(link.format(k) for k in range(n + 1))
+            + "".join(joint.format(k, k - 1 if deep else 0) for k in range(1, n + 1))
+            + "</robot>")
+    path = write("many.urdf", text)
+    t = time.perf_counter()
+    err = outcome(noc.read_urdf, path)
+    admitted = n <= loaders.MAX_JOINTS and n + 1 <= loaders.MAX_BODIES and (
+        not deep or n <= loaders.MAX_DEPTH)
+    assert (err is None) == admitted, (n, deep, err)
+    if err is not None:
+        assert time.perf_counter() - t < 2.0
+
+
+JSON = st.recursive(st.none() | st.booleans() | st.floats() | st.text(max_size=20),
+                    lambda inner: st.lists(inner, max_size=4)
+                    | st.dictionaries(st.text(max_size=8), inner, max_size=4), max_leaves=30)
+
+
+@examples(40)
+@given(JSON, st.integers(0, 5000), st.sampled_from(["[", '{"a":']))
+@example(None, 100_000, "[")
+def model_json(value, depth, opener):
+    """Any JSON value, or one nested ``depth`` deep, as a model file: one line, never a crash."""
+    import json
+
+    from psp3_pin import Psp3
+    from psp3_pin.identification.model_file import ModelFileError, read_model
+
+    if not hasattr(model_json, "chain"):  # made once
+        model_json.robot = Psp3()
+        model_json.chain = model_json.robot.chain("spherical")
+    robot = model_json.robot
+    close = "]" if opener == "[" else "}"
+    text = opener * depth + json.dumps(value) + close * depth
+    path = write("model.json", text)
+    try:
+        read_model(path, robot.params, "spherical", model_json.chain)
+    except ModelFileError as exc:
+        assert "\n" not in str(exc) and len(str(exc)) <= MAX_MESSAGE
+        return
+    raise AssertionError("a model file that is not one was read")
+
+
 PROPERTIES = {f.__name__: f for f in (
     mjcf_missing_names, mjcf_renamed, mjcf_inertias, urdf_inertias, urdf_missing_names,
-    mjcf_deep, mjcf_many_joints, yaml_aliases, yaml_deep, binary_data, yaml_long_values)}
+    mjcf_deep, mjcf_many_joints, yaml_aliases, yaml_deep, binary_data, yaml_long_values,
+    urdf_many_links, model_json)}
 
 
 def main(names: list[str]) -> int:
