@@ -53,7 +53,7 @@ MAX_BODIES = 1001
 MAX_DEPTH = 1000
 
 #: The most XML elements of a file (visuals, geoms, sites and materials included): the parsed
-#: tree takes about 1 kB per element.
+#: tree and its line records take about 0.5 kB per element (100 MB at the limit).
 MAX_ELEMENTS = 200_000
 
 #: The most closures of a chain (MJCF ``<connect>`` and ``<weld>``, the pairs of a closure

@@ -150,7 +150,8 @@ def screen_mjcf(text: str, name: str) -> Screened:
             "inertia), which changes nothing physically", lines.get(bodies[1]))
     _check_numbers(root, name, lines)
     check_mjcf_references(root, name, lines)
-    n_joints = sum(1 for _ in root.iter("joint")) + sum(1 for _ in root.iter("freejoint"))
+    n_joints = sum(1 for wb in root.findall("worldbody") for body in wb.iter("body")
+                   for child in body if child.tag in ("joint", "freejoint"))
     if n_joints > pkg.MAX_JOINTS:
         raise InvalidFile(name, f"too large: {n_joints} joints; at most {pkg.MAX_JOINTS} are "
                           "accepted (noc.loaders.MAX_JOINTS)")

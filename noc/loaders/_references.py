@@ -53,12 +53,21 @@ def _sections(root: Element, tag: str) -> Iterable[Element]:
         yield from section.iter()
 
 
+def _asset_name(elem: Element) -> str:
+    """An element's name; a mesh, texture or hfield without one is named after its file."""
+    name = elem.get("name")
+    if not name and elem.tag in ("mesh", "texture", "hfield") and elem.get("file"):
+        stem = elem.get("file", "").replace("\\", "/").rsplit("/", 1)[-1]
+        name = stem.rsplit(".", 1)[0] if "." in stem else stem
+    return name or ""
+
+
 def _mjcf_names(root: Element) -> dict[str, list[str]]:
     """Each kind of MJCF name -> the names the file defines, in the file's order."""
     names: dict[str, list[str]] = {kind: [] for kind in (*_DEFINED, "actuator", "class")}
     for kind, (section, tags) in _DEFINED.items():
-        names[kind] = [e.get("name", "") for e in _sections(root, section)
-                       if e.tag in tags and e.get("name")]
+        names[kind] = [_asset_name(e) for e in _sections(root, section)
+                       if e.tag in tags and _asset_name(e)]
     names["body"].insert(0, "world")  # the world body, always there
     names["actuator"] = [e.get("name", "") for e in _sections(root, "actuator")
                          if e.get("name")]

@@ -57,7 +57,7 @@ class Screened:
 class _CountingBuilder(TreeBuilder):
     """A tree builder that counts depth and elements and refuses past the limits."""
 
-    def __init__(self, limits: Mapping[str, tuple[int, str, str]], max_depth: int,
+    def __init__(self, limits: Mapping[str, tuple], max_depth: int,
                  max_elements: int) -> None:
         super().__init__()
         self.parser: object | None = None  # the expat parser, set once it exists
@@ -66,6 +66,9 @@ class _CountingBuilder(TreeBuilder):
         self.lines: dict[Element, int] = {}
         self.offsets: dict[Element, int] = {}
         self.counts = dict.fromkeys(limits, 0)
+        # a counted tag's deepest level, if given (a URDF's <joint> at level 2, not the
+        # <joint> elements inside its <transmission>s)
+        self.levels = {tag: v[3] for tag, v in limits.items() if len(v) > 3}
         self.level = self.depth = self.elements = 0
 
     def start(self, tag: str, attrs: dict[str, str]) -> Element:
@@ -81,9 +84,9 @@ class _CountingBuilder(TreeBuilder):
         if self.elements > self.max_elements:
             raise _Refused(f"too large: more than {self.max_elements} XML elements; at most "
                            f"{self.max_elements} are accepted (noc.loaders.MAX_ELEMENTS)", line)
-        if tag in self.counts:
+        if tag in self.counts and self.level <= self.levels.get(tag, self.max_depth):
             self.counts[tag] += 1
-            limit, limit_name, what = self.limits[tag]
+            limit, limit_name, what = self.limits[tag][:3]
             if self.counts[tag] > limit:
                 raise _Refused(f"too large: more than {limit} {what}; at most {limit} are "
                                f"accepted (noc.loaders.{limit_name})", line)
@@ -102,7 +105,7 @@ class _CountingBuilder(TreeBuilder):
 
 
 def screen(text: str, name: str, root_tag: str, what: str,
-           limits: Mapping[str, tuple[int, str, str]] | None = None) -> Screened:
+           limits: Mapping[str, tuple] | None = None) -> Screened:
     """Parse XML text safely, within the limits, in one streaming pass.
 
     Args:
@@ -111,8 +114,8 @@ def screen(text: str, name: str, root_tag: str, what: str,
         root_tag: the root element it must have (``"robot"``, ``"mujoco"``).
         what: what the file should be, for errors (``"a URDF"``).
         limits: tag -> (the most elements of that tag, the name of that limit in
-            :mod:`noc.loaders`, what they are in a message), e.g.
-            ``{"link": (1001, "MAX_BODIES", "links")}``.
+            :mod:`noc.loaders`, what they are in a message[, the deepest level at which they
+            count, the root being level 1]), e.g. ``{"link": (1001, "MAX_BODIES", "links")}``.
 
     Returns:
         the tree with the line and the byte offset of each element, its depth and counts.

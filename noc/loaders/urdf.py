@@ -204,7 +204,7 @@ def _read(source: str | os.PathLike) -> tuple[pin.Model, str, str]:
     pkg = settings()
     screened = screen(text, name, "robot", "a URDF",
                       {"link": (pkg.MAX_BODIES, "MAX_BODIES", "links"),
-                       "joint": (pkg.MAX_JOINTS, "MAX_JOINTS", "joints")})
+                       "joint": (pkg.MAX_JOINTS, "MAX_JOINTS", "joints", 2)})
     root, lines = screened.root, screened.lines
     check_urdf_tree(root, name, lines)
     # before Pinocchio, whose URDF parser drops a bad inertial with a message on stderr only

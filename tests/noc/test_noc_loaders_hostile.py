@@ -99,6 +99,26 @@ def test_the_other_mjcf_references(tmp_path):
         assert f'{attr}="{new.split(chr(34))[1]}": no ' in refused(read_mjcf, path).reason
 
 
+def test_a_mesh_named_after_its_file_is_found(tmp_path):
+    # MuJoCo names a mesh without a name after its file: a geom may use that name
+    text = MJCF.replace("<worldbody>", '<asset><mesh file="parts/arm.stl"/></asset><worldbody>')
+    text = text.replace('<geom name="proximal1" type="capsule" size="0.006" '
+                        'fromto="0 0 0 0.12 0 0"', '<geom name="proximal1" type="mesh" mesh="arm"')
+    read_mjcf(write(tmp_path, "mesh.xml", text))
+    err = refused(read_mjcf, write(tmp_path, "bad.xml", text.replace('mesh="arm"', 'mesh="am"')))
+    assert 'mesh="am": no mesh of that name in the file' in err.reason and "arm" in err.reason
+
+
+def test_transmission_joints_are_not_counted_as_joints(monkeypatch):
+    text = URDF.replace("</robot>", '<transmission name="t"><joint name="theta1"/>'
+                        '</transmission></robot>')
+    n = URDF.count("<joint ")
+    monkeypatch.setattr(loaders, "MAX_JOINTS", n)
+    noc.read_urdf(text)
+    monkeypatch.setattr(loaders, "MAX_JOINTS", n - 1)
+    assert f"more than {n - 1} joints" in refused(noc.read_urdf, text).reason
+
+
 def test_an_equality_pinocchio_ignores_is_refused(tmp_path):
     text = MJCF.replace("</equality>", '<joint joint1="elbow1" joint2="elbow2"/></equality>')
     err = refused(read_mjcf, write(tmp_path, "j.xml", text))
