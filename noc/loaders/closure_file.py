@@ -234,8 +234,10 @@ def read_closure_file(path: str | os.PathLike) -> ClosureFile:
             malformed YAML (with line and column), not a mapping, a missing ``closed_loop`` or
             ``type``, an unknown key, a pair that is not two frame names, a pair of one
             frame twice, ``closed_loop`` and ``type`` (or ``joint_name`` and ``joint_type``)
-            of different lengths, an unknown closure or joint type, or a name that is not a
-            string.
+            of different lengths, an unknown closure or joint type, a name that is not a
+            string, more than ``MAX_CLOSURES`` pairs, or a file beyond the YAML limits
+            (``MAX_YAML_BYTES``, ``MAX_YAML_DEPTH``, ``MAX_YAML_NODES`` with its aliases
+            expanded).
     """
     data, name = _load(path)
     unknown = sorted(map(str, set(data) - _KNOWN_KEYS))

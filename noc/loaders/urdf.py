@@ -19,8 +19,11 @@ its masses are compared with the file's, link by link (summed over the links tha
 merges onto one joint through fixed joints), so that a link or inertial the URDF parser dropped
 is an error rather than a silently lighter robot.
 
-Size limits (in :mod:`noc.loaders`): a file of more than ``MAX_FILE_BYTES``, or with more than
-``MAX_JOINTS`` joints or ``MAX_JOINTS + 1`` links, is refused before Pinocchio parses it; a
+Size limits (in :mod:`noc.loaders`): a file of more than ``MAX_FILE_BYTES``, ``MAX_ELEMENTS``
+XML elements, ``MAX_JOINTS`` joints or ``MAX_BODIES`` links, or nested deeper than
+``MAX_DEPTH`` (elements, or links from the root), is refused before Pinocchio parses it, in a
+streaming pass that stops at the first element beyond a limit; every name a joint refers to
+(parent and child links, mimic joints, transmissions) must be defined in the file; a
 chain of more than ``MAX_CHAIN_NV`` velocity coordinates is refused before its ``pin.Data`` is
 made (Pinocchio's ``Data`` holds third-order derivative tensors: about 64 nv^3 bytes, 0.5 GB at
 nv = 200, 64 GB at nv = 1000). A ``MemoryError`` of Pinocchio is an
@@ -231,8 +234,11 @@ def read_urdf(source: str | os.PathLike) -> tuple[pin.Model, str]:
 
     Raises:
         InvalidFile: missing or unreadable file, malformed XML (with line and column),
-            forbidden XML constructs, a file larger than ``noc.loaders.MAX_FILE_BYTES`` or with
-            more than ``MAX_JOINTS`` joints, a non-physical ``<inertial>`` (a mass that is
+            forbidden XML constructs, a file beyond the limits of :mod:`noc.loaders`
+            (``MAX_FILE_BYTES``, ``MAX_ELEMENTS``, ``MAX_DEPTH``, ``MAX_BODIES`` links,
+            ``MAX_JOINTS`` joints), a joint's parent or child link, a mimic or transmission
+            joint that the file does not define (with the closest names), links that do not
+            form one tree, a non-physical ``<inertial>`` (a mass that is
             negative or not finite, inertia entries that are not finite, an inertia that is not
             positive semi-definite or violates the triangle inequality; naming the link and
             the line), a file Pinocchio cannot build a model from (or runs out of memory on),
@@ -280,11 +286,13 @@ def chain_from_urdf(source: str | os.PathLike, actuated: Sequence[str] | None = 
             are not in the model (naming the key, with the closest frame names) or join two
             frames of one body, whose ``name_mot`` or ``joint_name`` are not joints of it;
             closures (from the frame names or given) joining two frames of one body, or
-            (given) naming a frame that is not in the model; a
-            model of more than ``MAX_CHAIN_NV`` velocity coordinates, or Pinocchio running out
-            of memory on the chain's data.
-        InvalidChain: no actuated joints given and no closure file to take them from; a
-            frame-name pair that is incomplete or has two kinds.
+            (given) naming a frame that is not in the model; more than ``MAX_CLOSURES``
+            closures; a model of more than ``MAX_CHAIN_NV`` velocity coordinates, or Pinocchio
+            running out of memory on the chain's data.
+        InvalidChain: no actuated joints given and no closure file to take them from (a
+            URDF without closures is told first that none was found, where closures are
+            looked for and how to give them); a frame-name pair that is incomplete or has two
+            kinds.
         InvalidChain, UnknownName: as :class:`~noc.chain.ClosedChain`.
     """
     model, _, name = _read(source)
