@@ -78,3 +78,18 @@ def test_the_real_command_prints_one_line(deep_json, tmp_path):
                             capture_output=True, text=True, cwd=ROOT, timeout=120, check=False)
     assert result.returncode == 2
     assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("exc", [ModelFileError("m" * 10**6), OSError(2, "x\n" * 10**5)])
+def test_psp3_caps_every_error_line(capsys, monkeypatch, exc):
+    # whatever a command raises, the one line psp3 prints is bounded (noc.errors.one_line)
+    from noc.errors import MAX_MESSAGE
+    from psp3_pin.cli import params
+
+    def run(args):
+        raise exc
+
+    monkeypatch.setattr(params, "run", run)
+    assert main(["params"]) == 2
+    line = one_line_error(capsys)
+    assert line.startswith("psp3 params: error: ") and len(line) <= MAX_MESSAGE + 40
