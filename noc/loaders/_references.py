@@ -76,14 +76,42 @@ def _mjcf_names(root: Element) -> dict[str, list[str]]:
     return names
 
 
+def _repeated(names: list[str]) -> str:
+    """The first name of ``names`` that appears twice (there is one)."""
+    seen: set[str] = set()
+    for n in names:
+        if n in seen:
+            return n
+        seen.add(n)
+    raise ValueError("no repeated name")
+
+
+def _check_unique(root: Element, name: str, lines: dict[Element, int],
+                  names: dict[str, list[str]]) -> None:
+    """No two elements of one kind share a name (MuJoCo: "repeated name")."""
+    for kind, listed in names.items():
+        if len(set(listed)) == len(listed):
+            continue
+        twice = _repeated(listed)
+        tags = _DEFINED.get(kind, ("", (kind,)))[1] if kind != "class" else ("default",)
+        attr = "class" if kind == "class" else "name"
+        where = [e for e in root.iter() if e.tag in tags and e.get(attr) == twice]
+        raise InvalidFile(name, f'two {kind}s are named "{bounded(twice)}" (lines '
+                          f"{', '.join(str(lines.get(e, '?')) for e in where[:2])}); MuJoCo "
+                          "refuses a repeated name, and a reference to it would be ambiguous: "
+                          "rename one", lines.get(where[1]) if len(where) > 1 else None)
+
+
 def check_mjcf_references(root: Element, name: str, lines: dict[Element, int]) -> None:
     """Every name an element of an MJCF file refers to is defined in it.
 
     Raises:
-        InvalidFile: the first reference to a name that is not defined, naming the line, the
-            element, the attribute, the name, and the closest names of that kind.
+        InvalidFile: two elements of one kind with the same name, or the first reference to a
+            name that is not defined, naming the line, the element, the attribute, the name,
+            and the closest names of that kind.
     """
     names = _mjcf_names(root)
+    _check_unique(root, name, lines, names)
     sets = {kind: set(v) for kind, v in names.items()}
     for elem in root.iter():
         for attr, raw in elem.attrib.items():
@@ -106,16 +134,23 @@ def check_urdf_tree(root: Element, name: str, lines: dict[Element, int]) -> None
     """The links and joints of a URDF form one tree, and every name they refer to exists.
 
     Raises:
-        InvalidFile: a joint's parent or child link, a mimic joint or a transmission joint
-            that is not in the file (with the closest names), a link that is the child of two
-            joints, a loop of joints, more than one root link, or a tree deeper than
-            ``MAX_DEPTH`` links.
+        InvalidFile: two links or two joints of the same name; a joint's parent or child
+            link, a mimic joint or a transmission joint that is not in the file (with the
+            closest names), a link that is the child of two joints, a loop of joints, more
+            than one root link, or a tree deeper than ``MAX_DEPTH`` links.
     """
     links = [link.get("name", "") for link in root.findall("link")]
     link_set = set(links)
     joints = root.findall("joint")
     joint_names = [j.get("name", "") for j in joints]
     joint_set = set(joint_names)
+    for kind, listed, elems in (("link", links, root.findall("link")),
+                                ("joint", joint_names, joints)):
+        if len(set(listed)) != len(listed):
+            twice = _repeated(listed)
+            where = [e for e in elems if e.get("name", "") == twice]
+            raise InvalidFile(name, f'two {kind}s are named "{bounded(twice)}"; a URDF needs '
+                              "unique names: rename one", lines.get(where[1]))
     parent_of: dict[str, str] = {}
     for joint in joints:
         label = f"<joint {bounded(joint.get('name', ''))}>"

@@ -119,6 +119,27 @@ def test_transmission_joints_are_not_counted_as_joints(monkeypatch):
     assert f"more than {n - 1} joints" in refused(noc.read_urdf, text).reason
 
 
+@pytest.mark.parametrize("old, new, kind", [
+    ('site name="tip2"', 'site name="tip1"', "site"),
+    ('joint name="elbow2"', 'joint name="elbow1"', "joint"),
+    ('body name="distal2"', 'body name="distal1"', "body"),
+])
+def test_a_repeated_mjcf_name_is_refused_as_mujoco_refuses_it(tmp_path, old, new, kind):
+    path = write(tmp_path, "dup.xml", MJCF.replace(old, new))
+    assert mujoco_refuses(path)
+    name = new.split('"')[1]
+    err = refused(read_mjcf, path)
+    assert err.reason.startswith(f'two {kind}s are named "{name}" (lines ')
+    # a geom may share a site's name: names are unique within a kind only
+    read_mjcf(write(tmp_path, "ok.xml", MJCF.replace('geom name="distal2"',
+                                                       'geom name="tip1"')))
+
+
+def test_a_repeated_urdf_name_is_refused():
+    text = URDF.replace('<link name="distal2"', '<link name="distal1"', 1)
+    assert 'two links are named "distal1"' in refused(noc.read_urdf, text).reason
+
+
 def test_an_equality_pinocchio_ignores_is_refused(tmp_path):
     text = MJCF.replace("</equality>", '<joint joint1="elbow1" joint2="elbow2"/></equality>')
     err = refused(read_mjcf, write(tmp_path, "j.xml", text))

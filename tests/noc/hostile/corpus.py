@@ -121,14 +121,18 @@ def mjcf_missing_names(data):
 @examples(60)
 @given(st.data())
 def mjcf_renamed(data):
-    """A defined name renamed: refused exactly when MuJoCo refuses (a reference left behind)."""
+    """A name renamed: refused exactly when MuJoCo refuses (a reference left behind, a repeat)."""
     source = data.draw(st.sampled_from(MJCF_FILES))
     root = ET.parse(source).getroot()
     named = [k for k, e in enumerate(root.iter()) if e.get("name")
              and e.tag in ("site", "joint", "body", "geom", "material", "texture", "fixed")]
     k = data.draw(st.sampled_from(named))
     elem = list(root.iter())[k]
-    elem.set("name", data.draw(FRESH))
+    others = [e.get("name") for e in root.iter(elem.tag)
+              if e.get("name") and e.get("name") != elem.get("name")]
+    # a fresh name (references to the old one left behind), or another of its kind (repeated)
+    repeat = bool(others) and data.draw(st.booleans())
+    elem.set("name", data.draw(st.sampled_from(others)) if repeat else data.draw(FRESH))
     path = write("renamed.xml", ET.tostring(root, encoding="unicode"))
     err = outcome(read_mjcf, path)
     refused = mujoco_refuses(path)
