@@ -23,6 +23,7 @@ import json
 import os
 import platform
 import resource
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -187,6 +188,7 @@ def main() -> int:
            "memory_limit_bytes": MEMORY, "timeout_s": TIMEOUT, "rows": rows,
            "run_time_s": time.perf_counter() - t0, "date": time.strftime("%Y-%m-%d")}
     (ROOT / "benchmarks" / "hostile_results.json").write_text(json.dumps(out, indent=1) + "\n")
+    shutil.rmtree(folder, ignore_errors=True)
     print(f"wrote benchmarks/hostile_results.json ({out['run_time_s']:.0f} s)")
     return 0
 

@@ -12,7 +12,9 @@ Every property says what a loader must do with a hostile file: load it, or refus
 
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
 import sys
 import tempfile
 import time
@@ -36,6 +38,7 @@ MJCF_FILES = [ROOT / "robots/fivebar/fivebar.xml", ROOT / "robots/delta/delta.xm
 URDF = ROOT / "robots/fivebar/fivebar.urdf"
 YAML = ROOT / "robots/fivebar/fivebar.yaml"
 WORK = Path(tempfile.mkdtemp(prefix="noc-hostile-"))
+atexit.register(shutil.rmtree, WORK, ignore_errors=True)
 #: Scales the examples of every property (the corpus's total time stays under about 40 s).
 SCALE = float(os.environ.get("NOC_HOSTILE_SCALE", "1"))
 
