@@ -33,6 +33,14 @@ _NUMERIC = ("pos", "quat", "euler", "axisangle", "xyaxes", "zaxis", "axis", "mas
             "fromto", "size", "density", "gear")
 _TOKEN = re.compile(r"[+-]?((\d+\.?\d*|\.\d+)([eE][+-]?\d+)?|nan|inf|infinity)", re.IGNORECASE)
 _DOFS = {"hinge": 1, "slide": 1, "ball": 3, "free": 6}
+# elements of <worldbody> whose contents Pinocchio's parser drops, and the fix
+_DROPPED = {
+    "frame": "move its children into its parent body, with the frame's pos and orientation "
+             "composed into theirs",
+    "replicate": "write the replicated bodies out",
+    "attach": "write the attached model's bodies out",
+    "composite": "write its bodies out", "flexcomp": "write its bodies out",
+}
 _ZERO_INERTIAL = b'<inertial pos="0 0 0" mass="0" diaginertia="0 0 0"/>'
 
 
@@ -88,15 +96,8 @@ def _check_numbers(root: Element, name: str, lines: dict[Element, int]) -> None:
 
 
 def _top_level_bodies(worldbody: Element) -> list[Element]:
-    """The bodies directly under ``<worldbody>`` (also through ``<frame>`` elements)."""
-    found, stack = [], list(reversed(list(worldbody)))
-    while stack:
-        child = stack.pop()
-        if child.tag == "body":
-            found.append(child)
-        elif child.tag == "frame":
-            stack.extend(reversed(list(child)))
-    return found
+    """The bodies directly under ``<worldbody>``."""
+    return [child for child in worldbody if child.tag == "body"]
 
 
 def _moving(root: Element) -> dict[Element, bool]:
@@ -135,6 +136,12 @@ def screen_mjcf(text: str, name: str) -> Screened:
                       {"body": (pkg.MAX_BODIES, "MAX_BODIES", "bodies"),
                        "joint": (pkg.MAX_JOINTS, "MAX_JOINTS", "joints")})
     root, lines = screened.root, screened.lines
+    for tag, fix in _DROPPED.items():
+        elem = next((e for wb in root.findall("worldbody") for e in wb.iter(tag)), None)
+        if elem is not None:
+            raise InvalidFile(name, f"<{tag}> is not supported: Pinocchio 4.1's MJCF parser "
+                              "drops what is inside it without a word (MuJoCo reads it), which "
+                              f"would make another mechanism; {fix}", lines.get(elem))
     include = root.find(".//include")
     if include is not None:
         raise InvalidFile(name, f"<include file={shown(include.get('file'))}> is not "

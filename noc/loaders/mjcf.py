@@ -28,7 +28,9 @@ the file, as MuJoCo requires: Pinocchio would join a missing site to the world. 
 - A static body (no joint in it or above it) needs no ``<inertial>``, as in MuJoCo, also under
   ``<compiler inertiafromgeom="false">``, where Pinocchio's parser would refuse it (it is
   given a zero one in a copy that Pinocchio reads); a moving body there needs one.
-- ``<include>`` is refused (inline the file): the screening could not see what it includes.
+- ``<include>`` is refused (inline the file): the screening could not see what it includes;
+  so are ``<frame>``, ``<replicate>``, ``<attach>``, ``<composite>`` and ``<flexcomp>``, whose
+  bodies Pinocchio 4.1's parser drops without a word (MuJoCo reads them).
 - after Pinocchio, every named body must be in the model, and every body with joints must
   have given one joint (several joints in one body make a Pinocchio composite joint, which
   cannot be actuated; a ``UnknownName``-like error says so if one is).

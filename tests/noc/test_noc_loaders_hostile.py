@@ -140,6 +140,23 @@ def test_a_repeated_urdf_name_is_refused():
     assert 'two links are named "distal1"' in refused(noc.read_urdf, text).reason
 
 
+@pytest.mark.parametrize("tag, attrs", [("frame", 'pos="0 0 0.01"'),
+                                        ("replicate", 'count="2" euler="0 0 90"')])
+def test_elements_whose_bodies_pinocchio_drops_are_refused(tmp_path, tag, attrs):
+    # Pinocchio 4.1 drops the bodies inside them (MuJoCo reads them): another mechanism
+    text = MJCF.replace('<body name="effector" pos="0.16 0 0">',
+                        f'<{tag} {attrs}><body name="effector" pos="0.16 0 0">', 1)
+    text = text.replace("</body>\n        </body>\n      </body>",
+                        f"</body></{tag}>\n        </body>\n      </body>", 1)
+    path = write(tmp_path, f"{tag}.xml", text)
+    assert not mujoco_refuses(path)
+    model = pin.buildModelFromMJCF(str(path))
+    assert not model.existFrame("effector")  # dropped, with its 0.03 kg
+    err = refused(read_mjcf, path)
+    assert err.reason.startswith(f"<{tag}> is not supported: Pinocchio 4.1's MJCF parser drops "
+                                 "what is inside it")
+
+
 def test_an_equality_pinocchio_ignores_is_refused(tmp_path):
     text = MJCF.replace("</equality>", '<joint joint1="elbow1" joint2="elbow2"/></equality>')
     err = refused(read_mjcf, write(tmp_path, "j.xml", text))
