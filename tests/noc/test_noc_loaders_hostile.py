@@ -269,9 +269,13 @@ def test_the_counts_are_refused_where_they_pass(tmp_path, monkeypatch):
     assert "closed_loop has 1 pairs; at most 0" in refused(read_closure_file, yaml).reason
 
 
-def test_the_largest_admitted_mjcf_loads():
-    # MAX_CHAIN_NV hinges: what Pinocchio's parser builds in about 0.4 GB (benchmarks/hostile.py)
-    assert loaders.MAX_CHAIN_NV == 200 and loaders.MAX_DEPTH == 1000
+def test_the_coordinate_limit_is_exact(tmp_path, monkeypatch):
+    # (the real limit's largest admitted file, 200 hinges, takes 0.26 GB: benchmarks/hostile.py)
+    monkeypatch.setattr(loaders, "MAX_CHAIN_NV", 20)
+    model, _, _ = read_mjcf(write(tmp_path, "20.xml", nested_bodies(20, joints=20)))
+    assert model.nv == 20
+    err = refused(read_mjcf, write(tmp_path, "21.xml", nested_bodies(21, joints=21)))
+    assert "its joints have 21 velocity coordinates; at most 20" in err.reason
 
 
 # ------------------------------------------------------------------ 4. YAML and messages
