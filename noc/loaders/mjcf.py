@@ -12,7 +12,7 @@ zero pose, the anchor on body2 being where body1's anchor is at that pose; with
 ``joint`` of each element of ``<actuator>``, in the file's order. Gravity is the file's
 ``<option gravity>`` (default 0 0 -9.81 m/s^2).
 
-The file is screened before Pinocchio reads it (:mod:`noc.loaders._mjcf_checks`): its size,
+The file is screened before Pinocchio reads it: its size,
 XML safety, nesting depth and counts of bodies, joints, velocity coordinates and closures within
 the limits of :mod:`noc.loaders`, in one pass that does not recurse; numbers finite, masses and
 inertias physical (mass >= 0; ``diaginertia`` or ``fullinertia`` positive semi-definite and
