@@ -30,6 +30,7 @@ import sys
 from collections.abc import Sequence
 
 import noc
+from noc.errors import one_line
 
 from . import info, inverse_dynamics, view
 from ._common import CheckFailed, Parser, UsageError, joint_unit
@@ -60,7 +61,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
 def _message(exc: BaseException) -> str:
     text = str(exc) if isinstance(exc, noc.NocError) or not isinstance(exc, OSError) else \
         f"{exc.strerror or exc} ({short(exc.filename or '')})"
-    return " ".join(text.split())
+    return one_line(text)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

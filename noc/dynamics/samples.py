@@ -12,7 +12,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..errors import InvalidChain, NocError, ShapeError, at_sample
+from ..errors import InvalidChain, NocError, ShapeError, at_sample, shown
 from ..model.chain import ClosedChain, check_chain
 from ..sample.forces import Method
 from ..sample.state import State
@@ -24,7 +24,7 @@ __all__ = ["Method", "check_method", "checked", "for_each_sample", "friction_law
 def check_method(method: str) -> None:
     """Refuse a method other than ``"fast"`` and ``"noc"`` (:class:`~noc.errors.InvalidChain`)."""
     if method not in ("fast", "noc"):
-        raise InvalidChain(f'method must be "fast" or "noc"; got {method!r}')
+        raise InvalidChain(f'method must be "fast" or "noc"; got {shown(method)}')
 
 
 def friction_law(chain: ClosedChain, friction: Friction | None

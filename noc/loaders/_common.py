@@ -17,7 +17,7 @@ from types import ModuleType
 import numpy as np
 import pinocchio as pin
 
-from ..errors import InvalidFile, NotConverged
+from ..errors import InvalidFile, NotConverged, bounded, shown
 from ..model.assembly import assemble, solve_closure
 from ..model.chain import ClosedChain, Completion
 from ..model.closures import Closure
@@ -33,28 +33,39 @@ def settings() -> ModuleType:
 def closest(name: str, valid: Sequence[str], what: str) -> str:
     """``"; the closest <what> names: a, b"`` for a misspelt name, or the list of names."""
     valid = list(dict.fromkeys(valid))  # each name once, in order
-    near = difflib.get_close_matches(name, valid, n=5, cutoff=0.6)
+    near = difflib.get_close_matches(str(name), valid, n=5, cutoff=0.6)
     if near:
-        return f"; the closest {what} names: {', '.join(near)}"
-    shown = valid[:20]
+        return f"; the closest {what} names: {', '.join(bounded(n) for n in near)}"
+    if not valid:
+        return f"; the file has no {what} names"
+    listed = valid[:20]
     more = f" and {len(valid) - 20} more" if len(valid) > 20 else ""
-    return f"; no {what} name is close; the {what} names are: {', '.join(shown)}{more}"
+    return (f"; no {what} name is close; the {what} names are: "
+            f"{', '.join(bounded(n) for n in listed)}{more}")
 
 
-def read_text(path: str | Path, what: str) -> tuple[str, str]:
-    """The text of a file and its name for errors, within ``MAX_FILE_BYTES``.
+def read_text(path: str | Path, what: str, limit: int | None = None,
+              limit_name: str = "MAX_FILE_BYTES") -> tuple[str, str]:
+    """The text of a file and its name for errors, within ``limit`` bytes.
+
+    Args:
+        path: the file.
+        what: what it should be, for errors (``"MJCF file"``).
+        limit: the largest size accepted [bytes]; default ``noc.loaders.MAX_FILE_BYTES``.
+        limit_name: the name of the limit in :mod:`noc.loaders`, for errors.
 
     Raises:
         InvalidFile: missing, unreadable, not UTF-8, or larger than the limit.
     """
     path = Path(path)
     name = str(path)
-    limit = settings().MAX_FILE_BYTES
+    if limit is None:
+        limit = settings().MAX_FILE_BYTES
     try:
         size = path.stat().st_size
         if size > limit:
             raise InvalidFile(name, f"too large: {size} bytes; at most {limit} are accepted "
-                              "(noc.loaders.MAX_FILE_BYTES)")
+                              f"(noc.loaders.{limit_name})")
         if not path.is_file():
             raise InvalidFile(name, f"not a regular file; give the path of a {what}")
         return path.read_text(encoding="utf-8"), name
@@ -78,17 +89,18 @@ def check_actuated(model: pin.Model, actuated: Sequence[str], name: str, key: st
     for k, joint in enumerate(actuated):
         where = f"{key}[{k}]"
         if not isinstance(joint, str):
-            raise InvalidFile(name, f"{where}: {joint!r} is not a joint name (a string)")
+            raise InvalidFile(name, f"{where}: {shown(joint)} is not a joint name (a string)")
         if not model.existJointName(joint):
-            raise InvalidFile(name, f'{where}: "{joint}" is not a joint of the model'
+            raise InvalidFile(name, f'{where}: "{bounded(joint)}" is not a joint of the model'
                               + closest(joint, joints, "joint"))
         if joint in seen:
-            raise InvalidFile(name, f'{where}: joint "{joint}" is given twice')
+            raise InvalidFile(name, f'{where}: joint "{bounded(joint)}" is given twice')
         seen.add(joint)
         jm = model.joints[model.getJointId(joint)]
         if jm.nq != 1 or jm.nv != 1:
-            raise InvalidFile(name, f'{where}: joint "{joint}" has nq={jm.nq}, nv={jm.nv}; an '
-                              "actuated joint must be a one-dof joint (prismatic or revolute)")
+            raise InvalidFile(name, f'{where}: joint "{bounded(joint)}" has nq={jm.nq}, '
+                              f"nv={jm.nv}; an actuated joint must be a one-dof joint "
+                              "(prismatic or revolute)")
 
 
 def check_closures(model: pin.Model, closures: Sequence[Closure], name: str,
@@ -103,14 +115,15 @@ def check_closures(model: pin.Model, closures: Sequence[Closure], name: str,
     for c, key in zip(closures, keys, strict=True):
         for side, frame in enumerate((c.frame1, c.frame2)):
             if not model.existFrame(frame):
-                raise InvalidFile(name, f'{key}[{side}]: "{frame}" is not a frame of the model'
-                                  + closest(frame, frames, "frame"))
+                raise InvalidFile(name, f'{key}[{side}]: "{bounded(frame)}" is not a frame of '
+                                  "the model" + closest(frame, frames, "frame"))
         j1 = model.frames[model.getFrameId(c.frame1)].parentJoint
         j2 = model.frames[model.getFrameId(c.frame2)].parentJoint
         if j1 == j2:
-            raise InvalidFile(name, f'{key}: frames "{c.frame1}" and "{c.frame2}" are on the '
-                              f'same body (joint "{model.names[j1]}"), so the closure cannot '
-                              "close a loop; join frames of two different bodies")
+            raise InvalidFile(name, f'{key}: frames "{bounded(c.frame1)}" and '
+                              f'"{bounded(c.frame2)}" are on the same body (joint '
+                              f'"{bounded(model.names[j1])}"), so the closure cannot close a '
+                              "loop; join frames of two different bodies")
 
 
 def make_chain(model: pin.Model, closures: Sequence[Closure], actuated: Sequence[str],

@@ -19,8 +19,11 @@ its masses are compared with the file's, link by link (summed over the links tha
 merges onto one joint through fixed joints), so that a link or inertial the URDF parser dropped
 is an error rather than a silently lighter robot.
 
-Size limits (in :mod:`noc.loaders`): a file of more than ``MAX_FILE_BYTES``, or with more than
-``MAX_JOINTS`` joints or ``MAX_JOINTS + 1`` links, is refused before Pinocchio parses it; a
+Size limits (in :mod:`noc.loaders`): a file of more than ``MAX_FILE_BYTES``, ``MAX_ELEMENTS``
+XML elements, ``MAX_JOINTS`` joints or ``MAX_BODIES`` links, or nested deeper than
+``MAX_DEPTH`` (elements, or links from the root), is refused before Pinocchio parses it, in a
+streaming pass that stops at the first element beyond a limit; every name a joint refers to
+(parent and child links, mimic joints, transmissions) must be defined in the file; a
 chain of more than ``MAX_CHAIN_NV`` velocity coordinates is refused before its ``pin.Data`` is
 made (Pinocchio's ``Data`` holds third-order derivative tensors: about 64 nv^3 bytes, 0.5 GB at
 nv = 200, 64 GB at nv = 1000). A ``MemoryError`` of Pinocchio is an
@@ -34,26 +37,22 @@ import os
 import re
 from collections.abc import Sequence
 from pathlib import Path
-from xml.etree.ElementTree import Element, ParseError, TreeBuilder
+from xml.etree.ElementTree import Element
 
 import numpy as np
 import pinocchio as pin
-from defusedxml import DefusedXmlException
-from defusedxml.ElementTree import DefusedXMLParser
 
-from ..errors import InvalidChain, InvalidFile
+from ..errors import InvalidChain, InvalidFile, bounded, shown
 from ..model.chain import ClosedChain, Completion
 from ..model.closures import Closure
 from ._common import check_actuated, check_closures, make_chain, settings
+from ._inertia import INERTIA_RTOL, check_inertia, check_mass, full_inertia
+from ._references import check_urdf_tree
+from ._screen import screen
 from .closure_file import read_closure_file
 from .conventions import OnshapeKind, detect_closures
 
 __all__ = ["INERTIA_RTOL", "chain_from_urdf", "read_urdf"]
-
-#: Tolerance of the inertia checks, relative to the trace of the inertia matrix: the smallest
-#: eigenvalue may be down to -INERTIA_RTOL * trace, and each principal moment may exceed the sum
-#: of the other two by as much (rounded numbers in files).
-INERTIA_RTOL = 1e-6
 
 _INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 # a number as URDF parsers read it (no underscores, no padding); nan and inf are read to be
@@ -73,61 +72,6 @@ def _parse_number(raw: str) -> float:
     return float(raw)
 
 
-class _LineTreeBuilder(TreeBuilder):
-    """A tree builder that records the line of each element's start tag (1-based)."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.parser: object | None = None  # the expat parser, set once it exists
-        self.lines: dict[Element, int] = {}
-
-    def start(self, tag: str, attrs: dict[str, str]) -> Element:
-        """Start an element and record the line of its start tag."""
-        elem = super().start(tag, attrs)
-        line = getattr(self.parser, "CurrentLineNumber", None)
-        if line is not None:
-            self.lines[elem] = int(line)
-        return elem
-
-
-def screen(text: str, name: str, root_tag: str = "robot", what: str = "a URDF"
-           ) -> tuple[Element, dict[Element, int]]:
-    """Parse XML text safely (defusedxml); return its root and the line of each element.
-
-    Raises:
-        InvalidFile: malformed XML (with line and column), a forbidden construct (entity
-            declarations, external references), or a root element other than ``root_tag``.
-    """
-    builder = _LineTreeBuilder()
-    try:
-        parser = DefusedXMLParser(target=builder, forbid_dtd=False, forbid_entities=True,
-                                  forbid_external=True)
-        builder.parser = getattr(parser, "parser", None)
-        parser.feed(text)
-        root = parser.close()
-    except ParseError as exc:
-        line, column = exc.position
-        raise InvalidFile(name, f"malformed XML: {exc.msg if hasattr(exc, 'msg') else exc}",
-                          line, column + 1) from None
-    except DefusedXmlException as exc:
-        raise InvalidFile(name, f"forbidden XML construct ({type(exc).__name__}): entity "
-                          "declarations and external references are not accepted") from None
-    if root.tag != root_tag:
-        raise InvalidFile(name, f"not {what}: the root element is <{root.tag}>, not "
-                          f"<{root_tag}>")
-    return root, builder.lines
-
-
-def _check_size(root: Element, name: str) -> None:
-    """Refuse a URDF with more than ``MAX_JOINTS`` joints or ``MAX_JOINTS + 1`` links."""
-    n_joints, n_links = len(root.findall("joint")), len(root.findall("link"))
-    limit = settings().MAX_JOINTS
-    if n_joints > limit or n_links > limit + 1:
-        raise InvalidFile(name, f"too large: {n_links} links and {n_joints} joints; at most "
-                          f"{limit + 1} links and {limit} joints are accepted "
-                          "(noc.loaders.MAX_JOINTS); split the model or reduce it")
-
-
 def _number(elem: Element, key: str, what: str, name: str, lines: dict[Element, int]) -> float:
     """The attribute ``key`` of ``elem`` as a finite float, else :class:`InvalidFile`."""
     raw = elem.get(key)
@@ -137,9 +81,9 @@ def _number(elem: Element, key: str, what: str, name: str, lines: dict[Element, 
     try:
         value = _parse_number(raw)
     except ValueError:
-        raise InvalidFile(name, f"{what}: {key}={raw!r} is not a number", line) from None
+        raise InvalidFile(name, f"{what}: {key}={shown(raw)} is not a number", line) from None
     if not math.isfinite(value):
-        raise InvalidFile(name, f"{what}: {key}={raw!r} is not finite; give a finite number",
+        raise InvalidFile(name, f"{what}: {key}={shown(raw)} is not finite; give a finite number",
                           line)
     return value
 
@@ -155,15 +99,13 @@ def _check_inertial(link: Element, name: str, lines: dict[Element, int]) -> floa
     inertial = link.find("inertial")
     if inertial is None:
         return 0.0
-    what = f'link "{link.get("name")}"'
+    what = f'link "{bounded(link.get("name"))}"'
     mass_elem = inertial.find("mass")
     if mass_elem is None:
         raise InvalidFile(name, f"{what}: <inertial> has no <mass>; give <mass value=...> [kg]",
                           lines.get(inertial))
-    mass = _number(mass_elem, "value", what + " mass", name, lines)
-    if mass < 0.0:
-        raise InvalidFile(name, f"{what}: mass {mass:g} kg is negative; a mass must be >= 0 "
-                          "(0 for a massless link)", lines.get(mass_elem))
+    mass = check_mass(_number(mass_elem, "value", what + " mass", name, lines), name, what,
+                      lines.get(mass_elem))
     origin = inertial.find("origin")
     if origin is not None:
         for key in ("xyz", "rpy"):
@@ -175,7 +117,7 @@ def _check_inertial(link: Element, name: str, lines: dict[Element, int]) -> floa
             except ValueError:
                 values = []
             if len(values) != 3 or not all(math.isfinite(v) for v in values):
-                raise InvalidFile(name, f"{what}: inertial origin {key}={raw!r} must be three "
+                raise InvalidFile(name, f"{what}: inertial origin {key}={shown(raw)} must be three "
                                   "finite numbers", lines.get(origin))
     inertia = inertial.find("inertia")
     if inertia is None:
@@ -183,18 +125,7 @@ def _check_inertial(link: Element, name: str, lines: dict[Element, int]) -> floa
                           "iyz, izz [kg m^2]", lines.get(inertial))
     ixx, ixy, ixz, iyy, iyz, izz = (_number(inertia, k, what + " inertia", name, lines)
                                     for k in _INERTIA_KEYS)
-    matrix = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
-    moments = np.linalg.eigvalsh(matrix)  # principal moments, ascending [kg m^2]
-    tol = INERTIA_RTOL * max(abs(ixx) + abs(iyy) + abs(izz), np.finfo(float).tiny)
-    line = lines.get(inertia)
-    if moments[0] < -tol:
-        raise InvalidFile(name, f"{what}: the inertia matrix is not positive semi-definite "
-                          f"(principal moments {moments.tolist()} kg m^2); a physical inertia "
-                          "has moments >= 0", line)
-    if moments[2] > moments[0] + moments[1] + tol:
-        raise InvalidFile(name, f"{what}: the principal moments {moments.tolist()} kg m^2 "
-                          "violate the triangle inequality (the largest exceeds the sum of the "
-                          "other two), which no physical body can have", line)
+    check_inertia(full_inertia(ixx, iyy, izz, ixy, ixz, iyz), name, what, lines.get(inertia))
     return mass
 
 
@@ -223,9 +154,9 @@ def _check_masses(masses: list[tuple[Element, float]], model: pin.Model, name: s
         if mass == 0.0:
             continue
         if not model.existFrame(link_name, pin.FrameType.BODY):
-            raise InvalidFile(name, f'Pinocchio dropped link "{link_name}" (mass {mass:g} kg): '
-                              "it is not in the model built from the file; check that it is "
-                              "connected to the tree by a joint", lines.get(link))
+            raise InvalidFile(name, f'Pinocchio dropped link "{bounded(link_name)}" (mass '
+                              f"{mass:g} kg): it is not in the model built from the file; "
+                              "check that it is connected to the tree by a joint", lines.get(link))
         expected[model.frames[model.getFrameId(link_name, pin.FrameType.BODY)].parentJoint] \
             += mass
     total = float(expected.sum())
@@ -235,15 +166,16 @@ def _check_masses(masses: list[tuple[Element, float]], model: pin.Model, name: s
         if not (math.isfinite(got) and np.all(np.isfinite(inertia.lever))
                 and np.all(np.isfinite(inertia.inertia))):
             raise InvalidFile(name, f'the model Pinocchio built has a non-finite inertia on '
-                              f'joint "{model.names[j]}"')
+                              f'joint "{bounded(model.names[j])}"')
         if not math.isclose(got, expected[j], rel_tol=1e-9, abs_tol=1e-12 * total):
             carried = [f.name for f in model.frames
                        if f.type == pin.FrameType.BODY and f.parentJoint == j
                        and f.name in links]
             raise InvalidFile(
-                name, f'Pinocchio dropped or changed an inertial: joint "{model.names[j]}" '
-                f"carries {got:g} kg, but its links {carried} have {expected[j]:g} kg in the "
-                "file; check their <inertial> elements",
+                name, "Pinocchio dropped or changed an inertial: joint "
+                f'"{bounded(model.names[j])}" carries {got:g} kg, but its links '
+                f"{[bounded(c) for c in carried]} have {expected[j]:g} kg in the file; check "
+                "their <inertial> elements",
                 lines.get(links[carried[0]]) if carried else None)
     got_total = float(sum(model.inertias[j].mass for j in range(model.njoints)))
     if not math.isclose(got_total, total, rel_tol=1e-9, abs_tol=1e-12):
@@ -272,8 +204,12 @@ def _read(source: str | os.PathLike) -> tuple[pin.Model, str, str]:
             raise InvalidFile(name, "no such file") from None
         except (OSError, UnicodeDecodeError) as exc:
             raise InvalidFile(name, f"cannot be read ({exc})") from None
-    root, lines = screen(text, name)
-    _check_size(root, name)
+    pkg = settings()
+    screened = screen(text, name, "robot", "a URDF",
+                      {"link": (pkg.MAX_BODIES, "MAX_BODIES", "links"),
+                       "joint": (pkg.MAX_JOINTS, "MAX_JOINTS", "joints", 2)})
+    root, lines = screened.root, screened.lines
+    check_urdf_tree(root, name, lines)
     # before Pinocchio, whose URDF parser drops a bad inertial with a message on stderr only
     masses = [(link, _check_inertial(link, name, lines)) for link in root.findall("link")]
     try:
@@ -298,8 +234,11 @@ def read_urdf(source: str | os.PathLike) -> tuple[pin.Model, str]:
 
     Raises:
         InvalidFile: missing or unreadable file, malformed XML (with line and column),
-            forbidden XML constructs, a file larger than ``noc.loaders.MAX_FILE_BYTES`` or with
-            more than ``MAX_JOINTS`` joints, a non-physical ``<inertial>`` (a mass that is
+            forbidden XML constructs, a file beyond the limits of :mod:`noc.loaders`
+            (``MAX_FILE_BYTES``, ``MAX_ELEMENTS``, ``MAX_DEPTH``, ``MAX_BODIES`` links,
+            ``MAX_JOINTS`` joints), a joint's parent or child link, a mimic or transmission
+            joint that the file does not define (with the closest names), links that do not
+            form one tree, a non-physical ``<inertial>`` (a mass that is
             negative or not finite, inertia entries that are not finite, an inertia that is not
             positive semi-definite or violates the triangle inequality; naming the link and
             the line), a file Pinocchio cannot build a model from (or runs out of memory on),
@@ -347,11 +286,13 @@ def chain_from_urdf(source: str | os.PathLike, actuated: Sequence[str] | None = 
             are not in the model (naming the key, with the closest frame names) or join two
             frames of one body, whose ``name_mot`` or ``joint_name`` are not joints of it;
             closures (from the frame names or given) joining two frames of one body, or
-            (given) naming a frame that is not in the model; a
-            model of more than ``MAX_CHAIN_NV`` velocity coordinates, or Pinocchio running out
-            of memory on the chain's data.
-        InvalidChain: no actuated joints given and no closure file to take them from; a
-            frame-name pair that is incomplete or has two kinds.
+            (given) naming a frame that is not in the model; more than ``MAX_CLOSURES``
+            closures; a model of more than ``MAX_CHAIN_NV`` velocity coordinates, or Pinocchio
+            running out of memory on the chain's data.
+        InvalidChain: no actuated joints given and no closure file to take them from (a
+            URDF without closures is told first that none was found, where closures are
+            looked for and how to give them); a frame-name pair that is incomplete or has two
+            kinds.
         InvalidChain, UnknownName: as :class:`~noc.chain.ClosedChain`.
     """
     model, _, name = _read(source)
@@ -372,9 +313,30 @@ def chain_from_urdf(source: str | os.PathLike, actuated: Sequence[str] | None = 
         found = tuple(closures)
     if closures is None or not isinstance(closures, (str, os.PathLike)):
         check_closures(model, found, name, [f"closure {c.frame1} / {c.frame2}" for c in found])
+    limit = settings().MAX_CLOSURES
+    if len(found) > limit:
+        raise InvalidFile(name, f"too many closures: {len(found)}; at most {limit} are "
+                          "accepted (noc.loaders.MAX_CLOSURES)")
+    none_found = closures is None and not found
     if actuated is None:
-        raise InvalidChain(f"{name}: give the actuated joints (actuated=[...], or --actuated on "
-                           "the command line); only a closure file (closures=robot.yaml) gives "
-                           "them by default, as its name_mot")
-    return make_chain(model, found, actuated, name, completion=completion,
-                      q_reference=q_reference, gravity=gravity)
+        raise InvalidChain(f"{name}: " + (f"{NO_CLOSURE}; and give the actuated joints "
+                                          if none_found else "give the actuated joints ")
+                           + "(actuated=[...], or --actuated on the command line); only a "
+                           "closure file (closures=robot.yaml) gives them by default, as its "
+                           "name_mot")
+    try:
+        return make_chain(model, found, actuated, name, completion=completion,
+                          q_reference=q_reference, gravity=gravity)
+    except InvalidChain as exc:
+        if none_found and exc.args and isinstance(exc.args[0], str):
+            exc.args = (f"{name}: {NO_CLOSURE}; {exc.args[0]}", *exc.args[1:])
+        raise
+
+
+#: What a URDF without closures is told (before any count of degrees of freedom).
+NO_CLOSURE = ("no closure found: a URDF is a tree, and none of its frames is a closure pair "
+              "(loop_<id>_point_1/_2 or loop_<id>_frame_1/_2, or onshape-to-robot's "
+              "closing_<name>_1/_2); give the closures as a closure file (closures=robot.yaml, "
+              "or --closures robot.yaml on the command line, with closed_loop, type and "
+              "name_mot), as a list of noc.Closure, or name frame pairs by a convention. "
+              "Without closures the chain is the open tree")

@@ -11,6 +11,8 @@ import tomllib
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
+from noc.errors import shown
+
 from .._io import short
 from ..errors import UsageError
 
@@ -25,7 +27,8 @@ def read(path: str | Path) -> tuple[dict, str]:
     """The parsed TOML file and its text.
 
     Raises:
-        ConfigError: the file does not exist, cannot be read, or is not valid TOML.
+        ConfigError: the file does not exist, cannot be read, is not valid TOML, or is nested
+            too deeply for the parser.
     """
     p = Path(path)
     if p.is_dir():
@@ -41,7 +44,10 @@ def read(path: str | Path) -> tuple[dict, str]:
     try:
         return tomllib.loads(text), text
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{short(p)}: not valid TOML ({exc})") from None
+        raise ConfigError(f"{short(p)}: not valid TOML ({shown(str(exc), 200)})") from None
+    except RecursionError:
+        raise ConfigError(f"{short(p)}: not a configuration: its TOML is nested too deeply "
+                          "(a configuration is nested 2 levels)") from None
 
 
 def is_number(value: object) -> bool:
@@ -69,7 +75,7 @@ class Table:
         self.data = dict(data)
         unknown = sorted(set(self.data) - set(known))
         if unknown:
-            raise self.error(f"[{name}] has unknown key {unknown[0]!r}; valid keys: "
+            raise self.error(f"[{name}] has unknown key {shown(unknown[0])}; valid keys: "
                              + ", ".join(known))
 
     def error(self, text: str) -> ConfigError:
@@ -90,7 +96,7 @@ class Table:
         ok = is_number(value) and (value > low if low_open else value >= low) and value <= high
         if not ok:
             lb = "(" if low_open else "["
-            raise self.error(f"[{self.name}] {key} = {value!r}: expected a number in "
+            raise self.error(f"[{self.name}] {key} = {shown(value)}: expected a number in "
                              f"{lb}{low:g}, {high:g}]" + (f" [{unit}]" if unit else ""))
         return float(value)
 
@@ -98,7 +104,7 @@ class Table:
         """An integer within [low, high]."""
         value = self.data.get(key, default)
         if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-            raise self.error(f"[{self.name}] {key} = {value!r}: expected an integer in "
+            raise self.error(f"[{self.name}] {key} = {shown(value)}: expected an integer in "
                              f"[{low:,}, {high:,}]")
         return value
 
@@ -106,7 +112,7 @@ class Table:
         """True or false."""
         value = self.data.get(key, default)
         if not isinstance(value, bool):
-            raise self.error(f"[{self.name}] {key} = {value!r}: expected true or false")
+            raise self.error(f"[{self.name}] {key} = {shown(value)}: expected true or false")
         return value
 
     def string(self, key: str, default: str, choices: Iterable[str]) -> str:
@@ -114,7 +120,7 @@ class Table:
         value = self.data.get(key, default)
         choices = tuple(choices)
         if value not in choices:
-            raise self.error(f"[{self.name}] {key} = {value!r}: expected one of "
+            raise self.error(f"[{self.name}] {key} = {shown(value)}: expected one of "
                              + ", ".join(choices))
         return value
 
@@ -125,6 +131,6 @@ class Table:
             value = [value]
         if not isinstance(value, list) or not value \
                 or not all(isinstance(v, str) and v.strip() for v in value):
-            raise self.error(f"[{self.name}] {key} = {value!r}: expected a non-empty list "
+            raise self.error(f"[{self.name}] {key} = {shown(value)}: expected a non-empty list "
                              "of names")
         return tuple(value)
