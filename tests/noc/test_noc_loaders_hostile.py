@@ -54,9 +54,8 @@ def never(*args, **kwargs):
 
 def test_a_connect_to_a_missing_site_is_refused_as_mujoco_refuses_it(tmp_path):
     path = write(tmp_path, "five.xml", MJCF.replace('site2="tip2"', 'site2="nosuchsite"'))
-    # Pinocchio alone joins the arm to the world: another mechanism, the same dof count
-    model, points, _ = pin.buildModelAndConstraintsFromMJCF(str(path))
-    assert points[0].joint2_id == 0
+    # Pinocchio's parser alone is not asked here: on such a file it reads past its tables
+    # (the joint it reports is garbage, 0 or any number, and repeated loads have crashed)
     assert mujoco_refuses(path)
     err = refused(noc.chain_from_mjcf, path)
     assert err.path == str(path) and err.line == 46
