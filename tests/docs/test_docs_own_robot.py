@@ -58,20 +58,21 @@ def test_the_page_is_in_the_guide_and_shows_the_files_in_full():
     for name in ("fivebar.urdf", "fivebar.yaml", "fivebar.xml"):
         assert f"```{{literalinclude}} ../robots/fivebar/{name}\n" in text
         assert (FIVEBAR / name).is_file()
-    assert "LEAD (issue 29.5): `noc view --html` goes here" in text
 
 
 def test_every_command_of_the_page_ran_and_printed_its_output(page):
     printed = page["printed"]
     cells = "\n".join(code_cells(PAGE.read_text()))
     commands = re.findall(r'shell\("(.*?)"(?:\s*"(.*?)")?\)', cells, flags=re.S)
-    assert len(commands) == 4
+    assert len(commands) == 5
     for first, rest in commands:
         assert f"$ {first}{rest}" in printed
     assert printed.count("degrees of freedom at the reference pose: 2 (nv 4 - rank 2 of the 3 "
                          "closure rows)") == 2
     assert printed.count("1  point  tip1 -- tip2: 3 rows, rank 2") == 2
     assert "wrote forces.csv" in printed and "wrote forces-mjcf.csv" in printed
+    assert "assembly at the first sample (t = 0 s): elbow1 = " in printed
+    assert "wrote fivebar-cli.html (" in printed
 
 
 def test_the_commands_forces_are_the_noc_forces_and_pass_constraint_dynamics(page):
@@ -86,10 +87,12 @@ def test_the_commands_forces_are_the_noc_forces_and_pass_constraint_dynamics(pag
     assert not wrong.ok(1e-9)
 
 
-def test_the_viewer_page_was_written(page):
+def test_the_viewer_pages_were_written(page):
     html = page["page"]
     assert html.name == "fivebar.html" and html.stat().st_size > 10_000
     assert "My five-bar" in html.read_text()
+    cli_page = html.with_name("fivebar-cli.html").read_text()
+    assert len(cli_page) > 10_000 and "<script src" not in cli_page
 
 
 @pytest.mark.parametrize("yaml_type, kind", [("3d", "point"), ("3D", "point"), ("6d", "frame"),
