@@ -103,18 +103,12 @@ def _forces(par, da, dda, w, piv, tau):
 
 
 @njit(cache=_CACHE, error_model="numpy")
-def _start(par, a, da, x, w, piv):
-    """Refuse a non-finite da or x (3,) (NONFINITE), else prepare the pose of a (_prepare)."""
-    for i in range(3):
-        if not (math.isfinite(da[i]) and math.isfinite(x[i])):
-            return NONFINITE
-    return _prepare(par, a, w, piv)
-
-
-@njit(cache=_CACHE, error_model="numpy")
 def inverse_one(par, a, da, dda, tau, w, piv):
     """Actuator forces of one sample into tau (3,); returns a status code."""
-    st = _start(par, a, da, dda, w, piv)
+    for i in range(3):
+        if not (math.isfinite(da[i]) and math.isfinite(dda[i])):
+            return NONFINITE
+    st = _prepare(par, a, w, piv)
     if st != OK:
         return st
     _forces(par, da, dda, w, piv, tau)
@@ -127,7 +121,10 @@ def inverse_one(par, a, da, dda, tau, w, piv):
 @njit(cache=_CACHE, error_model="numpy")
 def forward_one(par, a, da, f, dda, w, piv):
     """Actuator accelerations under forces f (3,) into dda (3,); returns a status code."""
-    st = _start(par, a, da, f, w, piv)
+    for i in range(3):
+        if not (math.isfinite(da[i]) and math.isfinite(f[i])):
+            return NONFINITE
+    st = _prepare(par, a, w, piv)
     if st != OK:
         return st
     zero = np.zeros(3)
@@ -180,23 +177,11 @@ def forward_one(par, a, da, f, dda, w, piv):
     return OK
 
 
-#: Samples per chunk of the parallel batches (one work buffer each).
-_CHUNK = 512
-
-
 @njit(cache=_CACHE, error_model="numpy")
-def _one(par, a, da, x, out, w, piv, forward):
-    """:func:`forward_one` (x = f, out = dda) or :func:`inverse_one` (x = dda, out = tau)."""
-    if forward:
-        return forward_one(par, a, da, x, out, w, piv)
-    return inverse_one(par, a, da, x, out, w, piv)
-
-
-@njit(cache=_CACHE, error_model="numpy")
-def _serial(par, a, da, x, out, w, piv, forward):
-    """:func:`_one` over N samples; the first failing index (its status in w[-1]) or -1."""
+def inverse_batch(par, a, da, dda, tau, w, piv):
+    """Loop of :func:`inverse_one` over N samples; returns the first failing index or -1."""
     for k in range(a.shape[0]):
-        st = _one(par, a[k], da[k], x[k], out[k], w, piv, forward)
+        st = inverse_one(par, a[k], da[k], dda[k], tau[k], w, piv)
         if st != OK:
             w[NWORK - 1] = st
             return k
@@ -204,35 +189,35 @@ def _serial(par, a, da, x, out, w, piv, forward):
 
 
 @njit(cache=_CACHE, error_model="numpy")
-def _chunk(par, a, da, x, out, status, c, forward):
-    """:func:`_one` over the samples of chunk c, with a work buffer of its own."""
-    w = np.empty(NWORK)
-    piv = np.empty(9, dtype=np.int64)
-    for k in range(c * _CHUNK, min(a.shape[0], (c + 1) * _CHUNK)):
-        status[k] = _one(par, a[k], da[k], x[k], out[k], w, piv, forward)
-
-
-@njit(cache=_CACHE, error_model="numpy")
-def inverse_batch(par, a, da, dda, tau, w, piv):
-    """Loop of :func:`inverse_one` over N samples; returns the first failing index or -1."""
-    return _serial(par, a, da, dda, tau, w, piv, False)
-
-
-@njit(cache=_CACHE, error_model="numpy")
 def forward_batch(par, a, da, f, dda, w, piv):
     """Loop of :func:`forward_one` over N samples; returns the first failing index or -1."""
-    return _serial(par, a, da, f, dda, w, piv, True)
+    for k in range(a.shape[0]):
+        st = forward_one(par, a[k], da[k], f[k], dda[k], w, piv)
+        if st != OK:
+            w[NWORK - 1] = st
+            return k
+    return -1
 
 
 @njit(cache=_CACHE, parallel=True, error_model="numpy")
 def inverse_batch_parallel(par, a, da, dda, tau, status):
     """:func:`inverse_one` over N samples on all cores, in chunks; per-sample status codes."""
-    for c in prange((a.shape[0] + _CHUNK - 1) // _CHUNK):
-        _chunk(par, a, da, dda, tau, status, c, False)
+    n = a.shape[0]
+    chunk = 512
+    for c in prange((n + chunk - 1) // chunk):
+        w = np.empty(NWORK)
+        piv = np.empty(9, dtype=np.int64)
+        for k in range(c * chunk, min(n, (c + 1) * chunk)):
+            status[k] = inverse_one(par, a[k], da[k], dda[k], tau[k], w, piv)
 
 
 @njit(cache=_CACHE, parallel=True, error_model="numpy")
 def forward_batch_parallel(par, a, da, f, dda, status):
     """:func:`forward_one` over N samples on all cores, in chunks; per-sample status codes."""
-    for c in prange((a.shape[0] + _CHUNK - 1) // _CHUNK):
-        _chunk(par, a, da, f, dda, status, c, True)
+    n = a.shape[0]
+    chunk = 512
+    for c in prange((n + chunk - 1) // chunk):
+        w = np.empty(NWORK)
+        piv = np.empty(9, dtype=np.int64)
+        for k in range(c * chunk, min(n, (c + 1) * chunk)):
+            status[k] = forward_one(par, a[k], da[k], f[k], dda[k], w, piv)

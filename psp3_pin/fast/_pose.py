@@ -50,7 +50,7 @@ from .layout import (
 _CACHE = True  # numba caches the compiled kernels on disk beside this file
 
 
-@njit(cache=_CACHE, error_model="numpy")
+@njit(cache=_CACHE, error_model="numpy", inline="always")
 def triangle(w):
     """The sides e1 = S_2 - S_1, e2 = S_3 - S_1, e3 = S_3 - S_2 and e1 x e2, from the S_i in w.
 
@@ -64,7 +64,7 @@ def triangle(w):
     return e1x, e1y, e1z, e2x, e2y, e2z, e3x, e3y, e3z, nx, ny, nz
 
 
-@njit(cache=_CACHE, error_model="numpy")
+@njit(cache=_CACHE, error_model="numpy", inline="always")
 def place(par, w, w0, w1, w2, nx, ny, nz):
     """P, b and R into w from the isogonic weights w_i and the unit normal n of the S_i.
 
