@@ -113,6 +113,20 @@ def samples_option(p: argparse.ArgumentParser, default_text: str, low: int = 3) 
                    help=f"number of time samples ({default_text}; at most {MAX_SAMPLES:,})")
 
 
+def param_option(p: argparse.ArgumentParser, help_text: str = "robot parameter override "
+                 "(repeatable)") -> None:
+    """Add ``--param NAME=VALUE`` (repeatable; read by :func:`params`)."""
+    p.add_argument("--param", action="append", metavar="NAME=VALUE", help=help_text)
+
+
+def overwrite_options(p: argparse.ArgumentParser, what: str = "existing output files",
+                      progress: bool = True) -> None:
+    """Add ``--force`` (overwrite ``what``) and, with ``progress``, ``--quiet``."""
+    p.add_argument("--force", action="store_true", help=f"overwrite {what}")
+    if progress:
+        p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
 def add_common(p: argparse.ArgumentParser) -> None:
     """Options every command takes: ``--debug`` (also after the command's name)."""
     p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,

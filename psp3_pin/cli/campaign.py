@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import argparse
 
-from .sweep import add_options, launch
+from .sweep import add_command, launch
 
 __all__ = ["register", "run"]
 
@@ -29,13 +29,9 @@ examples:
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add the command to the ``psp3`` parser's subcommands; returns its parser."""
-    cp = sub.add_parser("campaign", help="Monte Carlo of computed-torque simulations on a "
-                        "Dask cluster: tracking error, peak force, energy residual",
-                        formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EXAMPLES,
-                        description=DESCRIPTION)
-    add_options(cp, "campaign", "examples/campaign.toml")
-    cp.set_defaults(func=run)
-    return cp
+    return add_command(sub, "campaign", "Monte Carlo of computed-torque simulations on a Dask "
+                       "cluster: tracking error, peak force, energy residual", DESCRIPTION,
+                       EXAMPLES, "examples/campaign.toml", run)
 
 
 def run(args: argparse.Namespace) -> None:

@@ -9,7 +9,16 @@ import numpy as np
 
 from .._io import short, write_csv
 from ..model import CUTS
-from ._common import CheckFailed, Progress, check_memory, integer, number, outputs
+from ._common import (
+    CheckFailed,
+    Progress,
+    check_memory,
+    integer,
+    number,
+    outputs,
+    overwrite_options,
+    param_option,
+)
 from ._common import params as cli_params
 
 __all__ = ["register", "run"]
@@ -52,10 +61,8 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                     help="whole periods written to the CSV, in [1, 1000] (default 1)")
     ex.add_argument("--rate", type=number(1.0, 1e6, unit="Hz"), default=1000.0,
                     help="sampling rate of the CSV in [1, 1e6] Hz (default 1000)")
-    ex.add_argument("--param", action="append", metavar="NAME=VALUE",
-                    help="robot parameter override (repeatable)")
-    ex.add_argument("--force", action="store_true", help="overwrite an existing output file")
-    ex.add_argument("--quiet", action="store_true", help="no progress bar")
+    param_option(ex)
+    overwrite_options(ex, "an existing output file")
     ex.set_defaults(func=run)
     return ex
 

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from ._common import ANGLE, LENGTH
+from ._common import ANGLE, LENGTH, param_option
 from ._common import params as cli_params
 
 __all__ = ["register", "run"]
@@ -18,8 +18,7 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     kin = sub.add_parser("kinematics", help="closed-form direct / inverse kinematics",
                          description="Closed-form kinematics; prints the pose including the "
                          "parasitic motion (x, y, lambda).")
-    kin.add_argument("--param", action="append", metavar="NAME=VALUE",
-                     help="robot parameter override (repeatable)")
+    param_option(kin)
     ksub = kin.add_subparsers(dest="kind", metavar="KIND", required=True)
     kd = ksub.add_parser("direct", help="pose from the actuated positions a1 a2 a3 [m]")
     kd.add_argument("a", nargs=3, type=LENGTH, metavar="A", help="a1 a2 a3 [m]")

@@ -10,7 +10,16 @@ import numpy as np
 
 from .._io import short, write_csv
 from ..errors import UsageError
-from ._common import LENGTH, CheckFailed, Progress, integer, number, outputs
+from ._common import (
+    LENGTH,
+    CheckFailed,
+    Progress,
+    integer,
+    number,
+    outputs,
+    overwrite_options,
+    param_option,
+)
 from ._common import params as cli_params
 
 __all__ = ["register", "run"]
@@ -62,10 +71,8 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     op.add_argument("--output", "-o", help="CSV of the optimised trajectory: t, a1..3, "
                     "da1..3, dda1..3, tau1..3 at the samples")
     op.add_argument("--plot", help="figure: forces and motion against the quintic")
-    op.add_argument("--param", action="append", metavar="NAME=VALUE",
-                    help="robot parameter override (repeatable)")
-    op.add_argument("--force", action="store_true", help="overwrite existing output files")
-    op.add_argument("--quiet", action="store_true", help="no progress bar")
+    param_option(op)
+    overwrite_options(op)
     op.set_defaults(func=run)
     return op
 

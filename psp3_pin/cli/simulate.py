@@ -28,6 +28,7 @@ from ._common import (
     load_trajectory,
     number,
     outputs,
+    param_option,
 )
 from ._common import params as cli_params
 
@@ -243,8 +244,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                      "(default 1e-10)")
     sim.add_argument("--atol", type=number(*ATOL_RANGE), default=1e-12,
                      help="absolute tolerance in [1e-300, 1] (default 1e-12)")
-    sim.add_argument("--param", action="append", metavar="NAME=VALUE",
-                     help="robot parameter override (repeatable), e.g. slider_mass=0.7")
+    param_option(sim, "robot parameter override (repeatable), e.g. slider_mass=0.7")
     sim.add_argument("--output", "-o", required=True, help="CSV file to write")
     sim.add_argument("--plot", help="PNG of the tracking error and the energy balance")
     sim.add_argument("--force", action="store_true", help="overwrite existing output files")

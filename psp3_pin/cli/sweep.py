@@ -55,6 +55,17 @@ def add_options(p: argparse.ArgumentParser, what: str, example: str) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def add_command(sub: argparse._SubParsersAction, name: str, help_text: str,
+                description: str, examples: str, example: str,
+                func: Callable[[argparse.Namespace], None]) -> argparse.ArgumentParser:
+    """A subcommand with the options of ``psp3 sweep`` and ``psp3 campaign`` (one each)."""
+    p = sub.add_parser(name, help=help_text, formatter_class=argparse.RawDescriptionHelpFormatter,
+                       epilog=examples, description=description)
+    add_options(p, name, example)
+    p.set_defaults(func=func)
+    return p
+
+
 def launch(args: argparse.Namespace, config, entry: Callable, chunks: int, label: str,
            figure: Callable, figure_name: str, summary: Callable[[object], str]) -> None:
     """Check the folder, connect, run ``entry``, print the summary and write the figure.
@@ -93,13 +104,9 @@ def launch(args: argparse.Namespace, config, entry: Callable, chunks: int, label
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add the command to the ``psp3`` parser's subcommands; returns its parser."""
-    sw = sub.add_parser("sweep", help="design sweep on a Dask cluster: forces, power, motor "
-                        "torque, conditioning, parasitic motion, workspace coverage",
-                        formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EXAMPLES,
-                        description=DESCRIPTION)
-    add_options(sw, "sweep", "examples/sweep.toml")
-    sw.set_defaults(func=run)
-    return sw
+    return add_command(sub, "sweep", "design sweep on a Dask cluster: forces, power, motor "
+                       "torque, conditioning, parasitic motion, workspace coverage",
+                       DESCRIPTION, EXAMPLES, "examples/sweep.toml", run)
 
 
 def run(args: argparse.Namespace) -> None:

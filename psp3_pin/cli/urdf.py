@@ -6,7 +6,7 @@ import argparse
 
 from .._io import short, write_atomic
 from ..model import CUTS, Psp3Params
-from ._common import outputs
+from ._common import outputs, param_option
 from ._common import params as cli_params
 
 __all__ = ["register", "run"]
@@ -22,8 +22,7 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     urdf.add_argument("--output", "-o", required=True, help="URDF file to write")
     urdf.add_argument("--cut", choices=CUTS, default="spherical",
                       help="which tree to write (default spherical)")
-    urdf.add_argument("--param", action="append", metavar="NAME=VALUE",
-                      help="parameter override (repeatable); vectors as comma lists, angles "
+    param_option(urdf, "parameter override (repeatable); vectors as comma lists, angles "
                       "in degrees")
     urdf.add_argument("--force", action="store_true", help="overwrite an existing file")
     urdf.set_defaults(func=run)

@@ -23,7 +23,7 @@ from .._io import short
 from ..errors import UsageError
 from ..model import CUTS
 from ..viz._meshcat_server import LOOPBACK
-from ._common import load_trajectory, number, outputs, terminate_as_interrupt
+from ._common import load_trajectory, number, outputs, param_option, terminate_as_interrupt
 from ._common import params as cli_params
 
 __all__ = ["register", "run"]
@@ -68,8 +68,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--show-frames", action="store_true", help="draw the platform frame {T}")
     p.add_argument("--cut", choices=CUTS, default="spherical",
                    help="which tree of the robot to draw (default spherical; all look alike)")
-    p.add_argument("--param", action="append", metavar="NAME=VALUE",
-                   help="robot parameter override (repeatable), e.g. rail_radius=0.2")
+    param_option(p, "robot parameter override (repeatable), e.g. rail_radius=0.2")
     out = p.add_argument_group("output")
     out.add_argument("--html", metavar="FILE",
                      help="write a self-contained HTML file and exit (no live server)")

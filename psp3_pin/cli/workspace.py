@@ -9,7 +9,7 @@ import numpy as np
 
 from .._io import short, write_csv
 from ..errors import UsageError
-from ._common import Progress, integer, number, outputs
+from ._common import Progress, integer, number, outputs, overwrite_options, param_option
 from ._common import params as cli_params
 
 __all__ = ["register", "run"]
@@ -34,10 +34,8 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                     help="task grid: tilts in [-tilt_max, tilt_max] [deg] (default 40)")
     ws.add_argument("--plot", help="PNG of the map (task space)")
     ws.add_argument("--output", "-o", help="CSV with one row per sample")
-    ws.add_argument("--param", action="append", metavar="NAME=VALUE",
-                    help="robot parameter override (repeatable)")
-    ws.add_argument("--force", action="store_true", help="overwrite existing output files")
-    ws.add_argument("--quiet", action="store_true", help="no progress bar")
+    param_option(ws)
+    overwrite_options(ws)
     ws.set_defaults(func=run)
     return ws
 
