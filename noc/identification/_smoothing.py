@@ -1,25 +1,29 @@
 """Velocities and accelerations of measured positions by a cubic smoothing spline.
 
-Each actuated joint's positions are fitted by ``scipy.interpolate.make_smoothing_spline(t, q,
-lam=lam)`` (with the samples' least-squares line taken out and put back: the penalty does not
-see a line, and it keeps the numbers that scipy's GCV works on small); the positions are
-replaced by the spline's values and the derivatives are the spline's.
+Each actuated joint's positions are fitted by the cubic smoothing spline of smoothing lam,
+the spline of ``scipy.interpolate.make_smoothing_spline(t, q, lam=lam)`` (computed in
+Reinsch's form by :mod:`._gcv`, with the samples' least-squares line taken out and put back:
+the penalty does not see a line, and it keeps the numbers that GCV works on small); the
+positions are replaced by the spline's values and the derivatives are the spline's.
 
-With ``lam=None`` the smoothing is scipy's generalized cross-validation (GCV) choice, checked
-against the noise level that the fourth differences of the samples give, sigma^2 =
+With ``lam=None`` the smoothing is the generalized cross-validation (GCV) choice of
+:mod:`._gcv` (the same criterion as scipy's ``make_smoothing_spline(lam=None)``, evaluated in
+O(n) by a compiled kernel on a grid of lam: scipy's own search evaluates it some 40 times in
+a Python loop over the samples, 25 s for three joints of 10^4 samples), checked against the
+noise level that the fourth differences of the samples give, sigma^2 =
 mean((Delta^4 q)^2) / 70 (white noise; a smooth motion sampled densely adds little). GCV is
-ill-posed on nearly noise-free data, and scipy finds its minimum by a bounded scalar search
-over lam in (0, N), whose choice there varies with the release and the rounding. So the GCV
-fit stands only when its residual RMS lies between sigma / 10 and 10 sigma; otherwise lam is
+ill-posed on nearly noise-free data, where its minimum is flat and its choice follows the
+rounding. So the GCV fit stands only when its residual RMS lies between sigma / 10 and
+10 sigma; otherwise lam is
 chosen so that the residual RMS equals sigma (Morozov's discrepancy principle, by
-``scipy.optimize.brentq`` on log lam). Whatever scipy's search gives, the fit's residual is at
-the noise level.
+``scipy.optimize.brentq`` on log lam). Whatever GCV gives, the fit's residual is at the noise
+level.
 
 It is a natural cubic spline: its accelerations are forced to zero at the first and last
 sample, so they are biased within a boundary layer at each end (on a smooth motion sampled at
 1 kHz, about 0.1 s with the GCV choice). The samples of the first and last :data:`EDGE` of the
-time span are therefore marked as not to be used. scipy's GCV costs about 1 s per joint for
-4000 samples.
+time span are therefore marked as not to be used. The GCV choice costs about 0.02 s per joint
+for 10^4 samples; each fit is O(n) too.
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ import math
 import numpy as np
 
 from ..errors import ShapeError
+from ._gcv import gcv_lambda, smoothed
 
 __all__ = ["EDGE", "check_smoothing", "noise_level", "smoothing_spline", "spline_derivatives"]
 
@@ -54,40 +59,40 @@ def smoothing_spline(t: np.ndarray, y: np.ndarray, lam: float | None):
     """The smoothing spline of y (N,) over t, a ``scipy.interpolate.BSpline``.
 
     The least-squares line through the samples is taken out before the fit and put back after
-    (exactly: the penalty does not see a line), which keeps scipy's GCV well-posed for
-    samples with a large offset. See the module notes for ``lam=None``.
+    (exactly: the penalty does not see a line), which keeps the GCV well-posed for samples
+    with a large offset. The spline is the natural cubic interpolant of its values at the
+    samples (``make_interp_spline(..., bc_type="natural")``: the smoothing spline is a natural
+    cubic spline, so it is that interpolant). See the module notes for ``lam=None``.
     """
-    from scipy.interpolate import BSpline
+    from scipy.interpolate import make_interp_spline
 
     a, b = np.polynomial.polynomial.polyfit(t, y, 1)
-    spline = _fit(t, y - (a + b * t), lam)
-    knots, k = spline.t, spline.k
-    greville = np.array([knots[i + 1:i + k + 1].mean() for i in range(len(spline.c))])
-    return BSpline(knots, spline.c + a + b * greville, k)
+    g = _fit(t, y - (a + b * t), lam)
+    return make_interp_spline(t, g + (a + b * t), k=3, bc_type="natural")
 
 
-def _fit(t: np.ndarray, y: np.ndarray, lam: float | None):
-    from scipy.interpolate import make_smoothing_spline
+def _fit(t: np.ndarray, y: np.ndarray, lam: float | None) -> np.ndarray:
+    """The smoothing spline's values at the samples (see the module notes)."""
     from scipy.optimize import brentq
 
-    spline = make_smoothing_spline(t, y, lam=lam)
     if lam is not None:
-        return spline
+        return smoothed(t, y, lam)[0]
+    g, rss = smoothed(t, y, float(gcv_lambda(t, y)[0]))
     sigma = noise_level(y)
+    n = len(y)
 
     def misfit(log_lam: float) -> float:
-        r = make_smoothing_spline(t, y, lam=10.0 ** log_lam)(t) - y
-        return math.log(math.sqrt(float(r @ r) / len(r)) + 1e-300) - math.log(sigma)
+        return math.log(math.sqrt(smoothed(t, y, 10.0 ** log_lam)[1] / n) + 1e-300) \
+            - math.log(sigma)
 
-    r = spline(t) - y
-    if sigma / _GCV_TRUST <= math.sqrt(float(r @ r) / len(r)) <= _GCV_TRUST * sigma:
-        return spline
+    if sigma / _GCV_TRUST <= math.sqrt(rss / n) <= _GCV_TRUST * sigma:
+        return g
     lo, hi = -30.0, 10.0  # the residual grows with lam: from interpolation to a line
     if misfit(lo) >= 0.0:
-        return make_smoothing_spline(t, y, lam=10.0 ** lo)
+        return smoothed(t, y, 10.0 ** lo)[0]
     if misfit(hi) <= 0.0:
-        return make_smoothing_spline(t, y, lam=10.0 ** hi)
-    return make_smoothing_spline(t, y, lam=10.0 ** brentq(misfit, lo, hi, xtol=1e-3))
+        return smoothed(t, y, 10.0 ** hi)[0]
+    return smoothed(t, y, 10.0 ** brentq(misfit, lo, hi, xtol=1e-3))[0]
 
 
 def check_smoothing(smoothing: object) -> float | None:

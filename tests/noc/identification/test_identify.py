@@ -106,15 +106,9 @@ def rms(r):
 
 
 def planted_gcv(monkeypatch, choice):
-    """scipy's GCV replaced by a fixed lam, ``choice`` (what another release might choose)."""
-    import scipy.interpolate
-
-    real = scipy.interpolate.make_smoothing_spline
-
-    def planted(x, y, w=None, lam=None, **kwargs):
-        return real(x, y, w, choice if lam is None else lam, **kwargs)
-
-    monkeypatch.setattr(scipy.interpolate, "make_smoothing_spline", planted)
+    """The GCV choice replaced by a fixed lam, ``choice`` (a flat GCV minimum gone astray)."""
+    monkeypatch.setattr("noc.identification._smoothing.gcv_lambda",
+                        lambda t, y: np.array([choice]))
 
 
 W = 2 * np.pi
@@ -132,10 +126,12 @@ def noisy_sine():
 
 
 def test_gcv_is_checked_against_the_noise_level():
-    """Whatever this scipy's GCV search chooses, the fit's residual is at the noise level that
+    """Whatever the GCV search chooses, the fit's residual is at the noise level that
     the fourth differences give, and the derivatives are right (issue 29: what GCV chooses on
     noise-free samples changed with scipy's releases)."""
     from scipy.interpolate import make_smoothing_spline
+
+    from noc.identification._gcv import gcv_lambda
 
     t, y, dd = clean_sine()
     sigma = noise_level(y)
@@ -149,7 +145,7 @@ def test_gcv_is_checked_against_the_noise_level():
     fit = smoothing_spline(t, noisy, None)
     assert rms(fit(t) - noisy) == pytest.approx(1e-5, rel=0.1)
     line = np.polynomial.polynomial.polyval(t, np.polynomial.polynomial.polyfit(t, noisy, 1))
-    gcv = make_smoothing_spline(t, noisy - line)
+    gcv = make_smoothing_spline(t, noisy - line, lam=gcv_lambda(t, noisy - line)[0])
     assert np.abs(fit(t) - gcv(t) - line).max() < 1e-12
     assert np.abs(fit.derivative(2)(t) - gcv.derivative(2)(t)).max() < 1e-9
 
@@ -165,9 +161,9 @@ def test_a_gcv_choice_off_the_noise_level_is_refitted_to_it(monkeypatch, data, l
     sigma = noise_level(y)
     planted_gcv(monkeypatch, lam)
     line = np.polynomial.polynomial.polyval(t, np.polynomial.polynomial.polyfit(t, y, 1))
-    from scipy.interpolate import make_smoothing_spline
+    from noc.identification._gcv import smoothed
 
-    off = rms(make_smoothing_spline(t, y - line)(t) - (y - line))  # the planted choice
+    off = rms(smoothed(t, y - line, lam)[0] - (y - line))  # the planted choice
     assert not sigma / 10 <= off <= 10 * sigma
     fit = smoothing_spline(t, y, None)
     assert rms(fit(t) - y) == pytest.approx(sigma, rel=0.01)
