@@ -15,18 +15,36 @@ writes every such J as J = U U^T with
 for any ten real numbers (alpha, d1, d2, d3, s12, s23, s13, t1, t2, t3), so an unconstrained
 least-squares problem over them only visits consistent sets. Friction coefficients are the
 squares of their variables (>= 0). The problem, solved by ``scipy.optimize.least_squares``
-(Levenberg-Marquardt, with the exact Jacobian), is
+(Levenberg-Marquardt, with the exact Jacobian), is the fit in the data's own metric,
 
-    min  sum_b ((R theta(x) - theta_b_hat)_b / s_b)^2  +  mu^2 |(x - x_0) / u|^2
+    min  e(x)^T Sigma_b^-1 e(x)  +  mu^2 |(x - x_0) / u|^2,   e(x) = R theta(x) - theta_b_hat
 
-with s_b = max(std_b, 1e-6 of the base parameter's natural scale) and mu = 1e-2: the base
-values are matched, and the directions they leave free are pulled gently towards x_0, the
-log-Cholesky parameters of the nominal set (the chain's own by default; a nominal body on the
-boundary of the consistent set, such as a point mass or a planar body, is first made definite
-by a small sphere of 1e-3 of its mass). The units u are 1 for alpha and d (logarithms) and the
-chain's radius of gyration l for s and t [m]; the friction coefficients are pulled towards
-their nominal values in units of max(|nominal|, estimate, 1e-3). In the pseudo-inertia's
-log-Cholesky coordinates the pull is also a barrier: a body cannot collapse onto the boundary.
+with Sigma_b^-1 the information matrix of the estimate (the weighted base regressor's Gram
+matrix over the residual variance, :attr:`noc.Identification.information`): to second order,
+the weighted least-squares residual of the data themselves. Strongly correlated base
+estimates (a weak excitation) are moved together, along the directions the data leave open,
+and not each within its own standard deviation, which would leave the data far behind. The
+covariance gets a floor of (1e-6 of each base parameter's natural scale)^2 on its diagonal, so
+that noise-free data do not make the weights infinite. An identification without the
+information matrix (an older model file) uses diag(std^-2), the old metric.
+
+The second term is the **prior** toward x_0, the log-Cholesky parameters of the nominal set
+(the chain's own by default; a nominal body on the boundary of the consistent set, such as a
+point mass or a planar body, is first made definite by a small sphere of 1e-3 of its mass),
+with the weight mu (``prior``, default :data:`PRIOR` = 1e-2): a deviation of one unit u of a
+coordinate costs as much as mu standard deviations of the data, so the prior decides only the
+directions the data do not determine (a Gaussian prior of standard deviation u / mu per
+coordinate). The units u are 1 for alpha and d (logarithms: a factor e) and the chain's radius
+of gyration l for s and t [m]; the friction coefficients are pulled towards their nominal
+values in units of max(|nominal|, estimate, 1e-3). ``prior=0`` drops the term. In the
+pseudo-inertia's log-Cholesky coordinates the pull is also a barrier: a body cannot collapse
+onto the boundary.
+
+The covariance of the consistent set's base values (:attr:`ConsistentEstimate.covariance`)
+is that of the linearised problem at the solution (Laplace): with G = d(R theta)/dx and H the
+Gauss-Newton Hessian of both terms, G H^-1 G^T. Where the data determine everything it is
+Sigma_b; along the directions they leave open, the prior and the parametrisation bound it.
+:meth:`ConsistentEstimate.predict` gives the forces with their standard deviations.
 A base parameter's natural scale is |R_b c| with c the nominal scales of the standard
 parameters (max(m, 1e-2 m_total) for a mass, times l for a first moment, l^2 for an inertia).
 
@@ -48,14 +66,17 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ..dynamics.friction import Friction
-from ..errors import ShapeError
+from ..dynamics.samples import validated
+from ..errors import InvalidChain, ShapeError
 from ..model.chain import ClosedChain, check_chain
 from ..validation import as_float_array
 from .base import BaseParameters
 from .parameters import friction_of, n_inertial, parameter_names, parameters, with_parameters
 from .records import check_base
+from .regressor import regressor_batch
+from .uncertainty import covariance_factor, prediction_std
 
-__all__ = ["ConsistentEstimate", "Identified", "consistent_estimate", "pseudo_inertia",
+__all__ = ["PRIOR", "ConsistentEstimate", "Identified", "consistent_estimate", "pseudo_inertia",
            "theta_of_log_cholesky"]
 
 
@@ -66,13 +87,16 @@ class Identified(Protocol):
         base: the base parameters identified.
         estimate: their estimate, (nb,).
         std: its standard deviations, (nb,).
+        information: the inverse of its covariance, (nb, nb), or None (then diag(std^-2)).
     """
 
     base: BaseParameters
     estimate: np.ndarray
     std: np.ndarray
+    information: np.ndarray | None
 
-_MU = 1e-2
+#: The default weight mu of the prior toward the nominal set (see the module notes).
+PRIOR = 1e-2
 #: the base residuals' weights are at most 1 / (this fraction of their natural scale)
 _FLOOR = 1e-6
 #: base errors within 3 std plus this fraction of max(|theta_b|, 1e-3 max |theta_b|) are ok
@@ -99,6 +123,11 @@ class ConsistentEstimate:
             base value's scale.
         mismatched: names of the base parameters whose error exceeds the tolerance (the base
             estimate is not consistent there: the set is its projection, not a match).
+        distance: the Mahalanobis distance of the base error in the data's metric,
+            sqrt(e^T Sigma_b^-1 e) (about sqrt(b) or less when the estimate's own noise is all
+            that separates them).
+        covariance: the covariance of the set's base values, (b, b) (the module notes).
+        base: the base parameters (for :meth:`predict`).
     """
 
     theta: np.ndarray
@@ -107,11 +136,47 @@ class ConsistentEstimate:
     chain: ClosedChain = field(repr=False, compare=False)
     tolerance: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]
     mismatched: list[str] = field(default_factory=list)
+    distance: float = math.nan
+    covariance: np.ndarray | None = field(default=None, repr=False, compare=False)
+    base: BaseParameters | None = field(default=None, repr=False, compare=False)
 
     @property
     def ok(self) -> bool:
         """Whether every base value is matched within its tolerance."""
         return not self.mismatched
+
+    def predict(self, qa: np.ndarray, dqa: np.ndarray, ddqa: np.ndarray, *,
+                q_guess: np.ndarray | None = None, return_std: bool = False
+                ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+        """The actuator forces of the consistent set, friction included, Y_b R theta.
+
+        Equal to ``noc.inverse_dynamics(self.chain, ..., friction=self.friction)``.
+
+        Args:
+            qa, dqa, ddqa: actuated positions, velocities, accelerations, (na,) or (N, na).
+            q_guess: as in :func:`noc.inverse_dynamics`.
+            return_std: also return each force's standard deviation,
+                sqrt(diag(Y_b C Y_b^T)) with C = :attr:`covariance`.
+
+        Returns:
+            tau_a, (na,) or (N, na) [N or N m]; with ``return_std``, (tau_a, std).
+
+        Raises:
+            InvalidChain: the estimate was made without its base parameters.
+        """
+        if self.base is None or self.covariance is None:
+            raise InvalidChain("this ConsistentEstimate has no base parameters or covariance; "
+                               "make it with noc.Identification.consistent")
+        (qa_b, dqa_b, ddqa_b), single, guess = validated(
+            self.chain, {"qa": qa, "dqa": dqa, "ddqa": ddqa}, q_guess)
+        Yb = regressor_batch(self.chain, qa_b, dqa_b, ddqa_b, guess, single,
+                             self.base.friction)[..., self.base.independent]
+        tau = Yb @ (self.base.regrouping @ self.theta)
+        if not return_std:
+            return tau[0] if single else tau
+        w, V = np.linalg.eigh(0.5 * (self.covariance + self.covariance.T))
+        std = prediction_std(Yb, V * np.sqrt(np.maximum(w, 0.0)))
+        return (tau[0], std[0]) if single else (tau, std)
 
 
 def pseudo_inertia(theta: np.ndarray) -> np.ndarray:
@@ -173,8 +238,23 @@ def log_cholesky_of(J: np.ndarray) -> np.ndarray:
     return x
 
 
+def _whitening(ident: Identified, floor: np.ndarray) -> np.ndarray:
+    """W (b, b) with |W e|^2 = e^T (Sigma_b + diag(floor^2))^-1 e (the data's metric)."""
+    info = getattr(ident, "information", None)
+    if info is None:
+        cov = np.diag(np.asarray(ident.std, dtype=float) ** 2)
+    else:
+        F = covariance_factor(info)
+        cov = F @ F.T
+    cov = 0.5 * (cov + cov.T) + np.diag(floor ** 2)
+    d = np.sqrt(np.diag(cov))
+    w, V = np.linalg.eigh(cov / np.outer(d, d))
+    return (V / np.sqrt(np.maximum(w, 1e-300))).T / d
+
+
 def consistent_estimate(ident: Identified, chain: ClosedChain,
-                        nominal: np.ndarray | None) -> ConsistentEstimate:
+                        nominal: np.ndarray | None, prior: float = PRIOR
+                        ) -> ConsistentEstimate:
     """The consistent set of :meth:`noc.Identification.consistent` (see the module notes).
 
     Args:
@@ -182,12 +262,18 @@ def consistent_estimate(ident: Identified, chain: ClosedChain,
         chain: the chain whose parameters are sought (the identification's standard names).
         nominal: the standard parameters to pull towards, (p,) (or the p - 2 na inertial ones
             with friction: the friction then pulled towards 0); default the chain's own.
+        prior: the prior's weight mu >= 0 (0: no prior).
 
     Raises:
         InvalidChain: the chain's standard parameters are not those identified.
-        ShapeError: nominal of the wrong shape or not finite.
+        ShapeError: nominal of the wrong shape or not finite; prior not a number >= 0.
     """
     check_chain(chain)
+    if (isinstance(prior, bool) or not isinstance(prior, (int, float, np.integer, np.floating))
+            or not math.isfinite(prior) or prior < 0.0):
+        raise ShapeError("prior", "a finite number >= 0 (the weight of the pull toward the "
+                         "nominal set; 0 for none)", repr(prior))
+    mu = float(prior)
     base = ident.base
     names = parameter_names(chain, friction=base.friction)
     check_base(base, names, base.friction)
@@ -240,7 +326,7 @@ def consistent_estimate(ident: Identified, chain: ClosedChain,
         [c_m, *(c_m * length,) * 3, *(c_m * length**2,) * 6]).reshape(-1)
     c_all[pin_:] = c_f
     scale_b = np.sqrt((R * R) @ (c_all * c_all))
-    s_b = np.maximum(ident.std, _FLOOR * scale_b)
+    W = _whitening(ident, _FLOOR * scale_b)
     cols = np.concatenate([(10 * free[:, None] + np.arange(10)).reshape(-1),
                            np.arange(pin_, p)])  # the standard columns of the free entries
     Rf = R[:, cols]
@@ -254,21 +340,22 @@ def consistent_estimate(ident: Identified, chain: ClosedChain,
     def regulariser(x: np.ndarray) -> np.ndarray:
         r = (x - x0) / x_unit
         r[10 * nfree:] = (x[10 * nfree:] ** 2 - f0) / c_f
-        return _MU * r
+        return mu * r
 
     def residual(x: np.ndarray) -> np.ndarray:
-        return np.concatenate([(Rf @ theta_of(x)[0] - est) / s_b, regulariser(x)])
+        return np.concatenate([W @ (Rf @ theta_of(x)[0] - est), regulariser(x)])
 
-    def jacobian(x: np.ndarray) -> np.ndarray:
+    def jacobian(x: np.ndarray, whiten: bool = True) -> np.ndarray:
         dth = theta_of(x)[1]  # (nfree, 10, 10)
         y = x[10 * nfree:]
         out = np.zeros((len(est) + nx, nx))
         out[:len(est), :10 * nfree] = np.einsum("bki,kij->bkj", Rb, dth).reshape(len(est), -1)
         out[:len(est), 10 * nfree:] = Rf[:, 10 * nfree:] * (2.0 * y)
-        out[:len(est)] /= s_b[:, None]
+        if whiten:
+            out[:len(est)] = W @ out[:len(est)]
         diag = 1.0 / x_unit
         diag[10 * nfree:] = 2.0 * y / c_f
-        out[len(est) + np.arange(nx), np.arange(nx)] = _MU * diag
+        out[len(est) + np.arange(nx), np.arange(nx)] = mu * diag
         return out
 
     with np.errstate(over="ignore", under="ignore"):
@@ -280,5 +367,10 @@ def consistent_estimate(ident: Identified, chain: ClosedChain,
     tolerance = 3.0 * ident.std + OK_RTOL * scale_b
     mismatched = [base.names[i] for i in np.flatnonzero(np.abs(error) > tolerance)]
     friction = friction_of(chain, theta[pin_:]) if base.friction else None
+    # the linearised covariance of the base values at the solution: G H^-1 G^T (Laplace)
+    _, sv, Vt = np.linalg.svd(jacobian(sol.x), full_matrices=False)
+    keep = sv > 1e-12 * sv[0]
+    half = jacobian(sol.x, whiten=False)[:len(est)] @ (Vt[keep].T / sv[keep])
     return ConsistentEstimate(theta, friction, error, with_parameters(chain, theta), tolerance,
-                              mismatched)
+                              mismatched, float(np.linalg.norm(W @ error)), half @ half.T,
+                              base)

@@ -28,25 +28,30 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg
 
 from ..dynamics.samples import validated
 from ..errors import ShapeError
 from ..model.chain import ClosedChain, check_chain
-from ..validation import as_float_array, as_vector, check_finite
+from ..validation import as_float_array, as_vector
+from ._inputs import check_window, field_of, samples_of, times_of, weights_of
 from ._smoothing import EDGE, check_smoothing, spline_derivatives
+from ._wls import RANK_TOL, fit  # noqa: F401 (RANK_TOL: its old import path)
 from .base import BaseParameters, base_parameters
-from .consistent import ConsistentEstimate, consistent_estimate
-from .errors import ExcitationError
+from .consistent import PRIOR, ConsistentEstimate, consistent_estimate
 from .parameters import parameter_names
 from .records import base_from_dict, base_to_dict, check_base
 from .regressor import regressor_batch
+from .uncertainty import (
+    QUANTITIES,
+    WEAK_CONDITION,
+    covariance_factor,
+    extrapolation,
+    prediction_std,
+    ranges_of,
+    weak_excitation,
+)
 
 __all__ = ["REVERSAL_WINDOW", "Identification", "away_from_reversals", "identify"]
-
-#: The data's base regressor is rank-deficient when its smallest singular value (columns
-#: scaled to unit norm) is below this fraction of its largest.
-RANK_TOL = 1e-10
 
 #: At least this many equations per base parameter.
 EQUATIONS_PER_PARAMETER = 3
@@ -78,16 +83,6 @@ def away_from_reversals(t: np.ndarray, dqa: np.ndarray, window: float) -> np.nda
     for k in changes:
         keep &= (t < t[k] - window) | (t > t[k + 1] + window)
     return keep
-
-
-def _check_window(value: object) -> float | None:
-    if value is None:
-        return None
-    if (isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating))
-            or not math.isfinite(value) or value < 0.0):
-        raise ShapeError("reversal_window", "None or a finite number of seconds >= 0",
-                         repr(value))
-    return float(value)
 
 
 @dataclass(frozen=True)
@@ -122,39 +117,108 @@ class Identification:
     chain: ClosedChain = field(repr=False, compare=False)
     friction: bool = False
     used: np.ndarray = field(default=None, repr=False, compare=False)  # type: ignore
+    information: np.ndarray | None = field(default=None, repr=False, compare=False)
+    ranges: np.ndarray | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def covariance(self) -> np.ndarray:
+        """The covariance Sigma_b of the estimate, (b, b): the inverse of ``information``.
+
+        Without an information matrix (a model file of an older release), diag(std^2): the
+        correlations are then unknown (:attr:`full_covariance` is False).
+        """
+        if self.information is None:
+            return np.diag(self.std ** 2)
+        F = covariance_factor(self.information)
+        return F @ F.T
+
+    @property
+    def full_covariance(self) -> bool:
+        """Whether the full covariance is known (the information matrix is kept)."""
+        return self.information is not None
 
     def predict(self, qa: np.ndarray, dqa: np.ndarray, ddqa: np.ndarray, *,
-                q_guess: np.ndarray | None = None) -> np.ndarray:
+                q_guess: np.ndarray | None = None, return_std: bool = False
+                ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
         """The actuator forces of the identified model, Y_b(qa, dqa, ddqa) estimate.
 
         Args:
             qa, dqa, ddqa: actuated positions, velocities, accelerations, (na,) or (N, na).
             q_guess: as in :func:`noc.inverse_dynamics`.
+            return_std: also return each force's standard deviation from the parameters'
+                covariance, sqrt(diag(Y_b Sigma_b Y_b^T)) (:mod:`.uncertainty`; a new
+                measurement adds its noise ``sigma``).
 
         Returns:
-            tau_a, (na,) or (N, na) [N or N m], friction included if identified.
+            tau_a, (na,) or (N, na) [N or N m], friction included if identified; with
+            ``return_std``, (tau_a, std) of the same shapes.
         """
         (qa_b, dqa_b, ddqa_b), single, guess = validated(
             self.chain, {"qa": qa, "dqa": dqa, "ddqa": ddqa}, q_guess)
-        Y = regressor_batch(self.chain, qa_b, dqa_b, ddqa_b, guess, single, self.friction)
-        tau = Y[..., self.base.independent] @ self.estimate
-        return tau[0] if single else tau
+        Yb = regressor_batch(self.chain, qa_b, dqa_b, ddqa_b, guess, single,
+                             self.friction)[..., self.base.independent]
+        tau = Yb @ self.estimate
+        if not return_std:
+            return tau[0] if single else tau
+        std = prediction_std(Yb, covariance_factor(self.information) if self.information
+                             is not None else np.diag(self.std))
+        return (tau[0], std[0]) if single else (tau, std)
+
+    def weak_excitation(self, threshold: float = WEAK_CONDITION) -> str | None:
+        """A sentence naming the least-determined combinations when the data are weak.
+
+        Weak: the condition number of the column-scaled base regressor is above ``threshold``
+        (:data:`noc.identification.uncertainty.WEAK_CONDITION`, 1000). None otherwise, or
+        without an information matrix.
+        """
+        if self.information is None:
+            return None
+        return weak_excitation(self.information, self.base.names, threshold)
+
+    def extrapolation(self, qa: np.ndarray, dqa: np.ndarray, ddqa: np.ndarray,
+                      units: list[str] | None = None) -> list[str]:
+        """Where a motion (N, na) leaves the identified ranges (:func:`.extrapolation`).
+
+        Empty when it stays inside, or when the ranges are not known (an older model file).
+        """
+        if self.ranges is None:
+            return []
+        arrays = [samples_of(x, self.chain.na, name) for x, name in
+                  ((qa, "qa"), (dqa, "dqa"), (ddqa, "ddqa"))]
+        return extrapolation(self.ranges, list(self.chain.actuated), *arrays, units=units)
 
     def consistent(self, chain: ClosedChain | None = None, *,
-                   nominal: np.ndarray | None = None) -> ConsistentEstimate:
-        """A physically consistent standard set with these base values (:mod:`.consistent`)."""
-        return consistent_estimate(self, self.chain if chain is None else chain, nominal)
+                   nominal: np.ndarray | None = None, prior: float = PRIOR
+                   ) -> ConsistentEstimate:
+        """A physically consistent standard set fitted in the data's metric (:mod:`.consistent`).
+
+        Args:
+            chain: the chain whose parameters are sought (default the one identified).
+            nominal: the standard parameters of the prior, (p,) (default the chain's own).
+            prior: the prior's weight mu >= 0 (:data:`noc.identification.consistent.PRIOR`);
+                0 for none.
+        """
+        return consistent_estimate(self, self.chain if chain is None else chain, nominal,
+                                   prior)
 
     def to_dict(self) -> dict:
-        """A JSON-able dict: the base parameters' names, regrouping, estimate, std and fit."""
-        return {**base_to_dict(self.base), "estimate": self.estimate.tolist(),
-                "std": self.std.tolist(), "sigma": self.sigma.tolist(),
-                "rms": self.rms.tolist(), "condition": float(self.condition),
-                "samples": int(self.samples)}
+        """A JSON-able dict: the base parameters, estimate, std, fit, information and ranges."""
+        out = {**base_to_dict(self.base), "estimate": self.estimate.tolist(),
+               "std": self.std.tolist(), "sigma": self.sigma.tolist(),
+               "rms": self.rms.tolist(), "condition": float(self.condition),
+               "samples": int(self.samples)}
+        if self.information is not None:
+            out["information"] = self.information.tolist()
+        if self.ranges is not None:
+            out["ranges"] = {q: self.ranges[k].tolist() for k, q in enumerate(QUANTITIES)}
+        return out
 
     @classmethod
     def from_dict(cls, d: dict, chain: ClosedChain) -> Identification:
         """The identification of :meth:`to_dict`, on ``chain`` (of the same standard names).
+
+        A dict without ``information`` or ``ranges`` (of an older release) is read with them
+        None: :attr:`covariance` is then diagonal and :meth:`extrapolation` says nothing.
 
         Raises:
             ShapeError: a key is missing or of the wrong shape or type.
@@ -165,108 +229,35 @@ class Identification:
         b, na = base.rank, chain.na
         values = {}
         for key, size in (("estimate", b), ("std", b), ("sigma", na), ("rms", na)):
-            values[key] = as_vector(_field(d, key), size, f"model {key}")
-        condition = _field(d, "condition")
-        samples = _field(d, "samples")
+            values[key] = as_vector(field_of(d, key), size, f"model {key}")
+        condition = field_of(d, "condition")
+        samples = field_of(d, "samples")
         if not isinstance(condition, (int, float)) or isinstance(condition, bool):
             raise ShapeError("model condition", "a number", repr(condition))
         if not isinstance(samples, int) or isinstance(samples, bool) or samples < 0:
             raise ShapeError("model samples", "an integer >= 0", repr(samples))
+        information = ranges = None
+        if d.get("information") is not None:
+            information = as_float_array(d["information"], "model information")
+            if information.shape != (b, b) or not np.allclose(information, information.T,
+                                                              rtol=1e-12, atol=0.0):
+                raise ShapeError("model information", f"a symmetric matrix ({b}, {b})",
+                                 information.shape)
+            covariance_factor(information)  # finite, positive definite
+        if d.get("ranges") is not None:
+            r = d["ranges"]
+            if not isinstance(r, dict) or set(r) != set(QUANTITIES):
+                raise ShapeError("model ranges", f"a dict with the keys {', '.join(QUANTITIES)}",
+                                 repr(r)[:60])
+            ranges = np.stack([as_float_array(r[q], f"model ranges {q}") for q in QUANTITIES]) \
+                if all(np.shape(r[q]) == (2, na) for q in QUANTITIES) else None
+            if ranges is None or not np.all(np.isfinite(ranges)) or np.any(ranges[:, 0] >
+                                                                         ranges[:, 1]):
+                raise ShapeError("model ranges", f"finite [least, largest] pairs (2, {na})",
+                                 "another shape or order")
         return cls(base, values["estimate"], values["std"], values["sigma"],
                    np.zeros((0, na)), values["rms"], float(condition), samples, chain,
-                   base.friction, np.zeros(0, dtype=bool))
-
-
-def _field(d: dict, key: str) -> object:
-    if not isinstance(d, dict) or key not in d:
-        raise ShapeError("model", f'a dict with the key "{key}"', type(d).__name__
-                         if not isinstance(d, dict) else f"keys {sorted(d)}")
-    return d[key]
-
-
-def _samples(x: object, na: int, name: str, n: int | None = None) -> np.ndarray:
-    """A batch (N, na) of finite samples (a NaN or inf names its row)."""
-    arr = as_float_array(x, name)
-    expected = f"of shape (N, {na})" if n is None else f"of shape ({n}, {na})"
-    if arr.ndim != 2 or arr.shape[1] != na or (n is not None and arr.shape[0] != n):
-        raise ShapeError(name, expected + " (a batch of samples)", arr.shape)
-    check_finite(arr, name, expected)
-    return arr
-
-
-def _times(t: object, n: int) -> np.ndarray:
-    """Finite, strictly increasing times (n,) [s] (the first offending sample named)."""
-    arr = as_float_array(t, "t")
-    if arr.shape != (n,):
-        raise ShapeError("t", f"of shape ({n},) (one time per sample)", arr.shape)
-    check_finite(arr[:, None], "t", f"of shape ({n},)")
-    steps = np.diff(arr)
-    if np.any(~(steps > 0)):
-        k = int(np.argmax(~(steps > 0))) + 1
-        raise ShapeError("t", "strictly increasing", f"t = {arr[k]!r} after {arr[k - 1]!r}",
-                         row=k)
-    return arr
-
-
-def _weights(weights: object, n: int, na: int) -> np.ndarray | None:
-    """None for "auto", else the weights broadcast to (n, na) (positive, finite)."""
-    if isinstance(weights, str) and weights == "auto":
-        return None
-    if isinstance(weights, str):
-        raise ShapeError("weights", '"auto" or an array of shape (na,) or (N, na)', weights)
-    w = as_float_array(weights, "weights")
-    if w.shape not in ((na,), (n, na)):
-        raise ShapeError("weights", f'"auto" or of shape ({na},) or ({n}, {na})', w.shape)
-    if not np.all(np.isfinite(w)) or not np.all(w > 0):
-        raise ShapeError("weights", "positive and finite (1 / sigma per equation)",
-                         "a value <= 0, NaN or inf")
-    return np.broadcast_to(w, (n, na))
-
-
-def _solve(A: np.ndarray, y: np.ndarray, w: np.ndarray, names: list[str]):
-    """The weighted least-squares x of A x = y: x, and (s, Vt, D) of the scaled SVD."""
-    Aw = A * w[:, None]
-    D = np.linalg.norm(Aw, axis=0)
-    D[D == 0.0] = 1.0
-    # the SVD of the small triangular factor: that of the tall matrix costs 10 times more
-    Q, R = scipy.linalg.qr(Aw / D, mode="economic", check_finite=False)
-    U, s, Vt = scipy.linalg.svd(R, check_finite=False)
-    small = s <= RANK_TOL * s[0]
-    if small.any():
-        null = Vt[small]
-        weight = np.sqrt(np.sum(null * null, axis=0))  # |projection of e_i on the null space|
-        unseen = [names[i] for i in np.flatnonzero(weight > 1e-3)]
-        raise ExcitationError(unseen, int(np.count_nonzero(~small)), len(names))
-    x = (Vt.T @ ((U.T @ (Q.T @ (w * y))) / s)) / D
-    return x, s, Vt, D
-
-
-def fit(Yb: np.ndarray, tau: np.ndarray, weights: np.ndarray | None, names: list[str]):
-    """Weighted least squares of tau (n, na) = Yb (n, na, b) x (see the module notes).
-
-    Returns:
-        estimate (b,), std (b,), sigma (na,), residual (n, na), rms (na,), condition.
-    """
-    n, na, b = Yb.shape
-    A, y = Yb.reshape(n * na, b), tau.reshape(-1)
-    dof_joint = n - b / na
-
-    def sigmas(r: np.ndarray) -> np.ndarray:
-        return np.sqrt(np.sum(r * r, axis=0) / dof_joint)
-
-    if weights is None:  # Gautier's two passes: an ordinary fit gives each joint's sigma
-        x, *_ = _solve(A, y, np.ones(n * na), names)
-        sig = sigmas(tau - Yb @ x)
-        scale = float(np.sqrt(np.mean(tau * tau, axis=0)).max())
-        weights = np.broadcast_to(1.0 / np.maximum(sig, 1e-12 * scale + 1e-300), (n, na))
-    w = np.ascontiguousarray(weights).reshape(-1)
-    x, s, Vt, D = _solve(A, y, w, names)
-    r = tau - Yb @ x
-    wr = w * r.reshape(-1)
-    s2 = float(wr @ wr) / (n * na - b)
-    cov_diag = np.sum((Vt / s[:, None]) ** 2, axis=0) / (D * D) * s2
-    return (x, np.sqrt(cov_diag), sigmas(r), r, np.sqrt(np.mean(r * r, axis=0)),
-            float(s[0] / s[-1]))
+                   base.friction, np.zeros(0, dtype=bool), information, ranges)
 
 
 def identify(chain: ClosedChain, qa: np.ndarray, tau_a: np.ndarray, *,
@@ -316,19 +307,19 @@ def identify(chain: ClosedChain, qa: np.ndarray, tau_a: np.ndarray, *,
     """
     check_chain(chain)
     na = chain.na
-    qa = _samples(qa, na, "qa")
+    qa = samples_of(qa, na, "qa")
     n = qa.shape[0]
-    tau = _samples(tau_a, na, "tau_a", n)
-    times = None if t is None else _times(t, n)
+    tau = samples_of(tau_a, na, "tau_a", n)
+    times = None if t is None else times_of(t, n)
     if (dqa is None) != (ddqa is None):
         raise ShapeError("dqa, ddqa", "both given or both omitted",
                          "only " + ("dqa" if ddqa is None else "ddqa"))
     lam = check_smoothing(smoothing)
-    window = _check_window(reversal_window)
+    window = check_window(reversal_window)
     base = base_parameters(chain, friction=friction) if base is None else \
         check_base(base, parameter_names(chain, friction=friction), friction)
     b = base.rank
-    weights_b = _weights(weights, n, na)
+    weights_b = weights_of(weights, n, na)
     need = math.ceil(EQUATIONS_PER_PARAMETER * b / na)
     if dqa is None:
         if times is None:
@@ -341,7 +332,7 @@ def identify(chain: ClosedChain, qa: np.ndarray, tau_a: np.ndarray, *,
                              "span left out at each end with spline derivatives)", f"{n} samples")
         qa, dqa_v, ddqa_v, used = spline_derivatives(times, qa, lam)
     else:
-        dqa_v, ddqa_v = _samples(dqa, na, "dqa", n), _samples(ddqa, na, "ddqa", n)
+        dqa_v, ddqa_v = samples_of(dqa, na, "dqa", n), samples_of(ddqa, na, "ddqa", n)
         used = np.ones(n, dtype=bool)
     if window is None:
         window = REVERSAL_WINDOW if friction and dqa is None else 0.0
@@ -360,7 +351,8 @@ def identify(chain: ClosedChain, qa: np.ndarray, tau_a: np.ndarray, *,
         guess = chain.q_reference
     Y = regressor_batch(chain, qa, dqa_v, ddqa_v, guess, False, friction)[used]
     Yb = Y[..., base.independent]
-    estimate, std, sigma, residual, rms, condition = fit(
+    estimate, std, sigma, residual, rms, condition, information = fit(
         Yb, tau[used], None if weights_b is None else weights_b[used], base.names)
+    ranges = ranges_of(qa[used], dqa_v[used], ddqa_v[used])
     return Identification(base, estimate, std, sigma, residual, rms, condition, m, chain,
-                          bool(friction), used)
+                          bool(friction), used, information, ranges)
