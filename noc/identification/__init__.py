@@ -5,7 +5,10 @@ plus friction per actuated joint): tau_a = Y_a theta with Y_a = L^T Y_tree (:mod
 :mod:`.parameters`). The base parameters are the independent combinations of them that the
 forces see (:mod:`.base`); :func:`identify` estimates them from measured motions and forces by
 weighted least squares (:mod:`.identify`), and :meth:`Identification.consistent` finds a
-physically consistent standard set with the same base values (:mod:`.consistent`).
+physically consistent standard set fitted in the data's metric (:mod:`.consistent`).
+:mod:`.uncertainty` holds the covariance, the predictions' standard deviations, the
+weak-excitation and extrapolation reports; :func:`cross_validate` the held-out validation
+over time blocks (:mod:`.validation`).
 """
 
 from .base import BaseParameters, base_parameters
@@ -19,7 +22,10 @@ from .identify import (
 )
 from .parameters import INERTIAL_NAMES, parameter_names, parameters, with_parameters
 from .regressor import regressor
+from .uncertainty import WEAK_CONDITION
+from .validation import CrossValidation, cross_validate
 
-__all__ = ["INERTIAL_NAMES", "REVERSAL_WINDOW", "BaseParameters", "ConsistentEstimate",
-           "ExcitationError", "Identification", "away_from_reversals", "base_parameters",
-           "identify", "parameter_names", "parameters", "regressor", "with_parameters"]
+__all__ = ["INERTIAL_NAMES", "REVERSAL_WINDOW", "WEAK_CONDITION", "BaseParameters",
+           "ConsistentEstimate", "CrossValidation", "ExcitationError", "Identification",
+           "away_from_reversals", "base_parameters", "cross_validate", "identify",
+           "parameter_names", "parameters", "regressor", "with_parameters"]

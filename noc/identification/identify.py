@@ -305,6 +305,45 @@ def identify(chain: ClosedChain, qa: np.ndarray, tau_a: np.ndarray, *,
             parameters the data cannot see).
         NotConverged, SingularConfiguration: a sample's state (naming it).
     """
+    prep = prepare(chain, qa, tau_a, t=t, dqa=dqa, ddqa=ddqa, friction=friction,
+                   smoothing=smoothing, base=base, weights=weights, q_guess=q_guess,
+                   reversal_window=reversal_window)
+    return fitted(prep, np.ones(int(prep.used.sum()), dtype=bool))
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """What :func:`identify` fits (for the package's own use).
+
+    The base regressor of the samples used, (m, na, b), their forces (m, na) and weights
+    (m, na) or None, their states, and which of the N samples they are.
+    """
+
+    chain: ClosedChain
+    base: BaseParameters
+    Yb: np.ndarray
+    tau: np.ndarray
+    weights: np.ndarray | None
+    states: tuple[np.ndarray, np.ndarray, np.ndarray]
+    used: np.ndarray
+    friction: bool
+
+
+def fitted(prep: Prepared, keep: np.ndarray) -> Identification:
+    """The identification of the used samples ``keep`` (m,) bool of a :class:`Prepared`."""
+    estimate, std, sigma, residual, rms, condition, information = fit(
+        prep.Yb[keep], prep.tau[keep], None if prep.weights is None else prep.weights[keep],
+        prep.base.names)
+    used = prep.used.copy()
+    used[np.flatnonzero(prep.used)[~keep]] = False
+    ranges = ranges_of(*(x[keep] for x in prep.states))
+    return Identification(prep.base, estimate, std, sigma, residual, rms, condition,
+                          int(keep.sum()), prep.chain, prep.friction, used, information, ranges)
+
+
+def prepare(chain: ClosedChain, qa: np.ndarray, tau_a: np.ndarray, *, t, dqa, ddqa, friction,
+            smoothing, base, weights, q_guess, reversal_window) -> Prepared:
+    """The checks, derivatives and regressor of :func:`identify` (its arguments)."""
     check_chain(chain)
     na = chain.na
     qa = samples_of(qa, na, "qa")
@@ -350,9 +389,6 @@ def identify(chain: ClosedChain, qa: np.ndarray, tau_a: np.ndarray, *,
     if guess is None and chain.completion is None:
         guess = chain.q_reference
     Y = regressor_batch(chain, qa, dqa_v, ddqa_v, guess, False, friction)[used]
-    Yb = Y[..., base.independent]
-    estimate, std, sigma, residual, rms, condition, information = fit(
-        Yb, tau[used], None if weights_b is None else weights_b[used], base.names)
-    ranges = ranges_of(qa[used], dqa_v[used], ddqa_v[used])
-    return Identification(base, estimate, std, sigma, residual, rms, condition, m, chain,
-                          bool(friction), used, information, ranges)
+    return Prepared(chain, base, np.ascontiguousarray(Y[..., base.independent]), tau[used],
+                    None if weights_b is None else weights_b[used],
+                    (qa[used], dqa_v[used], ddqa_v[used]), used, bool(friction))

@@ -190,6 +190,27 @@ def model_checks(chain, traj, tau: np.ndarray, method: str, friction) -> list[tu
              float(np.abs(tau_other - tau[pick]).max() / scale))]
 
 
+def model_std(model, chain, traj) -> np.ndarray:
+    """The forces' standard deviations (N, 3) [N] from an identified model's covariance.
+
+    The covariance of the consistent set's base values when the file has it, else that of
+    the base estimate (diagonal in a file without the information matrix).
+    """
+    import noc
+
+    ident = model.identification
+    base = ident.base
+    cov = model.covariance if model.covariance is not None else ident.covariance
+    w, V = np.linalg.eigh(0.5 * (cov + cov.T))
+    factor = V * np.sqrt(np.maximum(w, 0.0))
+    out = np.empty((len(traj.t), 3))
+    for start in range(0, len(traj.t), 200):
+        sl = slice(start, min(start + 200, len(traj.t)))
+        Y = noc.regressor(chain, traj.a[sl], traj.da[sl], traj.dda[sl], friction=base.friction)
+        out[sl] = np.sqrt(np.sum((base.regressor(Y) @ factor) ** 2, axis=-1))
+    return out
+
+
 def run_with_model(args, name: str, params, smoothing, csv_path: Path, png_path: Path | None,
                    parasitic_path: Path | None, title_of: Callable[[object], str]) -> None:
     """Inverse dynamics with an identified model (``--model``): forces, checks, outputs.
@@ -235,9 +256,11 @@ def run_with_model(args, name: str, params, smoothing, csv_path: Path, png_path:
             progress(sl.stop - sl.start)
         checks = [] if args.no_check else model_checks(chain, traj, tau, method,
                                                        model.friction)
+        std = model_std(model, robot.chain(args.cut), traj)
         torque = None if screw is None else screw.motor_torque(tau, traj.dda)
         cols = traj.as_columns()
         cols.update({f"tau{i + 1}": tau[:, i] for i in range(3)})
+        cols.update({f"tau{i + 1}_std": std[:, i] for i in range(3)})
         if torque is not None:
             cols.update({f"motor_torque{i + 1}": torque[:, i] for i in range(3)})
         over_force = np.abs(tau).max(axis=1) > params.actuator_effort
@@ -256,6 +279,7 @@ def run_with_model(args, name: str, params, smoothing, csv_path: Path, png_path:
             written.append(parasitic_path)
     finally:
         progress.close()
+    notes += [f"--model {short(model.path)}: {note}" for note in model.notes]
     for note in notes:
         print(f"psp3 {args.command}: note: {note}", file=sys.stderr)
     fr = model.friction
@@ -278,6 +302,14 @@ def run_with_model(args, name: str, params, smoothing, csv_path: Path, png_path:
         print("checks: not run (--no-check)")
     print("")
     print("wrote " + ", ".join(short(p) for p in written))
+    print(f"standard deviation of the forces from the model's covariance (tau1_std..tau3_std): "
+          f"up to {std.max():.3g} N, RMS {np.sqrt(np.mean(std ** 2)):.3g} N")
+    beyond = model.identification.extrapolation(traj.a, traj.da, traj.dda, ["m"] * 3)
+    if beyond:
+        print(f"psp3 {args.command}: warning: extrapolation: the motion leaves the range the "
+              f"model was identified on: {'; '.join(beyond)}; its forces there rest on what "
+              "the data barely excited (identify on a motion that covers this one)",
+              file=sys.stderr)
     n_force, n_speed = int(over_force.sum()), int(over_speed.sum())
     if n_force or n_speed:
         print(f"psp3 {args.command}: warning: {n_force} sample(s) beyond the force limit, "

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import sys
+
+import numpy as np
 
 from .._io import short
 from ..model import CUTS
@@ -23,9 +26,12 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                          "smoothing spline of the positions). Weighted least squares (two "
                          "passes, weights from each leg's residual); prints each base "
                          "parameter's estimate, standard deviation and nominal value and the "
-                         "fit's RMS per leg; writes a model file (the base parameters and a "
-                         "physically consistent standard set) that psp3 inverse-dynamics "
-                         "--model reads.")
+                         "fit's RMS per leg, a warning when the excitation is weak, and the "
+                         "held-out prediction RMS of the base estimate, the consistent model "
+                         "and the nominal model (k-fold over time blocks); writes a model file "
+                         "(the base parameters with their information matrix, a physically "
+                         "consistent standard set fitted in the data's metric, the identified "
+                         "ranges) that psp3 inverse-dynamics --model reads.")
     ide.add_argument("--data", "-d", required=True, help="CSV of measurements")
     ide.add_argument("--output", "-o", required=True, help="model file to write (.json)")
     ide.add_argument("--friction", action="store_true",
@@ -41,12 +47,28 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     ide.add_argument("--cut", choices=CUTS, default="floating",
                      help="the chain whose standard parameters are identified (default "
                      "floating: sliders, collars and platform only)")
+    ide.add_argument("--folds", type=_folds, default=5, metavar="K",
+                     help="time blocks of the held-out validation, an integer >= 2, or 0 to "
+                     "skip it (default 5)")
+    ide.add_argument("--prior", type=number(0.0, 1e6), default=None, metavar="MU",
+                     help="weight of the consistent set's pull toward the nominal robot, for "
+                     "the directions the data leave open (default 0.01; 0 for none)")
     ide.add_argument("--param", action="append", metavar="NAME=VALUE",
                      help="robot parameter override of the nominal robot (repeatable)")
     ide.add_argument("--force", action="store_true", help="overwrite an existing output file")
     ide.set_defaults(func=run)
     return ide
 
+
+def _folds(text: str) -> int:
+    word = text.strip()
+    value = int(word) if word.isdigit() else -1
+    if value != 0 and value < 2:
+        raise argparse.ArgumentTypeError(f"{text[:40]!r}: expected 0 or an integer >= 2")
+    return value
+
+
+_folds.__name__ = "folds"  # argparse names the type in its messages
 
 def run(args: argparse.Namespace) -> None:
     """Identify, print the table, write the model file."""
@@ -69,10 +91,17 @@ def run(args: argparse.Namespace) -> None:
                          "file has da1..3, dda1..3, used as given)")
     robot = Psp3(params)
     chain = robot.chain(args.cut)
-    ident = noc.identify(chain, data.a, data.tau, t=data.t, dqa=data.da, ddqa=data.dda,
-                         friction=args.friction, smoothing=lam,
-                         reversal_window=args.reversal_window)
-    consistent = ident.consistent()
+    options = dict(t=data.t, dqa=data.da, ddqa=data.dda, friction=args.friction,
+                   smoothing=lam, reversal_window=args.reversal_window)
+    prior = noc.identification.consistent.PRIOR if args.prior is None else args.prior
+    validation = None
+    if args.folds:
+        validation = noc.identification.cross_validate(chain, data.a, data.tau, **options,
+                                                       folds=args.folds, prior=prior)
+        ident = validation.identification
+    else:
+        ident = noc.identify(chain, data.a, data.tau, **options)
+    consistent = ident.consistent(prior=prior)
     derivatives = "as given" if data.da is not None else (
         "from a smoothing spline (" + ("GCV" if lam in (None, "gcv") else f"lam {lam:g}") + ")")
     print(f"Identification from {short(args.data)}: {len(data.t)} samples over "
@@ -95,9 +124,22 @@ def run(args: argparse.Namespace) -> None:
     match = ("every base value matched within its tolerance (3 std)" if consistent.ok else
              f"NOT matched within 3 std: {', '.join(consistent.mismatched)} (the set is the "
              "nearest consistent one)")
-    print(f"consistent standard set (positive masses and inertias, triangle inequality): "
-          f"largest base error {err:.3g}; {match}")
+    print(f"consistent standard set (positive masses and inertias, triangle inequality), "
+          f"fitted in the data's metric (prior weight {prior:g}): largest base error "
+          f"{err:.3g}; {match}; distance to the base estimate {consistent.distance:.3g} "
+          f"(Mahalanobis, {ident.base.rank} base parameters)")
+    if validation is not None:
+        print("")
+        print(f"held-out validation ({validation.folds} time blocks, each predicted by the "
+              "models fitted on the others):")
+        print(validation.table(["leg 1", "leg 2", "leg 3"]))
+        best = ("base", "consistent", "nominal")[int(np.argmin(validation.rms.mean(axis=1)))]
+        print(f"best on held-out data: the {best} model")
+    weak = ident.weak_excitation()
     written = write_model(paths["--output"], ident, consistent, params, args.cut,
                           overwrite=args.force)
     print("")
     print(f"wrote {short(written)}")
+    if weak is not None:
+        print(f"psp3 identify: warning: {weak}; record an optimised excitation (psp3 excite) "
+              "and identify again", file=sys.stderr)

@@ -5,10 +5,16 @@ A model file holds what identifies the robot it came from and what the forces ne
 - ``format`` (:data:`FORMAT`) and ``version`` (:data:`VERSION`);
 - ``robot``: the :class:`~psp3_pin.Psp3Params` of the nominal robot (SI, radians) and ``cut``;
 - ``identification``: :meth:`noc.Identification.to_dict` (base parameter names, estimates,
-  standard deviations, the regrouping, the standard names, the friction flag);
+  standard deviations, the regrouping, the standard names, the friction flag, the
+  information matrix and the identified ranges of a1..3, their velocities and accelerations);
 - ``consistent``: a physically consistent standard parameter set (``theta`` over
   ``standard_names``, Pinocchio's per-body order) and, with friction, the viscous and Coulomb
-  coefficients of each actuated joint (:class:`noc.Friction`).
+  coefficients of each actuated joint (:class:`noc.Friction`), and the covariance of its base
+  values (``covariance``, b x b).
+
+Files written before the information matrix, the ranges and the covariance were kept (issue
+25) still load: :attr:`IdentifiedModel.notes` then says what they lack (the standard
+deviations ignore the correlations; no extrapolation check).
 
 :func:`read_model` refuses, in one line, a file that is not such a model, a model of another
 robot (another geometry or gravity) or of another cut.
@@ -57,6 +63,11 @@ class IdentifiedModel:
         theta: the consistent standard set, (p,) [kg, kg m, kg m^2].
         friction: the identified friction, or ``None``.
         data: the whole file as read.
+        identification: the :class:`noc.Identification` of the file (its information and
+            ranges None in an older file).
+        covariance: the covariance of the consistent set's base values, (b, b), or None in
+            an older file.
+        notes: what an older file lacks, one sentence each.
     """
 
     path: Path
@@ -69,6 +80,9 @@ class IdentifiedModel:
     theta: np.ndarray
     friction: noc.Friction | None
     data: dict
+    identification: noc.Identification | None = None
+    covariance: np.ndarray | None = None
+    notes: tuple[str, ...] = ()
 
     def chain(self, chain: noc.ClosedChain) -> noc.ClosedChain:
         """``chain`` (the nominal one of the same cut) with the identified inertias."""
@@ -88,7 +102,9 @@ def model_dict(ident: noc.Identification, consistent: noc.ConsistentEstimate,
             "identification": _jsonable(ident.to_dict()),
             "consistent": {"standard_names": names,
                            "theta": [float(v) for v in consistent.theta[:len(names)]],
-                           "friction": friction}}
+                           "friction": friction,
+                           "covariance": None if consistent.covariance is None else
+                           _jsonable(consistent.covariance)}}
 
 
 def write_model(path: str | Path, ident: noc.Identification,
@@ -205,5 +221,37 @@ def read_model(path: str | Path, params: Psp3Params, cut: str,
             friction.coefficients(chain)
         except (KeyError, TypeError, AttributeError, ValueError, noc.NocError) as exc:
             raise _fail(path, f"malformed: consistent.friction ({exc})") from None
+    identification, covariance, notes = _uncertainty(path, ident, cons, chain, friction)
     return IdentifiedModel(path, params, cut, list(names), estimate, std, list(std_names),
-                           theta, friction, data)
+                           theta, friction, data, identification, covariance, notes)
+
+
+def _uncertainty(path: Path, ident: dict, cons: dict, chain: noc.ClosedChain,
+                 friction: noc.Friction | None):
+    """The identification, the consistent covariance and the notes of what a file lacks."""
+    try:
+        identification = noc.Identification.from_dict(ident, chain)
+    except noc.NocError as exc:
+        raise _fail(path, f"malformed: identification ({exc})") from None
+    b = identification.base.rank
+    covariance = None
+    if cons.get("covariance") is not None:
+        rows = cons["covariance"]
+        if not (isinstance(rows, list) and len(rows) == b):
+            raise _fail(path, f"consistent.covariance must be a {b} x {b} matrix")
+        covariance = np.array([_numbers(path, r, b, "a row of consistent.covariance")
+                               for r in rows])
+        if not np.allclose(covariance, covariance.T, rtol=1e-12, atol=0.0) or np.any(
+                np.linalg.eigvalsh(0.5 * (covariance + covariance.T)) < -1e-9 * np.abs(
+                    covariance).max()):
+            raise _fail(path, "consistent.covariance must be symmetric positive semidefinite")
+    notes = []
+    if not identification.full_covariance:
+        notes.append("it has no information matrix (written by an older psp3): the standard "
+                     "deviations ignore the correlations of the base parameters")
+    if identification.ranges is None:
+        notes.append("it has no identified ranges (written by an older psp3): the "
+                     "extrapolation check is skipped")
+    if notes:
+        notes[-1] += "; run psp3 identify again to have them"
+    return identification, covariance, tuple(notes)
