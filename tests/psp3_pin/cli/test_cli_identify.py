@@ -133,7 +133,12 @@ def test_identify_prints_the_table_of_the_identification(measured, tmp_path, cap
 
     path = tmp_path / "m.json"
     assert main(["identify", "--data", str(measured[1]), "--friction", "-o", str(path)]) == 0
-    text = capsys.readouterr().out
+    captured = capsys.readouterr()
+    text = captured.out
+    # the data of psp3 excite are not weak: no warning (issue 25; weak data warn:
+    # tests/psp3_pin/identification/test_predicts.py)
+    assert "weak excitation" not in captured.err
+    assert "held-out validation (5 time blocks" in text
     data = read_measurements(measured[1])
     chain = Psp3().chain("floating")
     ident = noc.identify(chain, data.a, data.tau, t=data.t, dqa=data.da, ddqa=data.dda,
@@ -145,6 +150,7 @@ def test_identify_prints_the_table_of_the_identification(measured, tmp_path, cap
         assert f"{est:12.6g} {std:10.3g} {nom:12.6g} {(est - nom) / std:8.2f}" in line
     assert f"{'fit RMS residual [N]':<24s}" + "".join(f"{v:12.4g}" for v in ident.rms) in text
     assert f"{ident.samples} samples, 28 base parameters" in text
+    assert ident.condition < noc.identification.WEAK_CONDITION
     assert "derivatives as given" in text and "every base value matched" in text
     # the friction of the true robot is found, within a few std
     k = ident.base.names.index("a2.fc")
@@ -193,6 +199,7 @@ def test_inverse_dynamics_with_the_model(measured, model_json, tmp_path, capsys)
                  "floating", "-o", str(out), "--quiet"]) == 0
     captured = capsys.readouterr()
     assert "falls back" not in captured.out and "--method rnea" in captured.err
+    assert "warning: extrapolation" not in captured.err  # the motion identified on
     assert "constraintDynamics reproduces the motion" in captured.out and "PASS" in captured.out
     header, data = read_csv(out)
     tau = data[:, header.index("tau1"):header.index("tau3") + 1]
