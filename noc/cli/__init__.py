@@ -4,7 +4,9 @@
 
     noc info ROBOT
     noc inverse-dynamics ROBOT --trajectory motion.csv --output forces.csv|- [--q-guess Q]
-                         [--no-check] [--force] [--quiet]
+                         [--model model.json] [--no-check] [--force] [--quiet]
+    noc identify ROBOT --data log.csv --output model.json [--friction] [--smoothing LAM|gcv]
+                 [--reversal-window S] [--folds K] [--prior MU] [--q-guess Q] [--force]
     noc view ROBOT [--trajectory motion.csv] [--q-guess Q] [--html OUT [--force]]
              [--no-browser] [--host ADDRESS]
 
@@ -31,7 +33,7 @@ from collections.abc import Sequence
 
 import noc
 
-from . import info, inverse_dynamics, view
+from . import identify, info, inverse_dynamics, view
 from ._common import CheckFailed, Parser, UsageError, joint_unit
 from .output import short
 from .signals import INTERRUPTED, TERMINATED, Terminated, terminate_as_interrupt
@@ -42,7 +44,7 @@ from .signals import INTERRUPTED, TERMINATED, Terminated, terminate_as_interrupt
 __all__ = ["get_argument_parser", "joint_unit", "main"]
 
 #: The command modules, in the order of ``noc --help``.
-COMMANDS = (info, inverse_dynamics, view)
+COMMANDS = (info, inverse_dynamics, identify, view)
 
 
 def get_argument_parser() -> argparse.ArgumentParser:

@@ -70,7 +70,8 @@ def _worst(values: np.ndarray, index: np.ndarray) -> tuple[float, int]:
 
 
 def run_checks(chain: noc.ClosedChain, result: noc.InverseDynamicsResult, qa: np.ndarray,
-               dqa: np.ndarray, ddqa: np.ndarray, index: np.ndarray) -> list[Check]:
+               dqa: np.ndarray, ddqa: np.ndarray, index: np.ndarray,
+               friction: noc.Friction | None = None) -> list[Check]:
     """The checks at the samples ``index`` of the motion.
 
     Args:
@@ -78,11 +79,13 @@ def run_checks(chain: noc.ClosedChain, result: noc.InverseDynamicsResult, qa: np
         result: the command's states and forces at those samples, (k, ...) arrays.
         qa, dqa, ddqa: the prescribed motion at those samples, (k, na).
         index: the samples' indices in the motion, (k,).
+        friction: the joints' friction the forces include (an identified model's).
     """
     acc = np.empty(len(index))
     for i in range(len(index)):
         check = noc.check_constraint_dynamics(chain, qa[i], dqa[i], ddqa[i],
-                                              q_guess=result.q[i], tau_a=result.tau_a[i])
+                                              q_guess=result.q[i], tau_a=result.tau_a[i],
+                                              friction=friction)
         acc[i] = float(np.max(check.acceleration_error))
     res = np.atleast_2d(result.constraint_residual())
     scale_v = np.maximum(np.linalg.norm(np.atleast_2d(result.dq), axis=1), 1.0)

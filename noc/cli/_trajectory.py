@@ -13,7 +13,7 @@ from __future__ import annotations
 import csv
 import os
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.interpolate import make_interp_spline
@@ -41,6 +41,8 @@ class Trajectory:
         qa, dqa, ddqa: actuated positions, velocities, accelerations, (N, na) [m or rad, /s,
             /s^2].
         lines: the 1-based line of each sample in the file, (N,).
+        extra: the further columns asked for (``read_trajectory(..., extra=)``), by name, (N,).
+        given: whether the file gave the derivative columns (else they are the spline's).
     """
 
     path: str
@@ -49,25 +51,29 @@ class Trajectory:
     dqa: np.ndarray
     ddqa: np.ndarray
     lines: np.ndarray
+    extra: dict[str, np.ndarray] = field(default_factory=dict)
+    given: bool = False
 
     def where(self, k: int) -> str:
         """Sample ``k`` (0-based) in words: the file, its line and its time."""
         return f"{short(self.path)}, line {int(self.lines[k])} (t = {self.t[k]:.6g} s)"
 
 
-def _header(path: str, first: list[str], joints: Sequence[str]) -> tuple[list[str], bool]:
+def _header(path: str, first: list[str], joints: Sequence[str],
+            extra: Sequence[str] = ()) -> tuple[list[str], bool]:
     """The header's columns, and whether the derivative columns are given."""
     header = [h.strip() for h in first]
     deriv = [f"d{j}" for j in joints] + [f"dd{j}" for j in joints]
-    known = ["t", *joints, *deriv]
+    known = ["t", *joints, *extra, *deriv]
     for h in header:
         if h not in known:
             raise UsageError(f"{path}: unknown column {short(h, 40)!r}; the columns are t, one "
-                             f"per actuated joint ({', '.join(joints)}), and optionally all of "
-                             f"{', '.join(deriv)}")
+                             f"per actuated joint ({', '.join(joints)}), "
+                             + (f"{', '.join(extra)}, " if extra else "")
+                             + f"and optionally all of {', '.join(deriv)}")
     if len(set(header)) != len(header):
         raise UsageError(f"{path}: a column is named twice in the header")
-    for h in ("t", *joints):
+    for h in ("t", *joints, *extra):
         if h not in header:
             raise UsageError(f"{path}: missing column {h!r}; the columns are t and one per "
                              f"actuated joint: {', '.join(joints)}")
@@ -94,7 +100,8 @@ def estimated_rows(path: str) -> int:
 
 
 def read_trajectory(path: str, joints: Sequence[str],
-                    before: Callable[[int], None] | None = None) -> Trajectory:
+                    before: Callable[[int], None] | None = None,
+                    extra: Sequence[str] = ()) -> Trajectory:
     """The samples of a trajectory CSV, read in chunks of :data:`CHUNK` rows.
 
     Args:
@@ -102,6 +109,8 @@ def read_trajectory(path: str, joints: Sequence[str],
         joints: the actuated joints, the names of the position columns.
         before: called with the estimated number of rows (:func:`estimated_rows`) before the
             rows are read, e.g. to refuse a run larger than the memory before it starts.
+        extra: further columns the file must have (e.g. the measured forces ``tau_<joint>``
+            of ``noc identify``), returned in :attr:`Trajectory.extra`.
 
     Raises:
         UsageError: naming the file (and the line): unreadable, too large, no header, a
@@ -123,7 +132,7 @@ def read_trajectory(path: str, joints: Sequence[str],
             if first is None:
                 raise UsageError(f"{name}: empty; the first line must name the columns t, "
                                  f"{', '.join(joints)}")
-            header, present = _header(name, first, joints)
+            header, present = _header(name, first, joints, extra)
             width = len(header)
             chunks, line_chunks = [], []
             block, lines, n = np.empty((CHUNK, width)), np.empty(CHUNK, dtype=np.int64), 0
@@ -173,7 +182,8 @@ def read_trajectory(path: str, joints: Sequence[str],
         spline = make_interp_spline(t, qa, k=5)
         dqa, ddqa = spline.derivative(1)(t), spline.derivative(2)(t)
         del spline
+    columns = {h: np.ascontiguousarray(data[:, col[h]]) for h in extra}
     del data
     if not (np.all(np.isfinite(dqa)) and np.all(np.isfinite(ddqa))):
         raise UsageError(f"{name}: the spline's derivatives are not finite; check t")
-    return Trajectory(os.fspath(path), t, qa, dqa, ddqa, line_of)
+    return Trajectory(os.fspath(path), t, qa, dqa, ddqa, line_of, columns, bool(present))

@@ -28,9 +28,11 @@ from ._common import (
     joint_unit,
     load_robot,
     parse_q_guess,
+    speed_unit,
     warn,
 )
 from ._limits import Limit, file_limits
+from ._model import read_model
 from ._trajectory import Trajectory, read_trajectory
 from .output import STDOUT, check_distinct, check_writable, csv_rows, short
 from .resources import Progress, check_memory
@@ -62,6 +64,11 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--output", "-o", metavar="FILE.csv", required=True,
                    help="columns t and tau_<joint> [N or N m]; '-' writes the CSV to the "
                         "standard output (the report then goes to stderr)")
+    p.add_argument("--model", metavar="MODEL.json",
+                   help="the forces of an identified model (noc identify --output): its "
+                        "consistent inertias and friction, with their standard deviations "
+                        "(columns tau_<joint>_std) and a warning where the motion leaves the "
+                        "identified range")
     p.add_argument("--force", action="store_true", help="replace an existing output")
     p.add_argument("--no-check", action="store_true",
                    help="skip the checks (constraintDynamics, closure residuals)")
@@ -149,13 +156,16 @@ def assembly_line(chain: noc.ClosedChain, q: np.ndarray, t0: float) -> str:
 
 def compute(chain: noc.ClosedChain, traj: Trajectory, q_guess: np.ndarray | None,
             write: Callable[[np.ndarray], None], progress: Callable[[int], None],
-            peaks: _Peaks, index: np.ndarray) -> tuple[noc.InverseDynamicsResult | None,
-                                                       np.ndarray]:
+            peaks: _Peaks, index: np.ndarray, friction: noc.Friction | None = None,
+            extra: Callable[[slice, np.ndarray | None], np.ndarray] | None = None
+            ) -> tuple[noc.InverseDynamicsResult | None, np.ndarray]:
     """The forces chunk by chunk; returns the states at the checked samples and the first q.
 
-    Each chunk is one call of :func:`noc.inverse_dynamics_result`; with ``q_guess`` the first
-    chunk starts from it and each later one from the previous chunk's last configuration (the
-    API's continuation along a batch, carried over the chunks).
+    Each chunk is one call of :func:`noc.inverse_dynamics_result` (with ``friction``); with
+    ``q_guess`` the first chunk starts from it and each later one from the previous chunk's
+    last configuration (the API's continuation along a batch, carried over the chunks).
+    ``extra(chunk, guess)`` gives further columns of the chunk's rows (e.g. the forces'
+    standard deviations of an identified model).
     """
     n, guess, first = len(traj.t), q_guess, None
     kept: dict[str, list[np.ndarray]] = {k: [] for k in ("tau_a", "q", "dq", "ddq", "lam")}
@@ -163,7 +173,8 @@ def compute(chain: noc.ClosedChain, traj: Trajectory, q_guess: np.ndarray | None
         sl = slice(start, min(start + CHUNK, n))
         try:
             res = noc.inverse_dynamics_result(chain, traj.qa[sl], traj.dqa[sl],
-                                              traj.ddqa[sl], q_guess=guess)
+                                              traj.ddqa[sl], q_guess=guess, friction=friction)
+            more = () if extra is None else (extra(sl, guess),)
         except noc.NocError as exc:
             raise located(exc, traj, start, chain) from None
         if not np.all(np.isfinite(res.tau_a)):
@@ -172,7 +183,7 @@ def compute(chain: noc.ClosedChain, traj: Trajectory, q_guess: np.ndarray | None
                              "trajectory and the robot")
         if first is None:
             first = res.q[0].copy()
-        write(np.column_stack([traj.t[sl], res.tau_a]))
+        write(np.column_stack([traj.t[sl], res.tau_a, *more]))
         peaks.add(start, res.tau_a, traj.dqa[sl])
         here = index[(index >= sl.start) & (index < sl.stop)] - start
         for key, value in (("tau_a", res.tau_a), ("q", res.q), ("dq", res.dq),
@@ -193,8 +204,17 @@ def run(args: argparse.Namespace) -> None:
     out = check_writable(args.output, args.force, stdout=True)
     check_distinct({**inputs(args), "--trajectory": args.trajectory}, {"--output": out})
     report = sys.stderr if str(out) == STDOUT else sys.stdout
+    if args.model is not None:
+        check_distinct({"--model": args.model}, {"--output": out})
     chain = load_robot(args)
     q_guess = parse_q_guess(args.q_guess, chain)
+    model = None if args.model is None else read_model(args.model, chain)
+    nominal, friction, extra = chain, None, None
+    if model is not None:
+        chain, friction = model.chain(nominal), model.friction
+
+        def extra(sl: slice, guess: np.ndarray | None) -> np.ndarray:
+            return model.std(nominal, traj.qa[sl], traj.dqa[sl], traj.ddqa[sl], guess)
     per_sample = BYTES_PER_SAMPLE * max(1, chain.na)
     traj = read_trajectory(args.trajectory, chain.actuated,  # refused before it is read
                            before=lambda rows: check_memory(rows, per_sample, "samples"))
@@ -207,9 +227,12 @@ def run(args: argparse.Namespace) -> None:
     index = np.array([], dtype=int) if args.no_check else _checks.check_indices(n)
     progress = Progress(n, "inverse dynamics", not args.quiet, always=n >= LONG_RUN)
     try:
-        with csv_rows(out, ["t", *(f"tau_{a}" for a in joints)],
-                      overwrite=args.force) as rows:
-            checked, first = compute(chain, traj, q_guess, rows.write, progress, peaks, index)
+        header = ["t", *(f"tau_{a}" for a in joints)]
+        if model is not None:
+            header += [f"tau_{a}_std" for a in joints]
+        with csv_rows(out, header, overwrite=args.force) as rows:
+            checked, first = compute(chain, traj, q_guess, rows.write, progress, peaks, index,
+                                     friction, extra)
     finally:
         progress.close()
     print(assembly_line(chain, first, traj.t[0]), file=report)
@@ -219,14 +242,26 @@ def run(args: argparse.Namespace) -> None:
     failed = []
     if checked is not None:
         checks = _checks.run_checks(chain, checked, traj.qa[index], traj.dqa[index],
-                                    traj.ddqa[index], index)
+                                    traj.ddqa[index], index, friction)
         print("\n".join(_checks.table(checks, len(index), n)), file=report)
         failed = [c for c in checks if not c.passed]
     else:
         print("checks: not run (--no-check)", file=report)
     print(f"wrote {'the standard output' if str(out) == STDOUT else short(out)}", file=report)
+    if model is not None:
+        print(f"model {short(args.model)}: the consistent set of {model.identification.base.rank}"
+              " base parameters" + (", friction" if friction is not None else "")
+              + "; tau_<joint>_std from its covariance", file=report)
     for text in peaks.warnings(joints, units, traj):
         warn(args.command, text)
+    if model is not None:
+        beyond = model.identification.extrapolation(
+            traj.qa, traj.dqa, traj.ddqa,
+            [speed_unit(chain.model, a).split("/")[0] for a in joints])
+        if beyond:
+            warn(args.command, "extrapolation: the motion leaves the range the model was "
+                 f"identified on: {'; '.join(beyond)}; its forces there rest on what the data "
+                 "barely excited (identify on a motion that covers this one)")
     if failed:
         names = "; ".join(f"{c.text} ({c.residual:.2e} > {c.threshold:.1e}, worst at "
                           f"{traj.where(c.worst)})" for c in failed)
