@@ -256,6 +256,10 @@ def main(argv=None) -> int:
         timed(lambda A=A, V=V, W=W: noc.identify(chain, A, tau_id, dqa=V, ddqa=W, friction=True,
                                                  base=id_base), number=1, repeat=3),
         per="run", extra={"cut": "spherical", "n": 10_000})
+    # issue 25: identify from positions only (GCV spline), 10^4 and 10^5 samples, wall time
+    import identification as identification_bench  # benchmarks/identification.py
+
+    rows.extend(identification_bench.rows(args.quick))
     big = aggressive().sample(100_000)
     A, V, W = (np.ascontiguousarray(x) for x in (big.a, big.da, big.dda))
     tracemalloc.start()
@@ -342,6 +346,9 @@ def main(argv=None) -> int:
         # issue 15: "10^4 samples identify in a few seconds" [s]
         "noc.identify, 1e4 samples of the 3-PSP, seconds (a few)":
             next(r for r in rows if r["name"].startswith("noc.identify, 1e4"))["median"],
+        **{f"noc.identify, {r['n']:.0e} samples from positions only, seconds <= "
+           f"{r['target_s']:g}": r["median"] for r in rows if r["group"] == "identification"
+           and "positions only" in r["name"]},
         "FastDynamics.inverse_derivatives, one sample <= 5 x FastDynamics.inverse":
             next(r for r in rows if r["name"].startswith("FastDynamics.inverse_derivatives ("))[
                 "ratio_to_inverse"],
