@@ -80,8 +80,9 @@ def cross_validate(chain: ClosedChain, qa: np.ndarray, tau_a: np.ndarray, *,
     """k-fold validation over time blocks (see the module notes).
 
     Args:
-        chain, qa, tau_a, t, dqa, ddqa, friction, smoothing, base, weights, q_guess,
-            reversal_window: as in :func:`noc.identify`.
+        chain, qa, tau_a: as in :func:`noc.identify`, and so are the keywords ``t``, ``dqa``,
+            ``ddqa``, ``friction``, ``smoothing``, ``base``, ``weights``, ``q_guess`` and
+            ``reversal_window``.
         folds: the number of blocks, >= 2; each training set must still hold 3 equations per
             base parameter.
         nominal_friction: the nominal model's friction (default none).
