@@ -19,8 +19,12 @@ def _solve(A: np.ndarray, y: np.ndarray, w: np.ndarray, names: list[str]):
     Aw = A * w[:, None]
     D = np.linalg.norm(Aw, axis=0)
     D[D == 0.0] = 1.0
-    # the SVD of the small triangular factor: that of the tall matrix costs 10 times more
-    Q, R = scipy.linalg.qr(Aw / D, mode="economic", check_finite=False)
+    # the SVD of the small triangular factor: that of the tall matrix costs 10 times more;
+    # the right-hand side as a last column gives Q^T (w y) without forming Q
+    b = A.shape[1]
+    Rz = scipy.linalg.qr(np.column_stack([Aw / D, w * y]), mode="r", overwrite_a=True,
+                         check_finite=False)[0]
+    R, qty = Rz[:b, :b], Rz[:b, b]
     U, s, Vt = scipy.linalg.svd(R, check_finite=False)
     small = s <= RANK_TOL * s[0]
     if small.any():
@@ -28,7 +32,7 @@ def _solve(A: np.ndarray, y: np.ndarray, w: np.ndarray, names: list[str]):
         weight = np.sqrt(np.sum(null * null, axis=0))  # |projection of e_i on the null space|
         unseen = [names[i] for i in np.flatnonzero(weight > 1e-3)]
         raise ExcitationError(unseen, int(np.count_nonzero(~small)), len(names))
-    x = (Vt.T @ ((U.T @ (Q.T @ (w * y))) / s)) / D
+    x = (Vt.T @ ((U.T @ qty) / s)) / D
     return x, s, Vt, D
 
 
