@@ -123,8 +123,16 @@ def run(args: argparse.Namespace) -> None:
     prior = noc.identification.consistent.PRIOR if args.prior is None else args.prior
     validation = None
     if args.folds:
-        validation = noc.identification.cross_validate(chain, data.qa, tau, **options,
-                                                       folds=args.folds, prior=prior)
+        try:
+            validation = noc.identification.cross_validate(chain, data.qa, tau, **options,
+                                                           folds=args.folds, prior=prior)
+        except noc.ShapeError as exc:
+            if exc.name != "folds":
+                raise
+            print(f"noc identify: note: held-out validation skipped: the data are too few for "
+                  f"{args.folds} blocks (give --folds with at most {exc.expected.split()[2]}, "
+                  "or 0)", file=sys.stderr)
+    if validation is not None:
         ident = validation.identification
     else:
         ident = noc.identify(chain, data.qa, tau, **options)

@@ -349,3 +349,16 @@ def test_identify_reports_a_consistent_set_that_misses_the_base_values(measured,
     names = noc.base_parameters(Psp3().chain("floating")).names
     assert f"NOT matched within 3 std: {names[0]}, {names[3]}" in text
     assert "every base value matched" not in text
+
+
+def test_identify_skips_a_validation_the_data_cannot_hold(measured, tmp_path, capsys):
+    """Too many time blocks for the samples: the identification runs, the note says why the
+    validation did not, and what to give."""
+    assert main(["identify", "--data", str(measured[1]), "--folds", "300",
+                 "-o", str(tmp_path / "m.json")]) == 0
+    captured = capsys.readouterr()
+    assert "held-out validation skipped: the data are too few for 300 blocks" in captured.err
+    assert "held-out RMS" not in captured.out and (tmp_path / "m.json").exists()
+    assert main(["identify", "--data", str(measured[1]), "--folds", "0",
+                 "-o", str(tmp_path / "n.json")]) == 0
+    assert "held-out" not in capsys.readouterr().out
