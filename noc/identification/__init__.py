@@ -6,9 +6,9 @@ plus friction per actuated joint): tau_a = Y_a theta with Y_a = L^T Y_tree (:mod
 forces see (:mod:`.base`); :func:`identify` estimates them from measured motions and forces by
 weighted least squares (:mod:`.identify`), and :meth:`Identification.consistent` finds a
 physically consistent standard set fitted in the data's metric (:mod:`.consistent`).
-:mod:`.uncertainty` holds the covariance, the predictions' standard deviations, the
-weak-excitation and extrapolation reports; :func:`cross_validate` the held-out validation
-over time blocks (:mod:`.validation`).
+``noc.identification.uncertainty`` holds the covariance, the predictions' standard
+deviations, the weak-excitation and extrapolation reports; :func:`cross_validate` the
+held-out validation over time blocks (``noc.identification.validation``).
 """
 
 from .base import BaseParameters, base_parameters

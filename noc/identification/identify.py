@@ -104,6 +104,12 @@ class Identification:
         friction: whether the parameters include friction.
         used: which of the samples given were used, (N,) bool (all, unless the derivatives
             came from the spline).
+        information: the information matrix of the estimate, (b, b): A^T A / s^2 with A the
+            weighted base regressor (columns of the base parameters) and s^2 the weighted
+            residual's variance; the inverse of :attr:`covariance`. None when read from an
+            older model dict.
+        ranges: the least and largest actuated position, velocity and acceleration of the
+            samples used, (3, 2, na) [m or rad, /s, /s^2]; None when read from an older dict.
     """
 
     base: BaseParameters
@@ -146,7 +152,7 @@ class Identification:
             qa, dqa, ddqa: actuated positions, velocities, accelerations, (na,) or (N, na).
             q_guess: as in :func:`noc.inverse_dynamics`.
             return_std: also return each force's standard deviation from the parameters'
-                covariance, sqrt(diag(Y_b Sigma_b Y_b^T)) (:mod:`.uncertainty`; a new
+                covariance, sqrt(diag(Y_b Sigma_b Y_b^T)) (``noc.identification.uncertainty``; a new
                 measurement adds its noise ``sigma``).
 
         Returns:
@@ -168,7 +174,7 @@ class Identification:
         """A sentence naming the least-determined combinations when the data are weak.
 
         Weak: the condition number of the column-scaled base regressor is above ``threshold``
-        (:data:`noc.identification.uncertainty.WEAK_CONDITION`, 1000). None otherwise, or
+        (:data:`noc.identification.WEAK_CONDITION`, 1000). None otherwise, or
         without an information matrix.
         """
         if self.information is None:
@@ -177,7 +183,11 @@ class Identification:
 
     def extrapolation(self, qa: np.ndarray, dqa: np.ndarray, ddqa: np.ndarray,
                       units: list[str] | None = None) -> list[str]:
-        """Where a motion (N, na) leaves the identified ranges (:func:`.extrapolation`).
+        """Where a motion (N, na) leaves the identified ranges, one sentence each.
+
+        E.g. ``"a1 velocity up to 0.31 m/s, 0.12 m/s above the identified range [-0.19,
+        0.19] m/s (32% of its span), at 350 of 2001 samples"`` (``units``: each joint's
+        position unit, ``"m"`` or ``"rad"``, for the text).
 
         Empty when it stays inside, or when the ranges are not known (an older model file).
         """
