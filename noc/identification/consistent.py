@@ -36,9 +36,11 @@ coordinate costs as much as mu standard deviations of the data, so the prior dec
 directions the data do not determine (a Gaussian prior of standard deviation u / mu per
 coordinate). The units u are 1 for alpha and d (logarithms: a factor e) and the chain's radius
 of gyration l for s and t [m]; the friction coefficients are pulled towards their nominal
-values in units of max(|nominal|, estimate, 1e-3). ``prior=0`` drops the term. In the
-pseudo-inertia's log-Cholesky coordinates the pull is also a barrier: a body cannot collapse
-onto the boundary.
+values in units of max(|nominal|, estimate, 1e-3). In the pseudo-inertia's log-Cholesky
+coordinates the pull is also a barrier: a body cannot collapse onto the boundary.
+``prior=0`` drops the term and the barrier with it: a body the data barely see may then
+drift to the boundary of the consistent set (a degenerate but physical body) and the fit
+stall there, a little farther from the data than with the default weight.
 
 The covariance of the consistent set's base values (:attr:`ConsistentEstimate.covariance`)
 is that of the linearised problem at the solution (Laplace): with G = d(R theta)/dx and H the

@@ -137,3 +137,30 @@ def test_log_cholesky_round_trip_and_jacobian():
         e[k] = h
         fd = (theta_of_log_cholesky(x + e)[0] - theta_of_log_cholesky(x - e)[0]) / (2 * h)
         assert np.abs(dtheta[:, :, k] - fd).max() < 1e-8 * max(1.0, np.abs(fd).max())
+
+
+def test_the_prior_weight_decides_how_far_the_nominal_pulls():
+    """prior=0: the data alone (consistent, maybe on the boundary); a heavy prior: pulled to
+    the nominal set,
+    off the data; a bad weight is refused. The distance is the base error in the data's
+    metric, e^T Sigma_b^-1 e, computed here by an independent route."""
+    fit = Fit("psp3-floating", noise=0.05, n=1500)
+    res = fit.result
+    free = res.consistent(prior=0.0)
+    # without the prior's barrier a body the data barely see may reach the boundary of the
+    # consistent set (a degenerate but physical body: J semidefinite)
+    bodies = body_parameters(fit.chain, free.theta)
+    massive = np.any(body_parameters(fit.chain, noc.parameters(fit.chain)) != 0.0, axis=1)
+    eig = np.linalg.eigvalsh(pseudo_inertia(bodies[massive]))
+    assert np.all(bodies[massive, 0] > 0) and np.all(eig[:, 0] >= -1e-12 * eig[:, -1])
+    default, heavy = res.consistent(), res.consistent(prior=1e3)
+    assert max(free.distance, default.distance) < heavy.distance
+    nominal = res.base.base(noc.parameters(fit.chain, friction=noc.Friction()))
+    assert np.linalg.norm(res.base.base(heavy.theta) - nominal) < \
+        np.linalg.norm(res.base.base(default.theta) - nominal)
+    e = res.base.base(default.theta) - res.estimate
+    assert default.distance == pytest.approx(np.sqrt(e @ np.linalg.solve(res.covariance, e)),
+                                             rel=1e-3)  # the covariance floor aside
+    for bad in (-1.0, float("nan"), "x", True):
+        with pytest.raises(noc.ShapeError, match="prior"):
+            res.consistent(prior=bad)
