@@ -103,9 +103,13 @@ def read_model(path: str, chain: noc.ClosedChain) -> Model:
         size = os.stat(path).st_size
         if size > MAX_MODEL_BYTES:
             raise _fail(path, f"{size} bytes; a model file has at most {MAX_MODEL_BYTES}")
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise _fail(path, f"cannot be read as JSON ({exc})") from None
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise _fail(path, f"cannot be read ({getattr(exc, 'strerror', None) or exc})") from None
+    try:
+        data = json.loads(text)
+    except ValueError as exc:
+        raise _fail(path, f"not a JSON file ({exc})") from None
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise _fail(path, f'not a model file of noc identify (no "format": "{FORMAT}")')
     if data.get("version") != VERSION:

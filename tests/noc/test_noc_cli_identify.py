@@ -179,10 +179,15 @@ def test_errors_are_one_line(setup, capsys, tmp_path):
                           (lambda d: {**d, "consistent": {**d["consistent"],
                                                           "covariance": [[1.0]]}},
                            "consistent.covariance"),
-                          (lambda d: {"format": "other"}, "not a model file")):
-        broken.write_text(json.dumps(edit(saved)))
+                          (lambda d: {"format": "other"}, "not a model file"),
+                          (lambda d: "{", "not a JSON file")):
+        changed = edit(saved)
+        broken.write_text(changed if isinstance(changed, str) else json.dumps(changed))
         assert main(["inverse-dynamics", *FILES, "--trajectory", str(data).replace(
             "log.csv", "new.csv") if (folder / "new.csv").exists() else str(bad),
             "--model", str(broken), "-o", str(tmp_path / "f.csv"), "--quiet"]) == 2
         assert message in one_line_error(capsys)
         assert not (tmp_path / "f.csv").exists()
+    assert main(["inverse-dynamics", *FILES, "--trajectory", str(bad), "--model",
+                 str(tmp_path / "none.json"), "-o", str(tmp_path / "f.csv"), "--quiet"]) == 2
+    assert "none.json: cannot be read (No such file or directory)" in one_line_error(capsys)
