@@ -297,6 +297,10 @@ def test_identify_usage_errors(measured, tmp_path, capsys):
     (lambda d: {**d, "consistent": {**d["consistent"], "friction": {"viscous": {"zz": 1.0},
                                                                     "coulomb": {}}}},
      "consistent.friction"),
+    (lambda d: {**d, "identification": {**d["identification"], "information": [[1.0]]}},
+     "malformed: identification (model information"),
+    (lambda d: {**d, "consistent": {**d["consistent"], "covariance": [[1.0]]}},
+     "consistent.covariance must be a 28 x 28 matrix"),
 ])
 def test_inverse_dynamics_refuses_a_bad_model(measured, model_json, tmp_path, capsys, edit,
                                               message):
