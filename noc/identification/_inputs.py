@@ -1,4 +1,8 @@
-"""The checked inputs of :func:`noc.identify` (private): samples, times, weights, options."""
+"""The checked inputs of :func:`noc.identify`, and the samples away from velocity reversals.
+
+Samples, times, weights and options, each checked with a one-line error;
+:func:`away_from_reversals` is public (``noc.identification.away_from_reversals``).
+"""
 
 from __future__ import annotations
 
@@ -9,7 +13,8 @@ import numpy as np
 from ..errors import ShapeError
 from ..validation import as_float_array, check_finite
 
-__all__ = ["check_window", "field_of", "samples_of", "times_of", "weights_of"]
+__all__ = ["away_from_reversals", "check_window", "field_of", "samples_of", "times_of",
+           "weights_of"]
 
 
 def check_window(value: object) -> float | None:
@@ -66,3 +71,24 @@ def weights_of(weights: object, n: int, na: int) -> np.ndarray | None:
         raise ShapeError("weights", "positive and finite (1 / sigma per equation)",
                          "a value <= 0, NaN or inf")
     return np.broadcast_to(w, (n, na))
+
+
+def away_from_reversals(t: np.ndarray, dqa: np.ndarray, window: float) -> np.ndarray:
+    """The samples farther than ``window`` [s] from every velocity reversal, (N,) bool.
+
+    A reversal of joint j is a sign change of dqa_j between two samples (or a sample where it
+    is exactly zero between nonzero ones); both samples around it count as the reversal.
+
+    Args:
+        t: strictly increasing times, (N,) [s].
+        dqa: actuated velocities, (N, na).
+        window: the half-width left out around each reversal [s], >= 0 (0: keep every sample).
+    """
+    keep = np.ones(len(t), dtype=bool)
+    if window <= 0.0 or len(t) < 2:
+        return keep
+    sign = np.sign(dqa)
+    changes = np.flatnonzero(np.any(sign[1:] != sign[:-1], axis=1))
+    for k in changes:
+        keep &= (t < t[k] - window) | (t > t[k + 1] + window)
+    return keep

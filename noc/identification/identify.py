@@ -33,7 +33,14 @@ from ..dynamics.samples import validated
 from ..errors import ShapeError
 from ..model.chain import ClosedChain, check_chain
 from ..validation import as_float_array, as_vector
-from ._inputs import check_window, field_of, samples_of, times_of, weights_of
+from ._inputs import (
+    away_from_reversals,
+    check_window,
+    field_of,
+    samples_of,
+    times_of,
+    weights_of,
+)
 from ._smoothing import EDGE, check_smoothing, spline_derivatives
 from ._wls import RANK_TOL, fit  # noqa: F401 (RANK_TOL: its old import path)
 from .base import BaseParameters, base_parameters
@@ -62,27 +69,6 @@ EQUATIONS_PER_PARAMETER = 3
 #: its accelerations are biased within some tens of milliseconds of the reversal (measured on
 #: the 3-PSP: 0.2-0.4 m/s^2 RMS within 30 ms of a reversal, 0.02-0.035 elsewhere).
 REVERSAL_WINDOW = 0.03
-
-
-def away_from_reversals(t: np.ndarray, dqa: np.ndarray, window: float) -> np.ndarray:
-    """The samples farther than ``window`` [s] from every velocity reversal, (N,) bool.
-
-    A reversal of joint j is a sign change of dqa_j between two samples (or a sample where it
-    is exactly zero between nonzero ones); both samples around it count as the reversal.
-
-    Args:
-        t: strictly increasing times, (N,) [s].
-        dqa: actuated velocities, (N, na).
-        window: the half-width left out around each reversal [s], >= 0 (0: keep every sample).
-    """
-    keep = np.ones(len(t), dtype=bool)
-    if window <= 0.0 or len(t) < 2:
-        return keep
-    sign = np.sign(dqa)
-    changes = np.flatnonzero(np.any(sign[1:] != sign[:-1], axis=1))
-    for k in changes:
-        keep &= (t < t[k] - window) | (t > t[k + 1] + window)
-    return keep
 
 
 @dataclass(frozen=True)
