@@ -133,7 +133,12 @@ def test_identify_prints_the_table_of_the_identification(measured, tmp_path, cap
 
     path = tmp_path / "m.json"
     assert main(["identify", "--data", str(measured[1]), "--friction", "-o", str(path)]) == 0
-    text = capsys.readouterr().out
+    captured = capsys.readouterr()
+    text = captured.out
+    # the data of psp3 excite are not weak: no warning (issue 25; weak data warn:
+    # tests/psp3_pin/identification/test_predicts.py)
+    assert "weak excitation" not in captured.err
+    assert "held-out validation (5 time blocks" in text
     data = read_measurements(measured[1])
     chain = Psp3().chain("floating")
     ident = noc.identify(chain, data.a, data.tau, t=data.t, dqa=data.da, ddqa=data.dda,
@@ -145,6 +150,7 @@ def test_identify_prints_the_table_of_the_identification(measured, tmp_path, cap
         assert f"{est:12.6g} {std:10.3g} {nom:12.6g} {(est - nom) / std:8.2f}" in line
     assert f"{'fit RMS residual [N]':<24s}" + "".join(f"{v:12.4g}" for v in ident.rms) in text
     assert f"{ident.samples} samples, 28 base parameters" in text
+    assert ident.condition < noc.identification.WEAK_CONDITION
     assert "derivatives as given" in text and "every base value matched" in text
     # the friction of the true robot is found, within a few std
     k = ident.base.names.index("a2.fc")
@@ -193,6 +199,7 @@ def test_inverse_dynamics_with_the_model(measured, model_json, tmp_path, capsys)
                  "floating", "-o", str(out), "--quiet"]) == 0
     captured = capsys.readouterr()
     assert "falls back" not in captured.out and "--method rnea" in captured.err
+    assert "warning: extrapolation" not in captured.err  # the motion identified on
     assert "constraintDynamics reproduces the motion" in captured.out and "PASS" in captured.out
     header, data = read_csv(out)
     tau = data[:, header.index("tau1"):header.index("tau3") + 1]
@@ -290,6 +297,10 @@ def test_identify_usage_errors(measured, tmp_path, capsys):
     (lambda d: {**d, "consistent": {**d["consistent"], "friction": {"viscous": {"zz": 1.0},
                                                                     "coulomb": {}}}},
      "consistent.friction"),
+    (lambda d: {**d, "identification": {**d["identification"], "information": [[1.0]]}},
+     "malformed: identification (model information"),
+    (lambda d: {**d, "consistent": {**d["consistent"], "covariance": [[1.0]]}},
+     "consistent.covariance must be a 28 x 28 matrix"),
 ])
 def test_inverse_dynamics_refuses_a_bad_model(measured, model_json, tmp_path, capsys, edit,
                                               message):
@@ -342,3 +353,16 @@ def test_identify_reports_a_consistent_set_that_misses_the_base_values(measured,
     names = noc.base_parameters(Psp3().chain("floating")).names
     assert f"NOT matched within 3 std: {names[0]}, {names[3]}" in text
     assert "every base value matched" not in text
+
+
+def test_identify_skips_a_validation_the_data_cannot_hold(measured, tmp_path, capsys):
+    """Too many time blocks for the samples: the identification runs, the note says why the
+    validation did not, and what to give."""
+    assert main(["identify", "--data", str(measured[1]), "--folds", "300",
+                 "-o", str(tmp_path / "m.json")]) == 0
+    captured = capsys.readouterr()
+    assert "held-out validation skipped: the data are too few for 300 blocks" in captured.err
+    assert "held-out RMS" not in captured.out and (tmp_path / "m.json").exists()
+    assert main(["identify", "--data", str(measured[1]), "--folds", "0",
+                 "-o", str(tmp_path / "n.json")]) == 0
+    assert "held-out" not in capsys.readouterr().out
