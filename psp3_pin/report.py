@@ -169,7 +169,8 @@ def _method(method: str) -> str:
     return method
 
 
-def _picks(n: int, count: int) -> np.ndarray:
+def evenly_spaced(n: int, count: int) -> np.ndarray:
+    """``min(count, n)`` sample indices spread evenly over ``range(n)``, first and last included."""
     return np.unique(np.linspace(0, n - 1, min(count, n)).round().astype(int))
 
 
@@ -185,7 +186,7 @@ def planned_work(n: int, *, method: str = "compiled", check: bool = True,
     m = min(max_checked, n)
     total = 2 * n  # the forces and the pose
     if check:
-        total += len(_energy_index(n, energy_points)) + len(_picks(n, energy_points)) + 3 * m
+        total += len(_energy_index(n, energy_points)) + len(evenly_spaced(n, energy_points)) + 3 * m
     del method  # the same units for every method
     return total
 
@@ -293,7 +294,7 @@ def run_inverse_dynamics(robot: Psp3, trajectory: Trajectory, *, cut: str = "sph
     checks = Checks.skipped("--no-check" if not check else "not run")
     idx, energy = np.zeros(0, dtype=int), np.zeros(0)
     if check:
-        pick = _picks(n, max_checked)
+        pick = evenly_spaced(n, max_checked)
         a, da, dda = traj.a[pick], traj.da[pick], traj.dda[pick]
         cd = noc.check_constraint_dynamics(chain, a, da, dda, tau_a=tau[pick])
         if progress is not None:
@@ -311,8 +312,8 @@ def run_inverse_dynamics(robot: Psp3, trajectory: Trajectory, *, cut: str = "sph
         checks = Checks(float(max(cd.acceleration_error.max(), cd.force_error.max())),
                         _rel(tau_other, tau[pick]), _rel(tau_form, tau[pick]), balance,
                         len(pick), threshold, note,
-                        _power_rate(robot, traj, tau, _picks(n, energy_points), progress),
-                        len(_picks(n, energy_points)))
+                        _power_rate(robot, traj, tau, evenly_spaced(n, energy_points), progress),
+                        len(evenly_spaced(n, energy_points)))
     torque = None if screw is None else screw.motor_torque(tau, traj.dda)
     report = sizing(traj.t, tau, traj.da, traj.dda, screw=screw)
     par = robot.params

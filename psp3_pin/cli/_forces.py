@@ -177,9 +177,9 @@ def model_checks(chain, traj, tau: np.ndarray, method: str, friction) -> list[tu
     """
     import noc
 
-    from ..report import _picks
+    from ..report import evenly_spaced
 
-    pick = _picks(len(traj.t), MODEL_CHECKED)
+    pick = evenly_spaced(len(traj.t), MODEL_CHECKED)
     a, da, dda = traj.a[pick], traj.da[pick], traj.dda[pick]
     cd = noc.check_constraint_dynamics(chain, a, da, dda, tau_a=tau[pick], friction=friction)
     other = "noc" if method == "rnea" else "fast"

@@ -18,7 +18,7 @@ from numpy.polynomial import Legendre, Polynomial
 
 from ..errors import InvalidParameter
 from ..trajectories import Motion, Quintic, Trajectory
-from ..trajectories.base import _times
+from ..trajectories.base import as_times
 from ..validation import integer
 
 __all__ = ["MAX_BASIS", "SplineMotion", "bumps"]
@@ -101,7 +101,7 @@ class SplineMotion(Motion):
 
     def evaluate(self, t: float | np.ndarray) -> Trajectory:
         """Positions, velocities and accelerations at time(s) ``t``, exact (see :class:`Motion`)."""
-        tt, _ = _times(t)
+        tt, _ = as_times(t)
         base = self.baseline.evaluate(tt)
         c = self.coefficients
         b, db, ddb = bumps(c.shape[1], self.duration, tt)

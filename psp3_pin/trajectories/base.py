@@ -54,7 +54,7 @@ def _first_not_increasing(t: np.ndarray) -> int | None:
     return int(bad[0]) + 1 if bad.size else None
 
 
-def _times(t: object, name: str = "t") -> tuple[np.ndarray, bool]:
+def as_times(t: object, name: str = "t") -> tuple[np.ndarray, bool]:
     """``t`` as a finite (N,) array and whether it was a scalar; raises ShapeError."""
     arr = as_float_array(t, name)
     expected = "a scalar or an array of shape (N,)"

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InvalidParameter
-from .base import Motion, Trajectory, _check_name, _positive, _times, _triple
+from .base import Motion, Trajectory, _check_name, _positive, _triple, as_times
 
 __all__ = ["MAX_HARMONICS", "FourierMotion"]
 
@@ -119,7 +119,7 @@ class FourierMotion(Motion):
         ``da_j = sum_k k w (p_jk cos(k w t) - q_jk sin(k w t))``,
         ``dda_j = -sum_k (k w)^2 (p_jk sin(k w t) + q_jk cos(k w t))``.
         """
-        tt, _ = _times(t)
+        tt, _ = as_times(t)
         kw = self.omega * np.arange(1, self.harmonics + 1)  # (K,)
         arg = tt[:, None] * kw  # (N, K)
         s, c = np.sin(arg), np.cos(arg)

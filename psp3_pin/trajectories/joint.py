@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .base import Motion, Trajectory, _check_name, _positive, _times, _triple
+from .base import Motion, Trajectory, _check_name, _positive, _triple, as_times
 from .laws import _smoothstep, _smoothstep_at
 
 __all__ = ["JointSinusoid", "Quintic"]
@@ -68,7 +68,7 @@ class JointSinusoid(Motion):
 
         ``da_i = amplitude_i omega_i cos(.)``, ``dda_i = -amplitude_i omega_i^2 sin(.)``.
         """
-        tt, _ = _times(t)
+        tt, _ = as_times(t)
         amp, om = np.asarray(self.amplitude), np.asarray(self.omega)
         arg = tt[:, None] * om + np.asarray(self.phase)
         sin, cos = np.sin(arg), np.cos(arg)
@@ -115,7 +115,7 @@ class Quintic(Motion):
 
     def evaluate(self, t: float | np.ndarray) -> Trajectory:
         """The profile and its exact derivatives at time(s) ``t`` (see :meth:`Motion.evaluate`)."""
-        tt, _ = _times(t)
+        tt, _ = as_times(t)
         p, dp, ddp = _smoothstep(tt, self.duration)
         start = np.asarray(self.start)
         delta = np.asarray(self.goal) - start

@@ -36,7 +36,7 @@ from .base import (
     _first_not_increasing,
     _positive,
     _sample_count,
-    _times,
+    as_times,
 )
 from .laws import QuinticScalar, ScalarLaw, Sine
 
@@ -179,7 +179,7 @@ class TaskSpaceMotion(Motion):
                 ``check_limits``) beyond a joint limit; the error names the sample.
             SingularConfiguration: the rate system is singular at a sample.
         """
-        tt, _ = _times(t)
+        tt, _ = as_times(t)
         if tt.size > 1:
             k = _first_not_increasing(tt)
             if k is not None:
