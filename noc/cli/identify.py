@@ -121,21 +121,10 @@ def run(args: argparse.Namespace) -> None:
                    ddqa=data.ddqa if data.given else None, friction=args.friction,
                    smoothing=lam, reversal_window=args.reversal_window, q_guess=q_guess)
     prior = noc.identification.consistent.PRIOR if args.prior is None else args.prior
-    validation = None
-    if args.folds:
-        try:
-            validation = noc.identification.cross_validate(chain, data.qa, tau, **options,
-                                                           folds=args.folds, prior=prior)
-        except noc.ShapeError as exc:
-            if exc.name != "folds":
-                raise
-            print(f"noc identify: note: held-out validation skipped: the data are too few for "
-                  f"{args.folds} blocks (give --folds with at most {exc.expected.split()[2]}, "
-                  "or 0)", file=sys.stderr)
-    if validation is not None:
-        ident = validation.identification
-    else:
-        ident = noc.identify(chain, data.qa, tau, **options)
+    ident, validation, note = noc.identification.identify_and_validate(
+        chain, data.qa, tau, folds=args.folds, prior=prior, **options)
+    if note:
+        print(f"noc identify: note: {note}", file=sys.stderr)
     consistent = ident.consistent(prior=prior)
     units = [joint_unit(chain.model, j) for j in joints]
     print(f"Identification from {short(args.data)}: {len(data.t)} samples over "

@@ -23,9 +23,10 @@ from .identify import (
 from .parameters import INERTIAL_NAMES, parameter_names, parameters, with_parameters
 from .regressor import regressor
 from .uncertainty import WEAK_CONDITION
-from .validation import CrossValidation, cross_validate
+from .validation import CrossValidation, cross_validate, identify_and_validate
 
 __all__ = ["INERTIAL_NAMES", "REVERSAL_WINDOW", "WEAK_CONDITION", "BaseParameters",
            "ConsistentEstimate", "CrossValidation", "ExcitationError", "Identification",
            "away_from_reversals", "base_parameters", "cross_validate", "identify",
+           "identify_and_validate",
            "parameter_names", "parameters", "regressor", "with_parameters"]

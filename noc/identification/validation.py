@@ -29,11 +29,11 @@ from ..dynamics.friction import Friction
 from ..errors import ShapeError
 from ..model.chain import ClosedChain
 from .consistent import PRIOR
-from .identify import Identification, prepare
+from .identify import Identification, identify, prepare
 from .identify import fitted as _fitted
 from .parameters import parameters
 
-__all__ = ["FOLDS", "MODELS", "CrossValidation", "cross_validate"]
+__all__ = ["FOLDS", "MODELS", "CrossValidation", "cross_validate", "identify_and_validate"]
 
 #: The default number of time blocks.
 FOLDS = 5
@@ -126,3 +126,35 @@ def cross_validate(chain: ClosedChain, qa: np.ndarray, tau_a: np.ndarray, *,
         blocks[k] = times[edges[k]], times[edges[k + 1] - 1]
     return CrossValidation(np.sqrt(sq / m), int(folds), int(m), blocks,
                            _fitted(prep, np.ones(m, dtype=bool)))
+
+
+def identify_and_validate(chain: ClosedChain, qa: np.ndarray, tau_a: np.ndarray, *,
+                          folds: int, prior: float = PRIOR, **options
+                          ) -> tuple[Identification, CrossValidation | None, str | None]:
+    """:func:`noc.identify`, with the held-out validation of :func:`cross_validate` if asked.
+
+    What the command lines run: with ``folds`` 0 no validation; with too few samples for
+    ``folds`` blocks the identification still runs and the validation is skipped with a note.
+
+    Args:
+        chain, qa, tau_a, options: as :func:`noc.identify` (and :func:`cross_validate`).
+        folds: the number of time blocks (>= 2), or 0 for no validation.
+        prior: the consistent set's prior weight, for the validation's consistent model.
+
+    Returns:
+        ``(identification, validation, note)``: the identification of all the samples; the
+        :class:`CrossValidation` or None; and, when the validation was skipped for want of
+        samples, a note that says why and how many blocks the data can hold (else None).
+    """
+    if folds:
+        try:
+            validation = cross_validate(chain, qa, tau_a, folds=folds, prior=prior, **options)
+        except ShapeError as exc:
+            if exc.name != "folds":
+                raise
+            most = str(exc.expected).split()[2]
+            note = (f"held-out validation skipped: the data are too few for {folds} blocks "
+                    f"(give --folds with at most {most}, or 0)")
+            return identify(chain, qa, tau_a, **options), None, note
+        return validation.identification, validation, None
+    return identify(chain, qa, tau_a, **options), None, None

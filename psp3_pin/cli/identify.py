@@ -94,21 +94,10 @@ def run(args: argparse.Namespace) -> None:
     options = dict(t=data.t, dqa=data.da, ddqa=data.dda, friction=args.friction,
                    smoothing=lam, reversal_window=args.reversal_window)
     prior = noc.identification.consistent.PRIOR if args.prior is None else args.prior
-    validation = None
-    if args.folds:
-        try:
-            validation = noc.identification.cross_validate(chain, data.a, data.tau, **options,
-                                                           folds=args.folds, prior=prior)
-        except noc.ShapeError as exc:
-            if exc.name != "folds":
-                raise
-            print(f"psp3 identify: note: held-out validation skipped: the data are too few for "
-                  f"{args.folds} blocks (give --folds with at most {exc.expected.split()[2]}, "
-                  "or 0)", file=sys.stderr)
-    if validation is not None:
-        ident = validation.identification
-    else:
-        ident = noc.identify(chain, data.a, data.tau, **options)
+    ident, validation, note = noc.identification.identify_and_validate(
+        chain, data.a, data.tau, folds=args.folds, prior=prior, **options)
+    if note:
+        print(f"psp3 identify: note: {note}", file=sys.stderr)
     consistent = ident.consistent(prior=prior)
     derivatives = "as given" if data.da is not None else (
         "from a smoothing spline (" + ("GCV" if lam in (None, "gcv") else f"lam {lam:g}") + ")")
