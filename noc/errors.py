@@ -20,6 +20,8 @@ __all__ = [
     "InvalidChain",
     "InvalidFile",
     "MobilityError",
+    "ModeChange",
+    "NearSingularity",
     "NocError",
     "NotConverged",
     "ShapeError",
@@ -267,6 +269,79 @@ class NotConverged(NocError, RuntimeError):
             f"the loop closures did not converge: residual {self.residual:.3g} after "
             f"{self.iterations} iterations (tolerance {self.tol:.1g}); the actuated coordinates "
             "may be outside the workspace, or give a q_guess closer to the assembly you want")
+
+
+def _mode(sign: int) -> str:
+    return {1: "+", -1: "-"}.get(int(sign), "0")
+
+
+class ModeChange(NocError, RuntimeError):
+    """The assembly mode would change between two samples of a motion: never done silently.
+
+    Raised by the completion (:mod:`noc.model.tracking`) when a step from one sample to the
+    next, halved down to its smallest fraction, still changes the sign of det Phi_u (a
+    crossing of a parallel, type-II, singularity) or still makes the passive coordinates jump
+    more than the motion explains.
+
+    Attributes:
+        kind: ``"sign"`` (det Phi_u changes sign), ``"jump"``, or ``"leaves"`` (the loops
+            cannot be closed on the way, though they can at the end).
+        q_before: the last configuration reached in the mode kept, (nq,).
+        q_after: the configuration the step led to, in the other mode, (nq,).
+        mode_before: the signature (sign of det Phi_u, +1 or -1) of the mode kept.
+        mode_after: the signature on the other side.
+        condition_number: the 2-norm condition number of Phi_u at ``q_before``.
+        jump: the jump of the passive coordinates [m, rad] (nan for a sign change).
+        sample: the sample index (set by the batch functions), or ``None``.
+        t: the time of that sample [s] where known (the command line, the simulation), else
+            ``None``.
+    """
+
+    t: float | None = None
+
+    def __init__(self, kind: str, q_before: np.ndarray, q_after: np.ndarray, mode_before: int,
+                 mode_after: int, condition_number: float, jump: float = float("nan")):
+        self.kind = str(kind)
+        self.q_before = np.array(q_before, dtype=float, copy=True)
+        self.q_after = np.array(q_after, dtype=float, copy=True)
+        self.mode_before, self.mode_after = int(mode_before), int(mode_after)
+        self.condition_number, self.jump = float(condition_number), float(jump)
+        modes = f"from mode {_mode(mode_before)} to mode {_mode(mode_after)}"
+        if self.kind == "sign":
+            what = (f"the motion crosses a parallel (type-II) singularity, {modes} (det Phi_u "
+                    "changes sign)")
+        elif self.kind == "leaves":
+            what = ("the straight path in the actuated coordinates between the two samples "
+                    f"leaves the workspace ({modes}, reached by damped least squares)")
+        else:
+            what = (f"the passive coordinates jump by {self.jump:.3g} [m, rad] between two "
+                    f"samples, more than the motion explains ({modes})")
+        super().__init__(
+            f"assembly mode change: {what}; condition number of Phi_u {self.condition_number:.3g}"
+            f"; keep the motion away from the singularity or sample it more finely, or give a "
+            f"q_guess in the mode wanted")
+
+
+class NearSingularity(UserWarning):
+    """Samples of a motion lie near a parallel singularity (one warning names them all).
+
+    Attributes:
+        samples: the sample indices whose condition number of Phi_u exceeds the threshold.
+        condition_numbers: those condition numbers (estimates, as :class:`noc.State` has them).
+        threshold: the threshold (:data:`noc.model.tracking.NEAR_SINGULAR`).
+    """
+
+    def __init__(self, samples: Sequence[int], condition_numbers: Sequence[float],
+                 threshold: float):
+        self.samples = [int(k) for k in samples]
+        self.condition_numbers = [float(c) for c in condition_numbers]
+        self.threshold = float(threshold)
+        shown_ = ", ".join(str(k) for k in self.samples[:_LISTED])
+        more = f" and {len(self.samples) - _LISTED} more" if len(self.samples) > _LISTED else ""
+        super().__init__(
+            f"{len(self.samples)} sample(s) near a parallel singularity (condition number of "
+            f"Phi_u above {self.threshold:.3g}, largest {max(self.condition_numbers):.3g}): "
+            f"samples {shown_}{more}; the forces there are sensitive to errors")
 
 
 class InvalidFile(NocError, ValueError):

@@ -8,12 +8,14 @@ them and runs a step on it, reporting any error with the row of the batch.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable
 
 import numpy as np
 
-from ..errors import InvalidChain, NocError, ShapeError, at_sample, shown
+from ..errors import InvalidChain, NearSingularity, NocError, ShapeError, at_sample, shown
 from ..model.chain import ClosedChain, check_chain
+from ..model.tracking import NEAR_SINGULAR
 from ..sample.forces import Method
 from ..sample.state import State
 from ..validation import as_batch, as_vector, check_result, same_batch
@@ -62,8 +64,16 @@ def validated(chain: ClosedChain, named: dict[str, object], q_guess: object
             if all(map(math.isfinite, flat)):
                 return rows, True, None
     batches = [as_batch(v, na, k) for k, v in named.items()]
-    _, single = same_batch(batches, list(named))
-    guess = None if q_guess is None else as_vector(q_guess, chain.nq, "q_guess")
+    n, single = same_batch(batches, list(named))
+    if q_guess is None:
+        guess = None
+    elif np.ndim(q_guess) == 2 and not single:  # one start per sample: independent samples
+        guess = as_batch(q_guess, chain.nq, "q_guess")[0]
+        if len(guess) != n:
+            raise ShapeError("q_guess", f"({n}, {chain.nq}): one start per sample, or "
+                             f"({chain.nq},) for a motion", guess.shape)
+    else:
+        guess = as_vector(q_guess, chain.nq, "q_guess")
     return [b for b, _ in batches], single, guess
 
 
@@ -90,23 +100,40 @@ def for_each_sample(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
     """Run ``step(k, state)`` on the state of every sample of validated batches.
 
     The one per-sample loop of the public functions. qa, dqa (and ddqa, or None for states
-    without accelerations) are (N, na); sample k's state is completed from them; with a
-    guess, each sample starts Newton from the previous sample's q (continuation along the
-    batch keeps the assembly mode). ``step`` returns the arrays it computed, which must be
-    finite (else an overflow is reported); they must include dq and ddq where these are
-    returned to the caller (an overflow in them reaches the forces too).
+    without accelerations) are (N, na); sample k's state is completed from them. A batch is a
+    motion: the first sample is reached from ``guess`` (nq,) or ``chain.q_reference`` by
+    continuation, and every later one from the previous sample (:mod:`noc.model.tracking`:
+    predicted, checked for a change of assembly mode). Without a guess, a chain with a closed
+    form uses it at every sample. A guess of shape (N, nq) makes the samples independent: each
+    starts from its own row. ``step`` returns the arrays it computed, which must be finite
+    (else an overflow is reported); they must include dq and ddq where these are returned to
+    the caller (an overflow in them reaches the forces too).
+
+    Samples whose condition number of Phi_u exceeds :data:`~noc.model.tracking.NEAR_SINGULAR`
+    give one :class:`~noc.errors.NearSingularity` warning naming them.
 
     Raises:
         NocError: any error of a sample; in a batch with ``sample`` set to its row.
     """
     complete = State._complete
+    independent = guess is not None and guess.ndim == 2
+    tracked = not independent and (guess is not None or chain.completion is None)
+    previous = None
+    near: list[tuple[int, float]] = []
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(len(qa)):
             row = None if single else k
             try:
-                s = complete(chain, qa[k], dqa[k], None if ddqa is None else ddqa[k], guess)
+                s = complete(chain, qa[k], dqa[k], None if ddqa is None else ddqa[k],
+                             guess[k] if independent else guess, previous)
                 check_result(step(k, s), names, row)
             except NocError as exc:
                 raise at_sample(exc, row) from None
-            if guess is not None:
-                guess = s.q
+            factor = s._factor
+            if factor is not None and factor.condition_estimate > NEAR_SINGULAR:
+                near.append((k, factor.condition_estimate))
+            if tracked:
+                previous = s
+    if near:
+        warnings.warn(NearSingularity([k for k, _ in near], [c for _, c in near],
+                                      NEAR_SINGULAR), stacklevel=3)

@@ -52,6 +52,7 @@ from .closing import MAX_ITER, solve_closure
 from .closures import Closure
 from .equations import ClosureEquations
 from .mobility import RANK_RTOL, Mobility, check_mobility, count_mobility  # noqa: F401
+from .tracking import Start, follow, start_of
 
 __all__ = ["RANK_RTOL", "ClosedChain", "Completion", "Mobility", "check_chain"]
 
@@ -135,6 +136,8 @@ class ClosedChain(ClosureEquations):
         self._index_closures()
         self.q_reference = (pin.neutral(self.model) if q_reference is None
                             else self._normalized(q_reference, "q_reference"))
+        #: (q_reference, its closed Start), on first use
+        self._closed_reference: tuple[np.ndarray, Start] | None = None
         #: the degrees of freedom (:class:`Mobility`), once counted (see the module notes)
         self.mobility: Mobility | None = None
         self._count_pending = True  # the first closed state still has to count
@@ -241,10 +244,10 @@ class ClosedChain(ClosureEquations):
 
     def assemble(self, qa: np.ndarray, q_guess: np.ndarray | None = None, *,
                  tol: float | None = None, max_iter: int = MAX_ITER) -> np.ndarray:
-        """A q (nq,) closing the loops at qa from afar: :func:`noc.assemble`.
+        """A q (nq,) closing the loops at qa, in the mode of the start: :func:`noc.assemble`.
 
-        Damped Newton on the passive coordinates (:func:`noc.model.closing.solve_closure`);
-        :meth:`complete` is cheaper near a known assembly. Arguments, result and errors as
+        The one completion routine (:mod:`noc.model.tracking`) from ``q_guess`` or
+        ``chain.q_reference``, never the closed form. Arguments, result and errors as
         :func:`noc.assemble`.
         """
         qa = as_vector(qa, self.na, "qa")
@@ -252,20 +255,23 @@ class ClosedChain(ClosureEquations):
         tol = self.tol if tol is None else float(tol)
         if not (math.isfinite(tol) and tol > 0.0):
             raise ShapeError("tol", "a positive finite number [m, rad]", tol)
-        q = pin.normalize(self.model, np.array(start, dtype=float))
-        if not pin.isNormalized(self.model, q, 1e-10):
-            raise ShapeError("q_guess", "a configuration whose quaternion and unit-complex blocks "
-                             "are non-zero", "a zero block")
-        q[self.idx_qa] = qa
-        return solve_closure(self, q, self.idx_u, tol, int(max_iter))
+        q = self._normalized(start, "q_guess")
+        if tol > self.tol:  # a looser projection of the start than the chain's own
+            r = self._evaluate(q)[0] if self.nc else np.zeros(0)
+            if math.sqrt(float(r @ r)) > tol:
+                q = solve_closure(self, q, np.arange(self.nv), tol, int(max_iter))
+        return self._track(qa, q)[0]
 
     def complete(self, qa: np.ndarray, q_guess: np.ndarray | None = None) -> np.ndarray:
         """The full configuration q (nq,) that closes the loops with the given actuated qa.
 
-        With ``q_guess`` (nq,), Newton's method starts from it (its actuated entries are
-        replaced by ``qa``, its quaternions normalized): this picks the assembly mode. Without
-        it, the closed-form completion is used if the chain has one, else Newton from
-        ``chain.q_reference``.
+        With ``q_guess`` (nq,) (normalized on the way in), the one completion routine
+        (:mod:`noc.model.tracking`) keeps its mode: a ``q_guess`` that does not close the
+        loops is first projected onto the closure (least squares), then its actuated
+        coordinates are carried to ``qa`` by continuation (one predicted step from a close
+        start, such as the previous sample of a motion, halved on a suspicion of a mode
+        change). Without it, the closed-form completion if the chain has one, else the same
+        routine from ``chain.q_reference``.
 
         Raises:
             ShapeError: qa or q_guess of the wrong shape, not finite, or (q_guess) with a zero
@@ -274,7 +280,8 @@ class ClosedChain(ClosureEquations):
                 normalized (a quaternion of norm other than 1).
             NotConverged: Newton's method did not bring the residual under ``chain.tol``, or
                 the closed form returned a configuration that does not close the loops.
-            SingularConfiguration: Phi_u is singular on the way.
+            ModeChange: the continuation would cross a parallel singularity or jump to
+                another assembly mode.
         """
         qa = as_vector(qa, self.na, "qa")
         guess = None if q_guess is None else as_vector(q_guess, self.nq, "q_guess")
@@ -293,8 +300,31 @@ class ClosedChain(ClosureEquations):
         """
         if q_guess is None and self.completion is not None:
             return self._closed_form(qa), False
-        start = self.q_reference if q_guess is None else q_guess
-        return self._newton(qa, start, data)[0], True
+        start = self.q_reference if q_guess is None else self._normalized(q_guess, "q_guess")
+        return self._track(qa, start, data)[0], True
+
+    def _track(self, qa: np.ndarray, start: np.ndarray, data: pin.Data | None = None
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The one completion routine from a normalized start: q, r, Phi (local) at q.
+
+        The start is projected onto the closure if it does not close the loops (the
+        reference pose's projection is kept), then continued to qa (:func:`tracking.follow`).
+        """
+        closed = self.reference_start if start is self.q_reference else start_of(self, start)
+        first = not np.allclose(self.qa_of(closed.q), qa, rtol=0.0, atol=1e-12)
+        return follow(self, closed.q, qa, data, first=first)
+
+    @property
+    def reference_start(self) -> Start:
+        """The reference pose, closed: the start of the default assembly mode.
+
+        Projected by least squares if ``q_reference`` does not close the loops
+        (:func:`noc.model.tracking.start_of`), with the distance it moved [m, rad].
+        """
+        ref = self.q_reference
+        if self._closed_reference is None or self._closed_reference[0] is not ref:
+            self._closed_reference = (ref, start_of(self, ref))
+        return self._closed_reference[1]
 
     def _closed_form(self, qa: np.ndarray) -> np.ndarray:
         """The completion's q for validated qa, checked (shape, finite, on the manifold).

@@ -45,6 +45,7 @@ from .._linalg import PassiveFactor
 from ..errors import MobilityError, ShapeError, SingularConfiguration
 from ..model.chain import ClosedChain, check_chain
 from ..model.mobility import Mobility
+from ..model.tracking import follow
 from ..validation import as_vector
 from .bodies import BodyTerms
 from .forces import ForceTerms
@@ -99,12 +100,14 @@ class State(ForceTerms, BodyTerms, RateTerms):
             qa: actuated positions, (na,) [m or rad].
             dqa: actuated velocities, (na,), or None.
             ddqa: actuated accelerations, (na,), or None (needs dqa).
-            q_guess: full configuration (nq,) for Newton's method (picks the assembly mode);
-                without it, the chain's closed form or Newton from ``chain.q_reference``.
+            q_guess: full configuration (nq,) near the assembly mode wanted; without it, the
+                chain's closed form or the mode of ``chain.q_reference``
+                (:mod:`noc.model.tracking`: projection, then continuation in qa).
 
         Raises:
             InvalidChain, ShapeError: as :class:`State`; ShapeError also for ddqa without dqa.
             NotConverged: the loops cannot be closed.
+            ModeChange: the continuation from the start would leave its assembly mode.
             SingularConfiguration: Phi_u is singular (when dqa is given).
         """
         check_chain(chain)
@@ -118,10 +121,19 @@ class State(ForceTerms, BodyTerms, RateTerms):
 
     @classmethod
     def _complete(cls, chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray | None,
-                  ddqa: np.ndarray | None, guess: np.ndarray | None) -> State:
-        """from_actuated without validation (the public functions validate once)."""
+                  ddqa: np.ndarray | None, guess: np.ndarray | None,
+                  previous: State | None = None) -> State:
+        """from_actuated without validation (the public functions validate once).
+
+        With ``previous`` (the state of the previous sample of a motion), one step of the
+        completion from it (:func:`noc.model.tracking.follow`, predicted by its X); ``guess``
+        is then ignored.
+        """
         data = chain._state_data
-        if guess is None and chain.completion is not None:
+        closed_form = previous is None and guess is None and chain.completion is not None
+        if previous is not None:
+            q, r, P = follow(chain, previous.q, qa, data, P=previous._P, X=previous._X)
+        elif closed_form:
             q = chain._closed_form(qa)
             if not chain._flat:
                 q = pin.normalize(chain.model, q)
@@ -133,7 +145,8 @@ class State(ForceTerms, BodyTerms, RateTerms):
             else:
                 r = P = None
         else:
-            q, r, P = chain._newton(qa, chain.q_reference if guess is None else guess, data)
+            start = chain.q_reference if guess is None else chain._normalized(guess, "q_guess")
+            q, r, P = chain._track(qa, start, data)
         self = cls.__new__(cls)
         if not chain.nc:
             pin.computeJointJacobians(chain.model, data, q)
@@ -147,8 +160,7 @@ class State(ForceTerms, BodyTerms, RateTerms):
         self._cache = {}
         self._closed = True
         # a weld's residual from the closed-form check is the anchor's own (inexact) error
-        self._r = None if chain._has_weld and guess is None and chain.completion is not None \
-            else r
+        self._r = None if chain._has_weld and closed_form else r
         if dqa is not None:
             self._actuated_rates(dqa, ddqa, owned=True)
         else:

@@ -226,10 +226,13 @@ def test_bad_input_raises_the_documented_errors():
     assert err.value.sample == 2
     with pytest.raises(noc.ShapeError):
         noc.forward_dynamics_derivatives(chain, a, v, "tau")
-    m = fourbar.model()
-    stiff = noc.ClosedChain(m, noc.find_closures(m), ["crank"], max_iter=1)
+    # a four-bar whose loop cannot close (ground pivot 3 m away, coupler + rocker = 2 m)
+    import pinocchio as pin
+    m = pin.buildModelFromXML(fourbar.URDF.replace(f'<origin xyz="{fourbar.GROUND} 0 0"/>',
+                                                   '<origin xyz="3.0 0 0"/>'))
+    apart = noc.ClosedChain(m, noc.find_closures(m), ["crank"], max_iter=1)
     with pytest.raises(noc.NotConverged):
-        noc.inverse_dynamics_derivatives(stiff, np.array([0.3]), np.zeros(1), np.zeros(1),
+        noc.inverse_dynamics_derivatives(apart, np.array([0.3]), np.zeros(1), np.zeros(1),
                                          q_guess=np.array([0.3, 2.0, -1.0]))
 
 

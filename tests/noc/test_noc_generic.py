@@ -203,12 +203,15 @@ def test_singular_configuration_is_reported(chain):
     assert info.value.condition_number > c.singular_threshold
 
 
-def test_newton_failure_raises_not_converged():
+def test_a_far_guess_is_projected_then_continued_within_a_tiny_newton_budget():
     m = fourbar.model()
     c = noc.ClosedChain(m, noc.find_closures(m), ["crank"], max_iter=5)
-    # a rocker that cannot reach: the crank is fine but we start far away with a tiny budget
-    with pytest.raises((noc.NotConverged, noc.SingularConfiguration)):
-        c.complete(np.array([0.3]), np.array([0.3, 3.0, -2.0]))
+    # a start far from closure: projected by least squares, then carried to qa by small
+    # continuation steps, each of which Newton closes within its 5 iterations
+    q = c.complete(np.array([0.3]), np.array([0.3, 3.0, -2.0]))
+    assert q[0] == 0.3 and np.linalg.norm(c.residual(q)) <= c.tol
+    with pytest.raises(noc.NotConverged):  # Newton alone from there, with 5 iterations
+        c.newton(np.array([0.3]), np.array([0.3, 3.0, -2.0]))
 
 
 def test_unreachable_closure_raises_not_converged():
