@@ -62,11 +62,13 @@ from .identification import (
 from .loaders import chain_from_mjcf, chain_from_urdf, read_urdf
 from .model import (
     CLOSURE_FRAME_PATTERN,
+    AssemblyMode,
     ClosedChain,
     Closure,
     Completion,
     Mobility,
     assemble,
+    assembly_modes,
     check_chain,
     find_closures,
 )
@@ -139,6 +141,7 @@ __all__ = [
     "L",
     "M",
     "T",
+    "AssemblyMode",
     "BaseParameters",
     "ChainViewer",
     "ClosedChain",
@@ -178,6 +181,7 @@ __all__ = [
     "UnknownName",
     "__version__",
     "assemble",
+    "assembly_modes",
     "base_parameters",
     "chain_from_mjcf",
     "chain_from_urdf",

@@ -7,6 +7,7 @@
                          [--no-check] [--force] [--quiet]
     noc view ROBOT [--trajectory motion.csv] [--q-guess Q] [--html OUT [--force]]
              [--no-browser] [--host ADDRESS]
+    noc modes ROBOT --qa A1,A2,... [--starts N]
 
     ROBOT:  --urdf FILE [--closures FILE.yaml] [--onshape-kind point|frame] [--actuated J,J]
          |  --mjcf FILE [--actuated J,J]
@@ -32,7 +33,7 @@ from collections.abc import Sequence
 import noc
 from noc.errors import one_line
 
-from . import info, inverse_dynamics, view
+from . import info, inverse_dynamics, modes, view
 from ._common import CheckFailed, Parser, UsageError, joint_unit
 from .output import short
 from .signals import INTERRUPTED, TERMINATED, Terminated, terminate_as_interrupt
@@ -43,7 +44,7 @@ from .signals import INTERRUPTED, TERMINATED, Terminated, terminate_as_interrupt
 __all__ = ["get_argument_parser", "joint_unit", "main"]
 
 #: The command modules, in the order of ``noc --help``.
-COMMANDS = (info, inverse_dynamics, view)
+COMMANDS = (info, inverse_dynamics, view, modes)
 
 
 def get_argument_parser() -> argparse.ArgumentParser:

@@ -17,6 +17,7 @@ from collections.abc import Callable
 import numpy as np
 
 import noc
+from noc.model.tracking import mode_of
 
 from . import _checks
 from ._common import (
@@ -138,12 +139,24 @@ def located(exc: noc.NocError, traj: Trajectory, offset: int, chain: noc.ClosedC
     return UsageError(f"{traj.where(k)}: {text}")
 
 
-def assembly_line(chain: noc.ClosedChain, q: np.ndarray, t0: float) -> str:
-    """One line naming the configuration used: the passive coordinates at the first sample."""
+def assembly_line(chain: noc.ClosedChain, q: np.ndarray, t0: float,
+                  q_guess: np.ndarray | None = None) -> str:
+    """One line naming the assembly mode used: its signature and the passive coordinates.
+
+    The signature is the sign of det Phi_u (:func:`noc.model.tracking.signature`); the mode
+    is the reference pose's without ``--q-guess`` (and the line says if the reference pose
+    had to be projected onto the closures), else the one ``--q-guess`` is in.
+    """
     names = configuration_names(chain.model)
     active = set(int(i) for i in np.atleast_1d(chain.idx_qa))
     passive = [f"{n} = {q[i]:.6g}" for i, n in enumerate(names) if i not in active]
-    return (f"assembly at the first sample (t = {t0:.6g} s): "
+    sign = {1: "+", -1: "-"}.get(mode_of(chain, q), "0")
+    origin = "the reference pose's" if q_guess is None else "--q-guess's"
+    if q_guess is None and chain.nc:
+        moved = chain.reference_start.moved
+        if moved > 0.0:
+            origin += f", projected onto the closures (moved {moved:.3g} [m, rad])"
+    return (f"assembly mode {sign} ({origin}) at the first sample (t = {t0:.6g} s): "
             + (", ".join(passive) if passive else "no passive coordinates"))
 
 
@@ -153,9 +166,9 @@ def compute(chain: noc.ClosedChain, traj: Trajectory, q_guess: np.ndarray | None
                                                        np.ndarray]:
     """The forces chunk by chunk; returns the states at the checked samples and the first q.
 
-    Each chunk is one call of :func:`noc.inverse_dynamics_result`; with ``q_guess`` the first
-    chunk starts from it and each later one from the previous chunk's last configuration (the
-    API's continuation along a batch, carried over the chunks).
+    Each chunk is one call of :func:`noc.inverse_dynamics_result`; the first chunk starts from
+    ``q_guess`` (or the reference pose) and each later one from the previous chunk's last
+    configuration (the API's continuation along a batch, carried over the chunks).
     """
     n, guess, first = len(traj.t), q_guess, None
     kept: dict[str, list[np.ndarray]] = {k: [] for k in ("tau_a", "q", "dq", "ddq", "lam")}
@@ -178,8 +191,7 @@ def compute(chain: noc.ClosedChain, traj: Trajectory, q_guess: np.ndarray | None
         for key, value in (("tau_a", res.tau_a), ("q", res.q), ("dq", res.dq),
                            ("ddq", res.ddq), ("lam", res.closure_forces)):
             kept[key].append(value[here])
-        if q_guess is not None:
-            guess = res.q[-1]
+        guess = res.q[-1]  # the motion continues in its mode over the chunks
         progress(sl.stop - sl.start)
     if not len(index):
         return None, first
@@ -212,7 +224,7 @@ def run(args: argparse.Namespace) -> None:
             checked, first = compute(chain, traj, q_guess, rows.write, progress, peaks, index)
     finally:
         progress.close()
-    print(assembly_line(chain, first, traj.t[0]), file=report)
+    print(assembly_line(chain, first, traj.t[0], q_guess), file=report)
     print(f"{n} samples over {traj.t[-1] - traj.t[0]:g} s; peak |tau|: "
           + ", ".join(f"{a} {p:.6g} {u}" for a, p, u in zip(joints, peaks.tau, units,
                                                              strict=True)), file=report)

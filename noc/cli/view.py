@@ -61,7 +61,7 @@ def _configurations(args: argparse.Namespace, chain: noc.ClosedChain
     q_guess = parse_q_guess(args.q_guess, chain)
     if args.trajectory is None:
         if q_guess is None:
-            return None, chain.q_reference, 0.0
+            return None, chain.reference_start.q, 0.0
         return None, chain.complete(chain.qa_of(q_guess), q_guess), 0.0
     traj = read_trajectory(args.trajectory, chain.actuated)
     try:
@@ -86,7 +86,7 @@ def run(args: argparse.Namespace) -> None:
         check_distinct({**inputs(args), "--trajectory": args.trajectory}, {"--html": html})
     chain = load_robot(args)
     t, q, t0 = _configurations(args, chain)
-    print(assembly_line(chain, q if t is None else q[0], t0))
+    print(assembly_line(chain, q if t is None else q[0], t0, parse_q_guess(args.q_guess, chain)))
     host = args.host.strip()
     if html is None and host not in (LOOPBACK, "localhost", "::1"):
         warn(args.command, f"the viewer listens on {short(host)}: anyone who can reach this "

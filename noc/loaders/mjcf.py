@@ -216,8 +216,11 @@ def chain_from_mjcf(path: str | os.PathLike, actuated: Sequence[str] | None = No
                     gravity: Sequence[float] | None = None) -> ClosedChain:
     """The closed chain of an MJCF file: its tree, equality constraints and actuators.
 
-    Without ``q_reference`` the reference pose is the file's zero pose, assembled
-    (:func:`noc.assembly.assemble`) when it does not close the loops.
+    Without ``q_reference`` the reference pose, which picks the default assembly mode, is the
+    file's own, as MuJoCo's: the ``qpos`` of its first ``<key>`` (in ``<keyframe>``), else
+    ``qpos0`` (the joints' ``ref``) if it is not the zero pose; it is projected onto the
+    closure when first used if it does not close the loops (:mod:`noc.model.tracking`). Else
+    the zero pose, assembled (:func:`noc.assembly.assemble`) when it does not close them.
 
     Args:
         path: the MJCF ``.xml`` file.
@@ -239,5 +242,42 @@ def chain_from_mjcf(path: str | os.PathLike, actuated: Sequence[str] | None = No
     elif isinstance(actuated, str):
         raise InvalidChain("actuated must be a list of joint names, not one string")
     g = _gravity(root) if gravity is None else gravity
+    if q_reference is None:
+        q_reference = _file_pose(model, root, name, lines)
     return make_chain(model, closures, actuated, name, completion=completion,
                       q_reference=q_reference, gravity=g)
+
+
+def _file_pose(model: pin.Model, root: Element, name: str,
+               lines: dict[Element, int]) -> np.ndarray | None:
+    """The first keyframe's qpos, else a non-zero qpos0, else None (the zero pose).
+
+    A named key is read as Pinocchio's parser converts it (``model.referenceConfigurations``);
+    an unnamed one, which the parser drops, directly when every joint has nq = nv.
+
+    Raises:
+        InvalidFile: the first key's qpos has not nq finite numbers.
+    """
+    refs = {e.key(): np.array(e.data(), dtype=float) for e in model.referenceConfigurations}
+    for block in root.findall("keyframe"):
+        for key in block.findall("key"):
+            if key.get("qpos") is None:
+                continue
+            label = key.get("name")
+            if label and label in refs:
+                q = refs[label]
+            else:
+                try:
+                    q = np.array([float(x) for x in key.get("qpos", "").split()])
+                except ValueError:
+                    q = np.zeros(0)
+            if model.nq != model.nv and not (label and label in refs):
+                return refs.get("qpos0")
+            if q.shape != (model.nq,) or not np.all(np.isfinite(q)):
+                raise InvalidFile(name, f"<key> {bounded(label or '')}: qpos must have "
+                                  f"{model.nq} finite numbers (nq)", lines.get(key))
+            return q
+    q0 = refs.get("qpos0")
+    if q0 is None or np.array_equal(q0, pin.neutral(model)):
+        return None
+    return q0

@@ -7,7 +7,10 @@
   into actuated and passive joints, completed by a closed form or by Newton's method;
 - :mod:`~noc.model.mobility`: the degrees of freedom, nv - rank Phi;
 - :mod:`~noc.model.closing` and :mod:`~noc.model.assembly`: closing the loops from afar
-  (Levenberg-Marquardt), the actuated coordinates held: :func:`~noc.assemble`.
+  (Levenberg-Marquardt), the actuated coordinates held: :func:`~noc.assemble`;
+- :mod:`~noc.model.tracking`: the one completion routine, which keeps the assembly mode of
+  its start along a motion (continuation in qa, :class:`~noc.ModeChange`);
+- :mod:`~noc.model.modes`: the assembly modes at given qa, :func:`~noc.assembly_modes`.
 
 Nothing here knows of one sample's state (:mod:`noc.sample`) or of the dynamics.
 """
@@ -16,15 +19,18 @@ from .assembly import assemble
 from .chain import ClosedChain, Completion, check_chain
 from .closures import CLOSURE_FRAME_PATTERN, Closure, find_closures
 from .mobility import RANK_RTOL, Mobility
+from .modes import AssemblyMode, assembly_modes
 
 __all__ = [
     "CLOSURE_FRAME_PATTERN",
     "RANK_RTOL",
+    "AssemblyMode",
     "ClosedChain",
     "Closure",
     "Completion",
     "Mobility",
     "assemble",
+    "assembly_modes",
     "check_chain",
     "find_closures",
 ]

@@ -40,7 +40,7 @@ from ..errors import ModeChange, NotConverged
 from .closing import solve_closure
 
 __all__ = ["CONTRACTION", "FIRST_STEPS", "MIN_FRACTION", "NEAR_SINGULAR", "Start", "follow",
-           "signature", "start_of", "tangent"]
+           "mode_of", "signature", "start_of", "tangent"]
 
 #: Samples of a motion whose condition number of Phi_u (the estimate of
 #: :class:`noc.State`'s factorisation, a 1-norm figure within a factor nu of the 2-norm one)
@@ -108,6 +108,11 @@ def signature(chain, P: np.ndarray) -> int:
         return 1
     d = np.linalg.det(P[np.ix_(_rows(chain), idx_u)])
     return int(np.sign(d)) if math.isfinite(d) else 0
+
+
+def mode_of(chain, q: np.ndarray) -> int:
+    """The signature (sign of det Phi_u, :func:`signature`) of a closed configuration q (nq,)."""
+    return signature(chain, chain._evaluate(q)[1]) if chain.nc else 1
 
 
 def tangent(chain, P: np.ndarray) -> np.ndarray | None:

@@ -188,7 +188,8 @@ def test_q_guess_picks_the_other_assembly_as_the_api_does(tmp_path, capsys):
     status, stdout, _ = run(["inverse-dynamics", *MJCF, "--trajectory", str(traj), "-o",
                              str(out), "--q-guess", OTHER_MODE], capsys)
     assert status == 0
-    assert "assembly at the first sample (t = 0 s): knee = 0.634184, rocker = 1.09468" in stdout
+    assert ("assembly mode + (--q-guess's) at the first sample (t = 0 s): knee = 0.634184, "
+            "rocker = 1.09468") in stdout
     chain = noc.chain_from_mjcf(FOURBAR)
     guess = np.array([float(x) for x in OTHER_MODE.split(",")])
     tau = noc.inverse_dynamics(chain, QA[:, None], DQA[:, None], DDQA[:, None],
@@ -280,8 +281,8 @@ def test_view_exports_a_self_contained_page_in_the_completed_assembly(tmp_path, 
     status, out, err = run(["view", *MJCF, "--trajectory", str(motion(tmp_path)), "--html",
                             str(page), "--q-guess", OTHER_MODE], capsys)
     assert status == 0, err
-    assert out.splitlines()[0] == ("assembly at the first sample (t = 0 s): knee = 0.634184, "
-                                   "rocker = 1.09468")
+    assert out.splitlines()[0] == ("assembly mode + (--q-guess's) at the first sample (t = 0 s)"
+                                   ": knee = 0.634184, rocker = 1.09468")
     html = page.read_text(encoding="utf-8")
     assert html.lstrip().startswith("<!DOCTYPE html>") and page.stat().st_size > 100_000
     assert "<script src" not in html and "<link " not in html  # opens offline
@@ -307,7 +308,8 @@ def test_the_live_view_listens_on_loopback_only_and_stops_on_sigterm(tmp_path):
     try:
         first = proc.stdout.readline()
         line = proc.stdout.readline()
-        assert first.startswith("assembly at the first sample"), (first, proc.stderr.read())
+        assert first.startswith("assembly mode - (the reference pose's) at the first sample"), \
+            (first, proc.stderr.read())
         assert line.startswith("viewer at http://127.0.0.1:"), line
         pid = int(line.rsplit("pid ", 1)[1].rstrip(")\n"))
         deadline = time.monotonic() + 30
