@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..model.chain import ClosedChain
+from ..model.tracking import signature
 from ..sample.complement import Phi, drift
 from ..sample.state import State
 from .friction import Friction
@@ -53,6 +54,9 @@ class InverseDynamicsResult:
             Phi^T, from an SVD of Phi at the sample; :meth:`noc.State.closure_forces_determined`),
             False where the component is statically indeterminate. All True without
             redundant rows.
+        mode: the assembly mode of each sample, () or (N,) int: its signature, the sign of
+            det Phi_u (:func:`noc.model.tracking.signature`; +1 or -1, 0 if singular). One
+            value along a motion (the completion never switches silently).
     """
 
     tau_a: np.ndarray
@@ -62,6 +66,7 @@ class InverseDynamicsResult:
     closure_forces: np.ndarray
     chain: ClosedChain = field(repr=False, compare=False)
     closure_forces_determined: np.ndarray = field(default=None, repr=False)  # type: ignore
+    mode: np.ndarray = field(default=None, repr=False)  # type: ignore
 
     def closure_force(self, k: int) -> np.ndarray:
         """Lambda of closure k, (3,) for a point, (6,) [force; moment] for a weld (or (N, .))."""
@@ -97,6 +102,7 @@ def inverse_dynamics_result(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
     lam = np.empty((n, chain.nc))
     determined = np.ones((n, chain.nc), dtype=bool)
     redundant = chain.nc > chain.nv - chain.na  # else every component is determined
+    mode = np.ones(n, dtype=int)
 
     def step(k: int, s: State) -> tuple[np.ndarray, ...]:
         tau_f = None if fric is None else fric(s.dq)
@@ -105,12 +111,15 @@ def inverse_dynamics_result(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
         if redundant:
             determined[k] = s.closure_forces_determined()
         Q[k], V[k], A[k] = s.q, s.dq, s.ddq
+        if chain.nc:
+            mode[k] = signature(chain, s._P)
         return tau[k], lam[k], V[k], A[k]
 
     for_each_sample(chain, qa_b, dqa_b, ddqa_b, guess, single, "qa, dqa, ddqa", step)
     if single:
-        return InverseDynamicsResult(tau[0], Q[0], V[0], A[0], lam[0], chain, determined[0])
-    return InverseDynamicsResult(tau, Q, V, A, lam, chain, determined)
+        return InverseDynamicsResult(tau[0], Q[0], V[0], A[0], lam[0], chain, determined[0],
+                                     mode[0])
+    return InverseDynamicsResult(tau, Q, V, A, lam, chain, determined, mode)
 
 
 def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: np.ndarray,
@@ -126,9 +135,13 @@ def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: 
         method: ``"fast"`` for L^T rnea(q, dq, ddq), ``"noc"`` for the paper's literal
             T^T (M t_dot + Omega M t - w_g). They agree to rounding.
         friction: optional joint friction; default none.
-        q_guess: full configuration (nq,) to start the completion from (picks the assembly
-            mode); along a batch each sample then starts from the previous solution. Without
-            it, the chain's closed form (if any) or Newton from ``chain.q_reference``.
+        q_guess: full configuration (nq,) near the assembly mode wanted. A batch is a motion:
+            its first sample is reached from ``q_guess`` (else ``chain.q_reference``, the
+            default mode) by continuation in qa, and each later sample from the previous one
+            (:mod:`noc.model.tracking`); a change of mode raises
+            :class:`~noc.errors.ModeChange`. A ``q_guess`` of shape (N, nq) makes the samples
+            independent, each from its own row. Without it, a chain with a closed form uses
+            it at every sample.
 
     Returns:
         tau_a, the generalized force of each actuated joint, (na,) or (N, na) [N or N m].
@@ -138,6 +151,8 @@ def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: 
         ShapeError: inputs of the wrong shape, mismatched batches, NaN or inf, or so large
             that the results overflow (the error names the sample).
         NotConverged: the loops could not be closed for some sample.
+        ModeChange: the motion would leave its assembly mode between two samples (a
+            crossing of a parallel singularity, or a jump the motion does not explain).
         SingularConfiguration: Phi_u is singular at some sample, or (redundant closure rows)
             the closures lock the actuated joints there.
         MobilityError: the chain's degrees of freedom, counted at the first state that closes

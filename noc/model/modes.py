@@ -38,7 +38,8 @@ class AssemblyMode:
     """One closed configuration at the actuated coordinates asked for.
 
     Attributes:
-        q: the configuration (nq,); one-dof revolute angles within pi of the reference's.
+        q: the configuration (nq,), with ``q[chain.idx_qa] == qa``; its passive one-dof
+            revolute angles within pi of the reference pose's.
         signature: the sign of det Phi_u there (+1 or -1; 0 if singular).
         distance: its distance from the (closed) reference pose, the norm of the wrapped
             ``pin.difference`` [m, rad].
@@ -73,12 +74,13 @@ def pose_distance(chain: ClosedChain, q1: np.ndarray, q2: np.ndarray) -> np.ndar
 
 
 def _near(chain: ClosedChain, ref: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Q with its revolute angles moved by whole turns to within pi of ref's."""
+    """The configuration q with its passive revolute angles within pi of ref's (whole turns)."""
     out = q.copy()
     model = chain.model
+    held = set(chain.idx_qa.tolist())
     for j in range(1, model.njoints):
         joint = model.joints[j]
-        if joint.shortname() in _REVOLUTE:
+        if joint.shortname() in _REVOLUTE and joint.idx_q not in held:
             i = joint.idx_q
             out[i] = ref[i] + (q[i] - ref[i] + math.pi) % (2.0 * math.pi) - math.pi
     return out
