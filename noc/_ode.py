@@ -108,7 +108,7 @@ class _System:
     def complete(self, qa: np.ndarray) -> np.ndarray:
         if not self.continuation:
             return self.chain.complete(qa)
-        q = self.chain.complete(qa, self.q_last)
+        q = self.chain._complete_near(qa, self.q_last)  # one step from the last q, in its mode
         self.q_last = q
         return q
 

@@ -290,8 +290,8 @@ def _outputs(system: _System, sol: object) -> SimulationResult:
     friction = None if system.friction is None else system.friction.law(chain)
     for k in range(n):
         try:
-            guess = system.guess_near(t[k]) if system.continuation else None
-            s = State._complete(chain, qa[k], dqa[k], None, guess)
+            near = system.guess_near(t[k]) if system.continuation else None
+            s = State._complete(chain, qa[k], dqa[k], None, None, near)
             tau[k] = system.tau(float(t[k]), qa[k], dqa[k])
             if system.dynamics is not None:
                 ddqa[k] = as_vector(system.dynamics(qa[k].copy(), dqa[k].copy(), tau[k]), na,

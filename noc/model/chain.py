@@ -314,6 +314,10 @@ class ClosedChain(ClosureEquations):
         first = not np.allclose(self.qa_of(closed.q), qa, rtol=0.0, atol=1e-12)
         return follow(self, closed.q, qa, data, first=first)
 
+    def _complete_near(self, qa: np.ndarray, q_closed: np.ndarray) -> np.ndarray:
+        """The q at validated qa from a closed q (nq,) near it (the previous sample), its mode."""
+        return follow(self, q_closed, qa)[0]
+
     @property
     def reference_start(self) -> Start:
         """The reference pose, closed: the start of the default assembly mode.

@@ -122,16 +122,19 @@ class State(ForceTerms, BodyTerms, RateTerms):
     @classmethod
     def _complete(cls, chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray | None,
                   ddqa: np.ndarray | None, guess: np.ndarray | None,
-                  previous: State | None = None) -> State:
+                  previous: State | np.ndarray | None = None) -> State:
         """from_actuated without validation (the public functions validate once).
 
-        With ``previous`` (the state of the previous sample of a motion), one step of the
-        completion from it (:func:`noc.model.tracking.follow`, predicted by its X); ``guess``
-        is then ignored.
+        With ``previous`` (the state of the previous sample of a motion, or a closed q (nq,)
+        near qa), one step of the completion from it (:func:`noc.model.tracking.follow`,
+        predicted by the state's X), subdivided only on a suspicion; ``guess`` is then
+        ignored.
         """
         data = chain._state_data
         closed_form = previous is None and guess is None and chain.completion is not None
-        if previous is not None:
+        if isinstance(previous, np.ndarray):
+            q, r, P = follow(chain, previous, qa, data)
+        elif previous is not None:
             q, r, P = follow(chain, previous.q, qa, data, P=previous._P, X=previous._X)
         elif closed_form:
             q = chain._closed_form(qa)

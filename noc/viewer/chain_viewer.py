@@ -271,7 +271,7 @@ class ChainViewer(MeshcatViewer):
             qs = []
             for k, row in enumerate(qa):
                 try:
-                    qs.append(chain.complete(row, qs[-1] if qs else None))
+                    qs.append(chain._complete_near(row, qs[-1]) if qs else chain.complete(row))
                 except NocError as exc:
                     raise at_sample(exc, k) from None
         else:
@@ -284,7 +284,7 @@ class ChainViewer(MeshcatViewer):
             u = float((time - t[k]) / (t[k + 1] - t[k]))
             q_frame = pin.interpolate(model, qs[k], qs[k + 1], u)
             if qa is not None and 0.0 < u < 1.0:
-                q_frame = chain.complete(qa[k] + u * (qa[k + 1] - qa[k]), q_frame)
+                q_frame = chain._complete_near(qa[k] + u * (qa[k + 1] - qa[k]), qs[k])
             configurations.append(q_frame)
         animation = self._animation(fps)
         data, visual_data = model.createData(), self.visual_model.createData()
