@@ -37,7 +37,6 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import pinocchio as pin
 
-from .._linalg import least_squares
 from ..errors import (
     INTERNAL_FRAME_PREFIX,
     InvalidChain,
@@ -52,6 +51,7 @@ from .closing import MAX_ITER, solve_closure
 from .closures import Closure
 from .equations import ClosureEquations
 from .mobility import RANK_RTOL, Mobility, check_mobility, count_mobility  # noqa: F401
+from .newton import NewtonSteps
 from .tracking import Start, follow, start_of
 
 __all__ = ["RANK_RTOL", "ClosedChain", "Completion", "Mobility", "check_chain"]
@@ -61,9 +61,6 @@ Completion = Callable[[np.ndarray], np.ndarray]
 
 _COM_FRAME = INTERNAL_FRAME_PREFIX + "{}"
 
-
-#: Residual below which a converged Newton iterate is not polished further [m, rad].
-_POLISHED = 1e-15
 
 def check_chain(chain: object, name: str = "chain") -> ClosedChain:
     """``chain`` itself if it is a :class:`ClosedChain`, else :class:`InvalidChain`.
@@ -80,7 +77,7 @@ def check_chain(chain: object, name: str = "chain") -> ClosedChain:
     raise InvalidChain(f"{name} must be a noc.ClosedChain{hint}; got {kind}")
 
 
-class ClosedChain(ClosureEquations):
+class ClosedChain(NewtonSteps, ClosureEquations):
     """A Pinocchio tree, its loop closures and its actuated joints.
 
     Args:
@@ -357,65 +354,6 @@ class ClosedChain(ClosureEquations):
         """
         if not residual <= self._accepted:  # NaN too
             raise NotConverged(residual, 0, q, self.tol)
-
-    def newton(self, qa: np.ndarray, q0: np.ndarray) -> np.ndarray:
-        """Close the loops by Newton's method on the passive coordinates, from q0.
-
-        Steps dv (nv,) go through ``pin.integrate`` in the tangent space of the passive joints;
-        each is the least-squares step (minimum-norm, so a singular iterate does not stop it),
-        and a step that does not reduce the residual is halved (up to 10 times). The residual
-        and Phi come from one Pinocchio pass per iterate. A q0 (nq,) that already closes the
-        loops to ``chain.tol`` is returned as it is (normalized, with ``qa`` put in). q0 is
-        normalized first (``pin.normalize``).
-
-        Raises:
-            ShapeError: q0 is not of shape (nq,), not finite, or has a zero quaternion.
-            NotConverged: the residual is still above ``chain.tol`` after ``max_iter`` steps.
-        """
-        qa = as_vector(qa, self.na, "qa")
-        return self._newton(qa, as_vector(q0, self.nq, "q_guess"))[0]
-
-    def _newton(self, qa: np.ndarray, q0: np.ndarray, data: pin.Data | None = None
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Newton from a finite q0 (nq,): q and the local r, Phi of :meth:`_evaluate` at q.
-
-        The anchors' datas and ``data`` hold the pass at the returned q.
-        """
-        q = self._normalized(q0, "q_guess")
-        q[self.idx_qa] = qa
-        if self.nc == 0:
-            return q, np.zeros(0), np.zeros((0, self.nv))
-        model, idx_u, tol = self.model, self.idx_u, self.tol
-        r, P = self._evaluate(q, data)
-        norm = math.sqrt(float(r @ r))
-        steps = 0
-        dv = np.zeros(self.nv)
-        while norm > tol:
-            if steps >= self.max_iter:
-                raise NotConverged(norm, self.max_iter, q, tol)
-            dv[idx_u] = -least_squares(P[:, idx_u], r)
-            step = 1.0
-            for _ in range(10):
-                q_new = pin.integrate(model, q, dv if step == 1.0 else step * dv)
-                r_new, P_new = self._evaluate(q_new, data)
-                norm_new = math.sqrt(float(r_new @ r_new))
-                if norm_new < norm or norm_new <= tol:
-                    break
-                step *= 0.5
-            else:
-                raise NotConverged(norm, steps + 1, q, tol)
-            q, r, P, norm = q_new, r_new, P_new, norm_new
-            steps += 1
-        if steps and norm > _POLISHED:
-            # converged from afar but not to round-off: one more step, kept if it helps
-            dv[idx_u] = -least_squares(P[:, idx_u], r)
-            q_new = pin.integrate(model, q, dv)
-            r_new, P_new = self._evaluate(q_new, data)
-            if math.sqrt(float(r_new @ r_new)) < norm:
-                q, r, P = q_new, r_new, P_new
-            else:
-                r, P = self._evaluate(q, data)  # leave the pass at the returned q
-        return q, r, P
 
     def __repr__(self) -> str:
         kinds = ", ".join(f"{c.kind}({c.frame1}, {c.frame2})" for c in self.closures)

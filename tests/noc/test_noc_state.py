@@ -214,13 +214,14 @@ def test_newton_evaluates_once_per_iteration(monkeypatch):
     c = noc.ClosedChain(m, noc.find_closures(m), ["crank"])
     calls = _count_evaluations(c, monkeypatch)
     iterations = []
-    original_ls = noc.chain.least_squares
+    from noc.model import newton
+    original_ls = newton.least_squares
 
     def counted_ls(A, b):
         iterations.append(1)
         return original_ls(A, b)
 
-    monkeypatch.setattr(noc.chain, "least_squares", counted_ls)
+    monkeypatch.setattr(newton, "least_squares", counted_ls)
     q = c.newton(np.array([0.3]), fourbar.guess(0.3))
     assert np.linalg.norm(c.residual(q)) < 1e-15
     # one evaluation at the start and one per step (no halving needed from this guess)
