@@ -82,8 +82,9 @@ def add_robot(p: argparse.ArgumentParser, q_guess: bool = True) -> None:
         g.add_argument("--q-guess", metavar="V1,V2,...",
                        help="a full configuration near the assembly mode wanted: nq numbers, "
                             "comma-separated, in the order of the configuration names that "
-                            "'noc info' prints [m, rad]; the first sample starts from it and "
-                            "each later one from the previous (default: each sample from the "
+                            "'noc info' prints [m, rad] (a row of 'noc modes'); the first "
+                            "sample is reached from it by continuation and each later one "
+                            "from the previous, in its mode (default: the mode of the "
                             "reference pose that 'noc info' prints); write --q-guess=-0.5,... "
                             "when the first value is negative")
     p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,

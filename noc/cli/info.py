@@ -2,7 +2,9 @@
 
 It also says whether the file's own pose (its zero pose, ``pinocchio.neutral``) closed the
 loops: if not, the residual of each closure there and how far closing it (the loaders'
-assembly, :func:`noc.assemble`) moved the joints, computed here from the public API.
+assembly, :func:`noc.assemble`) moved the joints, computed here from the public API; and the
+assembly mode of the reference pose (its signature, the sign of det Phi_u, and its passive
+coordinates), or with ``--q-guess`` the configuration completed in that guess's mode.
 """
 
 from __future__ import annotations
@@ -14,7 +16,15 @@ import pinocchio as pin
 
 import noc
 
-from ._common import add_robot, configuration_names, joint_unit, load_robot, rank
+from ._common import (
+    add_robot,
+    configuration_names,
+    joint_unit,
+    load_robot,
+    parse_q_guess,
+    rank,
+)
+from .inverse_dynamics import assembly_line
 
 __all__ = ["open_pose_lines", "register", "run"]
 
@@ -23,7 +33,7 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add the command's parser."""
     p = sub.add_parser("info", help="the robot's degrees of freedom, closures, actuated "
                        "joints, configuration names and mass")
-    add_robot(p, q_guess=False)
+    add_robot(p)
     p.set_defaults(func=run)
     return p
 
@@ -74,6 +84,14 @@ def run(args: argparse.Namespace) -> None:
     print(f"configuration (--q-guess order, nq = {chain.nq}), at the reference pose:")
     for name, value in zip(configuration_names(model), q, strict=True):
         print(f"       {name} = {value:.10g}")
+    guess = parse_q_guess(args.q_guess, chain)
+    closed = (chain.reference_start.q if guess is None
+              else chain.complete(chain.qa_of(guess), guess))
+    print(assembly_line(chain, closed, None, guess))
+    if guess is not None:
+        print("configuration in --q-guess's mode, at its actuated coordinates:")
+        for name, value in zip(configuration_names(model), closed, strict=True):
+            print(f"       {name} = {value:.10g}")
     moving = sum(float(model.inertias[j].mass) for j in range(1, model.njoints))
     fixed = float(model.inertias[0].mass)
     print(f"total mass: {moving:.6g} kg moving" + (f", {fixed:.6g} kg fixed to the base"

@@ -139,9 +139,11 @@ def located(exc: noc.NocError, traj: Trajectory, offset: int, chain: noc.ClosedC
     return UsageError(f"{traj.where(k)}: {text}")
 
 
-def assembly_line(chain: noc.ClosedChain, q: np.ndarray, t0: float,
+def assembly_line(chain: noc.ClosedChain, q: np.ndarray, t0: float | None,
                   q_guess: np.ndarray | None = None) -> str:
     """One line naming the assembly mode used: its signature and the passive coordinates.
+
+    ``t0`` is the time of the first sample, or None for a pose (``noc info``).
 
     The signature is the sign of det Phi_u (:func:`noc.model.tracking.signature`); the mode
     is the reference pose's without ``--q-guess`` (and the line says if the reference pose
@@ -156,7 +158,8 @@ def assembly_line(chain: noc.ClosedChain, q: np.ndarray, t0: float,
         moved = chain.reference_start.moved
         if moved > 0.0:
             origin += f", projected onto the closures (moved {moved:.3g} [m, rad])"
-    return (f"assembly mode {sign} ({origin}) at the first sample (t = {t0:.6g} s): "
+    where = "" if t0 is None else f" at the first sample (t = {t0:.6g} s)"
+    return (f"assembly mode {sign} ({origin}){where}: "
             + (", ".join(passive) if passive else "no passive coordinates"))
 
 

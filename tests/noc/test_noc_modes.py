@@ -354,3 +354,20 @@ def test_a_reference_pose_that_does_not_close_is_projected_and_reported(files, t
     assert tracking.mode_of(chain, start.q) == tracking.mode_of(chain, q_a)
     assert main(["view", "--mjcf", str(path), "--html", str(tmp_path / "v.html")]) == 0
     assert "projected onto the closures (moved" in capsys.readouterr().out
+
+
+def test_noc_info_names_the_reference_mode_and_completes_q_guess_in_its_own(files, capsys):
+    assert main(["info", "--mjcf", str(files["A"])]) == 0
+    out = capsys.readouterr().out
+    chain = noc.chain_from_mjcf(files["A"])
+    q_a, q_b = modes_at_qa0()
+    sign = {1: "+", -1: "-"}
+    assert (f"assembly mode {sign[tracking.mode_of(chain, q_a)]} (the reference pose's): "
+            f"elbow1 = {q_a[1]:.6g}, elbow2 = {q_a[3]:.6g}") in out
+    rough = q_b + 0.01  # near mode B, not closed, qa off by 0.01
+    assert main(["info", "--mjcf", str(files["A"]),
+                 "--q-guess=" + ",".join(repr(float(x)) for x in rough)]) == 0
+    out = capsys.readouterr().out
+    assert f"assembly mode {sign[tracking.mode_of(chain, q_b)]} (--q-guess's)" in out
+    assert main(["info", "--mjcf", str(files["A"]), "--q-guess", "1,2"]) == 2
+    assert "--q-guess has 2 values; give nq = 4" in capsys.readouterr().err
