@@ -112,7 +112,7 @@ def inverse_dynamics_result(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
             determined[k] = s.closure_forces_determined()
         Q[k], V[k], A[k] = s.q, s.dq, s.ddq
         if chain.nc:
-            mode[k] = signature(chain, s._P)
+            mode[k] = signature(chain, s._P) if s._mode is None else s._mode
         return tau[k], lam[k], V[k], A[k]
 
     for_each_sample(chain, qa_b, dqa_b, ddqa_b, guess, single, "qa, dqa, ddqa", step)

@@ -308,8 +308,7 @@ class ClosedChain(NewtonSteps, ClosureEquations):
         reference pose's projection is kept), then continued to qa (:func:`tracking.follow`).
         """
         closed = self.reference_start if start is self.q_reference else start_of(self, start)
-        first = not np.allclose(self.qa_of(closed.q), qa, rtol=0.0, atol=1e-12)
-        return follow(self, closed.q, qa, data, first=first)
+        return follow(self, closed.q, qa, data, P=closed.P, first=True)[:3]
 
     def _complete_near(self, qa: np.ndarray, q_closed: np.ndarray) -> np.ndarray:
         """The q at validated qa from a closed q (nq,) near it (the previous sample), its mode."""

@@ -11,8 +11,8 @@ which keeps the mode it starts in:
    that does not close the loops is first projected onto the closure: damped least squares on
    its passive coordinates (:func:`noc.model.closing.solve_closure`), or on all of them if
    that does not close the loops, reported as the distance it moved (:attr:`Start.moved`);
-2. from a start far from the wanted qa (the first sample of a motion) the qa are reached by
-   continuation: at least :data:`FIRST_STEPS` steps along the straight line in qa;
+2. from the start, the first sample's qa are reached by continuation along the straight line
+   in qa, in steps of at most :data:`FIRST_STEP` in every actuated coordinate;
 3. from the previous sample of a motion, one step, predicted along the motion's tangent
    (dq_u = -X dq_a, eq. 9) and corrected by Newton's method (:meth:`noc.ClosedChain.newton`).
 
@@ -30,7 +30,7 @@ given: it defines its own mode.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
@@ -39,7 +39,7 @@ from .._linalg import PassiveFactor
 from ..errors import ModeChange, NotConverged
 from .closing import solve_closure
 
-__all__ = ["CONTRACTION", "FIRST_STEPS", "MIN_FRACTION", "NEAR_SINGULAR", "Start", "follow",
+__all__ = ["CONTRACTION", "FIRST_STEP", "MIN_FRACTION", "NEAR_SINGULAR", "Start", "follow",
            "mode_of", "signature", "start_of", "tangent"]
 
 #: Samples of a motion whose condition number of Phi_u (the estimate of
@@ -47,8 +47,9 @@ __all__ = ["CONTRACTION", "FIRST_STEPS", "MIN_FRACTION", "NEAR_SINGULAR", "Start
 #: exceeds this are named in one :class:`~noc.errors.NearSingularity` warning.
 NEAR_SINGULAR = 1e4
 
-#: Steps of the continuation from a start to the first sample (at least).
-FIRST_STEPS = 8
+#: Largest step of the continuation from a start to the first sample, in every actuated
+#: coordinate [m or rad].
+FIRST_STEP = 0.05
 
 #: Largest Newton correction of a prediction, as a fraction of the predicted step (norm of the
 #: tangent step, m and rad together), for the step to be accepted as staying in its mode.
@@ -74,26 +75,43 @@ class Start:
 
     q: np.ndarray
     moved: float
+    #: Phi at q in the closures' frames (nc, nv), if evaluated on the way (else None)
+    P: np.ndarray | None = field(default=None, repr=False, compare=False)
 
 
-def _rows(chain) -> np.ndarray:
-    """The closure rows whose passive block decides the mode, chosen once per chain.
+def _block(chain) -> np.ndarray:
+    """The flat indices into Phi (nc, nv) of the square block that decides the mode, cached.
 
-    All rows when Phi_u is square; with redundant rows, the nu rows of largest pivots of a
+    Phi_u itself when it is square; with redundant rows, its nu rows of largest pivots of a
     pivoted QR of Phi_u^T at the reference pose (in the closures' own frames).
     """
-    rows = getattr(chain, "_noc_mode_rows", None)
-    if rows is None:
+    flat = getattr(chain, "_noc_mode_block", None)
+    if flat is None:
         nu = len(chain.idx_u)
-        if chain.nc == nu or chain.nc == 0:
+        if chain.nc == nu:
             rows = np.arange(chain.nc)
         else:
             from scipy.linalg import qr
             _, P = chain._evaluate(chain.q_reference, chain.model.createData())
             _, _, piv = qr(P[:, chain.idx_u].T, pivoting=True, mode="economic")
             rows = np.sort(piv[:nu])
-        chain._noc_mode_rows = rows
-    return rows
+        flat = (rows[:, None] * chain.nv + chain.idx_u[None, :]).ravel()
+        chain._noc_mode_block = flat
+    return flat
+
+
+def _det(A: np.ndarray) -> float:
+    """The determinant of a small square A (explicit up to 3 x 3)."""
+    n = A.shape[0]
+    if n == 1:
+        return float(A[0, 0])
+    if n == 2:
+        return float(A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0])
+    if n == 3:
+        return float(A[0, 0] * (A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1])
+                     - A[0, 1] * (A[1, 0] * A[2, 2] - A[1, 2] * A[2, 0])
+                     + A[0, 2] * (A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]))
+    return float(np.linalg.det(A))
 
 
 def signature(chain, P: np.ndarray) -> int:
@@ -103,11 +121,11 @@ def signature(chain, P: np.ndarray) -> int:
     joints. Two configurations with different signs are in different assembly modes; the sign
     alone does not tell every mode apart (a mechanism may have more than two).
     """
-    idx_u = chain.idx_u
-    if not len(idx_u) or not chain.nc:
+    nu = len(chain.idx_u)
+    if not nu or not chain.nc:
         return 1
-    d = np.linalg.det(P[np.ix_(_rows(chain), idx_u)])
-    return int(np.sign(d)) if math.isfinite(d) else 0
+    d = _det(P.take(_block(chain)).reshape(nu, nu))
+    return (d > 0.0) - (d < 0.0) if math.isfinite(d) else 0
 
 
 def mode_of(chain, q: np.ndarray) -> int:
@@ -136,9 +154,9 @@ def start_of(chain, q_start: np.ndarray) -> Start:
     """
     if chain.nc == 0:
         return Start(q_start, 0.0)
-    r = chain._evaluate(q_start)[0]
+    r, P = chain._evaluate(q_start)
     if math.sqrt(float(r @ r)) <= chain.tol:
-        return Start(q_start, 0.0)
+        return Start(q_start, 0.0, P)
     try:  # the actuated coordinates held, as far as the loops close so
         q = solve_closure(chain, q_start, chain.idx_u, chain.tol)
     except NotConverged:
@@ -147,8 +165,8 @@ def start_of(chain, q_start: np.ndarray) -> Start:
 
 
 def follow(chain, q: np.ndarray, qa: np.ndarray, data: pin.Data | None = None, *,
-           P: np.ndarray | None = None, X: np.ndarray | None = None, first: bool = False
-           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+           P: np.ndarray | None = None, X: np.ndarray | None = None, sig: int | None = None,
+           first: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     """From a closed q (nq,) to the closed configuration at qa (na,) in q's mode.
 
     Args:
@@ -159,12 +177,13 @@ def follow(chain, q: np.ndarray, qa: np.ndarray, data: pin.Data | None = None, *
         P: Phi at q in the closures' frames (nc, nv) if known (the previous state's), else
             evaluated.
         X: X = Phi_u^+ Phi_a at q (nu, na) if known (the previous state's), else computed.
-        first: continuation from afar (at least :data:`FIRST_STEPS` steps), not from the
+        sig: the signature at q (:func:`signature`) if known, else computed.
+        first: continuation from a start (steps of at most :data:`FIRST_STEP`), not from the
             previous sample (one step, subdivided only on a suspicion).
 
     Returns:
-        q (nq,), and the residual (nc,) and Phi (nc, nv) in the closures' frames at q, as
-        :meth:`noc.ClosedChain.newton` leaves them.
+        q (nq,), the residual (nc,) and Phi (nc, nv) in the closures' frames at q, as
+        :meth:`noc.ClosedChain.newton` leaves them, and the signature at q.
 
     Raises:
         ModeChange: the mode cannot be kept: a step of :data:`MIN_FRACTION` of the interval
@@ -175,17 +194,20 @@ def follow(chain, q: np.ndarray, qa: np.ndarray, data: pin.Data | None = None, *
     if chain.nc == 0:
         out = q.copy()
         out[idx_qa] = qa
-        return out, np.zeros(0), np.zeros((0, chain.nv))
+        return out, np.zeros(0), np.zeros((0, chain.nv)), 1
     qa0 = q[idx_qa].copy()
     delta = qa - qa0
     if not delta.any():
-        return chain._newton(qa, q, data)
+        q, r, P = chain._newton(qa, q, data)
+        return q, r, P, signature(chain, P)
     if P is None:
         P = chain._evaluate(q, data)[1]
     if X is None:
         X = tangent(chain, P)
-    sig = signature(chain, P)
-    t, h = 0.0, (1.0 / FIRST_STEPS if first else 1.0)
+    if sig is None:
+        sig = signature(chain, P)
+    span = float(np.abs(delta).max())
+    t, h = 0.0, (min(1.0, FIRST_STEP / span) if first else 1.0)
     h_max = h
     dv = np.zeros(chain.nv)
     failure: tuple[str, np.ndarray | None, float] | None = None
@@ -217,7 +239,7 @@ def follow(chain, q: np.ndarray, qa: np.ndarray, data: pin.Data | None = None, *
             t = 1.0 if target is qa else t + h
             q, P = q_new, P_new
             if t >= 1.0:
-                return q, r_new, P
+                return q, r_new, P, sig
             X = tangent(chain, P)
             h = min(2.0 * h, h_max)
             continue

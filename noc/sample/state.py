@@ -132,10 +132,15 @@ class State(ForceTerms, BodyTerms, RateTerms):
         """
         data = chain._state_data
         closed_form = previous is None and guess is None and chain.completion is not None
+        mode = None
         if isinstance(previous, np.ndarray):
-            q, r, P = follow(chain, previous, qa, data)
+            q, r, P, mode = follow(chain, previous, qa, data)
         elif previous is not None:
-            q, r, P = follow(chain, previous.q, qa, data, P=previous._P, X=previous._X)
+            X = previous._X
+            if X is None and previous._factor is not None:  # from the factor at hand
+                X = previous._factor.solve(previous._P[:, chain.idx_a])
+            q, r, P, mode = follow(chain, previous.q, qa, data, P=previous._P, X=X,
+                                   sig=previous._mode)
         elif closed_form:
             q = chain._closed_form(qa)
             if not chain._flat:
@@ -162,6 +167,7 @@ class State(ForceTerms, BodyTerms, RateTerms):
         self._at_rest = False
         self._cache = {}
         self._closed = True
+        self._mode = mode  # the signature, if the completion found it
         # a weld's residual from the closed-form check is the anchor's own (inexact) error
         self._r = None if chain._has_weld and closed_form else r
         if dqa is not None:
@@ -187,6 +193,7 @@ class State(ForceTerms, BodyTerms, RateTerms):
         self._X: np.ndarray | None = None
         self._at_rest = False
         self._cache: dict[str, object] = {}
+        self._mode: int | None = None
         self._closed = (self._r is not None and chain.nc > 0
                         and float(self._r @ self._r) <= chain._accepted ** 2)
 
