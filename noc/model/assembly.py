@@ -1,12 +1,11 @@
 """Assembly: a configuration that closes the loops, with the actuated coordinates held.
 
-:func:`assemble` solves the closure equations phi(q) = 0 (the paper's eq. 2) for the passive
-coordinates by damped Newton (Levenberg-Marquardt) steps on the configuration manifold
-(:mod:`noc.model.closing`), from a start that picks the assembly mode.
-
-Unlike :meth:`noc.ClosedChain.complete` (Newton for a q near a known assembly, sample after
-sample), this is meant for a start far from closure: a CAD export's reference pose, a
-perturbed pose. The loaders use it when a file's reference pose does not close the loops.
+:func:`assemble` gives the closed configuration at qa in the assembly mode of its start
+(``q_guess``, else the chain's reference pose), by the one completion routine
+(:mod:`noc.model.tracking`): a start that does not close the loops is projected onto the
+closure by damped least squares (Levenberg-Marquardt on the configuration manifold,
+:mod:`noc.model.closing`), then carried to qa by continuation in the actuated coordinates.
+The loaders use it when a file's reference pose does not close the loops.
 """
 
 from __future__ import annotations
@@ -24,13 +23,12 @@ def assemble(chain: ClosedChain, qa: np.ndarray, q_guess: np.ndarray | None = No
              tol: float | None = None, max_iter: int = MAX_ITER) -> np.ndarray:
     """The full configuration (nq,) that closes the loops with the actuated coordinates at qa.
 
-    Damped Newton (Levenberg-Marquardt) on the passive coordinates, on the configuration
-    manifold (``pin.integrate``), from ``q_guess`` or else ``chain.q_reference``; the start's
-    actuated entries are replaced by ``qa`` and held. The start picks the assembly mode: the
-    result is the closed configuration the iteration reaches from it. Robust to redundant
-    closure rows (least-squares steps with an SVD cut-off, :data:`RCOND`); from a stationary
-    point that does not close the loops (a linkage stretched straight) it restarts from a
-    perturbed iterate (:data:`RESTARTS` times at most, with a fixed seed). Uses
+    The one completion routine (:mod:`noc.model.tracking`), never the closed form: the start
+    (``q_guess`` or else ``chain.q_reference``) is projected onto the closure by damped least
+    squares if it does not close the loops (robust to redundant closure rows and to
+    stationary points, :data:`RCOND`, :data:`RESTARTS`), then its actuated coordinates are
+    carried to qa by continuation, each step checked to keep the assembly mode. The start
+    picks the mode: the result is the closed configuration of that mode at qa. Uses
     ``chain.data``.
 
     Args:
@@ -38,8 +36,9 @@ def assemble(chain: ClosedChain, qa: np.ndarray, q_guess: np.ndarray | None = No
         qa: actuated coordinates, shape (na,), in the order of ``chain.actuated`` [m or rad].
         q_guess: a start (nq,), normalized on the way in (``pin.normalize``); default
             ``chain.q_reference``.
-        tol: the closure residual accepted, ||phi(q)|| [m, rad]; default ``chain.tol``.
-        max_iter: steps before giving up (default :data:`MAX_ITER`).
+        tol: the closure residual the projection of the start accepts, ||phi(q)|| [m, rad]
+            (the continuation closes to ``chain.tol``); default ``chain.tol``.
+        max_iter: steps of the projection before giving up (default :data:`MAX_ITER`).
 
     Returns:
         q, shape (nq,), with ``q[chain.idx_qa] == qa`` and ||phi(q)|| <= tol.
@@ -51,5 +50,7 @@ def assemble(chain: ClosedChain, qa: np.ndarray, q_guess: np.ndarray | None = No
         NotConverged: the residual did not fall below ``tol`` (its norm, the iterations and
             the last iterate are attributes): qa may be outside the workspace, or the start
             too far from an assembly; give another ``q_guess``.
+        ModeChange: the straight path in qa from the start crosses a parallel singularity or
+            leaves the workspace; give a ``q_guess`` nearer qa in the mode wanted.
     """
     return check_chain(chain).assemble(qa, q_guess, tol=tol, max_iter=max_iter)

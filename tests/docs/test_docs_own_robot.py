@@ -65,9 +65,12 @@ def test_every_command_of_the_page_ran_and_printed_its_output(page):
     printed = page["printed"]
     cells = "\n".join(code_cells(PAGE.read_text()))
     commands = re.findall(r'shell\("(.*?)"(?:\s*"(.*?)")?\)', cells, flags=re.S)
-    assert len(commands) == 4
+    assert len(commands) == 5
     for first, rest in commands:
         assert f"$ {first}{rest}" in printed
+    # the modes table: the two modes of the five-bar at the motors' zero, the reference's first
+    assert "assembly modes at qa = (0, 0): 2 found from 64 starts" in printed
+    assert "assembly mode - (the reference pose's) at the first sample (t = 0 s)" in printed
     assert printed.count("degrees of freedom at the reference pose: 2 (nv 4 - rank 2 of the 3 "
                          "closure rows)") == 2
     assert printed.count("1  point  tip1 -- tip2: 3 rows, rank 2") == 2
