@@ -39,8 +39,8 @@ from .._linalg import PassiveFactor
 from ..errors import ModeChange, NotConverged
 from .closing import solve_closure
 
-__all__ = ["CONTRACTION", "FIRST_STEP", "MIN_FRACTION", "NEAR_SINGULAR", "Start", "follow",
-           "mode_of", "signature", "start_of", "tangent"]
+__all__ = ["CONTRACTION", "FIRST_STEP", "MAX_STEPS", "MIN_FRACTION", "NEAR_SINGULAR", "Start",
+           "follow", "mode_of", "signature", "start_of", "tangent"]
 
 #: Samples of a motion whose condition number of Phi_u (the estimate of
 #: :class:`noc.State`'s factorisation, a 1-norm figure within a factor nu of the 2-norm one)
@@ -58,6 +58,9 @@ CONTRACTION = 0.5
 #: Smallest step, as a fraction of the interval between two samples, before
 #: :class:`~noc.errors.ModeChange` is raised.
 MIN_FRACTION = 2.0 ** -24
+
+#: Steps (accepted or halved) of one completion before it gives up: a bound on its time.
+MAX_STEPS = 10_000
 
 #: Correction always accepted, whatever the step [m, rad] (Newton's own round-off).
 _FLOOR = 1e-9
@@ -188,7 +191,8 @@ def follow(chain, q: np.ndarray, qa: np.ndarray, data: pin.Data | None = None, *
     Raises:
         ModeChange: the mode cannot be kept: a step of :data:`MIN_FRACTION` of the interval
             still changes the sign of det Phi_u or jumps.
-        NotConverged: the loops cannot be closed on the way (qa outside the workspace).
+        NotConverged: the loops cannot be closed on the way (qa outside the workspace), or
+            :data:`MAX_STEPS` steps did not reach qa (the last one's residual).
     """
     model, idx_a, idx_u, idx_qa = chain.model, chain.idx_a, chain.idx_u, chain.idx_qa
     if chain.nc == 0:
@@ -211,7 +215,7 @@ def follow(chain, q: np.ndarray, qa: np.ndarray, data: pin.Data | None = None, *
     h_max = h
     dv = np.zeros(chain.nv)
     failure: tuple[str, np.ndarray | None, float] | None = None
-    while True:
+    for _ in range(MAX_STEPS):
         h = min(h, 1.0 - t)
         target = qa if t + h >= 1.0 else qa0 + (t + h) * delta
         dqa = target - q[idx_qa]
@@ -229,7 +233,7 @@ def follow(chain, q: np.ndarray, qa: np.ndarray, data: pin.Data | None = None, *
             sig_new = signature(chain, P_new)
             jump = float(np.linalg.norm(pin.difference(model, q_pred, q_new)[idx_u]))
             step = float(np.linalg.norm(dv))
-            if sig_new != sig:
+            if sig_new != sig and sig != 0:  # from a singular start, any sign
                 failure = ("sign", q_new, 0.0)
             elif jump > CONTRACTION * step + _FLOOR:
                 failure = ("jump", q_new, jump)
@@ -237,7 +241,7 @@ def follow(chain, q: np.ndarray, qa: np.ndarray, data: pin.Data | None = None, *
                 ok = True
         if ok:
             t = 1.0 if target is qa else t + h
-            q, P = q_new, P_new
+            q, P, sig = q_new, P_new, sig_new
             if t >= 1.0:
                 return q, r_new, P, sig
             X = tangent(chain, P)
@@ -255,6 +259,8 @@ def follow(chain, q: np.ndarray, qa: np.ndarray, data: pin.Data | None = None, *
             sig_bad = signature(chain, chain._evaluate(q_bad, data)[1])
             raise ModeChange(kind, q, q_bad, sig, sig_bad, _condition(chain, P),
                              value if kind == "jump" else float("nan"))
+    r = chain._evaluate(q, data)[0]
+    raise NotConverged(float(np.linalg.norm(r)), MAX_STEPS, q, chain.tol)
 
 
 def _condition(chain, P: np.ndarray) -> float:
