@@ -371,3 +371,28 @@ def test_noc_info_names_the_reference_mode_and_completes_q_guess_in_its_own(file
     assert f"assembly mode {sign[tracking.mode_of(chain, q_b)]} (--q-guess's)" in out
     assert main(["info", "--mjcf", str(files["A"]), "--q-guess", "1,2"]) == 2
     assert "--q-guess has 2 values; give nq = 4" in capsys.readouterr().err
+
+
+def test_the_mjcf_reference_pose_is_the_first_keyframe_or_qpos0(tmp_path):
+    text = FIVEBAR.read_text()
+    q_b = modes_at_qa0()[1]
+    key = " ".join(repr(float(x)) for x in q_b)
+    unnamed = tmp_path / "unnamed.xml"  # Pinocchio's parser drops a key without a name
+    unnamed.write_text(text.replace("</mujoco>", f'<keyframe><key qpos="{key}"/>'
+                                    '<key name="later" qpos="0 0 0 0"/></keyframe></mujoco>'))
+    assert np.array_equal(noc.chain_from_mjcf(unnamed).q_reference, q_b)
+    short = tmp_path / "short.xml"
+    short.write_text(text.replace("</mujoco>", '<keyframe><key qpos="0 1"/>'
+                                  "</keyframe></mujoco>"))
+    with pytest.raises(noc.InvalidFile, match="qpos must have 4 finite numbers"):
+        noc.chain_from_mjcf(short)
+    short.write_text(text.replace("</mujoco>", '<keyframe><key name="k" qpos="0 1"/>'
+                                  "</keyframe></mujoco>"))
+    with pytest.raises(noc.InvalidFile, match="Keyframe size does not match"):
+        noc.chain_from_mjcf(short)  # a named key: Pinocchio's parser refuses it
+    ref = tmp_path / "ref.xml"  # no keyframe: qpos0, the joints' ref, when it is not zero
+    ref.write_text(text.replace('<joint name="elbow1" type="hinge" axis="0 -1 0"/>',
+                                '<joint name="elbow1" type="hinge" axis="0 -1 0" ref="0.25"/>'))
+    chain = noc.chain_from_mjcf(ref)
+    assert chain.q_reference[1] == pytest.approx(0.25)
+    assert noc.chain_from_mjcf(FIVEBAR).q_reference.tolist() == [0.0] * 4  # the zero pose
