@@ -12,12 +12,13 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from collections.abc import Callable
 
 import numpy as np
 
 import noc
-from noc.model.tracking import mode_of
+from noc.model.tracking import NEAR_SINGULAR, mode_of
 
 from . import _checks
 from ._common import (
@@ -81,6 +82,7 @@ class _Peaks:
         self.over = {kind: [[0, -1, -1] for _ in range(na)] for kind in self.limits}
         self.peak = {kind: np.zeros(na) for kind in self.limits}
         self.peak_at = {kind: np.zeros(na, dtype=int) for kind in self.limits}
+        self.near: list[int] = []  # samples near a parallel singularity
 
     def add(self, start: int, tau: np.ndarray, dqa: np.ndarray) -> None:
         mag = np.abs(tau)
@@ -163,6 +165,25 @@ def assembly_line(chain: noc.ClosedChain, q: np.ndarray, t0: float | None,
             + (", ".join(passive) if passive else "no passive coordinates"))
 
 
+def near_singular(caught: list[warnings.WarningMessage], offset: int, near: list[int]) -> None:
+    """Collect the samples of the NearSingularity warnings caught into ``near``.
+
+    Their indices are offset by the chunk's start; any other warning is warned again.
+    """
+    for w in caught:
+        if isinstance(w.message, noc.NearSingularity):
+            near += [offset + k for k in w.message.samples]
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+
+
+def near_line(near: list[int], traj: Trajectory) -> str:
+    """The one warning naming the samples near a parallel singularity."""
+    return (f"{len(near)} sample(s) near a parallel singularity (condition number of Phi_u "
+            f"above {NEAR_SINGULAR:g}), from {traj.where(near[0])} to {traj.where(near[-1])}: "
+            "the forces there are sensitive to errors")
+
+
 def compute(chain: noc.ClosedChain, traj: Trajectory, q_guess: np.ndarray | None,
             write: Callable[[np.ndarray], None], progress: Callable[[int], None],
             peaks: _Peaks, index: np.ndarray) -> tuple[noc.InverseDynamicsResult | None,
@@ -178,10 +199,13 @@ def compute(chain: noc.ClosedChain, traj: Trajectory, q_guess: np.ndarray | None
     for start in range(0, n, CHUNK):
         sl = slice(start, min(start + CHUNK, n))
         try:
-            res = noc.inverse_dynamics_result(chain, traj.qa[sl], traj.dqa[sl],
-                                              traj.ddqa[sl], q_guess=guess)
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", noc.NearSingularity)
+                res = noc.inverse_dynamics_result(chain, traj.qa[sl], traj.dqa[sl],
+                                                  traj.ddqa[sl], q_guess=guess)
         except noc.NocError as exc:
             raise located(exc, traj, start, chain) from None
+        near_singular(caught, start, peaks.near)
         if not np.all(np.isfinite(res.tau_a)):
             k = start + int(np.argmax(~np.all(np.isfinite(res.tau_a), axis=1)))
             raise UsageError(f"{traj.where(k)}: the forces are not finite; check the "
@@ -242,6 +266,8 @@ def run(args: argparse.Namespace) -> None:
     print(f"wrote {'the standard output' if str(out) == STDOUT else short(out)}", file=report)
     for text in peaks.warnings(joints, units, traj):
         warn(args.command, text)
+    if peaks.near:
+        warn(args.command, near_line(peaks.near, traj))
     if failed:
         names = "; ".join(f"{c.text} ({c.residual:.2e} > {c.threshold:.1e}, worst at "
                           f"{traj.where(c.worst)})" for c in failed)

@@ -16,6 +16,7 @@ import argparse
 import os
 import sys
 import time
+import warnings
 import webbrowser
 
 import numpy as np
@@ -24,7 +25,7 @@ import noc
 
 from ._common import UsageError, add_robot, inputs, load_robot, parse_q_guess, warn
 from ._trajectory import read_trajectory
-from .inverse_dynamics import assembly_line, located
+from .inverse_dynamics import assembly_line, located, near_line, near_singular
 from .output import check_distinct, check_writable, short
 from .signals import terminate_as_interrupt
 
@@ -65,10 +66,16 @@ def _configurations(args: argparse.Namespace, chain: noc.ClosedChain
         return None, chain.complete(chain.qa_of(q_guess), q_guess), 0.0
     traj = read_trajectory(args.trajectory, chain.actuated)
     try:
-        q = noc.inverse_dynamics_result(chain, traj.qa, traj.dqa, traj.ddqa,
-                                        q_guess=q_guess).q
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", noc.NearSingularity)
+            q = noc.inverse_dynamics_result(chain, traj.qa, traj.dqa, traj.ddqa,
+                                            q_guess=q_guess).q
     except noc.NocError as exc:
         raise located(exc, traj, 0, chain) from None
+    near: list[int] = []
+    near_singular(caught, 0, near)
+    if near:
+        warn(args.command, near_line(near, traj))
     return traj.t, q, float(traj.t[0])
 
 

@@ -396,3 +396,23 @@ def test_the_mjcf_reference_pose_is_the_first_keyframe_or_qpos0(tmp_path):
     chain = noc.chain_from_mjcf(ref)
     assert chain.q_reference[1] == pytest.approx(0.25)
     assert noc.chain_from_mjcf(FIVEBAR).q_reference.tolist() == [0.0] * 4  # the zero pose
+
+
+def test_the_cli_names_the_samples_near_the_singularity_in_one_warning_line(tmp_path, capsys):
+    chain = noc.chain_from_mjcf(FIVEBAR)
+    reach = _reach(chain)
+    t = np.linspace(0.0, 1.0, 101)
+    s = reach * (1.0 - 1e-10) * np.sin(np.pi * t)
+    traj = tmp_path / "fold.csv"
+    zero = np.zeros_like(t)
+    rows = ["t,theta1,theta2,dtheta1,dtheta2,ddtheta1,ddtheta2"] + [
+        ",".join(repr(float(x)) for x in row) for row in np.column_stack([t, s, -s, zero, zero,
+                                                                          zero, zero])]
+    traj.write_text("\n".join(rows) + "\n")
+    status = main(["inverse-dynamics", "--mjcf", str(FIVEBAR), "--trajectory", str(traj), "-o",
+                   str(tmp_path / "f.csv"), "--quiet", "--no-check"])
+    err = capsys.readouterr().err
+    assert status == 0
+    lines = [x for x in err.splitlines() if "near a parallel singularity" in x]
+    assert len(lines) == 1 and lines[0].startswith("noc inverse-dynamics: warning: 1 sample(s)")
+    assert "line 52 (t = 0.5 s)" in lines[0]  # sample 50 is the file's line 52
