@@ -293,8 +293,8 @@ class ModeChange(NocError, RuntimeError):
         condition_number: the 2-norm condition number of Phi_u at ``q_before``.
         jump: the jump of the passive coordinates [m, rad] (nan for a sign change).
         sample: the sample index (set by the batch functions), or ``None``.
-        t: the time of that sample [s] where known (the command line, the simulation), else
-            ``None``.
+        t: the time of that sample [s] where the caller knows it (the command line sets it
+            and names it with the file's line), else ``None``.
     """
 
     t: float | None = None

@@ -138,6 +138,8 @@ def located(exc: noc.NocError, traj: Trajectory, offset: int, chain: noc.ClosedC
     if isinstance(exc, noc.NotConverged) and "--q-guess" not in text:
         text += f"; to start from another assembly, give {hint}"
     k = offset + (sample or 0)
+    if isinstance(exc, noc.ModeChange):
+        exc.t = float(traj.t[k])
     return UsageError(f"{traj.where(k)}: {text}")
 
 

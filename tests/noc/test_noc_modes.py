@@ -416,3 +416,26 @@ def test_the_cli_names_the_samples_near_the_singularity_in_one_warning_line(tmp_
     lines = [x for x in err.splitlines() if "near a parallel singularity" in x]
     assert len(lines) == 1 and lines[0].startswith("noc inverse-dynamics: warning: 1 sample(s)")
     assert "line 52 (t = 0.5 s)" in lines[0]  # sample 50 is the file's line 52
+
+
+def test_a_planted_mode_switch_on_the_cli_is_one_line_naming_the_line_and_time(
+        files, tmp_path, monkeypatch, capsys):
+    t, QA, DQA, DDQA = motion(51, 0.2)
+    traj = tmp_path / "motion.csv"
+    rows = ["t,theta1,theta2,dtheta1,dtheta2,ddtheta1,ddtheta2"] + [
+        ",".join(repr(float(x)) for x in row) for row in np.column_stack([t, QA, DQA, DDQA])]
+    traj.write_text("\n".join(rows) + "\n")
+    other = noc.assembly_modes(noc.chain_from_mjcf(FIVEBAR), QA[20], starts=32)[1].q
+    newton = noc.ClosedChain._newton
+
+    def planted(self, qa, q0, data=None):
+        return newton(self, qa, other if np.allclose(qa, QA[20], atol=1e-14, rtol=0) else q0,
+                      data)
+
+    monkeypatch.setattr(noc.ClosedChain, "_newton", planted)
+    status = main(["inverse-dynamics", "--mjcf", str(files["A"]), "--trajectory", str(traj),
+                   "-o", str(tmp_path / "f.csv"), "--quiet"])
+    err = capsys.readouterr().err.strip()
+    assert status == 2 and len(err.splitlines()) == 1
+    assert f"line 22 (t = {t[20]:.6g} s): assembly mode change" in err
+    assert "--q-guess with nq = 4 values" in err and not (tmp_path / "f.csv").exists()
