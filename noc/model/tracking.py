@@ -136,13 +136,38 @@ def mode_of(chain, q: np.ndarray) -> int:
     return signature(chain, chain._evaluate(q)[1]) if chain.nc else 1
 
 
-def tangent(chain, P: np.ndarray) -> np.ndarray | None:
-    """X = Phi_u^+ Phi_a (nu, na) from Phi (nc, nv), or None where Phi_u is singular."""
-    try:
-        f = PassiveFactor(P[:, chain.idx_u], None, math.inf)
-    except Exception:  # noqa: BLE001 (a singular or non-finite block: no prediction)
+def _inverse(A: np.ndarray) -> np.ndarray | None:
+    """The inverse of a small square A (up to 3 x 3, by its adjugate), or None if singular."""
+    n = A.shape[0]
+    d = _det(A)
+    if not (math.isfinite(d) and d != 0.0):
         return None
-    X = f.solve(P[:, chain.idx_a])
+    if n == 1:
+        return np.array([[1.0 / d]])
+    if n == 2:
+        return np.array([[A[1, 1], -A[0, 1]], [-A[1, 0], A[0, 0]]]) / d
+    c = np.cross(A[:, [1, 2, 0]].T, A[:, [2, 0, 1]].T)  # rows: the cofactors' columns
+    return c / d
+
+
+def tangent(chain, P: np.ndarray) -> np.ndarray | None:
+    """X = Phi_u^+ Phi_a (nu, na) from Phi (nc, nv), or None where Phi_u is singular.
+
+    For the predictor only: up to 3 passive velocities by an explicit inverse (of Phi_u, or
+    of Phi_u^T Phi_u with redundant rows), else by :class:`noc._linalg.PassiveFactor`.
+    """
+    Pu, Pa = P[:, chain.idx_u], P[:, chain.idx_a]
+    nc, nu = Pu.shape
+    if nu <= 3:
+        inv = _inverse(Pu) if nc == nu else _inverse(Pu.T @ Pu)
+        if inv is None:
+            return None
+        X = inv @ Pa if nc == nu else inv @ (Pu.T @ Pa)
+    else:
+        try:
+            X = PassiveFactor(Pu, None, math.inf).solve(Pa)
+        except Exception:  # noqa: BLE001 (a singular or non-finite block: no prediction)
+            return None
     return X if np.all(np.isfinite(X)) else None
 
 

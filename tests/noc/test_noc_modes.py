@@ -439,3 +439,20 @@ def test_a_planted_mode_switch_on_the_cli_is_one_line_naming_the_line_and_time(
     assert status == 2 and len(err.splitlines()) == 1
     assert f"line 22 (t = {t[20]:.6g} s): assembly mode change" in err
     assert "--q-guess with nq = 4 values" in err and not (tmp_path / "f.csv").exists()
+
+
+def test_the_predictors_tangent_is_the_least_squares_one(rng):
+    # square (the 3-PSP's spherical cut, nu = 6: the factorisation), redundant rows (the
+    # five-bar's point closure, nu = 2: the explicit inverse of the normal equations)
+    from psp3_pin import Psp3
+    for chain, qa in ((noc.chain_from_mjcf(FIVEBAR), QA0),
+                      (Psp3().chain("spherical"), np.array([0.5, 0.45, 0.52]))):
+        q = chain.complete(qa)
+        P = chain._evaluate(q)[1]
+        X = tracking.tangent(chain, P)
+        ref = np.linalg.lstsq(P[:, chain.idx_u], P[:, chain.idx_a], rcond=None)[0]
+        assert np.abs(X - ref).max() <= 1e-12 * max(1.0, np.abs(ref).max())
+    for n in (1, 2, 3):
+        A = rng.standard_normal((n, n))
+        assert np.abs(tracking._inverse(A) @ A - np.eye(n)).max() < 1e-12
+    assert tracking._inverse(np.zeros((2, 2))) is None
