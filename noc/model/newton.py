@@ -43,13 +43,14 @@ class NewtonSteps:
         qa = as_vector(qa, self.na, "qa")  # type: ignore[attr-defined]
         return self._newton(qa, as_vector(q0, self.nq, "q_guess"))[0]
 
-    def _newton(self, qa: np.ndarray, q0: np.ndarray, data: pin.Data | None = None
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _newton(self, qa: np.ndarray, q0: np.ndarray, data: pin.Data | None = None,
+                owned: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Newton from a finite q0 (nq,): q and the local r, Phi of :meth:`_evaluate` at q.
 
-        The anchors' datas and ``data`` hold the pass at the returned q.
+        The anchors' datas and ``data`` hold the pass at the returned q. With ``owned``, q0
+        is a fresh normalized array of the caller's (``pin.integrate``'s), used in place.
         """
-        q = self._normalized(q0, "q_guess")
+        q = q0 if owned else self._normalized(q0, "q_guess")
         q[self.idx_qa] = qa
         if self.nc == 0:
             return q, np.zeros(0), np.zeros((0, self.nv))

@@ -251,13 +251,13 @@ def follow(chain, q: np.ndarray, qa: np.ndarray, data: pin.Data | None = None, *
         q_pred = pin.integrate(model, q, dv)
         ok = False
         try:
-            q_new, r_new, P_new = chain._newton(target, q_pred, data)
+            q_new, r_new, P_new = chain._newton(target, q_pred, data, True)
         except NotConverged as exc:
             failure = ("not closed", exc.q, exc.residual)
         else:
             sig_new = signature(chain, P_new)
-            jump = float(np.linalg.norm(pin.difference(model, q_pred, q_new)[idx_u]))
-            step = float(np.linalg.norm(dv))
+            d_u = pin.difference(model, q_pred, q_new)[idx_u]
+            jump, step = math.sqrt(float(d_u @ d_u)), math.sqrt(float(dv @ dv))
             if sig_new != sig and sig != 0:  # from a singular start, any sign
                 failure = ("sign", q_new, 0.0)
             elif jump > CONTRACTION * step + _FLOOR:

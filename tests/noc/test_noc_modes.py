@@ -312,11 +312,11 @@ def test_a_planted_mode_switch_is_caught(files, monkeypatch):
     newton = type(chain)._newton
     other = noc.assembly_modes(noc.chain_from_mjcf(FIVEBAR), QA[20], starts=32)[1].q
 
-    def planted(self, qa, q0, data=None):
+    def planted(self, qa, q0, data=None, owned=False):
         # at sample 20's actuated coordinates, Newton lands on the other mode
         if np.allclose(qa, QA[20], atol=1e-14, rtol=0):
             return newton(self, qa, other, data)
-        return newton(self, qa, q0, data)
+        return newton(self, qa, q0, data, owned)
 
     monkeypatch.setattr(type(chain), "_newton", planted)
     with pytest.raises(noc.ModeChange) as info:
@@ -428,9 +428,10 @@ def test_a_planted_mode_switch_on_the_cli_is_one_line_naming_the_line_and_time(
     other = noc.assembly_modes(noc.chain_from_mjcf(FIVEBAR), QA[20], starts=32)[1].q
     newton = noc.ClosedChain._newton
 
-    def planted(self, qa, q0, data=None):
-        return newton(self, qa, other if np.allclose(qa, QA[20], atol=1e-14, rtol=0) else q0,
-                      data)
+    def planted(self, qa, q0, data=None, owned=False):
+        if np.allclose(qa, QA[20], atol=1e-14, rtol=0):
+            return newton(self, qa, other, data)
+        return newton(self, qa, q0, data, owned)
 
     monkeypatch.setattr(noc.ClosedChain, "_newton", planted)
     status = main(["inverse-dynamics", "--mjcf", str(files["A"]), "--trajectory", str(traj),
