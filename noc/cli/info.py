@@ -44,6 +44,11 @@ def open_pose_lines(chain: noc.ClosedChain) -> list[str]:
     q_file = pin.neutral(model)
     if not chain.nc:
         return ["the file's pose: no closures to close"]
+    r_ref = float(np.linalg.norm(chain.residual(chain.q_reference)))
+    if r_ref > chain.tol:  # the file's own reference pose (an MJCF keyframe), kept as given
+        return [f"the reference pose does not close the loops (residual {r_ref:.3g} [m, "
+                f"rad]): it is projected onto the closures when used, moving the joints by "
+                f"{chain.reference_start.moved:.3g} [m, rad]"]
     r = chain.residual(q_file)
     if float(np.linalg.norm(r)) <= chain.tol:
         return [f"the file's pose closes the loops (residual {np.linalg.norm(r):.3g} [m, rad])"]

@@ -354,6 +354,10 @@ def test_a_reference_pose_that_does_not_close_is_projected_and_reported(files, t
     assert tracking.mode_of(chain, start.q) == tracking.mode_of(chain, q_a)
     assert main(["view", "--mjcf", str(path), "--html", str(tmp_path / "v.html")]) == 0
     assert "projected onto the closures (moved" in capsys.readouterr().out
+    assert main(["info", "--mjcf", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "the reference pose does not close the loops (residual" in out
+    assert f"moving the joints by {start.moved:.3g} [m, rad]" in out
 
 
 def test_noc_info_names_the_reference_mode_and_completes_q_guess_in_its_own(files, capsys):
