@@ -9,6 +9,7 @@
                  [--reversal-window S] [--folds K] [--prior MU] [--q-guess Q] [--force]
     noc view ROBOT [--trajectory motion.csv] [--q-guess Q] [--html OUT [--force]]
              [--no-browser] [--host ADDRESS]
+    noc modes ROBOT --qa A1,A2,... [--starts N]
 
     ROBOT:  --urdf FILE [--closures FILE.yaml] [--onshape-kind point|frame] [--actuated J,J]
          |  --mjcf FILE [--actuated J,J]
@@ -34,7 +35,7 @@ from collections.abc import Sequence
 import noc
 from noc.errors import one_line
 
-from . import identify, info, inverse_dynamics, view
+from . import identify, info, inverse_dynamics, modes, view
 from ._common import CheckFailed, Parser, UsageError, joint_unit
 from .output import short
 from .signals import INTERRUPTED, TERMINATED, Terminated, terminate_as_interrupt
@@ -45,7 +46,7 @@ from .signals import INTERRUPTED, TERMINATED, Terminated, terminate_as_interrupt
 __all__ = ["get_argument_parser", "joint_unit", "main"]
 
 #: The command modules, in the order of ``noc --help``.
-COMMANDS = (info, inverse_dynamics, identify, view)
+COMMANDS = (info, inverse_dynamics, identify, view, modes)
 
 
 def get_argument_parser() -> argparse.ArgumentParser:

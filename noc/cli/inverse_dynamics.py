@@ -12,11 +12,13 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from collections.abc import Callable
 
 import numpy as np
 
 import noc
+from noc.model.tracking import NEAR_SINGULAR, mode_of
 
 from . import _checks
 from ._common import (
@@ -87,6 +89,7 @@ class _Peaks:
         self.over = {kind: [[0, -1, -1] for _ in range(na)] for kind in self.limits}
         self.peak = {kind: np.zeros(na) for kind in self.limits}
         self.peak_at = {kind: np.zeros(na, dtype=int) for kind in self.limits}
+        self.near: list[int] = []  # samples near a parallel singularity
 
     def add(self, start: int, tau: np.ndarray, dqa: np.ndarray) -> None:
         mag = np.abs(tau)
@@ -142,16 +145,52 @@ def located(exc: noc.NocError, traj: Trajectory, offset: int, chain: noc.ClosedC
     if isinstance(exc, noc.NotConverged) and "--q-guess" not in text:
         text += f"; to start from another assembly, give {hint}"
     k = offset + (sample or 0)
+    if isinstance(exc, noc.ModeChange):
+        exc.t = float(traj.t[k])
     return UsageError(f"{traj.where(k)}: {text}")
 
 
-def assembly_line(chain: noc.ClosedChain, q: np.ndarray, t0: float) -> str:
-    """One line naming the configuration used: the passive coordinates at the first sample."""
+def assembly_line(chain: noc.ClosedChain, q: np.ndarray, t0: float | None,
+                  q_guess: np.ndarray | None = None) -> str:
+    """One line naming the assembly mode used: its signature and the passive coordinates.
+
+    ``t0`` is the time of the first sample, or None for a pose (``noc info``).
+
+    The signature is the sign of det Phi_u (:func:`noc.model.tracking.signature`); the mode
+    is the reference pose's without ``--q-guess`` (and the line says if the reference pose
+    had to be projected onto the closures), else the one ``--q-guess`` is in.
+    """
     names = configuration_names(chain.model)
     active = set(int(i) for i in np.atleast_1d(chain.idx_qa))
     passive = [f"{n} = {q[i]:.6g}" for i, n in enumerate(names) if i not in active]
-    return (f"assembly at the first sample (t = {t0:.6g} s): "
+    sign = {1: "+", -1: "-"}.get(mode_of(chain, q), "0")
+    origin = "the reference pose's" if q_guess is None else "--q-guess's"
+    if q_guess is None and chain.nc:
+        moved = chain.reference_start.moved
+        if moved > 0.0:
+            origin += f", projected onto the closures (moved {moved:.3g} [m, rad])"
+    where = "" if t0 is None else f" at the first sample (t = {t0:.6g} s)"
+    return (f"assembly mode {sign} ({origin}){where}: "
             + (", ".join(passive) if passive else "no passive coordinates"))
+
+
+def near_singular(caught: list[warnings.WarningMessage], offset: int, near: list[int]) -> None:
+    """Collect the samples of the NearSingularity warnings caught into ``near``.
+
+    Their indices are offset by the chunk's start; any other warning is warned again.
+    """
+    for w in caught:
+        if isinstance(w.message, noc.NearSingularity):
+            near += [offset + k for k in w.message.samples]
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+
+
+def near_line(near: list[int], traj: Trajectory) -> str:
+    """The one warning naming the samples near a parallel singularity."""
+    return (f"{len(near)} sample(s) near a parallel singularity (condition number of Phi_u "
+            f"above {NEAR_SINGULAR:g}), from {traj.where(near[0])} to {traj.where(near[-1])}: "
+            "the forces there are sensitive to errors")
 
 
 def compute(chain: noc.ClosedChain, traj: Trajectory, q_guess: np.ndarray | None,
@@ -161,22 +200,26 @@ def compute(chain: noc.ClosedChain, traj: Trajectory, q_guess: np.ndarray | None
             ) -> tuple[noc.InverseDynamicsResult | None, np.ndarray]:
     """The forces chunk by chunk; returns the states at the checked samples and the first q.
 
-    Each chunk is one call of :func:`noc.inverse_dynamics_result` (with ``friction``); with
-    ``q_guess`` the first chunk starts from it and each later one from the previous chunk's
-    last configuration (the API's continuation along a batch, carried over the chunks).
-    ``extra(chunk, guess)`` gives further columns of the chunk's rows (e.g. the forces'
-    standard deviations of an identified model).
+    Each chunk is one call of :func:`noc.inverse_dynamics_result` (with ``friction``); the
+    first chunk starts from ``q_guess`` (or the reference pose) and each later one from the
+    previous chunk's last configuration (the API's continuation along a batch, carried over the
+    chunks). ``extra(chunk, guess)`` gives further columns of the chunk's rows (e.g. the
+    forces' standard deviations of an identified model).
     """
     n, guess, first = len(traj.t), q_guess, None
     kept: dict[str, list[np.ndarray]] = {k: [] for k in ("tau_a", "q", "dq", "ddq", "lam")}
     for start in range(0, n, CHUNK):
         sl = slice(start, min(start + CHUNK, n))
         try:
-            res = noc.inverse_dynamics_result(chain, traj.qa[sl], traj.dqa[sl],
-                                              traj.ddqa[sl], q_guess=guess, friction=friction)
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", noc.NearSingularity)
+                res = noc.inverse_dynamics_result(chain, traj.qa[sl], traj.dqa[sl],
+                                                  traj.ddqa[sl], q_guess=guess,
+                                                  friction=friction)
             more = () if extra is None else (extra(sl, guess),)
         except noc.NocError as exc:
             raise located(exc, traj, start, chain) from None
+        near_singular(caught, start, peaks.near)
         if not np.all(np.isfinite(res.tau_a)):
             k = start + int(np.argmax(~np.all(np.isfinite(res.tau_a), axis=1)))
             raise UsageError(f"{traj.where(k)}: the forces are not finite; check the "
@@ -189,8 +232,7 @@ def compute(chain: noc.ClosedChain, traj: Trajectory, q_guess: np.ndarray | None
         for key, value in (("tau_a", res.tau_a), ("q", res.q), ("dq", res.dq),
                            ("ddq", res.ddq), ("lam", res.closure_forces)):
             kept[key].append(value[here])
-        if q_guess is not None:
-            guess = res.q[-1]
+        guess = res.q[-1]  # the motion continues in its mode over the chunks
         progress(sl.stop - sl.start)
     if not len(index):
         return None, first
@@ -235,7 +277,7 @@ def run(args: argparse.Namespace) -> None:
                                      friction, extra)
     finally:
         progress.close()
-    print(assembly_line(chain, first, traj.t[0]), file=report)
+    print(assembly_line(chain, first, traj.t[0], q_guess), file=report)
     print(f"{n} samples over {traj.t[-1] - traj.t[0]:g} s; peak |tau|: "
           + ", ".join(f"{a} {p:.6g} {u}" for a, p, u in zip(joints, peaks.tau, units,
                                                              strict=True)), file=report)
@@ -254,6 +296,8 @@ def run(args: argparse.Namespace) -> None:
               + "; tau_<joint>_std from its covariance", file=report)
     for text in peaks.warnings(joints, units, traj):
         warn(args.command, text)
+    if peaks.near:
+        warn(args.command, near_line(peaks.near, traj))
     if model is not None:
         beyond = model.identification.extrapolation(
             traj.qa, traj.dqa, traj.ddqa,

@@ -45,6 +45,7 @@ from .._linalg import PassiveFactor
 from ..errors import MobilityError, ShapeError, SingularConfiguration
 from ..model.chain import ClosedChain, check_chain
 from ..model.mobility import Mobility
+from ..model.tracking import follow
 from ..validation import as_vector
 from .bodies import BodyTerms
 from .forces import ForceTerms
@@ -99,12 +100,14 @@ class State(ForceTerms, BodyTerms, RateTerms):
             qa: actuated positions, (na,) [m or rad].
             dqa: actuated velocities, (na,), or None.
             ddqa: actuated accelerations, (na,), or None (needs dqa).
-            q_guess: full configuration (nq,) for Newton's method (picks the assembly mode);
-                without it, the chain's closed form or Newton from ``chain.q_reference``.
+            q_guess: full configuration (nq,) near the assembly mode wanted; without it, the
+                chain's closed form or the mode of ``chain.q_reference``
+                (:mod:`noc.model.tracking`: projection, then continuation in qa).
 
         Raises:
             InvalidChain, ShapeError: as :class:`State`; ShapeError also for ddqa without dqa.
             NotConverged: the loops cannot be closed.
+            ModeChange: the continuation from the start would leave its assembly mode.
             SingularConfiguration: Phi_u is singular (when dqa is given).
         """
         check_chain(chain)
@@ -118,10 +121,27 @@ class State(ForceTerms, BodyTerms, RateTerms):
 
     @classmethod
     def _complete(cls, chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray | None,
-                  ddqa: np.ndarray | None, guess: np.ndarray | None) -> State:
-        """from_actuated without validation (the public functions validate once)."""
+                  ddqa: np.ndarray | None, guess: np.ndarray | None,
+                  previous: State | np.ndarray | None = None) -> State:
+        """from_actuated without validation (the public functions validate once).
+
+        With ``previous`` (the state of the previous sample of a motion, or a closed q (nq,)
+        near qa), one step of the completion from it (:func:`noc.model.tracking.follow`,
+        predicted by the state's X), subdivided only on a suspicion; ``guess`` is then
+        ignored.
+        """
         data = chain._state_data
-        if guess is None and chain.completion is not None:
+        closed_form = previous is None and guess is None and chain.completion is not None
+        mode = None
+        if isinstance(previous, np.ndarray):
+            q, r, P, mode = follow(chain, previous, qa, data)
+        elif previous is not None:
+            X = previous._X
+            if X is None and previous._factor is not None:  # from the factor at hand
+                X = previous._factor.solve(previous._P[:, chain.idx_a])
+            q, r, P, mode = follow(chain, previous.q, qa, data, P=previous._P, X=X,
+                                   sig=previous._mode)
+        elif closed_form:
             q = chain._closed_form(qa)
             if not chain._flat:
                 q = pin.normalize(chain.model, q)
@@ -133,7 +153,8 @@ class State(ForceTerms, BodyTerms, RateTerms):
             else:
                 r = P = None
         else:
-            q, r, P = chain._newton(qa, chain.q_reference if guess is None else guess, data)
+            start = chain.q_reference if guess is None else chain._normalized(guess, "q_guess")
+            q, r, P = chain._track(qa, start, data)
         self = cls.__new__(cls)
         if not chain.nc:
             pin.computeJointJacobians(chain.model, data, q)
@@ -146,9 +167,9 @@ class State(ForceTerms, BodyTerms, RateTerms):
         self._at_rest = False
         self._cache = {}
         self._closed = True
+        self._mode = mode  # the signature, if the completion found it
         # a weld's residual from the closed-form check is the anchor's own (inexact) error
-        self._r = None if chain._has_weld and guess is None and chain.completion is not None \
-            else r
+        self._r = None if chain._has_weld and closed_form else r
         if dqa is not None:
             self._actuated_rates(dqa, ddqa, owned=True)
         else:
@@ -172,6 +193,7 @@ class State(ForceTerms, BodyTerms, RateTerms):
         self._X: np.ndarray | None = None
         self._at_rest = False
         self._cache: dict[str, object] = {}
+        self._mode: int | None = None
         self._closed = (self._r is not None and chain.nc > 0
                         and float(self._r @ self._r) <= chain._accepted ** 2)
 

@@ -1,0 +1,294 @@
+"""The one completion routine: actuated coordinates to a full configuration, in one mode.
+
+A parallel mechanism has several closed configurations at the same actuated coordinates qa
+(its assembly modes). Every path of noc that turns qa into q (:meth:`noc.ClosedChain.complete`,
+:func:`noc.assemble`, the states, the dynamics, the joint-space model, the simulation, the
+regressor, the derivatives, the command line and the viewers) goes through :func:`follow`,
+which keeps the mode it starts in:
+
+1. the start is ``q_guess`` if given, else ``chain.q_reference`` (the file's reference pose:
+   the URDF zero pose, the MJCF keyframe or ``qpos0``, or the user's ``q_reference``). A start
+   that does not close the loops is first projected onto the closure: damped least squares on
+   its passive coordinates (:func:`noc.model.closing.solve_closure`), or on all of them if
+   that does not close the loops, reported as the distance it moved (:attr:`Start.moved`);
+2. from the start, the first sample's qa are reached by continuation along the straight line
+   in qa, in steps of at most :data:`FIRST_STEP` in every actuated coordinate;
+3. from the previous sample of a motion, one step, predicted along the motion's tangent
+   (dq_u = -X dq_a, eq. 9) and corrected by Newton's method (:meth:`noc.ClosedChain.newton`).
+
+Each step is accepted only if it keeps the mode: the sign of det Phi_u (on the closure rows
+chosen once per chain, :func:`signature`) is unchanged, and Newton's correction of the
+prediction is at most :data:`CONTRACTION` times the step (a jump to another branch is not).
+Otherwise the step is halved, down to :data:`MIN_FRACTION` of the interval; a step that still
+fails there is a crossing of a parallel (type-II) singularity or a jump the motion cannot
+explain: :class:`~noc.errors.ModeChange`. Never a silent switch.
+
+The chain's closed form (``completion=``, the 3-PSP's) is used as it is when no ``q_guess`` is
+given: it defines its own mode.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from .._linalg import PassiveFactor
+from ..errors import ModeChange, NotConverged
+from .closing import solve_closure
+
+__all__ = ["CONTRACTION", "FIRST_STEP", "MAX_STEPS", "MIN_FRACTION", "NEAR_SINGULAR", "Start",
+           "follow", "mode_of", "signature", "start_of", "tangent"]
+
+#: Samples of a motion whose condition number of Phi_u (the estimate of
+#: :class:`noc.State`'s factorisation, a 1-norm figure within a factor nu of the 2-norm one)
+#: exceeds this are named in one :class:`~noc.errors.NearSingularity` warning.
+NEAR_SINGULAR = 1e4
+
+#: Largest step of the continuation from a start to the first sample, in every actuated
+#: coordinate [m or rad].
+FIRST_STEP = 0.05
+
+#: Largest Newton correction of a prediction, as a fraction of the predicted step (norm of the
+#: tangent step, m and rad together), for the step to be accepted as staying in its mode.
+CONTRACTION = 0.5
+
+#: Smallest step, as a fraction of the interval between two samples, before
+#: :class:`~noc.errors.ModeChange` is raised.
+MIN_FRACTION = 2.0 ** -24
+
+#: Steps (accepted or halved) of one completion before it gives up: a bound on its time.
+MAX_STEPS = 10_000
+
+#: Correction always accepted, whatever the step [m, rad] (Newton's own round-off).
+_FLOOR = 1e-9
+
+
+@dataclass(frozen=True)
+class Start:
+    """A closed start of the continuation.
+
+    Attributes:
+        q: the closed configuration (nq,).
+        moved: how far the given start was moved to close the loops,
+            ``|pin.difference(given, q)|`` [m, rad] (0.0 if it closed them already).
+    """
+
+    q: np.ndarray
+    moved: float
+    #: Phi at q in the closures' frames (nc, nv), if evaluated on the way (else None)
+    P: np.ndarray | None = field(default=None, repr=False, compare=False)
+
+
+def _block(chain) -> np.ndarray:
+    """The flat indices into Phi (nc, nv) of the square block that decides the mode, cached.
+
+    Phi_u itself when it is square; with redundant rows, its nu rows of largest pivots of a
+    pivoted QR of Phi_u^T at the reference pose (in the closures' own frames).
+    """
+    flat = getattr(chain, "_noc_mode_block", None)
+    if flat is None:
+        nu = len(chain.idx_u)
+        if chain.nc == nu:
+            rows = np.arange(chain.nc)
+        else:
+            from scipy.linalg import qr
+            _, P = chain._evaluate(chain.q_reference, chain.model.createData())
+            _, _, piv = qr(P[:, chain.idx_u].T, pivoting=True, mode="economic")
+            rows = np.sort(piv[:nu])
+        flat = (rows[:, None] * chain.nv + chain.idx_u[None, :]).ravel()
+        chain._noc_mode_block = flat
+    return flat
+
+
+def _det(A: np.ndarray) -> float:
+    """The determinant of a small square A (explicit up to 3 x 3)."""
+    n = A.shape[0]
+    if n == 1:
+        return float(A[0, 0])
+    if n == 2:
+        return float(A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0])
+    if n == 3:
+        return float(A[0, 0] * (A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1])
+                     - A[0, 1] * (A[1, 0] * A[2, 2] - A[1, 2] * A[2, 0])
+                     + A[0, 2] * (A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]))
+    return float(np.linalg.det(A))
+
+
+def signature(chain, P: np.ndarray) -> int:
+    """The sign of det Phi_u (+1, -1, or 0 if singular) from Phi in the closures' frames.
+
+    ``P`` is (nc, nv) as :meth:`noc.ClosedChain._evaluate` returns it. 1 without passive
+    joints. Two configurations with different signs are in different assembly modes; the sign
+    alone does not tell every mode apart (a mechanism may have more than two).
+    """
+    nu = len(chain.idx_u)
+    if not nu or not chain.nc:
+        return 1
+    d = _det(P.take(_block(chain)).reshape(nu, nu))
+    return (d > 0.0) - (d < 0.0) if math.isfinite(d) else 0
+
+
+def mode_of(chain, q: np.ndarray) -> int:
+    """The signature (sign of det Phi_u, :func:`signature`) of a closed configuration q (nq,)."""
+    return signature(chain, chain._evaluate(q)[1]) if chain.nc else 1
+
+
+def _inverse(A: np.ndarray) -> np.ndarray | None:
+    """The inverse of a small square A (up to 3 x 3, by its adjugate), or None if singular."""
+    n = A.shape[0]
+    d = _det(A)
+    if not (math.isfinite(d) and d != 0.0):
+        return None
+    if n == 1:
+        return np.array([[1.0 / d]])
+    if n == 2:
+        return np.array([[A[1, 1], -A[0, 1]], [-A[1, 0], A[0, 0]]]) / d
+    c = np.cross(A[:, [1, 2, 0]].T, A[:, [2, 0, 1]].T)  # rows: the cofactors' columns
+    return c / d
+
+
+def tangent(chain, P: np.ndarray) -> np.ndarray | None:
+    """X = Phi_u^+ Phi_a (nu, na) from Phi (nc, nv), or None where Phi_u is singular.
+
+    For the predictor only: up to 3 passive velocities by an explicit inverse (of Phi_u, or
+    of Phi_u^T Phi_u with redundant rows), else by :class:`noc._linalg.PassiveFactor`.
+    """
+    Pu, Pa = P[:, chain.idx_u], P[:, chain.idx_a]
+    nc, nu = Pu.shape
+    if nu <= 3:
+        inv = _inverse(Pu) if nc == nu else _inverse(Pu.T @ Pu)
+        if inv is None:
+            return None
+        X = inv @ Pa if nc == nu else inv @ (Pu.T @ Pa)
+    else:
+        try:
+            X = PassiveFactor(Pu, None, math.inf).solve(Pa)
+        except Exception:  # noqa: BLE001 (a singular or non-finite block: no prediction)
+            return None
+    return X if np.all(np.isfinite(X)) else None
+
+
+def start_of(chain, q_start: np.ndarray) -> Start:
+    """A normalized start (nq,) brought onto the closure (least squares).
+
+    Damped least squares on the passive coordinates, the actuated ones held; if that does not
+    close the loops (the start's qa outside the workspace), on all coordinates.
+
+    Raises:
+        NotConverged: the loops cannot be closed near ``q_start``.
+    """
+    if chain.nc == 0:
+        return Start(q_start, 0.0)
+    r, P = chain._evaluate(q_start)
+    if math.sqrt(float(r @ r)) <= chain.tol:
+        return Start(q_start, 0.0, P)
+    try:  # the actuated coordinates held, as far as the loops close so
+        q = solve_closure(chain, q_start, chain.idx_u, chain.tol)
+    except NotConverged:
+        q = solve_closure(chain, q_start, np.arange(chain.nv), chain.tol)
+    return Start(q, float(np.linalg.norm(pin.difference(chain.model, q_start, q))))
+
+
+def follow(chain, q: np.ndarray, qa: np.ndarray, data: pin.Data | None = None, *,
+           P: np.ndarray | None = None, X: np.ndarray | None = None, sig: int | None = None,
+           first: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """From a closed q (nq,) to the closed configuration at qa (na,) in q's mode.
+
+    Args:
+        chain: the closed chain.
+        q: a closed, normalized configuration (the previous sample, or a :class:`Start`'s).
+        qa: the actuated coordinates to reach, validated (na,).
+        data: the ``pin.Data`` to compute in (default ``chain.data``).
+        P: Phi at q in the closures' frames (nc, nv) if known (the previous state's), else
+            evaluated.
+        X: X = Phi_u^+ Phi_a at q (nu, na) if known (the previous state's), else computed.
+        sig: the signature at q (:func:`signature`) if known, else computed.
+        first: continuation from a start (steps of at most :data:`FIRST_STEP`), not from the
+            previous sample (one step, subdivided only on a suspicion).
+
+    Returns:
+        q (nq,), the residual (nc,) and Phi (nc, nv) in the closures' frames at q, as
+        :meth:`noc.ClosedChain.newton` leaves them, and the signature at q.
+
+    Raises:
+        ModeChange: the mode cannot be kept: a step of :data:`MIN_FRACTION` of the interval
+            still changes the sign of det Phi_u or jumps.
+        NotConverged: the loops cannot be closed on the way (qa outside the workspace), or
+            :data:`MAX_STEPS` steps did not reach qa (the last one's residual).
+    """
+    model, idx_a, idx_u, idx_qa = chain.model, chain.idx_a, chain.idx_u, chain.idx_qa
+    if chain.nc == 0:
+        out = q.copy()
+        out[idx_qa] = qa
+        return out, np.zeros(0), np.zeros((0, chain.nv)), 1
+    qa0 = q[idx_qa].copy()
+    delta = qa - qa0
+    if not delta.any():
+        q, r, P = chain._newton(qa, q, data)
+        return q, r, P, signature(chain, P)
+    if P is None:
+        P = chain._evaluate(q, data)[1]
+    if X is None:
+        X = tangent(chain, P)
+    if sig is None:
+        sig = signature(chain, P)
+    span = float(np.abs(delta).max())
+    t, h = 0.0, (min(1.0, FIRST_STEP / span) if first else 1.0)
+    h_max = h
+    dv = np.zeros(chain.nv)
+    failure: tuple[str, np.ndarray | None, float] | None = None
+    for _ in range(MAX_STEPS):
+        h = min(h, 1.0 - t)
+        target = qa if t + h >= 1.0 else qa0 + (t + h) * delta
+        dqa = target - q[idx_qa]
+        dv[:] = 0.0
+        dv[idx_a] = dqa
+        if X is not None:
+            dv[idx_u] = -(X @ dqa)
+        q_pred = pin.integrate(model, q, dv)
+        ok = False
+        try:
+            q_new, r_new, P_new = chain._newton(target, q_pred, data, True)
+        except NotConverged as exc:
+            failure = ("not closed", exc.q, exc.residual)
+        else:
+            sig_new = signature(chain, P_new)
+            d_u = pin.difference(model, q_pred, q_new)[idx_u]
+            jump, step = math.sqrt(float(d_u @ d_u)), math.sqrt(float(dv @ dv))
+            if sig_new != sig and sig != 0:  # from a singular start, any sign
+                failure = ("sign", q_new, 0.0)
+            elif jump > CONTRACTION * step + _FLOOR:
+                failure = ("jump", q_new, jump)
+            else:
+                ok = True
+        if ok:
+            t = 1.0 if target is qa else t + h
+            q, P, sig = q_new, P_new, sig_new
+            if t >= 1.0:
+                return q, r_new, P, sig
+            X = tangent(chain, P)
+            h = min(2.0 * h, h_max)
+            continue
+        h *= 0.5
+        if h < MIN_FRACTION:
+            kind, q_bad, value = failure  # type: ignore[misc]
+            # a fold of the workspace (two modes merge) or a crossing: is qa reachable at all?
+            q_end = q.copy()
+            q_end[idx_qa] = qa
+            q_end = solve_closure(chain, q_end, idx_u, chain.tol)  # NotConverged: outside
+            if kind == "not closed":
+                kind, q_bad = "leaves", q_end
+            sig_bad = signature(chain, chain._evaluate(q_bad, data)[1])
+            raise ModeChange(kind, q, q_bad, sig, sig_bad, _condition(chain, P),
+                             value if kind == "jump" else float("nan"))
+    r = chain._evaluate(q, data)[0]
+    raise NotConverged(float(np.linalg.norm(r)), MAX_STEPS, q, chain.tol)
+
+
+def _condition(chain, P: np.ndarray) -> float:
+    """The 2-norm condition number of Phi_u from Phi (nc, nv)."""
+    s = np.linalg.svd(P[:, chain.idx_u], compute_uv=False)
+    return float(s[0] / s[-1]) if s.size and s[-1] > 0.0 else float("inf")
