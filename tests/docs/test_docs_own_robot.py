@@ -64,7 +64,7 @@ def test_every_command_of_the_page_ran_and_printed_its_output(page):
     printed = page["printed"]
     cells = "\n".join(code_cells(PAGE.read_text()))
     commands = re.findall(r'shell\("(.*?)"(?:\s*"(.*?)")?\)', cells, flags=re.S)
-    assert len(commands) == 5
+    assert len(commands) == cells.count("shell(\"") >= 6
     for first, rest in commands:
         assert f"$ {first}{rest}" in printed
     # the modes table: the two modes of the five-bar at the motors' zero, the reference's first
@@ -74,7 +74,7 @@ def test_every_command_of_the_page_ran_and_printed_its_output(page):
                          "closure rows)") == 2
     assert printed.count("1  point  tip1 -- tip2: 3 rows, rank 2") == 2
     assert "wrote forces.csv" in printed and "wrote forces-mjcf.csv" in printed
-    assert "assembly at the first sample (t = 0 s): elbow1 = " in printed
+    assert "(the reference pose's) at the first sample (t = 0 s): elbow1 = " in printed
     assert "wrote fivebar-cli.html (" in printed
 
 
