@@ -29,10 +29,26 @@ from .inverse_dynamics import assembly_line, located, near_line, near_singular
 from .output import check_distinct, check_writable, short
 from .signals import terminate_as_interrupt
 
-__all__ = ["LOOPBACK", "register", "run"]
+__all__ = ["LOOPBACK", "register", "run", "viewer_outputs"]
 
 #: The default interface of the live viewer: this machine only.
 LOOPBACK = "127.0.0.1"
+
+
+def viewer_outputs(p: argparse.ArgumentParser, metavar: str, html_help: str) -> None:
+    """Add the output options of a viewer command (``noc view``, ``psp3 view``).
+
+    One group: ``--html``, ``--force`` (for it), ``--no-browser`` and ``--host`` (loopback
+    by default).
+    """
+    out = p.add_argument_group("output")
+    out.add_argument("--html", metavar=metavar, help=html_help)
+    out.add_argument("--force", action="store_true", help="overwrite an existing --html file")
+    out.add_argument("--no-browser", action="store_true",
+                     help="live viewer: do not open a web browser, only print the URL")
+    out.add_argument("--host", default=LOOPBACK, metavar="ADDRESS",
+                     help="live viewer: the interface to listen on (default 127.0.0.1, this "
+                          "machine only; 0.0.0.0 opens it to the network, with a warning)")
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -43,15 +59,7 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--trajectory", metavar="FILE.csv",
                    help="animate this motion (columns t and one per actuated joint, as for "
                         "inverse-dynamics)")
-    out = p.add_argument_group("output")
-    out.add_argument("--html", metavar="FILE.html",
-                     help="write a self-contained HTML file (opens offline) and exit")
-    out.add_argument("--force", action="store_true", help="overwrite an existing --html file")
-    out.add_argument("--no-browser", action="store_true",
-                     help="live viewer: do not open a web browser, only print the URL")
-    out.add_argument("--host", default=LOOPBACK, metavar="ADDRESS",
-                     help="live viewer: the interface to listen on (default 127.0.0.1, this "
-                          "machine only; 0.0.0.0 opens it to the network, with a warning)")
+    viewer_outputs(p, "FILE.html", "write a self-contained HTML file (opens offline) and exit")
     p.set_defaults(func=run)
     return p
 

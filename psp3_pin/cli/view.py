@@ -17,6 +17,7 @@ from collections.abc import Sequence
 import numpy as np
 
 import noc
+from noc.cli.view import viewer_outputs
 from noc.errors import shown
 
 from .._io import short
@@ -69,15 +70,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--cut", choices=CUTS, default="spherical",
                    help="which tree of the robot to draw (default spherical; all look alike)")
     param_option(p, "robot parameter override (repeatable), e.g. rail_radius=0.2")
-    out = p.add_argument_group("output")
-    out.add_argument("--html", metavar="FILE",
-                     help="write a self-contained HTML file and exit (no live server)")
-    out.add_argument("--force", action="store_true", help="overwrite an existing --html file")
-    out.add_argument("--no-browser", action="store_true",
-                     help="live viewer: do not open a web browser, only print the URL")
-    out.add_argument("--host", default=LOOPBACK, metavar="ADDRESS",
-                     help="live viewer: the interface to listen on (default 127.0.0.1, this "
-                     "machine only; 0.0.0.0 opens the viewer to the network, with a warning)")
+    viewer_outputs(p, "FILE", "write a self-contained HTML file and exit (no live server)")
     p.set_defaults(func=run)
     return p
 
