@@ -11,10 +11,9 @@ closure forces, the joint-space model (eq. 32-33) and the paper's matrices K, T,
 w_g (eq. 14-31). Everything is computed when first asked for and kept.
 
 :meth:`State.from_actuated` completes the state from the actuated coordinates, as the public
-functions do: qa -> q (the chain's closed form, whose residual is checked from the same closure
-pass, or Newton's method, whose last pass is reused), dq = L dqa, and ddq from one
-``forwardKinematics(q, dq, [ddqa; 0])``, whose constraint acceleration errors are
-Phi_a ddqa + gamma in one pass.
+functions do: qa -> q by the one completion routine (``noc.model.tracking``: the chain's
+closed form, or a predicted step corrected by Newton, in the start's assembly mode), dq = L dqa,
+and ddq from one ``forwardKinematics(q, dq, [ddqa; 0])`` (Phi_a ddqa + gamma in one pass).
 
 Redundant closure rows (nc > nv - na: a planar loop closed by a point or a weld, an
 overconstrained parallelogram) are checked per sample at little cost: Phi_a must lie in the
@@ -29,8 +28,7 @@ solution. What the state returns is in the documented {B} convention: :attr:`Sta
 :meth:`State.closure_forces` as :func:`noc.Phi` and :class:`noc.InverseDynamicsResult`.
 
 A state keeps Pinocchio's results in a cache of its chain that only states use; a later state
-of the same chain takes the cache over, and a quantity asked of the earlier state afterwards is
-recomputed (correctly, a little slower). Like the chain, a state is not thread-safe.
+takes it over (the earlier one then recomputes what it is asked). Not thread-safe.
 """
 
 from __future__ import annotations
