@@ -13,11 +13,7 @@ opens offline and exits.
 from __future__ import annotations
 
 import argparse
-import os
-import sys
-import time
 import warnings
-import webbrowser
 
 import numpy as np
 
@@ -118,36 +114,7 @@ def run(args: argparse.Namespace) -> None:
             viewer.export_html(html, overwrite=args.force)
             print(f"wrote {short(html)} ({what})")
             return
-        _serve(viewer, what, browser=not args.no_browser)
+        with terminate_as_interrupt(KeyboardInterrupt):
+            viewer.serve(what, browser=not args.no_browser)
 
 
-def open_browser(url: str) -> bool:
-    """Open ``url`` in a graphical web browser, if one can be expected; whether it was asked.
-
-    On Linux only with a display (``DISPLAY`` or ``WAYLAND_DISPLAY``), so that a console
-    browser never takes over the terminal.
-    """
-    if sys.platform not in ("win32", "darwin") and not (
-            os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        return False
-    try:
-        return bool(webbrowser.open(url, new=2))
-    except webbrowser.Error:
-        return False
-
-
-def _serve(viewer: noc.ChainViewer, what: str, browser: bool) -> None:
-    """Keep the live viewer until Ctrl-C, SIGTERM or SIGHUP (the caller's ``with`` stops it)."""
-    with terminate_as_interrupt(KeyboardInterrupt):
-        try:
-            opened = open_browser(viewer.url) if browser else False
-            print(f"viewer at {viewer.url} ({what}; meshcat server pid {viewer.server_pid})")
-            if browser and not opened:
-                print("no graphical browser found: open the URL above yourself")
-            print("press Ctrl-C to stop", flush=True)
-            while viewer.server_alive():
-                time.sleep(0.2)
-            raise UsageError(f"the meshcat server (pid {viewer.server_pid}) stopped "
-                             "unexpectedly")
-        except KeyboardInterrupt:
-            print("stopping the viewer", file=sys.stderr)

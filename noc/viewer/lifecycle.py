@@ -22,7 +22,10 @@ from __future__ import annotations
 
 import contextlib
 import os
+import sys
+import time
 import weakref
+import webbrowser
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, ClassVar
@@ -37,6 +40,7 @@ from .server import (
     SERVER_REPLY_TIMEOUT,
     MeshcatServer,
     ViewerError,
+    can_open_a_browser,
     client_window,
     import_meshcat,
     page_html,
@@ -147,6 +151,46 @@ class MeshcatViewer:
     def server_alive(self) -> bool:
         """Whether the meshcat server process is running."""
         return self._server.alive()
+
+    def open_browser(self) -> bool:
+        """Open :attr:`url` in a graphical web browser, if one can be expected.
+
+        On Linux only with a display (``DISPLAY`` or ``WAYLAND_DISPLAY``), so that a console
+        browser never takes over the terminal.
+
+        Returns:
+            whether a browser was asked to open the page.
+        """
+        if not can_open_a_browser():
+            return False
+        try:
+            return bool(webbrowser.open(self.url, new=2))
+        except webbrowser.Error:
+            return False
+
+    def serve(self, what: str, browser: bool = True) -> None:
+        """Serve the live viewer until Ctrl-C (what the viewer commands do).
+
+        Prints the URL with ``what`` it shows and the server's pid, opens a browser with
+        ``browser`` (where one can be expected), and returns after Ctrl-C (a caller that turns
+        SIGTERM and SIGHUP into KeyboardInterrupt stops it the same way); the caller's ``with``
+        then stops the server.
+
+        Raises:
+            error: the meshcat server stopped on its own.
+        """
+        try:
+            opened = self.open_browser() if browser else False
+            print(f"viewer at {self.url} ({what}; meshcat server pid {self.server_pid})")
+            if browser and not opened:
+                print("no graphical browser found: open the URL above yourself")
+            print("press Ctrl-C to stop", flush=True)
+            while self.server_alive():
+                time.sleep(0.2)
+        except KeyboardInterrupt:
+            print("stopping the viewer", file=sys.stderr)
+            return
+        raise self.error(f"the meshcat server (pid {self.server_pid}) stopped unexpectedly")
 
     def close(self) -> None:
         """Stop the meshcat server (terminate by pid, then wait for it). Idempotent."""

@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-import time
 from collections.abc import Sequence
 
 import numpy as np
@@ -158,22 +157,7 @@ def run(args: argparse.Namespace) -> None:
             viewer.export_html(html, overwrite=args.force)
             print(f"wrote {short(html)} ({what})")
             return
-        _serve(viewer, what, open_browser=not args.no_browser)
+        with terminate_as_interrupt(KeyboardInterrupt):
+            viewer.serve(what, browser=not args.no_browser)
 
 
-def _serve(viewer, what: str, open_browser: bool) -> None:
-    """Keep the live viewer until Ctrl-C / SIGTERM (the caller's ``with`` stops the server)."""
-    from ..errors import Psp3Error
-
-    with terminate_as_interrupt(KeyboardInterrupt):
-        try:
-            opened = viewer.open_browser() if open_browser else False
-            print(f"viewer at {viewer.url} ({what}; meshcat server pid {viewer.server_pid})")
-            if open_browser and not opened:
-                print("no graphical browser found: open the URL above yourself")
-            print("press Ctrl-C to stop", flush=True)
-            while viewer.server_alive():
-                time.sleep(0.2)
-            raise Psp3Error(f"the meshcat server (pid {viewer.server_pid}) stopped unexpectedly")
-        except KeyboardInterrupt:
-            print("stopping the viewer", file=sys.stderr)

@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import math
 import os
-import webbrowser
 from pathlib import Path
 
 import numpy as np
@@ -43,7 +42,7 @@ from .._io import check_writable, write_atomic
 from ..errors import InvalidParameter, Psp3Error
 from ..robot import Psp3
 from ..trajectories import Trajectory
-from ._meshcat_server import LOOPBACK, MESHCAT_MISSING, _can_open_a_browser
+from ._meshcat_server import LOOPBACK, MESHCAT_MISSING
 from .scene import _ROOT, _number, _Scene, _transform
 
 __all__ = ["MESHCAT_MISSING", "Psp3Viewer"]
@@ -131,20 +130,6 @@ class Psp3Viewer(MeshcatViewer, _Scene):
     def __repr__(self) -> str:
         state = "closed" if self._closed else self._server.web_url
         return f"<Psp3Viewer {self.cut} cut, {state}>"
-
-    def open_browser(self) -> bool:
-        """Open :attr:`url` in a graphical web browser, if one can be expected.
-
-        Returns:
-            whether a browser was asked to open the page.
-        """
-        url = self.url
-        if not _can_open_a_browser():
-            return False
-        try:
-            return bool(webbrowser.open(url, new=2))
-        except webbrowser.Error:
-            return False
 
     def jupyter_cell(self, height: int = 480):
         """An inline view of the live viewer for a Jupyter notebook (an IFrame of :attr:`url`).
