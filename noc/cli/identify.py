@@ -24,6 +24,7 @@ import noc
 from ._common import UsageError, add_robot, inputs, joint_unit, load_robot, parse_q_guess, warn
 from ._model import write_model
 from ._trajectory import read_trajectory
+from .inverse_dynamics import assembly_line
 from .output import check_distinct, check_writable, short
 from .resources import check_memory
 
@@ -131,6 +132,8 @@ def run(args: argparse.Namespace) -> None:
           f"{data.t[-1] - data.t[0]:.6g} s, {ident.samples} used; derivatives "
           + ("as given" if data.given else "from a smoothing spline")
           + (", friction" if args.friction else ""))
+    print(assembly_line(chain, noc.assemble(chain, data.qa[0], q_guess), float(data.t[0]),
+                        q_guess))
     print("")
     nominal = ident.base.base(noc.parameters(chain, friction=noc.Friction() if args.friction
                                              else None))

@@ -78,6 +78,8 @@ def test_identify_and_inverse_dynamics_with_the_model(setup, capsys):
                  "-o", str(model)]) == 0
     captured = capsys.readouterr()
     assert "held-out validation (3 time blocks" in captured.out
+    # the assembly mode that the completion used, named as noc inverse-dynamics names it
+    assert "assembly mode - (the reference pose's) at the first sample (t = 0 s): " in captured.out
     assert "consistent standard set fitted in the data's metric" in captured.out
     assert "wrote" in captured.out
     saved = json.loads(model.read_text())
