@@ -62,10 +62,12 @@ from .identification import (
 from .loaders import chain_from_mjcf, chain_from_urdf, read_urdf
 from .model import (
     CLOSURE_FRAME_PATTERN,
+    CLOSURE_KINDS,
     AssemblyMode,
     ClosedChain,
     Closure,
     Completion,
+    JointCoupling,
     Mobility,
     assemble,
     assembly_modes,
@@ -137,6 +139,7 @@ def __getattr__(name: str) -> object:
 
 __all__ = [
     "CLOSURE_FRAME_PATTERN",
+    "CLOSURE_KINDS",
     "K",
     "L",
     "M",
@@ -155,6 +158,7 @@ __all__ = [
     "Friction",
     "Identification",
     "InvalidChain",
+    "JointCoupling",
     "InvalidFile",
     "InverseDynamicsDerivatives",
     "InverseDynamicsResult",

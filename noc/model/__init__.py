@@ -17,17 +17,19 @@ Nothing here knows of one sample's state (:mod:`noc.sample`) or of the dynamics.
 
 from .assembly import assemble
 from .chain import ClosedChain, Completion, check_chain
-from .closures import CLOSURE_FRAME_PATTERN, Closure, find_closures
+from .closures import CLOSURE_FRAME_PATTERN, CLOSURE_KINDS, Closure, JointCoupling, find_closures
 from .mobility import RANK_RTOL, Mobility
 from .modes import AssemblyMode, assembly_modes
 
 __all__ = [
     "CLOSURE_FRAME_PATTERN",
+    "CLOSURE_KINDS",
     "RANK_RTOL",
     "AssemblyMode",
     "ClosedChain",
     "Closure",
     "Completion",
+    "JointCoupling",
     "Mobility",
     "assemble",
     "assembly_modes",

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from ..errors import InvalidChain
 from .closures import Closure
 
 __all__ = ["ClosureEquations"]
@@ -45,6 +46,9 @@ class ClosureEquations:
         self._anchors: list[tuple[object, object, slice, bool]] = []
         row = 0
         for c in self.closures:
+            if c.kind not in ("point", "frame"):
+                raise InvalidChain(f"closure kind {c.kind!r} is declared but not computed yet; "
+                                   "use point or frame closures")
             f1, f2 = c.frame_ids(self.model)
             self.closure_frames.append((f1, f2))
             rows = slice(row, row + c.size)
