@@ -48,7 +48,7 @@ from ..errors import (
 )
 from ..validation import as_vector
 from .closing import MAX_ITER, solve_closure
-from .closures import Closure
+from .closures import Closure, JointCoupling
 from .equations import ClosureEquations
 from .mobility import RANK_RTOL, Mobility, check_mobility, count_mobility  # noqa: F401
 from .newton import NewtonSteps
@@ -83,7 +83,8 @@ class ClosedChain(NewtonSteps, ClosureEquations):
     Args:
         model: the open tree. It is copied: the chain adds one centre-of-mass frame per body
             to its copy (``chain.model``) and never changes the caller's model.
-        closures: the loop closures (may be empty: an open chain).
+        closures: the loop closures, :class:`~noc.Closure` of any kind and
+            :class:`~noc.JointCoupling` (may be empty: an open chain).
         actuated: names of the independent joints, in the order of ``qa`` and ``tau_a``.
         completion: optional closed form ``qa -> q``; without it, Newton's method is used.
         q_reference: configuration (nq,) that Newton starts from when no guess is given;
@@ -106,7 +107,8 @@ class ClosedChain(NewtonSteps, ClosureEquations):
     use one chain per thread.
     """
 
-    def __init__(self, model: pin.Model, closures: Sequence[Closure], actuated: Sequence[str], *,
+    def __init__(self, model: pin.Model, closures: Sequence[Closure | JointCoupling],
+                 actuated: Sequence[str], *,
                  completion: Completion | None = None, q_reference: np.ndarray | None = None,
                  singular_threshold: float = 1e8, tol: float = 1e-12, max_iter: int = 50):
         if not isinstance(model, pin.Model):
@@ -114,10 +116,11 @@ class ClosedChain(NewtonSteps, ClosureEquations):
         self.model = pin.Model(model)
         #: no quaternion or unit-complex joint: every q is on the manifold, normalize is a copy
         self._flat = self.model.nq == self.model.nv
-        self.closures: tuple[Closure, ...] = tuple(closures)
+        self.closures: tuple[Closure | JointCoupling, ...] = tuple(closures)
         for c in self.closures:
-            if not isinstance(c, Closure):
-                raise InvalidChain(f"closures must be noc.Closure objects; got {shown(c)}")
+            if not isinstance(c, (Closure, JointCoupling)):
+                raise InvalidChain("closures must be noc.Closure or noc.JointCoupling objects; "
+                                   f"got {shown(c)}")
         self.actuated: tuple[str, ...] = tuple(actuated)
         self.completion = completion
         self.singular_threshold = float(singular_threshold)
@@ -130,9 +133,9 @@ class ClosedChain(NewtonSteps, ClosureEquations):
         # a second cache, used only by noc.State (so that users of chain.data cannot spoil it)
         self._state_data = self.model.createData()
         self._state_owner: object = None
-        self._index_closures()
         self.q_reference = (pin.neutral(self.model) if q_reference is None
                             else self._normalized(q_reference, "q_reference"))
+        self._index_closures()  # the kinds' axes in frame2 and lengths at q_reference
         #: (q_reference, its closed Start), on first use
         self._closed_reference: tuple[np.ndarray, Start] | None = None
         #: the degrees of freedom (:class:`Mobility`), once counted (see the module notes)
@@ -355,6 +358,7 @@ class ClosedChain(NewtonSteps, ClosureEquations):
             raise NotConverged(residual, 0, q, self.tol)
 
     def __repr__(self) -> str:
-        kinds = ", ".join(f"{c.kind}({c.frame1}, {c.frame2})" for c in self.closures)
+        kinds = ", ".join(f"coupling({c.joint1}, {c.joint2})" if isinstance(c, JointCoupling)
+                          else f"{c.kind}({c.frame1}, {c.frame2})" for c in self.closures)
         return (f"ClosedChain(nq={self.nq}, nv={self.nv}, na={self.na}, nc={self.nc}, "
                 f"actuated={list(self.actuated)}, closures=[{kinds}])")

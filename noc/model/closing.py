@@ -12,8 +12,10 @@ iterate.
 
 The residual rows are those of :meth:`noc.ClosedChain.residual`, in {B}: p1 - p2 for a point
 and [p1 - p2; log3(R1 R2^T)] for a weld [m, rad]; their Jacobian is exact (``pin.Jlog3`` for
-the rotation rows). The solvers read the chain through :class:`Closable`; the public entry is
-:func:`noc.assemble` (:mod:`noc.model.assembly`), which also holds the actuated coordinates.
+the rotation rows). The other kinds and the joint couplings give their public rows in c1
+(:mod:`noc.model.kinds`), with their exact Jacobian. The solvers read the chain through
+:class:`Closable`; the public entry is :func:`noc.assemble` (:mod:`noc.model.assembly`),
+which also holds the actuated coordinates.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import NotConverged
-from .closures import Closure
+from .closures import Closure, JointCoupling
 
 __all__ = ["MAX_ITER", "RCOND", "RESTARTS", "Closable", "residual_and_jacobian", "solve_closure"]
 
@@ -48,7 +50,7 @@ class Closable(Protocol):
     model: pin.Model
     data: pin.Data
     nc: int
-    closures: Sequence[Closure]
+    closures: Sequence[Closure | JointCoupling]
     closure_frames: Sequence[tuple[int, int]]
     closure_rows: Sequence[slice]
 
@@ -78,6 +80,8 @@ def residual_and_jacobian(chain: Closable, q: np.ndarray, data: pin.Data | None 
     P = np.empty((chain.nc, chain.nv))
     for c, (f1, f2), rows in zip(chain.closures, chain.closure_frames, chain.closure_rows,
                                  strict=True):
+        if c.kind not in ("point", "frame"):
+            continue
         o1, o2 = data.oMf[f1], data.oMf[f2]
         J1 = pin.getFrameJacobian(model, data, f1, _LWA)
         J2 = pin.getFrameJacobian(model, data, f2, _LWA)
@@ -89,6 +93,9 @@ def residual_and_jacobian(chain: Closable, q: np.ndarray, data: pin.Data | None 
             r[a + 3:a + 6] = pin.log3(R)
             # dR/dt = [w1 - R w2]x R (w1, w2 in {B}), so d log3(R) = Jlog3(R) (R^T w1 - w2)
             P[a + 3:a + 6] = pin.Jlog3(R) @ (R.T @ J1[3:] - J2[3:])
+    for ev in getattr(chain, "_kind_rows", ()):  # the other kinds: exact, public sign
+        r[ev.rows] = ev.sign * ev.residual(data, q)
+        P[ev.rows] = ev.sign * ev.jacobian(model, data, q)
     return r, P
 
 

@@ -4,7 +4,8 @@
 motion: dq = L dqa and ddq from the actuated rates (eq. 9-10), the drift gamma = Phi_dot dq
 (the closure frames' relative classical acceleration at ddq = 0), Phi_dot itself, and L_dot,
 whose passive rows Y solve Phi_u Y = -Phi_dot L. They give ddq = L ddqa + L_dot dqa (eq. 10
-differentiated). All in {B}.
+differentiated). The closure rows are the public ones: {B} for points and welds, c1 for the
+other kinds (:mod:`noc.model.kinds`).
 """
 
 from __future__ import annotations
@@ -73,13 +74,17 @@ class RateTerms:
             for cm, cd, rows, _ in chain._anchors:
                 cm.calc(model, data, cd)
                 e[rows] = cd.constraint_acceleration_error
+            if chain._general:
+                chain._accelerations(data, self.q, dq, ddq, e)
             ddq[idx_u] = -(pinv @ e)
         self.ddq = ddq
 
     def drift(self: Sample) -> np.ndarray:
-        """The drift gamma = Phi_dot dq, (nc,), in {B} (:func:`noc.drift`).
+        """The drift gamma = Phi_dot dq, (nc,), in the public rows (:func:`noc.drift`).
 
-        The closure frames' relative classical acceleration at ddq = 0.
+        For a point or a weld, the closure frames' relative classical acceleration at ddq = 0,
+        in {B}; for the other kinds (rows in c1) and the couplings, the second time derivative
+        of their rows at ddq = 0 (:mod:`noc.model.kinds`).
         """
         if "drift" not in self._cache:
             chain, dq = self.chain, self._need("dq")
@@ -88,11 +93,16 @@ class RateTerms:
             gamma = np.empty(chain.nc)
             for c, (f1, f2), rows in zip(chain.closures, chain.closure_frames,
                                          chain.closure_rows, strict=True):
+                if c.kind not in ("point", "frame"):
+                    continue
                 a1 = pin.getFrameClassicalAcceleration(model, data, f1, _LWA)
                 a2 = pin.getFrameClassicalAcceleration(model, data, f2, _LWA)
                 gamma[rows.start:rows.start + 3] = a1.linear - a2.linear
                 if c.kind == "frame":
                     gamma[rows.start + 3:rows.stop] = a1.angular - a2.angular
+            zero = np.zeros(chain.nv)
+            for ev in chain._kind_rows:
+                gamma[ev.rows] = ev.sign * ev.acceleration(model, data, self.q, dq, zero)
             self._cache["drift"] = gamma
         return self._cache["drift"]  # type: ignore[return-value]
 
@@ -109,7 +119,7 @@ class RateTerms:
         return out
 
     def Phi_dot(self: Sample) -> np.ndarray:
-        """The time derivative of Phi along dq, (nc, nv), in {B}; Phi_dot dq = gamma."""
+        """The time derivative of Phi along dq, (nc, nv), public rows; Phi_dot dq = gamma."""
         if "Phi_dot" not in self._cache:
             chain = self.chain
             model, data = chain.model, self._time_variation()
@@ -117,9 +127,14 @@ class RateTerms:
             if chain.nc:
                 for c, (f1, f2), rows in zip(chain.closures, chain.closure_frames,
                                              chain.closure_rows, strict=True):
+                    if c.kind not in ("point", "frame"):
+                        continue
                     d1 = pin.getFrameJacobianTimeVariation(model, data, f1, _LWA)
                     d2 = pin.getFrameJacobianTimeVariation(model, data, f2, _LWA)
                     out[rows] = (d1 - d2)[: c.size]
+                dq = self._need("dq")
+                for ev in chain._kind_rows:
+                    out[ev.rows] = ev.sign * ev.jacobian_rate(model, data, self.q, dq)
             self._cache["Phi_dot"] = out
         return self._cache["Phi_dot"]  # type: ignore[return-value]
 

@@ -42,6 +42,7 @@ from scipy.linalg import lapack
 from .._linalg import PassiveFactor
 from ..errors import MobilityError, ShapeError, SingularConfiguration
 from ..model.chain import ClosedChain, check_chain
+from ..model.equations import rows_to_local, rows_to_public
 from ..model.mobility import Mobility
 from ..model.tracking import follow
 from ..validation import as_vector
@@ -222,24 +223,21 @@ class State(ForceTerms, BodyTerms, RateTerms):
         return data
 
     def _rotations(self) -> np.ndarray:
-        """R1 (c1 to {B}) for every 3-row block of the closure rows, (nc / 3, 3, 3)."""
+        """R1 (c1 to {B}) per 3-row block, (nc / 3, 3, 3); the row map (nc, nc) if general."""
         if self._R1 is None:
             self._own("jac")
-            R = np.array(self.chain._rotations())
-            self._R1 = R[self.chain._block_owner] if self.chain._has_weld else R
+            chain = self.chain
+            R = chain._row_map() if chain._general else np.array(chain._rotations())
+            self._R1 = R[chain._block_owner] if chain._has_weld and R.ndim == 3 else R
         return self._R1
 
     def _to_world(self, local: np.ndarray) -> np.ndarray:
-        """Closure rows (nc,) or (nc, k) from the c1 frames to {B} (and the sign p1 - p2)."""
-        shape = local.shape
-        out = self._rotations() @ local.reshape(shape[0] // 3, 3, -1)
-        return -out.reshape(shape)
+        """Closure rows (nc,) or (nc, k) from the c1 frames to the public ones (p1 - p2)."""
+        return rows_to_public(self._rotations(), local)
 
     def _to_local(self, world: np.ndarray) -> np.ndarray:
         """Closure rows (nc,) or (nc, k) from {B} to the c1 frames (the inverse of _to_world)."""
-        shape = world.shape
-        out = self._rotations().transpose(0, 2, 1) @ world.reshape(shape[0] // 3, 3, -1)
-        return -out.reshape(shape)
+        return rows_to_local(self._rotations(), world)
 
     # ------------------------------------------------------------------ the complement
 

@@ -1,0 +1,156 @@
+"""Every closure kind against an independent formulation: the cut joint put in the tree.
+
+For each kind, the mechanism of :mod:`mechanisms` is built (a) closed by the kind and (b) with
+the cut joint in the tree, closed by a 6-D weld: noc's inverse dynamics of (a) must equal that
+of (b), and Pinocchio's constraintDynamics on (b) under (a)'s forces must reproduce the motion,
+to 1e-9 relative. A planted wrong row makes the comparison fail.
+"""
+
+import mechanisms as mm
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import noc
+from noc.model import kinds
+
+NEW = ["revolute", "distance", "universal", "prismatic", "cylindrical", "planar"]
+TIMES = np.linspace(0.0, 5.0, 6)
+
+
+def rel(a, b):
+    return float(np.max(np.abs(np.asarray(a) - np.asarray(b))) / max(np.max(np.abs(b)), 1.0))
+
+
+def samples():
+    rows = [mm.motion(t) for t in TIMES]
+    return tuple(np.array([r[k] for r in rows]) for k in range(3))
+
+
+@pytest.fixture(scope="module", params=NEW + ["point", "frame"])
+def pair(request):
+    return request.param, *mm.built(request.param)
+
+
+def test_sizes_and_reference_closed(pair):
+    kind, a, b = pair
+    assert a.nc == noc.CLOSURE_KINDS[kind] and b.nc == 6
+    assert np.linalg.norm(a.residual(a.q_reference)) < 1e-12
+    assert np.linalg.norm(b.residual(b.q_reference)) < 1e-12
+    assert a.mobility is not None and a.mobility.dof == 2
+
+
+def test_inverse_dynamics_equals_the_in_tree_formulation(pair):
+    kind, a, b = pair
+    qa, dqa, ddqa = samples()
+    ra = noc.inverse_dynamics_result(a, qa, dqa, ddqa)
+    rb = noc.inverse_dynamics_result(b, qa, dqa, ddqa)
+    assert rel(ra.tau_a, rb.tau_a) < 1e-9
+    # the same motion of the common tree (chain A first, chain B last in both): q, dq, ddq
+    def common(x, n):
+        return np.hstack([x[:, :2], x[:, x.shape[1] - (n - 2):]])
+
+    assert rel(ra.q, common(rb.q, a.nq)) < 1e-9
+    assert rel(ra.dq, common(rb.dq, a.nv)) < 1e-9
+    assert rel(ra.ddq, common(rb.ddq, a.nv)) < 1e-9
+
+
+def test_constraint_dynamics_of_the_in_tree_form_reproduces_the_motion(pair):
+    kind, a, b = pair
+    qa, dqa, ddqa = samples()
+    tau = noc.inverse_dynamics(a, qa, dqa, ddqa)
+    check = noc.check_constraint_dynamics(b, qa, dqa, ddqa, tau_a=tau)
+    assert check.ok(1e-9), check
+    assert not check.regularized
+    # a planted error of 1e-6 relative in the forces shows
+    wrong = noc.check_constraint_dynamics(b, qa, dqa, ddqa, tau_a=tau * (1 + 1e-6))
+    assert not wrong.ok(1e-9)
+
+
+@pytest.mark.parametrize("kind", NEW)
+def test_phi_is_the_exact_jacobian_of_the_residual(kind):
+    a, _ = mm.built(kind)
+    rng = np.random.default_rng(3)
+    q = a.q_reference + 0.05 * rng.standard_normal(a.nq)  # off the manifold too
+    P = noc.Phi(a, q)
+    h = 1e-6
+    fd = np.column_stack([(a.residual(q + h * e) - a.residual(q - h * e)) / (2 * h)
+                          for e in np.eye(a.nv)])
+    assert rel(P, fd) < 1e-8
+    # Newton closes the loops from off the manifold
+    q1 = noc.assemble(a, mm.QA_REF, a.q_reference + 0.01 * rng.standard_normal(a.nq))
+    assert np.linalg.norm(a.residual(q1)) < 1e-12
+
+
+@pytest.mark.parametrize("kind", NEW)
+def test_drift_and_phi_dot_are_the_time_derivatives(kind):
+    a, _ = mm.built(kind)
+    rng = np.random.default_rng(5)
+    q = a.q_reference + 0.05 * rng.standard_normal(a.nq)
+    dq, ddq = rng.standard_normal(a.nv), rng.standard_normal(a.nv)
+
+    def phi_dq(t):  # flat tree: q(t) = q + t dq + t^2/2 ddq exactly
+        return noc.Phi(a, q + t * dq + 0.5 * t * t * ddq) @ (dq + t * ddq)
+
+    h = 1e-5
+    fd = (phi_dq(h) - phi_dq(-h)) / (2 * h)
+    s = noc.State(a, q, dq, ddq)
+    assert rel(s.Phi @ ddq + s.drift(), fd) < 1e-7
+    assert rel(s.Phi_dot() @ dq, s.drift()) < 1e-12
+    fdP = (noc.Phi(a, q + h * dq) - noc.Phi(a, q - h * dq)) / (2 * h)
+    assert rel(s.Phi_dot(), fdP) < 1e-7
+
+
+@pytest.mark.parametrize("kind", NEW)
+def test_closed_motion_keeps_phi_ddq_plus_gamma_zero(kind):
+    a, _ = mm.built(kind)
+    for t in TIMES:
+        s = noc.State.from_actuated(a, *mm.motion(t))
+        assert np.linalg.norm(s.Phi @ s.ddq + s.drift()) < 1e-10 * max(1.0, np.abs(s.ddq).max())
+        assert np.linalg.norm(s.Phi @ s.dq) < 1e-12
+        assert rel(s.Phi @ s.L, np.zeros((a.nc, a.na))) < 1e-12
+
+
+@pytest.mark.parametrize("kind", NEW)
+def test_closure_forces_balance_the_tree(kind):
+    """M ddq + h = S^T tau_a + Phi^T lambda with the public rows of Phi and lambda."""
+    a, _ = mm.built(kind)
+    s = noc.State.from_actuated(a, *mm.motion(0.7))
+    tau = np.zeros(a.nv)
+    tau[a.idx_a] = s.inverse_dynamics()
+    lam = s.closure_forces()
+    tree = pin.rnea(a.model, a.model.createData(), s.q, s.dq, s.ddq)
+    assert rel(tau + s.Phi.T @ lam, tree) < 1e-12
+    assert len(a.closure_row_names) == a.nc
+
+
+def _fails(qa, dqa, ddqa, good):
+    """True if the revolute mechanism's forces are refused or differ from ``good``."""
+    try:
+        bad = noc.inverse_dynamics(mm.built("revolute")[0], qa, dqa, ddqa)
+    except noc.NocError:
+        return True
+    return rel(bad, good) > 1e-9
+
+
+def test_a_planted_wrong_row_fails_the_comparison(monkeypatch):
+    qa, dqa, ddqa = samples()
+    good = noc.inverse_dynamics(mm.built("revolute")[1], qa, dqa, ddqa)
+    assert not _fails(qa, dqa, ddqa, good)
+    jacobian = kinds.KindRows.jacobian
+
+    def wrong(self, model, data, q):  # a moment row mixed with a force row
+        P = jacobian(self, model, data, q)
+        P[3] += 1e-3 * P[0]
+        return P
+
+    monkeypatch.setattr(kinds.KindRows, "jacobian", wrong)
+    assert _fails(qa, dqa, ddqa, good)
+    monkeypatch.setattr(kinds.KindRows, "jacobian", jacobian)
+    acceleration = kinds.KindRows.acceleration
+
+    def wrong_drift(self, *args):
+        return acceleration(self, *args) * 1.001
+
+    monkeypatch.setattr(kinds.KindRows, "acceleration", wrong_drift)
+    assert _fails(qa, dqa, ddqa, good)
