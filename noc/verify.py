@@ -15,6 +15,17 @@ robot being checked slightly, not the verdict. The errors grow like 1e-16 / epsi
 the 3-PSP: 1e-10 at 1e-6 kg, 1e-14 at 2.5e-3 kg), hence the relative default. The bodies
 regularised are reported.
 
+Closures of the other kinds (revolute, prismatic, cylindrical, universal, planar, distance)
+have no constraint model in Pinocchio 4.1. For them :func:`check_constraint_dynamics` checks
+the chain against its in-tree formulation (:func:`noc.model.in_tree.in_tree_chain`: the cut joint
+put back in the tree, the loop closed by a weld that Pinocchio handles): the NOC's actuator
+forces of the chain itself are applied to the in-tree mechanism through
+``pin.constraintDynamics``, and the accelerations that come back must be the prescribed
+motion. What this checks, per kind: the actuator forces and the motion (q, dq, ddq) of every
+closure kind, independently of the kind's rows; the closure forces compared are the in-tree
+weld's (noc against Pinocchio on the in-tree chain), not the kind's own rows, which
+:meth:`noc.State.closure_forces` gives. Joint couplings have no in-tree form and are refused.
+
 Sizes: q is (nq,), dq, ddq and tau are (nv,): ``pin.constraintDynamics`` works on the tangent
 space like the NOC, so trees with free-flyer, spherical or planar joints are checked alike.
 
@@ -30,7 +41,9 @@ import pinocchio as pin
 
 from .dynamics.friction import Friction
 from .dynamics.inverse import inverse_dynamics_result
+from .errors import InvalidChain
 from .model.chain import ClosedChain, check_chain
+from .model.in_tree import in_tree_chain
 from .sample.state import State
 from .validation import as_batch, same_batch
 
@@ -94,11 +107,16 @@ def rigid_constraints(chain: ClosedChain) -> tuple[list, list]:
         (models, datas), two lists of length ``len(chain.closures)``.
 
     Raises:
-        InvalidChain: ``chain`` is not a :class:`noc.ClosedChain`.
+        InvalidChain: ``chain`` is not a :class:`noc.ClosedChain`, or it has a closure of
+            another kind than point and frame, or a joint coupling.
     """
     check_chain(chain)
     models, datas = [], []
     for c, (f1, f2) in zip(chain.closures, chain.closure_frames, strict=True):
+        if c.kind not in ("point", "frame"):
+            raise InvalidChain(f"Pinocchio has no constraint model for a {c.kind} closure; "
+                               "check the chain with noc.check_constraint_dynamics (its "
+                               "in-tree formulation) or use noc.model.in_tree.in_tree_chain")
         F1, F2 = chain.model.frames[f1], chain.model.frames[f2]
         kind = pin.ContactType.CONTACT_3D if c.kind == "point" else pin.ContactType.CONTACT_6D
         rc = pin.RigidConstraintModel(kind, chain.model, F1.parentJoint, F1.placement,
@@ -183,10 +201,20 @@ def check_constraint_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarra
             regularised chain minus those on ``chain``: exact, as the dynamics are linear in
             the inertias), so that a wrong force shows as an acceleration error.
 
+    Closures of the other kinds are checked on the chain's in-tree formulation (see the
+    module notes): the forces of ``chain`` (``tau_a``, or the NOC's) are applied to it, and
+    the accelerations, the closure forces and ``ddq_noc`` of the result are the in-tree
+    chain's, (N, its nv) and (N, its nc).
+
     Returns:
         a :class:`ConstraintDynamicsCheck` (batched, N >= 1).
+
+    Raises:
+        InvalidChain: the chain has a joint coupling (no route Pinocchio can check).
     """
     check_chain(chain)
+    if chain._general:
+        return _check_in_tree(chain, qa, dqa, ddqa, friction, q_guess, epsilon, tau_a)
     batches = [as_batch(x, chain.na, n) for n, x in (("qa", qa), ("dqa", dqa), ("ddqa", ddqa))]
     same_batch(batches, ["qa", "dqa", "ddqa"])
     work, regularized = regularized_chain(chain, epsilon)
@@ -222,6 +250,19 @@ def check_constraint_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarra
             ddq_pin[k] = pin.aba(model, data, res.q[k], res.dq[k], tau)
     return ConstraintDynamicsCheck(res.ddq, ddq_pin, res.closure_forces, lam_pin,
                                    res.tau_a if tau_a is None else given, tuple(regularized))
+
+
+def _check_in_tree(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: np.ndarray,
+                   friction: Friction | None, q_guess: np.ndarray | None,
+                   epsilon: float | None, tau_a: np.ndarray | None) -> ConstraintDynamicsCheck:
+    """check_constraint_dynamics of a chain with other kinds, on its in-tree formulation."""
+    tree = in_tree_chain(chain)
+    if tau_a is None:
+        tau_a = inverse_dynamics_result(chain, qa, dqa, ddqa, friction=friction,
+                                        q_guess=q_guess).tau_a
+    guess = None if q_guess is None else tree.q_of(chain._normalized(q_guess, "q_guess"))
+    return check_constraint_dynamics(tree.chain, qa, dqa, ddqa, friction=friction,
+                                     q_guess=guess, epsilon=epsilon, tau_a=tau_a)
 
 
 #: Proximal mu relative to the mean diagonal of the Delassus matrix Phi M^-1 Phi^T, for

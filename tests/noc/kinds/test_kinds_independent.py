@@ -154,3 +154,26 @@ def test_a_planted_wrong_row_fails_the_comparison(monkeypatch):
 
     monkeypatch.setattr(kinds.KindRows, "acceleration", wrong_drift)
     assert _fails(qa, dqa, ddqa, good)
+
+
+@pytest.mark.parametrize("kind", NEW)
+def test_verify_checks_every_kind_on_its_in_tree_form(kind):
+    a, _ = mm.built(kind)
+    qa, dqa, ddqa = samples()
+    check = noc.check_constraint_dynamics(a, qa, dqa, ddqa)
+    assert check.ok(1e-9), check
+    assert "PASS" in repr(check)
+    tau = noc.inverse_dynamics(a, qa, dqa, ddqa)
+    wrong = noc.check_constraint_dynamics(a, qa, dqa, ddqa, tau_a=tau * (1 + 1e-7))
+    assert not wrong.ok(1e-9) and "FAIL" in repr(wrong)
+    with pytest.raises(noc.InvalidChain, match="no constraint model"):
+        noc.rigid_constraints(a)
+
+
+def test_verify_catches_a_planted_wrong_row(monkeypatch):
+    a, _ = mm.built("universal")
+    qa, dqa, ddqa = samples()
+    acceleration = kinds.KindRows.acceleration
+    monkeypatch.setattr(kinds.KindRows, "acceleration",
+                        lambda self, *args: acceleration(self, *args) * 1.001)
+    assert not noc.check_constraint_dynamics(a, qa, dqa, ddqa).ok(1e-9)
