@@ -28,10 +28,8 @@ where tau_q, tau_v, M are ``computeRNEADerivatives`` at (q, dq, ddq) and
   pass), or one ``computeJointJacobiansTimeVariation`` per actuated direction where the
   Hessians' memory layout is not the one checked (:func:`_hessian_layout`).
 
-Cost: one completion (as :func:`noc.inverse_dynamics`), one ``computeRNEADerivatives``, one
-``computeForwardKinematicsDerivatives``, two point (or frame) acceleration derivatives and one
-kinematic Hessian per closure, and a few small products; about 2-4x one
-:func:`noc.inverse_dynamics` call (``benchmarks/run.py``).
+Cost: 2-4x one :func:`noc.inverse_dynamics` call. Point and weld closures only: the other
+kinds and couplings are refused (InvalidChain).
 
 The forward dynamics ddqa = f(qa, dqa, tau_a) solves tau_a(qa, dqa, f) = tau_a, so by the
 implicit-function theorem at the forward solution
@@ -63,6 +61,7 @@ import pinocchio as pin
 
 from .._linalg import PassiveFactor, spd_solve
 from ..model.chain import ClosedChain
+from ..model.kinds import require_point_or_frame
 from ..sample.state import State
 from .samples import for_each_sample, validated
 
@@ -336,6 +335,7 @@ def inverse_dynamics_derivatives(chain: ClosedChain, qa: np.ndarray, dqa: np.nda
     """
     (qa_b, dqa_b, ddqa_b), single, guess = validated(
         chain, {"qa": qa, "dqa": dqa, "ddqa": ddqa}, q_guess)
+    require_point_or_frame(chain, "noc.inverse_dynamics_derivatives")
     n, na = len(qa_b), chain.na
     Dq, Dv, Da = np.empty((n, na, na)), np.empty((n, na, na)), np.empty((n, na, na))
 
@@ -378,6 +378,7 @@ def forward_dynamics_derivatives(chain: ClosedChain, qa: np.ndarray, dqa: np.nda
     """
     (qa_b, dqa_b, tau_b), single, guess = validated(
         chain, {"qa": qa, "dqa": dqa, "tau_a": tau_a}, q_guess)
+    require_point_or_frame(chain, "noc.forward_dynamics_derivatives")
     n, na = len(qa_b), chain.na
     Fq, Fv, Ft = np.empty((n, na, na)), np.empty((n, na, na)), np.empty((n, na, na))
     eye = np.eye(na)

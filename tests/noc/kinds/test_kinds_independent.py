@@ -177,3 +177,13 @@ def test_verify_catches_a_planted_wrong_row(monkeypatch):
     monkeypatch.setattr(kinds.KindRows, "acceleration",
                         lambda self, *args: acceleration(self, *args) * 1.001)
     assert not noc.check_constraint_dynamics(a, qa, dqa, ddqa).ok(1e-9)
+
+
+def test_derivatives_refuse_the_other_kinds_in_one_line():
+    a, _ = mm.built("revolute")
+    qa, dqa, ddqa = mm.motion(0.3)
+    for call, last in ((noc.inverse_dynamics_derivatives, ddqa),
+                       (noc.forward_dynamics_derivatives, np.zeros(2))):
+        with pytest.raises(noc.InvalidChain, match="revolute closure") as err:
+            call(a, qa, dqa, last)
+        assert "\n" not in str(err.value)
