@@ -9,8 +9,9 @@ holds no geometry), so a viewer's geometry comes from:
   from (screened by :func:`noc.loaders.read_mjcf` first);
 - :func:`skeleton_model`: for any chain, also one whose file has no visuals: a capsule per
   segment from each joint (the base included) to each of its child joints and to each closure
-  frame on it (a joint with neither gets a segment to its centre of mass, if it is away from
-  the joint), and a sphere at each joint. Sizes follow the chain's span at its reference pose.
+  frame on it (none for a joint coupling, which has no frames; a joint with neither gets a
+  segment to its centre of mass, if it is away from the joint), and a sphere at each joint.
+  Sizes follow the chain's span at its reference pose.
 
 Both return a ``pin.GeometryModel`` of ``GeometryType.VISUAL`` objects whose parent joints are
 those of ``chain.model``; placements are in the parent joint's frame [m].
@@ -60,7 +61,9 @@ def _segment_ends(chain: ClosedChain) -> list[list[np.ndarray]]:
     ends: list[list[np.ndarray]] = [[] for _ in range(model.njoints)]
     for j in range(1, model.njoints):
         ends[model.parents[j]].append(np.array(model.jointPlacements[j].translation))
-    for f1, f2 in chain.closure_frames:
+    for c, (f1, f2) in zip(chain.closures, chain.closure_frames, strict=True):
+        if c.kind == "coupling":  # a joint coupling has no frames to reach
+            continue
         for f in (f1, f2):
             frame = model.frames[f]
             ends[frame.parentJoint].append(np.array(frame.placement.translation))

@@ -130,3 +130,4 @@ def test_bad_couplings_are_refused():
         noc.ClosedChain(free, [noc.JointCoupling("ball", "drive")], ACTUATED)
     with pytest.raises(noc.InvalidChain, match="Closure or noc.JointCoupling"):
         noc.ClosedChain(m, ["follow"], ACTUATED)
+
