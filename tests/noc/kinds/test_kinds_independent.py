@@ -187,3 +187,56 @@ def test_derivatives_refuse_the_other_kinds_in_one_line():
         with pytest.raises(noc.InvalidChain, match="revolute closure") as err:
             call(a, qa, dqa, last)
         assert "\n" not in str(err.value)
+
+
+def _wrench_on_body1(a, s, lam):
+    """The closure's wrench on body 1 from its public rows lambda: (force, moment at p1), {B}."""
+    ev = a._kind_rows[0]
+    data = a.model.createData()
+    pin.framesForwardKinematics(a.model, data, s.q)
+    o1, o2 = data.oMf[a.closure_frames[0][0]], data.oMf[a.closure_frames[0][1]]
+    R1, d = o1.rotation, o1.rotation.T @ (o2.translation - o1.translation)
+    if ev.distance:
+        return -lam[0] * d / np.linalg.norm(d) @ R1.T, np.zeros(3)
+    k = ev.T.shape[0]
+    f = ev.T.T @ lam[:k]
+    S = ev.B @ (R1.T @ o2.rotation).T
+    m = np.cross(d, f) + np.cross(S, ev.N).T @ lam[k:]
+    return R1 @ f, R1 @ m
+
+
+@pytest.mark.parametrize("kind", NEW)
+def test_closure_forces_are_the_wrench_the_cut_joint_transmits(kind):
+    """(a)'s closure forces, per row, are the wrench that (b)'s cut joint puts on body 1."""
+    a, b = mm.built(kind)
+    for t in (0.4, 2.2):
+        qa, dqa, ddqa = mm.motion(t)
+        sa = noc.State.from_actuated(a, qa, dqa, ddqa)
+        sb = noc.State.from_actuated(b, qa, dqa, ddqa)
+        f, m = _wrench_on_body1(a, sa, sa.closure_forces())
+        # (b): the weld's force on the moved half (at w1's origin, {B}) as an external force
+        mb, db = b.model, b.model.createData()
+        lam = sb.closure_forces()
+        pin.framesForwardKinematics(mb, db, sb.q)
+        w1 = mb.frames[b.closure_frames[0][0]]
+        at = db.oMf[b.closure_frames[0][0]].translation
+        world = pin.Force(lam[:3], lam[3:] + np.cross(at, lam[:3]))  # about the origin of {B}
+        fext = [pin.Force.Zero() for _ in range(mb.njoints)]
+        fext[w1.parentJoint] = db.oMi[w1.parentJoint].actInv(world)
+        pin.rnea(mb, db, sb.q, sb.dq, sb.ddq, fext)
+        cut0 = mb.getJointId("cut0")
+        sent = db.oMi[cut0].act(db.f[cut0])  # body 1 -> the cut subtree, about {B}'s origin
+        data = a.model.createData()
+        pin.framesForwardKinematics(a.model, data, sa.q)
+        p1 = data.oMf[a.closure_frames[0][0]].translation
+        f_b = -sent.linear
+        m_b = -(sent.angular - np.cross(p1, sent.linear))
+        scale = max(np.abs(np.concatenate([f_b, m_b])).max(), 1.0)
+        assert np.abs(f - f_b).max() / scale < 1e-9, (f, f_b)
+        assert np.abs(m - m_b).max() / scale < 1e-9, (m, m_b)
+        # a wrong sign of one moment row would show
+        if kind != "distance":
+            wrong = sa.closure_forces().copy()
+            wrong[-1] *= -1
+            f2, m2 = _wrench_on_body1(a, sa, wrong)
+            assert np.abs(m2 - m_b).max() / scale > 1e-6
