@@ -34,6 +34,7 @@ space like the NOC, so trees with free-flyer, spherical or planar joints are che
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -252,11 +253,17 @@ def check_constraint_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarra
                                    res.tau_a if tau_a is None else given, tuple(regularized))
 
 
+#: chain -> its in-tree formulation (:func:`noc.model.in_tree.in_tree_chain`)
+_IN_TREE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 def _check_in_tree(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: np.ndarray,
                    friction: Friction | None, q_guess: np.ndarray | None,
                    epsilon: float | None, tau_a: np.ndarray | None) -> ConstraintDynamicsCheck:
     """check_constraint_dynamics of a chain with other kinds, on its in-tree formulation."""
-    tree = in_tree_chain(chain)
+    tree = _IN_TREE.get(chain)
+    if tree is None:  # once per chain: the command line checks up to 101 samples
+        tree = _IN_TREE[chain] = in_tree_chain(chain)
     if tau_a is None:
         tau_a = inverse_dynamics_result(chain, qa, dqa, ddqa, friction=friction,
                                         q_guess=q_guess).tau_a

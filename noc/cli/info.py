@@ -80,8 +80,9 @@ def run(args: argparse.Namespace) -> None:
     print(f"reference pose: closure residual {np.linalg.norm(r):.3g} [m, rad]")
     print(f"closures: {len(chain.closures)}")
     for i, (c, rows) in enumerate(zip(chain.closures, chain.closure_rows, strict=True)):
+        names = [n.split(" ", 1)[1] for n in chain.closure_row_names[rows]]
         print(f"  {i + 1:3d}  {c.kind:5s}  {c.frame1} -- {c.frame2}: {c.size} rows, rank "
-              f"{rank(P[rows])}")
+              f"{rank(P[rows])} ({', '.join(names)})")
     units = [joint_unit(model, a) for a in chain.actuated]
     print(f"actuated joints: {chain.na}")
     for a, unit in zip(chain.actuated, units, strict=True):

@@ -211,6 +211,16 @@ class JointCoupling:
         """Number of scalar constraints: 1."""
         return 1
 
+    @property
+    def frame1(self) -> str:
+        """joint1's name: a coupling has no frames; listings of closures show its joints."""
+        return self.joint1
+
+    @property
+    def frame2(self) -> str:
+        """joint2's name (``"(none)"`` without joint2), as :attr:`frame1`."""
+        return "(none)" if self.joint2 is None else self.joint2
+
 
 def find_closures(model: pin.Model) -> tuple[Closure, ...]:
     """The closures that a model carries as frame pairs ``loop_<id>_<kind>_{1,2}``.

@@ -102,6 +102,9 @@ def test_coupling_rows_phi_drift_by_finite_differences():
     assert rel(s.Phi @ ddq + s.drift(), (phi_dq(h) - phi_dq(-h)) / (2 * h)) < 1e-7
     assert rel(s.Phi_dot() @ dq, s.drift()) < 1e-12
     assert ch.closure_row_names == ["c0 coupling force"]
+    c = ch.closures[0]
+    assert (c.kind, c.size, c.frame1, c.frame2) == ("coupling", 1, "follow", "drive")
+    assert noc.JointCoupling("follow").frame2 == "(none)"
     assert "coupling(follow, drive)" in repr(ch)
 
 
