@@ -1,8 +1,12 @@
 """The mechanism: a Pinocchio tree, its loop closures and its actuated joints (eq. 1-11).
 
-- :mod:`~noc.model.closures`: a loop closure (:class:`~noc.Closure`, a point or a weld) and
-  finding them by frame name;
+- :mod:`~noc.model.closures`: a loop closure (:class:`~noc.Closure`, of any kind of
+  :data:`~noc.CLOSURE_KINDS`), a :class:`~noc.JointCoupling`, and finding closures by frame
+  name;
 - :mod:`~noc.model.equations`: the closure residual phi(q) and its Jacobian Phi;
+  :mod:`~noc.model.kinds`: the rows of the kinds beyond point and weld, and of couplings;
+- :mod:`~noc.model.in_tree`: the same mechanism with those closures' joints put back in the
+  tree and closed by welds (what :func:`noc.check_constraint_dynamics` checks them on);
 - :mod:`~noc.model.chain`: :class:`~noc.ClosedChain`, the tree with its closures and its split
   into actuated and passive joints, completed by a closed form or by Newton's method;
 - :mod:`~noc.model.mobility`: the degrees of freedom, nv - rank Phi;

@@ -240,3 +240,17 @@ def test_closure_forces_are_the_wrench_the_cut_joint_transmits(kind):
             wrong[-1] *= -1
             f2, m2 = _wrench_on_body1(a, sa, wrong)
             assert np.abs(m2 - m_b).max() / scale > 1e-6
+
+
+@pytest.mark.parametrize("kind", ["revolute", "distance", "planar"])
+def test_forward_dynamics_joint_space_and_regressor_follow(kind):
+    a, b = mm.built(kind)
+    qa, dqa, ddqa = mm.motion(1.1)
+    tau = noc.inverse_dynamics(a, qa, dqa, ddqa)
+    assert rel(noc.forward_dynamics(a, qa, dqa, tau), ddqa) < 1e-9
+    # the joint-space inertia equals the in-tree mechanism's
+    Ia = noc.State.from_actuated(a, qa, dqa).generalized_inertia()
+    Ib = noc.State.from_actuated(b, qa, dqa).generalized_inertia()
+    assert rel(Ia, Ib) < 1e-9
+    Y = noc.regressor(a, qa, dqa, ddqa)
+    assert rel(Y @ noc.parameters(a), tau) < 1e-12
