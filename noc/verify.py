@@ -23,8 +23,10 @@ forces of the chain itself are applied to the in-tree mechanism through
 ``pin.constraintDynamics``, and the accelerations that come back must be the prescribed
 motion. What this checks, per kind: the actuator forces and the motion (q, dq, ddq) of every
 closure kind, independently of the kind's rows; the closure forces compared are the in-tree
-weld's (noc against Pinocchio on the in-tree chain), not the kind's own rows, which
-:meth:`noc.State.closure_forces` gives. Joint couplings have no in-tree form and are refused.
+weld's, not the kind's own rows. Joint couplings have no Pinocchio constraint (its mimic joints
+are refused by ``aba`` and ``constraintDynamics``): a chain with couplings is checked by a KKT
+solve (:func:`_check_kkt`) with Pinocchio's ``crba``, ``nonLinearEffects``, frame Jacobians and
+accelerations, and the couplings' rows written anew from their polynomials.
 
 Sizes: q is (nq,), dq, ddq and tau are (nv,): ``pin.constraintDynamics`` works on the tangent
 space like the NOC, so trees with free-flyer, spherical or planar joints are checked alike.
@@ -261,6 +263,9 @@ def _check_in_tree(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: np
                    friction: Friction | None, q_guess: np.ndarray | None,
                    epsilon: float | None, tau_a: np.ndarray | None) -> ConstraintDynamicsCheck:
     """check_constraint_dynamics of a chain with other kinds, on its in-tree formulation."""
+    couplings = any(c.kind == "coupling" for c in chain.closures)
+    if all(c.kind in ("point", "frame", "coupling") for c in chain.closures):
+        return _check_kkt(chain, qa, dqa, ddqa, friction, q_guess, epsilon, tau_a)
     tree = _IN_TREE.get(chain)
     if tree is None:  # once per chain: the command line checks up to 101 samples
         tree = _IN_TREE[chain] = in_tree_chain(chain)
@@ -268,8 +273,90 @@ def _check_in_tree(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: np
         tau_a = inverse_dynamics_result(chain, qa, dqa, ddqa, friction=friction,
                                         q_guess=q_guess).tau_a
     guess = None if q_guess is None else tree.q_of(chain._normalized(q_guess, "q_guess"))
-    return check_constraint_dynamics(tree.chain, qa, dqa, ddqa, friction=friction,
-                                     q_guess=guess, epsilon=epsilon, tau_a=tau_a)
+    check = _check_kkt if couplings else check_constraint_dynamics
+    return check(tree.chain, qa, dqa, ddqa, friction=friction, q_guess=guess,
+                 epsilon=epsilon, tau_a=tau_a)
+
+
+def _coupling_rows(chain: ClosedChain, q: np.ndarray, dq: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Rows (k, nv) and drifts (k,) of the couplings, from their polynomials (written anew)."""
+    model = chain.model
+    rows, drift = [], []
+    for c in chain.closures:
+        if c.kind != "coupling":
+            continue
+        row = np.zeros(chain.nv)
+        j1 = model.joints[model.getJointId(c.joint1)]
+        row[j1.idx_v] = 1.0
+        g = 0.0
+        if c.joint2 is not None:
+            j2 = model.joints[model.getJointId(c.joint2)]
+            x = float(q[j2.idx_q]) - c.offset2
+            k = np.arange(len(c.polycoef))
+            slope = sum(k[i] * c.polycoef[i] * x ** (i - 1) for i in k if i >= 1)
+            curve = sum(k[i] * (k[i] - 1) * c.polycoef[i] * x ** (i - 2) for i in k if i >= 2)
+            row[j2.idx_v] -= slope
+            g = -curve * float(dq[j2.idx_v]) ** 2
+        rows.append(row)
+        drift.append(g)
+    return np.array(rows).reshape(-1, chain.nv), np.array(drift)
+
+
+def _check_kkt(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: np.ndarray,
+               friction: Friction | None = None, q_guess: np.ndarray | None = None,
+               epsilon: float | None = None, tau_a: np.ndarray | None = None
+               ) -> ConstraintDynamicsCheck:
+    """The check of points, welds and couplings: M ddq + h = tau + J^T lambda, J ddq = -gamma.
+
+    Solved by least squares; J, gamma: J1 - J2 and a1 - a2 ({B}, Pinocchio) for points and
+    welds, :func:`_coupling_rows` for couplings (see the module notes).
+    """
+    batches = [as_batch(x, chain.na, n) for n, x in (("qa", qa), ("dqa", dqa), ("ddqa", ddqa))]
+    same_batch(batches, ["qa", "dqa", "ddqa"])
+    work, regularized = regularized_chain(chain, epsilon)
+    res = inverse_dynamics_result(work, batches[0][0], batches[1][0], batches[2][0],
+                                  friction=friction, q_guess=q_guess)
+    applied = res.tau_a
+    given = None if tau_a is None else as_batch(tau_a, chain.na, "tau_a")[0]
+    if given is not None:
+        applied = given if work is chain else given + (res.tau_a - inverse_dynamics_result(
+            chain, batches[0][0], batches[1][0], batches[2][0], friction=friction,
+            q_guess=q_guess).tau_a)
+    model, data, nv, lwa = work.model, work.model.createData(), work.nv, pin.LOCAL_WORLD_ALIGNED
+    n = res.tau_a.shape[0]
+    ddq_k, lam_k = np.empty((n, nv)), np.empty((n, work.nc))
+    for k in range(n):
+        q, dq = res.q[k], res.dq[k]
+        M = pin.crba(model, data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        h = pin.nonLinearEffects(model, data, q, dq)
+        pin.computeJointJacobians(model, data, q)
+        pin.forwardKinematics(model, data, q, dq, np.zeros(nv))
+        J, g = np.zeros((work.nc, nv)), np.zeros(work.nc)
+        C, gc = _coupling_rows(work, q, dq)
+        i = 0
+        for c, (f1, f2), rows in zip(work.closures, work.closure_frames, work.closure_rows,
+                                     strict=True):
+            if c.kind == "coupling":
+                J[rows], g[rows] = C[i], gc[i]
+                i += 1
+                continue
+            m = c.size
+            J[rows] = (pin.getFrameJacobian(model, data, f1, lwa)
+                       - pin.getFrameJacobian(model, data, f2, lwa))[:m]
+            a1 = pin.getFrameClassicalAcceleration(model, data, f1, lwa).vector
+            a2 = pin.getFrameClassicalAcceleration(model, data, f2, lwa).vector
+            g[rows] = (a1 - a2)[:m]
+        tau = np.zeros(nv)
+        tau[work.idx_a] = applied[k]
+        if friction is not None:
+            tau -= friction.torques(work, dq)
+        K = np.block([[M, -J.T], [J, np.zeros((work.nc, work.nc))]])
+        sol = np.linalg.lstsq(K, np.concatenate([tau - h, -g]), rcond=1e-12)[0]
+        ddq_k[k], lam_k[k] = sol[:nv], sol[nv:]
+    return ConstraintDynamicsCheck(res.ddq, ddq_k, res.closure_forces, lam_k,
+                                   res.tau_a if given is None else given, tuple(regularized))
 
 
 #: Proximal mu relative to the mean diagonal of the Delassus matrix Phi M^-1 Phi^T, for

@@ -19,8 +19,8 @@ The cut joints' bodies between frame1 and the moved half are massless (Pinocchio
 massless intermediate bodies). The geometry is taken at the chain's closed reference pose
 (:attr:`noc.ClosedChain.reference_start`), where every cut joint is at zero. The tree is
 rebuilt depth first (each cut chain right after the joint of its frame1), as Pinocchio's
-``crba`` and ``constraintDynamics`` need. Point and weld closures are kept as they are; joint
-couplings have no in-tree form (:class:`~noc.errors.InvalidChain`).
+``crba`` and ``constraintDynamics`` need. Point and weld closures and joint couplings (which
+have no in-tree form) are kept as they are.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ import pinocchio as pin
 
 from ..errors import INTERNAL_FRAME_PREFIX, InvalidChain
 from .chain import ClosedChain, check_chain
-from .closures import Closure, JointCoupling
+from .closures import Closure
 from .kinds import normal_basis
 
 __all__ = ["InTree", "in_tree_chain"]
@@ -40,7 +40,8 @@ class InTree:
     """The in-tree chain of :func:`in_tree_chain` and how its coordinates map to the chain's.
 
     Attributes:
-        chain: the in-tree :class:`noc.ClosedChain` (point and weld closures only).
+        chain: the in-tree :class:`noc.ClosedChain` (point and weld closures, and the
+            original chain's joint couplings).
         iq: the entries of the in-tree q that are the original q, (nq,) indices.
         iv: the entries of the in-tree dq that are the original dq, (nv,) indices.
     """
@@ -81,17 +82,14 @@ def in_tree_chain(chain: ClosedChain) -> InTree:
     """The chain with every closure of a new kind replaced by its joint in the tree and a weld.
 
     See the module notes. The in-tree chain has the same actuated joints, the original
-    closures of kind point and frame, and one weld ``frame`` closure per replaced closure.
+    closures of kind point and frame and joint couplings, and one weld ``frame`` closure per
+    replaced closure.
 
     Raises:
-        InvalidChain: ``chain`` is not a :class:`noc.ClosedChain`, or it has a joint coupling.
+        InvalidChain: ``chain`` is not a :class:`noc.ClosedChain`.
         NotConverged: the chain's reference pose cannot be closed.
     """
     check_chain(chain)
-    if any(isinstance(c, JointCoupling) for c in chain.closures):
-        raise InvalidChain("a joint coupling has no in-tree form that Pinocchio's "
-                           "constraintDynamics can check; check couplings by energy "
-                           "(noc.energy) or against Pinocchio's mimic joints")
     model = chain.model
     q_ref = chain.reference_start.q
     data = model.createData()
@@ -100,7 +98,7 @@ def in_tree_chain(chain: ClosedChain) -> InTree:
     cuts: dict[int, list[tuple[int, Closure, slice]]] = {}
     for k, (c, (f1, _), rows) in enumerate(zip(chain.closures, chain.closure_frames,
                                                 chain.closure_rows, strict=True)):
-        if c.kind not in ("point", "frame"):
+        if c.kind not in ("point", "frame", "coupling"):
             cuts.setdefault(model.frames[f1].parentJoint, []).append((k, c, rows))
     inertias = [pin.Inertia(inertia) for inertia in model.inertias]
     out = pin.Model()
@@ -156,7 +154,7 @@ def in_tree_chain(chain: ClosedChain) -> InTree:
         name1 = f"noc_in_tree_weld{k}"
         out.addFrame(pin.Frame(name1, joint, placement, pin.FrameType.OP_FRAME), False)
         closures.append(Closure(name1, name2, "frame"))
-    kept = [c for c in chain.closures if c.kind in ("point", "frame")]
+    kept = [c for c in chain.closures if c.kind in ("point", "frame", "coupling")]
     iq = np.concatenate([np.arange(out.idx_qs[new_id[j]], out.idx_qs[new_id[j]] + out.nqs[
         new_id[j]]) for j in order]).astype(int) if order else np.zeros(0, int)
     iv = np.concatenate([np.arange(out.idx_vs[new_id[j]], out.idx_vs[new_id[j]] + out.nvs[

@@ -27,6 +27,7 @@ AXIS = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
 ACTUATED = ["a1", "a2"]
 QA_REF = np.array([0.2, -0.3])
 AMPLITUDE = 0.05  # [rad]
+COUPLING = (0.1, 0.5)  # follower = 0.1 + 0.5 a1
 GRAVITY = np.array([0.0, 0.0, -9.81])
 
 
@@ -84,7 +85,7 @@ def _closure(kind: str, rel: pin.SE3, **kw) -> noc.Closure:
     return noc.Closure("c1", "c2", kind, **kw)
 
 
-def _trees(kind: str, seed: int):
+def _trees(kind: str, seed: int, coupled: bool = False):
     """The common tree (chains A and B), its inertias and the reference q."""
     rng = np.random.default_rng(seed)
     m = ROWS[kind]
@@ -101,6 +102,10 @@ def _trees(kind: str, seed: int):
         model.appendBodyToJoint(j, _inertia(rng), pin.SE3.Identity())
         parent = j
     body1 = parent
+    if coupled:  # a leaf on body 1 whose joint follows a1 (a joint coupling)
+        j = model.addJoint(body1, pin.JointModelRY(), pin.SE3(np.eye(3), np.array([0.1, 0, 0])),
+                           "follower")
+        model.appendBodyToJoint(j, _inertia(rng), pin.SE3.Identity())
     parent = 0
     passive = []
     for k in range(m):
@@ -115,7 +120,9 @@ def _trees(kind: str, seed: int):
     body2 = parent
     q = np.zeros(model.nq)
     q[:2] = QA_REF
-    q[2:] = rng.uniform(-0.5, 0.5, m)
+    q[model.nq - m:] = rng.uniform(-0.5, 0.5, m)
+    if coupled:
+        q[2] = COUPLING[0] + COUPLING[1] * QA_REF[0]
     data = model.createData()
     pin.forwardKinematics(model, data, q)
     return model, body1, body2, q, data, rng
@@ -129,6 +136,25 @@ def built(kind: str, seed: int | None = None) -> tuple[noc.ClosedChain, noc.Clos
     """(a) the mechanism closed by ``kind``; (b) the same with the cut joint in the tree."""
     seed = SEEDS.get(kind, 7) if seed is None else seed
     model, body1, body2, q, data, rng = _trees(kind, seed)
+    return _built(kind, model, body1, body2, q, data, rng)
+
+
+def coupled(kind: str) -> noc.ClosedChain:
+    """(a) of :func:`built` with a follower joint on body 1 coupled to a1."""
+    model, body1, body2, q, data, rng = _trees(kind, SEEDS.get(kind, 7), coupled=True)
+    rel = _relative(kind)
+    M1 = pin.SE3(_rot(rng.standard_normal(3), 0.8), rng.uniform(-0.2, 0.2, 3))
+    o_c2 = data.oMi[body1] * M1 * rel
+    ma = pin.Model(model)
+    ma.addFrame(pin.Frame("c1", body1, M1, pin.FrameType.OP_FRAME))
+    ma.addFrame(pin.Frame("c2", body2, data.oMi[body2].inverse() * o_c2,
+                          pin.FrameType.OP_FRAME))
+    return noc.ClosedChain(ma, [_closure(kind, rel), noc.JointCoupling("follower", "a1",
+                                                                       COUPLING)],
+                           ACTUATED, q_reference=q)
+
+
+def _built(kind, model, body1, body2, q, data, rng):
     rel = _relative(kind)
     # c1 on body 1 somewhere; c2 on body 2 where c1 * rel is at the reference
     M1 = pin.SE3(_rot(rng.standard_normal(3), 0.8), rng.uniform(-0.2, 0.2, 3))

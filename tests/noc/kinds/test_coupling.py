@@ -134,3 +134,31 @@ def test_bad_couplings_are_refused():
     with pytest.raises(noc.InvalidChain, match="Closure or noc.JointCoupling"):
         noc.ClosedChain(m, ["follow"], ACTUATED)
 
+
+
+def test_verify_checks_couplings_by_the_kkt_equations():
+    ch = chain((0.1, 0.8, -0.5, 0.3), 0.05, 0.2)
+    qa, dqa, ddqa = (np.array(x) for x in zip(*[motion(t) for t in (0.2, 1.4, 3.0)], strict=True))
+    check = noc.check_constraint_dynamics(ch, qa, dqa, ddqa)
+    assert check.ok(1e-9), check
+    tau = noc.inverse_dynamics(ch, qa, dqa, ddqa)
+    assert not noc.check_constraint_dynamics(ch, qa, dqa, ddqa, tau_a=tau * (1 + 1e-7)).ok()
+
+
+def test_verify_catches_a_planted_wrong_coupling_drift(monkeypatch):
+    acceleration = kinds.CouplingRows.acceleration
+    monkeypatch.setattr(kinds.CouplingRows, "acceleration",
+                        lambda self, *args: acceleration(self, *args) + 1e-4)
+    ch = chain((0.1, 0.8, -0.5, 0.3), 0.05, 0.2)
+    assert not noc.check_constraint_dynamics(ch, *motion(0.7)).ok(1e-9)
+
+
+def test_verify_checks_a_kind_and_a_coupling_together():
+    import mechanisms as mm
+
+    a = mm.coupled("revolute")
+    qa, dqa, ddqa = (np.array(x) for x in zip(*[mm.motion(t) for t in (0.0, 2.0)], strict=True))
+    check = noc.check_constraint_dynamics(a, qa, dqa, ddqa)
+    assert check.ok(1e-9), check
+    tau = noc.inverse_dynamics(a, qa, dqa, ddqa)
+    assert not noc.check_constraint_dynamics(a, qa, dqa, ddqa, tau_a=tau * (1 + 1e-7)).ok()
