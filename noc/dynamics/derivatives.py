@@ -28,8 +28,7 @@ where tau_q, tau_v, M are ``computeRNEADerivatives`` at (q, dq, ddq) and
   pass), or one ``computeJointJacobiansTimeVariation`` per actuated direction where the
   Hessians' memory layout is not the one checked (:func:`_hessian_layout`).
 
-Cost: 2-4x one :func:`noc.inverse_dynamics` call. Point and weld closures only: the other
-kinds and couplings are refused (InvalidChain).
+Cost: 2-4x one :func:`noc.inverse_dynamics`. Other kinds, couplings: :mod:`noc.model.kind_partials`.
 
 The forward dynamics ddqa = f(qa, dqa, tau_a) solves tau_a(qa, dqa, f) = tau_a, so by the
 implicit-function theorem at the forward solution
@@ -61,7 +60,7 @@ import pinocchio as pin
 
 from .._linalg import PassiveFactor, spd_solve
 from ..model.chain import ClosedChain
-from ..model.kinds import require_point_or_frame
+from ..model.kind_partials import kind_partials, kind_stiffness
 from ..sample.state import State
 from .samples import for_each_sample, validated
 
@@ -137,13 +136,13 @@ class _Plan:
         for c, (f1, f2) in zip(chain.closures, chain.closure_frames, strict=True):
             if c.kind == "frame":
                 self.welds.append((f1, f2))
-            else:
+            elif c.kind == "point":  # the other kinds: noc.model.kind_partials
                 F1, F2 = model.frames[f1], model.frames[f2]
                 self.points.append((F1.parentJoint, F1.placement, F2.parentJoint,
                                     F2.placement))
         nc = chain.nc
         pairs = [(F1, F2, _LWA, 3) for c, (F1, F2) in zip(chain.closures, chain.closure_frames,
-                                                           strict=True) if c.kind != "frame"]
+                                                           strict=True) if c.kind == "point"]
         pairs += [(F1, F2, pin.WORLD, 6) for F1, F2 in self.welds]
         self.frames: list[tuple[int, pin.ReferenceFrame]] = []
         self.select = np.zeros((nc, 12 * len(pairs)))
@@ -204,7 +203,7 @@ def _closure_partials(chain: ClosedChain, data: pin.Data, plan: _Plan) -> np.nda
             sides.append(get(model, data, f2, pin.WORLD))
         A = np.array(sides)  # (2 welds, 4, 6, nv)
         parts.append((A[0::2] - A[1::2]).transpose(1, 0, 2, 3).reshape(4, -1, chain.nv))
-    return parts[0] if len(parts) == 1 else np.concatenate(parts, axis=1)
+    return np.concatenate(parts, axis=1) if parts else np.zeros((4, 0, chain.nv))
 
 
 def _stiffness(chain: ClosedChain, data: pin.Data, plan: _Plan, q: np.ndarray,
@@ -287,6 +286,8 @@ def _differentiate(s: State, ddq: np.ndarray) -> tuple[np.ndarray, np.ndarray, n
     tau_u = data.tau[iu]  # rnea(q, dq, ddq) on the passive joints (a copy)
     pin.computeForwardKinematicsDerivatives(model, data, q, dq, ddq)
     C = _closure_partials(chain, data, plan)
+    n_frames = C.shape[1]  # the point and weld rows; then the other kinds' (local) rows
+    C = np.concatenate([C, kind_partials(chain, data, q, dq, ddq)], 1) if chain._general else C
     # Phi_u^+ of the kernel's rows (nu, nc); the state's factorisation is of other rows
     P = PassiveFactor(C[3][:, iu], q, chain.singular_threshold).pinv
     L = plan.L0.copy()  # the complement from these rows: L_a = 1, L_u = -Phi_u^+ Phi_a
@@ -297,7 +298,8 @@ def _differentiate(s: State, ddq: np.ndarray) -> tuple[np.ndarray, np.ndarray, n
     lam = tau_u @ P  # the closure forces on the kernel's rows: Phi_u^T lambda = tau_u
     W = R[:, 1:, iu] @ P  # (na, 2, nc): [(L^T tau_v)_u P, (L^T M)_u P]
     CL = C[:3] @ L  # (3, nc, na): V_q L, E_q L, E_v L
-    H = _stiffness(chain, data, plan, q, L, lam)  # L^T G
+    H = _stiffness(chain, data, plan, q, L, lam) if n_frames else 0.0  # L^T G
+    H += kind_stiffness(chain, data, q, L, lam[n_frames:]) if chain._general else 0.0
     Wm = W[:, 1]
     dtau_dqa = (RL[:, 0] - H - W.reshape(na, 2 * nc) @ CL[:2].reshape(2 * nc, na)
                 + Wm @ (C[2][:, iu] @ (P @ CL[0])))
@@ -335,7 +337,6 @@ def inverse_dynamics_derivatives(chain: ClosedChain, qa: np.ndarray, dqa: np.nda
     """
     (qa_b, dqa_b, ddqa_b), single, guess = validated(
         chain, {"qa": qa, "dqa": dqa, "ddqa": ddqa}, q_guess)
-    require_point_or_frame(chain, "noc.inverse_dynamics_derivatives")
     n, na = len(qa_b), chain.na
     Dq, Dv, Da = np.empty((n, na, na)), np.empty((n, na, na)), np.empty((n, na, na))
 
@@ -378,7 +379,6 @@ def forward_dynamics_derivatives(chain: ClosedChain, qa: np.ndarray, dqa: np.nda
     """
     (qa_b, dqa_b, tau_b), single, guess = validated(
         chain, {"qa": qa, "dqa": dqa, "tau_a": tau_a}, q_guess)
-    require_point_or_frame(chain, "noc.forward_dynamics_derivatives")
     n, na = len(qa_b), chain.na
     Fq, Fv, Ft = np.empty((n, na, na)), np.empty((n, na, na)), np.empty((n, na, na))
     eye = np.eye(na)

@@ -162,3 +162,21 @@ def test_verify_checks_a_kind_and_a_coupling_together():
     assert check.ok(1e-9), check
     tau = noc.inverse_dynamics(a, qa, dqa, ddqa)
     assert not noc.check_constraint_dynamics(a, qa, dqa, ddqa, tau_a=tau * (1 + 1e-7)).ok()
+
+
+def test_coupling_derivatives_by_finite_differences():
+    import mechanisms as mm
+
+    for ch, (qa, dqa, ddqa) in ((chain((0.1, 0.8, -0.5, 0.3), 0.05, 0.2), motion(0.9)),
+                                (mm.coupled("revolute"), mm.motion(0.9))):
+        D = noc.inverse_dynamics_derivatives(ch, qa, dqa, ddqa)
+        h = 1e-5
+        for slot, exact in ((0, D.dtau_dqa), (1, D.dtau_ddqa)):
+            cols = []
+            for j in range(2):
+                plus, minus = [qa, dqa, ddqa], [qa, dqa, ddqa]
+                plus[slot] = plus[slot] + h * np.eye(2)[j]
+                minus[slot] = minus[slot] - h * np.eye(2)[j]
+                cols.append((noc.inverse_dynamics(ch, *plus) - noc.inverse_dynamics(ch, *minus))
+                            / (2 * h))
+            assert rel(exact, np.array(cols).T) < 1e-7

@@ -179,14 +179,42 @@ def test_verify_catches_a_planted_wrong_row(monkeypatch):
     assert not noc.check_constraint_dynamics(a, qa, dqa, ddqa).ok(1e-9)
 
 
-def test_derivatives_refuse_the_other_kinds_in_one_line():
-    a, _ = mm.built("revolute")
-    qa, dqa, ddqa = mm.motion(0.3)
-    for call, last in ((noc.inverse_dynamics_derivatives, ddqa),
-                       (noc.forward_dynamics_derivatives, np.zeros(2))):
-        with pytest.raises(noc.InvalidChain, match="revolute closure") as err:
-            call(a, qa, dqa, last)
-        assert "\n" not in str(err.value)
+@pytest.mark.parametrize("kind", NEW)
+def test_derivatives_equal_the_in_tree_formulation_and_finite_differences(kind):
+    a, b = mm.built(kind)
+    qa, dqa, ddqa = mm.motion(0.9)
+    D = noc.inverse_dynamics_derivatives(a, qa, dqa, ddqa)
+    if kind != "distance":  # the in-tree distance has a ball joint: see test_coupling
+        Db = noc.inverse_dynamics_derivatives(b, qa, dqa, ddqa)
+        for x, y in zip(D, Db, strict=True):
+            assert rel(x, y) < 1e-10
+    h = 1e-5
+    for slot, exact in ((0, D.dtau_dqa), (1, D.dtau_ddqa)):
+        cols = []
+        for j in range(2):
+            plus, minus = [qa, dqa, ddqa], [qa, dqa, ddqa]
+            plus[slot] = plus[slot] + h * np.eye(2)[j]
+            minus[slot] = minus[slot] - h * np.eye(2)[j]
+            cols.append((noc.inverse_dynamics(a, *plus) - noc.inverse_dynamics(a, *minus))
+                        / (2 * h))
+        assert rel(exact, np.array(cols).T) < 1e-7
+    tau = noc.inverse_dynamics(a, qa, dqa, ddqa)
+    F = noc.forward_dynamics_derivatives(a, qa, dqa, tau)
+    assert rel(F.dddqa_dtau @ D.dtau_dddqa, np.eye(2)) < 1e-10
+    assert rel(F.dddqa_dqa, -F.dddqa_dtau @ D.dtau_dqa) < 1e-10
+
+
+def test_a_planted_wrong_partial_fails_the_derivative_comparison(monkeypatch):
+    from noc.model import kind_partials
+
+    a, b = mm.built("revolute")
+    qa, dqa, ddqa = mm.motion(0.9)
+    good = noc.inverse_dynamics_derivatives(b, qa, dqa, ddqa).dtau_dqa
+    rotation = kind_partials._rotation
+    monkeypatch.setattr(kind_partials, "_rotation",
+                        lambda *args: rotation(*args) * np.array([[1.0], [1.001]]))
+    assert rel(noc.inverse_dynamics_derivatives(a, qa, dqa, ddqa).dtau_dqa, good) > 1e-8
+
 
 
 def _wrench_on_body1(a, s, lam):
