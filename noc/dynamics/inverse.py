@@ -46,8 +46,10 @@ class InverseDynamicsResult:
         dq: full velocity, (nv,).
         ddq: full acceleration, (nv,).
         closure_forces: stacked lambda_k of all closures, (nc,) [N, N m]: on frame1's body, at
-            its origin, in {B}; rows as ``chain.closure_rows``. With redundant closure rows,
-            the minimum-norm solution.
+            its origin, in {B} for a point or a weld; in c1 for the other kinds (forces at
+            frame2's origin, moments about the named axes) and on joint1 for a coupling; rows
+            as ``chain.closure_rows``, named by ``chain.closure_row_names``. With redundant
+            closure rows, the minimum-norm solution.
         chain: the chain used.
         closure_forces_determined: which components of ``closure_forces`` are determined,
             (nc,) bool: True where all solutions agree (orthogonal to the null space of
@@ -69,7 +71,11 @@ class InverseDynamicsResult:
     mode: np.ndarray = field(default=None, repr=False)  # type: ignore
 
     def closure_force(self, k: int) -> np.ndarray:
-        """Lambda of closure k, (3,) for a point, (6,) [force; moment] for a weld (or (N, .))."""
+        """Lambda of closure k, (its rows,) or (N, its rows).
+
+        (3,) for a point, (6,) [force; moment] for a weld, the kind's rows
+        (``chain.closure_row_names``) for the others.
+        """
         return self.closure_forces[..., self.chain.closure_rows[k]]
 
     def constraint_residual(self) -> np.ndarray:

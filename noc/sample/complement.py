@@ -9,7 +9,10 @@ constraint drift gamma = Phi_dot dq.
 Conventions:
     Rows of Phi: closure k occupies ``chain.closure_rows[k]``. A point closure contributes the
     world-frame (x, y, z) components of v(p1) - v(p2); a weld contributes
-    [v(p1) - v(p2); omega1 - omega2], all in {B} (Pinocchio's LOCAL_WORLD_ALIGNED).
+    [v(p1) - v(p2); omega1 - omega2], all in {B} (Pinocchio's LOCAL_WORLD_ALIGNED). The other
+    kinds (revolute, prismatic, cylindrical, universal, planar, distance) contribute their
+    rows in frame1's coordinates c1 and a joint coupling its one row
+    (:mod:`noc.model.kinds`); ``chain.closure_row_names`` names every row.
     Columns of Phi and rows of L: Pinocchio's velocity order (``chain.velocity_names``), not
     the paper's stacked order [q^a; q^u]: ``L[chain.idx_a]`` is the identity and
     ``L[chain.idx_u]`` is -Phi_u^+ Phi_a.

@@ -7,7 +7,10 @@ the closure forces that the NOC eliminates, and the forward dynamics of eq. 33 w
 I = L^T M(q) L (one crba) and the bias at ddqa = 0.
 
 The closure forces lambda_k act on the body of closure k's frame1, at the frame's origin, in
-{B} [N, N m]; they solve Phi_u^T lambda = tree[u] in the least-squares sense.
+{B} [N, N m] for a point or a weld; for the other kinds they are the rows' components in c1
+(forces at frame2's origin, moments about the rows' axes, :mod:`noc.model.kinds`), for a
+joint coupling the generalized force on joint1; they solve Phi_u^T lambda = tree[u] in the
+least-squares sense.
 
 Redundant closure rows (nc > rank Phi = nv - na) make the closure forces statically
 indeterminate: every lambda + n with n in the null space of Phi^T (of dimension nc - rank)
@@ -71,7 +74,7 @@ class ForceTerms:
         return (tree - lam @ self._P)[chain.idx_a]
 
     def closure_forces(self: Sample, tau_f: np.ndarray | None = None) -> np.ndarray:
-        """The closure forces lambda, (nc,) [N, N m]: on frame1's body, at its origin, in {B}.
+        """The closure forces lambda, (nc,) [N, N m]: on frame1's body (rows as the module notes).
 
         The least-squares solution of Phi_u^T lambda = (rnea + tau_f)[u] (the passive rows
         of M ddq + h + tau_f = S^T tau_a + Phi^T lambda); with redundant closure rows the
