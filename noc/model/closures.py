@@ -86,7 +86,8 @@ class Closure:
         axis2: universal only: body 2's cross axis in frame2's coordinates, perpendicular to
             ``axis`` at the reference pose; None otherwise.
         length: distance only: the fixed distance between the origins [m]; None takes the
-            distance at the chain's reference pose.
+            distance at the chain's reference pose. Zero is refused by the chain (a rod of
+            no length is a point closure).
 
     Raises:
         InvalidChain: an unknown kind, the same frame twice, a missing or needless axis, an

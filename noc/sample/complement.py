@@ -109,7 +109,11 @@ def complement(chain: ClosedChain, q: np.ndarray) -> Complement:
 
 
 def Phi(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
-    """The constraint Jacobian Phi = d phi / dq (eq. 5-6), shape (nc, nv), in {B}."""
+    """The constraint Jacobian Phi = d phi / dq (eq. 5-6), shape (nc, nv).
+
+    Rows of points and welds in {B}; of the other kinds in frame1's coordinates c1, of a
+    joint coupling its row (see the module notes and ``chain.closure_row_names``).
+    """
     return _state(chain, q).Phi
 
 
@@ -133,9 +137,10 @@ def L(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
 
 
 def drift(chain: ClosedChain, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-    """The constraint drift gamma = Phi_dot dq, shape (nc,), in {B}.
+    """The constraint drift gamma = Phi_dot dq, shape (nc,), rows as :func:`Phi`.
 
-    It is the relative classical acceleration of the closure frames at ddq = 0, so that a
+    For points and welds the relative classical acceleration of the closure frames at
+    ddq = 0 (in {B}); for every row the time derivative of Phi dq at ddq = 0, so that a
     consistent acceleration satisfies Phi ddq + gamma = 0.
     """
     return _state(chain, q, dq).drift()
@@ -154,7 +159,7 @@ def L_dot_dqa(chain: ClosedChain, q: np.ndarray, dq: np.ndarray,
 
 
 def Phi_dot(chain: ClosedChain, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-    """The time derivative of Phi along dq, shape (nc, nv), in {B}; Phi_dot dq = gamma."""
+    """The time derivative of Phi along dq, (nc, nv), rows as :func:`Phi`; Phi_dot dq = gamma."""
     return _state(chain, q, dq).Phi_dot()
 
 
