@@ -333,15 +333,3 @@ def row_names(closures: tuple[Closure | JointCoupling, ...]) -> list[str]:
     """A name for every closure row, "c<k> <component>" (k from 0; see the module notes)."""
     return [f"c{k} {name}" for k, c in enumerate(closures) for name in _NAMES[c.kind]]
 
-
-def require_point_or_frame(chain: object, what: str) -> None:
-    """Refuse a chain with closures of other kinds or couplings where ``what`` lacks them.
-
-    Raises:
-        InvalidChain: naming the first such closure and what to do instead.
-    """
-    for c in getattr(chain, "closures", ()):
-        if c.kind not in ("point", "frame"):
-            raise InvalidChain(f"{what} handles point and frame closures only, not a {c.kind} "
-                               "closure yet; differentiate noc.inverse_dynamics by central "
-                               "differences instead")
