@@ -60,7 +60,7 @@ import pinocchio as pin
 
 from .._linalg import PassiveFactor, spd_solve
 from ..model.chain import ClosedChain
-from ..model.kind_partials import kind_partials, kind_stiffness
+from ..model.kind_partials import kind_partials, kind_stiffness, world_partials
 from ..sample.state import State
 from .samples import for_each_sample, validated
 
@@ -195,12 +195,11 @@ def _closure_partials(chain: ClosedChain, data: pin.Data, plan: _Plan) -> np.nda
             sides.append(get(model, data, j2, M2, _LWA))
         A = np.array(sides)  # (2 points, 4, 3, nv)
         parts.append((A[0::2] - A[1::2]).transpose(1, 0, 2, 3).reshape(4, -1, chain.nv))
-    if plan.welds:
-        get = pin.getFrameAccelerationDerivatives
+    if plan.welds:  # WORLD partials from LOCAL: Pinocchio's WORLD a_dq fails on ball joints
         sides = []
         for f1, f2 in plan.welds:
-            sides.append(get(model, data, f1, pin.WORLD))
-            sides.append(get(model, data, f2, pin.WORLD))
+            sides.append(world_partials(model, data, f1))
+            sides.append(world_partials(model, data, f2))
         A = np.array(sides)  # (2 welds, 4, 6, nv)
         parts.append((A[0::2] - A[1::2]).transpose(1, 0, 2, 3).reshape(4, -1, chain.nv))
     return np.concatenate(parts, axis=1) if parts else np.zeros((4, 0, chain.nv))

@@ -9,10 +9,9 @@ L^T G (G's column i = Phi_dot(q, L e_i)^T lambda).
 The rows are written in {B} (they equal the local ones: t . R1^T (p2 - p1) = t_w . (p2 - p1)
 with t_w = R1 t fixed in body 1, n . R1^T R2 b = n_w . s_w with s_w = R2 b fixed in body 2),
 and differentiated exactly by the chain rule from Pinocchio's frame velocity and acceleration
-derivatives (``getFrameAccelerationDerivatives`` in WORLD, after
-``computeForwardKinematicsDerivatives(q, dq, ddq)``, moved to the frame's origin p by
-v_o = v_O + omega x p; in LOCAL_WORLD_ALIGNED their linear q-partials are not those of the
-origin's velocity, measured): with omega, v_o the frame's angular
+derivatives (``getFrameAccelerationDerivatives`` in LOCAL, after
+``computeForwardKinematicsDerivatives(q, dq, ddq)``, rotated to {B}; see :class:`_Frame` for
+why not WORLD or LOCAL_WORLD_ALIGNED): with omega, v_o the frame's angular
 velocity and origin velocity, alpha its angular acceleration and a_c = a_s + omega x v_o the
 origin's classical acceleration, a body-fixed world vector x_w moves as d x_w = -[x_w]x J_w dq.
 """
@@ -24,7 +23,7 @@ import pinocchio as pin
 
 from .kinds import CouplingRows, KindRows
 
-__all__ = ["kind_partials", "kind_stiffness"]
+__all__ = ["kind_partials", "kind_stiffness", "world_partials"]
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
 
@@ -38,22 +37,27 @@ class _Frame:
     """One closure frame's kinematics and their partials in q and in v, each (3, nv)."""
 
     def __init__(self, model: pin.Model, data: pin.Data, f: int, placement: pin.SE3):
-        # WORLD partials (spatial quantities at {B}'s origin; copies: the next call reuses
-        # the buffers), moved to the frame's origin p by v_o = v_O + omega x p
+        # LOCAL partials (copies: the next call reuses the buffers), rotated to {B}: for a
+        # local vector x_l, d (R x_l) = R d x_l - [R x_l]x J_w dq (Pinocchio 4.1's WORLD
+        # q-partials of the acceleration are wrong on a spherical joint below the root, and
+        # its LOCAL_WORLD_ALIGNED linear q-partials are not the origin's: both measured)
         v_dq, a_dq, a_dv, _ = (np.array(x) for x in
-                               pin.getFrameAccelerationDerivatives(model, data, f, pin.WORLD))
+                               pin.getFrameAccelerationDerivatives(model, data, f, pin.LOCAL))
         J = pin.getFrameJacobian(model, data, f, _LWA)
         V = pin.getFrameVelocity(model, data, f, _LWA)
         A = pin.getFrameAcceleration(model, data, f, _LWA)
-        p = placement.translation
-        self.p, self.R = p, placement.rotation
+        R = placement.rotation
+        self.p, self.R = placement.translation, R
         self.w, self.vo, self.al = V.angular, V.linear, A.angular
         self.ac = A.linear + np.cross(V.angular, V.linear)
         self.Jv, self.Jw = np.asarray(J[:3]), np.asarray(J[3:])
-        w_q, al_q, al_v = v_dq[3:], a_dq[3:], a_dv[3:]
-        vo_q = v_dq[:3] - _x(p, w_q) + _x(self.w, self.Jv)
-        as_q = a_dq[:3] - _x(p, al_q) + _x(self.al, self.Jv)
-        as_v = a_dv[:3] - _x(p, al_v)
+
+        def world(local: np.ndarray, x_w: np.ndarray) -> np.ndarray:
+            return R @ local - _x(x_w, self.Jw)
+
+        w_q, vo_q = world(v_dq[3:], self.w), world(v_dq[:3], self.vo)
+        al_q, as_q = world(a_dq[3:], self.al), world(a_dq[:3], A.linear)
+        al_v, as_v = R @ a_dv[3:], R @ a_dv[:3]
         self.d = {"q": (self.Jv, w_q, vo_q, al_q,
                         as_q - _x(self.vo, w_q) + _x(self.w, vo_q)),
                   "v": (np.zeros_like(self.Jv), self.Jw, self.Jv, al_v,
@@ -183,3 +187,29 @@ def kind_stiffness(chain: object, data: pin.Data, q: np.ndarray, L: np.ndarray,
                 for ev in chain._kind_rows]  # type: ignore[attr-defined]
         G[:, i] = np.vstack(rows).T @ lam
     return L.T @ G
+
+
+def world_partials(model: pin.Model, data: pin.Data, f: int
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``getFrameAccelerationDerivatives(model, data, f, WORLD)``, from the LOCAL partials.
+
+    (v_dq, a_dq, a_dv, J), each (6, nv), of the frame's spatial velocity and acceleration
+    in WORLD: X dV_local - ad(V_world) J_world for the q-partials (X the frame's action).
+    Pinocchio 4.1's own WORLD a_dq is wrong in the columns of a spherical joint below the
+    root (measured against central differences); its LOCAL partials are right.
+    """
+    v_dq, a_dq, a_dv, J = (np.array(x) for x in
+                           pin.getFrameAccelerationDerivatives(model, data, f, pin.LOCAL))
+    X = data.oMi[model.frames[f].parentJoint] * model.frames[f].placement
+    Xa = X.toActionMatrix()
+    Jw = Xa @ J
+    V, A = X.act(pin.getFrameVelocity(model, data, f, pin.LOCAL)), \
+        X.act(pin.getFrameAcceleration(model, data, f, pin.LOCAL))
+
+    def ad(M: pin.Motion) -> np.ndarray:  # M x (each column), the motion cross product
+        out = np.empty_like(Jw)
+        out[:3] = _x(M.angular, Jw[:3]) + _x(M.linear, Jw[3:])
+        out[3:] = _x(M.angular, Jw[3:])
+        return out
+
+    return Xa @ v_dq - ad(V), Xa @ a_dq - ad(A), Xa @ a_dv, Jw

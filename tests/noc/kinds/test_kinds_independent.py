@@ -184,10 +184,9 @@ def test_derivatives_equal_the_in_tree_formulation_and_finite_differences(kind):
     a, b = mm.built(kind)
     qa, dqa, ddqa = mm.motion(0.9)
     D = noc.inverse_dynamics_derivatives(a, qa, dqa, ddqa)
-    if kind != "distance":  # the in-tree distance has a ball joint: see test_coupling
-        Db = noc.inverse_dynamics_derivatives(b, qa, dqa, ddqa)
-        for x, y in zip(D, Db, strict=True):
-            assert rel(x, y) < 1e-10
+    Db = noc.inverse_dynamics_derivatives(b, qa, dqa, ddqa)  # distance: b has a ball joint
+    for x, y in zip(D, Db, strict=True):
+        assert rel(x, y) < 1e-10
     h = 1e-5
     for slot, exact in ((0, D.dtau_dqa), (1, D.dtau_ddqa)):
         cols = []
@@ -282,3 +281,16 @@ def test_forward_dynamics_joint_space_and_regressor_follow(kind):
     assert rel(Ia, Ib) < 1e-9
     Y = noc.regressor(a, qa, dqa, ddqa)
     assert rel(Y @ noc.parameters(a), tau) < 1e-12
+
+
+def test_weld_derivatives_below_a_ball_joint():
+    """The in-tree point closure (a ball joint below the root, then a weld) against (a).
+
+    Pinocchio 4.1's WORLD acceleration partials in q are wrong in a ball joint's columns
+    there (4e-6 relative in d tau / d qa before the weld rows were taken from LOCAL ones).
+    """
+    a, b = mm.built("point")
+    qa, dqa, ddqa = mm.motion(0.9)
+    Da, Db = (noc.inverse_dynamics_derivatives(c, qa, dqa, ddqa) for c in (a, b))
+    for x, y in zip(Da, Db, strict=True):
+        assert rel(x, y) < 1e-10
