@@ -86,7 +86,8 @@ class Closure:
         axis2: universal only: body 2's cross axis in frame2's coordinates, perpendicular to
             ``axis`` at the reference pose; None otherwise.
         length: distance only: the fixed distance between the origins [m]; None takes the
-            distance at the chain's reference pose.
+            distance at the chain's reference pose. Zero is refused by the chain (a rod of
+            no length is a point closure).
 
     Raises:
         InvalidChain: an unknown kind, the same frame twice, a missing or needless axis, an
@@ -210,6 +211,16 @@ class JointCoupling:
     def size(self) -> int:
         """Number of scalar constraints: 1."""
         return 1
+
+    @property
+    def frame1(self) -> str:
+        """joint1's name: a coupling has no frames; listings of closures show its joints."""
+        return self.joint1
+
+    @property
+    def frame2(self) -> str:
+        """joint2's name (``"(none)"`` without joint2), as :attr:`frame1`."""
+        return "(none)" if self.joint2 is None else self.joint2
 
 
 def find_closures(model: pin.Model) -> tuple[Closure, ...]:

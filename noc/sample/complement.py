@@ -9,7 +9,10 @@ constraint drift gamma = Phi_dot dq.
 Conventions:
     Rows of Phi: closure k occupies ``chain.closure_rows[k]``. A point closure contributes the
     world-frame (x, y, z) components of v(p1) - v(p2); a weld contributes
-    [v(p1) - v(p2); omega1 - omega2], all in {B} (Pinocchio's LOCAL_WORLD_ALIGNED).
+    [v(p1) - v(p2); omega1 - omega2], all in {B} (Pinocchio's LOCAL_WORLD_ALIGNED). The other
+    kinds (revolute, prismatic, cylindrical, universal, planar, distance) contribute their
+    rows in frame1's coordinates c1 and a joint coupling its one row
+    (:mod:`noc.model.kinds`); ``chain.closure_row_names`` names every row.
     Columns of Phi and rows of L: Pinocchio's velocity order (``chain.velocity_names``), not
     the paper's stacked order [q^a; q^u]: ``L[chain.idx_a]`` is the identity and
     ``L[chain.idx_u]`` is -Phi_u^+ Phi_a.
@@ -106,7 +109,11 @@ def complement(chain: ClosedChain, q: np.ndarray) -> Complement:
 
 
 def Phi(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
-    """The constraint Jacobian Phi = d phi / dq (eq. 5-6), shape (nc, nv), in {B}."""
+    """The constraint Jacobian Phi = d phi / dq (eq. 5-6), shape (nc, nv).
+
+    Rows of points and welds in {B}; of the other kinds in frame1's coordinates c1, of a
+    joint coupling its row (see the module notes and ``chain.closure_row_names``).
+    """
     return _state(chain, q).Phi
 
 
@@ -130,9 +137,10 @@ def L(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
 
 
 def drift(chain: ClosedChain, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-    """The constraint drift gamma = Phi_dot dq, shape (nc,), in {B}.
+    """The constraint drift gamma = Phi_dot dq, shape (nc,), rows as :func:`Phi`.
 
-    It is the relative classical acceleration of the closure frames at ddq = 0, so that a
+    For points and welds the relative classical acceleration of the closure frames at
+    ddq = 0 (in {B}); for every row the time derivative of Phi dq at ddq = 0, so that a
     consistent acceleration satisfies Phi ddq + gamma = 0.
     """
     return _state(chain, q, dq).drift()
@@ -151,7 +159,7 @@ def L_dot_dqa(chain: ClosedChain, q: np.ndarray, dq: np.ndarray,
 
 
 def Phi_dot(chain: ClosedChain, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-    """The time derivative of Phi along dq, shape (nc, nv), in {B}; Phi_dot dq = gamma."""
+    """The time derivative of Phi along dq, (nc, nv), rows as :func:`Phi`; Phi_dot dq = gamma."""
     return _state(chain, q, dq).Phi_dot()
 
 
