@@ -36,6 +36,7 @@ from .dynamics import (
     joint_space_model,
 )
 from .errors import (
+    InconsistentActuation,
     InvalidChain,
     InvalidFile,
     MobilityError,
@@ -67,6 +68,7 @@ from .model import (
     ClosedChain,
     Closure,
     Completion,
+    IdleCoordinate,
     JointCoupling,
     Mobility,
     assemble,
@@ -157,6 +159,8 @@ __all__ = [
     "ForwardDynamicsDerivatives",
     "Friction",
     "Identification",
+    "IdleCoordinate",
+    "InconsistentActuation",
     "InvalidChain",
     "JointCoupling",
     "InvalidFile",

@@ -165,6 +165,61 @@ class PassiveFactor:
         return self.pinv.T @ c
 
 
+class MinimumNormFactor:
+    """Phi_u (nc, nu) of known rank r < nu (a chain with nu - r idle coordinates), by the SVD.
+
+    The solves are minimum-norm: ``pinv`` is the pseudo-inverse truncated at rank r, so that
+    Phi_u^+ b is orthogonal to the idle directions null(Phi_u), whose orthonormal basis is
+    ``null`` (nu, nu - r). The condition number is that of the r non-zero singular values.
+
+    Raises:
+        SingularConfiguration: it exceeds ``threshold``, or singular value r + 1 is not zero
+            (the rank differs from the reference's: the idle structure changed here).
+    """
+
+    __slots__ = ("Phi_u", "condition_estimate", "kind", "null", "pinv", "threshold", "_q")
+
+    def __init__(self, Phi_u: np.ndarray, q: np.ndarray | None, threshold: float, rank: int):
+        self.Phi_u, self.threshold, self._q, self.kind = Phi_u, threshold, q, "svd"
+        nu = Phi_u.shape[1]
+        qq = np.zeros(0) if q is None else q
+        try:
+            U, s, Vt = np.linalg.svd(Phi_u)
+        except np.linalg.LinAlgError:
+            raise SingularConfiguration(qq, float("inf"), threshold) from None
+        if rank == 0:
+            self.pinv, self.null = np.zeros((nu, Phi_u.shape[0])), Vt.T.copy()
+            self.condition_estimate = 1.0
+            return
+        cond = float(s[0] / s[rank - 1]) if s[rank - 1] > 0.0 else float("inf")
+        if not math.isfinite(cond) or cond > threshold:
+            raise SingularConfiguration(qq, cond, threshold)
+        if s.size > rank and s[rank] > 1e-8 * s[0]:
+            raise SingularConfiguration(qq, float("inf"), threshold, what=(
+                f"Phi_u (its rank is above {rank}, the reference's: the idle coordinates "
+                "are not free here)"))
+        self.pinv = (Vt[:rank].T / s[:rank]) @ U[:, :rank].T
+        #: an orthonormal basis of null(Phi_u), (nu, nu - rank)
+        self.null = Vt[rank:].T.copy()
+        self.condition_estimate = cond
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        """The minimum-norm least-squares x = Phi_u^+ b, (nu,) or (nu, k)."""
+        return self.pinv @ b
+
+    def solve_transpose(self, c: np.ndarray) -> np.ndarray:
+        """Solve: y = (Phi_u^+)^T c, (nc,), the least-norm y with Phi_u^T y = c."""
+        return self.pinv.T @ c
+
+
+def minimum_norm(A: np.ndarray, b: np.ndarray, rank: int) -> np.ndarray:
+    """Solve: x = A^+ b, A's pseudo-inverse truncated at ``rank`` (Newton with idle joints)."""
+    if A.shape[1] == 0 or rank == 0:
+        return np.zeros(A.shape[1])
+    U, s, Vt = np.linalg.svd(A, full_matrices=False)
+    return Vt[:rank].T @ ((U[:, :rank].T @ b) / s[:rank])
+
+
 def spd_solve(inertia: np.ndarray, rhs: np.ndarray, q: np.ndarray,
               symmetric: bool = False) -> np.ndarray:
     """The x with I x = rhs for a symmetric positive definite I (na, na), by Cholesky.

@@ -187,13 +187,14 @@ class InvalidChain(NocError, ValueError):
 
 
 class MobilityError(InvalidChain):
-    """The actuated joints do not match the chain's degrees of freedom.
+    """The actuated joints do not determine the chain's motion.
 
     The degrees of freedom are ``dof = nv - rank(Phi)`` at a configuration that closes the
-    loops (the reference pose, or the first state; see :class:`noc.ClosedChain`). With fewer
-    actuated joints than that the chain is underactuated (the actuators do not determine the
-    motion), with more it is redundantly actuated (the actuators fight each other through the
-    closures; noc does not compute minimum-norm actuator forces).
+    loops (the reference pose, or the first state; see :class:`noc.ClosedChain`). The chain is
+    refused when some motion that the closures leave free with every actuated joint locked is
+    not an *idle* spin (:mod:`noc.model.idle`): it is underactuated, the actuators do not
+    determine its motion. Idle spins and redundant actuation (more actuated joints than the
+    motions they drive) are accepted.
 
     Attributes:
         dof: the degrees of freedom counted (a lower bound if ``exact`` is False).
@@ -203,31 +204,58 @@ class MobilityError(InvalidChain):
         q: the configuration at which it was counted (nq,), or None (counted without one).
         exact: whether the count is from the rank of Phi at a closed configuration (True) or a
             bound from the number of closure rows (False).
+        idle: the number of idle coordinates found (spins left free, accepted).
+        reason: what the free motion that is not idle moves ("" if not analysed).
     """
 
     def __init__(self, dof: int, rank: int, nv: int, actuated: Sequence[str],
-                 q: np.ndarray | None = None, exact: bool = True, where: str = ""):
+                 q: np.ndarray | None = None, exact: bool = True, where: str = "",
+                 reason: str = "", idle: int = 0, missing: int | None = None):
         self.dof, self.rank, self.nv, self.exact = int(dof), int(rank), int(nv), bool(exact)
         self.actuated = list(actuated)
         self.q = None if q is None else np.array(q, dtype=float, copy=True)
+        self.idle, self.reason = int(idle), str(reason)
         na = len(self.actuated)
         count = (f"{self.dof} degrees of freedom (nv {self.nv} - rank {self.rank} of Phi"
                  f"{' ' + where if where else ''})" if exact else
                  f"at least {self.dof} degrees of freedom (nv {self.nv} - {self.rank} closure "
                  "rows)")
-        if self.dof > na:
-            what = (f"underactuated: the chain has {count} but {na} actuated joints "
+        more = self.dof - self.idle - na if missing is None else int(missing)
+        if self.dof > na or reason:
+            idle_note = f", {self.idle} of them idle spins" if self.idle else ""
+            what = (f"underactuated: the chain has {count}{idle_note} but {na} actuated joints "
                     f"({', '.join(self.actuated)}), so the actuators do not determine its "
-                    f"motion; actuate {self.dof - na} more joint(s) or add closures")
+                    f"motion{': ' + reason if reason else ''}; actuate {max(more, 1)} more "
+                    "joint(s) or add closures")
         else:
             what = (f"redundantly actuated: the chain has {count} but {na} actuated joints "
-                    f"({', '.join(self.actuated)}); actuate only {self.dof} of them (noc does "
-                    "not compute minimum-norm forces for redundant actuation), or remove a "
-                    "closure")
+                    f"({', '.join(self.actuated)}); actuate only {self.dof} of them, or remove "
+                    "a closure")
         if exact and self.q is not None:
             what += ("; if this configuration is a singularity of the mechanism, give the "
                      "chain a q_reference that closes the loops at a regular pose")
         super().__init__(what)
+
+
+class InconsistentActuation(NocError, ValueError):
+    """Redundant actuation: the given actuated motion does not keep the closures.
+
+    With more actuated joints than the motions they drive (:attr:`noc.ClosedChain.internal_forces`
+    > 0), qa, dqa and ddqa must agree with the closures; the completion drives the chain by
+    some of them and compares the others.
+
+    Attributes:
+        what: ``"qa"``, ``"dqa"`` or ``"ddqa"``.
+        gap: the largest disagreement [m or rad, per s, per s^2].
+        joint: the actuated joint that disagrees most.
+    """
+
+    def __init__(self, what: str, gap: float, joint: str, tol: float):
+        self.what, self.gap, self.joint, self.tol = what, float(gap), joint, float(tol)
+        super().__init__(
+            f"the redundantly actuated {what} do not keep the closures: {joint} is off by "
+            f"{self.gap:.3g} (more than {self.tol:.1g}); give {what} that satisfy the "
+            "closures (e.g. from noc.assemble or a motion of the driven joints)")
 
 
 class SingularConfiguration(NocError, ValueError):

@@ -5,6 +5,8 @@ loops: if not, the residual of each closure there and how far closing it (the lo
 assembly, :func:`noc.assemble`) moved the joints, computed here from the public API; and the
 assembly mode of the reference pose (its signature, the sign of det Phi_u, and its passive
 coordinates), or with ``--q-guess`` the configuration completed in that guess's mode.
+It lists the idle coordinates (spins the closures leave free with the actuators locked,
+:mod:`noc.model.idle`) with their joints, and says whether the robot is redundantly actuated.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from ._common import (
 )
 from .inverse_dynamics import assembly_line
 
-__all__ = ["open_pose_lines", "register", "run"]
+__all__ = ["idle_lines", "open_pose_lines", "register", "run"]
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -64,6 +66,22 @@ def open_pose_lines(chain: noc.ClosedChain) -> list[str]:
     return lines
 
 
+def idle_lines(chain: noc.ClosedChain) -> list[str]:
+    """The idle coordinates with their joints, and the redundancy of the actuation."""
+    lines = []
+    idle = chain.idle
+    if idle:
+        lines.append(f"idle coordinates: {len(idle)} (free spins with no force on them; their "
+                     "velocity is zero unless given)")
+        for k, c in enumerate(idle):
+            lines.append(f"  {k + 1:3d}  {c.name} (joints {', '.join(c.joints)})")
+    k = chain.internal_forces
+    if k:
+        lines.append(f"redundantly actuated: {k} internal-force direction(s) (the least-norm "
+                     "actuator forces are reported)")
+    return lines
+
+
 def run(args: argparse.Namespace) -> None:
     """Run ``noc info``."""
     chain = load_robot(args)
@@ -75,6 +93,8 @@ def run(args: argparse.Namespace) -> None:
     print(f"coordinates: nq = {chain.nq}, nv = {chain.nv}; {model.njoints - 1} joints")
     print(f"degrees of freedom at the reference pose: {chain.nv - k} (nv {chain.nv} - rank "
           f"{k} of the {chain.nc} closure rows)")
+    for line in idle_lines(chain):
+        print(line)
     for line in open_pose_lines(chain):
         print(line)
     print(f"reference pose: closure residual {np.linalg.norm(r):.3g} [m, rad]")

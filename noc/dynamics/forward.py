@@ -3,6 +3,11 @@
 I ddqa = tau_a - b, with I = L^T crba L and the bias b (the actuator forces at ddqa = 0) from
 rnea (``method="fast"``), or I, C, tau_g of the joint-space model (``method="noc"``); both by
 Cholesky (:func:`noc._linalg.spd_solve`).
+
+Chains with idle coordinates or redundant actuation (:mod:`noc.model.idle`): the constrained
+dynamics on null(Phi), ddq = ddq_p + B y with (B^T M B) y = B^T (S^T tau_a - tau_f - M ddq_p - h)
+(:mod:`noc.sample.hybrid`): the idle coordinates move freely with no force on them, and any
+tau_a of a redundantly actuated chain is accepted (its internal forces move nothing).
 """
 
 from __future__ import annotations
@@ -14,14 +19,15 @@ from ..model.chain import ClosedChain
 from ..sample.state import State
 from ..validation import check_result
 from .friction import Friction
-from .samples import Method, checked, for_each_sample
+from .samples import Method, checked, for_each_sample, general_inputs
 
 __all__ = ["forward_dynamics"]
 
 
 def forward_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, tau_a: np.ndarray,
                      *, method: Method = "fast", friction: Friction | None = None,
-                     q_guess: np.ndarray | None = None) -> np.ndarray:
+                     q_guess: np.ndarray | None = None,
+                     dq_idle: np.ndarray | None = None) -> np.ndarray:
     """Actuated accelerations under given actuator forces (eq. 33 solved for ddqa).
 
     ``method="fast"``: I = L^T crba L and the bias b = tau_a(ddqa = 0) from rnea;
@@ -32,7 +38,9 @@ def forward_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, tau_a:
         chain: the closed chain.
         qa, dqa: actuated positions and velocities, (na,) or (N, na).
         tau_a: actuator forces, same shape [N or N m].
-        method, friction, q_guess: as in :func:`inverse_dynamics`.
+        method, friction, q_guess, dq_idle: as in :func:`inverse_dynamics`. Chains with idle
+            coordinates or redundant actuation use the constrained dynamics (module notes)
+            whatever the method.
 
     Returns:
         ddqa, (na,) or (N, na).
@@ -45,9 +53,16 @@ def forward_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, tau_a:
     (qa_b, dqa_b, tau_b), single, guess, fric = checked(
         chain, {"qa": qa, "dqa": dqa, "tau_a": tau_a}, q_guess, method, friction)
     out = np.empty((len(qa_b), chain.na))
+    idle_b = general_inputs(chain, len(qa_b), dq_idle, None)[0]
+    if chain._count_pending and guess is None and chain.completion is None:
+        chain._counted()  # the reference is closed for the first sample anyway
+    general = chain._idle is not None
 
     def step(k: int, s: State) -> tuple[np.ndarray, ...]:
         tau_f = None if fric is None else fric(s.dq)
+        if chain._idle is not None:
+            out[k] = s.forward_dynamics(tau_b[k], tau_f)
+            return (out[k],)
         if method == "fast":
             bias = s.bias(tau_f)  # tau_a at ddqa = 0 (the state has ddqa = 0)
             inertia = s.generalized_inertia()  # symmetric
@@ -62,6 +77,7 @@ def forward_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, tau_a:
         return (out[k],)
 
     # the fast bias needs ddq at ddqa = 0; the joint-space route needs no ddq
-    zero = np.zeros((len(qa_b), chain.na)) if method == "fast" else None
-    for_each_sample(chain, qa_b, dqa_b, zero, guess, single, "qa, dqa, tau_a", step)
+    zero = np.zeros((len(qa_b), chain.na)) if method == "fast" and not general else None
+    for_each_sample(chain, qa_b, dqa_b, zero, guess, single, "qa, dqa, tau_a", step,
+                    dq_idle=idle_b)
     return out[0] if single else out

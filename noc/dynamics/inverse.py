@@ -16,6 +16,12 @@ statically indeterminate along the null space of Phi^T: the minimum-norm lambda 
 with a mask of the determined components (:class:`InverseDynamicsResult`).
 lambda_k is the force (and, for a weld, the moment) that closure k exerts on the body of its
 frame1, at the frame's origin, in {B} [N, N m]; the body of frame2 receives the opposite.
+
+Idle coordinates (``chain.idle``, :mod:`noc.model.idle`): hybrid dynamics, ddqa prescribed and
+no force on the idle coordinates, whose velocities are ``dq_idle`` (default zero) and whose
+accelerations follow (:mod:`noc.sample.hybrid`). Redundant actuation
+(``chain.internal_forces`` > 0): the least 2-norm actuator forces, or the least weighted norm
+with ``actuator_weights``; the result carries the internal-force directions.
 """
 
 from __future__ import annotations
@@ -29,7 +35,7 @@ from ..model.tracking import signature
 from ..sample.complement import Phi, drift
 from ..sample.state import State
 from .friction import Friction
-from .samples import Method, checked, for_each_sample
+from .samples import Method, checked, for_each_sample, general_inputs
 
 __all__ = ["InverseDynamicsResult", "inverse_dynamics", "inverse_dynamics_result"]
 
@@ -57,6 +63,13 @@ class InverseDynamicsResult:
         mode: the assembly mode of each sample, () or (N,) int: its signature, the sign of
             det Phi_u (:func:`noc.model.tracking.signature`; +1 or -1, 0 if singular). One
             value along a motion (the completion never switches silently).
+        internal_forces: the internal-force directions of redundant actuation, (na, k) or
+            (N, na, k), orthonormal: tau_a + internal_forces @ c (any c (k,)) produces the same
+            motion (k = ``chain.internal_forces``; 0 without redundant actuation).
+        idle_velocity: the idle velocities N^T dq, (ni,) or (N, ni) [rad/s], in the order of
+            ``chain.idle`` (the given ``dq_idle``).
+        idle_acceleration: the idle accelerations N^T ddq, (ni,) or (N, ni) [rad/s^2], from
+            the hybrid dynamics (no force on the idle coordinates).
     """
 
     tau_a: np.ndarray
@@ -67,6 +80,9 @@ class InverseDynamicsResult:
     chain: ClosedChain = field(repr=False, compare=False)
     closure_forces_determined: np.ndarray = field(default=None, repr=False)  # type: ignore
     mode: np.ndarray = field(default=None, repr=False)  # type: ignore
+    internal_forces: np.ndarray = field(default=None, repr=False)  # type: ignore
+    idle_velocity: np.ndarray = field(default=None, repr=False)  # type: ignore
+    idle_acceleration: np.ndarray = field(default=None, repr=False)  # type: ignore
 
     def closure_force(self, k: int) -> np.ndarray:
         """Lambda of closure k, (3,) for a point, (6,) [force; moment] for a weld (or (N, .))."""
@@ -92,22 +108,31 @@ class InverseDynamicsResult:
 def inverse_dynamics_result(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
                             ddqa: np.ndarray, *, method: Method = "fast",
                             friction: Friction | None = None,
-                            q_guess: np.ndarray | None = None) -> InverseDynamicsResult:
+                            q_guess: np.ndarray | None = None,
+                            dq_idle: np.ndarray | None = None,
+                            actuator_weights: np.ndarray | None = None
+                            ) -> InverseDynamicsResult:
     """Like :func:`inverse_dynamics`, returning the full state and the closure forces too."""
     (qa_b, dqa_b, ddqa_b), single, guess, fric = checked(
         chain, {"qa": qa, "dqa": dqa, "ddqa": ddqa}, q_guess, method, friction)
     n = len(qa_b)
+    idle_b, weights = general_inputs(chain, n, dq_idle, actuator_weights)
     tau = np.empty((n, chain.na))
     Q, V, A = np.empty((n, chain.nq)), np.empty((n, chain.nv)), np.empty((n, chain.nv))
     lam = np.empty((n, chain.nc))
     determined = np.ones((n, chain.nc), dtype=bool)
     redundant = chain.nc > chain.nv - chain.na  # else every component is determined
     mode = np.ones(n, dtype=int)
+    general: dict[str, list[np.ndarray]] = {"E": [], "v": [], "a": []}
 
     def step(k: int, s: State) -> tuple[np.ndarray, ...]:
         tau_f = None if fric is None else fric(s.dq)
         tau[k] = s.inverse_dynamics(tau_f, method)
         lam[k] = s.closure_forces(tau_f)
+        if chain._idle is not None:
+            general["E"].append(s.internal_force_directions())
+            general["v"].append(s.idle_velocity())
+            general["a"].append(s.idle_acceleration())
         if redundant:
             determined[k] = s.closure_forces_determined()
         Q[k], V[k], A[k] = s.q, s.dq, s.ddq
@@ -115,16 +140,22 @@ def inverse_dynamics_result(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
             mode[k] = signature(chain, s._P) if s._mode is None else s._mode
         return tau[k], lam[k], V[k], A[k]
 
-    for_each_sample(chain, qa_b, dqa_b, ddqa_b, guess, single, "qa, dqa, ddqa", step)
+    for_each_sample(chain, qa_b, dqa_b, ddqa_b, guess, single, "qa, dqa, ddqa", step,
+                    dq_idle=idle_b, weights=weights)
+    ni, k = len(chain.idle), chain.internal_forces
+    E = np.array(general["E"]) if general["E"] else np.zeros((n, chain.na, k))
+    iv = np.array(general["v"]) if general["v"] else np.zeros((n, ni))
+    ia = np.array(general["a"]) if general["a"] else np.zeros((n, ni))
     if single:
         return InverseDynamicsResult(tau[0], Q[0], V[0], A[0], lam[0], chain, determined[0],
-                                     mode[0])
-    return InverseDynamicsResult(tau, Q, V, A, lam, chain, determined, mode)
+                                     mode[0], E[0], iv[0], ia[0])
+    return InverseDynamicsResult(tau, Q, V, A, lam, chain, determined, mode, E, iv, ia)
 
 
 def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: np.ndarray,
                      *, method: Method = "fast", friction: Friction | None = None,
-                     q_guess: np.ndarray | None = None) -> np.ndarray:
+                     q_guess: np.ndarray | None = None, dq_idle: np.ndarray | None = None,
+                     actuator_weights: np.ndarray | None = None) -> np.ndarray:
     """Actuator forces for a motion of the independent coordinates (eq. 27, 29, 30).
 
     Args:
@@ -142,6 +173,10 @@ def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: 
             :class:`~noc.errors.ModeChange`. A ``q_guess`` of shape (N, nq) makes the samples
             independent, each from its own row. Without it, a chain with a closed form uses
             it at every sample.
+        dq_idle: the idle velocities, (ni,) for every sample or (N, ni) [rad/s], in the
+            order of ``chain.idle``; default zero (dq orthogonal to the idle directions).
+        actuator_weights: (na,) positive weights w: with redundant actuation the forces of
+            least sum w_i tau_a,i^2 (default: least 2-norm); no effect otherwise.
 
     Returns:
         tau_a, the generalized force of each actuated joint, (na,) or (N, na) [N or N m].
@@ -155,18 +190,25 @@ def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: 
             crossing of a parallel singularity, or a jump the motion does not explain).
         SingularConfiguration: Phi_u is singular at some sample, or (redundant closure rows)
             the closures lock the actuated joints there.
-        MobilityError: the chain's degrees of freedom, counted at the first state that closes
-            the loops (unless counted at construction), differ from its actuated joints
-            (redundant actuation is not supported: no minimum-norm actuator forces).
+        MobilityError: counted at the first state that closes the loops (unless counted at
+            construction), a motion left free with the actuators locked is not idle.
+        InconsistentActuation: redundant actuation, and qa, dqa or ddqa do not keep the
+            closures (by how much, and the joint).
         In a batch, every error has ``sample`` set to the offending row.
     """
     (qa_b, dqa_b, ddqa_b), single, guess, fric = checked(
         chain, {"qa": qa, "dqa": dqa, "ddqa": ddqa}, q_guess, method, friction)
     tau = np.empty((len(qa_b), chain.na))
+    general = () if dq_idle is None and actuator_weights is None else \
+        general_inputs(chain, len(qa_b), dq_idle, actuator_weights)
 
     def step(k: int, s: State) -> tuple[np.ndarray, ...]:
         tau[k] = s.inverse_dynamics(None if fric is None else fric(s.dq), method)
         return (tau[k],)
 
-    for_each_sample(chain, qa_b, dqa_b, ddqa_b, guess, single, "qa, dqa, ddqa", step)
+    if general:
+        for_each_sample(chain, qa_b, dqa_b, ddqa_b, guess, single, "qa, dqa, ddqa", step,
+                        dq_idle=general[0], weights=general[1])
+    else:
+        for_each_sample(chain, qa_b, dqa_b, ddqa_b, guess, single, "qa, dqa, ddqa", step)
     return tau[0] if single else tau

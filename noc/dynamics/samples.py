@@ -21,7 +21,8 @@ from ..sample.state import State
 from ..validation import as_batch, as_vector, check_result, same_batch
 from .friction import Friction
 
-__all__ = ["Method", "check_method", "checked", "for_each_sample", "friction_law", "validated"]
+__all__ = ["Method", "check_method", "checked", "for_each_sample", "friction_law", "general_inputs",
+           "validated"]
 
 def check_method(method: str) -> None:
     """Refuse a method other than ``"fast"`` and ``"noc"`` (:class:`~noc.errors.InvalidChain`)."""
@@ -94,9 +95,40 @@ def checked(chain: ClosedChain, named: dict[str, object], q_guess: object, metho
     return batches, single, guess, friction_law(chain, friction)
 
 
+def general_inputs(chain: ClosedChain, n: int, dq_idle: object, actuator_weights: object
+                   ) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """The idle velocities (n, ni) and actuator weights (na,) checked, or None each.
+
+    ``dq_idle`` (ni,) for every sample or (n, ni), [rad/s] in the order of ``chain.idle``;
+    ``actuator_weights`` (na,) positive finite.
+
+    Raises:
+        ShapeError: wrong shapes, non-finite values, or weights that are not positive.
+    """
+    idle = None
+    if dq_idle is not None:
+        ni = len(chain.idle)
+        batch, one = as_batch(dq_idle, ni, "dq_idle")
+        if one:
+            batch = np.broadcast_to(batch, (n, ni))
+        elif len(batch) != n:
+            raise ShapeError("dq_idle", f"({ni},) or ({n}, {ni}): one row per sample",
+                             batch.shape)
+        idle = batch
+    weights = None
+    if actuator_weights is not None:
+        weights = as_vector(actuator_weights, chain.na, "actuator_weights")
+        if not np.all(weights > 0.0):
+            raise ShapeError("actuator_weights", f"({chain.na},) positive numbers",
+                             shown(actuator_weights))
+    return idle, weights
+
+
 def for_each_sample(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
                     ddqa: np.ndarray | None, guess: np.ndarray | None, single: bool,
-                    names: str, step: Callable[[int, State], tuple[np.ndarray, ...]]) -> None:
+                    names: str, step: Callable[[int, State], tuple[np.ndarray, ...]], *,
+                    dq_idle: np.ndarray | None = None,
+                    weights: np.ndarray | None = None) -> None:
     """Run ``step(k, state)`` on the state of every sample of validated batches.
 
     The one per-sample loop of the public functions. qa, dqa (and ddqa, or None for states
@@ -110,7 +142,9 @@ def for_each_sample(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
     the caller (an overflow in them reaches the forces too).
 
     Samples whose condition number of Phi_u exceeds :data:`~noc.model.tracking.NEAR_SINGULAR`
-    give one :class:`~noc.errors.NearSingularity` warning naming them.
+    give one :class:`~noc.errors.NearSingularity` warning naming them. ``dq_idle`` (N, ni)
+    gives each state its idle velocities and ``weights`` (na,) its actuator weights
+    (:func:`general_inputs`).
 
     Raises:
         NocError: any error of a sample; in a batch with ``sample`` set to its row.
@@ -125,7 +159,9 @@ def for_each_sample(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
             row = None if single else k
             try:
                 s = complete(chain, qa[k], dqa[k], None if ddqa is None else ddqa[k],
-                             guess[k] if independent else guess, previous)
+                             guess[k] if independent else guess, previous,
+                             None if dq_idle is None else dq_idle[k])
+                s._weights = weights
                 check_result(step(k, s), names, row)
             except NocError as exc:
                 raise at_sample(exc, row) from None

@@ -6,6 +6,9 @@
 - :mod:`~noc.model.chain`: :class:`~noc.ClosedChain`, the tree with its closures and its split
   into actuated and passive joints, completed by a closed form or by Newton's method;
 - :mod:`~noc.model.mobility`: the degrees of freedom, nv - rank Phi;
+- :mod:`~noc.model.idle`: idle coordinates (spins the closures leave free with the actuators
+  locked) and redundant actuation, found once per chain; :mod:`~noc.model.driven`: the
+  completion of a redundantly actuated chain;
 - :mod:`~noc.model.closing` and :mod:`~noc.model.assembly`: closing the loops from afar
   (Levenberg-Marquardt), the actuated coordinates held: :func:`~noc.assemble`;
 - :mod:`~noc.model.tracking`: the one completion routine, which keeps the assembly mode of
@@ -18,6 +21,7 @@ Nothing here knows of one sample's state (:mod:`noc.sample`) or of the dynamics.
 from .assembly import assemble
 from .chain import ClosedChain, Completion, check_chain
 from .closures import CLOSURE_FRAME_PATTERN, CLOSURE_KINDS, Closure, JointCoupling, find_closures
+from .idle import IdleCoordinate
 from .mobility import RANK_RTOL, Mobility
 from .modes import AssemblyMode, assembly_modes
 
@@ -29,6 +33,7 @@ __all__ = [
     "ClosedChain",
     "Closure",
     "Completion",
+    "IdleCoordinate",
     "JointCoupling",
     "Mobility",
     "assemble",

@@ -50,6 +50,7 @@ from ..validation import as_vector
 from .closing import MAX_ITER, solve_closure
 from .closures import Closure
 from .equations import ClosureEquations
+from .idle import IdleAnalysis, IdleCoordinate
 from .mobility import RANK_RTOL, Mobility, check_mobility, count_mobility  # noqa: F401
 from .newton import NewtonSteps
 from .tracking import Start, follow, start_of
@@ -137,6 +138,8 @@ class ClosedChain(NewtonSteps, ClosureEquations):
         self._closed_reference: tuple[np.ndarray, Start] | None = None
         #: the degrees of freedom (:class:`Mobility`), once counted (see the module notes)
         self.mobility: Mobility | None = None
+        #: idle coordinates and redundancy (:mod:`noc.model.idle`), None for the common chain
+        self._idle: IdleAnalysis | None = None
         self._count_pending = True  # the first closed state still has to count
         r = self._evaluate(self.q_reference)[0] if self.nc else np.zeros(0)
         if math.sqrt(float(r @ r)) <= self._accepted:
@@ -153,10 +156,38 @@ class ClosedChain(NewtonSteps, ClosureEquations):
         return count_mobility(self, q, where)
 
     def _set_mobility(self, mobility: Mobility) -> None:
-        """Keep the count, or raise :class:`~noc.errors.MobilityError` if it is not na."""
+        """Keep the count, or raise :class:`~noc.errors.MobilityError` (a real passive dof)."""
         self._count_pending = False
-        check_mobility(self, mobility)
-        self.mobility = mobility
+        self.mobility, self._idle = check_mobility(self, mobility)
+
+    def _counted(self) -> None:
+        """Count the degrees of freedom now if still pending (at the closed reference)."""
+        if self._count_pending:
+            self._set_mobility(self.count_mobility(self.reference_start.q, "first state"))
+
+    @property
+    def dof(self) -> int:
+        """The degrees of freedom, nv - rank Phi (counted at the reference pose, closed)."""
+        self._counted()
+        return self.mobility.dof  # type: ignore[union-attr]
+
+    @property
+    def idle(self) -> tuple[IdleCoordinate, ...]:
+        """The idle coordinates (:class:`noc.model.idle.IdleCoordinate`), () if none.
+
+        Motions that the closures leave free with the actuators locked and that only spin
+        bodies about their own lines (a rod with two ball ends). Their velocities are zero
+        unless given (``dq_idle=``); their accelerations follow from the dynamics with no
+        force on them (hybrid dynamics, :mod:`noc.model.idle`).
+        """
+        self._counted()
+        return () if self._idle is None else self._idle.idle
+
+    @property
+    def internal_forces(self) -> int:
+        """The number of internal-force directions of redundant actuation (0: none)."""
+        self._counted()
+        return 0 if self._idle is None else self._idle.internal
 
     # --------------------------------------------------------------------------- set-up
 

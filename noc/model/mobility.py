@@ -2,9 +2,12 @@
 
 A chain's closures may have redundant rows (a planar loop closed by a 3-D point or a 6-D weld,
 a parallelogram): the rank of Phi, not its number of rows, fixes the degrees of freedom. The
-count is made by an SVD of Phi at a configuration that closes the loops; a chain whose degrees
-of freedom differ from its number of actuated joints (under- or redundantly actuated) is refused
-with :class:`~noc.errors.MobilityError`, which gives the count and what to do.
+count is made by an SVD of Phi at a configuration that closes the loops. When the degrees of
+freedom equal the number of actuated joints and the actuated velocities determine the motion
+(S B of full rank, B a basis of null(Phi)), the chain is the common one and nothing more is
+done. Otherwise :func:`noc.model.idle.analyse` tells idle spins and redundant actuation (both
+accepted) from a real passive degree of freedom, which is refused with
+:class:`~noc.errors.MobilityError` (the count, the body the free motion moves, what to do).
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ from typing import Protocol
 
 import numpy as np
 
-from ..errors import MobilityError
+from .idle import IdleAnalysis, analyse
 
 __all__ = ["RANK_RTOL", "Mobility", "check_mobility", "count_mobility"]
 
@@ -29,6 +32,8 @@ class Counted(Protocol):
 
     nc: int
     actuated: Sequence[str]
+    idx_a: np.ndarray
+    idx_u: np.ndarray
 
     @property
     def nv(self) -> int:
@@ -57,6 +62,8 @@ class Mobility:
         q: the configuration (nq,).
         where: ``"reference"`` (counted at construction, at ``q_reference``) or
             ``"first state"``.
+        idle: the number of idle coordinates (:mod:`noc.model.idle`).
+        internal: the number of internal-force directions of redundant actuation.
     """
 
     rank: int
@@ -64,6 +71,8 @@ class Mobility:
     redundant: int
     q: np.ndarray
     where: str
+    idle: int = 0
+    internal: int = 0
 
 
 def count_mobility(chain: Counted, q: np.ndarray, where: str = "reference") -> Mobility:
@@ -84,10 +93,25 @@ def count_mobility(chain: Counted, q: np.ndarray, where: str = "reference") -> M
     return Mobility(rank, chain.nv - rank, chain.nc - rank, q, where)
 
 
-def check_mobility(chain: Counted, mobility: Mobility) -> None:
-    """Raise :class:`~noc.errors.MobilityError` if the count differs from the actuated joints."""
-    if mobility.dof != chain.na:
-        where = ("at q_reference" if mobility.where == "reference"
-                 else "at the first state that closes the loops")
-        raise MobilityError(mobility.dof, mobility.rank, chain.nv, chain.actuated,
-                            mobility.q if chain.nc else None, where=where)
+def check_mobility(chain: Counted, mobility: Mobility) -> tuple[Mobility, IdleAnalysis | None]:
+    """The count completed with the idle coordinates and redundancy, or MobilityError.
+
+    The common chain (dof = na and S B of full rank) returns ``(mobility, None)`` after one
+    small SVD. Otherwise the analysis of :func:`noc.model.idle.analyse` at ``mobility.q``
+    (which must close the loops) is returned with the count.
+
+    Raises:
+        MobilityError: a motion left free with the actuators locked is not idle.
+    """
+    q = mobility.q
+    P = chain._evaluate(q)[1] if chain.nc else np.zeros((0, chain.nv))
+    if mobility.dof == chain.na:
+        if not chain.nc:
+            return mobility, None
+        B = np.linalg.svd(P)[2][mobility.rank:]
+        sa = np.linalg.svd(B[:, chain.idx_a], compute_uv=False)
+        if sa.size and sa[-1] > RANK_RTOL * max(sa[0], 1.0):
+            return mobility, None
+    analysis = analyse(chain, q, P, mobility.where)
+    return (Mobility(mobility.rank, mobility.dof, mobility.redundant, q, mobility.where,
+                     len(analysis.idle), analysis.internal), analysis)

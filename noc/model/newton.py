@@ -4,6 +4,9 @@
 start near a closed configuration (the prediction of :mod:`noc.model.tracking`), least-squares
 steps on the passive coordinates through ``pin.integrate``, each from one Pinocchio pass of
 the closure residual and Jacobian (:meth:`noc.model.equations.ClosureEquations._evaluate`).
+With idle coordinates (:mod:`noc.model.idle`) Phi_u has ni null directions and every step is
+the minimum-norm one (the pseudo-inverse truncated at rank nu - ni): it has no component along
+the idle directions, so the completion does not drift the idle coordinates.
 """
 
 from __future__ import annotations
@@ -13,7 +16,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from .._linalg import least_squares
+from .._linalg import least_squares, minimum_norm
 from ..errors import NotConverged
 from ..validation import as_vector
 
@@ -25,6 +28,13 @@ _POLISHED = 1e-15
 
 class NewtonSteps:
     """Newton's method for a chain (mixed into :class:`noc.ClosedChain`, which has the rest)."""
+
+    def _step(self, A: np.ndarray, r: np.ndarray) -> np.ndarray:
+        """The least-squares x of A x = r; minimum-norm at rank nu - ni with idle joints."""
+        analysis = getattr(self, "_idle", None)
+        if analysis is None or not analysis.idle:
+            return least_squares(A, r)
+        return minimum_norm(A, r, A.shape[1] - len(analysis.idle))
 
     def newton(self, qa: np.ndarray, q0: np.ndarray) -> np.ndarray:
         """Close the loops by Newton's method on the passive coordinates, from q0.
@@ -62,7 +72,7 @@ class NewtonSteps:
         while norm > tol:
             if steps >= self.max_iter:
                 raise NotConverged(norm, self.max_iter, q, tol)
-            dv[idx_u] = -least_squares(P[:, idx_u], r)
+            dv[idx_u] = -self._step(P[:, idx_u], r)
             step = 1.0
             for _ in range(10):
                 q_new = pin.integrate(model, q, dv if step == 1.0 else step * dv)
@@ -77,7 +87,7 @@ class NewtonSteps:
             steps += 1
         if steps and norm > _POLISHED:
             # converged from afar but not to round-off: one more step, kept if it helps
-            dv[idx_u] = -least_squares(P[:, idx_u], r)
+            dv[idx_u] = -self._step(P[:, idx_u], r)
             q_new = pin.integrate(model, q, dv)
             r_new, P_new = self._evaluate(q_new, data)
             if math.sqrt(float(r_new @ r_new)) < norm:

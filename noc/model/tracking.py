@@ -25,6 +25,12 @@ explain: :class:`~noc.errors.ModeChange`. Never a silent switch.
 
 The chain's closed form (``completion=``, the 3-PSP's) is used as it is when no ``q_guess`` is
 given: it defines its own mode.
+
+With idle coordinates (:mod:`noc.model.idle`) Phi_u is rank deficient: the predictor and
+Newton's steps are minimum-norm (no step along the idle directions) and the signature is the
+sign of det of the reduced block, Phi_u Q_ref on nu - ni rows (Q_ref: the complement of the
+idle directions at the reference). With redundant actuation the completion drives the chain by
+``analysis.drivers`` and checks the other actuated joints (:mod:`noc.model.driven`).
 """
 
 from __future__ import annotations
@@ -35,7 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from .._linalg import PassiveFactor
+from .._linalg import PassiveFactor, minimum_norm
 from ..errors import ModeChange, NotConverged
 from .closing import solve_closure
 
@@ -127,8 +133,29 @@ def signature(chain, P: np.ndarray) -> int:
     nu = len(chain.idx_u)
     if not nu or not chain.nc:
         return 1
+    analysis = getattr(chain, "_idle", None)
+    if analysis is not None and analysis.internal:
+        from .driven import driven
+        return signature(driven(chain), P)
+    if analysis is not None and analysis.idle:
+        rows, Q = _reduced(chain, analysis)
+        d = _det(P[rows][:, chain.idx_u] @ Q) if rows.size else 1.0
+        return (d > 0.0) - (d < 0.0) if math.isfinite(d) else 0
     d = _det(P.take(_block(chain)).reshape(nu, nu))
     return (d > 0.0) - (d < 0.0) if math.isfinite(d) else 0
+
+
+def _reduced(chain, analysis) -> tuple[np.ndarray, np.ndarray]:
+    """The rows and the complement Q_ref (nu, nu - ni) of the reduced block, cached."""
+    cached = getattr(chain, "_noc_reduced_block", None)
+    if cached is None:
+        from scipy.linalg import qr
+        Q = analysis.Q_u
+        _, P = chain._evaluate(chain.reference_start.q, chain.model.createData())
+        A = P[:, chain.idx_u] @ Q
+        _, _, piv = qr(A.T, pivoting=True, mode="economic")
+        cached = chain._noc_reduced_block = (np.sort(piv[:Q.shape[1]]), Q)
+    return cached
 
 
 def mode_of(chain, q: np.ndarray) -> int:
@@ -158,6 +185,11 @@ def tangent(chain, P: np.ndarray) -> np.ndarray | None:
     """
     Pu, Pa = P[:, chain.idx_u], P[:, chain.idx_a]
     nc, nu = Pu.shape
+    analysis = getattr(chain, "_idle", None)
+    if analysis is not None and analysis.idle:
+        X = np.column_stack([minimum_norm(Pu, Pa[:, k], nu - len(analysis.idle))
+                             for k in range(Pa.shape[1])]) if Pa.shape[1] else Pa.T
+        return X if np.all(np.isfinite(X)) else None
     if nu <= 3:
         inv = _inverse(Pu) if nc == nu else _inverse(Pu.T @ Pu)
         if inv is None:
@@ -219,6 +251,10 @@ def follow(chain, q: np.ndarray, qa: np.ndarray, data: pin.Data | None = None, *
         NotConverged: the loops cannot be closed on the way (qa outside the workspace), or
             :data:`MAX_STEPS` steps did not reach qa (the last one's residual).
     """
+    analysis = getattr(chain, "_idle", None)
+    if analysis is not None and analysis.internal:
+        from .driven import follow_driven
+        return follow_driven(chain, q, qa, data, first, follow)
     model, idx_a, idx_u, idx_qa = chain.model, chain.idx_a, chain.idx_u, chain.idx_qa
     if chain.nc == 0:
         out = q.copy()

@@ -37,17 +37,17 @@ import math
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg import lapack
 
 from .._linalg import PassiveFactor
-from ..errors import MobilityError, ShapeError, SingularConfiguration
+from ..errors import ShapeError, SingularConfiguration
 from ..model.chain import ClosedChain, check_chain
 from ..model.mobility import Mobility
 from ..model.tracking import follow
 from ..validation import as_vector
 from .bodies import BodyTerms
+from .checks import ComplementChecks
 from .forces import ForceTerms
-from .rates import CONSISTENCY as _CONSISTENCY
+from .hybrid import HybridTerms
 from .rates import RateTerms
 
 __all__ = ["State"]
@@ -55,7 +55,7 @@ __all__ = ["State"]
 _LWA = pin.LOCAL_WORLD_ALIGNED
 
 
-class State(ForceTerms, BodyTerms, RateTerms):
+class State(HybridTerms, ComplementChecks, ForceTerms, BodyTerms, RateTerms):
     """The closed chain at one sample: kinematics, closure Jacobians, split, factorisation, L.
 
     Args:
@@ -90,7 +90,8 @@ class State(ForceTerms, BodyTerms, RateTerms):
     @classmethod
     def from_actuated(cls, chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray | None = None,
                       ddqa: np.ndarray | None = None, *,
-                      q_guess: np.ndarray | None = None) -> State:
+                      q_guess: np.ndarray | None = None,
+                      dq_idle: np.ndarray | None = None) -> State:
         """The state completed from the actuated coordinates (eq. 9-11 and their rate).
 
         Args:
@@ -101,6 +102,7 @@ class State(ForceTerms, BodyTerms, RateTerms):
             q_guess: full configuration (nq,) near the assembly mode wanted; without it, the
                 chain's closed form or the mode of ``chain.q_reference``
                 (:mod:`noc.model.tracking`: projection, then continuation in qa).
+            dq_idle: the idle velocities (ni,) [rad/s] (``chain.idle``), default zero.
 
         Raises:
             InvalidChain, ShapeError: as :class:`State`; ShapeError also for ddqa without dqa.
@@ -115,12 +117,14 @@ class State(ForceTerms, BodyTerms, RateTerms):
         if ddqa is not None and dqa is None:
             raise ShapeError("dqa", "given with ddqa", None)
         guess = None if q_guess is None else as_vector(q_guess, chain.nq, "q_guess")
-        return cls._complete(chain, qa, dqa, ddqa, guess)
+        idle = None if dq_idle is None else as_vector(dq_idle, len(chain.idle), "dq_idle")
+        return cls._complete(chain, qa, dqa, ddqa, guess, dq_idle=idle)
 
     @classmethod
     def _complete(cls, chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray | None,
                   ddqa: np.ndarray | None, guess: np.ndarray | None,
-                  previous: State | np.ndarray | None = None) -> State:
+                  previous: State | np.ndarray | None = None,
+                  dq_idle: np.ndarray | None = None) -> State:
         """from_actuated without validation (the public functions validate once).
 
         With ``previous`` (the state of the previous sample of a motion, or a closed q (nq,)
@@ -168,8 +172,12 @@ class State(ForceTerms, BodyTerms, RateTerms):
         self._mode = mode  # the signature, if the completion found it
         # a weld's residual from the closed-form check is the anchor's own (inexact) error
         self._r = None if chain._has_weld and closed_form else r
+        self._weights = None
+        self._N_previous = previous._cache.get("N") if isinstance(previous, State) else None
         if dqa is not None:
             self._actuated_rates(dqa, ddqa, owned=True)
+            if chain._idle is not None:  # idle coordinates, redundant actuation
+                self._general_rates(ddqa, dq_idle)
         else:
             self.dq = self.ddq = None
         return self
@@ -192,6 +200,8 @@ class State(ForceTerms, BodyTerms, RateTerms):
         self._at_rest = False
         self._cache: dict[str, object] = {}
         self._mode: int | None = None
+        self._weights: np.ndarray | None = None
+        self._N_previous: np.ndarray | None = None
         self._closed = (self._r is not None and chain.nc > 0
                         and float(self._r @ self._r) <= chain._accepted ** 2)
 
@@ -254,39 +264,15 @@ class State(ForceTerms, BodyTerms, RateTerms):
         """
         if self._factor is None:
             chain = self.chain
-            try:
-                self._factor = PassiveFactor(self._P[:, chain.idx_u], self.q,
-                                             chain.singular_threshold)
-            except SingularConfiguration as exc:
-                self._count_failure(exc)
+            if chain._idle is None:
+                try:
+                    self._factor = PassiveFactor(self._P[:, chain.idx_u], self.q,
+                                                 chain.singular_threshold)
+                    return self._factor
+                except SingularConfiguration as exc:
+                    self._count_failure(exc)  # returns if the count found idle coordinates
+            self._factor = self._general_factor()
         return self._factor
-
-    def _check_range(self, M: np.ndarray) -> None:
-        """Refuse a state whose Phi_a is not in the range of Phi_u (redundant rows).
-
-        M = Phi_u^+ Phi, (nu, nv); the gap max |Phi - Phi_u M| (its passive columns vanish
-        with Phi_u of full column rank) must be at most 1e-8 max(|Phi|, 1): else the closures
-        lock the actuated joints here, rank Phi > nv - na.
-        """
-        P = self._P
-        # the largest |entry| (of the transpose: Fortran order, no copy for LAPACK)
-        gap = lapack.dlange("M", (P - self._factor.Phi_u @ M).T)
-        if gap > _CONSISTENCY and gap > _CONSISTENCY * max(1.0, lapack.dlange("M", P.T)):
-            self._count_failure(SingularConfiguration(
-                self.q, float("inf"), self.chain.singular_threshold,
-                what=f"Phi (the closures lock the actuated joints: |Phi L| = {gap:.2g})"))
-
-    def _count_failure(self, exc: SingularConfiguration) -> None:
-        """Re-raise ``exc``, as a MobilityError if this first closed state counts wrongly."""
-        chain = self.chain
-        if chain._count_pending and self._closed:
-            try:
-                chain._set_mobility(chain.count_mobility(self.q, "first state"))
-            except MobilityError as wrong:
-                raise wrong from exc
-            chain.mobility = None  # the count was na: a singular pose, count again later
-            chain._count_pending = True
-        raise exc
 
     @property
     def X(self) -> np.ndarray:

@@ -45,18 +45,13 @@ def test_underactuated_at_construction():
     assert "actuate 1 more joint(s) or add closures" in message
 
 
-def test_redundantly_actuated_at_construction():
+def test_redundantly_actuated_at_construction_is_accepted():
+    # issue 24: more actuated joints than degrees of freedom is redundant actuation
     m = weld_model()
-    with pytest.raises(noc.MobilityError) as info:
-        noc.ClosedChain(m, noc.find_closures(m), ["crank1", "crank2", "elbow1"],
-                        q_reference=fivebar.configuration(m, QA5))
-    err = info.value
-    assert type(err) is noc.MobilityError
-    assert (err.dof, err.rank) == (2, 3)
-    message = str(err)
-    assert message.startswith("redundantly actuated: the chain has 2 degrees of freedom")
-    assert "actuate only 2 of them" in message
-    assert "does not compute minimum-norm forces for redundant actuation" in message
+    chain = noc.ClosedChain(m, noc.find_closures(m), ["crank1", "crank2", "elbow1"],
+                            q_reference=fivebar.configuration(m, QA5))
+    assert (chain.dof, chain.idle, chain.internal_forces) == (2, (), 1)
+    assert (chain.mobility.dof, chain.mobility.internal) == (2, 1)
 
 
 def test_an_open_chain_counts_every_joint():
@@ -119,20 +114,18 @@ def test_underactuated_at_the_first_state():
 
 
 def test_redundantly_actuated_at_the_first_state():
-    # today's code returned forces here without a word: the closures lock the actuators
+    # counted at the first closed state: accepted, and rates that do not keep the closures
+    # are refused by how much (the rocker cannot stand still while the crank turns)
     m = fourbar.model()
     chain = noc.ClosedChain(m, noc.find_closures(m), ["crank", "rocker"])
     q = closed_fourbar()
-    with pytest.raises(noc.MobilityError) as info:
+    with pytest.raises(noc.InconsistentActuation) as info:
         noc.inverse_dynamics(chain, [0.3, q[2]], [1.0, 0.0], [0.0, 0.0], q_guess=q)
     err = info.value
-    assert type(err) is noc.MobilityError
-    assert (err.dof, err.rank, err.actuated) == (1, 2, ["crank", "rocker"])
-    assert str(err).startswith("redundantly actuated: the chain has 1 degrees of freedom")
-    # after the first state: the per-state check still refuses (SingularConfiguration)
-    with pytest.raises(noc.SingularConfiguration) as later:
-        noc.inverse_dynamics(chain, [0.3, q[2]], [1.0, 0.0], [0.0, 0.0], q_guess=q)
-    assert "lock the actuated joints" in str(later.value)
+    assert err.what == "dqa" and err.gap > 0.1
+    assert str(err).startswith("the redundantly actuated dqa do not keep the closures")
+    assert (chain.mobility.dof, chain.mobility.internal) == (1, 1)
+    assert chain.mobility.where == "first state"
 
 
 def test_a_correct_first_state_is_counted_without_an_svd(monkeypatch):

@@ -1,0 +1,240 @@
+"""Idle coordinates (issue 24, item 2): detection, naming, hybrid inverse and forward dynamics.
+
+The mechanisms are built in code (idle_chains.py): a five-bar whose second distal link is a rod
+with two ball ends (one spin), a Delta-like robot with three parallelograms of ball-ended rods
+(six spins), and the five-bar with a passive pendulum (refused). Every result is checked by a
+route that does not share the NOC's code: Pinocchio's constraintDynamics on the same tree and
+closures, finite differences along the motion, an energy balance, and the connection-point
+velocities of the idle directions. Each check is run on a planted fault that it must reject.
+"""
+
+import idle_chains as ic
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import noc
+from noc.model import idle as idle_mod
+from noc.sample.hybrid import HybridTerms
+
+TOL = 1e-9
+T = np.linspace(0.0, 1.0, 11)
+
+
+def rel(a, b) -> float:
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return float(np.abs(a - b).max(initial=0.0) / max(np.abs(b).max(initial=0.0), 1.0))
+
+
+def motion(chain, t=T, amp=0.2):
+    """A smooth motion of the actuated joints about the reference, (qa, dqa, ddqa)."""
+    k = np.arange(1, chain.na + 1)
+    w = np.outer(t, k)
+    qa = chain.qa_of(chain.q_reference) + amp * np.sin(w)
+    return qa, amp * k * np.cos(w), -amp * k**2 * np.sin(w)
+
+
+@pytest.fixture(scope="module", params=["fivebar_rod", "delta"])
+def chain(request):
+    return ic.fivebar_rod_chain() if request.param == "fivebar_rod" else ic.delta_chain()
+
+
+def constraint_dynamics(chain, q, dq, tau_a):
+    """ddq of pin.constraintDynamics under S^T tau_a with the chain's closures (CONTACT_3D)."""
+    model = chain.model
+    cms = []
+    for c in chain.closures:
+        f1, f2 = model.frames[model.getFrameId(c.frame1)], model.frames[model.getFrameId(c.frame2)]
+        cms.append(pin.RigidConstraintModel(pin.ContactType.CONTACT_3D, model, f1.parentJoint,
+                                            f1.placement, f2.parentJoint, f2.placement,
+                                            pin.ReferenceFrame.LOCAL_WORLD_ALIGNED))
+    cds = [cm.createData() for cm in cms]
+    data = model.createData()
+    pin.initConstraintDynamics(model, data, cms, cds)
+    tau = np.zeros(chain.nv)
+    tau[chain.idx_a] = tau_a
+    settings = pin.ProximalSettings(1e-14, 1e-12, 1e-10, 100)
+    return pin.constraintDynamics(model, data, q, dq, tau, cms, cds, settings)
+
+
+# ------------------------------------------------------------------ detection
+
+
+def test_the_five_bar_rod_has_one_idle_spin():
+    chain = ic.fivebar_rod_chain()
+    assert (chain.dof, chain.na, chain.internal_forces) == (3, 2, 0)
+    (spin,) = chain.idle
+    assert isinstance(spin, noc.IdleCoordinate)
+    assert spin.name == "spin of rod about its line b_z--loop_1_point_2"
+    assert "rod" in spin.bodies and set(spin.joints) <= {"b_x", "b_y", "b_z"}
+    n = spin.direction
+    assert n.shape == (chain.nv,) and abs(np.linalg.norm(n) - 1.0) < 1e-12
+    assert np.all(n[chain.idx_a] == 0.0)
+    assert np.abs(noc.Phi(chain, chain.q_reference) @ n).max() < 1e-12
+    assert np.abs(idle_mod.connection_velocity(chain, chain.q_reference, n[:, None])).max() \
+        < 1e-12
+
+
+def test_the_delta_has_one_spin_per_rod():
+    chain = ic.delta_chain()
+    assert (chain.dof, chain.na, len(chain.idle)) == (9, 3, 6)
+    names = [c.name for c in chain.idle]
+    for i in (1, 2, 3):
+        for side in "ab":
+            assert any(name.startswith(f"spin of rod{i}{side} about its line ball{i}{side}--")
+                       for name in names)
+    N = np.column_stack([c.direction for c in chain.idle])
+    assert rel(N.T @ N, np.eye(6)) < 1e-12
+    # each spin moves the joints of one rod only
+    for c in chain.idle:
+        assert len(c.joints) == 1 and c.joints[0].startswith("ball")
+
+
+@pytest.mark.parametrize("kind", ["revolute", "ball"])
+def test_a_passive_pendulum_is_refused_not_called_idle(kind):
+    m, closures, q, actuated = ic.pendulum(kind)
+    with pytest.raises(noc.MobilityError) as info:
+        noc.ClosedChain(m, closures, actuated, q_reference=q)
+    err = info.value
+    message = str(err)
+    assert message.startswith("underactuated: the chain has")
+    assert "not an idle spin: it moves body" in message and "joint swing" in message
+    assert err.idle == 1  # the rod's spin was found; the pendulum is the reason
+    assert "actuate" in message
+
+
+def test_the_idle_check_rejects_a_non_idle_direction():
+    # planted fault: a direction that moves a joint of the five-bar called idle
+    chain = ic.fivebar_rod_chain()
+    wrong = np.zeros(chain.nv)
+    wrong[chain.model.joints[chain.model.getJointId("elbow1")].idx_v] = 1.0
+    assert np.abs(idle_mod.connection_velocity(chain, chain.q_reference,
+                                               wrong[:, None])).max() > 0.1
+
+
+# ------------------------------------------------------------------ hybrid dynamics
+
+
+def test_inverse_dynamics_agrees_with_constraint_dynamics(chain):
+    qa, dqa, ddqa = motion(chain)
+    res = noc.inverse_dynamics_result(chain, qa, dqa, ddqa)
+    assert np.all(res.mode == res.mode[0])
+    assert np.abs(res.constraint_residual()).max() < 1e-12
+    assert np.abs(res.idle_velocity).max() < 1e-12
+    assert np.abs(res.idle_acceleration).max() > 1e-3  # the spins do accelerate
+    for k in range(len(T)):
+        ddq = constraint_dynamics(chain, res.q[k], res.dq[k], res.tau_a[k])
+        assert rel(ddq, res.ddq[k]) < TOL
+    assert noc.check_constraint_dynamics(chain, qa, dqa, ddqa).ok()
+
+
+def test_a_wrong_idle_sign_fails_the_check(chain, monkeypatch):
+    qa, dqa, ddqa = (x[3] for x in motion(chain))
+    good = HybridTerms._hybrid_parts
+
+    def flipped(self, ddq0, tau_f):
+        ddq, w = good(self, ddq0, tau_f)
+        N = self.idle_basis
+        wrong = ddq - 2.0 * N @ (N.T @ (ddq - ddq0))  # the idle accelerations' sign flipped
+        return wrong, w + self._mass_matrix() @ (wrong - ddq)
+
+    monkeypatch.setattr(HybridTerms, "_hybrid_parts", flipped)
+    res = noc.inverse_dynamics_result(chain, qa, dqa, ddqa)
+    ddq = constraint_dynamics(chain, res.q, res.dq, res.tau_a)
+    assert rel(ddq, res.ddq) > 1e-4
+    assert not noc.check_constraint_dynamics(chain, qa, dqa, ddqa).ok()
+
+
+def test_given_idle_velocities(chain):
+    qa, dqa, ddqa = (x[4] for x in motion(chain))
+    ni = len(chain.idle)
+    v = np.linspace(0.5, -0.8, ni)
+    res = noc.inverse_dynamics_result(chain, qa, dqa, ddqa, dq_idle=v)
+    assert rel(res.idle_velocity, v) < 1e-12
+    assert np.abs(noc.Phi(chain, res.q) @ res.dq).max() < 1e-12
+    assert rel(res.dq[chain.idx_a], dqa) < 1e-15
+    ddq = constraint_dynamics(chain, res.q, res.dq, res.tau_a)
+    assert rel(ddq, res.ddq) < TOL
+    zero = noc.inverse_dynamics_result(chain, qa, dqa, ddqa)
+    assert rel(res.dq - zero.dq, sum(v[i] * chain.idle[i].direction for i in range(ni))) > 0
+    assert np.abs(res.tau_a - zero.tau_a).max() > 1e-9  # the spin's gyroscopic share
+    with pytest.raises(noc.ShapeError):
+        noc.inverse_dynamics(chain, qa, dqa, ddqa, dq_idle=np.zeros(ni + 1))
+
+
+def test_energy_balance(chain):
+    # the power of the actuators is the rate of change of the energy: dE/dt along (dq, ddq)
+    qa, dqa, ddqa = (x[6] for x in motion(chain))
+    v = np.full(len(chain.idle), 0.4)
+    res = noc.inverse_dynamics_result(chain, qa, dqa, ddqa, dq_idle=v)
+    h = 1e-6
+
+    def total(sign):
+        q = pin.integrate(chain.model, res.q, sign * h * res.dq)
+        return sum(noc.energy(chain, q, res.dq + sign * h * res.ddq))
+
+    rate = (total(1.0) - total(-1.0)) / (2.0 * h)
+    power = float(res.tau_a @ dqa)
+    assert abs(rate - power) < 1e-6 * max(1.0, abs(power))
+    # planted fault: a force off by 1 % breaks the balance
+    assert abs(rate - 1.01 * power) > 1e-6 * max(1.0, abs(power))
+
+
+def test_finite_differences_along_the_motion(chain):
+    # the velocities are the rates of the completed configurations; the accelerations are
+    # the rates of the velocities except along the idle directions (the hybrid part)
+    h = 1e-5
+    t = np.array([0.3 - h, 0.3, 0.3 + h])
+    qa, dqa, ddqa = motion(chain, t)
+    res = noc.inverse_dynamics_result(chain, qa, dqa, ddqa)
+    dq_fd = pin.difference(chain.model, res.q[0], res.q[2]) / (2 * h)
+    assert rel(dq_fd, res.dq[1]) < 1e-6
+    ddq_fd = (res.dq[2] - res.dq[0]) / (2 * h)
+    N = np.column_stack([c.direction for c in chain.idle])
+    s = noc.State.from_actuated(chain, qa[1], dqa[1], ddqa[1])
+    N = s.idle_basis
+    off = ddq_fd - res.ddq[1]
+    assert rel(ddq_fd[chain.idx_a], ddqa[1]) < 1e-6
+    assert rel(off - N @ (N.T @ off), np.zeros(chain.nv)) < 1e-5
+    assert rel(N.T @ res.ddq[1], res.idle_acceleration[1]) < 1e-12
+
+
+def test_the_idle_basis_stays_continuous_along_a_motion(chain):
+    qa, dqa, ddqa = motion(chain, np.linspace(0.0, 1.0, 41), amp=0.4)
+    previous = None
+    for k in range(len(qa)):
+        s = noc.State._complete(chain, qa[k], dqa[k], ddqa[k], None, previous)
+        if previous is not None:
+            # neighbours agree: no sign flip or swap between samples
+            assert np.abs(np.diag(previous.idle_basis.T @ s.idle_basis)).min() > 0.9
+        previous = s
+
+
+def test_forward_dynamics_inverts_the_hybrid_inverse(chain):
+    qa, dqa, ddqa = motion(chain)
+    v = np.full(len(chain.idle), -0.3)
+    res = noc.inverse_dynamics_result(chain, qa, dqa, ddqa, dq_idle=v)
+    tau = res.tau_a
+    assert rel(noc.forward_dynamics(chain, qa, dqa, tau, dq_idle=v), ddqa) < TOL
+    # the Schur-complement inertia and the hybrid bias give the same (the ODE's route), at
+    # the same configuration (the idle coordinates depend on the path that reached it)
+    s = noc.State.from_actuated(chain, qa[2], dqa[2], q_guess=res.q[2], dq_idle=v)
+    ddqa_2 = np.linalg.solve(s.generalized_inertia(), tau[2] - s.bias())
+    assert rel(ddqa_2, ddqa[2]) < TOL
+
+
+def test_the_joint_space_model_is_refused_clearly(chain):
+    qa, dqa, _ = motion(chain)
+    with pytest.raises(noc.InvalidChain, match="joint-space model"):
+        noc.joint_space_model(chain, qa[0], dqa[0])
+
+
+def test_the_completion_does_not_drift_the_idle_coordinates():
+    # a closed loop in qa brings the chain back to where it started (no idle drift)
+    chain = ic.fivebar_rod_chain()
+    t = np.linspace(0.0, 2 * np.pi, 61)
+    q0 = chain.qa_of(chain.q_reference)
+    qa = q0 + 0.15 * np.column_stack([np.sin(t), np.sin(t) * np.cos(t)])
+    res = noc.inverse_dynamics_result(chain, qa, np.zeros_like(qa), np.zeros_like(qa))
+    gap = np.linalg.norm(pin.difference(chain.model, res.q[0], res.q[-1]))
+    assert gap < 1e-6
