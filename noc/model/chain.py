@@ -98,10 +98,11 @@ class ClosedChain(NewtonSteps, ClosureEquations):
     Raises:
         UnknownName: an actuated joint or a closure frame is not in the model.
         InvalidChain: an actuated joint is not a one-dof joint, or is given twice.
-        MobilityError: the degrees of freedom (nv - rank Phi) counted at ``q_reference``, if it
-            closes the loops, differ from the number of actuated joints; or, if it does not,
-            the closures have fewer rows than the passive velocities (see the module notes for
-            the count at the first state).
+        MobilityError: a motion that the closures leave free with the actuators locked is not
+            an idle spin (:mod:`noc.model.idle`), counted at ``q_reference`` if it closes the
+            loops, or, when the closures have fewer rows than the passive velocities, at
+            ``q_reference`` closed by least squares (a bound if it cannot be closed; see the
+            module notes for the count at the first state).
 
     The chain keeps one ``pin.Data`` as a cache (``chain.data``): a chain is not thread-safe;
     use one chain per thread.
@@ -145,9 +146,15 @@ class ClosedChain(NewtonSteps, ClosureEquations):
         if math.sqrt(float(r @ r)) <= self._accepted:
             self._set_mobility(self.count_mobility(self.q_reference, "reference"))
         elif self.nc < self.model.nv - self.na:
-            # no closed pose to count at: the rank of Phi is at most nc
-            raise MobilityError(self.nv - self.nc, self.nc, self.nv, self.actuated,
-                                exact=False)
+            # fewer rows than passive velocities: idle spins, or too few closures. Count at
+            # the reference closed by least squares; without a closed pose, the rank of Phi
+            # is at most nc
+            try:
+                closed = self.reference_start.q
+            except NotConverged:
+                raise MobilityError(self.nv - self.nc, self.nc, self.nv, self.actuated,
+                                    exact=False) from None
+            self._set_mobility(self.count_mobility(closed, "first state"))
 
     # --------------------------------------------------------------------------- mobility
 

@@ -8,10 +8,10 @@ that keep the closures, null(Phi) = span B (nv x dof), by what the actuators do 
   about their own lines: every point where a body connects to another (its joint's origin,
   its children's joint origins, its closure frames) keeps zero velocity. A body with two
   distinct such points can then only turn about the line through them (a rod with two ball
-  ends); a body whose connections all sit at one point (a link inside a composite ball
-  joint) only turns about that point. A body with a single connection (a pendulum, a passive
-  wheel) must not move at all: its free turn is a real degree of freedom. Every direction of
-  Z that is not idle is refused (:class:`~noc.errors.MobilityError`, with the body it moves).
+  ends). A body whose connections all sit at one point (a link inside a composite ball
+  joint, a pendulum) must also keep its centre of mass still: it may only spin in place (a
+  ball in its socket), a pendulum's swing is a real degree of freedom. Every direction of Z
+  that is not idle is refused (:class:`~noc.errors.MobilityError`, with the body it moves).
 * The idle basis N (nv x ni, orthonormal, zero actuated rows) is cut into coordinates, one per
   group of joints it moves (a reduced row-echelon form of N^T: a direct sum of spins with
   disjoint joints gives one coordinate per spin), each named after the body that spins and the
@@ -152,9 +152,9 @@ def connection_velocity(chain, q: np.ndarray, directions: np.ndarray) -> np.ndar
     """The velocity of every connection point along each direction, (3 k, d) [m/s per unit].
 
     ``directions`` (nv, d); the rows stack, for every body, the velocities of its connection
-    points (zero for idle directions) and, for a body with a single connection, its angular
-    velocity (which must also be zero). The check of :func:`analyse`; at another q, it tells
-    whether the directions are still idle there.
+    points (zero for idle directions) and, for a body whose connections all sit at one point,
+    the velocity of its centre of mass (which must also be zero). The check of
+    :func:`analyse`; at another q, it tells whether the directions are still idle there.
     """
     return _rows(chain, q)[0] @ directions
 
@@ -174,9 +174,15 @@ def _rows(chain, q: np.ndarray) -> tuple[np.ndarray, list[tuple[int, str]]]:
         for name, p in points:
             rows.append(v - np.cross(p, w.T).T)  # v(p) = v_O + omega x p
             owners.append((j, f"point {name}"))
-        if len(points) <= 1:  # a single connection: the body must not turn at all
-            rows.append(w)
-            owners.append((j, "turn"))
+        spread = max((float(np.linalg.norm(p - points[0][1])) for _, p in points),
+                     default=0.0)
+        inertia = model.inertias[j]
+        if spread <= 1e-9 and inertia.mass > 0.0:
+            # every connection at one point (a link of a composite ball, a pendulum): the
+            # body may only spin in place, its centre of mass still
+            c = data.oMi[j].act(inertia.lever)
+            rows.append(v - np.cross(c, w.T).T)
+            owners.append((j, "centre of mass"))
     return (np.vstack(rows) if rows else np.zeros((0, model.nv))), owners
 
 
@@ -249,7 +255,7 @@ def analyse(chain, q: np.ndarray, P: np.ndarray, where: str = "reference") -> Id
             reason = (f"{moving} of the {Z.shape[1]} motion(s) left free with the actuators "
                       f"locked {'is' if moving == 1 else 'are'} not an idle spin: it moves "
                       f'body "{link}" (joint {model.names[j]}, its '
-                      f"{'turn' if what == 'turn' else what})")
+                      f"{what})")
             raise MobilityError(dof, rank, nv, chain.actuated,
                                 q if chain.nc else None,
                                 where="at q_reference" if where == "reference" else

@@ -61,11 +61,31 @@ def test_an_open_chain_counts_every_joint():
     assert "singularity" not in str(info.value)  # no closure: no pose to blame
 
 
-def test_too_few_closure_rows_and_no_closed_pose_give_a_bound():
+def test_too_few_closure_rows_are_counted_at_the_closed_reference():
+    # issue 24: fewer closure rows than passive velocities may be idle spins, so the count is
+    # made at the reference closed by least squares (here a real passive freedom: refused)
     m = weld_model()
     point = noc.Closure("loop_1_frame_1", "loop_1_frame_2", "point")  # 3 rows, 4 passive
     with pytest.raises(noc.MobilityError) as info:
         noc.ClosedChain(m, [point], ["crank1"])  # neutral pose: the loop is open
+    err = info.value
+    assert (err.dof, err.rank, err.exact) == (3, 2, True)
+    assert str(err).startswith("underactuated: the chain has 3 degrees of freedom "
+                               "(nv 5 - rank 2 of Phi at the first state that closes the loops)")
+    assert "not an idle spin" in str(err)
+
+
+def test_too_few_closure_rows_and_no_closed_pose_give_a_bound(monkeypatch):
+    from noc.model import chain as chain_module
+
+    def never(chain, q):
+        raise noc.NotConverged(0.5, 10, q, chain.tol)
+
+    monkeypatch.setattr(chain_module, "start_of", never)
+    m = weld_model()
+    point = noc.Closure("loop_1_frame_1", "loop_1_frame_2", "point")
+    with pytest.raises(noc.MobilityError) as info:
+        noc.ClosedChain(m, [point], ["crank1"])
     err = info.value
     assert (err.dof, err.rank, err.exact) == (2, 3, False)
     assert str(err).startswith("underactuated: the chain has at least 2 degrees of freedom "

@@ -99,7 +99,9 @@ def test_a_passive_pendulum_is_refused_not_called_idle(kind):
     message = str(err)
     assert message.startswith("underactuated: the chain has")
     assert "not an idle spin: it moves body" in message and "joint swing" in message
-    assert err.idle == 1  # the rod's spin was found; the pendulum is the reason
+    # the rod's spin was found (and, on a ball, the bob's spin about the line through its
+    # pivot and centre of mass, which moves no mass); the swing is the reason
+    assert err.idle == (1 if kind == "revolute" else 2)
     assert "actuate" in message
 
 
