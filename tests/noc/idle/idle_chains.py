@@ -88,7 +88,7 @@ def fivebar_rod(extra=None):
     t2 = angles["crank2"]
     R_crank2 = pin.utils.rotate("y", t2)
     R_rod = R_crank2.T @ _frame(u)  # in crank2's (= b_y's at zero) frame
-    rod_inertia = _inertia(0.9, [0.45 * ROD, 0.02, -0.01], [0.004, 0.05, 0.06], 4)
+    rod_inertia = _inertia(0.9, [0.45 * ROD, 0.02, -0.01], [0.02, 0.05, 0.06], 4)
     rod = m.addJoint(by, pin.JointModelRZ(), pin.SE3(R_rod, np.zeros(3)), "b_z")
     m.appendBodyToJoint(rod, rod_inertia, pin.SE3.Identity())
     m.addFrame(pin.Frame("rod", rod, pin.SE3.Identity(), pin.FrameType.BODY))
@@ -159,7 +159,7 @@ def delta():
             j = m.addJoint(arm, pin.JointModelSpherical(),
                            pin.SE3(np.eye(3), np.array([UPPER, s * HALF, 0.0])),
                            f"ball{i + 1}{side}")
-            m.appendBodyToJoint(j, _inertia(0.05, [0.0, 0.0, -0.15], [2e-4, 4e-4, 1e-5],
+            m.appendBodyToJoint(j, _inertia(0.05, [0.0, 0.0, -0.15], [2e-4, 3e-4, 1.5e-4],
                                             20 + 2 * i + (s > 0)), pin.SE3.Identity())
             m.addFrame(pin.Frame(f"rod{i + 1}{side}", j, pin.SE3.Identity(), pin.FrameType.BODY))
             rods.append((i, s, j))
