@@ -79,5 +79,5 @@ def forward_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, tau_a:
     # the fast bias needs ddq at ddqa = 0; the joint-space route needs no ddq
     zero = np.zeros((len(qa_b), chain.na)) if method == "fast" and not general else None
     for_each_sample(chain, qa_b, dqa_b, zero, guess, single, "qa, dqa, tau_a", step,
-                    dq_idle=idle_b)
+                    dq_idle=idle_b, general=True)
     return out[0] if single else out

@@ -141,7 +141,7 @@ def inverse_dynamics_result(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
         return tau[k], lam[k], V[k], A[k]
 
     for_each_sample(chain, qa_b, dqa_b, ddqa_b, guess, single, "qa, dqa, ddqa", step,
-                    dq_idle=idle_b, weights=weights)
+                    dq_idle=idle_b, weights=weights, general=True)
     ni, k = len(chain.idle), chain.internal_forces
     E = np.array(general["E"]) if general["E"] else np.zeros((n, chain.na, k))
     iv = np.array(general["v"]) if general["v"] else np.zeros((n, ni))
@@ -208,7 +208,8 @@ def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: 
 
     if general:
         for_each_sample(chain, qa_b, dqa_b, ddqa_b, guess, single, "qa, dqa, ddqa", step,
-                        dq_idle=general[0], weights=general[1])
+                        dq_idle=general[0], weights=general[1], general=True)
     else:
-        for_each_sample(chain, qa_b, dqa_b, ddqa_b, guess, single, "qa, dqa, ddqa", step)
+        for_each_sample(chain, qa_b, dqa_b, ddqa_b, guess, single, "qa, dqa, ddqa", step,
+                        general=True)
     return tau[0] if single else tau

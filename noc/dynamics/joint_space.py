@@ -71,7 +71,7 @@ def joint_space_model(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, *,
         Q[k], V[k] = s.q, s.dq
         return Cm[k], Im[k], V[k]
 
-    for_each_sample(chain, qa_b, dqa_b, None, guess, single, "qa, dqa", step)
+    for_each_sample(chain, qa_b, dqa_b, None, guess, single, "qa, dqa", step, general=True)
     if single:
         return JointSpaceModel(Im[0], Cm[0], G[0], Q[0], V[0])
     return JointSpaceModel(Im, Cm, G, Q, V)

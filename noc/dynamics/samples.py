@@ -24,6 +24,12 @@ from .friction import Friction
 __all__ = ["Method", "check_method", "checked", "for_each_sample", "friction_law", "general_inputs",
            "validated"]
 
+_NOT_GENERAL = ("this function (the derivatives, the regressor) is not computed yet for a "
+                "chain with idle coordinates or redundant actuation (chain.idle, "
+                "chain.internal_forces); noc.inverse_dynamics, noc.inverse_dynamics_result "
+                "and noc.forward_dynamics are")
+
+
 def check_method(method: str) -> None:
     """Refuse a method other than ``"fast"`` and ``"noc"`` (:class:`~noc.errors.InvalidChain`)."""
     if method not in ("fast", "noc"):
@@ -128,7 +134,7 @@ def for_each_sample(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
                     ddqa: np.ndarray | None, guess: np.ndarray | None, single: bool,
                     names: str, step: Callable[[int, State], tuple[np.ndarray, ...]], *,
                     dq_idle: np.ndarray | None = None,
-                    weights: np.ndarray | None = None) -> None:
+                    weights: np.ndarray | None = None, general: bool = False) -> None:
     """Run ``step(k, state)`` on the state of every sample of validated batches.
 
     The one per-sample loop of the public functions. qa, dqa (and ddqa, or None for states
@@ -144,9 +150,13 @@ def for_each_sample(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
     Samples whose condition number of Phi_u exceeds :data:`~noc.model.tracking.NEAR_SINGULAR`
     give one :class:`~noc.errors.NearSingularity` warning naming them. ``dq_idle`` (N, ni)
     gives each state its idle velocities and ``weights`` (na,) its actuator weights
-    (:func:`general_inputs`).
+    (:func:`general_inputs`). Only callers that handle chains with idle coordinates or
+    redundant actuation (:mod:`noc.sample.hybrid`) pass ``general``; for the others such a
+    chain is refused.
 
     Raises:
+        InvalidChain: the chain has idle coordinates or redundant actuation and the caller
+            does not handle them (``general`` False).
         NocError: any error of a sample; in a batch with ``sample`` set to its row.
     """
     complete = State._complete
@@ -161,6 +171,8 @@ def for_each_sample(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
                 s = complete(chain, qa[k], dqa[k], None if ddqa is None else ddqa[k],
                              guess[k] if independent else guess, previous,
                              None if dq_idle is None else dq_idle[k])
+                if not general and chain._idle is not None:
+                    raise InvalidChain(_NOT_GENERAL)
                 s._weights = weights
                 check_result(step(k, s), names, row)
             except NocError as exc:

@@ -17,10 +17,12 @@ has no q-sized counterpart, so q is never indexed by ``idx_u``; it only changes 
 (``q_reference``, ``q_guess``) are brought onto the manifold by ``pin.normalize`` (unit
 quaternions and unit complex numbers); a closed-form completion must return one that already is.
 
-Degrees of freedom: ``dof = nv - rank(Phi)`` must equal the number of actuated joints, else
-:class:`~noc.errors.MobilityError`. Closure rows may be redundant (``nc > rank``: a planar loop
-closed by a 3-D point or a weld, a parallelogram); the closure forces then have statically
-indeterminate components (:meth:`noc.State.closure_forces_determined`). The count
+Degrees of freedom: ``dof = nv - rank(Phi)`` (``chain.dof``). Every motion left free with the
+actuators locked must be an idle spin (``chain.idle``, :mod:`noc.model.idle`), else
+:class:`~noc.errors.MobilityError`; more actuated joints than the motions they drive is
+redundant actuation (``chain.internal_forces``). Closure rows may be redundant (``nc > rank``:
+a planar loop closed by a 3-D point or a weld, a parallelogram); the closure forces then have
+statically indeterminate components (:meth:`noc.State.closure_forces_determined`). The count
 (:class:`Mobility`, ``chain.mobility``) is made once: at construction by an SVD of Phi at
 ``q_reference`` if it closes the loops (within max(1e3 ``tol``, 1e-10)); otherwise at the first
 closed state whose L is formed, where a NOC that solves proves dof = na without an SVD and a

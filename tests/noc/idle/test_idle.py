@@ -240,3 +240,12 @@ def test_the_completion_does_not_drift_the_idle_coordinates():
     res = noc.inverse_dynamics_result(chain, qa, np.zeros_like(qa), np.zeros_like(qa))
     gap = np.linalg.norm(pin.difference(chain.model, res.q[0], res.q[-1]))
     assert gap < 1e-6
+
+
+def test_the_derivatives_and_the_regressor_are_refused_clearly(chain):
+    qa, dqa, ddqa = (x[1] for x in motion(chain))
+    for call in (lambda: noc.inverse_dynamics_derivatives(chain, qa, dqa, ddqa),
+                 lambda: noc.forward_dynamics_derivatives(chain, qa, dqa, ddqa),
+                 lambda: noc.regressor(chain, qa, dqa, ddqa)):
+        with pytest.raises(noc.InvalidChain, match="not computed yet for a chain with idle"):
+            call()
