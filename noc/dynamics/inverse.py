@@ -133,7 +133,7 @@ def inverse_dynamics_result(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray,
             general["E"].append(s.internal_force_directions())
             general["v"].append(s.idle_velocity())
             general["a"].append(s.idle_acceleration())
-        if redundant:
+        if redundant or chain._idle is not None:
             determined[k] = s.closure_forces_determined()
         Q[k], V[k], A[k] = s.q, s.dq, s.ddq
         if chain.nc:

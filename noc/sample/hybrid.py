@@ -264,6 +264,15 @@ class HybridTerms:
 
     # ------------------------------------------------------------------ the state's terms
 
+    @property
+    def rank(self: Sample) -> int:
+        """The rank of Phi here: nv - na (:attr:`ForceTerms.rank`), or nv - dof if general."""
+        chain = self.chain
+        if chain._idle is None:
+            return ForceTerms.rank.fget(self)  # type: ignore[attr-defined]
+        _ = self.X
+        return chain.nv - chain.dof
+
     def inverse_dynamics(self: Sample, tau_f: np.ndarray | None = None,
                          method: Method = "fast") -> np.ndarray:
         """Actuator forces (eq. 27, 29, 30), (na,) [N or N m]: :meth:`ForceTerms.inverse_dynamics`.

@@ -249,3 +249,15 @@ def test_the_derivatives_and_the_regressor_are_refused_clearly(chain):
                  lambda: noc.regressor(chain, qa, dqa, ddqa)):
         with pytest.raises(noc.InvalidChain, match="not computed yet for a chain with idle"):
             call()
+
+
+def test_the_rank_and_the_determined_closure_forces(chain):
+    qa, dqa, ddqa = (x[2] for x in motion(chain))
+    s = noc.State.from_actuated(chain, qa, dqa, ddqa)
+    Phi = noc.Phi(chain, s.q)
+    assert s.rank == np.linalg.matrix_rank(Phi, 1e-9 * np.abs(Phi).max()) == chain.nv - chain.dof
+    res = noc.inverse_dynamics_result(chain, qa, dqa, ddqa)
+    N = s.closure_force_null_space()
+    assert N.shape == (chain.nc, chain.nc - s.rank)
+    assert np.abs(Phi.T @ N).max(initial=0.0) < 1e-10
+    assert res.closure_forces_determined.shape == (chain.nc,)
