@@ -39,7 +39,7 @@ import pinocchio as pin
 from ..errors import MobilityError
 
 __all__ = ["IDLE_RTOL", "IdleAnalysis", "IdleCoordinate", "aligned", "analyse",
-           "connection_velocity", "null_basis"]
+           "connection_points", "connection_velocity", "null_basis"]
 
 #: Point velocities (per unit idle velocity) below IDLE_RTOL times max(1, the largest entry of
 #: the connection-point Jacobian) count as zero; singular values below RANK_RTOL (of
@@ -146,6 +146,19 @@ def _connections(chain, data: pin.Data) -> list[list[tuple[str, np.ndarray]]]:
             frame = model.frames[f]
             out[frame.parentJoint].append((frame.name, data.oMf[f].translation.copy()))
     return out
+
+
+def connection_points(chain, q: np.ndarray) -> np.ndarray:
+    """Every body's connection points at q (nq,), stacked, (k, 3) [m] in {B}.
+
+    The idle spins do not move them: two closed configurations with the same points differ
+    only by idle coordinates (:func:`noc.assembly_modes` counts them as one mode).
+    """
+    model = chain.model
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    pts = [p for points in _connections(chain, data) for _, p in points]
+    return np.array(pts) if pts else np.zeros((0, 3))
 
 
 def connection_velocity(chain, q: np.ndarray, directions: np.ndarray) -> np.ndarray:

@@ -6,7 +6,9 @@ mode of the reference pose (reached by the completion's continuation,
 (:func:`noc.model.closing.solve_closure`) reaches from many seeded starts. Two closed
 configurations are one mode when ``pin.difference`` between them, with the angle of every
 one-dof revolute joint taken modulo 2 pi (a joint turned by a full turn is the same pose), is
-below :data:`SAME`. Each mode has its signature (the sign of det Phi_u,
+below :data:`SAME`; for a chain with idle coordinates, when every connection point of every
+body (:func:`noc.model.idle.connection_points`) is within :data:`SAME` (a spin of a rod is not
+another mode). Each mode has its signature (the sign of det Phi_u,
 :func:`noc.model.tracking.signature`) and its distance from the reference pose.
 """
 
@@ -22,6 +24,7 @@ from ..errors import NocError, NotConverged, ShapeError
 from ..validation import as_vector
 from .chain import ClosedChain, check_chain
 from .closing import solve_closure
+from .idle import connection_points
 from .tracking import signature
 
 __all__ = ["SAME", "AssemblyMode", "assembly_modes", "pose_distance"]
@@ -86,6 +89,14 @@ def _near(chain: ClosedChain, ref: np.ndarray, q: np.ndarray) -> np.ndarray:
     return out
 
 
+def _same(chain: ClosedChain, p: np.ndarray, q: np.ndarray) -> bool:
+    """Whether two closed configurations are one mode (see the module notes)."""
+    if chain.idle:
+        gap = connection_points(chain, p) - connection_points(chain, q)
+        return float(np.abs(gap).max(initial=0.0)) <= SAME
+    return float(np.linalg.norm(pose_distance(chain, p, q))) <= SAME
+
+
 def assembly_modes(chain: ClosedChain, qa: np.ndarray, *, starts: int = 64,
                    seed: int = 0) -> tuple[AssemblyMode, ...]:
     """The distinct closed configurations (assembly modes) of ``chain`` at ``qa``.
@@ -132,7 +143,7 @@ def assembly_modes(chain: ClosedChain, qa: np.ndarray, *, starts: int = 64,
         except NotConverged:
             continue
         q = chain.newton(qa, q)  # to round-off
-        if all(np.linalg.norm(pose_distance(chain, p, q)) > SAME for p, _ in found):
+        if not any(_same(chain, p, q) for p, _ in found):
             found.append((q, False))
     modes = []
     for q, is_ref in found:
@@ -140,6 +151,7 @@ def assembly_modes(chain: ClosedChain, qa: np.ndarray, *, starts: int = 64,
         _, P = chain._evaluate(q)
         Pu = P[:, chain.idx_u]
         s = np.linalg.svd(Pu, compute_uv=False) if Pu.size else np.ones(1)
+        s = s[:len(s) - len(chain.idle)] if len(chain.idle) < len(s) else s  # idle: rank nu - ni
         modes.append(AssemblyMode(q, signature(chain, P),
                                   float(np.linalg.norm(pose_distance(chain, ref, q))),
                                   float(s[0] / s[-1]) if s[-1] > 0 else math.inf, is_ref))

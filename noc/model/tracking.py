@@ -29,7 +29,9 @@ given: it defines its own mode.
 With idle coordinates (:mod:`noc.model.idle`) Phi_u is rank deficient: the predictor and
 Newton's steps are minimum-norm (no step along the idle directions) and the signature is the
 sign of det of the reduced block, Phi_u Q_ref on nu - ni rows (Q_ref: the complement of the
-idle directions at the reference). With redundant actuation the completion drives the chain by
+idle directions at the reference): continuous along a motion, so that a crossing is told, but
+it depends on the spins, so two modes found apart may share it. With redundant actuation the
+completion drives the chain by
 ``analysis.drivers`` and checks the other actuated joints (:mod:`noc.model.driven`).
 """
 

@@ -261,3 +261,14 @@ def test_the_rank_and_the_determined_closure_forces(chain):
     assert N.shape == (chain.nc, chain.nc - s.rank)
     assert np.abs(Phi.T @ N).max(initial=0.0) < 1e-10
     assert res.closure_forces_determined.shape == (chain.nc,)
+
+
+def test_a_spin_is_not_another_assembly_mode():
+    chain = ic.fivebar_rod_chain()
+    modes = noc.assembly_modes(chain, chain.qa_of(chain.q_reference), starts=16)
+    # the five-bar's tip above or below the line of the elbows, the rod spun anyhow: 2 modes
+    assert len(modes) == 2 and modes[0].reference
+    gap = idle_mod.connection_points(chain, modes[0].q) - idle_mod.connection_points(
+        chain, modes[1].q)
+    assert np.abs(gap).max() > 0.1
+    assert all(np.isfinite(m.condition_number) for m in modes)
