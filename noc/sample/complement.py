@@ -57,8 +57,10 @@ class Complement:
         Phi: constraint Jacobian (eq. 5), shape (nc, nv).
         Phi_a: its actuated columns (eq. 7), shape (nc, na).
         Phi_u: its passive columns (eq. 7), shape (nc, nv - na).
-        Phi_u_pinv: pseudo-inverse of Phi_u, shape (nv - na, nc).
-        condition_number: condition number of Phi_u (2-norm, by the SVD).
+        Phi_u_pinv: pseudo-inverse of Phi_u, shape (nv - na, nc) (with idle coordinates,
+            truncated at rank nu - ni: the minimum-norm solves).
+        condition_number: condition number of Phi_u (2-norm, by the SVD; with idle
+            coordinates, of its nu - ni non-zero singular values).
         L: joint orthogonal complement (eq. 11), shape (nv, na), rows in velocity order.
         idx_u: velocity indices of the passive joints, shape (nv - na,).
     """
@@ -100,9 +102,18 @@ def complement(chain: ClosedChain, q: np.ndarray) -> Complement:
     s = _state(chain, q)
     Lm = s.L
     Pu = s.Phi_u
-    pinv = np.linalg.pinv(Pu) if Pu.size else np.zeros((Pu.shape[1], Pu.shape[0]))
+    if chain._idle is not None and chain._idle.idle:  # rank nu - ni: the truncated pinv
+        pinv = _truncated_pinv(Pu, Pu.shape[1] - len(chain.idle))
+    else:
+        pinv = np.linalg.pinv(Pu) if Pu.size else np.zeros((Pu.shape[1], Pu.shape[0]))
     return Complement(s.q.copy(), s.Phi, s.Phi_a, Pu, pinv, s.condition_number, Lm,
                       chain.idx_u)
+
+
+def _truncated_pinv(A: np.ndarray, rank: int) -> np.ndarray:
+    """The pseudo-inverse of A (m, n) truncated at ``rank`` (its idle directions dropped)."""
+    U, sv, Vt = np.linalg.svd(A, full_matrices=False)
+    return (Vt[:rank].T / sv[:rank]) @ U[:, :rank].T
 
 
 def Phi(chain: ClosedChain, q: np.ndarray) -> np.ndarray:

@@ -19,8 +19,8 @@ with S^T tau_a gives ddq back. The idle velocities are N^T dq, the idle accelera
 The generalized inertia seen by the actuators is the Schur complement
 I = L^T M L - L^T M N (N^T M N)^-1 N^T M L.
 
-Redundant actuation (``internal`` > 0). The given dqa, ddqa must keep the closures (|Phi dq|,
-|Phi ddq + gamma| at most ``CONSISTENT`` relative; else
+Redundant actuation (``internal`` > 0). The given dqa, ddqa must keep the closures
+(``|Phi dq|``, ``|Phi ddq + gamma|`` at most ``CONSISTENT`` relative; else
 :class:`~noc.errors.InconsistentActuation`). With B an orthonormal basis of null(Phi), the
 actuator forces solve (S B)^T tau_a = B^T (M ddq + h + tau_f); the default is the solution of
 least 2-norm, ``actuator_weights`` w > 0 give the least sum w_i tau_a,i^2. The internal-force

@@ -348,11 +348,16 @@ class State(HybridTerms, ComplementChecks, ForceTerms, BodyTerms, RateTerms):
 
     @property
     def condition_number(self) -> float:
-        """The 2-norm condition number of Phi_u (by the SVD; 1.0 without passive joints)."""
+        """The 2-norm condition number of Phi_u (by the SVD; 1.0 without passive joints).
+
+        With idle coordinates, of its nu - ni non-zero singular values.
+        """
         Pu = self._P[:, self.chain.idx_u]
         if Pu.size == 0:
             return 1.0
         s = np.linalg.svd(Pu, compute_uv=False)
+        ni = len(self.chain.idle) if self.chain._idle is not None else 0
+        s = s[:len(s) - ni] if ni < len(s) else s  # idle coordinates: the non-zero ones
         return float(s[0] / s[-1]) if s[-1] > 0.0 else float("inf")
 
     def passive(self, rhs: np.ndarray) -> np.ndarray:

@@ -272,3 +272,16 @@ def test_a_spin_is_not_another_assembly_mode():
         chain, modes[1].q)
     assert np.abs(gap).max() > 0.1
     assert all(np.isfinite(m.condition_number) for m in modes)
+
+
+def test_the_complement_record_of_an_idle_chain(chain):
+    qa, dqa, ddqa = (x[5] for x in motion(chain))
+    s = noc.State.from_actuated(chain, qa, dqa, ddqa)
+    comp = noc.complement(chain, s.q)
+    assert np.isfinite(comp.condition_number) and comp.condition_number < 1e6
+    assert np.abs(comp.Phi @ comp.L).max() < 1e-12
+    assert rel(comp.L, s.L) < 1e-12
+    # minimum norm: the pseudo-inverse's range has no idle component
+    N = s.idle_basis[chain.idx_u]
+    assert np.abs(N.T @ comp.Phi_u_pinv).max() < 1e-12
+    assert rel(comp.Phi_u @ comp.Phi_u_pinv @ comp.Phi_u, comp.Phi_u) < 1e-12
