@@ -285,3 +285,24 @@ def test_the_complement_record_of_an_idle_chain(chain):
     N = s.idle_basis[chain.idx_u]
     assert np.abs(N.T @ comp.Phi_u_pinv).max() < 1e-12
     assert rel(comp.Phi_u @ comp.Phi_u_pinv @ comp.Phi_u, comp.Phi_u) < 1e-12
+
+
+def test_friction_on_the_idle_joints():
+    # the idle accelerations include the friction of the spinning joints (no net force along
+    # the idle directions), and constraintDynamics under S^T tau_a - tau_f agrees (the rod's
+    # ball is three revolutes: one-dof joints, which friction needs)
+    chain = ic.fivebar_rod_chain()
+    qa, dqa, ddqa = (x[7] for x in motion(chain))
+    joints = sorted({j for c in chain.idle for j in c.joints} | set(chain.actuated))
+    friction = noc.Friction(viscous={j: 0.05 for j in joints})
+    v = np.full(len(chain.idle), 0.6)
+    res = noc.inverse_dynamics_result(chain, qa, dqa, ddqa, friction=friction, dq_idle=v)
+    plain = noc.inverse_dynamics_result(chain, qa, dqa, ddqa, dq_idle=v)
+    assert np.abs(res.idle_acceleration - plain.idle_acceleration).max() > 1e-6
+    tau_f = friction.torques(chain, res.dq)
+    model = chain.model
+    data = model.createData()
+    w = pin.rnea(model, data, res.q, res.dq, res.ddq) + tau_f
+    N = noc.State.from_actuated(chain, qa, dqa, ddqa, dq_idle=v).idle_basis
+    assert np.abs(N.T @ w).max() < 1e-10 * max(1.0, np.abs(w).max())
+    assert noc.check_constraint_dynamics(chain, qa, dqa, ddqa, friction=friction).ok()
