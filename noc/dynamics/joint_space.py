@@ -2,6 +2,10 @@
 
 I ddqa + C dqa - tau_g = tau_a,  I = T^T M T,  C = T^T M T_dot + T^T Omega M T,
 tau_g = T^T w_g.
+
+A chain with idle coordinates (:mod:`noc.model.idle`) has the hybrid model of
+:meth:`noc.State.joint_space_model` (no force along the idle directions, zero idle velocity):
+I is the Schur complement that the actuators see; a redundantly actuated chain is refused.
 """
 
 from __future__ import annotations

@@ -342,18 +342,46 @@ class HybridTerms:
         return self._general_forward(tau_a, tau_f)
 
     def joint_space_model(self: Sample) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """I, C, tau_g of eq. 32-33: :meth:`BodyTerms.joint_space_model` (common chains only).
+        """I, C, tau_g of eq. 32-33: :meth:`BodyTerms.joint_space_model`, or the hybrid one.
+
+        With idle coordinates (zero idle velocity), tau_a = I ddqa + C dqa - tau_g with
+        Pi = 1 - M N (N^T M N)^-1 N^T (no force along the idle directions):
+        I = L^T Pi M L (the Schur complement), C = L^T Pi (M L_dot + C_tree L) (C_tree:
+        Pinocchio's Coriolis matrix) and tau_g = -L^T Pi g. C is one factorisation of the
+        velocity terms; I_dot - 2 C is not skew-symmetric here.
 
         Raises:
-            InvalidChain: the chain has idle coordinates or redundant actuation.
+            InvalidChain: the chain is redundantly actuated, or the state has idle velocities.
         """
-        if self.chain._idle is not None:
+        analysis = self.chain._idle
+        if analysis is None:
+            return BodyTerms.joint_space_model(self)
+        dq = self._need("dq")
+        spin = float(np.abs(self.idle_velocity()).max(initial=0.0))
+        if analysis.internal or spin > 1e-12 * max(1.0, float(np.abs(dq).max())):
             self._refuse_joint_space()
-        return BodyTerms.joint_space_model(self)
+        if "jsm" not in self._cache:
+            chain = self.chain
+            model, data = chain.model, self._own("jac")
+            Mq, Lm, N = self._mass_matrix(), self.L, self.idle_basis
+            MN = Mq @ N
+
+            def project(x: np.ndarray) -> np.ndarray:  # Pi x = x - M N (N^T M N)^+ N^T x
+                return x - MN @ _solve_sym(N.T @ MN, N.T @ x)
+
+            Cq = pin.computeCoriolisMatrix(model, data, self.q, dq)
+            g = pin.computeGeneralizedGravity(model, data, self.q)
+            self._have.discard("dJ")
+            L_dot = self.L_dot() if chain.nc else np.zeros_like(Lm)
+            inertia = Lm.T @ project(Mq @ Lm)
+            coriolis = Lm.T @ project(Mq @ L_dot + Cq @ Lm)
+            tau_g = -(Lm.T @ project(g))
+            self._cache["jsm"] = (0.5 * (inertia + inertia.T), coriolis, tau_g)
+        return self._cache["jsm"]  # type: ignore[return-value]
 
     def _refuse_joint_space(self: Sample) -> None:
-        raise InvalidChain("the joint-space model (I, C, tau_g) of a chain with idle "
-                           "coordinates or redundant actuation is not computed; use "
+        raise InvalidChain("the joint-space model (I, C, tau_g) of a redundantly actuated "
+                           "chain, or of a state with idle velocities, is not computed; use "
                            "noc.inverse_dynamics and noc.forward_dynamics, which are")
 
     def _refuse_literal(self: Sample) -> None:

@@ -225,10 +225,28 @@ def test_forward_dynamics_inverts_the_hybrid_inverse(chain):
     assert rel(ddqa_2, ddqa[2]) < TOL
 
 
-def test_the_joint_space_model_is_refused_clearly(chain):
-    qa, dqa, _ = motion(chain)
+def test_the_joint_space_model_gives_the_hybrid_forces(chain):
+    qa, dqa, ddqa = motion(chain)
+    jsm = noc.joint_space_model(chain, qa, dqa)
+    tau = noc.inverse_dynamics(chain, qa, dqa, ddqa)
+    assert rel(jsm.tau_a(dqa, ddqa), tau) < TOL
+    assert rel(jsm.q, noc.inverse_dynamics_result(chain, qa, dqa, ddqa).q) < 1e-15
+    # the parts separately: gravity at rest, the inertia from two accelerations
+    s = noc.State.from_actuated(chain, qa[3], np.zeros(chain.na), np.zeros(chain.na),
+                                q_guess=jsm.q[3])
+    I3, _, g3 = s.joint_space_model()
+    assert rel(-g3, s.inverse_dynamics()) < TOL
+    assert rel(I3, s.generalized_inertia()) < TOL
+    assert np.all(np.linalg.eigvalsh(I3) > 0.0)
+    # planted fault: the tree's inertia without the idle projection gives other forces
+    Lm = s.L
+    Mq = pin.crba(chain.model, chain.model.createData(), s.q)
+    Mq = np.triu(Mq) + np.triu(Mq, 1).T
+    assert rel(Lm.T @ Mq @ Lm, I3) > 1e-6
+    # with idle velocities the state's model is refused
+    v = noc.State.from_actuated(chain, qa[3], dqa[3], dq_idle=np.ones(len(chain.idle)))
     with pytest.raises(noc.InvalidChain, match="joint-space model"):
-        noc.joint_space_model(chain, qa[0], dqa[0])
+        v.joint_space_model()
 
 
 def test_the_completion_does_not_drift_the_idle_coordinates():
