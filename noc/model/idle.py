@@ -31,6 +31,7 @@ Phi_u Q_ref (Q_ref an orthonormal basis of the complement of N_u at the referenc
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -38,13 +39,18 @@ import pinocchio as pin
 
 from ..errors import MobilityError
 
-__all__ = ["IDLE_RTOL", "IdleAnalysis", "IdleCoordinate", "aligned", "analyse",
+__all__ = ["IDLE_RTOL", "NEAR_IDLE_RTOL", "IdleAnalysis", "IdleCoordinate", "aligned", "analyse",
            "connection_points", "connection_velocity", "null_basis"]
 
 #: Point velocities (per unit idle velocity) below IDLE_RTOL times max(1, the largest entry of
 #: the connection-point Jacobian) count as zero; singular values below RANK_RTOL (of
 #: :mod:`noc.model.mobility`) times the largest count as zero.
 IDLE_RTOL = 1e-8
+
+#: Free motions whose connection points move by less than NEAR_IDLE_RTOL times the scale are
+#: accepted as idle with a warning (a CAD file's joint origins a fraction of a millimetre off
+#: the rod's line); above, they are a real passive freedom.
+NEAR_IDLE_RTOL = 1e-2
 
 _RANK_RTOL = 1e-9  # the mobility count's (noc.model.mobility.RANK_RTOL), without the import
 _FREE_JOINTS = ("JointModelFreeFlyer", "JointModelPlanar", "JointModelTranslation")
@@ -199,8 +205,11 @@ def _rows(chain, q: np.ndarray) -> tuple[np.ndarray, list[tuple[int, str]]]:
     return (np.vstack(rows) if rows else np.zeros((0, model.nv))), owners
 
 
-def _groups(N: np.ndarray) -> list[np.ndarray]:
-    """N's span cut into blocks with disjoint supports: a list of (nv, k_i) orthonormal."""
+def _groups(N: np.ndarray, small: float = 1e-12) -> list[np.ndarray]:
+    """N's span cut into blocks with disjoint supports: a list of (nv, k_i) orthonormal.
+
+    Entries below ``small`` times a vector's largest do not count in its support.
+    """
     ni = N.shape[1]
     # reduced row-echelon form of N^T with partial pivoting on columns
     R = N.T.copy()
@@ -219,8 +228,7 @@ def _groups(N: np.ndarray) -> list[np.ndarray]:
                 R[i] -= R[i, col] * R[row]
         pivots.append(col)
         row += 1
-    R[np.abs(R) < 1e-12] = 0.0
-    support = [set(np.flatnonzero(r)) for r in R]
+    support = [set(np.flatnonzero(np.abs(r) > small * np.abs(r).max())) for r in R]
     label = list(range(ni))
     for a in range(ni):  # union of overlapping supports
         for b in range(a + 1, ni):
@@ -257,7 +265,7 @@ def analyse(chain, q: np.ndarray, P: np.ndarray, where: str = "reference") -> Id
         W = C @ Z
         scale = max(1.0, float(np.abs(C).max(initial=0.0)))
         _, s, Vt = np.linalg.svd(W) if W.size else (None, np.zeros(0), np.eye(Z.shape[1]))
-        moving = int(np.count_nonzero(s > IDLE_RTOL * scale))
+        moving = int(np.count_nonzero(s > NEAR_IDLE_RTOL * scale))
         if moving:
             worst = W @ Vt[0]
             blocks = np.linalg.norm(worst[: 3 * (len(worst) // 3)].reshape(-1, 3), axis=1) \
@@ -275,10 +283,20 @@ def analyse(chain, q: np.ndarray, P: np.ndarray, where: str = "reference") -> Id
                                 "at the first state that closes the loops",
                                 reason=reason, idle=Z.shape[1] - moving,
                                 missing=moving)
+        near = float(s[0]) / scale if s.size else 0.0
+        if near > IDLE_RTOL:
+            _warn_nearly_idle(chain, W, Vt, owners, near, int(np.count_nonzero(
+                s > IDLE_RTOL * scale)))
         N = Z
-    groups = _groups(N) if N.shape[1] else []
+    else:
+        near = 0.0
+    groups = _groups(N, max(1e-12, min(0.1, 10.0 * near))) if N.shape[1] else []
     N = np.hstack(groups) if groups else np.zeros((nv, 0))
-    idle = tuple(_named(chain, q, g[:, i]) for g in groups for i in range(g.shape[1]))
+    if N.shape[1]:  # the closest orthonormal basis (groups of nearly idle spins overlap)
+        U, _, Vt2 = np.linalg.svd(N, full_matrices=False)
+        N = U @ Vt2
+    idle = tuple(_named(chain, q, N[:, i], max(1e-10, min(0.1, 10.0 * near)))
+                 for i in range(N.shape[1]))
     N = np.column_stack([c.direction for c in idle]) if idle else N
     Q_u = null_basis(N[idx_u].T)[0] if idle else np.eye(len(idx_u))
     # the driven motions: B with N projected out; its actuated rows, rank dof - ni
@@ -294,8 +312,27 @@ def analyse(chain, q: np.ndarray, P: np.ndarray, where: str = "reference") -> Id
     return IdleAnalysis(dof, rank, idle, N, Q_u, drivers, max(chain.na - driven, 0))
 
 
-def _named(chain, q: np.ndarray, n: np.ndarray) -> IdleCoordinate:
-    """The idle coordinate along unit n (nv,): its bodies, joints, name; sign fixed."""
+def _warn_nearly_idle(chain, W: np.ndarray, Vt: np.ndarray, owners: list, near: float,
+                      count: int) -> None:
+    """One warning: ``count`` free motions are idle spins only to ``near`` (relative)."""
+    worst = W @ Vt[0]
+    blocks = np.linalg.norm(worst.reshape(-1, 3), axis=1)
+    k = int(np.argmax(blocks))
+    j, what = owners[k]
+    link = _link_names(chain.model)[j]
+    warnings.warn(
+        f"{count} motion(s) left free with the actuators locked are idle spins only nearly: "
+        f'they move {what} of body "{link}" by up to {float(blocks[k]):.3g} m/s per rad/s '
+        f"({near:.2g} of the scale; the file's joint origins may be a little off the rods' "
+        "lines); they are treated as idle coordinates (no force on them, zero velocity "
+        "unless given)", UserWarning, stacklevel=2)
+
+
+def _named(chain, q: np.ndarray, n: np.ndarray, small: float = 1e-10) -> IdleCoordinate:
+    """The idle coordinate along unit n (nv,): its bodies, joints, name; sign fixed.
+
+    Joints and bodies that move less than ``small`` (relative) along it are not named.
+    """
     model = chain.model
     k = int(np.argmax(np.abs(n)))
     n = n if n[k] > 0 else -n
@@ -307,24 +344,21 @@ def _named(chain, q: np.ndarray, n: np.ndarray) -> IdleCoordinate:
     turning = []
     for j in range(1, model.njoints):
         w = pin.getJointJacobian(model, data, j, pin.WORLD)[3:] @ n
-        if float(np.linalg.norm(w)) > 1e-8:
+        if float(np.linalg.norm(w)) > max(1e-8, small):
             turning.append((float(np.linalg.norm(w)), j))
     joints = tuple(model.names[j] for j in range(1, model.njoints)
                    if np.abs(n[model.joints[j].idx_v:model.joints[j].idx_v
-                               + model.joints[j].nv]).max() > 1e-10)
-    # the body that spins about a line: two distinct connection points, fastest first
-    best = None
-    for _, j in sorted(turning, reverse=True):
+                               + model.joints[j].nv]).max() > small)
+    # the body that spins about a line: two distinct connection points; the fastest and
+    # longest line first (a rod rather than a link inside its ball)
+    best, score = None, 0.0
+    for w, j in turning:
         pts = points[j]
         for a in range(len(pts)):
             for b in range(a + 1, len(pts)):
-                if np.linalg.norm(pts[a][1] - pts[b][1]) > 1e-9:
-                    best = (j, pts[a][0], pts[b][0])
-                    break
-            if best:
-                break
-        if best:
-            break
+                length = float(np.linalg.norm(pts[a][1] - pts[b][1]))
+                if length > 1e-9 and w * length > score:
+                    best, score = (j, pts[a][0], pts[b][0]), w * length
     if best is None and turning:
         j = sorted(turning, reverse=True)[0][1]
         name = f"spin of {links[j]} about its point {points[j][0][0] if points[j] else ''}"

@@ -68,8 +68,12 @@ def _fivebar_angles(qa) -> dict[str, float]:
     return {"crank1": t1, "elbow1": -w1 - t1, "crank2": t2}, p, a2
 
 
-def fivebar_rod(extra=None):
-    """The five-bar with a ball-ended rod: (model, closures, q_reference, actuated)."""
+def fivebar_rod(extra=None, offset=0.0):
+    """The five-bar with a ball-ended rod: (model, closures, q_reference, actuated).
+
+    ``offset`` [m] moves the ball's middle revolute ``b_y`` along its axis off the ball's
+    centre (a CAD file's rounding): the spin is then idle only nearly.
+    """
     m = pin.Model()
     m.gravity = pin.Motion(np.array([0.0, 0.0, -9.81]), np.zeros(3))
     light = pin.Inertia(1e-3, np.zeros(3), 1e-6 * np.eye(3))
@@ -80,7 +84,7 @@ def fivebar_rod(extra=None):
     c2 = _revolute(m, 0, "crank2", "y", [GROUND, 0, 0], _inertia(1.2, [CRANK / 2, 0, 0],
                                                                 [2e-4, 0.04, 0.04], 3))
     bx = _revolute(m, c2, "b_x", "x", [CRANK, 0, 0], light)
-    by = _revolute(m, bx, "b_y", "y", [0, 0, 0], light)
+    by = _revolute(m, bx, "b_y", "y", [0, offset, 0], light)
     angles, p, a2 = _fivebar_angles(QA5)
     # the rod's frame: at A2, x along A2 -> P at the reference (b_* = 0)
     u = np.array([p[0] - a2[0], 0.0, p[1] - a2[1]])
@@ -89,7 +93,8 @@ def fivebar_rod(extra=None):
     R_crank2 = pin.utils.rotate("y", t2)
     R_rod = R_crank2.T @ _frame(u)  # in crank2's (= b_y's at zero) frame
     rod_inertia = _inertia(0.9, [0.45 * ROD, 0.02, -0.01], [0.02, 0.05, 0.06], 4)
-    rod = m.addJoint(by, pin.JointModelRZ(), pin.SE3(R_rod, np.zeros(3)), "b_z")
+    rod = m.addJoint(by, pin.JointModelRZ(), pin.SE3(R_rod, np.array([0.0, -offset, 0.0])),
+                     "b_z")
     m.appendBodyToJoint(rod, rod_inertia, pin.SE3.Identity())
     m.addFrame(pin.Frame("rod", rod, pin.SE3.Identity(), pin.FrameType.BODY))
     extra_joint = None

@@ -324,3 +324,18 @@ def test_friction_on_the_idle_joints():
     N = noc.State.from_actuated(chain, qa, dqa, ddqa, dq_idle=v).idle_basis
     assert np.abs(N.T @ w).max() < 1e-10 * max(1.0, np.abs(w).max())
     assert noc.check_constraint_dynamics(chain, qa, dqa, ddqa, friction=friction).ok()
+
+
+def test_a_nearly_idle_spin_is_accepted_with_a_warning_a_far_one_refused():
+    # b_y 0.1 mm off the ball's centre along its axis: the spin moves b_y's origin a little
+    m, closures, q, actuated = ic.fivebar_rod(offset=1e-4)
+    with pytest.warns(UserWarning, match="idle spins only nearly") as caught:
+        chain = noc.ClosedChain(m, closures, actuated, q_reference=q)
+    assert "b_y" in str(caught[0].message)
+    assert len(chain.idle) == 1 and chain.idle[0].name.startswith("spin of rod about its line")
+    qa, dqa, ddqa = motion(chain)
+    assert noc.check_constraint_dynamics(chain, qa, dqa, ddqa).ok()
+    # 5 cm off: a real freedom of the ball's links, refused
+    m, closures, q, actuated = ic.fivebar_rod(offset=0.05)
+    with pytest.raises(noc.MobilityError, match="not an idle spin"):
+        noc.ClosedChain(m, closures, actuated, q_reference=q)
