@@ -133,12 +133,16 @@ def test_planted_fault_a_heavier_platform_in_the_mjcf_changes_the_forces(urdf_ch
 
 
 def test_without_the_spherical_retyping_the_chain_has_one_degree_of_freedom(tmp_path):
-    """s1 left a revolute: nv 7, rank 6, 1 DoF for 3 motors: a MobilityError, not forces."""
+    """s1 left a revolute: nv 7, rank 6, 1 DoF for 3 motors: redundantly actuated (issue 24),
+    so three independent motor motions are refused as inconsistent, not given forces."""
     closures = tmp_path / "robot.yaml"
     closures.write_text("\n".join(line for line in YAML.read_text().splitlines()
                                   if not line.startswith("joint_")) + "\n")
-    with pytest.raises(noc.MobilityError):
-        noc.chain_from_urdf(URDF, closures=closures)
+    chain = noc.chain_from_urdf(URDF, closures=closures)
+    assert (chain.dof, chain.idle, chain.internal_forces) == (1, (), 2)
+    qa = chain.qa_of(chain.q_reference) + np.array([0.01, -0.01, 0.02])
+    with pytest.raises(noc.InconsistentActuation):
+        noc.inverse_dynamics(chain, qa, np.zeros(3), np.zeros(3))
 
 
 # --------------------------------------------------------------------- kinematics
