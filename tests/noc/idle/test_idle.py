@@ -339,3 +339,17 @@ def test_a_nearly_idle_spin_is_accepted_with_a_warning_a_far_one_refused():
     m, closures, q, actuated = ic.fivebar_rod(offset=0.05)
     with pytest.raises(noc.MobilityError, match="not an idle spin"):
         noc.ClosedChain(m, closures, actuated, q_reference=q)
+
+
+def test_a_pendulum_called_idle_fails_the_idle_check(monkeypatch):
+    # planted fault: with the acceptance loosened, the pendulum's swing is taken for idle;
+    # the connection-point check along chain.idle then fails, as it must
+    monkeypatch.setattr(idle_mod, "NEAR_IDLE_RTOL", 1e3)
+    m, closures, q, actuated = ic.pendulum("revolute")
+    with pytest.warns(UserWarning, match="only nearly"):
+        chain = noc.ClosedChain(m, closures, actuated, q_reference=q)
+    N = np.column_stack([c.direction for c in chain.idle])
+    assert np.abs(idle_mod.connection_velocity(chain, chain.q_reference, N)).max() > 0.05
+    good = ic.fivebar_rod_chain()
+    Ng = np.column_stack([c.direction for c in good.idle])
+    assert np.abs(idle_mod.connection_velocity(good, good.q_reference, Ng)).max() < 1e-12
