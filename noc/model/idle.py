@@ -256,7 +256,7 @@ def analyse(chain, q: np.ndarray, P: np.ndarray, where: str = "reference") -> Id
     idx_a, idx_u = chain.idx_a, chain.idx_u
     B, rank = null_basis(P) if chain.nc else (np.eye(nv), 0)
     dof = nv - rank
-    Zu, rank_u = null_basis(P[:, idx_u]) if chain.nc else (np.eye(len(idx_u)), 0)
+    Zu = null_basis(P[:, idx_u])[0] if chain.nc else np.eye(len(idx_u))
     Z = np.zeros((nv, Zu.shape[1]))
     Z[idx_u] = Zu
     N = np.zeros((nv, 0))
@@ -308,7 +308,6 @@ def analyse(chain, q: np.ndarray, P: np.ndarray, where: str = "reference") -> Id
         drivers = np.sort(piv[:driven])
     else:
         drivers = np.arange(chain.na)
-    del rank_u
     return IdleAnalysis(dof, rank, idle, N, Q_u, drivers, max(chain.na - driven, 0))
 
 
