@@ -2,6 +2,10 @@
 
 I ddqa + C dqa - tau_g = tau_a,  I = T^T M T,  C = T^T M T_dot + T^T Omega M T,
 tau_g = T^T w_g.
+
+A chain with idle coordinates (:mod:`noc.model.idle`) has the hybrid model of
+:meth:`noc.State.joint_space_model` (no force along the idle directions, zero idle velocity):
+I is the Schur complement that the actuators see; a redundantly actuated chain is refused.
 """
 
 from __future__ import annotations
@@ -71,7 +75,7 @@ def joint_space_model(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, *,
         Q[k], V[k] = s.q, s.dq
         return Cm[k], Im[k], V[k]
 
-    for_each_sample(chain, qa_b, dqa_b, None, guess, single, "qa, dqa", step)
+    for_each_sample(chain, qa_b, dqa_b, None, guess, single, "qa, dqa", step, general=True)
     if single:
         return JointSpaceModel(Im[0], Cm[0], G[0], Q[0], V[0])
     return JointSpaceModel(Im, Cm, G, Q, V)

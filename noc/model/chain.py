@@ -17,10 +17,12 @@ has no q-sized counterpart, so q is never indexed by ``idx_u``; it only changes 
 (``q_reference``, ``q_guess``) are brought onto the manifold by ``pin.normalize`` (unit
 quaternions and unit complex numbers); a closed-form completion must return one that already is.
 
-Degrees of freedom: ``dof = nv - rank(Phi)`` must equal the number of actuated joints, else
-:class:`~noc.errors.MobilityError`. Closure rows may be redundant (``nc > rank``: a planar loop
-closed by a 3-D point or a weld, a parallelogram); the closure forces then have statically
-indeterminate components (:meth:`noc.State.closure_forces_determined`). The count
+Degrees of freedom: ``dof = nv - rank(Phi)`` (``chain.dof``). Every motion left free with the
+actuators locked must be an idle spin (``chain.idle``, :mod:`noc.model.idle`), else
+:class:`~noc.errors.MobilityError`; more actuated joints than the motions they drive is
+redundant actuation (``chain.internal_forces``). Closure rows may be redundant (``nc > rank``:
+a planar loop closed by a 3-D point or a weld, a parallelogram); the closure forces then have
+statically indeterminate components (:meth:`noc.State.closure_forces_determined`). The count
 (:class:`Mobility`, ``chain.mobility``) is made once: at construction by an SVD of Phi at
 ``q_reference`` if it closes the loops (within max(1e3 ``tol``, 1e-10)); otherwise at the first
 closed state whose L is formed, where a NOC that solves proves dof = na without an SVD and a
@@ -50,6 +52,7 @@ from ..validation import as_vector
 from .closing import MAX_ITER, solve_closure
 from .closures import Closure, JointCoupling
 from .equations import ClosureEquations
+from .idle import IdleAnalysis, IdleCoordinate
 from .mobility import RANK_RTOL, Mobility, check_mobility, count_mobility  # noqa: F401
 from .newton import NewtonSteps
 from .tracking import Start, follow, start_of
@@ -98,10 +101,11 @@ class ClosedChain(NewtonSteps, ClosureEquations):
     Raises:
         UnknownName: an actuated joint or a closure frame is not in the model.
         InvalidChain: an actuated joint is not a one-dof joint, or is given twice.
-        MobilityError: the degrees of freedom (nv - rank Phi) counted at ``q_reference``, if it
-            closes the loops, differ from the number of actuated joints; or, if it does not,
-            the closures have fewer rows than the passive velocities (see the module notes for
-            the count at the first state).
+        MobilityError: a motion that the closures leave free with the actuators locked is not
+            an idle spin (:mod:`noc.model.idle`), counted at ``q_reference`` if it closes the
+            loops, or, when the closures have fewer rows than the passive velocities, at
+            ``q_reference`` closed by least squares (a bound if it cannot be closed; see the
+            module notes for the count at the first state).
 
     The chain keeps one ``pin.Data`` as a cache (``chain.data``): a chain is not thread-safe;
     use one chain per thread.
@@ -140,14 +144,22 @@ class ClosedChain(NewtonSteps, ClosureEquations):
         self._closed_reference: tuple[np.ndarray, Start] | None = None
         #: the degrees of freedom (:class:`Mobility`), once counted (see the module notes)
         self.mobility: Mobility | None = None
+        #: idle coordinates and redundancy (:mod:`noc.model.idle`), None for the common chain
+        self._idle: IdleAnalysis | None = None
         self._count_pending = True  # the first closed state still has to count
         r = self._evaluate(self.q_reference)[0] if self.nc else np.zeros(0)
         if math.sqrt(float(r @ r)) <= self._accepted:
             self._set_mobility(self.count_mobility(self.q_reference, "reference"))
         elif self.nc < self.model.nv - self.na:
-            # no closed pose to count at: the rank of Phi is at most nc
-            raise MobilityError(self.nv - self.nc, self.nc, self.nv, self.actuated,
-                                exact=False)
+            # fewer rows than passive velocities: idle spins, or too few closures. Count at
+            # the reference closed by least squares; without a closed pose, the rank of Phi
+            # is at most nc
+            try:
+                closed = self.reference_start.q
+            except NotConverged:
+                raise MobilityError(self.nv - self.nc, self.nc, self.nv, self.actuated,
+                                    exact=False) from None
+            self._set_mobility(self.count_mobility(closed, "first state"))
 
     # --------------------------------------------------------------------------- mobility
 
@@ -156,10 +168,38 @@ class ClosedChain(NewtonSteps, ClosureEquations):
         return count_mobility(self, q, where)
 
     def _set_mobility(self, mobility: Mobility) -> None:
-        """Keep the count, or raise :class:`~noc.errors.MobilityError` if it is not na."""
+        """Keep the count, or raise :class:`~noc.errors.MobilityError` (a real passive dof)."""
         self._count_pending = False
-        check_mobility(self, mobility)
-        self.mobility = mobility
+        self.mobility, self._idle = check_mobility(self, mobility)
+
+    def _counted(self) -> None:
+        """Count the degrees of freedom now if still pending (at the closed reference)."""
+        if self._count_pending:
+            self._set_mobility(self.count_mobility(self.reference_start.q, "first state"))
+
+    @property
+    def dof(self) -> int:
+        """The degrees of freedom, nv - rank Phi (counted at the reference pose, closed)."""
+        self._counted()
+        return self.mobility.dof  # type: ignore[union-attr]
+
+    @property
+    def idle(self) -> tuple[IdleCoordinate, ...]:
+        """The idle coordinates (:class:`noc.model.idle.IdleCoordinate`), () if none.
+
+        Motions that the closures leave free with the actuators locked and that only spin
+        bodies about their own lines (a rod with two ball ends). Their velocities are zero
+        unless given (``dq_idle=``); their accelerations follow from the dynamics with no
+        force on them (hybrid dynamics, :mod:`noc.model.idle`).
+        """
+        self._counted()
+        return () if self._idle is None else self._idle.idle
+
+    @property
+    def internal_forces(self) -> int:
+        """The number of internal-force directions of redundant actuation (0: none)."""
+        self._counted()
+        return 0 if self._idle is None else self._idle.internal
 
     # --------------------------------------------------------------------------- set-up
 

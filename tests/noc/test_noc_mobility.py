@@ -45,18 +45,13 @@ def test_underactuated_at_construction():
     assert "actuate 1 more joint(s) or add closures" in message
 
 
-def test_redundantly_actuated_at_construction():
+def test_redundantly_actuated_at_construction_is_accepted():
+    # issue 24: more actuated joints than degrees of freedom is redundant actuation
     m = weld_model()
-    with pytest.raises(noc.MobilityError) as info:
-        noc.ClosedChain(m, noc.find_closures(m), ["crank1", "crank2", "elbow1"],
-                        q_reference=fivebar.configuration(m, QA5))
-    err = info.value
-    assert type(err) is noc.MobilityError
-    assert (err.dof, err.rank) == (2, 3)
-    message = str(err)
-    assert message.startswith("redundantly actuated: the chain has 2 degrees of freedom")
-    assert "actuate only 2 of them" in message
-    assert "does not compute minimum-norm forces for redundant actuation" in message
+    chain = noc.ClosedChain(m, noc.find_closures(m), ["crank1", "crank2", "elbow1"],
+                            q_reference=fivebar.configuration(m, QA5))
+    assert (chain.dof, chain.idle, chain.internal_forces) == (2, (), 1)
+    assert (chain.mobility.dof, chain.mobility.internal) == (2, 1)
 
 
 def test_an_open_chain_counts_every_joint():
@@ -66,11 +61,31 @@ def test_an_open_chain_counts_every_joint():
     assert "singularity" not in str(info.value)  # no closure: no pose to blame
 
 
-def test_too_few_closure_rows_and_no_closed_pose_give_a_bound():
+def test_too_few_closure_rows_are_counted_at_the_closed_reference():
+    # issue 24: fewer closure rows than passive velocities may be idle spins, so the count is
+    # made at the reference closed by least squares (here a real passive freedom: refused)
     m = weld_model()
     point = noc.Closure("loop_1_frame_1", "loop_1_frame_2", "point")  # 3 rows, 4 passive
     with pytest.raises(noc.MobilityError) as info:
         noc.ClosedChain(m, [point], ["crank1"])  # neutral pose: the loop is open
+    err = info.value
+    assert (err.dof, err.rank, err.exact) == (3, 2, True)
+    assert str(err).startswith("underactuated: the chain has 3 degrees of freedom "
+                               "(nv 5 - rank 2 of Phi at the first state that closes the loops)")
+    assert "not an idle spin" in str(err)
+
+
+def test_too_few_closure_rows_and_no_closed_pose_give_a_bound(monkeypatch):
+    from noc.model import chain as chain_module
+
+    def never(chain, q):
+        raise noc.NotConverged(0.5, 10, q, chain.tol)
+
+    monkeypatch.setattr(chain_module, "start_of", never)
+    m = weld_model()
+    point = noc.Closure("loop_1_frame_1", "loop_1_frame_2", "point")
+    with pytest.raises(noc.MobilityError) as info:
+        noc.ClosedChain(m, [point], ["crank1"])
     err = info.value
     assert (err.dof, err.rank, err.exact) == (2, 3, False)
     assert str(err).startswith("underactuated: the chain has at least 2 degrees of freedom "
@@ -119,20 +134,18 @@ def test_underactuated_at_the_first_state():
 
 
 def test_redundantly_actuated_at_the_first_state():
-    # today's code returned forces here without a word: the closures lock the actuators
+    # counted at the first closed state: accepted, and rates that do not keep the closures
+    # are refused by how much (the rocker cannot stand still while the crank turns)
     m = fourbar.model()
     chain = noc.ClosedChain(m, noc.find_closures(m), ["crank", "rocker"])
     q = closed_fourbar()
-    with pytest.raises(noc.MobilityError) as info:
+    with pytest.raises(noc.InconsistentActuation) as info:
         noc.inverse_dynamics(chain, [0.3, q[2]], [1.0, 0.0], [0.0, 0.0], q_guess=q)
     err = info.value
-    assert type(err) is noc.MobilityError
-    assert (err.dof, err.rank, err.actuated) == (1, 2, ["crank", "rocker"])
-    assert str(err).startswith("redundantly actuated: the chain has 1 degrees of freedom")
-    # after the first state: the per-state check still refuses (SingularConfiguration)
-    with pytest.raises(noc.SingularConfiguration) as later:
-        noc.inverse_dynamics(chain, [0.3, q[2]], [1.0, 0.0], [0.0, 0.0], q_guess=q)
-    assert "lock the actuated joints" in str(later.value)
+    assert err.what == "dqa" and err.gap > 0.1
+    assert str(err).startswith("the redundantly actuated dqa do not keep the closures")
+    assert (chain.mobility.dof, chain.mobility.internal) == (1, 1)
+    assert chain.mobility.where == "first state"
 
 
 def test_a_correct_first_state_is_counted_without_an_svd(monkeypatch):
