@@ -1,0 +1,237 @@
+"""An independent reference for closed-chain inverse dynamics: Pinocchio's constrained dynamics.
+
+Given a ``pin.Model``, its closures (point or weld, between two named frames) and the actuated
+joints, :func:`check_inverse_dynamics` judges an inverse-dynamics result (q, dq, ddq, tau_a)
+by Pinocchio alone, never by noc's Phi, L or State:
+
+- the closures as Pinocchio's legacy ``RigidConstraintModel`` (CONTACT_3D for a point,
+  CONTACT_6D for a weld, between the frames' parent joints at the frames' placements, LOCAL),
+  in ``StdVec_RigidConstraintModel`` / ``StdVec_RigidConstraintData`` containers, no
+  Baumgarte correction;
+- tau = S^T tau_a (tau_a on the actuated joints' velocity entries, zero on every other one);
+- ``pin.constraintDynamics(model, data, q, dq, tau, ...)`` gives ddq, which must equal the
+  result's ddq (its actuated entries the prescribed ddqa, the others, idle ones included, the
+  result's solution) to ``rtol`` relative: ``|ddq_pin - ddq| / max(|ddq|, 1)``;
+- the closure residuals of q and dq, by frame placements and frame velocities: for a point
+  ``|p1 - p2|`` [m] and the relative velocity of the two points [m/s]; for a weld
+  ``|log6(oMc1^-1 oMc2)|`` and the relative spatial velocity in c1.
+
+Closure rows that are redundant (a planar loop closed by a 3-D point, a weld of a planar
+linkage) make the KKT system of ``constraintDynamics`` singular at mu = 0; the proximal
+iterations with mu > 0 solve it (the accelerations are unique even where the closure forces
+are not). mu is taken relative to the mean diagonal of Pinocchio's Delassus matrix
+J M^-1 J^T, and the iterations run until ``constraintDynamics`` reports convergence at 1e-14.
+A model with a massless leaf body (singular M) makes ``constraintDynamics`` return NaN: that
+is reported as :class:`ReferenceUnavailable`, never as a pass.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+__all__ = ["ReferenceCheck", "ReferenceUnavailable", "check_inverse_dynamics", "closure_spec"]
+
+#: Proximal mu relative to the mean diagonal of J M^-1 J^T, and the iterations allowed.
+MU_RELATIVE, MAX_ITER = 1e-6, 500
+
+_KINDS = {"point": pin.ContactType.CONTACT_3D, "3d": pin.ContactType.CONTACT_3D,
+          "frame": pin.ContactType.CONTACT_6D, "6d": pin.ContactType.CONTACT_6D}
+
+
+class ReferenceUnavailable(RuntimeError):
+    """Pinocchio's constrained dynamics cannot judge this case (say why)."""
+
+
+def closure_spec(closure: object) -> tuple[str, str, str]:
+    """(frame1, frame2, kind) of a closure given as a tuple or as an object with those fields."""
+    if isinstance(closure, tuple | list):
+        frame1, frame2, kind = closure
+    else:
+        frame1, frame2, kind = closure.frame1, closure.frame2, closure.kind  # type: ignore
+    kind = str(kind).lower()
+    if kind not in _KINDS:
+        raise ReferenceUnavailable(f"the reference handles point and weld closures only; got "
+                                   f"{kind!r} between {frame1!r} and {frame2!r}")
+    return str(frame1), str(frame2), kind
+
+
+@dataclass(frozen=True)
+class ReferenceCheck:
+    """What the reference found, per sample (leading axis N).
+
+    Attributes:
+        ddq: the result's accelerations, (N, nv).
+        ddq_pinocchio: ``pin.constraintDynamics`` for tau = S^T tau_a, (N, nv).
+        ddqa: the prescribed actuated accelerations, (N, na), or None.
+        ddqa_result: the result's actuated accelerations, (N, na).
+        position_residual: ``|closure residual of q|`` over all closures, (N,) [m, rad].
+        velocity_residual: ``|relative velocity of the closure frames|``, (N,) [m/s, rad/s].
+    """
+
+    ddq: np.ndarray
+    ddq_pinocchio: np.ndarray
+    ddqa: np.ndarray | None
+    ddqa_result: np.ndarray
+    position_residual: np.ndarray
+    velocity_residual: np.ndarray
+
+    @property
+    def acceleration_error(self) -> np.ndarray:
+        """``|ddq_pin - ddq| / max(|ddq|, 1)`` per sample, (N,)."""
+        diff = np.linalg.norm(self.ddq_pinocchio - self.ddq, axis=-1)
+        return diff / np.maximum(np.linalg.norm(self.ddq, axis=-1), 1.0)
+
+    @property
+    def prescribed_error(self) -> np.ndarray:
+        """``|ddqa_result - ddqa| / max(|ddqa|, 1)`` per sample, (N,) (zeros without ddqa)."""
+        if self.ddqa is None:
+            return np.zeros(len(self.ddq))
+        diff = np.linalg.norm(self.ddqa_result - self.ddqa, axis=-1)
+        return diff / np.maximum(np.linalg.norm(self.ddqa, axis=-1), 1.0)
+
+    def failures(self, rtol: float = 1e-9, residual: float = 1e-9) -> list[str]:
+        """The checks that fail, one line each (empty if all pass; NaN fails)."""
+        out = []
+        for name, values, tol in (("acceleration error vs constraintDynamics",
+                                   self.acceleration_error, rtol),
+                                  ("prescribed ddqa error", self.prescribed_error, rtol),
+                                  ("closure residual of q", self.position_residual, residual),
+                                  ("closure residual of dq", self.velocity_residual, residual)):
+            worst = float(np.max(values)) if values.size else 0.0
+            if not (np.all(np.isfinite(values)) and worst <= tol):
+                out.append(f"{name}: {worst:.3e} > {tol:.0e} (sample {int(np.argmax(values))})")
+        return out
+
+    def ok(self, rtol: float = 1e-9, residual: float = 1e-9) -> bool:
+        """True if every check passes."""
+        return not self.failures(rtol, residual)
+
+    def max_error(self) -> float:
+        """The largest acceleration error over the samples (for reports)."""
+        return float(np.max(self.acceleration_error))
+
+
+def _constraints(model: pin.Model, closures: Sequence[object]
+                 ) -> tuple[list[tuple[str, str, str]], object, object]:
+    specs = [closure_spec(c) for c in closures]
+    cms, cds = pin.StdVec_RigidConstraintModel(), pin.StdVec_RigidConstraintData()
+    for frame1, frame2, kind in specs:
+        for name in (frame1, frame2):
+            if not model.existFrame(name):
+                raise ReferenceUnavailable(f"frame {name!r} is not in the model")
+        F1, F2 = (model.frames[model.getFrameId(n)] for n in (frame1, frame2))
+        rc = pin.RigidConstraintModel(_KINDS[kind], model, F1.parentJoint, F1.placement,
+                                      F2.parentJoint, F2.placement, pin.LOCAL)
+        cms.append(rc)
+        cds.append(rc.createData())
+    return specs, cms, cds
+
+
+def _residuals(model: pin.Model, data: pin.Data, specs: list[tuple[str, str, str]],
+               q: np.ndarray, dq: np.ndarray) -> tuple[float, float]:
+    """|closure residual| of q and of dq, from frame placements and velocities."""
+    pin.forwardKinematics(model, data, q, dq)
+    pos, vel = [], []
+    for frame1, frame2, kind in specs:
+        F1, F2 = (model.frames[model.getFrameId(n)] for n in (frame1, frame2))
+        oM1 = data.oMi[F1.parentJoint] * F1.placement
+        oM2 = data.oMi[F2.parentJoint] * F2.placement
+        v1 = pin.getFrameVelocity(model, data, F1.parentJoint, F1.placement, pin.LOCAL)
+        v2 = pin.getFrameVelocity(model, data, F2.parentJoint, F2.placement, pin.LOCAL)
+        c1Mc2 = oM1.actInv(oM2)
+        if _KINDS[kind] == pin.ContactType.CONTACT_3D:
+            pos.append(oM2.translation - oM1.translation)
+            # the classical velocities of the two points, in {B}
+            vel.append(oM2.rotation @ v2.linear - oM1.rotation @ v1.linear)
+        else:
+            pos.append(pin.log6(c1Mc2).vector)
+            vel.append((c1Mc2.act(v2) - v1).vector)
+    return (float(np.linalg.norm(np.concatenate(pos))) if pos else 0.0,
+            float(np.linalg.norm(np.concatenate(vel))) if vel else 0.0)
+
+
+def _settings(model: pin.Model, data: pin.Data, q: np.ndarray, cms: object, cds: object
+              ) -> pin.ProximalSettings:
+    """mu relative to the mean diagonal of J M^-1 J^T at q (Pinocchio's own J and M)."""
+    pin.computeJointJacobians(model, data, q)
+    pin.forwardKinematics(model, data, q)
+    J = pin.getConstraintsJacobian(model, data, cms, cds)
+    M = pin.crba(model, data, q)
+    try:
+        delassus = np.trace(J @ np.linalg.solve(M, J.T)) / J.shape[0]
+    except np.linalg.LinAlgError as exc:
+        raise ReferenceUnavailable("the tree's mass matrix is singular (a massless leaf "
+                                   "body?): constraintDynamics cannot judge it") from exc
+    mu = MU_RELATIVE * float(delassus) if np.isfinite(delassus) and delassus > 0 else 1e-8
+    return pin.ProximalSettings(1e-14, 1e-14, mu, MAX_ITER)
+
+
+def check_inverse_dynamics(model: pin.Model, closures: Sequence[object],
+                           actuated: Sequence[str], q: np.ndarray, dq: np.ndarray,
+                           ddq: np.ndarray, tau_a: np.ndarray,
+                           ddqa: np.ndarray | None = None) -> ReferenceCheck:
+    """Judge an inverse-dynamics result by ``pin.constraintDynamics`` (see the module notes).
+
+    Args:
+        model: the open tree (Pinocchio), with the closure frames and gravity.
+        closures: (frame1, frame2, kind) tuples or objects with those fields; kind ``point``
+            (``3d``) or ``frame`` (``6d``).
+        actuated: the actuated one-dof joints, in the order of ``tau_a``.
+        q: configurations, (N, nq) or (nq,).
+        dq, ddq: velocities and accelerations, (N, nv) or (nv,).
+        tau_a: actuator forces, (N, na) or (na,) [N or N m].
+        ddqa: the prescribed actuated accelerations, (N, na) or (na,), or None.
+
+    Returns:
+        a :class:`ReferenceCheck` with a leading sample axis.
+
+    Raises:
+        ReferenceUnavailable: an unsupported closure kind, a frame or joint not in the model,
+            a joint that is not one-dof, or a mass matrix that Pinocchio cannot invert.
+    """
+    q, dq, ddq, tau_a = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, dq, ddq, tau_a))
+    n = q.shape[0]
+    idx = []
+    for name in actuated:
+        if not model.existJointName(name):
+            raise ReferenceUnavailable(f"joint {name!r} is not in the model")
+        joint = model.joints[model.getJointId(name)]
+        if joint.nv != 1:
+            raise ReferenceUnavailable(f"actuated joint {name!r} has nv={joint.nv}, not 1")
+        idx.append(joint.idx_v)
+    specs, cms, cds = _constraints(model, closures)
+    data = model.createData()
+    ddq_pin = np.empty((n, model.nv))
+    pos, vel = np.empty(n), np.empty(n)
+    if len(cms):
+        pin.initConstraintDynamics(model, data, cms, cds)
+    for k in range(n):
+        tau = np.zeros(model.nv)
+        tau[idx] = tau_a[k]
+        if len(cms):
+            settings = _settings(model, data, q[k], cms, cds)
+            ddq_pin[k] = pin.constraintDynamics(model, data, q[k], dq[k], tau, cms, cds,
+                                                settings)
+            if settings.iter >= MAX_ITER:
+                raise ReferenceUnavailable(f"constraintDynamics did not converge in {MAX_ITER} "
+                                           f"proximal iterations at sample {k}")
+        else:
+            ddq_pin[k] = pin.aba(model, data, q[k], dq[k], tau)
+        if not np.all(np.isfinite(ddq_pin[k])):
+            raise ReferenceUnavailable(f"constraintDynamics returned NaN at sample {k} (a "
+                                       "massless leaf body makes the mass matrix singular)")
+        pos[k], vel[k] = _residuals(model, data, specs, q[k], dq[k])
+    given = None if ddqa is None else np.atleast_2d(np.asarray(ddqa, dtype=float))
+    return ReferenceCheck(ddq, ddq_pin, given, ddq[:, idx], pos, vel)
+
+
+def check_result(result: object, ddqa: np.ndarray | None = None) -> ReferenceCheck:
+    """:func:`check_inverse_dynamics` of a ``noc.InverseDynamicsResult``: its chain's model,
+    closures and actuated joints (names only), its q, dq, ddq and tau_a."""
+    chain = result.chain  # type: ignore[attr-defined]
+    return check_inverse_dynamics(chain.model, chain.closures, chain.actuated, result.q,
+                                  result.dq, result.ddq, result.tau_a, ddqa)

@@ -1,0 +1,105 @@
+"""The independent reference of ``_reference.py`` itself: it passes a right result and fails
+every planted fault (a force off by 1e-6 relative, a wrong acceleration, an open loop, a
+velocity that breaks the closure, a wrong prescribed acceleration), and refuses what it
+cannot judge."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import fivebar
+import numpy as np
+import pinocchio as pin
+import pytest
+from _reference import ReferenceUnavailable, check_inverse_dynamics, check_result
+
+import noc
+
+QA5 = np.array([1.7, 1.3])  # a pose of the five-bar away from its singularities
+
+
+def motion(qa0: np.ndarray, n: int = 8, amplitude: float = 0.1
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A smooth motion about qa0: qa, dqa, ddqa, each (n, na)."""
+    t = np.linspace(0.0, 1.0, n)[:, None]
+    w = 2 * np.pi * (1.0 + 0.3 * np.arange(len(qa0)))
+    phase = np.arange(len(qa0))
+    return (qa0 + amplitude * np.sin(w * t + phase), amplitude * w * np.cos(w * t + phase),
+            -amplitude * w**2 * np.sin(w * t + phase))
+
+
+@pytest.fixture(scope="module", params=["weld", "point"])
+def solved(request):
+    m = fivebar.model(request.param)
+    chain = noc.ClosedChain(m, noc.find_closures(m), fivebar.ACTUATED,
+                            q_reference=fivebar.configuration(m, QA5))
+    qa, dqa, ddqa = motion(QA5)
+    return noc.inverse_dynamics_result(chain, qa, dqa, ddqa), ddqa
+
+
+def test_a_right_result_passes(solved):
+    res, ddqa = solved
+    check = check_result(res, ddqa)
+    assert check.failures() == []
+    assert check.max_error() < 1e-12
+    assert np.max(check.position_residual) < 1e-12
+    assert np.max(check.velocity_residual) < 1e-12
+
+
+def test_a_force_off_by_1e_6_relative_fails(solved):
+    res, ddqa = solved
+    bad = dataclasses.replace(res, tau_a=res.tau_a * (1 + 1e-6))
+    failures = check_result(bad, ddqa).failures()
+    assert len(failures) == 1 and failures[0].startswith("acceleration error")
+
+
+def test_one_wrong_passive_acceleration_fails(solved):
+    res, ddqa = solved
+    ddq = res.ddq.copy()
+    passive = [j for j in range(res.chain.nv) if j not in res.chain.idx_a][0]
+    ddq[3, passive] += 1e-7 * max(1.0, np.linalg.norm(ddq[3]))
+    failures = check_result(dataclasses.replace(res, ddq=ddq), ddqa).failures()
+    assert len(failures) == 1 and "sample 3" in failures[0]
+
+
+def test_a_wrong_prescribed_acceleration_fails(solved):
+    res, ddqa = solved
+    failures = check_result(res, ddqa + 1e-6).failures()
+    assert failures and failures[0].startswith("prescribed ddqa")
+
+
+def test_an_open_loop_and_a_breaking_velocity_fail(solved):
+    res, ddqa = solved
+    m = res.chain.model
+    q = res.q.copy()
+    q[:, m.joints[m.getJointId("elbow1")].idx_q] += 1e-6
+    assert any(f.startswith("closure residual of q")
+               for f in check_result(dataclasses.replace(res, q=q), ddqa).failures())
+    dq = res.dq.copy()
+    dq[:, m.joints[m.getJointId("elbow1")].idx_v] += 1e-6
+    assert any(f.startswith("closure residual of dq")
+               for f in check_result(dataclasses.replace(res, dq=dq), ddqa).failures())
+
+
+def test_nan_fails():
+    nan = np.array([np.nan])
+    check = dataclasses.replace(check_inverse_dynamics(
+        pin.buildSampleModelManipulator(), [], [], pin.neutral(pin.buildSampleModelManipulator()),
+        np.zeros(6), np.zeros(6), np.zeros(0)), position_residual=nan)
+    assert not check.ok()
+
+
+def test_it_refuses_what_it_cannot_judge(solved):
+    res, _ = solved
+    m = res.chain.model
+    with pytest.raises(ReferenceUnavailable, match="point and weld"):
+        check_inverse_dynamics(m, [("a", "b", "revolute")], [], res.q, res.dq, res.ddq,
+                               res.tau_a)
+    with pytest.raises(ReferenceUnavailable, match="not in the model"):
+        check_inverse_dynamics(m, [], ["nope"], res.q, res.dq, res.ddq, res.tau_a)
+    massless = pin.Model(m)
+    for j in range(1, massless.njoints):
+        massless.inertias[j] = pin.Inertia.Zero()
+    with pytest.raises(ReferenceUnavailable, match="singular|NaN"):
+        check_inverse_dynamics(massless, res.chain.closures, res.chain.actuated, res.q, res.dq,
+                               res.ddq, res.tau_a)
