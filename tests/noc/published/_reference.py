@@ -19,8 +19,9 @@ by Pinocchio alone, never by noc's Phi, L or State:
 Closure rows that are redundant (a planar loop closed by a 3-D point, a weld of a planar
 linkage) make the KKT system of ``constraintDynamics`` singular at mu = 0; the proximal
 iterations with mu > 0 solve it (the accelerations are unique even where the closure forces
-are not). mu is taken relative to the mean diagonal of Pinocchio's Delassus matrix
-J M^-1 J^T, and the iterations run until ``constraintDynamics`` reports convergence at 1e-14.
+are not). mu is taken relative to the least non-zero eigenvalue of Pinocchio's Delassus
+matrix J M^-1 J^T, and the iterations run until ``constraintDynamics`` reports convergence at
+1e-13 (else :class:`ReferenceUnavailable`).
 A model with a massless leaf body (singular M) makes ``constraintDynamics`` return NaN: that
 is reported as :class:`ReferenceUnavailable`, never as a pass.
 """
@@ -33,10 +34,12 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["ReferenceCheck", "ReferenceUnavailable", "check_inverse_dynamics", "closure_spec"]
+__all__ = ["ReferenceCheck", "ReferenceUnavailable", "check_inverse_dynamics", "check_result",
+           "closure_residuals", "closure_spec", "constraint_jacobian", "constraints"]
 
-#: Proximal mu relative to the mean diagonal of J M^-1 J^T, and the iterations allowed.
-MU_RELATIVE, MAX_ITER = 1e-6, 500
+#: Proximal mu relative to the least non-zero eigenvalue of J M^-1 J^T, and the iterations
+#: allowed (a few suffice).
+MU_RELATIVE, MAX_ITER = 1e-3, 200
 
 _KINDS = {"point": pin.ContactType.CONTACT_3D, "3d": pin.ContactType.CONTACT_3D,
           "frame": pin.ContactType.CONTACT_6D, "6d": pin.ContactType.CONTACT_6D}
@@ -115,8 +118,10 @@ class ReferenceCheck:
         return float(np.max(self.acceleration_error))
 
 
-def _constraints(model: pin.Model, closures: Sequence[object]
-                 ) -> tuple[list[tuple[str, str, str]], object, object]:
+def constraints(model: pin.Model, closures: Sequence[object]
+                ) -> tuple[list[tuple[str, str, str]], object, object]:
+    """The closures' (frame1, frame2, kind), and their legacy constraint models and datas
+    (StdVec containers, LOCAL)."""
     specs = [closure_spec(c) for c in closures]
     cms, cds = pin.StdVec_RigidConstraintModel(), pin.StdVec_RigidConstraintData()
     for frame1, frame2, kind in specs:
@@ -131,8 +136,9 @@ def _constraints(model: pin.Model, closures: Sequence[object]
     return specs, cms, cds
 
 
-def _residuals(model: pin.Model, data: pin.Data, specs: list[tuple[str, str, str]],
-               q: np.ndarray, dq: np.ndarray) -> tuple[float, float]:
+def closure_residuals(model: pin.Model, data: pin.Data,
+                      specs: list[tuple[str, str, str]], q: np.ndarray, dq: np.ndarray
+                      ) -> tuple[float, float]:
     """|closure residual| of q and of dq, from frame placements and velocities."""
     pin.forwardKinematics(model, data, q, dq)
     pos, vel = [], []
@@ -154,20 +160,34 @@ def _residuals(model: pin.Model, data: pin.Data, specs: list[tuple[str, str, str
             float(np.linalg.norm(np.concatenate(vel))) if vel else 0.0)
 
 
+def constraint_jacobian(model: pin.Model, data: pin.Data, q: np.ndarray, cms: object,
+                        cds: object) -> np.ndarray:
+    """Pinocchio's Jacobian of the legacy constraints at q, (rows, nv) (calc first, as
+    Pinocchio requires)."""
+    pin.computeJointJacobians(model, data, q)
+    for cm, cd in zip(cms, cds, strict=True):
+        cm.calc(model, data, cd)
+    return pin.getConstraintsJacobian(model, data, cms, cds)
+
+
 def _settings(model: pin.Model, data: pin.Data, q: np.ndarray, cms: object, cds: object
               ) -> pin.ProximalSettings:
-    """mu relative to the mean diagonal of J M^-1 J^T at q (Pinocchio's own J and M)."""
-    pin.computeJointJacobians(model, data, q)
-    pin.forwardKinematics(model, data, q)
-    J = pin.getConstraintsJacobian(model, data, cms, cds)
+    """mu relative to the least non-zero eigenvalue of the Delassus matrix J M^-1 J^T at q
+    (Pinocchio's own J and M): each proximal iteration then shrinks the error of every
+    determined direction by about MU_RELATIVE; the redundant directions (zero eigenvalues)
+    do not change the accelerations."""
+    J = constraint_jacobian(model, data, q, cms, cds)
     M = pin.crba(model, data, q)
     try:
-        delassus = np.trace(J @ np.linalg.solve(M, J.T)) / J.shape[0]
+        eig = np.linalg.eigvalsh(J @ np.linalg.solve(M, J.T))
     except np.linalg.LinAlgError as exc:
         raise ReferenceUnavailable("the tree's mass matrix is singular (a massless leaf "
                                    "body?): constraintDynamics cannot judge it") from exc
-    mu = MU_RELATIVE * float(delassus) if np.isfinite(delassus) and delassus > 0 else 1e-8
-    return pin.ProximalSettings(1e-14, 1e-14, mu, MAX_ITER)
+    if not np.all(np.isfinite(eig)) or eig[-1] <= 0:
+        raise ReferenceUnavailable("the closure Jacobian or the mass matrix is degenerate at "
+                                   "this q: constraintDynamics cannot judge it")
+    least = float(np.min(eig[eig > 1e-10 * eig[-1]]))
+    return pin.ProximalSettings(1e-13, 1e-13, MU_RELATIVE * least, MAX_ITER)
 
 
 def check_inverse_dynamics(model: pin.Model, closures: Sequence[object],
@@ -203,7 +223,7 @@ def check_inverse_dynamics(model: pin.Model, closures: Sequence[object],
         if joint.nv != 1:
             raise ReferenceUnavailable(f"actuated joint {name!r} has nv={joint.nv}, not 1")
         idx.append(joint.idx_v)
-    specs, cms, cds = _constraints(model, closures)
+    specs, cms, cds = constraints(model, closures)
     data = model.createData()
     ddq_pin = np.empty((n, model.nv))
     pos, vel = np.empty(n), np.empty(n)
@@ -224,7 +244,7 @@ def check_inverse_dynamics(model: pin.Model, closures: Sequence[object],
         if not np.all(np.isfinite(ddq_pin[k])):
             raise ReferenceUnavailable(f"constraintDynamics returned NaN at sample {k} (a "
                                        "massless leaf body makes the mass matrix singular)")
-        pos[k], vel[k] = _residuals(model, data, specs, q[k], dq[k])
+        pos[k], vel[k] = closure_residuals(model, data, specs, q[k], dq[k])
     given = None if ddqa is None else np.atleast_2d(np.asarray(ddqa, dtype=float))
     return ReferenceCheck(ddq, ddq_pin, given, ddq[:, idx], pos, vel)
 

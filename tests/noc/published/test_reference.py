@@ -11,6 +11,7 @@ import fivebar
 import numpy as np
 import pinocchio as pin
 import pytest
+from _files import smooth_motion
 from _reference import ReferenceUnavailable, check_inverse_dynamics, check_result
 
 import noc
@@ -18,22 +19,12 @@ import noc
 QA5 = np.array([1.7, 1.3])  # a pose of the five-bar away from its singularities
 
 
-def motion(qa0: np.ndarray, n: int = 8, amplitude: float = 0.1
-           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A smooth motion about qa0: qa, dqa, ddqa, each (n, na)."""
-    t = np.linspace(0.0, 1.0, n)[:, None]
-    w = 2 * np.pi * (1.0 + 0.3 * np.arange(len(qa0)))
-    phase = np.arange(len(qa0))
-    return (qa0 + amplitude * np.sin(w * t + phase), amplitude * w * np.cos(w * t + phase),
-            -amplitude * w**2 * np.sin(w * t + phase))
-
-
 @pytest.fixture(scope="module", params=["weld", "point"])
 def solved(request):
     m = fivebar.model(request.param)
     chain = noc.ClosedChain(m, noc.find_closures(m), fivebar.ACTUATED,
                             q_reference=fivebar.configuration(m, QA5))
-    qa, dqa, ddqa = motion(QA5)
+    qa, dqa, ddqa = smooth_motion(QA5, n=8, amplitude=0.1)
     return noc.inverse_dynamics_result(chain, qa, dqa, ddqa), ddqa
 
 
