@@ -35,6 +35,7 @@ import numpy as np
 import pinocchio as pin
 
 __all__ = ["ReferenceCheck", "ReferenceUnavailable", "check_inverse_dynamics", "check_result",
+           "kkt_inverse_dynamics",
            "closure_residuals", "closure_spec", "constraint_jacobian", "constraints"]
 
 #: Proximal mu relative to the least non-zero eigenvalue of J M^-1 J^T, and the iterations
@@ -255,3 +256,33 @@ def check_result(result: object, ddqa: np.ndarray | None = None) -> ReferenceChe
     chain = result.chain  # type: ignore[attr-defined]
     return check_inverse_dynamics(chain.model, chain.closures, chain.actuated, result.q,
                                   result.dq, result.ddq, result.tau_a, ddqa)
+
+
+def kkt_inverse_dynamics(model: pin.Model, closures: Sequence[object], actuated: Sequence[str],
+                         q: np.ndarray, dq: np.ndarray, ddqa: np.ndarray
+                         ) -> tuple[np.ndarray, np.ndarray]:
+    """Hybrid inverse dynamics at one closed state by Pinocchio's terms alone (for the tests of
+    the judges): ddq and tau_a with M ddq + h = S^T tau_a + J^T lambda, J ddq + gamma = 0 and
+    S ddq = ddqa, by least squares (the least-norm tau_a where the motors are redundant). The
+    drift gamma = -J ddq0 for any ddq0 that ``constraintDynamics`` returns at (q, dq).
+
+    Returns:
+        ddq (nv,) and tau_a (na,).
+    """
+    specs, cms, cds = constraints(model, closures)
+    data = model.createData()
+    J = constraint_jacobian(model, data, q, cms, cds)
+    pin.initConstraintDynamics(model, data, cms, cds)
+    settings = _settings(model, data, q, cms, cds)
+    ddq0 = pin.constraintDynamics(model, data, q, dq, np.zeros(model.nv), cms, cds, settings)
+    gamma = -J @ ddq0
+    nv, nc, na = model.nv, J.shape[0], len(actuated)
+    S = np.zeros((na, nv))
+    for r, name in enumerate(actuated):
+        S[r, model.joints[model.getJointId(name)].idx_v] = 1.0
+    A = np.zeros((nv + nc + na, nv + na + nc))
+    A[:nv, :nv], A[:nv, nv:nv + na], A[:nv, nv + na:] = pin.crba(model, data, q), -S.T, -J.T
+    A[nv:nv + nc, :nv], A[nv + nc:, :nv] = J, S
+    b = np.concatenate([-pin.nonLinearEffects(model, data, q, dq), -gamma, ddqa])
+    x = np.linalg.lstsq(A, b, rcond=None)[0]
+    return x[:nv], x[nv:nv + na]

@@ -7,7 +7,10 @@ Pinocchio and PyYAML read from the same files (``_reference.py``, ``_files.py``)
 - ``fivebar3``: a planar five-bar with three motors: redundant actuation, least-norm forces;
 - ``fourbar_open``: its file pose does not close with the motor at zero: the reference pose
   is the closest closed pose with every joint free;
-- ``fourbar_unreachable``: no pose closes it: the error names the closure and its residual.
+- ``fourbar_unreachable``: no pose closes it: the error names the closure and its residual;
+- ``leg_mjcf/leg.xml``: an MJCF leg (connect by body1/body2/anchor, a rod on a ball joint,
+  joint ref and armature): 1 idle spin; judged by MuJoCo too (``_mujoco.py``: its mass matrix,
+  bias and equality Jacobian).
 """
 
 from __future__ import annotations
@@ -137,3 +140,115 @@ def test_a_chain_that_cannot_close_is_refused_naming_the_closure():
     # its residual: the gap, 0.2 m - (0.08 + 0.05) m
     numbers = [float(x) for x in re.findall(r"\d+\.\d+(?:e-?\d+)?", message)]
     assert any(abs(x - 0.07) < 1e-3 for x in numbers), message
+
+
+# --- (c) an MJCF leg as public MuJoCo collections write them, judged by MuJoCo too ----------
+
+LEG = MECHANISMS / "leg_mjcf" / "leg.xml"
+LEG_MOTORS = ["hip", "knee_motor"]
+
+
+def mujoco_model():
+    import mujoco
+
+    return mujoco.MjModel.from_xml_path(str(LEG))
+
+
+def random_states(mj, n: int = 5):
+    """MuJoCo states near qpos0: hinges moved, the ball at a random orientation, any qvel."""
+    rng = np.random.default_rng(7)
+    for _ in range(n):
+        qpos = mj.qpos0.copy()
+        qpos[:3] += 0.3 * rng.normal(size=3)
+        quat = rng.normal(size=4)
+        qpos[3:7] = quat / np.linalg.norm(quat)
+        yield qpos, rng.normal(size=mj.nv)
+
+
+def rel(a, b) -> float:
+    return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1.0))
+
+
+def test_the_mjcf_leg_tree_is_mujocos():
+    """chain_from_mjcf with no options: the bodies where MuJoCo puts them (relative to the
+    torso), and the mass matrix (armature included) and bias of MuJoCo to 1e-9."""
+    import mujoco
+    from _mujoco import from_mujoco, mujoco_terms
+
+    chain = noc.chain_from_mjcf(LEG)
+    assert list(chain.actuated) == LEG_MOTORS
+    mj = mujoco_model()
+    model, data = chain.model, chain.model.createData()
+    mjdata = mujoco.MjData(mj)
+    torso = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, "torso")
+    for qpos, qvel in random_states(mj):
+        q, dq = from_mujoco(model, mj, qpos, qvel)
+        M, bias, _ = mujoco_terms(mj, qpos, qvel)
+        assert rel(pin.crba(model, data, q), M) < 1e-9
+        assert rel(pin.nonLinearEffects(model, data, q, dq), bias) < 1e-9
+        mjdata.qpos[:] = qpos
+        mujoco.mj_kinematics(mj, mjdata)
+        pin.framesForwardKinematics(model, data, q)
+        base = data.oMf[model.getFrameId("torso")]
+        for body in ("thigh", "shin", "crank", "rod"):
+            b = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, body)
+            placed = base.actInv(data.oMf[model.getFrameId(body)])
+            assert np.allclose(placed.translation, mjdata.xpos[b] - mjdata.xpos[torso],
+                               atol=1e-12), body
+            assert np.allclose(placed.rotation, mjdata.xmat[b].reshape(3, 3), atol=1e-12)
+
+
+def test_the_mjcf_leg_reference_pose_is_qpos0():
+    """The connect is met at qpos0 (knee = ref 0.3, knee_motor = ref -0.2, the ball at rest),
+    as MuJoCo defines it: that is the reference pose."""
+    from _mujoco import to_mujoco
+
+    chain = noc.chain_from_mjcf(LEG)
+    mj = mujoco_model()
+    qpos, _ = to_mujoco(chain.model, mj, chain.q_reference, np.zeros(chain.nv))
+    if qpos[3] < 0:
+        qpos[3:7] *= -1.0
+    assert np.allclose(qpos, mj.qpos0, atol=1e-12)
+
+
+def test_the_mjcf_leg_inverse_dynamics_matches_constraint_dynamics_and_mujoco():
+    """Its motors' smooth motion: the reference (constraintDynamics) and MuJoCo's equations of
+    motion (M ddq + qfrc_bias = S^T tau_a + efc_J^T lambda, with its idle spin free) agree
+    with noc's forces to 1e-9."""
+    from _mujoco import mujoco_actuator_forces
+    from _reference import check_result
+
+    chain = noc.chain_from_mjcf(LEG)
+    qa, dqa, ddqa = smooth_motion(chain.qa_of(chain.q_reference))
+    res = noc.inverse_dynamics_result(chain, qa, dqa, ddqa)
+    assert check_result(res, ddqa).failures() == []
+    mj = mujoco_model()
+    for k in range(len(qa)):
+        tau, residual = mujoco_actuator_forces(chain.model, mj, LEG_MOTORS, res.q[k],
+                                               res.dq[k], res.ddq[k])
+        assert residual < 1e-12
+        assert rel(res.tau_a[k], tau) < 1e-9
+
+
+def test_the_mujoco_judge_fails_a_planted_fault():
+    """MuJoCo's forces for a hybrid solution of Pinocchio's own KKT system (on the tree that
+    noc's MJCF reader builds, which loads today) agree; a force off by 1e-6 does not."""
+    from _mujoco import from_mujoco, mujoco_actuator_forces
+    from _reference import kkt_inverse_dynamics
+
+    from noc.loaders.mjcf import read_mjcf
+
+    model, closures, _ = read_mjcf(LEG)
+    mj = mujoco_model()
+    q, _ = from_mujoco(model, mj, mj.qpos0, np.zeros(mj.nv))
+    specs, cms, cds = constraints(model, closures)
+    J = constraint_jacobian(model, model.createData(), q, cms, cds)
+    _, s, vt = np.linalg.svd(J)
+    dq = vt[np.sum(s > 1e-10 * s[0]):].T @ np.linspace(-1.0, 1.0, model.nv - len(s))
+    ddq, tau_a = kkt_inverse_dynamics(model, closures, LEG_MOTORS, q, dq, np.array([0.5, -2.0]))
+    tau, residual = mujoco_actuator_forces(model, mj, LEG_MOTORS, q, dq, ddq)
+    assert residual < 1e-12 and rel(tau_a, tau) < 1e-12
+    assert rel(tau_a * (1 + 1e-6), tau) > 1e-9
+    ddq_wrong = ddq.copy()
+    ddq_wrong[model.joints[model.getJointId("knee")].idx_v] += 1e-6
+    assert rel(tau_a, mujoco_actuator_forces(model, mj, LEG_MOTORS, q, dq, ddq_wrong)[0]) > 1e-9
