@@ -11,6 +11,9 @@ import yaml
 
 import noc
 
+#: our own mechanisms (URDF + closure YAML, MJCF)
+MECHANISMS = Path(__file__).parents[1] / "fixtures" / "mechanisms"
+
 
 def independent(folder: Path) -> tuple[pin.Model, list[tuple[str, str, str]], list[str]]:
     """The tree, closures (frame1, frame2, '3d' | '6d') and motors of ``folder``'s

@@ -20,10 +20,17 @@ Closure rows that are redundant (a planar loop closed by a 3-D point, a weld of 
 linkage) make the KKT system of ``constraintDynamics`` singular at mu = 0; the proximal
 iterations with mu > 0 solve it (the accelerations are unique even where the closure forces
 are not). mu is taken relative to the least non-zero eigenvalue of Pinocchio's Delassus
-matrix J M^-1 J^T, and the iterations run until ``constraintDynamics`` reports convergence at
-1e-13 (else :class:`ReferenceUnavailable`).
-A model with a massless leaf body (singular M) makes ``constraintDynamics`` return NaN: that
-is reported as :class:`ReferenceUnavailable`, never as a pass.
+matrix J M^-1 J^T. Pinocchio's own convergence test does not settle (its relative residual
+scales like 1/mu), so the reference measures its precision instead: the same call with 100 mu
+must give the same ddq to half the tolerance, else the check fails saying so (a mass matrix
+too ill-conditioned for the reference to judge at that tolerance).
+
+A motion that the closures allow and that carries no inertia at all (a rod with zero inertia
+about its own axis, spinning between two ball ends) has no acceleration law: any acceleration
+along it satisfies the dynamics, and the two solutions are compared modulo such motions (their
+number is reported as ``undetermined``). Where the closures do not hold what M leaves free (a
+massless leaf body), ``constraintDynamics`` returns NaN, or the Delassus matrix is degenerate:
+that is reported as :class:`ReferenceUnavailable`, never as a pass.
 """
 
 from __future__ import annotations
@@ -39,7 +46,7 @@ __all__ = ["ReferenceCheck", "ReferenceUnavailable", "check_inverse_dynamics", "
            "closure_residuals", "closure_spec", "constraint_jacobian", "constraints"]
 
 #: Proximal mu relative to the least non-zero eigenvalue of J M^-1 J^T, and the iterations
-#: allowed (a few suffice).
+#: run (Pinocchio stops early only where its own test is met).
 MU_RELATIVE, MAX_ITER = 1e-3, 200
 
 _KINDS = {"point": pin.ContactType.CONTACT_3D, "3d": pin.ContactType.CONTACT_3D,
@@ -74,6 +81,11 @@ class ReferenceCheck:
         ddqa_result: the result's actuated accelerations, (N, na).
         position_residual: ``|closure residual of q|`` over all closures, (N,) [m, rad].
         velocity_residual: ``|relative velocity of the closure frames|``, (N,) [m/s, rad/s].
+        settling: the reference's own precision, (N,): ``|ddq_pin(mu) - ddq_pin(100 mu)|`` /
+            max(``|ddq_pin|``, 1) for two proximal mu (see the module notes).
+        undetermined: the number of motions the closures allow that carry no inertia (no
+            force and no acceleration law: any acceleration along them satisfies the
+            dynamics), (N,) int; the accelerations are compared modulo these.
     """
 
     ddq: np.ndarray
@@ -82,12 +94,16 @@ class ReferenceCheck:
     ddqa_result: np.ndarray
     position_residual: np.ndarray
     velocity_residual: np.ndarray
+    settling: np.ndarray
+    undetermined: np.ndarray
+    _difference: np.ndarray
 
     @property
     def acceleration_error(self) -> np.ndarray:
-        """``|ddq_pin - ddq| / max(|ddq|, 1)`` per sample, (N,)."""
-        diff = np.linalg.norm(self.ddq_pinocchio - self.ddq, axis=-1)
-        return diff / np.maximum(np.linalg.norm(self.ddq, axis=-1), 1.0)
+        """``|ddq_pin - ddq| / max(|ddq|, 1)`` per sample, (N,), modulo the motions without
+        inertia (:attr:`undetermined`)."""
+        return (np.linalg.norm(self._difference, axis=-1)
+                / np.maximum(np.linalg.norm(self.ddq, axis=-1), 1.0))
 
     @property
     def prescribed_error(self) -> np.ndarray:
@@ -104,7 +120,9 @@ class ReferenceCheck:
                                    self.acceleration_error, rtol),
                                   ("prescribed ddqa error", self.prescribed_error, rtol),
                                   ("closure residual of q", self.position_residual, residual),
-                                  ("closure residual of dq", self.velocity_residual, residual)):
+                                  ("closure residual of dq", self.velocity_residual, residual),
+                                  ("the reference's own precision (constraintDynamics at two "
+                                   "proximal mu)", self.settling, 0.5 * rtol)):
             worst = float(np.max(values)) if values.size else 0.0
             if not (np.all(np.isfinite(values)) and worst <= tol):
                 out.append(f"{name}: {worst:.3e} > {tol:.0e} (sample {int(np.argmax(values))})")
@@ -179,11 +197,9 @@ def _settings(model: pin.Model, data: pin.Data, q: np.ndarray, cms: object, cds:
     do not change the accelerations."""
     J = constraint_jacobian(model, data, q, cms, cds)
     M = pin.crba(model, data, q)
-    try:
-        eig = np.linalg.eigvalsh(J @ np.linalg.solve(M, J.T))
-    except np.linalg.LinAlgError as exc:
-        raise ReferenceUnavailable("the tree's mass matrix is singular (a massless leaf "
-                                   "body?): constraintDynamics cannot judge it") from exc
+    # (a pseudo-inverse: a spin without inertia makes M singular, and constraintDynamics
+    # still solves the closed chain where the closures hold what M leaves free)
+    eig = np.linalg.eigvalsh(J @ np.linalg.pinv(M) @ J.T)
     if not np.all(np.isfinite(eig)) or eig[-1] <= 0:
         raise ReferenceUnavailable("the closure Jacobian or the mass matrix is degenerate at "
                                    "this q: constraintDynamics cannot judge it")
@@ -212,7 +228,8 @@ def check_inverse_dynamics(model: pin.Model, closures: Sequence[object],
 
     Raises:
         ReferenceUnavailable: an unsupported closure kind, a frame or joint not in the model,
-            a joint that is not one-dof, or a mass matrix that Pinocchio cannot invert.
+            a joint that is not one-dof, a mass matrix that Pinocchio cannot invert, or NaN
+            from constraintDynamics.
     """
     q, dq, ddq, tau_a = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, dq, ddq, tau_a))
     n = q.shape[0]
@@ -227,27 +244,59 @@ def check_inverse_dynamics(model: pin.Model, closures: Sequence[object],
     specs, cms, cds = constraints(model, closures)
     data = model.createData()
     ddq_pin = np.empty((n, model.nv))
-    pos, vel = np.empty(n), np.empty(n)
+    pos, vel, settling = np.empty(n), np.empty(n), np.zeros(n)
+    undetermined, difference = np.zeros(n, dtype=int), np.empty((n, model.nv))
     if len(cms):
         pin.initConstraintDynamics(model, data, cms, cds)
     for k in range(n):
         tau = np.zeros(model.nv)
         tau[idx] = tau_a[k]
+        free = np.zeros((model.nv, 0))
         if len(cms):
             settings = _settings(model, data, q[k], cms, cds)
             ddq_pin[k] = pin.constraintDynamics(model, data, q[k], dq[k], tau, cms, cds,
                                                 settings)
-            if settings.iter >= MAX_ITER:
-                raise ReferenceUnavailable(f"constraintDynamics did not converge in {MAX_ITER} "
-                                           f"proximal iterations at sample {k}")
+            other = pin.ProximalSettings(1e-13, 1e-13, 100.0 * settings.mu, MAX_ITER)
+            again = pin.constraintDynamics(model, data, q[k], dq[k], tau, cms, cds, other)
+            free = _without_inertia(model, data, q[k], cms, cds)
+            settling[k] = (np.linalg.norm(_modulo(again - ddq_pin[k], free))
+                           / max(np.linalg.norm(ddq_pin[k]), 1.0))
         else:
             ddq_pin[k] = pin.aba(model, data, q[k], dq[k], tau)
         if not np.all(np.isfinite(ddq_pin[k])):
             raise ReferenceUnavailable(f"constraintDynamics returned NaN at sample {k} (a "
                                        "massless leaf body makes the mass matrix singular)")
+        undetermined[k] = free.shape[1]
+        difference[k] = _modulo(ddq_pin[k] - ddq[k], free)
         pos[k], vel[k] = closure_residuals(model, data, specs, q[k], dq[k])
     given = None if ddqa is None else np.atleast_2d(np.asarray(ddqa, dtype=float))
-    return ReferenceCheck(ddq, ddq_pin, given, ddq[:, idx], pos, vel)
+    return ReferenceCheck(ddq, ddq_pin, given, ddq[:, idx], pos, vel, settling, undetermined,
+                          difference)
+
+
+#: A motion that the closures allow is without inertia where the mass matrix on the closures'
+#: null space has an eigenvalue below this fraction of its largest.
+NO_INERTIA = 1e-12
+
+
+def _without_inertia(model: pin.Model, data: pin.Data, q: np.ndarray, cms: object,
+                     cds: object) -> np.ndarray:
+    """An orthonormal basis (nv, k) of the motions the closures allow that carry no inertia:
+    N V0, N the null space of Pinocchio's closure Jacobian, V0 the eigenvectors of N^T M N with
+    (numerically) zero eigenvalues (a spin of a body with no inertia about its axis)."""
+    J = constraint_jacobian(model, data, q, cms, cds)
+    _, s, vt = np.linalg.svd(J)
+    N = vt[int(np.sum(s > 1e-10 * s[0])):].T
+    if N.shape[1] == 0:
+        return N
+    M = pin.crba(model, data, q)
+    eig, V = np.linalg.eigh(N.T @ M @ N)
+    return N @ V[:, eig < NO_INERTIA * max(eig[-1], 0.0)]
+
+
+def _modulo(x: np.ndarray, basis: np.ndarray) -> np.ndarray:
+    """x without its components along the orthonormal columns of ``basis``."""
+    return x - basis @ (basis.T @ x) if basis.shape[1] else x
 
 
 def check_result(result: object, ddqa: np.ndarray | None = None) -> ReferenceCheck:

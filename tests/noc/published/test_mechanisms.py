@@ -17,12 +17,11 @@ from __future__ import annotations
 
 import re
 import sys
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
-from _files import independent, load, smooth_motion
+from _files import MECHANISMS, independent, load, smooth_motion
 from _reference import (
     check_inverse_dynamics,
     closure_residuals,
@@ -32,7 +31,6 @@ from _reference import (
 
 import noc
 
-MECHANISMS = Path(__file__).parents[1] / "fixtures" / "mechanisms"
 sys.path.insert(0, str(MECHANISMS))
 import make_mechanisms  # noqa: E402
 

@@ -11,8 +11,15 @@ import fivebar
 import numpy as np
 import pinocchio as pin
 import pytest
-from _files import smooth_motion
-from _reference import ReferenceUnavailable, check_inverse_dynamics, check_result
+from _files import MECHANISMS, independent, smooth_motion
+from _reference import (
+    ReferenceUnavailable,
+    check_inverse_dynamics,
+    check_result,
+    constraint_jacobian,
+    constraints,
+    kkt_inverse_dynamics,
+)
 
 import noc
 
@@ -72,6 +79,40 @@ def test_an_open_loop_and_a_breaking_velocity_fail(solved):
                for f in check_result(dataclasses.replace(res, dq=dq), ddqa).failures())
 
 
+def test_an_unsettled_reference_fails(solved):
+    res, ddqa = solved
+    check = dataclasses.replace(check_result(res, ddqa), settling=np.array([0.0, 1e-9]))
+    assert check.failures() == ["the reference's own precision (constraintDynamics at two "
+                                "proximal mu): 1.000e-09 > 5e-10 (sample 1)"]
+
+
+def test_a_motion_without_inertia_is_left_out_of_the_comparison_and_only_it():
+    """The knee of tests/noc/fixtures/mechanisms with a rod of no inertia about its own axis:
+    its spin (the idle motion) has no acceleration law. The reference compares modulo it (any
+    spin acceleration passes), and still sees a force off by 1e-6."""
+    model, closures, motors = independent(MECHANISMS / "knee")
+    rod = model.getJointId("ball_top_z")
+    inertia = model.inertias[rod]
+    model.inertias[rod] = pin.Inertia(inertia.mass, inertia.lever,
+                                      np.diag([*np.diag(inertia.inertia)[:2], 0.0]))
+    q = pin.neutral(model)
+    _, cms, cds = constraints(model, closures)
+    J = constraint_jacobian(model, model.createData(), q, cms, cds)
+    _, s, vt = np.linalg.svd(J)
+    dq = vt[np.sum(s > 1e-10 * s[0]):].T @ np.array([0.3, -0.2, 0.0])
+    ddq, tau_a = kkt_inverse_dynamics(model, closures, motors, q, dq, np.array([1.0, -0.5]))
+    check = check_inverse_dynamics(model, closures, motors, q, dq, ddq, tau_a)
+    assert check.undetermined.tolist() == [1] and check.failures() == []
+    spin = np.zeros(model.nv)
+    spin[model.joints[rod].idx_v] = 1.0  # the idle motion: the rod about its axis, ...
+    spin[model.joints[model.getJointId("ball_bottom_z")].idx_v] = -1.0  # ... the cup still
+    assert np.linalg.norm(J @ spin) < 1e-12
+    assert check_inverse_dynamics(model, closures, motors, q, dq, ddq + 5.0 * spin,
+                                  tau_a).failures() == []
+    assert check_inverse_dynamics(model, closures, motors, q, dq, ddq,
+                                  tau_a * (1 + 1e-6)).failures() != []
+
+
 def test_nan_fails():
     nan = np.array([np.nan])
     check = dataclasses.replace(check_inverse_dynamics(
@@ -91,6 +132,6 @@ def test_it_refuses_what_it_cannot_judge(solved):
     massless = pin.Model(m)
     for j in range(1, massless.njoints):
         massless.inertias[j] = pin.Inertia.Zero()
-    with pytest.raises(ReferenceUnavailable, match="singular|NaN"):
+    with pytest.raises(ReferenceUnavailable, match="degenerate|NaN"):
         check_inverse_dynamics(massless, res.chain.closures, res.chain.actuated, res.q, res.dq,
                                res.ddq, res.tau_a)

@@ -1,0 +1,82 @@
+"""The published robots: Gepetto's example-parallel-robots, opt in.
+
+Set ``NOC_EXAMPLE_PARALLEL_ROBOTS`` to the ``robots/`` folder of that collection (see this
+folder's README.md; the files are not committed here). Each robot of issue 24 must load
+unchanged, with no options, by ``noc.chain_from_urdf(urdf, closures=yaml)``; a smooth motion
+of its motors near the reference pose (20 samples) gives actuator forces through
+``noc.inverse_dynamics_result`` that Pinocchio's ``constraintDynamics``, on the tree and
+closures that Pinocchio and PyYAML read from the same files, turns back into the same motion
+(``_reference.py``, 1e-9 relative). ``kangaroo_like``, which no pose closes, is refused with a
+``noc.NocError`` that names the closures left open.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+import yaml
+from _files import independent, load, smooth_motion
+from _reference import check_inverse_dynamics
+
+import noc
+
+VARIABLE = "NOC_EXAMPLE_PARALLEL_ROBOTS"
+
+#: robot -> what it exercises (the idle spins counted in issue 24)
+ROBOTS = {
+    "5bar_linkage": "a weld closing a planar five-bar through a spinning line: 1 idle spin",
+    "5bar_linkage_iso3d": "a point closure, planar (a redundant row)",
+    "5bar_linkage_iso6d": "a weld, planar (redundant rows)",
+    "robot_delta": "three welds, 3 idle spins",
+    "cassie_like": "two welds, 2 idle spins",
+    "digit_like": "three welds, 3 idle spins, a file pose that does not close",
+    "disney_like": "three welds, 3 idle spins",
+    "wl16_like": "five welds, 6 idle spins, a file pose that does not close",
+}
+REFUSED = "kangaroo_like"
+
+#: the motors' amplitude about the reference pose [rad or m], and the samples
+AMPLITUDE, SAMPLES = 0.02, 20
+
+
+def folder(name: str) -> Path:
+    """The robot's folder in the collection, or skip (variable unset) / fail (folder missing)."""
+    root = os.environ.get(VARIABLE)
+    if not root:
+        pytest.skip(f"set {VARIABLE} to the robots/ folder of Gepetto's example-parallel-robots "
+                    "to run these tests (tests/noc/published/README.md says how)")
+    path = Path(root) / name
+    for file in ("robot.urdf", "robot.yaml"):
+        if not (path / file).is_file():
+            pytest.fail(f"{VARIABLE}={root}: {path / file} is missing; point the variable at "
+                        "the collection's robots/ folder (it holds one folder per robot)",
+                        pytrace=False)
+    return path
+
+
+@pytest.mark.parametrize("name", sorted(ROBOTS))
+def test_it_loads_unchanged_and_its_inverse_dynamics_is_pinocchios(name):
+    path = folder(name)
+    chain = load(path)
+    model, closures, motors = independent(path)
+    assert list(chain.actuated) == motors
+    assert list(chain.model.names) == list(model.names) and chain.model.nq == model.nq
+    qa, dqa, ddqa = smooth_motion(chain.qa_of(chain.q_reference), SAMPLES, AMPLITUDE)
+    res = noc.inverse_dynamics_result(chain, qa, dqa, ddqa)
+    check = check_inverse_dynamics(model, closures, motors, res.q, res.dq, res.ddq, res.tau_a,
+                                   ddqa)
+    assert check.failures() == [], name
+
+
+def test_kangaroo_like_is_refused_naming_the_open_closures():
+    path = folder(REFUSED)
+    frames = {f for pair in yaml.safe_load((path / "robot.yaml").read_text())["closed_loop"]
+              for f in pair}
+    with pytest.raises(noc.NocError) as info:
+        load(path)
+    message = str(info.value)
+    assert "\n" not in message
+    named = {f for f in frames if f in message}
+    assert named, f"no closure named in: {message}"
