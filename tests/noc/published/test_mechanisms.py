@@ -84,6 +84,21 @@ def test_inverse_dynamics_matches_constraint_dynamics(name):
     assert check.failures() == [], name
 
 
+@pytest.mark.parametrize("name", ["delta", "knee"])
+def test_with_the_motors_still_the_idle_spins_have_no_velocity(name):
+    """The idle coordinates' velocity is zero unless the user gives one: with the motors at
+    rest (dqa = 0) nothing moves (dq = 0), whatever their acceleration; the accelerations
+    are still those of constraintDynamics."""
+    chain = load(MECHANISMS / name)
+    qa0 = chain.qa_of(chain.q_reference)
+    ddqa = np.linspace(-1.0, 1.0, chain.na)
+    res = noc.inverse_dynamics_result(chain, qa0, np.zeros(chain.na), ddqa)
+    assert float(np.max(np.abs(res.dq))) < 1e-12
+    model, closures, motors = independent(MECHANISMS / name)
+    assert check_inverse_dynamics(model, closures, motors, res.q, res.dq, res.ddq, res.tau_a,
+                                  ddqa).failures() == []
+
+
 def internal_forces(model: pin.Model, closures, motors, q: np.ndarray) -> np.ndarray:
     """The actuator-force directions that produce no motion at q, (na, k): t with S^T t in the
     range of Pinocchio's closure Jacobian transposed (an SVD of [S^T, -J^T])."""
