@@ -265,3 +265,11 @@ def test_the_mujoco_judge_fails_a_planted_fault():
     ddq_wrong = ddq.copy()
     ddq_wrong[model.joints[model.getJointId("knee")].idx_v] += 1e-6
     assert rel(tau_a, mujoco_actuator_forces(model, mj, LEG_MOTORS, q, dq, ddq_wrong)[0]) > 1e-9
+    # the mass matrices agree with the armature, and a missing armature shows
+    from _mujoco import mujoco_terms, to_mujoco
+
+    qpos, qvel = to_mujoco(model, mj, q, dq)
+    M = mujoco_terms(mj, qpos, qvel)[0]
+    assert rel(pin.crba(model, model.createData(), q), M) < 1e-12
+    mj.dof_armature[:] = 0.0
+    assert rel(pin.crba(model, model.createData(), q), mujoco_terms(mj, qpos, qvel)[0]) > 1e-3
