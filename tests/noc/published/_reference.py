@@ -61,8 +61,9 @@ def closure_spec(closure: object) -> tuple[str, str, str]:
     """(frame1, frame2, kind) of a closure given as a tuple or as an object with those fields."""
     if isinstance(closure, tuple | list):
         frame1, frame2, kind = closure
-    else:
-        frame1, frame2, kind = closure.frame1, closure.frame2, closure.kind  # type: ignore
+    else:  # a noc.Closure (a noc.JointCoupling has no frames: refused below)
+        frame1, frame2 = getattr(closure, "frame1", None), getattr(closure, "frame2", None)
+        kind = getattr(closure, "kind", None)
     kind = str(kind).lower()
     if kind not in _KINDS:
         raise ReferenceUnavailable(f"the reference handles point and weld closures only; got "

@@ -127,6 +127,9 @@ def test_it_refuses_what_it_cannot_judge(solved):
     with pytest.raises(ReferenceUnavailable, match="point and weld"):
         check_inverse_dynamics(m, [("a", "b", "revolute")], [], res.q, res.dq, res.ddq,
                                res.tau_a)
+    with pytest.raises(ReferenceUnavailable, match="point and weld"):
+        check_inverse_dynamics(m, [noc.JointCoupling("elbow1", "elbow2")], [], res.q, res.dq,
+                               res.ddq, res.tau_a)
     with pytest.raises(ReferenceUnavailable, match="not in the model"):
         check_inverse_dynamics(m, [], ["nope"], res.q, res.dq, res.ddq, res.tau_a)
     massless = pin.Model(m)
