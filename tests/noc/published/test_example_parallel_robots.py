@@ -24,16 +24,17 @@ import noc
 
 VARIABLE = "NOC_EXAMPLE_PARALLEL_ROBOTS"
 
-#: robot -> what it exercises (the idle spins counted in issue 24)
+#: robot -> what it exercises (counted by Pinocchio: docs/published-robots.md)
 ROBOTS = {
     "5bar_linkage": "a weld closing a planar five-bar through a spinning line: 1 idle spin",
-    "5bar_linkage_iso3d": "a point closure, planar (a redundant row)",
-    "5bar_linkage_iso6d": "a weld, planar (redundant rows)",
+    "5bar_linkage_iso3d": "a point closure, fully actuated",
+    "5bar_linkage_iso6d": "a weld, fully actuated",
     "robot_delta": "three welds, 3 idle spins",
     "cassie_like": "two welds, 2 idle spins",
-    "digit_like": "three welds, 3 idle spins, a file pose that does not close",
+    "digit_like": "three welds, 3 idle spins",
     "disney_like": "three welds, 3 idle spins",
-    "wl16_like": "five welds, 6 idle spins, a file pose that does not close",
+    "wl16_like": "five welds, 6 idle spins (one without inertia), a file pose that does not "
+                 "close with the motors at zero",
 }
 REFUSED = "kangaroo_like"
 
