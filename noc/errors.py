@@ -19,6 +19,7 @@ __all__ = [
     "MAX_SHOWN",
     "InvalidChain",
     "InvalidFile",
+    "KernelUnavailable",
     "MobilityError",
     "ModeChange",
     "NearSingularity",
@@ -370,6 +371,18 @@ class NearSingularity(UserWarning):
             f"{len(self.samples)} sample(s) near a parallel singularity (condition number of "
             f"Phi_u above {self.threshold:.3g}, largest {max(self.condition_numbers):.3g}): "
             f"samples {shown_}{more}; the forces there are sensitive to errors")
+
+
+class KernelUnavailable(NocError, ImportError):
+    """NOC_KERNEL=compiled, and the compiled kernel ``noc._kernel`` does not load.
+
+    The message names the cause (not built, or built against another ``pin``) and the fix;
+    ``NOC_KERNEL=auto`` runs the Python path instead.
+    """
+
+    def __init__(self, cause: str):
+        super().__init__(f"NOC_KERNEL=compiled but the compiled kernel cannot run: {cause}; "
+                         "or set NOC_KERNEL=auto to run the Python path")
 
 
 class InvalidFile(NocError, ValueError):

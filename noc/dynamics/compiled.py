@@ -1,0 +1,178 @@
+"""The compiled kernel ``noc._kernel``: which path runs, and the calls routed to it.
+
+The kernel (C++ on Pinocchio's API, bound by Boost.Python and eigenpy to the ``pin`` wheel's
+own libraries; ``cpp/kernel.cpp``) computes the per-sample inverse dynamics ``method="fast"``
+(eq. 27, 29: tau_a = L^T rnea(q, dq, ddq)) of a chain whose closures are all points and welds,
+with as many closure rows as passive velocities (dof = na, no idle coordinate), and the
+completion from qa (the predictor-corrector of :mod:`noc.model.tracking`) inside one batch
+loop in C++ with the chain's preallocated work arrays. The Python layer keeps the API, the
+validation and the errors: whatever the kernel would not accept at once (a step of the
+tracking to subdivide, a near-singular Phi_u, an overflow, a closure that does not close),
+it hands back, and the call runs on the Python path, which reports or handles it.
+
+The environment variable ``NOC_KERNEL`` chooses the path: ``auto`` (the default: the
+compiled kernel where it applies and loads, else Python), ``compiled`` (the kernel must load:
+else :class:`~noc.errors.KernelUnavailable`), ``python`` (never the kernel). When it cannot
+load (not built, or built against another ``pin``), ``auto`` gives one
+:class:`KernelWarning` that names the cause and runs the Python path.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import warnings
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import InvalidChain, KernelUnavailable, NocError, shown
+from ..model.chain import ClosedChain
+from ..model.tracking import NEAR_SINGULAR, _block, start_of
+
+__all__ = ["KernelWarning", "inverse_fast", "kernel_path", "loaded_kernel"]
+
+#: the values of NOC_KERNEL
+PATHS = ("auto", "compiled", "python")
+
+
+class KernelWarning(UserWarning):
+    """The compiled kernel could not load; the Python path runs (the message says why)."""
+
+
+_module: object = None
+_cause: str | None = None
+_warned = False
+
+
+def kernel_path() -> str:
+    """The path NOC_KERNEL asks for: ``"auto"``, ``"compiled"`` or ``"python"``.
+
+    Raises:
+        InvalidChain: NOC_KERNEL holds another value.
+    """
+    value = os.environ.get("NOC_KERNEL", "auto").strip().lower() or "auto"
+    if value not in PATHS:
+        raise InvalidChain(f"NOC_KERNEL must be auto, compiled or python; got "
+                           f"{shown(os.environ.get('NOC_KERNEL'))}: set one of these or unset it")
+    return value
+
+
+def _kernel_module() -> object:
+    """The extension noc._kernel itself (ImportError if it is not built)."""
+    return importlib.import_module("noc._kernel")
+
+
+def _load() -> tuple[object, str | None]:
+    """The module noc._kernel, or None and the cause (imported once)."""
+    global _module, _cause
+    if _module is None and _cause is None:
+        try:
+            _kernel = _kernel_module()
+        except ImportError as exc:
+            _cause = (f"noc._kernel is not built or does not load ({exc}); reinstall with "
+                      "a C++17 compiler: pip install .")
+        else:
+            built = getattr(_kernel, "PINOCCHIO_VERSION", "unknown")
+            if built != pin.__version__:
+                _cause = (f"noc._kernel was built against pin {built} but pin "
+                          f"{pin.__version__} is installed; reinstall (pip install .) or "
+                          f"install pin=={built}")
+            else:
+                _module = _kernel
+    return _module, _cause
+
+
+def loaded_kernel() -> object:
+    """The kernel module if NOC_KERNEL lets it run and it loads, else None.
+
+    Raises:
+        InvalidChain: NOC_KERNEL holds an unknown value.
+        KernelUnavailable: NOC_KERNEL=compiled and the kernel does not load (why).
+    """
+    global _warned
+    path = kernel_path()
+    if path == "python":
+        return None
+    module, cause = _load()
+    if module is not None:
+        return module
+    if path == "compiled":
+        raise KernelUnavailable(cause or "unknown cause")
+    if not _warned:
+        _warned = True
+        warnings.warn(KernelWarning(f"the Python path runs: {cause}"), stacklevel=4)
+    return None
+
+
+def _eligible(chain: ClosedChain) -> bool:
+    """A chain the kernel computes: points and welds, dof = na counted, no idle coordinate."""
+    return (chain.nc > 0 and not chain._general and chain._idle is None
+            and not chain._count_pending and chain.nc >= len(chain.idx_u))
+
+
+def mode_rows(chain: ClosedChain) -> np.ndarray:
+    """The rows of Phi (nu,) whose block of Phi_u decides the assembly mode, as floats."""
+    nu = len(chain.idx_u)
+    flat = _block(chain).reshape(nu, nu)[:, 0] if nu else np.zeros(0, dtype=int)
+    return (flat // chain.nv).astype(float)
+
+
+def _kernel_of(module: object, chain: ClosedChain) -> object:
+    """The chain's kernel with its work arrays, built once and kept on the chain."""
+    kernel = chain.__dict__.get("_compiled_kernel")
+    if kernel is None:
+        model = chain.model
+        closures, placements = [], []
+        for c, (f1, f2) in zip(chain.closures, chain.closure_frames, strict=True):
+            F1, F2 = model.frames[f1], model.frames[f2]
+            closures.append((1.0 if c.kind == "frame" else 0.0, F1.parentJoint,
+                             F2.parentJoint))
+            placements += [F1.placement.homogeneous, F2.placement.homogeneous]
+        kernel = module.InverseKernel(  # type: ignore[attr-defined]
+            model, np.array(closures, dtype=float), np.vstack(placements),
+            np.asarray(chain.idx_a, dtype=float), np.asarray(chain.idx_u, dtype=float),
+            np.asarray(chain.idx_qa, dtype=float), mode_rows(chain), chain.tol, chain.max_iter,
+            0.9 * NEAR_SINGULAR)
+        chain.__dict__["_compiled_kernel"] = kernel
+    return kernel
+
+
+def inverse_fast(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray,
+                 dqa: list[np.ndarray] | np.ndarray, ddqa: list[np.ndarray] | np.ndarray,
+                 guess: np.ndarray | None) -> np.ndarray | None:
+    """tau_a (N, na) [N or N m] of validated samples by the kernel, or None for Python.
+
+    qa, dqa, ddqa: (N, na) (or lists of N vectors), validated; ``guess`` None or (nq,), as
+    :func:`noc.dynamics.samples.for_each_sample` takes them (a batch is a motion, reached
+    from the guess or the reference by continuation; a chain with a closed form and no guess
+    uses it at every sample). None when the kernel does not run (NOC_KERNEL, not loaded, a
+    chain or call it does not cover, or a sample it hands back): the caller then runs the
+    Python path.
+
+    Raises:
+        InvalidChain, KernelUnavailable: as :func:`loaded_kernel`.
+    """
+    module = loaded_kernel()
+    if module is None or not _eligible(chain) or (guess is not None and guess.ndim != 1):
+        return None
+    kernel = _kernel_of(module, chain)
+    QA, DQA, DDQA = (np.asarray(x, dtype=float) for x in (qa, dqa, ddqa))
+    try:
+        if guess is None and chain.completion is not None:
+            Q = np.empty((len(QA), chain.nq))
+            for k, row in enumerate(QA):
+                q = chain._closed_form(row)
+                Q[k] = q if chain._flat else pin.normalize(chain.model, q)
+            # a closed form that does not close is handed back (Python reports it)
+            tau = kernel.inverse_closed_batch(Q, DQA, DDQA,  # type: ignore[attr-defined]
+                                              chain._accepted)
+        else:
+            start = (chain.reference_start if guess is None
+                     else start_of(chain, chain._normalized(guess, "q_guess")))
+            tau = kernel.inverse_motion(start.q, QA, DQA, DDQA,  # type: ignore[attr-defined]
+                                        True)
+    except (NocError, module.KernelFallback):  # type: ignore[attr-defined]
+        return None
+    # eigenpy gives a (1, na) result as (na,)
+    return np.reshape(tau, (len(QA), chain.na))
