@@ -34,6 +34,7 @@ from ..model.chain import ClosedChain
 from ..model.tracking import signature
 from ..sample.complement import Phi, drift
 from ..sample.state import State
+from .compiled import inverse_fast
 from .friction import Friction
 from .samples import Method, checked, for_each_sample, general_inputs
 
@@ -204,9 +205,13 @@ def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: 
     """
     (qa_b, dqa_b, ddqa_b), single, guess, fric = checked(
         chain, {"qa": qa, "dqa": dqa, "ddqa": ddqa}, q_guess, method, friction)
-    tau = np.empty((len(qa_b), chain.na))
     general = () if dq_idle is None and actuator_weights is None else \
         general_inputs(chain, len(qa_b), dq_idle, actuator_weights)
+    if method == "fast" and fric is None and not general:  # the compiled kernel, if it runs
+        fast = inverse_fast(chain, qa_b, dqa_b, ddqa_b, guess)
+        if fast is not None:
+            return fast[0] if single else fast
+    tau = np.empty((len(qa_b), chain.na))
 
     def step(k: int, s: State) -> tuple[np.ndarray, ...]:
         tau[k] = s.inverse_dynamics(None if fric is None else fric(s.dq), method)
