@@ -20,6 +20,7 @@ __all__ = [
     "InvalidChain",
     "InvalidFile",
     "KernelUnavailable",
+    "KernelWarning",
     "MobilityError",
     "ModeChange",
     "NearSingularity",
@@ -383,6 +384,14 @@ class KernelUnavailable(NocError, ImportError):
     def __init__(self, cause: str):
         super().__init__(f"NOC_KERNEL=compiled but the compiled kernel cannot run: {cause}; "
                          "or set NOC_KERNEL=auto to run the Python path")
+
+
+class KernelWarning(UserWarning):
+    """The compiled kernel ``noc._kernel`` cannot run; the Python path does (the message says why).
+
+    Given once per process, by the first call that would use the kernel, under
+    ``NOC_KERNEL=auto`` (the default).
+    """
 
 
 class InvalidFile(NocError, ValueError):

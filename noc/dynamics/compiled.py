@@ -14,7 +14,7 @@ The environment variable ``NOC_KERNEL`` chooses the path: ``auto`` (the default:
 compiled kernel where it applies and loads, else Python), ``compiled`` (the kernel must load:
 else :class:`~noc.errors.KernelUnavailable`), ``python`` (never the kernel). When it cannot
 load (not built, or built against another ``pin``), ``auto`` gives one
-:class:`KernelWarning` that names the cause and runs the Python path.
+:class:`~noc.errors.KernelWarning` that names the cause and runs the Python path.
 """
 
 from __future__ import annotations
@@ -26,18 +26,14 @@ import warnings
 import numpy as np
 import pinocchio as pin
 
-from ..errors import InvalidChain, KernelUnavailable, NocError, shown
+from ..errors import InvalidChain, KernelUnavailable, KernelWarning, NocError, shown
 from ..model.chain import ClosedChain
 from ..model.tracking import NEAR_SINGULAR, _block, start_of
 
-__all__ = ["KernelWarning", "inverse_fast", "kernel_path", "loaded_kernel"]
+__all__ = ["inverse_fast", "kernel_path", "loaded_kernel"]
 
 #: the values of NOC_KERNEL
 PATHS = ("auto", "compiled", "python")
-
-
-class KernelWarning(UserWarning):
-    """The compiled kernel could not load; the Python path runs (the message says why)."""
 
 
 _module: object = None

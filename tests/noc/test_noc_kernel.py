@@ -176,7 +176,7 @@ def unloadable(monkeypatch):
 
 def test_compiled_without_a_kernel_says_why(monkeypatch, unloadable):
     monkeypatch.setenv("NOC_KERNEL", "compiled")
-    with pytest.raises(noc.errors.KernelUnavailable) as info:
+    with pytest.raises(noc.KernelUnavailable) as info:
         compiled.loaded_kernel()
     message = str(info.value)
     assert "\n" not in message and "is not built" in message and "(planted)" in message
@@ -189,7 +189,7 @@ def test_a_kernel_built_for_another_pin_is_refused(monkeypatch):
     _reset(monkeypatch)
     monkeypatch.setattr(compiled.pin, "__version__", "0.0.1")
     monkeypatch.setenv("NOC_KERNEL", "compiled")
-    with pytest.raises(noc.errors.KernelUnavailable) as info:
+    with pytest.raises(noc.KernelUnavailable) as info:
         compiled.loaded_kernel()
     message = str(info.value)
     assert "\n" not in message and "pin 0.0.1 is installed" in message
@@ -200,10 +200,10 @@ def test_auto_without_a_kernel_warns_once_and_runs_python(monkeypatch, unloadabl
     monkeypatch.setenv("NOC_KERNEL", "auto")
     c = _psp3("spherical")
     qa, dqa, ddqa = (x[1] for x in motion(c, 3))
-    with pytest.warns(compiled.KernelWarning, match="the Python path runs") as record:
+    with pytest.warns(noc.KernelWarning, match="the Python path runs") as record:
         tau = noc.inverse_dynamics(c, qa, dqa, ddqa)
         noc.inverse_dynamics(c, qa, dqa, ddqa)
-    assert len([w for w in record if issubclass(w.category, compiled.KernelWarning)]) == 1
+    assert len([w for w in record if issubclass(w.category, noc.KernelWarning)]) == 1
     monkeypatch.setenv("NOC_KERNEL", "python")
     assert np.array_equal(tau, noc.inverse_dynamics(c, qa, dqa, ddqa))
 
