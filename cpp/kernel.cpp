@@ -365,6 +365,34 @@ class InverseKernel {
     return tau;
   }
 
+  // One sample from a closed start q0 (nq,), by continuation (first) or one step: tau_a (na,).
+  VectorXd inverse_from(const VectorXd &q0, const VectorXd &qa, const VectorXd &dqa,
+                        const VectorXd &ddqa, bool first) {
+    q_ = q0;
+    follow(qa, first, false);
+    VectorXd tau(na_);
+    inverse_at(dqa, ddqa, tau);
+    return tau;
+  }
+
+  // One sample at a configuration that should close (a closed form): tau_a (na,), or handed
+  // back if its residual exceeds ``accepted``.
+  VectorXd inverse_closed_checked(const VectorXd &q, const VectorXd &dqa, const VectorXd &ddqa,
+                                  double accepted) {
+    q_ = q;
+    evaluate(q_, r_, P_);
+    if (!(r_.norm() <= accepted)) throw KernelFallback("the closed form does not close");
+    VectorXd tau(na_);
+    inverse_at(dqa, ddqa, tau);
+    return tau;
+  }
+
+  // Whether q (nq,, normalized) closes the loops to the chain's tol (a start as it is).
+  bool closes(const VectorXd &q) {
+    evaluate(q, r_new_, P_new_);
+    return r_new_.norm() <= tol_;
+  }
+
   VectorXd last_q() const { return q_; }
 
  private:
@@ -404,5 +432,8 @@ BOOST_PYTHON_MODULE(_kernel) {
       .def("inverse_closed", &InverseKernel::inverse_closed)
       .def("inverse_closed_batch", &InverseKernel::inverse_closed_batch)
       .def("inverse_motion", &InverseKernel::inverse_motion)
+      .def("inverse_from", &InverseKernel::inverse_from)
+      .def("inverse_closed_checked", &InverseKernel::inverse_closed_checked)
+      .def("closes", &InverseKernel::closes)
       .def("last_q", &InverseKernel::last_q);
 }

@@ -136,15 +136,15 @@ def _kernel_of(module: object, chain: ClosedChain) -> object:
 
 def inverse_fast(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray,
                  dqa: list[np.ndarray] | np.ndarray, ddqa: list[np.ndarray] | np.ndarray,
-                 guess: np.ndarray | None) -> np.ndarray | None:
-    """tau_a (N, na) [N or N m] of validated samples by the kernel, or None for Python.
+                 guess: np.ndarray | None, single: bool) -> np.ndarray | None:
+    """tau_a [N or N m] of validated samples by the kernel, or None for the Python path.
 
     qa, dqa, ddqa: (N, na) (or lists of N vectors), validated; ``guess`` None or (nq,), as
     :func:`noc.dynamics.samples.for_each_sample` takes them (a batch is a motion, reached
     from the guess or the reference by continuation; a chain with a closed form and no guess
-    uses it at every sample). None when the kernel does not run (NOC_KERNEL, not loaded, a
-    chain or call it does not cover, or a sample it hands back): the caller then runs the
-    Python path.
+    uses it at every sample). Returns (na,) if ``single``, else (N, na). None when the kernel
+    does not run (NOC_KERNEL, not loaded, a chain or call it does not cover, or a sample it
+    hands back): the caller then runs the Python path.
 
     Raises:
         InvalidChain, KernelUnavailable: as :func:`loaded_kernel`.
@@ -153,22 +153,35 @@ def inverse_fast(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray,
     if module is None or not _eligible(chain) or (guess is not None and guess.ndim != 1):
         return None
     kernel = _kernel_of(module, chain)
-    QA, DQA, DDQA = (np.asarray(x, dtype=float) for x in (qa, dqa, ddqa))
     try:
         if guess is None and chain.completion is not None:
-            Q = np.empty((len(QA), chain.nq))
-            for k, row in enumerate(QA):
+            # a closed form that does not close is handed back (Python reports it)
+            if single:
+                q = chain._closed_form(qa[0])
+                if not chain._flat:
+                    q = pin.normalize(chain.model, q)
+                return kernel.inverse_closed_checked(  # type: ignore[attr-defined]
+                    q, dqa[0], ddqa[0], chain._accepted)
+            Q = np.empty((len(qa), chain.nq))
+            for k, row in enumerate(qa):
                 q = chain._closed_form(row)
                 Q[k] = q if chain._flat else pin.normalize(chain.model, q)
-            # a closed form that does not close is handed back (Python reports it)
-            tau = kernel.inverse_closed_batch(Q, DQA, DDQA,  # type: ignore[attr-defined]
-                                              chain._accepted)
+            tau = kernel.inverse_closed_batch(  # type: ignore[attr-defined]
+                Q, np.asarray(dqa, dtype=float), np.asarray(ddqa, dtype=float),
+                chain._accepted)
         else:
-            start = (chain.reference_start if guess is None
-                     else start_of(chain, chain._normalized(guess, "q_guess")))
-            tau = kernel.inverse_motion(start.q, QA, DQA, DDQA,  # type: ignore[attr-defined]
-                                        True)
+            if guess is None:
+                start = chain.reference_start.q
+            else:  # a start that closes is taken as it is, else projected (tracking)
+                start = chain._normalized(guess, "q_guess")
+                if not kernel.closes(start):  # type: ignore[attr-defined]
+                    start = start_of(chain, start).q
+            if single:
+                return kernel.inverse_from(  # type: ignore[attr-defined]
+                    start, qa[0], dqa[0], ddqa[0], True)
+            tau = kernel.inverse_motion(  # type: ignore[attr-defined]
+                start, *(np.asarray(x, dtype=float) for x in (qa, dqa, ddqa)), True)
     except (NocError, module.KernelFallback):  # type: ignore[attr-defined]
         return None
     # eigenpy gives a (1, na) result as (na,)
-    return np.reshape(tau, (len(QA), chain.na))
+    return np.reshape(tau, (len(qa), chain.na))

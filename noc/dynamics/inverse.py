@@ -208,9 +208,9 @@ def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: 
     general = () if dq_idle is None and actuator_weights is None else \
         general_inputs(chain, len(qa_b), dq_idle, actuator_weights)
     if method == "fast" and fric is None and not general:  # the compiled kernel, if it runs
-        fast = inverse_fast(chain, qa_b, dqa_b, ddqa_b, guess)
+        fast = inverse_fast(chain, qa_b, dqa_b, ddqa_b, guess, single)
         if fast is not None:
-            return fast[0] if single else fast
+            return fast
     tau = np.empty((len(qa_b), chain.na))
 
     def step(k: int, s: State) -> tuple[np.ndarray, ...]:

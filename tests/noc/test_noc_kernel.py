@@ -211,3 +211,16 @@ def test_auto_without_a_kernel_warns_once_and_runs_python(monkeypatch, unloadabl
 def test_python_path_never_loads(monkeypatch, unloadable):
     monkeypatch.setenv("NOC_KERNEL", "python")
     assert compiled.loaded_kernel() is None and compiled._cause is None
+
+
+@needs_kernel
+@pytest.mark.parametrize("name", ["fivebar-urdf", "psp3-spherical"])
+def test_a_guess_that_does_not_close_is_projected_first(monkeypatch, name):
+    """The kernel takes a closed guess as it is, and another one after the projection."""
+    c = CHAINS[name]()
+    c.dof  # noqa: B018
+    guess = c.q_reference + 1e-3 * np.cos(np.arange(c.nq))
+    qa, dqa, ddqa = motion(c, 12)
+    for args in ((qa[5], dqa[5], ddqa[5]), (qa, dqa, ddqa)):
+        py, cc = both(monkeypatch, c, *args, q_guess=guess)
+        assert close(py, cc), np.abs(py - cc).max()
