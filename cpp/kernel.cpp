@@ -4,7 +4,7 @@
 // coordinate: Phi_u square, or with redundant rows of full column rank. Per sample:
 // the closure rows and Phi in the closures' frames c1 (sign p2 - p1), the explicit inverse of
 // Phi_u (LU) with its exact 1-norm condition number (with redundant rows, of the normal
-// equations, and the check that Phi_a lies in the range of Phi_u), dq_u = -Phi_u^-1 Phi dq_a,
+// equations or of a QR's R, and the check that Phi_a lies in the range of Phi_u), dq_u = -Phi_u^-1 Phi dq_a,
 // ddq_u = -Phi_u^-1 (Phi_a ddqa + gamma) from the anchors' acceleration errors, rnea and
 // tau_a = tree_a - Phi_a^T Phi_u^-T tree_u (= L^T rnea). The completion from qa is the
 // predictor-corrector of noc.model.tracking.follow (the prediction by X = Phi_u^-1 Phi_a,
@@ -281,13 +281,22 @@ class InverseKernel {
     if (nc_ == nu_) {  // the explicit inverse and its exact 1-norm condition number
       inv_ = Pu_.partialPivLu().inverse();
       if (!(norm1(Pu_) * norm1(inv_) <= near_)) throw KernelFallback("Phi_u is near singular");
-    } else {  // redundant rows: the normal equations while well conditioned (_linalg)
+    } else {  // redundant rows: the normal equations while well conditioned, else QR (_linalg)
       const MatrixXd G = Pu_.transpose() * Pu_;
       const MatrixXd G_inv = G.partialPivLu().inverse();
       const double cond = norm1(G) * norm1(G_inv);
-      if (!(cond < kNormalMax) || !(std::sqrt(cond) <= near_))
-        throw KernelFallback("Phi_u is ill conditioned for the normal equations");
-      inv_ = G_inv * Pu_.transpose();
+      if (cond < kNormalMax) {
+        if (!(std::sqrt(cond) <= near_)) throw KernelFallback("Phi_u is near singular");
+        inv_ = G_inv * Pu_.transpose();
+      } else {  // Householder QR, no pivoting: the 1-norm condition number of R
+        Eigen::HouseholderQR<MatrixXd> qr(Pu_);
+        const MatrixXd R = qr.matrixQR().topRows(nu_).triangularView<Eigen::Upper>();
+        const MatrixXd R_inv = R.triangularView<Eigen::Upper>().solve(
+            MatrixXd::Identity(nu_, nu_));
+        if (!(norm1(R) * norm1(R_inv) <= near_)) throw KernelFallback("Phi_u is near singular");
+        const MatrixXd Q = qr.householderQ() * MatrixXd::Identity(nc_, nu_);
+        inv_ = R_inv * Q.transpose();
+      }
       // Phi_a in the range of Phi_u (sample.rates: the gap of the NOC's consistency)
       const MatrixXd Mx = inv_ * P_;
       if (!((P_ - Pu_ * Mx).cwiseAbs().maxCoeff() <= kConsistency))

@@ -1,7 +1,9 @@
 """The compiled kernel noc._kernel against the Python path (issue 26, first kernel).
 
-Both paths run on the 3-PSP cuts (closed form, and tracked from a guess) and the five-bar
-(URDF + YAML and MJCF: tracked), one sample and a motion; they agree to 1e-10 relative, and
+Both paths run on the 3-PSP cuts (closed form, and tracked from a guess), the five-bar
+(URDF + YAML and MJCF: tracked, redundant rows), the 3-RPS (URDF + YAML and MJCF), the
+3-PSP's MJCF and the Delta (URDF + YAML and MJCF: redundant rows by QR), one sample and a
+motion; they agree to 1e-10 relative, and
 the compiled forces drive Pinocchio's constraintDynamics to the prescribed accelerations.
 The loader's choices (NOC_KERNEL, a kernel that does not load, another pin) are planted.
 """
@@ -15,7 +17,8 @@ import noc
 from noc.dynamics import compiled
 
 ROOT = Path(__file__).resolve().parents[2]
-FIVE = ROOT / "robots" / "fivebar"
+ROBOTS = ROOT / "robots"
+FIVE = ROBOTS / "fivebar"
 
 needs_kernel = pytest.mark.skipif(compiled._load()[0] is None,
                                   reason="noc._kernel is not built here (pip install .)")
@@ -34,6 +37,13 @@ CHAINS = {
     "fivebar-urdf": lambda: noc.chain_from_urdf(str(FIVE / "fivebar.urdf"),
                                                 closures=str(FIVE / "fivebar.yaml")),
     "fivebar-mjcf": lambda: noc.chain_from_mjcf(str(FIVE / "fivebar.xml")),
+    "3rps-urdf": lambda: noc.chain_from_urdf(str(ROBOTS / "3rps" / "robot.urdf"),
+                                             closures=str(ROBOTS / "3rps" / "robot.yaml")),
+    "3rps-mjcf": lambda: noc.chain_from_mjcf(str(ROBOTS / "3rps" / "rps3.xml")),
+    "psp3-mjcf": lambda: noc.chain_from_mjcf(str(ROBOTS / "psp3" / "psp3.xml")),
+    "delta-urdf": lambda: noc.chain_from_urdf(str(ROBOTS / "delta" / "delta.urdf"),
+                                              closures=str(ROBOTS / "delta" / "delta.yaml")),
+    "delta-mjcf": lambda: noc.chain_from_mjcf(str(ROBOTS / "delta" / "delta.xml")),
 }
 
 
