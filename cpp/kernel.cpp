@@ -69,13 +69,13 @@ SE3 placement(const MatrixXd &M, Eigen::Index row) {
 
 class InverseKernel {
  public:
-  // model: the chain's tree (copied once); closures (K, 3): weld flag, joint1, joint2;
+  // model: the chain's pin.Model (referenced, not copied); closures (K, 3): weld flag, joint1, joint2;
   // placements (8 K, 4): the homogeneous placements of c1 in joint1 and c2 in joint2;
   // idx_a, idx_u: velocity indices; idx_qa: configuration indices of the actuated joints.
-  InverseKernel(const Model &model, const MatrixXd &closures, const MatrixXd &placements,
+  InverseKernel(bp::object model, const MatrixXd &closures, const MatrixXd &placements,
                 const VectorXd &idx_a, const VectorXd &idx_u, const VectorXd &idx_qa,
                 const VectorXd &mode_rows, double tol, int max_iter, double near_singular)
-      : model_(model), data_(model_), ia_(indices(idx_a)), iu_(indices(idx_u)),
+      : model_obj_(model), model_(bp::extract<const Model &>(model_obj_)()), data_(model_), ia_(indices(idx_a)), iu_(indices(idx_u)),
         iqa_(indices(idx_qa)), mode_rows_(indices(mode_rows)), tol_(tol),
         max_iter_(max_iter), near_(near_singular) {
     nv_ = model_.nv;
@@ -405,7 +405,8 @@ class InverseKernel {
   VectorXd last_q() const { return q_; }
 
  private:
-  Model model_;
+  bp::object model_obj_;  // the caller's pin.Model, kept alive: no copy, its edits seen
+  const Model &model_;
   Data data_;
   std::vector<pinocchio::PointAnchorConstraintModel> points_;
   std::vector<pinocchio::PointAnchorConstraintData> point_datas_;
@@ -436,7 +437,7 @@ BOOST_PYTHON_MODULE(_kernel) {
   bp::class_<InverseKernel, boost::noncopyable>(
       "InverseKernel",
       "The compiled inverse dynamics (method fast) of a chain of point and weld closures.",
-      bp::init<const Model &, const MatrixXd &, const MatrixXd &, const VectorXd &,
+      bp::init<bp::object, const MatrixXd &, const MatrixXd &, const VectorXd &,
                const VectorXd &, const VectorXd &, const VectorXd &, double, int, double>())
       .def("inverse_closed", &InverseKernel::inverse_closed)
       .def("inverse_closed_batch", &InverseKernel::inverse_closed_batch)

@@ -115,10 +115,15 @@ def mode_rows(chain: ClosedChain) -> np.ndarray:
 
 
 def _kernel_of(module: object, chain: ClosedChain) -> object:
-    """The chain's kernel with its work arrays, built once and kept on the chain."""
-    kernel = chain.__dict__.get("_compiled_kernel")
+    """The chain's kernel with its work arrays, built once per ``chain.model`` and kept.
+
+    The kernel holds a reference to the model, not a copy: edits of its inertias, gravity or
+    placements reach it as they reach the Python path.
+    """
+    model = chain.model
+    kept = chain.__dict__.get("_compiled_kernel")
+    kernel = None if kept is None or kept[0] is not model else kept[1]
     if kernel is None:
-        model = chain.model
         closures, placements = [], []
         for c, (f1, f2) in zip(chain.closures, chain.closure_frames, strict=True):
             F1, F2 = model.frames[f1], model.frames[f2]
@@ -130,7 +135,8 @@ def _kernel_of(module: object, chain: ClosedChain) -> object:
             np.asarray(chain.idx_a, dtype=float), np.asarray(chain.idx_u, dtype=float),
             np.asarray(chain.idx_qa, dtype=float), mode_rows(chain), chain.tol, chain.max_iter,
             0.9 * NEAR_SINGULAR)
-        chain.__dict__["_compiled_kernel"] = kernel
+        # the kernel reads this very model (a new chain.model builds a new kernel)
+        chain.__dict__["_compiled_kernel"] = (model, kernel)
     return kernel
 
 

@@ -139,7 +139,7 @@ def test_a_planted_wrong_kernel_is_caught(monkeypatch, chain):
     planted.__dict__["model"] = wrong
     planted.__dict__.pop("_compiled_kernel", None)
     kernel = compiled._kernel_of(module, planted)
-    monkeypatch.setitem(chain.__dict__, "_compiled_kernel", kernel)
+    monkeypatch.setitem(chain.__dict__, "_compiled_kernel", (chain.model, kernel))
     monkeypatch.setenv("NOC_KERNEL", "compiled")
     cc = noc.inverse_dynamics(chain, qa, dqa, ddqa)
     assert not close(py, cc, 1e-6)
@@ -234,3 +234,17 @@ def test_a_guess_that_does_not_close_is_projected_first(monkeypatch, name):
     for args in ((qa[5], dqa[5], ddqa[5]), (qa, dqa, ddqa)):
         py, cc = both(monkeypatch, c, *args, q_guess=guess)
         assert close(py, cc), np.abs(py - cc).max()
+
+
+@needs_kernel
+def test_an_edited_model_reaches_the_kernel(monkeypatch):
+    """The kernel reads the chain's own model: an edited mass changes both paths alike."""
+    c = CHAINS["fivebar-urdf"]()
+    c.dof  # noqa: B018
+    qa, dqa, ddqa = motion(c, 6)
+    before = both(monkeypatch, c, qa, dqa, ddqa)[1]
+    inertia = c.model.inertias[2]
+    inertia.mass *= 2.0
+    c.model.inertias[2] = inertia
+    py, cc = both(monkeypatch, c, qa, dqa, ddqa)
+    assert not close(before, cc, 1e-6) and close(py, cc)
