@@ -4,7 +4,8 @@
 // coordinate: Phi_u square, or with redundant rows of full column rank. Per sample:
 // the closure rows and Phi in the closures' frames c1 (sign p2 - p1), the explicit inverse of
 // Phi_u (LU) with its exact 1-norm condition number (with redundant rows, of the normal
-// equations or of a QR's R, and the check that Phi_a lies in the range of Phi_u), dq_u = -Phi_u^-1 Phi dq_a,
+// equations or of a QR's R, and the check that Phi_a lies in the range of Phi_u),
+// dq_u = -Phi_u^-1 Phi dq_a,
 // ddq_u = -Phi_u^-1 (Phi_a ddqa + gamma) from the anchors' acceleration errors, rnea and
 // tau_a = tree_a - Phi_a^T Phi_u^-T tree_u (= L^T rnea). The completion from qa is the
 // predictor-corrector of noc.model.tracking.follow (the prediction by X = Phi_u^-1 Phi_a,
@@ -59,7 +60,8 @@ double norm1(const MatrixXd &A) { return A.cwiseAbs().colwise().sum().maxCoeff()
 
 std::vector<Eigen::Index> indices(const VectorXd &v) {
   std::vector<Eigen::Index> out(static_cast<size_t>(v.size()));
-  for (Eigen::Index i = 0; i < v.size(); ++i) out[static_cast<size_t>(i)] = static_cast<Eigen::Index>(v[i]);
+  for (Eigen::Index i = 0; i < v.size(); ++i)
+    out[static_cast<size_t>(i)] = static_cast<Eigen::Index>(v[i]);
   return out;
 }
 
@@ -69,13 +71,15 @@ SE3 placement(const MatrixXd &M, Eigen::Index row) {
 
 class InverseKernel {
  public:
-  // model: the chain's pin.Model (referenced, not copied); closures (K, 3): weld flag, joint1, joint2;
+  // model: the chain's pin.Model (referenced, not copied); closures (K, 3): weld flag,
+  // joint1, joint2;
   // placements (8 K, 4): the homogeneous placements of c1 in joint1 and c2 in joint2;
   // idx_a, idx_u: velocity indices; idx_qa: configuration indices of the actuated joints.
   InverseKernel(bp::object model, const MatrixXd &closures, const MatrixXd &placements,
                 const VectorXd &idx_a, const VectorXd &idx_u, const VectorXd &idx_qa,
                 const VectorXd &mode_rows, double tol, int max_iter, double near_singular)
-      : model_obj_(model), model_(bp::extract<const Model &>(model_obj_)()), data_(model_), ia_(indices(idx_a)), iu_(indices(idx_u)),
+      : model_obj_(model), model_(bp::extract<const Model &>(model_obj_)()), data_(model_),
+        ia_(indices(idx_a)), iu_(indices(idx_u)),
         iqa_(indices(idx_qa)), mode_rows_(indices(mode_rows)), tol_(tol),
         max_iter_(max_iter), near_(near_singular) {
     nv_ = model_.nv;
@@ -101,7 +105,8 @@ class InverseKernel {
     for (const auto &m : welds_) weld_datas_.push_back(m.createData());
     nc_ = row;
     if (nc_ < nu_ || static_cast<Eigen::Index>(mode_rows_.size()) != nu_)
-      throw std::invalid_argument("the kernel needs at least as many closure rows as passive velocities");
+      throw std::invalid_argument(
+          "the kernel needs at least as many closure rows as passive velocities");
     Pm_.resize(nu_, nu_);
     r_.resize(nc_); r_new_.resize(nc_);
     P_.resize(nc_, nv_); P_new_.resize(nc_, nv_);
@@ -206,7 +211,8 @@ class InverseKernel {
   void step_into(VectorXd &dv) {
     split(P_);
     VectorXd x = nc_ == nu_ ? VectorXd(Pu_.partialPivLu().solve(r_))
-                            : VectorXd((Pu_.transpose() * Pu_).partialPivLu().solve(Pu_.transpose() * r_));
+                            : VectorXd((Pu_.transpose() * Pu_).partialPivLu().solve(
+                                  Pu_.transpose() * r_));
     const double xx = x.squaredNorm(), bb = r_.squaredNorm(), scale = Pu_.cwiseAbs().maxCoeff();
     if (!(std::isfinite(xx) && xx * scale * scale <= 1e20 * bb))
       throw KernelFallback("a Newton step the LU solve cannot give");
@@ -254,7 +260,10 @@ class InverseKernel {
         VectorXd d(nv_);
         pinocchio::difference(model_, q_pred_, q_new_, d);
         double jump2 = 0.0;
-        for (Eigen::Index j = 0; j < nu_; ++j) jump2 += d[iu_[static_cast<size_t>(j)]] * d[iu_[static_cast<size_t>(j)]];
+        for (Eigen::Index j = 0; j < nu_; ++j) {
+          const double dj = d[iu_[static_cast<size_t>(j)]];
+          jump2 += dj * dj;
+        }
         ok = !(sig_new != sig_ && sig_ != 0) && !(std::sqrt(jump2) > kContraction * step + kFloor);
       }
       if (ok) {

@@ -2,8 +2,9 @@
 
 The kernel (C++ on Pinocchio's API, bound by Boost.Python and eigenpy to the ``pin`` wheel's
 own libraries; ``cpp/kernel.cpp``) computes the per-sample inverse dynamics ``method="fast"``
-(eq. 27, 29: tau_a = L^T rnea(q, dq, ddq)) of a chain whose closures are all points and welds,
-with as many closure rows as passive velocities (dof = na, no idle coordinate), and the
+(eq. 27, 29: tau_a = L^T rnea(q, dq, ddq)) of a chain whose closures are all points and welds
+(dof = na, no idle coordinate; Phi_u square, or with redundant rows of full column rank
+factorised as :mod:`noc._linalg` does: normal equations or QR), and the
 completion from qa (the predictor-corrector of :mod:`noc.model.tracking`) inside one batch
 loop in C++ with the chain's preallocated work arrays. The Python layer keeps the API, the
 validation and the errors: whatever the kernel would not accept at once (a step of the
@@ -118,7 +119,8 @@ def _kernel_of(module: object, chain: ClosedChain) -> object:
     """The chain's kernel with its work arrays, built once per ``chain.model`` and kept.
 
     The kernel holds a reference to the model, not a copy: edits of its inertias, gravity or
-    placements reach it as they reach the Python path.
+    joint placements reach it as they reach the Python path (the closures' frames are read
+    once, as the chain's own anchor constraints are).
     """
     model = chain.model
     kept = chain.__dict__.get("_compiled_kernel")
