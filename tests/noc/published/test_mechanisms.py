@@ -61,11 +61,36 @@ def test_the_fixture_closes_at_its_zero_pose_with_the_stated_mobility(name):
     assert closure_residuals(model, data, specs, q, np.zeros(nv))[0] < 1e-14
 
 
+#: redundantly actuated mechanism -> the motors that drive it (the others follow the closures)
+DRIVING = {"fivebar3": ("motor1", "motor2")}
+
+
+def motion(name: str, chain: noc.ClosedChain,
+           amplitude: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """qa, dqa, ddqa, each (20, na), of a smooth motion near the reference pose that keeps the
+    closures: every motor oscillates (``smooth_motion``), except in a redundantly actuated
+    mechanism, where only the :data:`DRIVING` motors do and the others' qa, dqa, ddqa are
+    those of the chain driven by them (the same files, ``actuated=`` the driving motors:
+    a non-redundant chain's inverse dynamics gives the whole q, dq, ddq)."""
+    if name not in DRIVING:
+        return smooth_motion(chain.qa_of(chain.q_reference), amplitude=amplitude)
+    driven = noc.chain_from_urdf(MECHANISMS / name / "robot.urdf", list(DRIVING[name]),
+                                 closures=MECHANISMS / name / "robot.yaml")
+    assert driven.internal_forces == 0
+    qa, dqa, ddqa = smooth_motion(driven.qa_of(driven.q_reference), amplitude=amplitude)
+    res = noc.inverse_dynamics_result(driven, qa, dqa, ddqa)
+    model = chain.model
+    iq = [model.joints[model.getJointId(m)].idx_q for m in chain.actuated]
+    iv = [model.joints[model.getJointId(m)].idx_v for m in chain.actuated]
+    return res.q[:, iq], res.dq[:, iv], res.ddq[:, iv]
+
+
 def judged(name: str, amplitude: float = 0.05):
     """Load ``name`` with no options, run a smooth motion of its motors near the reference
-    pose through noc.inverse_dynamics_result, and judge it by the reference."""
+    pose (:func:`motion`) through noc.inverse_dynamics_result, and judge it by the
+    reference."""
     chain = load(MECHANISMS / name)
-    qa, dqa, ddqa = smooth_motion(chain.qa_of(chain.q_reference), amplitude=amplitude)
+    qa, dqa, ddqa = motion(name, chain, amplitude)
     res = noc.inverse_dynamics_result(chain, qa, dqa, ddqa)
     model, closures, motors = independent(MECHANISMS / name)
     assert list(chain.actuated) == motors
@@ -124,6 +149,25 @@ def test_redundant_actuation_gives_the_least_norm_forces():
         N = internal_forces(model, closures, motors, res.q[k])
         assert N.shape == (3, 1)
         assert abs(N[:, 0] @ res.tau_a[k]) < 1e-9 * np.linalg.norm(res.tau_a[k])
+
+
+def test_redundant_motors_moved_independently_are_refused_naming_the_motor():
+    """fivebar3's three motors on independent sinusoids do not keep the closures (two of them
+    determine the third): refused with InconsistentActuation naming the motor that
+    disagrees, never a result; the consistent motion of :func:`motion` with one motor off by
+    1e-4 rad at one sample is refused too."""
+    chain = load(MECHANISMS / "fivebar3")
+    qa, dqa, ddqa = smooth_motion(chain.qa_of(chain.q_reference), amplitude=0.05)
+    with pytest.raises(noc.InconsistentActuation) as info:
+        noc.inverse_dynamics_result(chain, qa, dqa, ddqa)
+    err = info.value
+    assert err.what == "qa" and err.joint in chain.actuated and err.joint in str(err)
+    assert err.gap > 1e-3 and "\n" not in str(err)
+    qa, dqa, ddqa = motion("fivebar3", chain, 0.05)
+    qa[7, 2] += 1e-4
+    with pytest.raises(noc.InconsistentActuation) as info:
+        noc.inverse_dynamics_result(chain, qa, dqa, ddqa)
+    assert info.value.joint in str(info.value) and "sample 7" in str(info.value)
 
 
 def test_a_file_pose_that_does_not_close_gives_the_closest_closed_pose():
