@@ -288,15 +288,20 @@ class NotConverged(NocError, RuntimeError):
         residual: the norm of the closure residual at the last iterate [m, rad].
         iterations: the number of iterations done.
         q: the last iterate, shape (nq,).
+        reason: why, where the caller knows it (the completion: the motion reaches a limit
+            of the workspace), else ``None`` (the message then says what may be wrong).
     """
 
-    def __init__(self, residual: float, iterations: int, q: np.ndarray, tol: float):
+    def __init__(self, residual: float, iterations: int, q: np.ndarray, tol: float,
+                 reason: str | None = None):
         self.residual, self.iterations, self.tol = float(residual), int(iterations), float(tol)
         self.q = np.array(q, dtype=float, copy=True)
+        self.reason = reason
+        advice = reason or ("the actuated coordinates may be outside the workspace, or give a "
+                            "q_guess closer to the assembly you want")
         super().__init__(
             f"the loop closures did not converge: residual {self.residual:.3g} after "
-            f"{self.iterations} iterations (tolerance {self.tol:.1g}); the actuated coordinates "
-            "may be outside the workspace, or give a q_guess closer to the assembly you want")
+            f"{self.iterations} iterations (tolerance {self.tol:.1g}); {advice}")
 
 
 def _mode(sign: int) -> str:

@@ -21,7 +21,9 @@ chosen once per chain, :func:`signature`) is unchanged, and Newton's correction 
 prediction is at most :data:`CONTRACTION` times the step (a jump to another branch is not).
 Otherwise the step is halved, down to :data:`MIN_FRACTION` of the interval; a step that still
 fails there is a crossing of a parallel (type-II) singularity or a jump the motion cannot
-explain: :class:`~noc.errors.ModeChange`. Never a silent switch.
+explain: :class:`~noc.errors.ModeChange`. Never a silent switch. A motion that leaves the
+workspace (a fold: the passive joints reach a singularity, past which no configuration closes
+at its actuated coordinates) is :class:`~noc.errors.NotConverged` saying so.
 
 The chain's closed form (``completion=``, the 3-PSP's) is used as it is when no ``q_guess`` is
 given: it defines its own mode.
@@ -250,8 +252,11 @@ def follow(chain, q: np.ndarray, qa: np.ndarray, data: pin.Data | None = None, *
     Raises:
         ModeChange: the mode cannot be kept: a step of :data:`MIN_FRACTION` of the interval
             still changes the sign of det Phi_u or jumps.
-        NotConverged: the loops cannot be closed on the way (qa outside the workspace), or
-            :data:`MAX_STEPS` steps did not reach qa (the last one's residual).
+        NotConverged: the loops cannot be closed on the way nor at qa (qa outside the
+            workspace: the message says how far the continuation got and, where it stopped
+            at a singularity of Phi_u, that this is a limit of the mechanism, a fold where
+            the actuated coordinates can go no further), or :data:`MAX_STEPS` steps did not
+            reach qa (the last one's residual).
     """
     analysis = getattr(chain, "_idle", None)
     if analysis is not None and analysis.internal:
@@ -316,7 +321,10 @@ def follow(chain, q: np.ndarray, qa: np.ndarray, data: pin.Data | None = None, *
             # a fold of the workspace (two modes merge) or a crossing: is qa reachable at all?
             q_end = q.copy()
             q_end[idx_qa] = qa
-            q_end = solve_closure(chain, q_end, idx_u, chain.tol)  # NotConverged: outside
+            try:
+                q_end = solve_closure(chain, q_end, idx_u, chain.tol)
+            except NotConverged as exc:
+                raise _beyond_reach(chain, exc, t, P, first) from None
             if kind == "not closed":
                 kind, q_bad = "leaves", q_end
             sig_bad = signature(chain, chain._evaluate(q_bad, data)[1])
@@ -324,6 +332,37 @@ def follow(chain, q: np.ndarray, qa: np.ndarray, data: pin.Data | None = None, *
                              value if kind == "jump" else float("nan"))
     r = chain._evaluate(q, data)[0]
     raise NotConverged(float(np.linalg.norm(r)), MAX_STEPS, q, chain.tol)
+
+
+def _beyond_reach(chain, exc: NotConverged, t: float, P: np.ndarray,
+                  first: bool) -> NotConverged:
+    """The error of a completion stopped at a fold of the workspace.
+
+    The continuation (from the start if ``first``, else from the previous sample) reached the
+    fraction t of the way, at the last closed configuration (Phi there: P, (nc, nv)), and qa
+    closes neither from there nor by least squares (``exc``).
+    """
+    s = np.linalg.svd(P[:, chain.idx_u], compute_uv=False)
+    analysis = getattr(chain, "_idle", None)
+    # rank nu - ni at a regular pose: the idle spins' zero singular values are no singularity
+    rank = len(chain.idx_u) - (len(analysis.idle) if analysis is not None else 0)
+    s = s[:max(min(rank, s.size), 1)]
+    condition = float(s[0] / s[-1]) if s[-1] > 0.0 else float("inf")
+    origin = "the start" if first else "the previous sample"
+    if condition > NEAR_SINGULAR:
+        reason = (f"the motion leaves the workspace: from {origin} the loops close "
+                  f"only {t:.0%} of the way, where the passive joints reach a singularity "
+                  f"(condition number of Phi_u {condition:.3g}: with the actuators locked "
+                  "the mechanism gains a motion, a limit of its actuated coordinates), and "
+                  "no configuration closes at these actuated coordinates; this is a limit of "
+                  "the mechanism, not of the solver: keep the motion inside its workspace "
+                  "(a smaller amplitude, or away from this pose)")
+    else:
+        reason = (f"the motion leaves the workspace: from {origin} the loops close "
+                  f"only {t:.0%} of the way (condition number of Phi_u there "
+                  f"{condition:.3g}) and no configuration closes at these actuated "
+                  "coordinates; keep the motion inside the workspace, or give a q_guess")
+    return NotConverged(exc.residual, exc.iterations, exc.q, exc.tol, reason)
 
 
 def _condition(chain, P: np.ndarray) -> float:

@@ -40,6 +40,10 @@ REFUSED = "kangaroo_like"
 
 #: the motors' amplitude about the reference pose [rad or m], and the samples
 AMPLITUDE, SAMPLES = 0.02, 20
+#: robot -> its smaller amplitude where 0.02 leaves its workspace: wl16_like's motion of 0.02
+#: reaches a fold between samples 11 and 12 (a parallel singularity: the foot gains a motion
+#: with every motor locked; test_wl16_like_at_0_02_leaves_its_workspace)
+SMALLER = {"wl16_like": 0.01}
 
 
 def folder(name: str) -> Path:
@@ -64,11 +68,28 @@ def test_it_loads_unchanged_and_its_inverse_dynamics_is_pinocchios(name):
     model, closures, motors = independent(path)
     assert list(chain.actuated) == motors
     assert list(chain.model.names) == list(model.names) and chain.model.nq == model.nq
-    qa, dqa, ddqa = smooth_motion(chain.qa_of(chain.q_reference), SAMPLES, AMPLITUDE)
+    qa, dqa, ddqa = smooth_motion(chain.qa_of(chain.q_reference), SAMPLES,
+                                  SMALLER.get(name, AMPLITUDE))
     res = noc.inverse_dynamics_result(chain, qa, dqa, ddqa)
     check = check_inverse_dynamics(model, closures, motors, res.q, res.dq, res.ddq, res.tau_a,
                                    ddqa)
     assert check.failures() == [], name
+
+
+def test_wl16_like_at_0_02_leaves_its_workspace():
+    """wl16_like's motion of amplitude 0.02 (also with 40 or 80 samples, at the same time)
+    leaves the workspace: from sample 11 the loops close up to 41 % of the way, where the
+    smallest of Phi_u's nu - ni singular values falls to zero, its square linearly in the
+    step (a fold, not a solver's stall), while Phi keeps its full rank and the lost direction
+    moves the foot (part_4) with every motor locked: a parallel singularity, a true limit of
+    its actuated coordinates. The refusal says so, in one line, naming the sample."""
+    chain = load(folder("wl16_like"))
+    qa, dqa, ddqa = smooth_motion(chain.qa_of(chain.q_reference), SAMPLES, AMPLITUDE)
+    with pytest.raises(noc.NotConverged) as info:
+        noc.inverse_dynamics_result(chain, qa, dqa, ddqa)
+    message = str(info.value)
+    assert info.value.sample == 12 and message.startswith("sample 12: ") and "\n" not in message
+    assert "leaves the workspace" in message and "limit of the mechanism" in message
 
 
 def test_kangaroo_like_is_refused_naming_the_open_closures():
