@@ -157,13 +157,24 @@ class HybridTerms:
 
     def _hybrid_parts(self: Sample, ddq0: np.ndarray, tau_f: np.ndarray | None
                       ) -> tuple[np.ndarray, np.ndarray]:
-        """ddq0 + N y with no generalized force along N, and rnea(q, dq, that ddq) (nv,)."""
+        """ddq0 + N y with no generalized force along N, and rnea(q, dq, that ddq) (nv,).
+
+        The force along N is N_u^T (w_u - Phi_u^T Phi_u^+T w_u) (w = rnea + tau_f; equal to
+        N^T w as Phi_u N_u = 0): N's round-off then multiplies what the closures do not carry,
+        not w, which keeps a spin of tiny inertia (1e-11 kg m^2) at round-off, not 1e-6.
+        """
         N = self.idle_basis
         Mq = self._mass_matrix()
         chain = self.chain
         w0 = pin.rnea(chain.model, self._own("jac"), self.q, self.dq, ddq0)
+        w = w0 if tau_f is None else w0 + tau_f
+        u = chain.idx_u
+        w_u = w[u]
+        pinv = getattr(self.factor, "pinv", None)
+        if chain.nc and pinv is not None and N.shape[1]:
+            w_u = w_u - self._P[:, u].T @ (pinv.T @ w_u)
         MN = Mq @ N
-        y = _solve_sym(N.T @ MN, -(N.T @ (w0 if tau_f is None else w0 + tau_f)))
+        y = _solve_sym(N.T @ MN, -(N[u].T @ w_u))
         return ddq0 + N @ y, w0 + MN @ y
 
     def _hybrid(self: Sample, ddq0: np.ndarray, tau_f: np.ndarray | None) -> np.ndarray:
