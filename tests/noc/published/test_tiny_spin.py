@@ -141,3 +141,89 @@ def test_a_wrong_spin_acceleration_is_rejected(error):
     check = check_inverse_dynamics(model, closures, ["crank1", "crank2"], res.q, res.dq, ddq,
                                    res.tau_a, ddqa)
     assert any("acceleration error" in line for line in check.failures())
+
+
+def _weld_accelerations(model: pin.Model, data: pin.Data, closures, q: np.ndarray,
+                        dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+    """The welds' relative accelerations (6 per weld, in frame1) for ddq, by Pinocchio's LOCAL
+    frame velocities and accelerations: d/dt (c1Xc2 v2 - v1) = c1Xc2 a2 - a1 - v1 x c1Xc2 v2."""
+    pin.forwardKinematics(model, data, q, dq, ddq)
+    rows = []
+    for frame1, frame2, _ in closures:
+        F1, F2 = (model.frames[model.getFrameId(n)] for n in (frame1, frame2))
+        X = (data.oMi[F1.parentJoint] * F1.placement).actInv(
+            data.oMi[F2.parentJoint] * F2.placement)
+        v1, v2, a1, a2 = (get(model, data, F.parentJoint, F.placement, pin.LOCAL)
+                          for get, F in ((pin.getFrameVelocity, F1), (pin.getFrameVelocity, F2),
+                                         (pin.getFrameAcceleration, F1),
+                                         (pin.getFrameAcceleration, F2)))
+        rows.append((X.act(a2) - a1 - v1.cross(X.act(v2))).vector)
+    return np.concatenate(rows)
+
+
+def exact_forward(model: pin.Model, closures, actuated, q: np.ndarray, dq: np.ndarray,
+                  tau_a: np.ndarray) -> np.ndarray:
+    """ddq (nv,) solving Pinocchio's equations exactly for its rounded data: M ddq + h =
+    S^T tau_a + J^T lambda and J ddq + gamma = 0 (M by crba, h by nonLinearEffects, J and
+    gamma from :func:`_weld_accelerations`, its independent rows by a pivoted QR), by LU and
+    three steps of refinement whose residuals are computed in rational arithmetic."""
+    from fractions import Fraction
+
+    from scipy.linalg import qr
+
+    data = model.createData()
+    M = pin.crba(model, data, q)
+    M = np.triu(M) + np.triu(M, 1).T
+    h = pin.nonLinearEffects(model, data, q, dq)
+    tau = np.zeros(model.nv)
+    tau[[model.joints[model.getJointId(n)].idx_v for n in actuated]] = tau_a
+    gamma = _weld_accelerations(model, data, closures, q, dq, np.zeros(model.nv))
+    J = np.column_stack([_weld_accelerations(model, data, closures, q, dq, e) - gamma
+                         for e in np.eye(model.nv)])
+    _, R, piv = qr(J.T, pivoting=True)
+    rows = np.sort(piv[:int(np.sum(np.abs(np.diag(R)) > 1e-10 * abs(R[0, 0])))])
+    J, gamma = J[rows], gamma[rows]
+    nc = len(rows)
+    A = np.block([[M, -J.T], [J, np.zeros((nc, nc))]])
+    b = np.concatenate([tau - h, -gamma])
+    A_exact = [[Fraction(v) for v in row] for row in A]
+    b_exact = [Fraction(v) for v in b]
+    x = np.linalg.solve(A, b)
+    for _ in range(3):
+        xs = [Fraction(v) for v in x]
+        r = np.array([float(bi - sum(a * y for a, y in zip(row, xs, strict=True)))
+                      for row, bi in zip(A_exact, b_exact, strict=True)])
+        x = x + np.linalg.solve(A, r)
+    return x[:model.nv]
+
+
+def _energy_error(model: pin.Model, q: np.ndarray, ddq: np.ndarray, exact: np.ndarray) -> float:
+    """|ddq - exact|_M / |exact|_M, the kinetic-energy metric of Pinocchio's M at q."""
+    M = pin.crba(model, model.createData(), q)
+    M = np.triu(M) + np.triu(M, 1).T
+    e = ddq - exact
+    return float(np.sqrt((e @ M @ e) / (exact @ M @ exact)))
+
+
+def test_noc_and_constraint_dynamics_are_the_exact_solution_here(monkeypatch):
+    """Who is right, by a third route: the exact solution of Pinocchio's own equations for its
+    rounded data (rational residuals). noc and constraintDynamics are within 1e-10 of it in
+    the kinetic-energy metric. The spins' accelerations themselves are determined by the data
+    only to about (closure residual of q x closure force) / spin inertia: 1e-16 m x 1 N /
+    3.2e-11 kg m^2, some 1e-8 here (another rounding of the closure Jacobian's zeros moves
+    them that much), so the raw comparison with this route is at 1e-6; the former formula
+    is off by more than that, 8.5e-6 at sample 0."""
+    model, closures, q = tiny_spin_fivebar()
+    res, check = judged(chain_of(model, closures, q), model, closures)
+    for k in (0, 9, 19):
+        exact = exact_forward(model, closures, ["crank1", "crank2"], res.q[k], res.dq[k],
+                              res.tau_a[k])
+        scale = max(float(np.linalg.norm(exact)), 1.0)
+        for ddq in (check.ddq_pinocchio[k], res.ddq[k]):
+            assert _energy_error(model, res.q[k], ddq, exact) < 1e-10
+            assert np.linalg.norm(ddq - exact) < 1e-6 * scale
+    monkeypatch.setattr(HybridTerms, "_hybrid_parts", _unprojected)
+    former, _ = judged(chain_of(model, closures, q), model, closures)
+    exact = exact_forward(model, closures, ["crank1", "crank2"], former.q[0], former.dq[0],
+                          former.tau_a[0])
+    assert np.linalg.norm(former.ddq[0] - exact) > 1e-6 * max(np.linalg.norm(exact), 1.0)
