@@ -25,6 +25,16 @@ scales like 1/mu), so the reference measures its precision instead: the same cal
 must give the same ddq to half the tolerance, else the check fails saying so (a mass matrix
 too ill-conditioned for the reference to judge at that tolerance).
 
+Besides, Pinocchio's own terms judge the result without the proximal solver: with M
+(``crba``), h (``nonLinearEffects``) and the closure Jacobian J, the equations of motion
+``M ddq + h = S^T tau_a + J^T lambda`` (lambda by least squares) must hold to ``rtol``
+relative to the largest of ``|M ddq|``, ``|h|``, ``|S^T tau_a|``, and the closures' relative
+accelerations at ddq (classical ones of the two points for a point, ``c1Xc2 a2 - a1 - v1 x
+c1Xc2 v2`` of the LOCAL frame accelerations for a weld: ``J ddq + gamma``) must vanish. Where a
+motion has almost no inertia (a spin of 1e-11 kg m^2), its acceleration moves these residuals
+by no more than round-off, so only the comparison with ``constraintDynamics`` sees it; a wrong
+acceleration of a motion with inertia, or a force off by 1e-6, fails both.
+
 A motion that the closures allow and that carries no inertia at all (a rod with zero inertia
 about its own axis, spinning between two ball ends) has no acceleration law: any acceleration
 along it satisfies the dynamics, and the two solutions are compared modulo such motions (their
@@ -42,7 +52,7 @@ import numpy as np
 import pinocchio as pin
 
 __all__ = ["ReferenceCheck", "ReferenceUnavailable", "check_inverse_dynamics", "check_result",
-           "kkt_inverse_dynamics",
+           "kkt_inverse_dynamics", "closure_acceleration",
            "closure_residuals", "closure_spec", "constraint_jacobian", "constraints"]
 
 #: Proximal mu relative to the least non-zero eigenvalue of J M^-1 J^T, and the iterations
@@ -87,6 +97,10 @@ class ReferenceCheck:
         undetermined: the number of motions the closures allow that carry no inertia (no
             force and no acceleration law: any acceleration along them satisfies the
             dynamics), (N,) int; the accelerations are compared modulo these.
+        dynamics_residual: ``|M ddq + h - S^T tau_a - J^T lambda|`` (lambda by least
+            squares) over the largest of ``|M ddq|``, ``|h|``, ``|S^T tau_a|``, (N,).
+        acceleration_residual: ``|J ddq + gamma|``, the closures' relative accelerations at
+            ddq, (N,) [m/s^2, rad/s^2].
     """
 
     ddq: np.ndarray
@@ -98,6 +112,8 @@ class ReferenceCheck:
     settling: np.ndarray
     undetermined: np.ndarray
     _difference: np.ndarray
+    dynamics_residual: np.ndarray | None = None
+    acceleration_residual: np.ndarray | None = None
 
     @property
     def acceleration_error(self) -> np.ndarray:
@@ -122,6 +138,10 @@ class ReferenceCheck:
                                   ("prescribed ddqa error", self.prescribed_error, rtol),
                                   ("closure residual of q", self.position_residual, residual),
                                   ("closure residual of dq", self.velocity_residual, residual),
+                                  ("equations of motion by Pinocchio's M, h and J",
+                                   _or_zeros(self.dynamics_residual), rtol),
+                                  ("closure residual of ddq",
+                                   _or_zeros(self.acceleration_residual), residual),
                                   ("the reference's own precision (constraintDynamics at two "
                                    "proximal mu)", self.settling, 0.5 * rtol)):
             worst = float(np.max(values)) if values.size else 0.0
@@ -247,6 +267,7 @@ def check_inverse_dynamics(model: pin.Model, closures: Sequence[object],
     ddq_pin = np.empty((n, model.nv))
     pos, vel, settling = np.empty(n), np.empty(n), np.zeros(n)
     undetermined, difference = np.zeros(n, dtype=int), np.empty((n, model.nv))
+    dynamics, accelerations = np.empty(n), np.empty(n)
     if len(cms):
         pin.initConstraintDynamics(model, data, cms, cds)
     for k in range(n):
@@ -270,9 +291,55 @@ def check_inverse_dynamics(model: pin.Model, closures: Sequence[object],
         undetermined[k] = free.shape[1]
         difference[k] = _modulo(ddq_pin[k] - ddq[k], free)
         pos[k], vel[k] = closure_residuals(model, data, specs, q[k], dq[k])
+        dynamics[k] = _dynamics_residual(model, data, q[k], dq[k], ddq[k], tau, cms, cds)
+        accelerations[k] = closure_acceleration(model, data, specs, q[k], dq[k], ddq[k])
     given = None if ddqa is None else np.atleast_2d(np.asarray(ddqa, dtype=float))
     return ReferenceCheck(ddq, ddq_pin, given, ddq[:, idx], pos, vel, settling, undetermined,
-                          difference)
+                          difference, dynamics, accelerations)
+
+
+def _or_zeros(values: np.ndarray | None) -> np.ndarray:
+    return np.zeros(0) if values is None else values
+
+
+def _dynamics_residual(model: pin.Model, data: pin.Data, q: np.ndarray, dq: np.ndarray,
+                       ddq: np.ndarray, tau: np.ndarray, cms: object, cds: object) -> float:
+    """|M ddq + h - tau - J^T lambda| / max(|M ddq|, |h|, |tau|), lambda by least squares."""
+    M = pin.crba(model, data, q)
+    M = np.triu(M) + np.triu(M, 1).T
+    h = pin.nonLinearEffects(model, data, q, dq)
+    r = M @ ddq + h - tau
+    scale = max(float(np.linalg.norm(M @ ddq)), float(np.linalg.norm(h)),
+                float(np.linalg.norm(tau)), 1e-300)
+    if len(cms):
+        J = constraint_jacobian(model, data, q, cms, cds)
+        r = r - J.T @ np.linalg.lstsq(J.T, r, rcond=None)[0]
+    return float(np.linalg.norm(r)) / scale
+
+
+def closure_acceleration(model: pin.Model, data: pin.Data, specs: list[tuple[str, str, str]],
+                         q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> float:
+    """|J ddq + gamma|: the closures' relative accelerations at ddq, from Pinocchio's frame
+    accelerations (classical, in {B}, for a point; the derivative of the relative spatial
+    velocity in c1, ``c1Xc2 a2 - a1 - v1 x c1Xc2 v2``, for a weld)."""
+    pin.forwardKinematics(model, data, q, dq, ddq)
+    out = []
+    for frame1, frame2, kind in specs:
+        F1, F2 = (model.frames[model.getFrameId(n)] for n in (frame1, frame2))
+        if _KINDS[kind] == pin.ContactType.CONTACT_3D:
+            a1, a2 = (pin.getFrameClassicalAcceleration(model, data, F.parentJoint, F.placement,
+                                                        pin.LOCAL_WORLD_ALIGNED).linear
+                      for F in (F1, F2))
+            out.append(a2 - a1)
+            continue
+        X = (data.oMi[F1.parentJoint] * F1.placement).actInv(
+            data.oMi[F2.parentJoint] * F2.placement)
+        v1, v2 = (pin.getFrameVelocity(model, data, F.parentJoint, F.placement, pin.LOCAL)
+                  for F in (F1, F2))
+        a1, a2 = (pin.getFrameAcceleration(model, data, F.parentJoint, F.placement, pin.LOCAL)
+                  for F in (F1, F2))
+        out.append((X.act(a2) - a1 - v1.cross(X.act(v2))).vector)
+    return float(np.linalg.norm(np.concatenate(out))) if out else 0.0
 
 
 #: A motion that the closures allow is without inertia where the mass matrix on the closures'

@@ -1,7 +1,8 @@
 """The independent reference of ``_reference.py`` itself: it passes a right result and fails
 every planted fault (a force off by 1e-6 relative, a wrong acceleration, an open loop, a
-velocity that breaks the closure, a wrong prescribed acceleration), and refuses what it
-cannot judge."""
+velocity that breaks the closure, a wrong prescribed acceleration), its second judge (the
+equations of motion by Pinocchio's M, h and J, the closures' accelerations) too, and refuses
+what it cannot judge."""
 
 from __future__ import annotations
 
@@ -48,7 +49,8 @@ def test_a_force_off_by_1e_6_relative_fails(solved):
     res, ddqa = solved
     bad = dataclasses.replace(res, tau_a=res.tau_a * (1 + 1e-6))
     failures = check_result(bad, ddqa).failures()
-    assert len(failures) == 1 and failures[0].startswith("acceleration error")
+    assert [f.split(":")[0] for f in failures] == [
+        "acceleration error vs constraintDynamics", "equations of motion by Pinocchio's M, h and J"]
 
 
 def test_one_wrong_passive_acceleration_fails(solved):
@@ -57,7 +59,8 @@ def test_one_wrong_passive_acceleration_fails(solved):
     passive = [j for j in range(res.chain.nv) if j not in res.chain.idx_a][0]
     ddq[3, passive] += 1e-7 * max(1.0, np.linalg.norm(ddq[3]))
     failures = check_result(dataclasses.replace(res, ddq=ddq), ddqa).failures()
-    assert len(failures) == 1 and "sample 3" in failures[0]
+    assert failures[0].startswith("acceleration error")
+    assert failures and all("(sample 3)" in f for f in failures)
 
 
 def test_a_wrong_prescribed_acceleration_fails(solved):
@@ -77,6 +80,41 @@ def test_an_open_loop_and_a_breaking_velocity_fail(solved):
     dq[:, m.joints[m.getJointId("elbow1")].idx_v] += 1e-6
     assert any(f.startswith("closure residual of dq")
                for f in check_result(dataclasses.replace(res, dq=dq), ddqa).failures())
+
+
+def test_pinocchios_equations_alone_see_a_force_and_a_spin_with_inertia():
+    """The second judge, without constraintDynamics: on the knee (a rod with two ball ends, its
+    spin with inertia), a force off by 1e-6 relative and a spin acceleration off by 1e-2
+    rad/s^2 (the rod's inertia about its line is about 1e-6 of the forces' scale: this judge
+    weighs an acceleration by its inertia, constraintDynamics's comparison sees 1e-7) fail
+    the equations of motion by Pinocchio's M, h and J; the spin keeps the closures (their
+    relative accelerations stay zero), a wrong passive acceleration does not."""
+    chain = noc.chain_from_urdf(MECHANISMS / "knee" / "robot.urdf",
+                                closures=MECHANISMS / "knee" / "robot.yaml")
+    qa, dqa, ddqa = smooth_motion(chain.qa_of(chain.q_reference), n=6, amplitude=0.05)
+    res = noc.inverse_dynamics_result(chain, qa, dqa, ddqa)
+    model, closures, motors = independent(MECHANISMS / "knee")
+
+    def judged(ddq, tau_a):
+        return check_inverse_dynamics(model, closures, motors, res.q, res.dq, ddq, tau_a, ddqa)
+
+    good = judged(res.ddq, res.tau_a)
+    assert good.failures() == [] and np.max(good.dynamics_residual) < 1e-12
+    assert np.max(good.acceleration_residual) < 1e-12
+    assert np.min(judged(res.ddq, res.tau_a * (1 + 1e-6)).dynamics_residual) > 1e-9
+    _, cms, cds = constraints(model, closures)
+    S = np.zeros((len(motors), model.nv))
+    for r, m in enumerate(motors):
+        S[r, model.joints[model.getJointId(m)].idx_v] = 1.0
+    spins = np.empty_like(res.ddq)  # the spin at each sample: null([J; S]), by Pinocchio
+    for k, q in enumerate(res.q):
+        J = constraint_jacobian(model, model.createData(), q, cms, cds)
+        spins[k] = np.linalg.svd(np.vstack([J, S]))[2][-1]
+    bad = judged(res.ddq + 1e-2 * spins, res.tau_a)
+    assert np.min(bad.dynamics_residual) > 1e-9 and np.max(bad.acceleration_residual) < 1e-12
+    passive = res.ddq.copy()
+    passive[:, chain.idx_u[0]] += 1e-6
+    assert np.min(judged(passive, res.tau_a).acceleration_residual) > 1e-9
 
 
 def test_an_unsettled_reference_fails(solved):
