@@ -354,14 +354,15 @@ def _beyond_reach(chain, exc: NotConverged, t: float, P: np.ndarray,
                   f"only {t:.0%} of the way, where the passive joints reach a singularity "
                   f"(condition number of Phi_u {condition:.3g}: with the actuators locked "
                   "the mechanism gains a motion, a limit of its actuated coordinates), and "
-                  "no configuration closes at these actuated coordinates; this is a limit of "
-                  "the mechanism, not of the solver: keep the motion inside its workspace "
-                  "(a smaller amplitude, or away from this pose)")
+                  "the loops do not close at these actuated coordinates in this mode (they "
+                  "are outside its workspace); this is a limit of the mechanism, not of the "
+                  "solver: keep the motion inside its workspace (a smaller amplitude, or "
+                  "away from this pose)")
     else:
-        reason = (f"the motion leaves the workspace: from {origin} the loops close "
-                  f"only {t:.0%} of the way (condition number of Phi_u there "
-                  f"{condition:.3g}) and no configuration closes at these actuated "
-                  "coordinates; keep the motion inside the workspace, or give a q_guess")
+        reason = (f"the continuation stops: from {origin} the loops close only {t:.0%} "
+                  f"of the way (condition number of Phi_u there {condition:.3g}) and not at "
+                  "these actuated coordinates from there (they may be outside the "
+                  "workspace); keep the motion inside the workspace, or give a q_guess")
     return NotConverged(exc.residual, exc.iterations, exc.q, exc.tol, reason)
 
 
