@@ -170,9 +170,9 @@ class HybridTerms:
         w = w0 if tau_f is None else w0 + tau_f
         u = chain.idx_u
         w_u = w[u]
-        pinv = getattr(self.factor, "pinv", None)
-        if chain.nc and pinv is not None and N.shape[1]:
-            w_u = w_u - self._P[:, u].T @ (pinv.T @ w_u)
+        factor = self.factor
+        if chain.nc and N.shape[1] and isinstance(factor, MinimumNormFactor):
+            w_u = w_u - self._P[:, u].T @ (factor.pinv.T @ w_u)
         MN = Mq @ N
         y = _solve_sym(N.T @ MN, -(N[u].T @ w_u))
         return ddq0 + N @ y, w0 + MN @ y
