@@ -3,16 +3,21 @@ integration), reproduced on a small mechanism written here.
 
 robot_delta closes each loop by welding two tiny bodies (6.5e-6 kg, 1.6e-11 kg m^2), each on a
 revolute at the end of one arm: the welded pair can spin about their common axis, an idle
-coordinate whose inertia is 1e-7 of the arms'. Its acceleration is well determined by the
-data: Pinocchio's M, h, closure Jacobian and drift solved exactly (rational residuals, then
-refined), and perturbed by 1e-16 relative, move by 1e-13, and ``pin.constraintDynamics`` is
-within 3e-11 of that solution. noc's hybrid step was not: it took the force along the idle
-directions as N^T w with w = rnea(q, dq, ddq0) (entries of 1e-4 on the arms' joints) and N
-from an SVD of Phi_u (round-off of 4e-14 on those joints), so 2e-17 of noise was divided by
-1.6e-11: 4e-6 relative in the spins' accelerations, the equations of motion still met to 1e-13
-(the error carries no force worth measuring). The force along N is now taken after removing
-the least-squares closure forces (``noc.sample.hybrid``): noc is within 2e-11 of the exact
-solution on robot_delta, and within 1e-9 of constraintDynamics here.
+coordinate whose inertia is 1e-7 of the arms'. On robot_delta, Pinocchio's M, h, closure
+Jacobian and drift solved exactly (rational residuals, then refined) give accelerations that
+``pin.constraintDynamics`` meets to 3e-11; noc's hybrid step was 4.5e-6 off them. It took the
+force along the idle directions as N^T w with w = rnea(q, dq, ddq0) (entries of 1e-4 on the
+arms' joints) and N from an SVD of Phi_u (round-off of 4e-14 on those joints), so 2e-17 of
+noise was divided by 1.6e-11, the equations of motion still met to 1e-13 (the error carries
+no force worth measuring). The force along N is now taken after removing the least-squares
+closure forces (``noc.sample.hybrid``): noc is within 2e-11 of the exact solution on
+robot_delta, and within 1e-10 of constraintDynamics here.
+
+Such a spin's acceleration is determined by the rounded data only to about (closure residual
+of q, or round-off in the closure Jacobian's zeros) x (closure force) / (spin inertia): here
+some 1e-8, as another rounding of the Jacobian shows (the last test). constraintDynamics and
+noc agree far better than that because they evaluate the same kinematics; in the
+kinetic-energy metric every route agrees to 1e-10.
 
 The mechanism: a planar five-bar (two cranks actuated, two distal links) whose distal links each
 carry, at the common tip, a tiny body on a revolute about the plane's normal; the two tiny
