@@ -17,12 +17,15 @@ from types import ModuleType
 import numpy as np
 import pinocchio as pin
 
-from ..errors import InvalidFile, NotConverged, bounded, shown
-from ..model.assembly import assemble, solve_closure
+from ..errors import InvalidFile, bounded, shown
 from ..model.chain import ClosedChain, Completion
 from ..model.closures import Closure
+from ..model.reference import ClosureProbe, LoopsLeftOpen, closest_closed_pose
 
-__all__ = ["closest", "make_chain", "read_text", "settings"]
+__all__ = ["TOL", "closest", "make_chain", "read_text", "settings"]
+
+#: The closure residual a file's reference pose is closed to [m, rad] (a chain's default tol).
+TOL = 1e-12
 
 
 def settings() -> ModuleType:
@@ -128,21 +131,24 @@ def check_closures(model: pin.Model, closures: Sequence[Closure], name: str,
 
 def make_chain(model: pin.Model, closures: Sequence[Closure], actuated: Sequence[str],
                name: str, *, completion: Completion | None = None,
-               q_reference: np.ndarray | None = None,
+               q_reference: np.ndarray | None = None, q_file: np.ndarray | None = None,
                gravity: Sequence[float] = (0.0, 0.0, -9.81)) -> ClosedChain:
-    """The chain of a model read from file ``name``, its reference pose assembled.
+    """The chain of a model read from file ``name``, its reference pose closed.
 
-    Without ``q_reference`` or ``completion``, the reference is the model's neutral pose
-    (``pin.neutral``: the file's zero pose), and if it does not close the loops to the chain's
-    tolerance it is assembled (:func:`noc.assembly.assemble`, the actuated coordinates held;
-    if that fails, every coordinate free). If neither closes the loops, the closures cannot be
-    assembled: :class:`~noc.errors.InvalidFile` says so (give ``q_reference`` to take a pose
-    of your own).
+    Without ``q_reference`` or ``completion``, the reference pose is the file's pose
+    ``q_file`` (default ``pin.neutral``: the file's zero pose) if it closes the loops to the
+    chain's tolerance, else the closed pose closest to it with every joint free, motors
+    included (:func:`noc.model.reference.closest_closed_pose`: damped least squares from the
+    file's pose and seeded perturbations of it). If no start closes the loops,
+    :class:`~noc.errors.InvalidFile` names each closure left open and its residual (give
+    ``q_reference`` to take a pose of your own). With ``q_reference`` the chain starts from it
+    as given; with ``completion`` alone, from ``q_file`` as given.
 
     Raises:
         InvalidFile: more than ``MAX_CHAIN_NV`` velocity coordinates, a non-finite gravity,
-            Pinocchio running out of memory on the chain's data, or closures that cannot be
-            assembled from the file's pose.
+            Pinocchio running out of memory on the chain's data, or closures that no start
+            closes (its ``open_closures``: ``(label, residual [m, rad])`` of each closure
+            left open, as :class:`~noc.model.reference.LoopsLeftOpen`).
         InvalidChain, UnknownName: as :class:`~noc.chain.ClosedChain`.
     """
     pkg = settings()
@@ -155,24 +161,36 @@ def make_chain(model: pin.Model, closures: Sequence[Closure], actuated: Sequence
         raise InvalidFile(name, f"gravity must be three finite numbers [m/s^2]; got {gravity}")
     model.gravity = pin.Motion(g, np.zeros(3))
     try:
-        chain = pkg.ClosedChain(model, closures, actuated, completion=completion,
-                                q_reference=q_reference)
-        if q_reference is not None or completion is not None or not chain.nc:
-            return chain
-        if float(np.linalg.norm(chain.residual(chain.q_reference))) <= chain.tol:
-            return chain
-        try:
-            q = assemble(chain, chain.qa_of(chain.q_reference))
-        except NotConverged:
-            try:
-                q = solve_closure(chain, chain.q_reference, np.arange(chain.nv), chain.tol)
-            except NotConverged as exc:
-                raise InvalidFile(name, f"the closures could not be assembled from the file's "
-                                  f"reference pose (residual {exc.residual:.3g} [m, rad]): "
-                                  "check the closure frames and the actuated joints, or give "
-                                  "q_reference, a configuration in the assembly you want"
-                                  ) from None
-        return pkg.ClosedChain(model, closures, actuated, q_reference=q)
+        if q_reference is None and completion is None and closures:
+            q_reference = _closed_file_pose(model, closures, q_file, name)
+        elif q_reference is None:
+            q_reference = q_file
+        return pkg.ClosedChain(model, closures, actuated, completion=completion,
+                               q_reference=q_reference)
     except MemoryError:
         raise InvalidFile(name, f"Pinocchio ran out of memory making the data of the chain "
                           f"({model.nv} velocity coordinates); use a smaller model") from None
+
+
+def _closed_file_pose(model: pin.Model, closures: Sequence[Closure], q_file: np.ndarray | None,
+                      name: str) -> np.ndarray:
+    """The file's pose if it closes the loops, else the closed pose closest to it.
+
+    Raises:
+        InvalidFile: no start closes the loops (naming the closures left open).
+    """
+    q = pin.neutral(model) if q_file is None else pin.normalize(model, np.asarray(q_file, float))
+    if not pin.isNormalized(model, q, 1e-10):
+        return np.asarray(q_file, dtype=float)  # a zero quaternion: the chain says so
+    try:
+        return closest_closed_pose(ClosureProbe(model, closures), q, TOL).q
+    except LoopsLeftOpen as exc:
+        listed = "; ".join(f"{label}: residual {value:.3g}" for label, value in exc.open_closures)
+        err = InvalidFile(name, "the closures could not be assembled from the file's reference "
+                          f"pose: from {exc.starts} starts (the file's pose and {exc.starts - 1} "
+                          "perturbations of it, every joint free) the best leaves "
+                          f"{len(exc.open_closures)} closure(s) open [m, rad]: {listed}; check "
+                          "the closure frames, kinds and the joints, or give q_reference, a "
+                          "configuration in the assembly you want")
+        err.open_closures = exc.open_closures  # type: ignore[attr-defined]
+        raise err from None

@@ -218,9 +218,10 @@ def chain_from_mjcf(path: str | os.PathLike, actuated: Sequence[str] | None = No
 
     Without ``q_reference`` the reference pose, which picks the default assembly mode, is the
     file's own, as MuJoCo's: the ``qpos`` of its first ``<key>`` (in ``<keyframe>``), else
-    ``qpos0`` (the joints' ``ref``) if it is not the zero pose; it is projected onto the
-    closure when first used if it does not close the loops (:mod:`noc.model.tracking`). Else
-    the zero pose, assembled (:func:`noc.assembly.assemble`) when it does not close them.
+    ``qpos0`` (the joints' ``ref``) if it is not the zero pose, else the zero pose; if it does
+    not close the loops, the closed pose closest to it with every joint free
+    (:func:`noc.model.reference.closest_closed_pose`; no pose closes them: an
+    :class:`~noc.errors.InvalidFile` naming the closures left open).
 
     Args:
         path: the MJCF ``.xml`` file.
@@ -242,10 +243,9 @@ def chain_from_mjcf(path: str | os.PathLike, actuated: Sequence[str] | None = No
     elif isinstance(actuated, str):
         raise InvalidChain("actuated must be a list of joint names, not one string")
     g = _gravity(root) if gravity is None else gravity
-    if q_reference is None:
-        q_reference = _file_pose(model, root, name, lines)
+    q_file = None if q_reference is not None else _file_pose(model, root, name, lines)
     return make_chain(model, closures, actuated, name, completion=completion,
-                      q_reference=q_reference, gravity=g)
+                      q_reference=q_reference, q_file=q_file, gravity=g)
 
 
 def _file_pose(model: pin.Model, root: Element, name: str,

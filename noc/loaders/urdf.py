@@ -267,8 +267,11 @@ def chain_from_urdf(source: str | os.PathLike, actuated: Sequence[str] | None = 
       ``loop_<id>_<kind>_{1,2}`` and onshape-to-robot's ``closing_<name>_{1,2}`` (point
       closures, or welds with ``onshape_kind="frame"``).
 
-    Without ``q_reference`` the reference pose is the file's zero pose (``pin.neutral``),
-    assembled (:func:`noc.assembly.assemble`) when it does not close the loops.
+    Without ``q_reference`` the reference pose is the file's zero pose (``pin.neutral``) if it
+    closes the loops, else the closed pose closest to it with every joint free, motors
+    included (:func:`noc.model.reference.closest_closed_pose`: damped least squares from the
+    zero pose and seeded perturbations of it); if none closes them, an
+    :class:`~noc.errors.InvalidFile` names each closure left open and its residual.
 
     Args:
         source: a URDF file or URDF text (see :func:`read_urdf`).
@@ -288,7 +291,8 @@ def chain_from_urdf(source: str | os.PathLike, actuated: Sequence[str] | None = 
             closures (from the frame names or given) joining two frames of one body, or
             (given) naming a frame that is not in the model; more than ``MAX_CLOSURES``
             closures; a model of more than ``MAX_CHAIN_NV`` velocity coordinates, or Pinocchio
-            running out of memory on the chain's data.
+            running out of memory on the chain's data; closures that no pose closes (naming
+            each closure left open and its residual [m, rad]).
         InvalidChain: no actuated joints given and no closure file to take them from (a
             URDF without closures is told first that none was found, where closures are
             looked for and how to give them); a frame-name pair that is incomplete or has two

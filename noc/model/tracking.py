@@ -6,11 +6,11 @@ A parallel mechanism has several closed configurations at the same actuated coor
 regressor, the derivatives, the command line and the viewers) goes through :func:`follow`,
 which keeps the mode it starts in:
 
-1. the start is ``q_guess`` if given, else ``chain.q_reference`` (the file's reference pose:
-   the URDF zero pose, the MJCF keyframe or ``qpos0``, or the user's ``q_reference``). A start
-   that does not close the loops is first projected onto the closure: damped least squares on
-   its passive coordinates (:func:`noc.model.closing.solve_closure`), or on all of them if
-   that does not close the loops, reported as the distance it moved (:attr:`Start.moved`);
+1. the start is ``q_guess`` if given, else ``chain.q_reference`` (the file's reference pose,
+   closed by the loader, or the user's ``q_reference``). A start that does not close the loops
+   is first replaced by the closed pose closest to it, every joint free
+   (:func:`noc.model.reference.closest_closed_pose`), reported as the distance it moved
+   (:attr:`Start.moved`);
 2. from the start, the first sample's qa are reached by continuation along the straight line
    in qa, in steps of at most :data:`FIRST_STEP` in every actuated coordinate;
 3. from the previous sample of a motion, one step, predicted along the motion's tangent
@@ -38,6 +38,7 @@ import pinocchio as pin
 from .._linalg import PassiveFactor
 from ..errors import ModeChange, NotConverged
 from .closing import solve_closure
+from .reference import closest_closed_pose
 
 __all__ = ["CONTRACTION", "FIRST_STEP", "MAX_STEPS", "MIN_FRACTION", "NEAR_SINGULAR", "Start",
            "follow", "mode_of", "signature", "start_of", "tangent"]
@@ -172,24 +173,27 @@ def tangent(chain, P: np.ndarray) -> np.ndarray | None:
 
 
 def start_of(chain, q_start: np.ndarray) -> Start:
-    """A normalized start (nq,) brought onto the closure (least squares).
+    """A normalized start (nq,) brought onto the closure: the closed pose closest to it.
 
-    Damped least squares on the passive coordinates, the actuated ones held; if that does not
-    close the loops (the start's qa outside the workspace), on all coordinates.
+    The one search of :mod:`noc.model.reference`
+    (:func:`~noc.model.reference.closest_closed_pose`): damped least squares with every joint
+    free, the actuated ones included, from the start and seeded perturbations of it. For
+    ``chain.q_reference`` every start is tried and the nearest closed pose kept (once per
+    chain); for another start (a ``q_guess``, per sample), the closed pose that damped least
+    squares reaches from the first start that closes the loops.
 
     Raises:
-        NotConverged: the loops cannot be closed near ``q_start``.
+        NotConverged: the loops cannot be closed near ``q_start``
+            (:class:`~noc.model.reference.LoopsLeftOpen`, naming the closures left open).
     """
     if chain.nc == 0:
         return Start(q_start, 0.0)
     r, P = chain._evaluate(q_start)
     if math.sqrt(float(r @ r)) <= chain.tol:
         return Start(q_start, 0.0, P)
-    try:  # the actuated coordinates held, as far as the loops close so
-        q = solve_closure(chain, q_start, chain.idx_u, chain.tol)
-    except NotConverged:
-        q = solve_closure(chain, q_start, np.arange(chain.nv), chain.tol)
-    return Start(q, float(np.linalg.norm(pin.difference(chain.model, q_start, q))))
+    closed = closest_closed_pose(chain, q_start, chain.tol,
+                                 exhaustive=q_start is chain.q_reference)
+    return Start(closed.q, closed.moved)
 
 
 def follow(chain, q: np.ndarray, qa: np.ndarray, data: pin.Data | None = None, *,

@@ -30,8 +30,9 @@ FIVEBAR = ["--urdf", str(ROOT / "robots" / "fivebar" / "fivebar.urdf"),
            "--closures", str(ROOT / "robots" / "fivebar" / "fivebar.yaml")]
 T = np.linspace(0.0, 2.0, 201)
 QA, DQA, DDQA = 0.3 * np.sin(2 * T), 0.6 * np.cos(2 * T), -1.2 * np.sin(2 * T)
-#: The other assembly of the four-bar at crank = 0 (the loader's reference is knee < 0).
-OTHER_MODE = "0,0.6341838408,1.094677266"
+#: The other assembly of the four-bar at crank = 0 (the loader's reference, the closed pose
+#: nearest the zero pose with every joint free, has knee > 0).
+OTHER_MODE = "0,-0.6341838408,-1.094677266"
 
 
 def write(path, header, columns):
@@ -188,8 +189,8 @@ def test_q_guess_picks_the_other_assembly_as_the_api_does(tmp_path, capsys):
     status, stdout, _ = run(["inverse-dynamics", *MJCF, "--trajectory", str(traj), "-o",
                              str(out), "--q-guess", OTHER_MODE], capsys)
     assert status == 0
-    assert ("assembly mode + (--q-guess's) at the first sample (t = 0 s): knee = 0.634184, "
-            "rocker = 1.09468") in stdout
+    assert ("assembly mode - (--q-guess's) at the first sample (t = 0 s): knee = -0.634184, "
+            "rocker = -1.09468") in stdout
     chain = noc.chain_from_mjcf(FOURBAR)
     guess = np.array([float(x) for x in OTHER_MODE.split(",")])
     tau = noc.inverse_dynamics(chain, QA[:, None], DQA[:, None], DDQA[:, None],
@@ -281,8 +282,8 @@ def test_view_exports_a_self_contained_page_in_the_completed_assembly(tmp_path, 
     status, out, err = run(["view", *MJCF, "--trajectory", str(motion(tmp_path)), "--html",
                             str(page), "--q-guess", OTHER_MODE], capsys)
     assert status == 0, err
-    assert out.splitlines()[0] == ("assembly mode + (--q-guess's) at the first sample (t = 0 s)"
-                                   ": knee = 0.634184, rocker = 1.09468")
+    assert out.splitlines()[0] == ("assembly mode - (--q-guess's) at the first sample (t = 0 s)"
+                                   ": knee = -0.634184, rocker = -1.09468")
     html = page.read_text(encoding="utf-8")
     assert html.lstrip().startswith("<!DOCTYPE html>") and page.stat().st_size > 100_000
     assert "<script src" not in html and "<link " not in html  # opens offline
@@ -290,10 +291,10 @@ def test_view_exports_a_self_contained_page_in_the_completed_assembly(tmp_path, 
     status, _, err = run(["view", *MJCF, "--html", str(page)], capsys)
     assert status == 2 and "exists; use --force" in err
     status, out, _ = run(["view", *MJCF, "--html", str(page), "--force"], capsys)
-    assert status == 0 and "knee = -0.634184, rocker = -1.09468" in out
+    assert status == 0 and "knee = 0.134615, rocker = 0.964812" in out
     status, out, _ = run(["view", *MJCF, "--html", str(page), "--force", "--q-guess",
                           OTHER_MODE], capsys)  # a pose, no motion: the other assembly
-    assert status == 0 and "knee = 0.634184, rocker = 1.09468" in out
+    assert status == 0 and "knee = -0.634184, rocker = -1.09468" in out
     status, _, err = run(["view", *MJCF, "--html", str(tmp_path / "v.txt")], capsys)
     assert status == 2 and "must end in .html" in err
 
@@ -308,7 +309,7 @@ def test_the_live_view_listens_on_loopback_only_and_stops_on_sigterm(tmp_path):
     try:
         first = proc.stdout.readline()
         line = proc.stdout.readline()
-        assert first.startswith("assembly mode - (the reference pose's) at the first sample"), \
+        assert first.startswith("assembly mode + (the reference pose's) at the first sample"), \
             (first, proc.stderr.read())
         assert line.startswith("viewer at http://127.0.0.1:"), line
         pid = int(line.rsplit("pid ", 1)[1].rstrip(")\n"))

@@ -53,7 +53,10 @@ def test_the_files_reference_pose_is_assembled():
     neutral = pin.neutral(chain.model)
     assert np.linalg.norm(chain.residual(neutral)) == pytest.approx(0.2, rel=1e-12)
     assert np.linalg.norm(chain.residual(chain.q_reference)) < 1e-14
-    assert chain.q_reference[chain.idx_qa] == pytest.approx(neutral[chain.idx_qa], abs=0)
+    # the closed pose closest to the file's, every joint free: nearer than with the crank held
+    held = noc.assemble(chain, neutral[chain.idx_qa], neutral)
+    moved = np.linalg.norm(pin.difference(chain.model, neutral, chain.q_reference))
+    assert 0.0 < moved < np.linalg.norm(pin.difference(chain.model, neutral, held))
     # a given q_reference is kept as it is
     q = fourbar.guess(0.0)
     given = noc.chain_from_urdf(URDF, closures=EPR / "robot.yaml", q_reference=q)

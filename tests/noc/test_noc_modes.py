@@ -14,6 +14,7 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from common import ROOT
 
@@ -348,16 +349,20 @@ def test_a_reference_pose_that_does_not_close_is_projected_and_reported(files, t
     path.write_text(text.replace('qpos="' + " ".join(repr(float(x)) for x in q_a) + '"',
                                  f'qpos="{key}"'))
     chain = noc.chain_from_mjcf(path)
-    assert np.allclose(chain.q_reference, bad)
-    start = chain.reference_start
-    assert start.moved > 0.01 and np.linalg.norm(chain.residual(start.q)) <= 1e-12
-    assert tracking.mode_of(chain, start.q) == tracking.mode_of(chain, q_a)
+    # the reference pose is the closed pose closest to the keyframe's, every joint free
+    moved = np.linalg.norm(pin.difference(chain.model, bad, chain.q_reference))
+    assert 0.01 < moved < np.linalg.norm(pin.difference(chain.model, bad, q_a))
+    assert np.linalg.norm(chain.residual(chain.q_reference)) <= 1e-12
+    assert chain.reference_start.moved == 0.0
+    assert tracking.mode_of(chain, chain.q_reference) == tracking.mode_of(chain, q_a)
     assert main(["view", "--mjcf", str(path), "--html", str(tmp_path / "v.html")]) == 0
-    assert "projected onto the closures (moved" in capsys.readouterr().out
     assert main(["info", "--mjcf", str(path)]) == 0
-    out = capsys.readouterr().out
-    assert "the reference pose does not close the loops (residual" in out
-    assert f"moving the joints by {start.moved:.3g} [m, rad]" in out
+    # a given q_reference that does not close is projected when used, and reported
+    given = noc.chain_from_mjcf(path, q_reference=bad)
+    assert np.array_equal(given.q_reference, bad)
+    start = given.reference_start
+    assert start.moved == pytest.approx(moved, rel=1e-9)
+    assert np.allclose(start.q, chain.q_reference, atol=1e-9)
 
 
 def test_noc_info_names_the_reference_mode_and_completes_q_guess_in_its_own(files, capsys):
