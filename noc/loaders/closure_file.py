@@ -3,16 +3,26 @@
 The format (Gepetto's example-parallel-robots, ``completeRobotLoader``)::
 
     closed_loop: [[frame_A, frame_B], ...]   # required: the frame pairs, one per closure
-    type: ['3d', '6d', ...]                  # required: one per pair; 3d a point, 6d a weld
+    type: ['3d', '6d', revolute, ...]        # required: one per pair (see below)
     name_mot: [joint, ...]                   # the actuated joints (required unless given)
     joint_name: [joint, ...]                 # optional, with joint_type: joints to retype
     joint_type: [SPHERICAL | FIXED | UJOINT_<AB>, ...]
+    axis: [null, [0, 1, 0], ...]             # optional (our extension): one per pair
+    axis2: [...]                             # optional, universal closures only
+    length: [...]                            # optional, distance closures only [m]
 
 Frame names are Pinocchio frame names: a link's name (often a light dummy link on a fixed
 joint, as onshape-to-robot exports frames), a fixed joint's name, or a joint's name (its joint
-frame, on the child side). ``type`` is ``3d`` / ``3D`` (a point closure) or ``6d`` / ``6D``
-(a 6-D weld), case-insensitive. The original loader reads any other string as a weld; we
-refuse it, since a misspelt kind would silently weld a ball joint.
+frame, on the child side). ``type`` is ``3d`` / ``3D`` (a point closure), ``6d`` / ``6D``
+(a 6-D weld), or the name of a kind of :data:`noc.CLOSURE_KINDS` (``point``, ``frame``,
+``revolute``, ``prismatic``, ``cylindrical``, ``universal``, ``planar``, ``distance``),
+case-insensitive. The original loader reads any other string as a weld; we refuse it, since
+a misspelt kind would silently weld a ball joint. ``axis``, ``axis2`` and ``length`` have
+one entry per pair, ``null`` where the closure takes none: ``axis[k]`` ``[x, y, z]`` in the
+coordinates of the pair's first frame (revolute, prismatic, cylindrical, universal, planar),
+``axis2[k]`` in the second frame's (universal), ``length[k]`` [m] (distance; ``null`` takes
+the distance at the reference pose). A missing, needless or malformed entry is an error naming
+the key, the closure and the line.
 
 Retyping (as the original loader): ``SPHERICAL`` replaces the joint by a spherical joint
 (nq 4, nv 3) at its placement; ``UJOINT_<AB>`` (A, B two different axes of X, Y, Z) by two
@@ -25,7 +35,8 @@ Read with ``yaml.SafeLoader``, within limits: at most ``noc.loaders.MAX_YAML_BYT
 most ``MAX_YAML_DEPTH`` levels, and at most ``MAX_YAML_NODES`` values once the aliases are
 expanded (counted as the file is read, so that a file of nested aliases is refused at once);
 every error is an :class:`~noc.errors.InvalidFile` naming the
-file and the key (``closed_loop[2][1]``, ``type[0]``, ...).
+file, the key (``closed_loop[2][1]``, ``type[0]``, ``axis[1]``, ...) and, where the file has
+one, the line.
 """
 
 from __future__ import annotations
@@ -37,8 +48,9 @@ from dataclasses import dataclass, field
 import pinocchio as pin
 import yaml
 
-from ..errors import InvalidFile, bounded, shown
+from ..errors import InvalidChain, InvalidFile, bounded, shown
 from ..model.closures import Closure
+from ._closure_kinds import OPTION_KEYS, closure_kind, closure_options
 from ._common import closest, read_text, settings
 
 __all__ = ["JOINT_TYPES", "ClosureFile", "read_closure_file"]
@@ -47,10 +59,9 @@ __all__ = ["JOINT_TYPES", "ClosureFile", "read_closure_file"]
 JOINT_TYPES = ("SPHERICAL", "FIXED", "UJOINT_XY", "UJOINT_XZ", "UJOINT_YX", "UJOINT_YZ",
                "UJOINT_ZX", "UJOINT_ZY")
 
-_KINDS = {"3d": "point", "6d": "frame"}
 _UJOINT = re.compile(r"^UJOINT_(?P<a>[XYZ])(?P<b>[XYZ])$")
 _REVOLUTE = {"X": pin.JointModelRX, "Y": pin.JointModelRY, "Z": pin.JointModelRZ}
-_KNOWN_KEYS = {"closed_loop", "type", "name_mot", "joint_name", "joint_type"}
+_KNOWN_KEYS = {"closed_loop", "type", "name_mot", "joint_name", "joint_type", *OPTION_KEYS}
 
 
 @dataclass(frozen=True)
@@ -176,11 +187,12 @@ class _BoundedLoader(yaml.SafeLoader):
         return node
 
 
-def _load(path: str | os.PathLike) -> tuple[dict, str]:
-    """The top-level mapping of a YAML file, read safely within the limits.
+def _load(path: str | os.PathLike) -> tuple[dict, str, dict[str, tuple[int, list[int]]]]:
+    """The top-level mapping of a YAML file, read safely within the limits, and its lines.
 
     ``yaml.SafeLoader`` (no Python objects), the expanded node count and the depth bounded
-    (:class:`_BoundedLoader`), the file at most ``MAX_YAML_BYTES``.
+    (:class:`_BoundedLoader`), the file at most ``MAX_YAML_BYTES``. The lines (1-based) are,
+    for each top-level key, its own line and the line of each entry of its list.
     """
     pkg = settings()
     limit, limit_name = min((pkg.MAX_YAML_BYTES, "MAX_YAML_BYTES"),
@@ -189,7 +201,8 @@ def _load(path: str | os.PathLike) -> tuple[dict, str]:
     try:
         loader = _BoundedLoader(text)
         try:
-            data = loader.get_single_data()
+            node = loader.get_single_node()
+            data = None if node is None else loader.construct_document(node)
         finally:
             loader.dispose()
     except _TooLarge as exc:
@@ -206,7 +219,13 @@ def _load(path: str | os.PathLike) -> tuple[dict, str]:
     if not isinstance(data, dict):
         raise InvalidFile(name, "a closure file must be a mapping with the keys closed_loop, "
                           f"type and name_mot; got {type(data).__name__}")
-    return data, name
+    lines: dict[str, tuple[int, list[int]]] = {}
+    for key, value in node.value:
+        if isinstance(key, yaml.ScalarNode):
+            items = value.value if isinstance(value, yaml.SequenceNode) else []
+            lines[key.value] = (key.start_mark.line + 1,
+                                [item.start_mark.line + 1 for item in items])
+    return data, name, lines
 
 
 def _names(data: dict, key: str, name: str) -> list[str]:
@@ -234,12 +253,14 @@ def read_closure_file(path: str | os.PathLike) -> ClosureFile:
             malformed YAML (with line and column), not a mapping, a missing ``closed_loop`` or
             ``type``, an unknown key, a pair that is not two frame names, a pair of one
             frame twice, ``closed_loop`` and ``type`` (or ``joint_name`` and ``joint_type``)
-            of different lengths, an unknown closure or joint type, a name that is not a
+            of different lengths, an unknown closure or joint type, an ``axis``, ``axis2`` or
+            ``length`` entry missing for a closure that needs it, given to one that takes
+            none, or malformed (with the closure and the line), a name that is not a
             string, more than ``MAX_CLOSURES`` pairs, or a file beyond the YAML limits
             (``MAX_YAML_BYTES``, ``MAX_YAML_DEPTH``, ``MAX_YAML_NODES`` with its aliases
             expanded).
     """
-    data, name = _load(path)
+    data, name, lines = _load(path)
     unknown = sorted(map(str, set(data) - _KNOWN_KEYS))
     if unknown:
         raise InvalidFile(name, f"unknown key {unknown[0]}; the keys of the format are "
@@ -247,7 +268,7 @@ def read_closure_file(path: str | os.PathLike) -> ClosureFile:
     for key in ("closed_loop", "type"):
         if key not in data:
             raise InvalidFile(name, f"missing key {key}: a closure file needs closed_loop "
-                              "(the frame pairs) and type (3d or 6d for each)")
+                              "(the frame pairs) and type (3d, 6d or a closure kind for each)")
     pairs = data["closed_loop"]
     if not isinstance(pairs, list):
         raise InvalidFile(name, f"closed_loop: must be a list of frame pairs; got "
@@ -256,26 +277,36 @@ def read_closure_file(path: str | os.PathLike) -> ClosureFile:
         raise InvalidFile(name, f"too many closures: closed_loop has {len(pairs)} pairs; at "
                           f"most {settings().MAX_CLOSURES} are accepted "
                           "(noc.loaders.MAX_CLOSURES)")
-    kinds = _names(data, "type", name)
-    if len(kinds) != len(pairs):
+    types = _names(data, "type", name)
+    type_lines = lines.get("type", (None, []))[1]
+    if len(types) != len(pairs):
         raise InvalidFile(name, f"closed_loop has {len(pairs)} pairs but type has "
-                          f"{len(kinds)} entries; give one type per pair")
-    closures, keys = [], []
-    for k, (pair, kind) in enumerate(zip(pairs, kinds, strict=True)):
+                          f"{len(types)} entries; give one type per pair")
+    kinds = [closure_kind(t, k, name, type_lines[k] if k < len(type_lines) else None)
+             for k, t in enumerate(types)]
+    pair_lines = lines.get("closed_loop", (None, []))[1]
+    for k, pair in enumerate(pairs):
+        line = pair_lines[k] if k < len(pair_lines) else None
         key = f"closed_loop[{k}]"
         if not (isinstance(pair, list) and len(pair) == 2):
             raise InvalidFile(name, f"{key}: must be a pair of frame names [A, B]; got "
-                              f"{shown(pair)}")
+                              f"{shown(pair)}", line)
         for side, frame in enumerate(pair):
             if not isinstance(frame, str) or not frame:
-                raise InvalidFile(name, f"{key}[{side}]: {shown(frame)} is not a frame name")
+                raise InvalidFile(name, f"{key}[{side}]: {shown(frame)} is not a frame name",
+                                  line)
         if pair[0] == pair[1]:
-            raise InvalidFile(name, f'{key}: the pair joins frame "{bounded(pair[0])}" to itself')
-        if kind.lower() not in _KINDS:
-            raise InvalidFile(name, f"type[{k}]: unknown closure type {shown(kind)}; give 3d (a "
-                              "point closure) or 6d (a 6-D weld)")
-        closures.append(Closure(pair[0], pair[1], _KINDS[kind.lower()]))  # type: ignore[arg-type]
-        keys.append(key)
+            raise InvalidFile(name, f'{key}: the pair joins frame "{bounded(pair[0])}" to itself',
+                              line)
+    closures, keys = [], []
+    options = closure_options(data, lines, pairs, kinds, name)
+    for k, (pair, kind, extra) in enumerate(zip(pairs, kinds, options, strict=True)):
+        try:
+            closures.append(Closure(pair[0], pair[1], kind, **extra))  # type: ignore[arg-type]
+        except InvalidChain as exc:
+            raise InvalidFile(name, f"closed_loop[{k}]: {exc}",
+                              pair_lines[k] if k < len(pair_lines) else None) from None
+        keys.append(f"closed_loop[{k}]")
     actuated = tuple(_names(data, "name_mot", name)) if "name_mot" in data else None
     joint_types: dict[str, str] = {}
     if ("joint_name" in data) != ("joint_type" in data):
