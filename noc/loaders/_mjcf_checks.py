@@ -42,6 +42,9 @@ _DROPPED = {
     "composite": "write its bodies out", "flexcomp": "write its bodies out",
 }
 _ZERO_INERTIAL = b'<inertial pos="0 0 0" mass="0" diaginertia="0 0 0"/>'
+_PLACEMENT = ("pos", "quat", "euler", "axisangle", "xyaxes", "zaxis")
+#: The body that wraps a placed top-level body in the copy Pinocchio reads (a frame of the model).
+ROOT_WRAP = b'<body name="noc_mjcf_root">'
 
 
 def _label(elem: Element) -> str:
@@ -184,33 +187,61 @@ def screen_mjcf(text: str, name: str) -> Screened:
     return screened
 
 
+def _placed_root(root: Element) -> Element | None:
+    """The ``<worldbody>`` whose one top-level body has a placement and no free joint, if any.
+
+    Pinocchio 4.1's MJCF parser drops the placement (``pos`` and orientation) of the first
+    body under ``<worldbody>``: a tilted or raised root would silently turn gravity or move
+    the whole robot. Wrapped in a body without placement (in the copy Pinocchio reads), it is
+    read as MuJoCo reads it. A root with a free joint is left as it is (its placement is the
+    free joint's start).
+    """
+    for wb in root.findall("worldbody"):
+        bodies = _top_level_bodies(wb)
+        if len(bodies) != 1:
+            continue
+        body = bodies[0]
+        free = body.find("freejoint") is not None or any(
+            j.get("type") == "free" for j in body.findall("joint"))
+        if not free and any(body.get(a) is not None for a in _PLACEMENT):
+            return wb
+    return None
+
+
 def text_for_pinocchio(text: str, screened: Screened, name: str) -> bytes | None:
     """The text Pinocchio should read, or ``None`` if it is the file as it is.
 
     Under ``<compiler inertiafromgeom="false">`` Pinocchio refuses a body without
     ``<inertial>``; a static body gets a zero one (its inertia does not enter the dynamics:
-    it is welded to the world), and a moving body without one is refused.
+    it is welded to the world), and a moving body without one is refused. A top-level body
+    with a placement is wrapped in a body ``noc_mjcf_root`` without one
+    (:func:`_placed_root`), so that Pinocchio keeps its placement as MuJoCo does.
 
     Raises:
         InvalidFile: a moving body without ``<inertial>`` under ``inertiafromgeom="false"``.
     """
     root, lines = screened.root, screened.lines
-    if not any(c.get("inertiafromgeom") == "false" for c in root.findall("compiler")):
-        return None
     static = []
-    for body, moving in _moving(root).items():
-        if body.find("inertial") is not None:
-            continue
-        if moving:
-            raise InvalidFile(name, f"{_label(body)} moves but has no <inertial>, and "
-                              '<compiler inertiafromgeom="false"> takes none from its geoms: '
-                              'give it <inertial pos="..." mass="..." diaginertia="..."/> (a '
-                              "static body, with no joint in it or above it, needs none)",
-                              lines.get(body))
-        static.append(body)
-    if not static:
+    if any(c.get("inertiafromgeom") == "false" for c in root.findall("compiler")):
+        for body, moving in _moving(root).items():
+            if body.find("inertial") is not None:
+                continue
+            if moving:
+                raise InvalidFile(name, f"{_label(body)} moves but has no <inertial>, and "
+                                  '<compiler inertiafromgeom="false"> takes none from its '
+                                  'geoms: give it <inertial pos="..." mass="..." '
+                                  'diaginertia="..."/> (a static body, with no joint in it or '
+                                  "above it, needs none)", lines.get(body))
+            static.append(body)
+    placed = _placed_root(root)
+    if not static and placed is None:
         return None
     data = text.encode("utf-8")
     for body in sorted(static, key=lambda b: screened.offsets[b], reverse=True):
         data = insert_after_start_tag(data, screened.offsets[body], _ZERO_INERTIAL, "body")
+    if placed is not None:  # the offsets before it are unchanged by the insertions after it
+        end = data.rfind(b"</worldbody>")
+        data = data[:end] + b"</body>" + data[end:]
+        data = insert_after_start_tag(data, screened.offsets[placed],
+                                      ROOT_WRAP + _ZERO_INERTIAL, "worldbody")
     return data

@@ -25,6 +25,10 @@ the file, as MuJoCo requires: Pinocchio would join a missing site to the world. 
   drops the others (a four-bar with its crank and rocker as two top-level bodies loads with
   2 joints of 3). A file with more than one top-level body is refused with the fix: nest them
   under one world-fixed root body (a ``<body>`` without joint, which changes nothing).
+- Pinocchio 4.1's parser also drops the placement (``pos`` and orientation) of that first
+  body: a raised or tilted root would move the robot or turn its gravity without a word. Such
+  a body (without a free joint) is wrapped, in the copy Pinocchio reads, in a body
+  ``noc_mjcf_root`` without placement, so that the model is placed as MuJoCo places it.
 - A static body (no joint in it or above it) needs no ``<inertial>``, as in MuJoCo, also under
   ``<compiler inertiafromgeom="false">``, where Pinocchio's parser would refuse it (it is
   given a zero one in a copy that Pinocchio reads); a moving body there needs one.

@@ -206,7 +206,8 @@ def test_the_depth_limit_is_exact_and_checked_while_parsing(tmp_path, monkeypatc
     # <mujoco>, <worldbody>, the bodies and the last one's <inertial>: MAX_DEPTH - 3 bodies
     deepest = loaders.MAX_DEPTH - 3
     model, _, _ = read_mjcf(write(tmp_path, "ok.xml", nested_bodies(deepest)))
-    assert len([f for f in model.frames if f.type == pin.FrameType.BODY]) == deepest
+    # the bodies, and noc_mjcf_root: the placed top-level body wrapped for Pinocchio's parser
+    assert len([f for f in model.frames if f.type == pin.FrameType.BODY]) == deepest + 1
     assert "too deep" in refused(read_mjcf, write(tmp_path, "no.xml",
                                                   nested_bodies(deepest + 1))).reason
     monkeypatch.setattr(loaders.pin, "buildModelAndConstraintsFromMJCF", never)
