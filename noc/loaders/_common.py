@@ -116,6 +116,8 @@ def check_closures(model: pin.Model, closures: Sequence[Closure], name: str,
     """
     frames = [f.name for f in model.frames]
     for c, key in zip(closures, keys, strict=True):
+        if not isinstance(c, Closure):  # a joint coupling: its joints are the chain's to check
+            continue
         for side, frame in enumerate((c.frame1, c.frame2)):
             if not model.existFrame(frame):
                 raise InvalidFile(name, f'{key}[{side}]: "{bounded(frame)}" is not a frame of '

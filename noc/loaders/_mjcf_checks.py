@@ -28,7 +28,8 @@ from ._screen import Screened, insert_after_start_tag, screen
 
 __all__ = ["screen_mjcf", "text_for_pinocchio"]
 
-_NUMERIC = ("pos", "quat", "euler", "axisangle", "xyaxes", "zaxis", "axis", "mass",
+_EQUALITIES = ("connect", "weld", "joint")
+_NUMERIC = ("polycoef", "pos", "quat", "euler", "axisangle", "xyaxes", "zaxis", "axis", "mass",
             "diaginertia", "fullinertia", "anchor", "relpose", "range", "ref", "gravity",
             "fromto", "size", "density", "gear")
 _TOKEN = re.compile(r"[+-]?((\d+\.?\d*|\.\d+)([eE][+-]?\d+)?|nan|inf|infinity)", re.IGNORECASE)
@@ -173,17 +174,32 @@ def screen_mjcf(text: str, name: str) -> Screened:
                           "200, 24 GB at 1000)")
     for block in root.findall("equality"):
         for elem in block:
-            if elem.tag not in ("connect", "weld"):
+            if elem.tag not in _EQUALITIES:
                 raise InvalidFile(name, f"{_label(elem)} in <equality> is not supported: noc "
-                                  "reads <connect> and <weld> only, and Pinocchio ignores the "
-                                  "others without a word, which would make another mechanism; "
-                                  "remove it or write it as a connect or weld",
+                                  "reads <connect>, <weld> and <joint> only, and Pinocchio "
+                                  "ignores the others without a word, which would make another "
+                                  "mechanism; remove it or write it as one of those",
                                   lines.get(elem))
+            if elem.get("active", "true") != "true":
+                raise InvalidFile(name, f"{_label(elem)} in <equality> has active="
+                                  f"{shown(elem.get('active'))}: an inactive constraint is not "
+                                  "a closure of the mechanism; remove it, or make it active",
+                                  lines.get(elem))
+            if elem.tag == "joint":
+                coef = elem.get("polycoef")
+                if coef is not None and len(coef.split()) > 5:
+                    raise InvalidFile(name, f"{_label(elem)} polycoef={shown(coef)}: at most 5 "
+                                      "coefficients (MuJoCo's quartic)", lines.get(elem))
+                if elem.get("joint1") is None:
+                    raise InvalidFile(name, f"{_label(elem)} in <equality> has no joint1; give "
+                                      "the coupled joint (joint1) and the driving one (joint2)",
+                                      lines.get(elem))
     n_closures = sum(1 for block in root.findall("equality") for e in block
-                     if e.tag in ("connect", "weld"))
+                     if e.tag in _EQUALITIES)
     if n_closures > pkg.MAX_CLOSURES:
-        raise InvalidFile(name, f"too many closures: {n_closures} <connect> and <weld>; at "
-                          f"most {pkg.MAX_CLOSURES} are accepted (noc.loaders.MAX_CLOSURES)")
+        raise InvalidFile(name, f"too many closures: {n_closures} <connect>, <weld> and "
+                          f"<joint>; at most {pkg.MAX_CLOSURES} are accepted "
+                          "(noc.loaders.MAX_CLOSURES)")
     return screened
 
 

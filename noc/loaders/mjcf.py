@@ -8,9 +8,12 @@ frame at that placement on that joint (a site, a body) if there is one, else a n
 Pinocchio's order). MuJoCo's own semantics hold: a ``connect`` given by ``body1``, ``body2``
 and ``anchor`` (in body1's frame), or a ``weld`` without ``relpose``, is met at the file's
 zero pose, the anchor on body2 being where body1's anchor is at that pose; with
-``site1``/``site2`` the two sites are joined. The actuated joints are by default the
-``joint`` of each element of ``<actuator>``, in the file's order. Gravity is the file's
-``<option gravity>`` (default 0 0 -9.81 m/s^2).
+``site1``/``site2`` the two sites are joined. An ``<equality><joint joint1 joint2
+polycoef>``, which Pinocchio ignores, is read here as a :class:`~noc.JointCoupling` in
+MuJoCo's semantics: ``joint1 - qpos0_1 = poly(joint2 - qpos0_2)``, qpos0 the joints' ``ref``.
+An equality with ``active="false"`` is refused (it is no closure). The actuated joints are
+by default the ``joint`` of each element of ``<actuator>``, in the file's order. Gravity is
+the file's ``<option gravity>`` (default 0 0 -9.81 m/s^2).
 
 The file is screened before Pinocchio reads it: its size,
 XML safety, nesting depth and counts of bodies, joints, velocity coordinates and closures within
@@ -54,7 +57,7 @@ import pinocchio as pin
 
 from ..errors import InvalidChain, InvalidFile, bounded
 from ..model.chain import ClosedChain, Completion
-from ..model.closures import Closure
+from ..model.closures import Closure, JointCoupling
 from ._common import check_actuated, check_closures, make_chain, read_text
 from ._mjcf_checks import screen_mjcf, text_for_pinocchio
 
@@ -85,7 +88,8 @@ def _check_model(root: Element, model: pin.Model, name: str, lines: dict[Element
                               f'joint "{bounded(model.names[j])}"')
 
 
-def read_mjcf(path: str | os.PathLike) -> tuple[pin.Model, tuple[Closure, ...], Element]:
+def read_mjcf(path: str | os.PathLike
+              ) -> tuple[pin.Model, tuple[Closure | JointCoupling, ...], Element]:
     """Read an MJCF file safely: the model (with a frame per constraint anchor), the closures.
 
     Args:
@@ -93,7 +97,8 @@ def read_mjcf(path: str | os.PathLike) -> tuple[pin.Model, tuple[Closure, ...], 
 
     Returns:
         the model (open tree; anchor frames added), its closures (connect: ``"point"``,
-        weld: ``"frame"``), and the file's parsed root element ``<mujoco>``.
+        weld: ``"frame"``; then each ``<equality><joint>`` as a
+        :class:`~noc.JointCoupling`), and the file's parsed root element ``<mujoco>``.
 
     Raises:
         InvalidFile: a missing, unreadable or too large file, malformed XML, forbidden XML
@@ -111,7 +116,7 @@ def read_mjcf(path: str | os.PathLike) -> tuple[pin.Model, tuple[Closure, ...], 
 
 
 def _read(path: str | os.PathLike
-          ) -> tuple[pin.Model, tuple[Closure, ...], Element, dict[Element, int]]:
+          ) -> tuple[pin.Model, tuple[Closure | JointCoupling, ...], Element, dict[Element, int]]:
     """:func:`read_mjcf`, with the parsed root element and the line of each element."""
     text, name = read_text(path, "MJCF file")
     screened = screen_mjcf(text, name)
@@ -151,7 +156,45 @@ def _read(path: str | os.PathLike
             closures.append(Closure(frames[0], frames[1], kind))  # type: ignore[arg-type]
             keys.append(key)
     check_closures(model, closures, name, keys)
-    return model, tuple(closures), root, lines
+    return model, tuple(closures) + _couplings(model, root, name, lines), root, lines
+
+
+def _couplings(model: pin.Model, root: Element, name: str,
+               lines: dict[Element, int]) -> tuple[JointCoupling, ...]:
+    """The ``<equality><joint>`` couplings, in MuJoCo's semantics (Pinocchio ignores them).
+
+    ``joint1 - qpos0_1 = sum_k polycoef[k] (joint2 - qpos0_2)^k`` (default polycoef
+    ``0 1 0 0 0``; without joint2, joint1 is held at ``qpos0_1 + polycoef[0]``); qpos0 is the
+    joints' ``ref`` (Pinocchio's ``qpos0`` reference configuration).
+
+    Raises:
+        InvalidFile: a coupled joint that is not a one-dof joint of the model, or the same
+            joint twice.
+    """
+    refs = {e.key(): np.array(e.data(), dtype=float) for e in model.referenceConfigurations}
+    q0 = refs.get("qpos0", pin.neutral(model))
+    found = []
+    elements = [e for block in root.findall("equality") for e in block if e.tag == "joint"]
+    for k, elem in enumerate(elements):
+        where = f"<equality> joint {k}"
+        names = [elem.get("joint1"), elem.get("joint2")]
+        offsets = [0.0, 0.0]
+        for side, joint in enumerate(names):
+            if joint is None:
+                continue
+            jm = (model.joints[model.getJointId(joint)] if model.existJointName(joint)
+                  else None)
+            if jm is None or jm.nq != 1 or jm.nv != 1:
+                raise InvalidFile(name, f'{where}: joint{side + 1} "{bounded(joint)}" is not a '
+                                  "one-dof joint of the model (a hinge or a slide)",
+                                  lines.get(elem))
+            offsets[side] = float(q0[jm.idx_q])
+        coef = [float(x) for x in elem.get("polycoef", "0 1 0 0 0").split()] or [0.0]
+        try:
+            found.append(JointCoupling(names[0], names[1], tuple(coef), *offsets))
+        except InvalidChain as exc:
+            raise InvalidFile(name, f"{where}: {exc}", lines.get(elem)) from None
+    return tuple(found)
 
 
 def _pinocchio_message(exc: BaseException) -> str:

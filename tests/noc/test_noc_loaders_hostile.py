@@ -157,9 +157,10 @@ def test_elements_whose_bodies_pinocchio_drops_are_refused(tmp_path, tag, attrs)
 
 
 def test_an_equality_pinocchio_ignores_is_refused(tmp_path):
-    text = MJCF.replace("</equality>", '<joint joint1="elbow1" joint2="elbow2"/></equality>')
+    # (an <equality><joint> is read as a joint coupling: tests/noc/loaders)
+    text = MJCF.replace("</equality>", '<flex flex="skin"/></equality>')
     err = refused(read_mjcf, write(tmp_path, "j.xml", text))
-    assert "<joint> in <equality> is not supported" in err.reason
+    assert "<flex> in <equality> is not supported" in err.reason
 
 
 @pytest.mark.parametrize("old, new, says", [
@@ -263,7 +264,7 @@ def test_the_counts_are_refused_where_they_pass(tmp_path, monkeypatch):
     monkeypatch.setattr(loaders, "MAX_ELEMENTS", 200_000)
     monkeypatch.setattr(loaders, "MAX_CLOSURES", 0)
     assert refused(read_mjcf, tmp_path / "f.xml").reason == (
-        "too many closures: 1 <connect> and <weld>; at most 0 are accepted "
+        "too many closures: 1 <connect>, <weld> and <joint>; at most 0 are accepted "
         "(noc.loaders.MAX_CLOSURES)")
     yaml = write(tmp_path, "c.yaml", (FIVEBAR / "fivebar.yaml").read_text())
     assert "closed_loop has 1 pairs; at most 0" in refused(read_closure_file, yaml).reason

@@ -262,3 +262,66 @@ def test_the_chain_dynamics_with_ref_and_armature_are_mujocos(tmp_path, rng):
     assert worst < 1e-9
     assert worst_planted > 1e-3  # the armature really enters the forces
     assert noc.check_constraint_dynamics(chain, qa, dqa, ddqa).ok(1e-9)
+
+
+COUPLED = LEG.replace("</equality>", '  <joint joint1="knee" joint2="hip" '
+                      'polycoef="0.1 -0.5 0.2 0.05 0"/>\n    <joint joint1="motor"/>\n  '
+                      "</equality>")
+
+
+def coupling_row(c: noc.JointCoupling, q1: float, q2: float | None) -> float:
+    """The coupling's residual as MuJoCo defines it, written out."""
+    x = 0.0 if q2 is None else q2 - c.offset2
+    return (q1 - c.offset1) - sum(a * x**k for k, a in enumerate(c.polycoef))
+
+
+def test_equality_joint_is_a_coupling_with_mujocos_semantics(tmp_path, rng):
+    path = write(tmp_path, COUPLED)
+    m = mujoco.MjModel.from_xml_path(str(path))
+    d = mujoco.MjData(m)
+    model, closures, _ = noc.loaders.read_mjcf(path)
+    couplings = [c for c in closures if isinstance(c, noc.JointCoupling)]
+    assert couplings == [noc.JointCoupling("knee", "hip", (0.1, -0.5, 0.2, 0.05, 0.0), -0.5, 0.3),
+                         noc.JointCoupling("motor", None, (0.0, 1.0, 0.0, 0.0, 0.0), 0.0, 0.0)]
+    for _ in range(5):
+        qpos, _ = random_state(m, rng)
+        d.qpos[:] = qpos
+        mujoco.mj_forward(m, d)
+        for eq, c in ((1, couplings[0]), (2, couplings[1])):
+            row = d.efc_pos[(d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+                            & (d.efc_id == eq)]
+            q1 = qpos[m.jnt_qposadr[m.joint(c.joint1).id]]
+            q2 = None if c.joint2 is None else qpos[m.jnt_qposadr[m.joint(c.joint2).id]]
+            assert row.shape == (1,) and abs(coupling_row(c, q1, q2) - row[0]) < 1e-12
+            # planted: the offsets (qpos0, the joints' ref) forgotten
+            wrong = noc.JointCoupling(c.joint1, c.joint2, c.polycoef)
+            if c.offset1 or c.offset2:
+                assert abs(coupling_row(wrong, q1, q2) - row[0]) > 1e-3
+    try:
+        chain = noc.chain_from_mjcf(path)
+    except noc.InvalidChain as exc:  # couplings are computed once the closure kinds land
+        assert "coupling" in str(exc)
+    else:
+        assert couplings[0] in chain.closures
+
+
+@pytest.mark.parametrize("edit, words", [
+    ('<joint joint1="knee" joint2="hip"/>', None),
+    ('<joint joint1="knee" joint2="hip" polycoef="0 1 0 0 0 1"/>', "at most 5 coefficients"),
+    ('<joint joint2="hip"/>', "has no joint1"),
+    ('<joint joint1="kne"/>', 'joint1="kne": no joint of that name'),
+    ('<joint joint1="rod_ball"/>', 'joint1 "rod_ball" is not a one-dof joint'),
+    ('<joint joint1="knee" polycoef="0 x"/>', "is not a list of numbers"),
+    ('<connect body1="rod" body2="thigh" anchor="0 0 0" active="false"/>', "active='false'"),
+    ('<tendon/>', "is not supported"),
+])
+def test_bad_equality_joints_are_refused_with_the_line(tmp_path, edit, words):
+    path = write(tmp_path, LEG.replace("</equality>", f"  {edit}\n  </equality>"))
+    if words is None:
+        c = [c for c in noc.loaders.read_mjcf(path)[1] if isinstance(c, noc.JointCoupling)]
+        assert c[0].polycoef == (0.0, 1.0, 0.0, 0.0, 0.0)  # MuJoCo's default
+        return
+    with pytest.raises(noc.errors.InvalidFile) as info:
+        noc.loaders.read_mjcf(path)
+    assert words in info.value.reason, info.value.reason
+    assert info.value.line is None or info.value.line > 30
