@@ -6,15 +6,18 @@ One module per format or convention:
   :func:`chain_from_urdf`, whose closures come from a closure file, a list of closures, or the
   frame names;
 - :mod:`~noc.loaders.closure_file`: the example-parallel-robots YAML (``robot.yaml``:
-  ``closed_loop``, ``type``, ``name_mot``, ``joint_name`` / ``joint_type``);
+  ``closed_loop``, ``type``, ``name_mot``, ``joint_name`` / ``joint_type``; and our ``axis``,
+  ``axis2``, ``length`` for the closure kinds);
 - :mod:`~noc.loaders.conventions`: the frame-name conventions (ours ``loop_<id>_<kind>_{1,2}``,
   onshape-to-robot's ``closing_<name>_{1,2}``);
-- :mod:`~noc.loaders.mjcf`: MJCF files with ``<equality>`` constraints and ``<actuator>``
-  (:func:`chain_from_mjcf`).
+- :mod:`~noc.loaders.mjcf`: MJCF files with ``<equality>`` constraints (connect, weld, joint
+  couplings) and ``<actuator>`` (:func:`chain_from_mjcf`).
 
-Every loader assembles the file's reference pose when it does not close the loops
-(:func:`noc.assembly.assemble`). The limits below apply to every format; every loader reads
-them (and :class:`~noc.chain.ClosedChain`) from this package at call time, so that setting
+Where the file's pose does not close the loops, every loader takes as the reference pose
+the closed pose nearest to it, every joint free
+(:func:`noc.model.reference.closest_closed_pose`), or names the closures that no pose
+closes. The limits below apply to every format; every loader reads them (and
+:class:`~noc.chain.ClosedChain`) from this package at call time, so that setting
 ``noc.loaders.MAX_FILE_BYTES`` changes it everywhere.
 """
 

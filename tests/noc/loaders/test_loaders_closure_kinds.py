@@ -162,3 +162,11 @@ def test_the_published_closure_files_load_unchanged():
         noc.loaders._common.check_closures(model, described.closures, str(path),
                                            described.keys)
         assert np.isfinite(model.nv)
+
+
+def test_the_guide_lists_every_kind_the_file_reads():
+    page = (Path(__file__).parents[3] / "docs" / "your-own-robot.md").read_text()
+    for kind in noc.CLOSURE_KINDS:
+        if kind in ("point", "frame"):  # written 3d / 6d in the table
+            continue
+        assert f'| `{kind}` | `"{kind}"`' in page, kind
