@@ -8,6 +8,8 @@
 - :mod:`~noc.model.mobility`: the degrees of freedom, nv - rank Phi;
 - :mod:`~noc.model.closing` and :mod:`~noc.model.assembly`: closing the loops from afar
   (Levenberg-Marquardt), the actuated coordinates held: :func:`~noc.assemble`;
+- :mod:`~noc.model.reference`: the reference pose, the closed pose nearest a given one with
+  every joint free (from seeded starts), or the closures that no pose closes;
 - :mod:`~noc.model.tracking`: the one completion routine, which keeps the assembly mode of
   its start along a motion (continuation in qa, :class:`~noc.ModeChange`);
 - :mod:`~noc.model.modes`: the assembly modes at given qa, :func:`~noc.assembly_modes`.
