@@ -185,7 +185,7 @@ def _closed_file_pose(model: pin.Model, closures: Sequence[Closure], q_file: np.
     if not pin.isNormalized(model, q, 1e-10):
         return np.asarray(q_file, dtype=float)  # a zero quaternion: the chain says so
     try:
-        return closest_closed_pose(ClosureProbe(model, closures), q, TOL).q
+        return closest_closed_pose(ClosureProbe(model, closures, q), q, TOL).q
     except LoopsLeftOpen as exc:
         listed = "; ".join(f"{label}: residual {value:.3g}" for label, value in exc.open_closures)
         err = InvalidFile(name, "the closures could not be assembled from the file's reference "

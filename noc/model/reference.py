@@ -125,17 +125,20 @@ class ClosureProbe(ClosureEquations):
     Args:
         model: the open tree (not copied, not changed).
         closures: its closures (their frames in ``model``).
+        q_reference: the pose the closures are defined at, where a kind needs one (the
+            given pose of the search); default ``pin.neutral(model)``.
 
     Raises:
         UnknownName: a closure frame is not in the model.
         InvalidChain: a closure kind that the equations do not compute.
     """
 
-    def __init__(self, model: pin.Model, closures: Sequence[Closure]):
+    def __init__(self, model: pin.Model, closures: Sequence[Closure],
+                 q_reference: np.ndarray | None = None):
         self.model = model
         self.data = model.createData()
         self.closures = tuple(closures)
-        self.q_reference = pin.neutral(model)
+        self.q_reference = pin.neutral(model) if q_reference is None else q_reference
         self._state_owner = None
         self._index_closures()
 
