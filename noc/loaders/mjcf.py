@@ -8,9 +8,12 @@ frame at that placement on that joint (a site, a body) if there is one, else a n
 Pinocchio's order). MuJoCo's own semantics hold: a ``connect`` given by ``body1``, ``body2``
 and ``anchor`` (in body1's frame), or a ``weld`` without ``relpose``, is met at the file's
 zero pose, the anchor on body2 being where body1's anchor is at that pose; with
-``site1``/``site2`` the two sites are joined. The actuated joints are by default the
-``joint`` of each element of ``<actuator>``, in the file's order. Gravity is the file's
-``<option gravity>`` (default 0 0 -9.81 m/s^2).
+``site1``/``site2`` the two sites are joined. An ``<equality><joint joint1 joint2
+polycoef>``, which Pinocchio ignores, is read here as a :class:`~noc.JointCoupling` in
+MuJoCo's semantics: ``joint1 - qpos0_1 = poly(joint2 - qpos0_2)``, qpos0 the joints' ``ref``.
+An equality with ``active="false"`` is refused (it is no closure). The actuated joints are
+by default the ``joint`` of each element of ``<actuator>``, in the file's order. Gravity is
+the file's ``<option gravity>`` (default 0 0 -9.81 m/s^2).
 
 The file is screened before Pinocchio reads it: its size,
 XML safety, nesting depth and counts of bodies, joints, velocity coordinates and closures within
@@ -25,6 +28,10 @@ the file, as MuJoCo requires: Pinocchio would join a missing site to the world. 
   drops the others (a four-bar with its crank and rocker as two top-level bodies loads with
   2 joints of 3). A file with more than one top-level body is refused with the fix: nest them
   under one world-fixed root body (a ``<body>`` without joint, which changes nothing).
+- Pinocchio 4.1's parser also drops the placement (``pos`` and orientation) of that first
+  body: a raised or tilted root would move the robot or turn its gravity without a word. Such
+  a body (without a free joint) is wrapped, in the copy Pinocchio reads, in a body
+  ``noc_mjcf_root`` without placement, so that the model is placed as MuJoCo places it.
 - A static body (no joint in it or above it) needs no ``<inertial>``, as in MuJoCo, also under
   ``<compiler inertiafromgeom="false">``, where Pinocchio's parser would refuse it (it is
   given a zero one in a copy that Pinocchio reads); a moving body there needs one.
@@ -50,7 +57,7 @@ import pinocchio as pin
 
 from ..errors import InvalidChain, InvalidFile, bounded
 from ..model.chain import ClosedChain, Completion
-from ..model.closures import Closure
+from ..model.closures import Closure, JointCoupling
 from ._common import check_actuated, check_closures, make_chain, read_text
 from ._mjcf_checks import screen_mjcf, text_for_pinocchio
 
@@ -81,7 +88,8 @@ def _check_model(root: Element, model: pin.Model, name: str, lines: dict[Element
                               f'joint "{bounded(model.names[j])}"')
 
 
-def read_mjcf(path: str | os.PathLike) -> tuple[pin.Model, tuple[Closure, ...], Element]:
+def read_mjcf(path: str | os.PathLike
+              ) -> tuple[pin.Model, tuple[Closure | JointCoupling, ...], Element]:
     """Read an MJCF file safely: the model (with a frame per constraint anchor), the closures.
 
     Args:
@@ -89,7 +97,8 @@ def read_mjcf(path: str | os.PathLike) -> tuple[pin.Model, tuple[Closure, ...], 
 
     Returns:
         the model (open tree; anchor frames added), its closures (connect: ``"point"``,
-        weld: ``"frame"``), and the file's parsed root element ``<mujoco>``.
+        weld: ``"frame"``; then each ``<equality><joint>`` as a
+        :class:`~noc.JointCoupling`), and the file's parsed root element ``<mujoco>``.
 
     Raises:
         InvalidFile: a missing, unreadable or too large file, malformed XML, forbidden XML
@@ -107,7 +116,7 @@ def read_mjcf(path: str | os.PathLike) -> tuple[pin.Model, tuple[Closure, ...], 
 
 
 def _read(path: str | os.PathLike
-          ) -> tuple[pin.Model, tuple[Closure, ...], Element, dict[Element, int]]:
+          ) -> tuple[pin.Model, tuple[Closure | JointCoupling, ...], Element, dict[Element, int]]:
     """:func:`read_mjcf`, with the parsed root element and the line of each element."""
     text, name = read_text(path, "MJCF file")
     screened = screen_mjcf(text, name)
@@ -147,7 +156,45 @@ def _read(path: str | os.PathLike
             closures.append(Closure(frames[0], frames[1], kind))  # type: ignore[arg-type]
             keys.append(key)
     check_closures(model, closures, name, keys)
-    return model, tuple(closures), root, lines
+    return model, tuple(closures) + _couplings(model, root, name, lines), root, lines
+
+
+def _couplings(model: pin.Model, root: Element, name: str,
+               lines: dict[Element, int]) -> tuple[JointCoupling, ...]:
+    """The ``<equality><joint>`` couplings, in MuJoCo's semantics (Pinocchio ignores them).
+
+    ``joint1 - qpos0_1 = sum_k polycoef[k] (joint2 - qpos0_2)^k`` (default polycoef
+    ``0 1 0 0 0``; without joint2, joint1 is held at ``qpos0_1 + polycoef[0]``); qpos0 is the
+    joints' ``ref`` (Pinocchio's ``qpos0`` reference configuration).
+
+    Raises:
+        InvalidFile: a coupled joint that is not a one-dof joint of the model, or the same
+            joint twice.
+    """
+    refs = {e.key(): np.array(e.data(), dtype=float) for e in model.referenceConfigurations}
+    q0 = refs.get("qpos0", pin.neutral(model))
+    found = []
+    elements = [e for block in root.findall("equality") for e in block if e.tag == "joint"]
+    for k, elem in enumerate(elements):
+        where = f"<equality> joint {k}"
+        names = [elem.get("joint1"), elem.get("joint2")]
+        offsets = [0.0, 0.0]
+        for side, joint in enumerate(names):
+            if joint is None:
+                continue
+            jm = (model.joints[model.getJointId(joint)] if model.existJointName(joint)
+                  else None)
+            if jm is None or jm.nq != 1 or jm.nv != 1:
+                raise InvalidFile(name, f'{where}: joint{side + 1} "{bounded(joint)}" is not a '
+                                  "one-dof joint of the model (a hinge or a slide)",
+                                  lines.get(elem))
+            offsets[side] = float(q0[jm.idx_q])
+        coef = [float(x) for x in elem.get("polycoef", "0 1 0 0 0").split()] or [0.0]
+        try:
+            found.append(JointCoupling(names[0], names[1], tuple(coef), *offsets))
+        except InvalidChain as exc:
+            raise InvalidFile(name, f"{where}: {exc}", lines.get(elem)) from None
+    return tuple(found)
 
 
 def _pinocchio_message(exc: BaseException) -> str:
@@ -218,9 +265,10 @@ def chain_from_mjcf(path: str | os.PathLike, actuated: Sequence[str] | None = No
 
     Without ``q_reference`` the reference pose, which picks the default assembly mode, is the
     file's own, as MuJoCo's: the ``qpos`` of its first ``<key>`` (in ``<keyframe>``), else
-    ``qpos0`` (the joints' ``ref``) if it is not the zero pose; it is projected onto the
-    closure when first used if it does not close the loops (:mod:`noc.model.tracking`). Else
-    the zero pose, assembled (:func:`noc.assembly.assemble`) when it does not close them.
+    ``qpos0`` (the joints' ``ref``) if it is not the zero pose, else the zero pose; if it does
+    not close the loops, the closed pose closest to it with every joint free
+    (:func:`noc.model.reference.closest_closed_pose`; no pose closes them: an
+    :class:`~noc.errors.InvalidFile` naming the closures left open).
 
     Args:
         path: the MJCF ``.xml`` file.
@@ -242,10 +290,9 @@ def chain_from_mjcf(path: str | os.PathLike, actuated: Sequence[str] | None = No
     elif isinstance(actuated, str):
         raise InvalidChain("actuated must be a list of joint names, not one string")
     g = _gravity(root) if gravity is None else gravity
-    if q_reference is None:
-        q_reference = _file_pose(model, root, name, lines)
+    q_file = None if q_reference is not None else _file_pose(model, root, name, lines)
     return make_chain(model, closures, actuated, name, completion=completion,
-                      q_reference=q_reference, gravity=g)
+                      q_reference=q_reference, q_file=q_file, gravity=g)
 
 
 def _file_pose(model: pin.Model, root: Element, name: str,

@@ -157,9 +157,10 @@ def test_elements_whose_bodies_pinocchio_drops_are_refused(tmp_path, tag, attrs)
 
 
 def test_an_equality_pinocchio_ignores_is_refused(tmp_path):
-    text = MJCF.replace("</equality>", '<joint joint1="elbow1" joint2="elbow2"/></equality>')
+    # (an <equality><joint> is read as a joint coupling: tests/noc/loaders)
+    text = MJCF.replace("</equality>", '<flex flex="skin"/></equality>')
     err = refused(read_mjcf, write(tmp_path, "j.xml", text))
-    assert "<joint> in <equality> is not supported" in err.reason
+    assert "<flex> in <equality> is not supported" in err.reason
 
 
 @pytest.mark.parametrize("old, new, says", [
@@ -206,7 +207,8 @@ def test_the_depth_limit_is_exact_and_checked_while_parsing(tmp_path, monkeypatc
     # <mujoco>, <worldbody>, the bodies and the last one's <inertial>: MAX_DEPTH - 3 bodies
     deepest = loaders.MAX_DEPTH - 3
     model, _, _ = read_mjcf(write(tmp_path, "ok.xml", nested_bodies(deepest)))
-    assert len([f for f in model.frames if f.type == pin.FrameType.BODY]) == deepest
+    # the bodies, and noc_mjcf_root: the placed top-level body wrapped for Pinocchio's parser
+    assert len([f for f in model.frames if f.type == pin.FrameType.BODY]) == deepest + 1
     assert "too deep" in refused(read_mjcf, write(tmp_path, "no.xml",
                                                   nested_bodies(deepest + 1))).reason
     monkeypatch.setattr(loaders.pin, "buildModelAndConstraintsFromMJCF", never)
@@ -262,7 +264,7 @@ def test_the_counts_are_refused_where_they_pass(tmp_path, monkeypatch):
     monkeypatch.setattr(loaders, "MAX_ELEMENTS", 200_000)
     monkeypatch.setattr(loaders, "MAX_CLOSURES", 0)
     assert refused(read_mjcf, tmp_path / "f.xml").reason == (
-        "too many closures: 1 <connect> and <weld>; at most 0 are accepted "
+        "too many closures: 1 <connect>, <weld> and <joint>; at most 0 are accepted "
         "(noc.loaders.MAX_CLOSURES)")
     yaml = write(tmp_path, "c.yaml", (FIVEBAR / "fivebar.yaml").read_text())
     assert "closed_loop has 1 pairs; at most 0" in refused(read_closure_file, yaml).reason
