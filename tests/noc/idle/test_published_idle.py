@@ -27,6 +27,22 @@ IDLE = {"5bar_linkage": 1, "robot_delta": 3, "cassie_like": 2, "digit_like": 3,
         "disney_like": 3, "wl16_like": 6, "5bar_linkage_iso3d": 0, "5bar_linkage_iso6d": 0}
 
 
+#: robot -> the motors' amplitude [rad] where 0.02 leaves the workspace (wl16_like's reference
+#: pose lies where two folds of its motors' workspace meet)
+AMPLITUDE = {"wl16_like": 0.0005}
+
+
+def _inward(chain: noc.ClosedChain, qa0: np.ndarray, i: int) -> float:
+    """+1 or -1: the side toward which motor i moves from qa0 by 0.02 with a closed pose."""
+    step = np.zeros(chain.na)
+    step[i] = 0.02
+    try:
+        chain.complete(qa0 + step)
+    except noc.NocError:
+        return -1.0
+    return 1.0
+
+
 @pytest.mark.parametrize("robot", sorted(IDLE))
 def test_the_robot_loads_and_its_hybrid_dynamics_hold(robot):
     folder = Path(ROOT) / robot
@@ -37,8 +53,12 @@ def test_the_robot_loads_and_its_hybrid_dynamics_hold(robot):
     assert chain.dof == chain.na + IDLE[robot]
     t = np.linspace(0.0, 1.0, 5)[:, None]
     k = np.arange(1, chain.na + 1)
-    qa = chain.qa_of(chain.reference_start.q) + 0.02 * np.sin(t * k)
-    dqa, ddqa = 0.02 * k * np.cos(t * k), -0.02 * k**2 * np.sin(t * k)
+    # each motor moves toward the side where the chain completes on its own: a reference pose
+    # closest to a file pose that does not close lies at the end of the motors' workspace
+    qa0 = chain.qa_of(chain.reference_start.q)
+    a = AMPLITUDE.get(robot, 0.02) * np.array([_inward(chain, qa0, i) for i in range(chain.na)])
+    qa = qa0 + a * (1.0 - np.cos(t * k))
+    dqa, ddqa = a * k * np.sin(t * k), a * k**2 * np.cos(t * k)
     res = noc.inverse_dynamics_result(chain, qa, dqa, ddqa)
     model, data = chain.model, chain.model.createData()
     for i in range(len(t)):

@@ -3,7 +3,8 @@
 Set ``NOC_EXAMPLE_PARALLEL_ROBOTS`` to the ``robots/`` folder of that collection (see this
 folder's README.md; the files are not committed here). Each robot of issue 24 must load
 unchanged, with no options, by ``noc.chain_from_urdf(urdf, closures=yaml)``; a smooth motion
-of its motors near the reference pose (20 samples) gives actuator forces through
+of its motors about the reference pose (20 samples; from it inward where the reference pose
+lies at the end of the motors' workspace, ``_files.inward_motion``) gives actuator forces through
 ``noc.inverse_dynamics_result`` that Pinocchio's ``constraintDynamics``, on the tree and
 closures that Pinocchio and PyYAML read from the same files, turns back into the same motion
 (``_reference.py``, 1e-9 relative). ``kangaroo_like``, which no pose closes, is refused with a
@@ -17,7 +18,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from _files import independent, load, smooth_motion
+from _files import independent, inward_motion, load, smooth_motion
 from _reference import check_inverse_dynamics
 
 import noc
@@ -40,10 +41,23 @@ REFUSED = "kangaroo_like"
 
 #: the motors' amplitude about the reference pose [rad or m], and the samples
 AMPLITUDE, SAMPLES = 0.02, 20
-#: robot -> its smaller amplitude where 0.02 leaves its workspace: wl16_like's motion of 0.02
-#: reaches a fold between samples 11 and 12 (a parallel singularity: the foot gains a motion
-#: with every motor locked; test_wl16_like_at_0_02_leaves_its_workspace)
-SMALLER = {"wl16_like": 0.01}
+#: robot -> its smaller amplitude where 0.02 leaves its workspace: wl16_like's reference pose
+#: (the closed pose closest to the file's, whose motors' pose does not close) lies at a fold of
+#: its motors' workspace, two of whose folds meet there; a motion of 0.02 inward from it
+#: reaches one between samples 2 and 3 (a parallel singularity: the foot gains a motion with
+#: every motor locked; test_wl16_like_at_0_02_leaves_its_workspace); disney_like's motion of
+#: 0.02 about its reference reaches a fold at sample 14
+SMALLER = {"wl16_like": 0.0005, "disney_like": 0.01}
+#: robots whose reference pose lies at the end of their motors' workspace: they move inward
+INWARD = {"wl16_like"}
+
+
+def motion(chain: noc.ClosedChain, name: str, amplitude: float | None = None):
+    """The robot's test motion: qa, dqa, ddqa, each (SAMPLES, na)."""
+    amplitude = SMALLER.get(name, AMPLITUDE) if amplitude is None else amplitude
+    if name in INWARD:
+        return inward_motion(chain, SAMPLES, amplitude)
+    return smooth_motion(chain.qa_of(chain.q_reference), SAMPLES, amplitude)
 
 
 def folder(name: str) -> Path:
@@ -68,8 +82,7 @@ def test_it_loads_unchanged_and_its_inverse_dynamics_is_pinocchios(name):
     model, closures, motors = independent(path)
     assert list(chain.actuated) == motors
     assert list(chain.model.names) == list(model.names) and chain.model.nq == model.nq
-    qa, dqa, ddqa = smooth_motion(chain.qa_of(chain.q_reference), SAMPLES,
-                                  SMALLER.get(name, AMPLITUDE))
+    qa, dqa, ddqa = motion(chain, name)
     res = noc.inverse_dynamics_result(chain, qa, dqa, ddqa)
     check = check_inverse_dynamics(model, closures, motors, res.q, res.dq, res.ddq, res.tau_a,
                                    ddqa)
@@ -77,18 +90,17 @@ def test_it_loads_unchanged_and_its_inverse_dynamics_is_pinocchios(name):
 
 
 def test_wl16_like_at_0_02_leaves_its_workspace():
-    """wl16_like's motion of amplitude 0.02 (also with 40 or 80 samples, at the same time)
-    leaves the workspace: from sample 11 the loops close up to 41 % of the way, where the
-    smallest of Phi_u's nu - ni singular values falls to zero, its square linearly in the
-    step (a fold, not a solver's stall), while Phi keeps its full rank and the lost direction
-    moves the foot (part_4) with every motor locked: a parallel singularity, a true limit of
-    its actuated coordinates. The refusal says so, in one line, naming the sample."""
+    """wl16_like's motion of amplitude 0.02 inward from its reference pose leaves the
+    workspace between samples 2 and 3: the loops close only part of the way, where the
+    smallest of Phi_u's nu - ni singular values falls to zero (a fold, not a solver's stall),
+    a parallel singularity, a true limit of its actuated coordinates. The refusal says so,
+    in one line, naming the sample."""
     chain = load(folder("wl16_like"))
-    qa, dqa, ddqa = smooth_motion(chain.qa_of(chain.q_reference), SAMPLES, AMPLITUDE)
+    qa, dqa, ddqa = motion(chain, "wl16_like", AMPLITUDE)
     with pytest.raises(noc.NotConverged) as info:
         noc.inverse_dynamics_result(chain, qa, dqa, ddqa)
     message = str(info.value)
-    assert info.value.sample == 12 and message.startswith("sample 12: ") and "\n" not in message
+    assert info.value.sample == 3 and message.startswith("sample 3: ") and "\n" not in message
     assert "leaves the workspace" in message and "limit of the mechanism" in message
 
 
