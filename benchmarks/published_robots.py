@@ -20,9 +20,12 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests" / "noc" / "published"))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from _files import MECHANISMS, independent, load, smooth_motion  # noqa: E402
+from _files import MECHANISMS, independent, load  # noqa: E402
 from _reference import ReferenceUnavailable, check_inverse_dynamics  # noqa: E402
 from closure_kinds import commit  # noqa: E402
+from test_example_parallel_robots import motion as published_motion  # noqa: E402
+from test_mechanisms import AMPLITUDE as OWN_AMPLITUDE  # noqa: E402
+from test_mechanisms import motion as own_motion  # noqa: E402
 
 import noc  # noqa: E402
 
@@ -31,7 +34,7 @@ ROBOTS = ("5bar_linkage", "5bar_linkage_iso3d", "5bar_linkage_iso6d", "robot_del
 OWN = ("delta", "knee", "fivebar3", "fourbar_open", "fourbar_unreachable")
 
 
-def row(name: str, folder: Path) -> str:
+def row(name: str, folder: Path, own: bool = False) -> str:
     """One Markdown row: the robot, whether it loads, its largest error and verdict."""
     try:
         chain = load(folder)
@@ -39,7 +42,8 @@ def row(name: str, folder: Path) -> str:
         return f"| `{name}` | no: `{type(exc).__name__}`: {str(exc)[:120]} | - |"
     model, closures, motors = independent(folder)
     try:
-        qa, dqa, ddqa = smooth_motion(chain.qa_of(chain.q_reference), 20, 0.02)
+        qa, dqa, ddqa = (own_motion(name, chain, OWN_AMPLITUDE.get(name, 0.05)) if own
+                         else published_motion(chain, name))
         res = noc.inverse_dynamics_result(chain, qa, dqa, ddqa)
         check = check_inverse_dynamics(model, closures, motors, res.q, res.dq, res.ddq,
                                        res.tau_a, ddqa)
@@ -59,7 +63,7 @@ def main() -> int:
     else:
         print("(NOC_EXAMPLE_PARALLEL_ROBOTS is not set: the published robots are left out)")
     for name in OWN:
-        print(row(name, MECHANISMS / name))
+        print(row(name, MECHANISMS / name, own=True))
     return 0
 
 
