@@ -8,6 +8,7 @@ import pytest
 
 import noc
 from noc.assembly import residual_and_jacobian
+from noc.model.closing import solve_closure
 from psp3_pin import Psp3
 
 
@@ -77,8 +78,12 @@ def test_out_of_reach_is_not_converged_with_the_residual():
     # pivot, out of the rocker and coupler's reach (at least 0.9 m): a gap of 0.3 m
     m = pin.buildModelFromXML(fourbar.URDF.replace(f'<origin xyz="{fourbar.ROCKER} 0 0"/>',
                                                    '<origin xyz="0.3 0 0"/>'))
-    short = noc.ClosedChain(m, noc.find_closures(m), ["crank"],
-                            q_reference=np.array([np.pi, 0.3, 0.3]))
+    # the reference: closed at crank = pi (the passive joints moved), so that the chain's own
+    # reference pose is not the closest closed pose to an open one (which lies elsewhere)
+    start = noc.ClosedChain(m, noc.find_closures(m), ["crank"])
+    ref = solve_closure(start, np.array([np.pi, 0.3, 0.3]), start.idx_u, 1e-13, 200)
+    assert ref[0] == np.pi and np.linalg.norm(start.residual(ref)) < 1e-12
+    short = noc.ClosedChain(m, noc.find_closures(m), ["crank"], q_reference=ref)
     with pytest.raises(noc.NotConverged) as info:
         noc.assemble(short, [0.0])
     assert info.value.residual == pytest.approx(0.3, abs=1e-6)
