@@ -35,10 +35,12 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))  # the four-bar and floating-rod test chains
 sys.path.insert(0, str(ROOT / "benchmarks"))
+sys.path.insert(0, str(ROOT / "tests" / "noc" / "published"))  # the mechanisms' motions
 
 import floatingrod  # noqa: E402
 import fourbar  # noqa: E402
 from run import machine, timed, yardstick  # noqa: E402
+from test_mechanisms import motion  # noqa: E402
 
 import noc  # noqa: E402
 from psp3_pin import Psp3  # noqa: E402
@@ -58,15 +60,6 @@ LOADERS = {
         closures=MECHANISMS / "fourbar_open" / "robot.yaml"),
     "leg_mjcf": lambda: noc.chain_from_mjcf(MECHANISMS / "leg_mjcf" / "leg.xml"),
 }
-
-
-def motion(qa0: np.ndarray, n: int = 20, amplitude: float = 0.02):
-    """A smooth motion of the motors about qa0 (as the tests make), each (n, na)."""
-    t = np.linspace(0.0, 1.0, n)[:, None]
-    w = 2 * np.pi * (1.0 + 0.37 * np.arange(len(qa0)))
-    phase = 0.7 * np.arange(len(qa0))
-    return (qa0 + amplitude * np.sin(w * t + phase), amplitude * w * np.cos(w * t + phase),
-            -amplitude * w**2 * np.sin(w * t + phase))
 
 
 def point_weld_rows(reps: int) -> list[dict]:
@@ -122,7 +115,8 @@ def mechanism_rows(reps: int) -> tuple[list[dict], dict[str, str]]:
         loaded = time.perf_counter() - tic
         rows.append({"name": f"load {name} (chain_from_*, no options), once", "group": "load",
                      "cut": name, "median": loaded, "q25": loaded, "q75": loaded, "runs": 1})
-        qa, dqa, ddqa = motion(chain.qa_of(chain.q_reference))
+        # the tests' motion: a redundantly actuated one keeps its closures
+        qa, dqa, ddqa = motion(name, chain, 0.02)
         res = noc.inverse_dynamics_result(chain, qa, dqa, ddqa)
         call, _, _ = yardstick(chain, res.q[0], res.dq[0], res.tau_a[0], mu=1e-8)
         rows.append({"name": f"pin.constraintDynamics (StdVec, preallocated), {name}",
