@@ -39,7 +39,7 @@ sys.path.insert(0, str(ROOT / "tests" / "noc" / "published"))  # the mechanisms'
 
 import floatingrod  # noqa: E402
 import fourbar  # noqa: E402
-from run import machine, timed, yardstick  # noqa: E402
+from run import machine, print_rows, timed, yardstick  # noqa: E402
 from test_mechanisms import motion  # noqa: E402
 
 import noc  # noqa: E402
@@ -172,12 +172,7 @@ def main(argv=None) -> int:
     print(f"noc at commit {report['commit']}; {report['machine']['cpu']}, "
           f"{report['machine']['cores']} cores; load {report['load_average'][0]:.2f}")
     print(f"yardstick: constraintDynamics (spherical cut) {sticks['spherical'] * 1e6:.2f} us\n")
-    print(f"{'row':<72s} {'median':>10s} {'x cD':>8s} {'x own':>7s}")
-    for r in rows:
-        unit, scale = ("us", 1e6) if r["median"] < 0.1 else ("s ", 1.0)
-        own = f"{r['ratio_same_chain']:7.3g}" if "ratio_same_chain" in r else ""
-        print(f"{r['name'][:72]:<72s} {r['median'] * scale:8.3g}{unit} "
-              f"{r['ratio_to_constraintDynamics']:8.3g} {own}")
+    print_rows(rows, 72)
     for name, why in refused.items():
         print(f"not loaded: {name}: {why}")
     print(f"\nrun time {report['run_time_s']:.1f} s; wrote {args.output}")

@@ -127,6 +127,19 @@ def _test_chains() -> dict:
                              np.array([-3.0, 5.0]), None)}
 
 
+def print_rows(rows: list[dict], width: int = 78) -> None:
+    """Print the rows: name, median, 25-75 % spread, ratio to constraintDynamics and to the
+    same chain's own call (the benchmarks of benchmarks/ share this table)."""
+    print(f"{'row':<{width}s} {'median':>10s} {'25-75 %':>17s} {'x cD':>8s} {'x own':>7s}")
+    for r in rows:
+        unit = "us" if r["median"] < 0.1 else "s "
+        scale = 1e6 if unit == "us" else 1.0
+        spread = f"{r['q25'] * scale:.3g}-{r['q75'] * scale:.3g}"
+        own = f"{r['ratio_same_chain']:7.3g}" if "ratio_same_chain" in r else ""
+        print(f"{r['name'][:width]:<{width}s} {r['median'] * scale:8.3g}{unit} {spread:>17s} "
+              f"{r['ratio_to_constraintDynamics']:8.3g} {own}")
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats and no 1e5 loop")
@@ -377,14 +390,7 @@ def main(argv=None) -> int:
     print(f"machine: {report['machine']['cpu']}, {report['machine']['cores']} cores, "
           f"Python {report['machine']['python']}, pinocchio {report['machine']['pinocchio']}")
     print(f"yardstick: constraintDynamics (spherical cut) {stick * 1e6:.2f} us\n")
-    print(f"{'row':<78s} {'median':>10s} {'25-75 %':>17s} {'x cD':>8s} {'x own':>7s}")
-    for r in rows:
-        unit = "us" if r["median"] < 0.1 else "s "
-        scale = 1e6 if unit == "us" else 1.0
-        spread = f"{r['q25'] * scale:.3g}-{r['q75'] * scale:.3g}"
-        own = f"{r['ratio_same_chain']:7.3g}" if "ratio_same_chain" in r else ""
-        print(f"{r['name'][:78]:<78s} {r['median'] * scale:8.3g}{unit} {spread:>17s} "
-              f"{r['ratio_to_constraintDynamics']:8.3g} {own}")
+    print_rows(rows)
     print("\ntargets:")
     for k, v in targets.items():
         print(f"  {k}: {v:.3g}")
