@@ -206,10 +206,5 @@ def world_partials(model: pin.Model, data: pin.Data, f: int
     V, A = X.act(pin.getFrameVelocity(model, data, f, pin.LOCAL)), \
         X.act(pin.getFrameAcceleration(model, data, f, pin.LOCAL))
 
-    def ad(M: pin.Motion) -> np.ndarray:  # M x (each column), the motion cross product
-        out = np.empty_like(Jw)
-        out[:3] = _x(M.angular, Jw[:3]) + _x(M.linear, Jw[3:])
-        out[3:] = _x(M.angular, Jw[3:])
-        return out
-
-    return Xa @ v_dq - ad(V), Xa @ a_dq - ad(A), Xa @ a_dv, Jw
+    # M x (each column of Jw), the motion cross product: M.action is its 6x6 matrix
+    return Xa @ v_dq - V.action @ Jw, Xa @ a_dq - A.action @ Jw, Xa @ a_dv, Jw
