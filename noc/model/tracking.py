@@ -6,11 +6,11 @@ A parallel mechanism has several closed configurations at the same actuated coor
 regressor, the derivatives, the command line and the viewers) goes through :func:`follow`,
 which keeps the mode it starts in:
 
-1. the start is ``q_guess`` if given, else ``chain.q_reference`` (the file's reference pose:
-   the URDF zero pose, the MJCF keyframe or ``qpos0``, or the user's ``q_reference``). A start
-   that does not close the loops is first projected onto the closure: damped least squares on
-   its passive coordinates (:func:`noc.model.closing.solve_closure`), or on all of them if
-   that does not close the loops, reported as the distance it moved (:attr:`Start.moved`);
+1. the start is ``q_guess`` if given, else ``chain.q_reference`` (the file's reference pose,
+   closed by the loader, or the user's ``q_reference``). A start that does not close the loops
+   is first replaced by the closed pose closest to it, every joint free
+   (:func:`noc.model.reference.closest_closed_pose`), reported as the distance it moved
+   (:attr:`Start.moved`);
 2. from the start, the first sample's qa are reached by continuation along the straight line
    in qa, in steps of at most :data:`FIRST_STEP` in every actuated coordinate;
 3. from the previous sample of a motion, one step, predicted along the motion's tangent
@@ -21,7 +21,9 @@ chosen once per chain, :func:`signature`) is unchanged, and Newton's correction 
 prediction is at most :data:`CONTRACTION` times the step (a jump to another branch is not).
 Otherwise the step is halved, down to :data:`MIN_FRACTION` of the interval; a step that still
 fails there is a crossing of a parallel (type-II) singularity or a jump the motion cannot
-explain: :class:`~noc.errors.ModeChange`. Never a silent switch.
+explain: :class:`~noc.errors.ModeChange`. Never a silent switch. A motion that leaves the
+workspace (a fold: the passive joints reach a singularity, past which no configuration closes
+at its actuated coordinates) is :class:`~noc.errors.NotConverged` saying so.
 
 The chain's closed form (``completion=``, the 3-PSP's) is used as it is when no ``q_guess`` is
 given: it defines its own mode.
@@ -46,6 +48,7 @@ import pinocchio as pin
 from .._linalg import PassiveFactor, minimum_norm
 from ..errors import ModeChange, NotConverged
 from .closing import solve_closure
+from .reference import closest_closed_pose
 
 __all__ = ["CONTRACTION", "FIRST_STEP", "MAX_STEPS", "MIN_FRACTION", "NEAR_SINGULAR", "Start",
            "follow", "mode_of", "signature", "start_of", "tangent"]
@@ -206,24 +209,27 @@ def tangent(chain, P: np.ndarray) -> np.ndarray | None:
 
 
 def start_of(chain, q_start: np.ndarray) -> Start:
-    """A normalized start (nq,) brought onto the closure (least squares).
+    """A normalized start (nq,) brought onto the closure: the closed pose closest to it.
 
-    Damped least squares on the passive coordinates, the actuated ones held; if that does not
-    close the loops (the start's qa outside the workspace), on all coordinates.
+    The one search of :mod:`noc.model.reference`
+    (:func:`~noc.model.reference.closest_closed_pose`): damped least squares with every joint
+    free, the actuated ones included, from the start and seeded perturbations of it. For
+    ``chain.q_reference`` every start is tried and the nearest closed pose kept (once per
+    chain); for another start (a ``q_guess``, per sample), the closed pose that damped least
+    squares reaches from the first start that closes the loops.
 
     Raises:
-        NotConverged: the loops cannot be closed near ``q_start``.
+        NotConverged: the loops cannot be closed near ``q_start``
+            (:class:`~noc.model.reference.LoopsLeftOpen`, naming the closures left open).
     """
     if chain.nc == 0:
         return Start(q_start, 0.0)
     r, P = chain._evaluate(q_start)
     if math.sqrt(float(r @ r)) <= chain.tol:
         return Start(q_start, 0.0, P)
-    try:  # the actuated coordinates held, as far as the loops close so
-        q = solve_closure(chain, q_start, chain.idx_u, chain.tol)
-    except NotConverged:
-        q = solve_closure(chain, q_start, np.arange(chain.nv), chain.tol)
-    return Start(q, float(np.linalg.norm(pin.difference(chain.model, q_start, q))))
+    closed = closest_closed_pose(chain, q_start, chain.tol,
+                                 exhaustive=q_start is chain.q_reference)
+    return Start(closed.q, closed.moved)
 
 
 def follow(chain, q: np.ndarray, qa: np.ndarray, data: pin.Data | None = None, *,
@@ -250,8 +256,11 @@ def follow(chain, q: np.ndarray, qa: np.ndarray, data: pin.Data | None = None, *
     Raises:
         ModeChange: the mode cannot be kept: a step of :data:`MIN_FRACTION` of the interval
             still changes the sign of det Phi_u or jumps.
-        NotConverged: the loops cannot be closed on the way (qa outside the workspace), or
-            :data:`MAX_STEPS` steps did not reach qa (the last one's residual).
+        NotConverged: the loops cannot be closed on the way nor at qa (qa outside the
+            workspace: the message says how far the continuation got and, where it stopped
+            at a singularity of Phi_u, that this is a limit of the mechanism, a fold where
+            the actuated coordinates can go no further), or :data:`MAX_STEPS` steps did not
+            reach qa (the last one's residual).
     """
     analysis = getattr(chain, "_idle", None)
     if analysis is not None and analysis.internal:
@@ -316,7 +325,10 @@ def follow(chain, q: np.ndarray, qa: np.ndarray, data: pin.Data | None = None, *
             # a fold of the workspace (two modes merge) or a crossing: is qa reachable at all?
             q_end = q.copy()
             q_end[idx_qa] = qa
-            q_end = solve_closure(chain, q_end, idx_u, chain.tol)  # NotConverged: outside
+            try:
+                q_end = solve_closure(chain, q_end, idx_u, chain.tol)
+            except NotConverged as exc:
+                raise _beyond_reach(chain, exc, t, P, first) from None
             if kind == "not closed":
                 kind, q_bad = "leaves", q_end
             sig_bad = signature(chain, chain._evaluate(q_bad, data)[1])
@@ -324,6 +336,38 @@ def follow(chain, q: np.ndarray, qa: np.ndarray, data: pin.Data | None = None, *
                              value if kind == "jump" else float("nan"))
     r = chain._evaluate(q, data)[0]
     raise NotConverged(float(np.linalg.norm(r)), MAX_STEPS, q, chain.tol)
+
+
+def _beyond_reach(chain, exc: NotConverged, t: float, P: np.ndarray,
+                  first: bool) -> NotConverged:
+    """The error of a completion stopped at a fold of the workspace.
+
+    The continuation (from the start if ``first``, else from the previous sample) reached the
+    fraction t of the way, at the last closed configuration (Phi there: P, (nc, nv)), and qa
+    closes neither from there nor by least squares (``exc``).
+    """
+    s = np.linalg.svd(P[:, chain.idx_u], compute_uv=False)
+    analysis = getattr(chain, "_idle", None)
+    # rank nu - ni at a regular pose: the idle spins' zero singular values are no singularity
+    rank = len(chain.idx_u) - (len(analysis.idle) if analysis is not None else 0)
+    s = s[:max(min(rank, s.size), 1)]
+    condition = float(s[0] / s[-1]) if s[-1] > 0.0 else float("inf")
+    origin = "the start" if first else "the previous sample"
+    if condition > NEAR_SINGULAR:
+        reason = (f"the motion leaves the workspace: from {origin} the loops close "
+                  f"only {t:.0%} of the way, where the passive joints reach a singularity "
+                  f"(condition number of Phi_u {condition:.3g}: with the actuators locked "
+                  "the mechanism gains a motion, a limit of its actuated coordinates), and "
+                  "the loops do not close at these actuated coordinates in this mode (they "
+                  "are outside its workspace); this is a limit of the mechanism, not of the "
+                  "solver: keep the motion inside its workspace (a smaller amplitude, or "
+                  "away from this pose)")
+    else:
+        reason = (f"the continuation stops: from {origin} the loops close only {t:.0%} "
+                  f"of the way (condition number of Phi_u there {condition:.3g}) and not at "
+                  "these actuated coordinates from there (they may be outside the "
+                  "workspace); keep the motion inside the workspace, or give a q_guess")
+    return NotConverged(exc.residual, exc.iterations, exc.q, exc.tol, reason)
 
 
 def _condition(chain, P: np.ndarray) -> float:
