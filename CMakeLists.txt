@@ -20,7 +20,8 @@ list(APPEND CMAKE_PREFIX_PATH "${CMEEL_PREFIX}")
 find_package(pinocchio REQUIRED CONFIG)
 find_package(eigenpy REQUIRED CONFIG)
 
-Python_add_library(_kernel MODULE WITH_SOABI cpp/kernel.cpp)
+file(GLOB KERNEL_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cpp/*.cpp")
+Python_add_library(_kernel MODULE WITH_SOABI ${KERNEL_SOURCES})
 # the defines of pinocchio::pinocchio_headers come with the target; the precompiled
 # instantiations of libpinocchio_default with pinocchio_default
 target_link_libraries(_kernel PRIVATE pinocchio::pinocchio_default eigenpy::eigenpy)

@@ -19,6 +19,7 @@ __all__ = [
     "MAX_SHOWN",
     "InvalidChain",
     "InvalidFile",
+    "KernelMismatch",
     "KernelUnavailable",
     "KernelWarning",
     "MobilityError",
@@ -380,15 +381,24 @@ class NearSingularity(UserWarning):
 
 
 class KernelUnavailable(NocError, ImportError):
-    """NOC_KERNEL=compiled, and the compiled kernel ``noc._kernel`` does not load.
+    """NOC_KERNEL=compiled (or compare), and the compiled kernel ``noc._kernel`` does not load.
 
     The message names the cause (not built, or built against another ``pin``) and the fix;
     ``NOC_KERNEL=auto`` runs the Python path instead.
     """
 
-    def __init__(self, cause: str):
-        super().__init__(f"NOC_KERNEL=compiled but the compiled kernel cannot run: {cause}; "
+    def __init__(self, cause: str, path: str = "compiled"):
+        super().__init__(f"NOC_KERNEL={path} but the compiled kernel cannot run: {cause}; "
                          "or set NOC_KERNEL=auto to run the Python path")
+
+
+class KernelMismatch(NocError, AssertionError):
+    """NOC_KERNEL=compare, and the compiled and Python paths gave different numbers.
+
+    The message names the call, the quantity, the largest difference and the tolerance
+    (1e-10 relative to the largest entry of the results). It is a bug of noc: please
+    report it with the chain; NOC_KERNEL=python runs the Python path meanwhile.
+    """
 
 
 class KernelWarning(UserWarning):

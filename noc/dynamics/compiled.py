@@ -1,7 +1,7 @@
 """The compiled kernel ``noc._kernel``: which path runs, and the calls routed to it.
 
 The kernel (C++ on Pinocchio's API, bound by Boost.Python and eigenpy to the ``pin`` wheel's
-own libraries; ``cpp/kernel.cpp``) computes the per-sample inverse dynamics ``method="fast"``
+own libraries; ``cpp/``) computes the per-sample inverse dynamics ``method="fast"``
 (eq. 27, 29: tau_a = L^T rnea(q, dq, ddq)) of a chain whose closures are all points and welds
 (dof = na, no idle coordinate; Phi_u square, or with redundant rows of full column rank
 factorised as :mod:`noc._linalg` does: normal equations or QR), and the
@@ -13,7 +13,10 @@ it hands back, and the call runs on the Python path, which reports or handles it
 
 The environment variable ``NOC_KERNEL`` chooses the path: ``auto`` (the default: the
 compiled kernel where it applies and loads, else Python), ``compiled`` (the kernel must load:
-else :class:`~noc.errors.KernelUnavailable`), ``python`` (never the kernel). When it cannot
+else :class:`~noc.errors.KernelUnavailable`), ``python`` (never the kernel), ``compare``
+(the kernel must load; every call it covers runs on both paths, returns the Python result
+and raises :class:`~noc.errors.KernelMismatch` if the two differ by more than
+:data:`COMPARE_RTOL` relative: the test suite runs this way). When it cannot
 load (not built, or built against another ``pin``), ``auto`` gives one
 :class:`~noc.errors.KernelWarning` that names the cause and runs the Python path.
 """
@@ -27,14 +30,27 @@ import warnings
 import numpy as np
 import pinocchio as pin
 
-from ..errors import InvalidChain, KernelUnavailable, KernelWarning, NocError, shown
+from ..errors import (
+    InvalidChain,
+    KernelMismatch,
+    KernelUnavailable,
+    KernelWarning,
+    NocError,
+    shown,
+)
 from ..model.chain import ClosedChain
 from ..model.tracking import NEAR_SINGULAR, _block, start_of
 
-__all__ = ["inverse_fast", "kernel_path", "loaded_kernel"]
+__all__ = ["COMPARE_RTOL", "agree", "comparing", "inverse_fast", "kernel_path", "loaded_kernel"]
 
 #: the values of NOC_KERNEL
-PATHS = ("auto", "compiled", "python")
+PATHS = ("auto", "compiled", "python", "compare")
+
+#: NOC_KERNEL=compare: the largest difference allowed between the paths, relative to the
+#: largest absolute entry of the two results (plus :data:`COMPARE_FLOOR`)
+COMPARE_RTOL = 1e-10
+#: the absolute floor of the comparison, for results that are zero to rounding
+COMPARE_FLOOR = 1e-13
 
 
 _module: object = None
@@ -50,7 +66,7 @@ def kernel_path() -> str:
     """
     value = os.environ.get("NOC_KERNEL", "auto").strip().lower() or "auto"
     if value not in PATHS:
-        raise InvalidChain(f"NOC_KERNEL must be auto, compiled or python; got "
+        raise InvalidChain(f"NOC_KERNEL must be auto, compiled, python or compare; got "
                            f"{shown(os.environ.get('NOC_KERNEL'))}: set one of these or unset it")
     return value
 
@@ -94,12 +110,42 @@ def loaded_kernel() -> object:
     module, cause = _load()
     if module is not None:
         return module
-    if path == "compiled":
-        raise KernelUnavailable(cause or "unknown cause")
+    if path in ("compiled", "compare"):
+        raise KernelUnavailable(cause or "unknown cause", path)
     if not _warned:
         _warned = True
         warnings.warn(KernelWarning(f"the Python path runs: {cause}"), stacklevel=4)
     return None
+
+
+def comparing() -> bool:
+    """Whether NOC_KERNEL=compare: the covered calls run on both paths and are compared."""
+    return kernel_path() == "compare"
+
+
+def agree(call: str, compiled: dict[str, np.ndarray], python: dict[str, np.ndarray]) -> None:
+    """Raise :class:`~noc.errors.KernelMismatch` unless both paths gave the same numbers.
+
+    ``compiled``, ``python``: the results by name (arrays of equal shapes). Each pair must
+    agree to :data:`COMPARE_RTOL` times the largest absolute entry of the two, plus
+    :data:`COMPARE_FLOOR`.
+    """
+    for name, p in python.items():
+        p = np.asarray(p, dtype=float)
+        c = np.asarray(compiled[name], dtype=float)
+        if c.shape != p.shape:
+            raise KernelMismatch(f"{call}: {name} has shape {c.shape} on the compiled path and "
+                                 f"{p.shape} on the Python path")
+        if p.size == 0:
+            continue
+        scale = max(float(np.max(np.abs(p))), float(np.max(np.abs(c))))
+        gap = float(np.max(np.abs(c - p))) if np.all(np.isfinite(c)) else float("inf")
+        allowed = COMPARE_RTOL * scale + COMPARE_FLOOR
+        if not gap <= allowed:
+            raise KernelMismatch(
+                f"{call}: {name} differs between the compiled and the Python path by "
+                f"{gap:.3g} (allowed {allowed:.3g}: {COMPARE_RTOL:g} of {scale:.3g}); a bug "
+                "of noc: report it with the chain, and set NOC_KERNEL=python meanwhile")
 
 
 def _eligible(chain: ClosedChain) -> bool:
@@ -115,6 +161,21 @@ def mode_rows(chain: ClosedChain) -> np.ndarray:
     return (flat // chain.nv).astype(float)
 
 
+def rows_spec(chain: ClosedChain) -> tuple[np.ndarray, ...]:
+    """The closure rows as the kernel's ClosureRows reads them (``cpp/rows.cpp``).
+
+    (closures (K, 3): weld flag, joint1, joint2; placements (8 K, 4): the homogeneous
+    placements of c1 in joint1 and c2 in joint2.)
+    """
+    model = chain.model
+    closures, placements = [], []
+    for c, (f1, f2) in zip(chain.closures, chain.closure_frames, strict=True):
+        F1, F2 = model.frames[f1], model.frames[f2]
+        closures.append((1.0 if c.kind == "frame" else 0.0, F1.parentJoint, F2.parentJoint))
+        placements += [F1.placement.homogeneous, F2.placement.homogeneous]
+    return np.array(closures, dtype=float).reshape(-1, 3), np.vstack(placements)
+
+
 def _kernel_of(module: object, chain: ClosedChain) -> object:
     """The chain's kernel with its work arrays, built once per ``chain.model`` and kept.
 
@@ -126,17 +187,10 @@ def _kernel_of(module: object, chain: ClosedChain) -> object:
     kept = chain.__dict__.get("_compiled_kernel")
     kernel = None if kept is None or kept[0] is not model else kept[1]
     if kernel is None:
-        closures, placements = [], []
-        for c, (f1, f2) in zip(chain.closures, chain.closure_frames, strict=True):
-            F1, F2 = model.frames[f1], model.frames[f2]
-            closures.append((1.0 if c.kind == "frame" else 0.0, F1.parentJoint,
-                             F2.parentJoint))
-            placements += [F1.placement.homogeneous, F2.placement.homogeneous]
-        kernel = module.InverseKernel(  # type: ignore[attr-defined]
-            model, np.array(closures, dtype=float), np.vstack(placements),
-            np.asarray(chain.idx_a, dtype=float), np.asarray(chain.idx_u, dtype=float),
-            np.asarray(chain.idx_qa, dtype=float), mode_rows(chain), chain.tol, chain.max_iter,
-            0.9 * NEAR_SINGULAR)
+        kernel = module.ChainKernel(  # type: ignore[attr-defined]
+            model, rows_spec(chain), np.asarray(chain.idx_a, dtype=float),
+            np.asarray(chain.idx_u, dtype=float), np.asarray(chain.idx_qa, dtype=float),
+            mode_rows(chain), chain.tol, chain.max_iter, 0.9 * NEAR_SINGULAR)
         # the kernel reads this very model (a new chain.model builds a new kernel)
         chain.__dict__["_compiled_kernel"] = (model, kernel)
     return kernel

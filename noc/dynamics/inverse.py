@@ -34,7 +34,7 @@ from ..model.chain import ClosedChain
 from ..model.tracking import signature
 from ..sample.complement import Phi, drift
 from ..sample.state import State
-from .compiled import inverse_fast
+from .compiled import agree, comparing, inverse_fast
 from .friction import Friction
 from .samples import Method, checked, for_each_sample, general_inputs
 
@@ -209,8 +209,10 @@ def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: 
         general_inputs(chain, len(qa_b), dq_idle, actuator_weights)
     if method == "fast" and fric is None and not general:  # the compiled kernel, if it runs
         fast = inverse_fast(chain, qa_b, dqa_b, ddqa_b, guess, single)
-        if fast is not None:
+        if fast is not None and not comparing():
             return fast
+    else:
+        fast = None
     tau = np.empty((len(qa_b), chain.na))
 
     def step(k: int, s: State) -> tuple[np.ndarray, ...]:
@@ -223,4 +225,7 @@ def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: 
     else:
         for_each_sample(chain, qa_b, dqa_b, ddqa_b, guess, single, "qa, dqa, ddqa", step,
                         general=True)
-    return tau[0] if single else tau
+    out = tau[0] if single else tau
+    if fast is not None:  # NOC_KERNEL=compare
+        agree("noc.inverse_dynamics", {"tau_a": fast}, {"tau_a": out})
+    return out

@@ -146,6 +146,30 @@ def test_a_planted_wrong_kernel_is_caught(monkeypatch, chain):
 
 
 @needs_kernel
+def test_compare_mode_catches_a_planted_wrong_kernel(monkeypatch, chain):
+    """NOC_KERNEL=compare (the suite's mode) raises on a kernel 1e-9 off, and passes it not."""
+    module = compiled._load()[0]
+    qa, dqa, ddqa = motion(chain, 3)
+    monkeypatch.setenv("NOC_KERNEL", "compare")
+    monkeypatch.delitem(chain.__dict__, "_compiled_kernel", raising=False)
+    good = noc.inverse_dynamics(chain, qa, dqa, ddqa)  # the real kernel agrees
+    real = compiled._kernel_of(module, chain)
+
+    class Off:  # the real kernel, with every force moved by 1e-9 relative
+        def __getattr__(self, name):
+            attr = getattr(real, name)
+            if not name.startswith("inverse"):
+                return attr
+            return lambda *a: np.asarray(attr(*a)) * (1.0 + 1e-9)
+
+    monkeypatch.setitem(chain.__dict__, "_compiled_kernel", (chain.model, Off()))
+    with pytest.raises(noc.KernelMismatch, match="tau_a differs"):
+        noc.inverse_dynamics(chain, qa, dqa, ddqa)
+    monkeypatch.setenv("NOC_KERNEL", "python")
+    assert np.array_equal(noc.inverse_dynamics(chain, qa, dqa, ddqa), good)
+
+
+@needs_kernel
 def test_a_mode_change_is_still_reported(monkeypatch):
     """What the kernel hands back runs on the Python path: the same error, the same row."""
     c = CHAINS["fivebar-urdf"]()

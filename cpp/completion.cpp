@@ -1,0 +1,172 @@
+// The closure pass, Newton's method on the passive coordinates and the tracking of
+// noc.model.tracking (the completion from qa), for ChainKernel.
+#include "kernel.hpp"
+
+#include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/algorithm/joint-configuration.hpp>
+
+namespace noc_kernel {
+
+// The closure residual and Phi at q into r, P: one computeJointJacobians.
+void ChainKernel::evaluate(const VectorXd &q, VectorXd &r, MatrixXd &P) {
+  pinocchio::computeJointJacobians(model, data, q);
+  rows.evaluate(model, data, q, r, P);
+}
+
+
+void ChainKernel::split(const MatrixXd &P) {
+  for (Eigen::Index j = 0; j < nu_; ++j) Pu_.col(j) = P.col(iu_[static_cast<size_t>(j)]);
+  for (Eigen::Index j = 0; j < na_; ++j) Pa_.col(j) = P.col(ia_[static_cast<size_t>(j)]);
+}
+
+// The sign of det of the block of Phi_u that decides the mode (tracking.signature).
+int ChainKernel::signature(const MatrixXd &P) {
+  for (Eigen::Index i = 0; i < nu_; ++i)
+    for (Eigen::Index j = 0; j < nu_; ++j)
+      Pm_(i, j) = P(mode_rows_[static_cast<size_t>(i)], iu_[static_cast<size_t>(j)]);
+  const double d = Pm_.partialPivLu().determinant();
+  if (!std::isfinite(d)) return 0;
+  return (d > 0.0) - (d < 0.0);
+}
+
+// X = Phi_u^-1 Phi_a at P; false where Phi_u is singular (no prediction).
+bool ChainKernel::tangent(const MatrixXd &P) {
+  split(P);
+  if (nc_ == nu_) {
+    Eigen::FullPivLU<MatrixXd> lu(Pu_);
+    if (!lu.isInvertible()) return false;
+    X_ = lu.solve(Pa_);
+  } else {  // redundant rows: the normal equations
+    Eigen::FullPivLU<MatrixXd> lu(Pu_.transpose() * Pu_);
+    if (!lu.isInvertible()) return false;
+    X_ = lu.solve(Pu_.transpose() * Pa_);
+  }
+  return X_.allFinite();
+}
+
+// Newton on the passive coordinates from q (in place), qa put in; r_, P_ hold the pass.
+// false: not converged (the tracking halves its step); KernelFallback: a step the LU
+// cannot give (the Python path's least squares takes over).
+bool ChainKernel::newton(const VectorXd &qa, VectorXd &q) {
+  for (Eigen::Index i = 0; i < na_; ++i) q[iqa_[static_cast<size_t>(i)]] = qa[i];
+  evaluate(q, r_, P_);
+  double norm = r_.norm();
+  int steps = 0;
+  dv_.setZero();
+  while (norm > tol_) {
+    if (steps >= max_iter_) return false;
+    step_into(dv_);
+    double h = 1.0, norm_new = 0.0;
+    bool accepted = false;
+    for (int i = 0; i < 10; ++i) {
+      pinocchio::integrate(model, q, (h == 1.0 ? dv_ : VectorXd(h * dv_)), q_try_);
+      evaluate(q_try_, r_new_, P_new_);
+      norm_new = r_new_.norm();
+      if (norm_new < norm || norm_new <= tol_) { accepted = true; break; }
+      h *= 0.5;
+    }
+    if (!accepted) return false;
+    q.swap(q_try_); r_.swap(r_new_); P_.swap(P_new_);
+    norm = norm_new;
+    ++steps;
+  }
+  if (steps && norm > kPolished) {
+    step_into(dv_);
+    pinocchio::integrate(model, q, dv_, q_try_);
+    evaluate(q_try_, r_new_, P_new_);
+    if (r_new_.norm() < norm) {
+      q.swap(q_try_); r_.swap(r_new_); P_.swap(P_new_);
+    } else {
+      evaluate(q, r_, P_);
+    }
+  }
+  return true;
+}
+
+// dv_u = -x, x the LU solution of Phi_u x = r, of the normal equations with redundant rows
+// (noc._linalg.least_squares without its SVD fallback).
+void ChainKernel::step_into(VectorXd &dv) {
+  split(P_);
+  VectorXd x = nc_ == nu_ ? VectorXd(Pu_.partialPivLu().solve(r_))
+                          : VectorXd((Pu_.transpose() * Pu_).partialPivLu().solve(
+                                Pu_.transpose() * r_));
+  const double xx = x.squaredNorm(), bb = r_.squaredNorm(), scale = Pu_.cwiseAbs().maxCoeff();
+  if (!(std::isfinite(xx) && xx * scale * scale <= 1e20 * bb))
+    throw KernelFallback("a Newton step the LU solve cannot give");
+  for (Eigen::Index j = 0; j < nu_; ++j) dv[iu_[static_cast<size_t>(j)]] = -x[j];
+}
+
+// From a closed q_ (with P_, X_, sig_ of it when have_tangent) to qa, in q_'s mode.
+void ChainKernel::follow(const VectorXd &qa, bool first, bool known) {
+  VectorXd qa0(na_);
+  for (Eigen::Index i = 0; i < na_; ++i) qa0[i] = q_[iqa_[static_cast<size_t>(i)]];
+  const VectorXd delta = qa - qa0;
+  if (!(delta.array() != 0.0).any()) {
+    if (!newton(qa, q_)) throw KernelFallback("not closed");
+    sig_ = signature(P_);
+    return;
+  }
+  if (!known) {
+    evaluate(q_, r_, P_);
+    have_x_ = tangent(P_);
+    sig_ = signature(P_);
+  }
+  MatrixXd P = P_;
+  const double span = delta.cwiseAbs().maxCoeff();
+  double t = 0.0, h = first ? std::min(1.0, kFirstStep / span) : 1.0;
+  const double h_max = h;
+  VectorXd target(na_), dqa(na_);
+  for (int it = 0; it < kMaxSteps; ++it) {
+    h = std::min(h, 1.0 - t);
+    const bool last = t + h >= 1.0;
+    target = last ? qa : VectorXd(qa0 + (t + h) * delta);
+    for (Eigen::Index i = 0; i < na_; ++i) dqa[i] = target[i] - q_[iqa_[static_cast<size_t>(i)]];
+    dv_.setZero();
+    for (Eigen::Index i = 0; i < na_; ++i) dv_[ia_[static_cast<size_t>(i)]] = dqa[i];
+    if (have_x_) {
+      const VectorXd du = -(X_ * dqa);
+      for (Eigen::Index j = 0; j < nu_; ++j) dv_[iu_[static_cast<size_t>(j)]] = du[j];
+    }
+    pinocchio::integrate(model, q_, dv_, q_pred_);
+    const double step = dv_.norm();
+    q_new_ = q_pred_;
+    bool ok = false;
+    int sig_new = 0;
+    if (newton(target, q_new_)) {
+      sig_new = signature(P_);
+      VectorXd d(nv_);
+      pinocchio::difference(model, q_pred_, q_new_, d);
+      double jump2 = 0.0;
+      for (Eigen::Index j = 0; j < nu_; ++j) {
+        const double dj = d[iu_[static_cast<size_t>(j)]];
+        jump2 += dj * dj;
+      }
+      ok = !(sig_new != sig_ && sig_ != 0) && !(std::sqrt(jump2) > kContraction * step + kFloor);
+    }
+    if (ok) {
+      t = last ? 1.0 : t + h;
+      q_.swap(q_new_);
+      sig_ = sig_new;
+      P = P_;
+      have_x_ = tangent(P);
+      if (t >= 1.0) return;
+      h = std::min(2.0 * h, h_max);
+      continue;
+    }
+    // restore the pass at q_ for the next try
+    P_ = P;
+    h *= 0.5;
+    if (h < kMinFraction) throw KernelFallback("the tracking cannot keep the mode");
+  }
+  throw KernelFallback("the tracking did not reach qa");
+}
+
+// tau_a at the closed q_ (P_ holds Phi there), from dqa, ddqa; dq_, ddq_ set.
+// Whether q (nq,, normalized) closes the loops to the chain's tol (a start as it is).
+bool ChainKernel::closes(const VectorXd &q) {
+  evaluate(q, r_new_, P_new_);
+  return r_new_.norm() <= tol_;
+}
+
+
+}  // namespace noc_kernel

@@ -1,0 +1,137 @@
+// The complement and the inverse dynamics (method fast, eq. 27, 29) for ChainKernel.
+#include "kernel.hpp"
+
+#include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
+
+namespace noc_kernel {
+
+// inv_ (nu, nc): the explicit inverse of Phi_u at P_ with its exact 1-norm condition number;
+// with redundant rows, of the normal equations while well conditioned, else by QR
+// (noc._linalg.PassiveFactor), and the check that Phi_a lies in the range of Phi_u. X_ set.
+void ChainKernel::factor() {
+  split(P_);
+  if (nc_ == nu_) {
+    inv_ = Pu_.partialPivLu().inverse();
+    if (!(norm1(Pu_) * norm1(inv_) <= near_)) throw KernelFallback("Phi_u is near singular");
+  } else {
+    const MatrixXd G = Pu_.transpose() * Pu_;
+    const MatrixXd G_inv = G.partialPivLu().inverse();
+    const double cond = norm1(G) * norm1(G_inv);
+    if (cond < kNormalMax) {
+      if (!(std::sqrt(cond) <= near_)) throw KernelFallback("Phi_u is near singular");
+      inv_ = G_inv * Pu_.transpose();
+    } else {  // Householder QR, no pivoting: the 1-norm condition number of R
+      Eigen::HouseholderQR<MatrixXd> qr(Pu_);
+      const MatrixXd R = qr.matrixQR().topRows(nu_).triangularView<Eigen::Upper>();
+      const MatrixXd R_inv = R.triangularView<Eigen::Upper>().solve(
+          MatrixXd::Identity(nu_, nu_));
+      if (!(norm1(R) * norm1(R_inv) <= near_)) throw KernelFallback("Phi_u is near singular");
+      const MatrixXd Q = qr.householderQ() * MatrixXd::Identity(nc_, nu_);
+      inv_ = R_inv * Q.transpose();
+    }
+    // Phi_a in the range of Phi_u (sample.rates: the gap of the NOC's consistency)
+    const MatrixXd Mx = inv_ * P_;
+    if (!((P_ - Pu_ * Mx).cwiseAbs().maxCoeff() <= kConsistency))
+      throw KernelFallback("the closures constrain the actuated joints here");
+  }
+  X_ = inv_ * Pa_;
+  have_x_ = true;
+}
+
+// dq = L dqa and ddq = L ddqa + (the drift term) at the factored q_: one
+// forwardKinematics(q_, dq_, [ddqa; 0]) and the closures' acceleration errors there.
+void ChainKernel::rates(const VectorXd &dqa, const VectorXd &ddqa) {
+  dq_.setZero();
+  for (Index i = 0; i < na_; ++i) dq_[ia_[static_cast<size_t>(i)]] = dqa[i];
+  const VectorXd du = -(inv_ * (P_ * dq_));
+  for (Index j = 0; j < nu_; ++j) dq_[iu_[static_cast<size_t>(j)]] = du[j];
+  ddq_.setZero();
+  for (Index i = 0; i < na_; ++i) ddq_[ia_[static_cast<size_t>(i)]] = ddqa[i];
+  pinocchio::forwardKinematics(model, data, q_, dq_, ddq_);
+  rows.acceleration(model, data, q_, dq_, ddq_, e_);
+  const VectorXd ddu = -(inv_ * e_);
+  for (Index j = 0; j < nu_; ++j) ddq_[iu_[static_cast<size_t>(j)]] = ddu[j];
+}
+
+// tau_a = L^T rnea(q, dq, ddq) at the closed q_ (P_ holds Phi there); dq_, ddq_ set.
+void ChainKernel::inverse_at(const VectorXd &dqa, const VectorXd &ddqa,
+                             Eigen::Ref<VectorXd> tau) {
+  factor();
+  rates(dqa, ddqa);
+  const VectorXd &tree = pinocchio::rnea(model, data, q_, dq_, ddq_);
+  VectorXd tree_u(nu_);
+  for (Index j = 0; j < nu_; ++j) tree_u[j] = tree[iu_[static_cast<size_t>(j)]];
+  const VectorXd lam = inv_.transpose() * tree_u;
+  for (Index i = 0; i < na_; ++i) tau[i] = tree[ia_[static_cast<size_t>(i)]];
+  tau.noalias() -= Pa_.transpose() * lam;
+  if (!tau.allFinite() || !dq_.allFinite() || !ddq_.allFinite())
+    throw KernelFallback("a result overflows");
+}
+
+// One sample at a closed q (nq,): tau_a (na,).
+VectorXd ChainKernel::inverse_closed(const VectorXd &q, const VectorXd &dqa, const VectorXd &ddqa) {
+  q_ = q;
+  evaluate(q_, r_, P_);
+  VectorXd tau(na_);
+  inverse_at(dqa, ddqa, tau);
+  return tau;
+}
+
+// Rows of closed configurations Q (N, nq): tau_a (N, na).
+// A closed form whose residual exceeds ``accepted`` is handed back.
+MatrixXd ChainKernel::inverse_closed_batch(const MatrixXd &Q, const MatrixXd &DQA, const MatrixXd &DDQA,
+                              double accepted) {
+  MatrixXd tau(Q.rows(), na_);
+  VectorXd t(na_);
+  for (Eigen::Index k = 0; k < Q.rows(); ++k) {
+    q_ = Q.row(k).transpose();
+    evaluate(q_, r_, P_);
+    if (!(r_.norm() <= accepted)) throw KernelFallback("the closed form does not close");
+    inverse_at(DQA.row(k).transpose(), DDQA.row(k).transpose(), t);
+    tau.row(k) = t.transpose();
+  }
+  return tau;
+}
+
+// A motion (N, na) from a closed start q0 (nq,): the first sample by continuation (first)
+// or one step, each later one from the previous. Returns tau_a (N, na); last_q() the end.
+MatrixXd ChainKernel::inverse_motion(const VectorXd &q0, const MatrixXd &QA, const MatrixXd &DQA,
+                        const MatrixXd &DDQA, bool first) {
+  MatrixXd tau(QA.rows(), na_);
+  VectorXd t(na_);
+  q_ = q0;
+  bool known = false;
+  for (Eigen::Index k = 0; k < QA.rows(); ++k) {
+    follow(QA.row(k).transpose(), first && k == 0, known);
+    // P_ is the pass at q_; the forward kinematics of inverse_at leaves oMi at q_ too
+    inverse_at(DQA.row(k).transpose(), DDQA.row(k).transpose(), t);
+    tau.row(k) = t.transpose();
+    known = true;  // P_, X_ (from inverse_at) and sig_ belong to q_
+  }
+  return tau;
+}
+
+// One sample from a closed start q0 (nq,), by continuation (first) or one step: tau_a (na,).
+VectorXd ChainKernel::inverse_from(const VectorXd &q0, const VectorXd &qa, const VectorXd &dqa,
+                      const VectorXd &ddqa, bool first) {
+  q_ = q0;
+  follow(qa, first, false);
+  VectorXd tau(na_);
+  inverse_at(dqa, ddqa, tau);
+  return tau;
+}
+
+// One sample at a configuration that should close (a closed form): tau_a (na,), or handed
+// back if its residual exceeds ``accepted``.
+VectorXd ChainKernel::inverse_closed_checked(const VectorXd &q, const VectorXd &dqa, const VectorXd &ddqa,
+                                double accepted) {
+  q_ = q;
+  evaluate(q_, r_, P_);
+  if (!(r_.norm() <= accepted)) throw KernelFallback("the closed form does not close");
+  VectorXd tau(na_);
+  inverse_at(dqa, ddqa, tau);
+  return tau;
+}
+
+}  // namespace noc_kernel
