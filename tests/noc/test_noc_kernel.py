@@ -187,7 +187,7 @@ def test_a_mode_change_is_still_reported(monkeypatch):
 
 def test_an_unknown_path_is_refused(monkeypatch):
     monkeypatch.setenv("NOC_KERNEL", "fortran")
-    with pytest.raises(noc.InvalidChain, match="NOC_KERNEL must be auto, compiled or python"):
+    with pytest.raises(noc.InvalidChain, match="NOC_KERNEL must be auto, compiled, python or compare"):
         compiled.kernel_path()
 
 
