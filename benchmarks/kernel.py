@@ -74,7 +74,7 @@ def main(argv=None) -> int:
     parser.add_argument("--output", default=str(ROOT / "benchmarks" / "kernel_results.json"))
     args = parser.parse_args(argv)
     reps, number = (3, 200) if args.quick else (9, 1000)
-    from noc.dynamics.compiled import loaded_kernel
+    from noc.compiled import loaded_kernel
 
     os.environ["NOC_KERNEL"] = "compiled"
     loaded_kernel()  # KernelUnavailable names the cause if it is not built

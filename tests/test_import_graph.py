@@ -27,6 +27,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("noc.errors", "noc.validation", "noc._linalg"),
     ("noc.model",),
     ("noc.sample",),
+    ("noc.compiled",),
     ("noc.dynamics",),
     ("noc.verify", "noc.simulate", "noc._ode", "noc.identification", "noc.loaders",
      "noc.viewer"),

@@ -30,11 +30,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..compiled import agree, comparing
+from ..compiled.inverse import inverse_fast
 from ..model.chain import ClosedChain
 from ..model.tracking import signature
 from ..sample.complement import Phi, drift
 from ..sample.state import State
-from .compiled import agree, comparing, inverse_fast
 from .friction import Friction
 from .samples import Method, checked, for_each_sample, general_inputs
 

@@ -14,13 +14,14 @@ import numpy as np
 import pytest
 
 import noc
-from noc.dynamics import compiled
+from noc.compiled import chains, loader
+from noc.compiled import inverse as compiled_inverse
 
 ROOT = Path(__file__).resolve().parents[2]
 ROBOTS = ROOT / "robots"
 FIVE = ROBOTS / "fivebar"
 
-needs_kernel = pytest.mark.skipif(compiled._load()[0] is None,
+needs_kernel = pytest.mark.skipif(loader._load()[0] is None,
                                   reason="noc._kernel is not built here (pip install .)")
 
 
@@ -72,7 +73,7 @@ def both(monkeypatch, chain, *args, **kw):
     py = noc.inverse_dynamics(chain, *args, **kw)
     monkeypatch.setenv("NOC_KERNEL", "compiled")
     calls = []
-    real = compiled.inverse_fast
+    real = compiled_inverse.inverse_fast
 
     def spy(*a):
         out = real(*a)
@@ -125,7 +126,7 @@ def test_compiled_forces_drive_constraint_dynamics(monkeypatch, chain):
 @needs_kernel
 def test_a_planted_wrong_kernel_is_caught(monkeypatch, chain):
     """The comparison can fail: a kernel built on a model with one mass changed by 0.1 %."""
-    module = compiled._load()[0]
+    module = loader._load()[0]
     qa, dqa, ddqa = motion(chain, 4)
     monkeypatch.setenv("NOC_KERNEL", "python")
     py = noc.inverse_dynamics(chain, qa, dqa, ddqa)
@@ -138,7 +139,7 @@ def test_a_planted_wrong_kernel_is_caught(monkeypatch, chain):
     planted.__dict__.update(chain.__dict__)
     planted.__dict__["model"] = wrong
     planted.__dict__.pop("_compiled_kernel", None)
-    kernel = compiled._kernel_of(module, planted)
+    kernel = chains.kernel_of(module, planted)
     monkeypatch.setitem(chain.__dict__, "_compiled_kernel", (chain.model, kernel))
     monkeypatch.setenv("NOC_KERNEL", "compiled")
     cc = noc.inverse_dynamics(chain, qa, dqa, ddqa)
@@ -148,12 +149,12 @@ def test_a_planted_wrong_kernel_is_caught(monkeypatch, chain):
 @needs_kernel
 def test_compare_mode_catches_a_planted_wrong_kernel(monkeypatch, chain):
     """NOC_KERNEL=compare (the suite's mode) raises on a kernel 1e-9 off, and passes it not."""
-    module = compiled._load()[0]
+    module = loader._load()[0]
     qa, dqa, ddqa = motion(chain, 3)
     monkeypatch.setenv("NOC_KERNEL", "compare")
     monkeypatch.delitem(chain.__dict__, "_compiled_kernel", raising=False)
     good = noc.inverse_dynamics(chain, qa, dqa, ddqa)  # the real kernel agrees
-    real = compiled._kernel_of(module, chain)
+    real = chains.kernel_of(module, chain)
 
     class Off:  # the real kernel, with every force moved by 1e-9 relative
         def __getattr__(self, name):
@@ -187,14 +188,15 @@ def test_a_mode_change_is_still_reported(monkeypatch):
 
 def test_an_unknown_path_is_refused(monkeypatch):
     monkeypatch.setenv("NOC_KERNEL", "fortran")
-    with pytest.raises(noc.InvalidChain, match="NOC_KERNEL must be auto, compiled, python or compare"):
-        compiled.kernel_path()
+    with pytest.raises(noc.InvalidChain,
+                       match="NOC_KERNEL must be auto, compiled, python or compare"):
+        loader.kernel_path()
 
 
 def _reset(monkeypatch):
-    monkeypatch.setattr(compiled, "_module", None)
-    monkeypatch.setattr(compiled, "_cause", None)
-    monkeypatch.setattr(compiled, "_warned", False)
+    monkeypatch.setattr(loader, "_module", None)
+    monkeypatch.setattr(loader, "_cause", None)
+    monkeypatch.setattr(loader, "_warned", False)
 
 
 @pytest.fixture
@@ -205,13 +207,13 @@ def unloadable(monkeypatch):
     def fail():
         raise ImportError("No module named 'noc._kernel' (planted)")
 
-    monkeypatch.setattr(compiled, "_kernel_module", fail)
+    monkeypatch.setattr(loader, "_kernel_module", fail)
 
 
 def test_compiled_without_a_kernel_says_why(monkeypatch, unloadable):
     monkeypatch.setenv("NOC_KERNEL", "compiled")
     with pytest.raises(noc.KernelUnavailable) as info:
-        compiled.loaded_kernel()
+        loader.loaded_kernel()
     message = str(info.value)
     assert "\n" not in message and "is not built" in message and "(planted)" in message
     assert "pip install ." in message and "NOC_KERNEL=auto" in message
@@ -221,13 +223,13 @@ def test_compiled_without_a_kernel_says_why(monkeypatch, unloadable):
 def test_a_kernel_built_for_another_pin_is_refused(monkeypatch):
     """The ABI of Model/Data changes between pin versions: the version is checked at import."""
     _reset(monkeypatch)
-    monkeypatch.setattr(compiled.pin, "__version__", "0.0.1")
+    monkeypatch.setattr(loader.pin, "__version__", "0.0.1")
     monkeypatch.setenv("NOC_KERNEL", "compiled")
     with pytest.raises(noc.KernelUnavailable) as info:
-        compiled.loaded_kernel()
+        loader.loaded_kernel()
     message = str(info.value)
     assert "\n" not in message and "pin 0.0.1 is installed" in message
-    assert f"pin=={compiled._kernel_module().PINOCCHIO_VERSION}" in message
+    assert f"pin=={loader._kernel_module().PINOCCHIO_VERSION}" in message
 
 
 def test_auto_without_a_kernel_warns_once_and_runs_python(monkeypatch, unloadable):
@@ -244,7 +246,7 @@ def test_auto_without_a_kernel_warns_once_and_runs_python(monkeypatch, unloadabl
 
 def test_python_path_never_loads(monkeypatch, unloadable):
     monkeypatch.setenv("NOC_KERNEL", "python")
-    assert compiled.loaded_kernel() is None and compiled._cause is None
+    assert loader.loaded_kernel() is None and loader._cause is None
 
 
 @needs_kernel

@@ -1,0 +1,50 @@
+"""The kernel of a chain: which chains it covers, and the ChainKernel built and kept per chain.
+
+A ``ChainKernel`` (``cpp/kernel.hpp``) is built once per chain and per ``chain.model`` object
+and kept on the chain. It holds a reference to the model, not a copy: edits of its inertias,
+gravity or joint placements reach it as they reach the Python path (the closures' frames are
+read once, as the chain's own constraint models are).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model.chain import ClosedChain
+from ..model.tracking import NEAR_SINGULAR, _block
+from .rows import rows_spec
+
+__all__ = ["eligible", "kernel_of", "mode_rows"]
+
+
+def eligible(chain: ClosedChain) -> bool:
+    """A chain the kernel computes: points and welds, dof = na counted, no idle coordinate."""
+    return (chain.nc > 0 and not chain._general and chain._idle is None
+            and not chain._count_pending and chain.nc >= len(chain.idx_u))
+
+
+def mode_rows(chain: ClosedChain) -> np.ndarray:
+    """The rows of Phi (nu,) whose block of Phi_u decides the assembly mode, as floats."""
+    nu = len(chain.idx_u)
+    flat = _block(chain).reshape(nu, nu)[:, 0] if nu else np.zeros(0, dtype=int)
+    return (flat // chain.nv).astype(float)
+
+
+def kernel_of(module: object, chain: ClosedChain) -> object:
+    """The chain's kernel with its work arrays, built once per ``chain.model`` and kept.
+
+    The kernel holds a reference to the model, not a copy: edits of its inertias, gravity or
+    joint placements reach it as they reach the Python path (the closures' frames are read
+    once, as the chain's own anchor constraints are).
+    """
+    model = chain.model
+    kept = chain.__dict__.get("_compiled_kernel")
+    kernel = None if kept is None or kept[0] is not model else kept[1]
+    if kernel is None:
+        kernel = module.ChainKernel(  # type: ignore[attr-defined]
+            model, rows_spec(chain), np.asarray(chain.idx_a, dtype=float),
+            np.asarray(chain.idx_u, dtype=float), np.asarray(chain.idx_qa, dtype=float),
+            mode_rows(chain), chain.tol, chain.max_iter, 0.9 * NEAR_SINGULAR)
+        # the kernel reads this very model (a new chain.model builds a new kernel)
+        chain.__dict__["_compiled_kernel"] = (model, kernel)
+    return kernel
