@@ -136,7 +136,11 @@ struct ChainKernel {
 
   // --- forward dynamics and the joint-space model (forward.cpp) ---
 
+  // --- idle coordinates and redundant actuation (hybrid.cpp) ---
+
   // --- method noc, the regressor and the threads (noc_method.cpp, regressor.cpp) ---
+
+  // --- the lean one-sample entries (inverse.cpp, by the packaging and speed work) ---
 };
 
 }  // namespace noc_kernel

@@ -58,5 +58,9 @@ BOOST_PYTHON_MODULE(_kernel) {
 
   // --- forward dynamics and the joint-space model (forward.cpp) ---
 
+  // --- idle coordinates and redundant actuation (hybrid.cpp) ---
+
   // --- method noc, the regressor and the threads (noc_method.cpp, regressor.cpp) ---
+
+  // --- the lean one-sample entries (inverse.cpp) ---
 }
