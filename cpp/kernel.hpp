@@ -135,6 +135,31 @@ struct ChainKernel {
   int sig_ = 0;
 
   // --- forward dynamics and the joint-space model (forward.cpp) ---
+  // op: kForwardFast (ddqa, (na,), from I = L^T crba L and the rnea bias), kForwardNoc (ddqa
+  // from the joint-space model) or kJointSpace ([I; C] row-major, tau_g, q, dq). The entries
+  // take dqa and tau_a per sample (tau_a ignored by kJointSpace) and complete q as the
+  // inverse_* entries do: a closed form checked, one sample from a start, or a motion.
+  static constexpr int kForwardFast = 0, kForwardNoc = 1, kJointSpace = 2;
+  Index dynamics_width(int op) const;  // the entries of one sample's result
+  void check_sizes(int op, Index n, Index rows_dqa, Index cols_dqa, Index rows_tau,
+                   Index cols_tau) const;
+  void complement();        // L_ from X_
+  void mass();              // M_ = crba(q_), both triangles
+  void inertia_of_mass();   // I_ = L_^T M_ L_, symmetrised
+  void solve_inertia(const VectorXd &rhs, Eigen::Ref<VectorXd> out);
+  void joint_space_at(const VectorXd &dqa);  // I_, C_, g_, dq_ at the factored q_
+  void dynamics_at(int op, const VectorXd &dqa, const VectorXd &tau, Eigen::Ref<VectorXd> out);
+  VectorXd dynamics_closed(int op, const VectorXd &q, const VectorXd &dqa, const VectorXd &tau,
+                           double accepted);
+  MatrixXd dynamics_closed_batch(int op, const MatrixXd &Q, const MatrixXd &DQA,
+                                 const MatrixXd &TAU, double accepted);
+  VectorXd dynamics_from(int op, const VectorXd &q0, const VectorXd &qa, const VectorXd &dqa,
+                         const VectorXd &tau, bool first);
+  MatrixXd dynamics_motion(int op, const VectorXd &q0, const MatrixXd &QA, const MatrixXd &DQA,
+                           const MatrixXd &TAU, bool first);
+  MatrixXd L_, Ld_, M_, ML_, I_, C_, D_, W_;
+  VectorXd g_, zero_, bias_;
+  Eigen::LLT<MatrixXd> llt_;
 
   // --- idle coordinates and redundant actuation (hybrid.cpp) ---
 

@@ -57,6 +57,11 @@ BOOST_PYTHON_MODULE(_kernel) {
       .def("last_q", &ChainKernel::last_q);
 
   // --- forward dynamics and the joint-space model (forward.cpp) ---
+  kernel.def("dynamics_closed", &ChainKernel::dynamics_closed)
+      .def("dynamics_closed_batch", &ChainKernel::dynamics_closed_batch)
+      .def("dynamics_from", &ChainKernel::dynamics_from)
+      .def("dynamics_motion", &ChainKernel::dynamics_motion)
+      .def("dynamics_width", &ChainKernel::dynamics_width);
 
   // --- idle coordinates and redundant actuation (hybrid.cpp) ---
 

@@ -15,6 +15,8 @@ from __future__ import annotations
 import numpy as np
 
 from .._linalg import spd_solve
+from ..compiled import agree, comparing
+from ..compiled.forward import forward_fast
 from ..model.chain import ClosedChain
 from ..sample.state import State
 from ..validation import check_result
@@ -57,6 +59,11 @@ def forward_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, tau_a:
     if chain._count_pending and guess is None and chain.completion is None:
         chain._counted()  # the reference is closed for the first sample anyway
     general = chain._idle is not None
+    fast = None
+    if fric is None and dq_idle is None and not general:  # the compiled kernel, if it runs
+        fast = forward_fast(chain, qa_b, dqa_b, tau_b, guess, single, method)
+        if fast is not None and not comparing():
+            return fast
 
     def step(k: int, s: State) -> tuple[np.ndarray, ...]:
         tau_f = None if fric is None else fric(s.dq)
@@ -80,4 +87,7 @@ def forward_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, tau_a:
     zero = np.zeros((len(qa_b), chain.na)) if method == "fast" and not general else None
     for_each_sample(chain, qa_b, dqa_b, zero, guess, single, "qa, dqa, tau_a", step,
                     dq_idle=idle_b, general=True)
-    return out[0] if single else out
+    result = out[0] if single else out
+    if fast is not None:  # NOC_KERNEL=compare
+        agree("noc.forward_dynamics", {"ddqa": fast}, {"ddqa": result})
+    return result

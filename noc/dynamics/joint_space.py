@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..compiled import agree, comparing
+from ..compiled.forward import joint_space_fast
 from ..model.chain import ClosedChain
 from ..sample.state import State
 from .samples import for_each_sample, validated
@@ -66,6 +68,9 @@ def joint_space_model(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, *,
     """
     (qa_b, dqa_b), single, guess = validated(chain, {"qa": qa, "dqa": dqa}, q_guess)
     n = len(qa_b)
+    fast = joint_space_fast(chain, qa_b, dqa_b, guess)  # the compiled kernel, if it runs
+    if fast is not None and not comparing():
+        return JointSpaceModel(*(x[0] for x in fast)) if single else JointSpaceModel(*fast)
     Im, Cm, G = (np.empty((n, chain.na, chain.na)), np.empty((n, chain.na, chain.na)),
                  np.empty((n, chain.na)))
     Q, V = np.empty((n, chain.nq)), np.empty((n, chain.nv))
@@ -76,6 +81,9 @@ def joint_space_model(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, *,
         return Cm[k], Im[k], V[k]
 
     for_each_sample(chain, qa_b, dqa_b, None, guess, single, "qa, dqa", step, general=True)
+    if fast is not None:  # NOC_KERNEL=compare
+        agree("noc.joint_space_model", dict(zip("ICgqv", fast, strict=True)),
+              dict(zip("ICgqv", (Im, Cm, G, Q, V), strict=True)))
     if single:
         return JointSpaceModel(Im[0], Cm[0], G[0], Q[0], V[0])
     return JointSpaceModel(Im, Cm, G, Q, V)

@@ -1,0 +1,124 @@
+"""Forward dynamics and the joint-space model on the compiled kernel.
+
+The kernel (``cpp/forward.cpp``) computes per sample, at the configuration completed as the
+inverse dynamics completes it (the chain's closed form checked, or the predictor-corrector of
+:mod:`noc.model.tracking` from a start), what :meth:`noc.State.forward_dynamics` and
+:meth:`noc.State.joint_space_model` compute: ddqa from I ddqa = tau_a - b with
+I = L^T crba L and the bias b = L^T rnea(q, dq, [0; ddq_u]) (``method="fast"``) or
+b = C dqa - tau_g (``method="noc"``), and I, C, tau_g of eq. 32-33 with the same definitions
+(C dqa the velocity-product term, I_dot - 2 C skew-symmetric). A batch runs in one loop in
+C++. Whatever the Python path would refuse or warn about (a near-singular Phi_u, an I that is
+not positive definite, an overflow, a step of the tracking to subdivide), the kernel hands
+back, and the call runs on the Python path, which reports or handles it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import NocError
+from ..model.chain import ClosedChain
+from ..model.tracking import start_of
+from .chains import eligible, kernel_of
+from .loader import loaded_kernel
+
+__all__ = ["FORWARD_FAST", "FORWARD_NOC", "JOINT_SPACE", "forward_fast", "joint_space_fast"]
+
+#: the kernel's operations (ChainKernel::kForwardFast, kForwardNoc, kJointSpace)
+FORWARD_FAST, FORWARD_NOC, JOINT_SPACE = 0, 1, 2
+
+
+def covered(chain: ClosedChain) -> bool:
+    """A chain whose forward dynamics the kernel computes: :func:`eligible`, points and welds.
+
+    The rates of the closure rows (L_dot) are computed for point and weld closures only.
+    """
+    return eligible(chain) and all(c.kind in ("point", "frame") for c in chain.closures)
+
+
+def _run(chain: ClosedChain, op: int, qa: list[np.ndarray] | np.ndarray,
+         dqa: list[np.ndarray] | np.ndarray, tau: list[np.ndarray] | np.ndarray,
+         guess: np.ndarray | None, single: bool) -> np.ndarray | None:
+    """The kernel's rows (N, width) for operation ``op``, or None for the Python path."""
+    module = loaded_kernel()
+    if module is None or not covered(chain) or (guess is not None and guess.ndim != 1):
+        return None
+    kernel = kernel_of(module, chain)
+    try:
+        if guess is None and chain.completion is not None:
+            # a closed form that does not close is handed back (Python reports it)
+            if single:
+                q = chain._closed_form(qa[0])
+                if not chain._flat:
+                    q = pin.normalize(chain.model, q)
+                return kernel.dynamics_closed(  # type: ignore[attr-defined]
+                    op, q, dqa[0], tau[0], chain._accepted)[None]
+            Q = np.empty((len(qa), chain.nq))
+            for k, row in enumerate(qa):
+                q = chain._closed_form(row)
+                Q[k] = q if chain._flat else pin.normalize(chain.model, q)
+            out = kernel.dynamics_closed_batch(  # type: ignore[attr-defined]
+                op, Q, np.asarray(dqa, dtype=float), np.asarray(tau, dtype=float),
+                chain._accepted)
+        else:
+            if guess is None:
+                start = chain.reference_start.q
+            else:  # a start that closes is taken as it is, else projected (tracking)
+                start = chain._normalized(guess, "q_guess")
+                if not kernel.closes(start):  # type: ignore[attr-defined]
+                    start = start_of(chain, start).q
+            if single:
+                return kernel.dynamics_from(  # type: ignore[attr-defined]
+                    op, start, qa[0], dqa[0], tau[0], True)[None]
+            out = kernel.dynamics_motion(  # type: ignore[attr-defined]
+                op, start, *(np.asarray(x, dtype=float) for x in (qa, dqa, tau)), True)
+    except (NocError, module.KernelFallback):  # type: ignore[attr-defined]
+        return None
+    # eigenpy gives a (1, width) result as (width,)
+    return np.reshape(out, (len(qa), -1))
+
+
+def forward_fast(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray,
+                 dqa: list[np.ndarray] | np.ndarray, tau_a: list[np.ndarray] | np.ndarray,
+                 guess: np.ndarray | None, single: bool, method: str = "fast"
+                 ) -> np.ndarray | None:
+    """The actuated accelerations ddqa of validated samples by the kernel, or None.
+
+    qa, dqa, tau_a: (N, na) (or lists of N vectors), validated; ``guess`` None or (nq,), as
+    :func:`noc.dynamics.samples.for_each_sample` takes them. ``method``: ``"fast"`` (the
+    rnea bias) or ``"noc"`` (the joint-space model's C dqa - tau_g), as
+    :func:`noc.forward_dynamics`; no friction. Returns (na,) if ``single``, else (N, na).
+    None when the kernel does not run (NOC_KERNEL, not loaded, a chain or call it does not
+    cover, or a sample it hands back): the caller then runs the Python path.
+
+    Raises:
+        InvalidChain, KernelUnavailable: as :func:`noc.compiled.loader.loaded_kernel`.
+    """
+    op = FORWARD_FAST if method == "fast" else FORWARD_NOC
+    out = _run(chain, op, qa, dqa, tau_a, guess, single)
+    if out is None:
+        return None
+    return out[0] if single else out
+
+
+def joint_space_fast(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray,
+                     dqa: list[np.ndarray] | np.ndarray, guess: np.ndarray | None
+                     ) -> tuple[np.ndarray, ...] | None:
+    """I (N, na, na), C (N, na, na), tau_g (N, na), q (N, nq), dq (N, nv) by the kernel.
+
+    The joint-space model of eq. 32-33 (:func:`noc.joint_space_model`) of validated samples
+    (qa, dqa (N, na) or lists of N vectors; ``guess`` None or (nq,)); None when the kernel
+    does not run (as :func:`forward_fast`).
+
+    Raises:
+        InvalidChain, KernelUnavailable: as :func:`noc.compiled.loader.loaded_kernel`.
+    """
+    out = _run(chain, JOINT_SPACE, qa, dqa, dqa, guess, False)
+    if out is None:
+        return None
+    n, na, nq = len(out), chain.na, chain.nq
+    n2 = na * na
+    return (out[:, :n2].reshape(n, na, na), out[:, n2:2 * n2].reshape(n, na, na),
+            out[:, 2 * n2:2 * n2 + na], out[:, 2 * n2 + na:2 * n2 + na + nq],
+            out[:, 2 * n2 + na + nq:])
