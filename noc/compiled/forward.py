@@ -103,18 +103,19 @@ def forward_fast(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray,
 
 
 def joint_space_fast(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray,
-                     dqa: list[np.ndarray] | np.ndarray, guess: np.ndarray | None
-                     ) -> tuple[np.ndarray, ...] | None:
+                     dqa: list[np.ndarray] | np.ndarray, guess: np.ndarray | None,
+                     single: bool = False) -> tuple[np.ndarray, ...] | None:
     """I (N, na, na), C (N, na, na), tau_g (N, na), q (N, nq), dq (N, nv) by the kernel.
 
     The joint-space model of eq. 32-33 (:func:`noc.joint_space_model`) of validated samples
-    (qa, dqa (N, na) or lists of N vectors; ``guess`` None or (nq,)); None when the kernel
-    does not run (as :func:`forward_fast`).
+    (qa, dqa (N, na) or lists of N vectors; ``guess`` None or (nq,); ``single``: one sample,
+    by the kernel's one-sample entries, still with the leading axis N = 1); None when the
+    kernel does not run (as :func:`forward_fast`).
 
     Raises:
         InvalidChain, KernelUnavailable: as :func:`noc.compiled.loader.loaded_kernel`.
     """
-    out = _run(chain, JOINT_SPACE, qa, dqa, dqa, guess, False)
+    out = _run(chain, JOINT_SPACE, qa, dqa, dqa, guess, single)
     if out is None:
         return None
     n, na, nq = len(out), chain.na, chain.nq

@@ -68,7 +68,7 @@ def joint_space_model(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, *,
     """
     (qa_b, dqa_b), single, guess = validated(chain, {"qa": qa, "dqa": dqa}, q_guess)
     n = len(qa_b)
-    fast = joint_space_fast(chain, qa_b, dqa_b, guess)  # the compiled kernel, if it runs
+    fast = joint_space_fast(chain, qa_b, dqa_b, guess, single)  # the compiled kernel, if any
     if fast is not None and not comparing():
         return JointSpaceModel(*(x[0] for x in fast)) if single else JointSpaceModel(*fast)
     Im, Cm, G = (np.empty((n, chain.na, chain.na)), np.empty((n, chain.na, chain.na)),

@@ -1,0 +1,131 @@
+"""Benchmark of issue 26 (forward): forward dynamics and the joint-space model on the kernel.
+
+Run from the repository's top folder with the kernel built: ``python
+benchmarks/kernel_forward.py`` (``--quick`` for fewer repeats). :func:`forward_rows` returns
+the rows, for ``benchmarks/run.py`` to call. As there, every row is a median over repeated
+timings in this process, as a ratio to one ``pinocchio.constraintDynamics`` call on the same
+chain (``run.yardstick``: preallocated data, StdVec containers).
+
+Rows: ``noc.forward_dynamics`` (``method="fast"``) and ``noc.joint_space_model`` on the
+3-PSP's spherical cut (closed form; the aggressive motion's sample 37, and its first 1000
+samples) and on the five-bar with ``q_guess``, one sample and per sample of a batch of 1000,
+with ``NOC_KERNEL=compiled`` and ``=python``. Each compiled result is compared with the Python
+one before it is timed (1e-10 relative). Asserts nothing else.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from run import timed, yardstick  # noqa: E402
+
+import noc  # noqa: E402
+
+
+def _flat(result: object) -> np.ndarray:
+    if isinstance(result, noc.JointSpaceModel):
+        return np.concatenate([np.ravel(x) for x in (result.I, result.C, result.tau_g)])
+    return np.ravel(result)
+
+
+def _agree(fn: Callable[[], object]) -> float:
+    """fn() on both paths; they must agree to 1e-10 relative (the gap returned)."""
+    os.environ["NOC_KERNEL"] = "python"
+    py = _flat(fn())
+    os.environ["NOC_KERNEL"] = "compiled"
+    cc = _flat(fn())
+    gap = float(np.abs(py - cc).max() / max(np.abs(py).max(), 1e-300))
+    if not gap <= 1e-10:
+        raise SystemExit(f"the compiled path differs from the Python path by {gap:.2e}")
+    return gap
+
+
+def _chain_rows(name: str, chain: noc.ClosedChain, one: tuple, batch: tuple,
+                guess: np.ndarray | None, stick: float, reps: int, number: int) -> list[dict]:
+    """(qa, dqa, tau_a) one sample and a batch: forward dynamics and the joint-space model."""
+    kw = {} if guess is None else {"q_guess": guess}
+    calls = {
+        "noc.forward_dynamics": lambda a: noc.forward_dynamics(chain, *a, **kw),
+        "noc.joint_space_model": lambda a: noc.joint_space_model(chain, *a[:2], **kw),
+    }
+    out = []
+    for call, f in calls.items():
+        for label, args, n in (("one sample", one, 1), (f"batch of {len(batch[0])}", batch,
+                                                        len(batch[0]))):
+            def fn(f=f, args=args):
+                return f(args)
+            gap = _agree(fn)
+            for path in ("compiled", "python"):
+                os.environ["NOC_KERNEL"] = path
+                per = timed(fn, number=max(1, number // n), repeat=reps)["median"] / n
+                out.append({"name": f"{call}, {name}, {label}, {path}", "path": path,
+                            "per_sample_s": per, "ratio_to_constraintDynamics": per / stick,
+                            "gap_to_python": gap})
+    return out
+
+
+def forward_rows(quick: bool = False) -> list[dict]:
+    """The rows: per-sample seconds and ratios to one constraintDynamics call on the chain."""
+    from psp3_pin import Psp3
+    from psp3_pin.trajectories import aggressive
+
+    reps, number = (3, 200) if quick else (7, 1000)
+    os.environ["NOC_KERNEL"] = "compiled"
+    noc.compiled.loaded_kernel()  # KernelUnavailable names the cause if it is not built
+    rows = []
+    traj = aggressive().sample(1001)
+    chain = Psp3().chain("spherical")
+    a, da, dda = traj.a[37].copy(), traj.da[37].copy(), traj.dda[37].copy()
+    os.environ["NOC_KERNEL"] = "python"
+    res = noc.inverse_dynamics_result(chain, a, da, dda)
+    call, _, _ = yardstick(chain, res.q, res.dq, res.tau_a)
+    stick = timed(call, number=2000, repeat=reps)["median"]
+    rows.append({"name": "pin.constraintDynamics (StdVec, preallocated), spherical cut",
+                 "path": "yardstick", "per_sample_s": stick, "ratio_to_constraintDynamics": 1.0})
+    batch = (traj.a[:1000], traj.da[:1000])
+    batch += (noc.inverse_dynamics(chain, *batch, traj.dda[:1000]),)
+    rows += _chain_rows("3-PSP spherical cut", chain, (a, da, res.tau_a), batch, None, stick,
+                        reps, number)
+
+    five = ROOT / "robots" / "fivebar"
+    fb = noc.chain_from_urdf(str(five / "fivebar.urdf"), closures=str(five / "fivebar.yaml"))
+    qa0 = fb.qa_of(fb.q_reference)
+    qa, dqa, ddqa = qa0 + 0.05, np.array([0.3, -0.2]), np.array([1.5, 0.7])
+    fres = noc.inverse_dynamics_result(fb, qa, dqa, ddqa)
+    fcall, _, _ = yardstick(fb, fres.q, fres.dq, fres.tau_a, mu=1e-12)
+    fstick = timed(fcall, number=2000, repeat=reps)["median"]
+    rows.append({"name": "pin.constraintDynamics (StdVec, preallocated), five-bar",
+                 "path": "yardstick", "per_sample_s": fstick,
+                 "ratio_to_constraintDynamics": 1.0})
+    t = np.linspace(0.0, 1.0, 1000)[:, None]
+    fqa, fdqa = qa0 + 0.05 * np.sin(t * [1.0, 2.0]), 0.05 * np.cos(t * [1.0, 2.0]) * [1.0, 2.0]
+    ftau = noc.inverse_dynamics(fb, fqa, fdqa, -0.05 * np.sin(t * [1.0, 2.0]) * [1.0, 4.0],
+                                q_guess=fres.q)
+    rows += _chain_rows("five-bar with q_guess", fb, (qa, dqa, fres.tau_a),
+                        (fqa, fdqa, ftau), fres.q, fstick, reps, number)
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer repeats")
+    args = parser.parse_args(argv)
+    print(f"{'row':<78} {'us/sample':>10} {'x cD':>8}")
+    for r in forward_rows(args.quick):
+        print(f"{r['name']:<78} {r['per_sample_s'] * 1e6:10.2f} "
+              f"{r['ratio_to_constraintDynamics']:8.3g}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
