@@ -221,3 +221,32 @@ def test_friction_stays_on_the_python_path(monkeypatch):
     with_friction = noc.forward_dynamics(c, qa, dqa, tau, friction=friction)
     assert calls == []
     assert not close(with_friction, noc.forward_dynamics(c, qa, dqa, tau), 1e-6)
+
+
+@pytest.mark.parametrize("name", ["psp3-spherical", "fivebar-urdf"])
+def test_simulate_runs_on_the_compiled_forward_dynamics(monkeypatch, name):
+    """noc.simulate's every evaluation by the kernel: the Python path's motion, energy kept.
+
+    The accelerations differ by rounding, so the adaptive steps differ a little: the motions
+    agree to the integration's tolerance at the output times.
+    """
+    c = CHAINS[name]()
+    c.dof  # noqa: B018
+    qa0 = c.qa_of(c.q_reference)
+    dqa0 = 0.05 * np.linspace(1.0, 2.0, c.na)
+
+    def forces(t, qa, dqa):
+        return 0.1 * np.sin(3.0 * t + np.arange(c.na))
+
+    runs = {}
+    for path in ("python", "compiled"):
+        monkeypatch.setenv("NOC_KERNEL", path)
+        calls = spied(monkeypatch, "forward_fast")
+        runs[path] = noc.simulate(c, qa0, dqa0, (0.0, 0.2), forces=forces,
+                                  t_eval=np.linspace(0.0, 0.2, 11), rtol=1e-10, atol=1e-12)
+        assert calls and all(calls) == (path == "compiled"), calls[:3]
+    py, cc = runs["python"], runs["compiled"]
+    assert np.array_equal(py.t, cc.t)
+    for x, y in ((py.qa, cc.qa), (py.dqa, cc.dqa)):
+        assert np.abs(x - y).max() <= 1e-8 * max(np.abs(x).max(), 1.0), np.abs(x - y).max()
+    assert np.abs(cc.energy_balance).max() <= 1e-8 * max(np.abs(cc.total).max(), 1.0)
