@@ -250,3 +250,25 @@ def test_simulate_runs_on_the_compiled_forward_dynamics(monkeypatch, name):
     for x, y in ((py.qa, cc.qa), (py.dqa, cc.dqa)):
         assert np.abs(x - y).max() <= 1e-8 * max(np.abs(x).max(), 1.0), np.abs(x - y).max()
     assert np.abs(cc.energy_balance).max() <= 1e-8 * max(np.abs(cc.total).max(), 1.0)
+
+
+def test_the_kernel_refuses_wrong_sizes_at_its_boundary():
+    """Sizes the Python layer would never pass raise ValueError in the kernel, not a crash."""
+    c = CHAINS["fivebar-urdf"]()
+    c.dof  # noqa: B018
+    kernel = chains.kernel_of(loader._load()[0], c)
+    q, na = c.reference_start.q, c.na
+    good = np.zeros(na)
+    for call in (lambda: kernel.dynamics_closed(0, q[:-1], good, good, 1.0),
+                 lambda: kernel.dynamics_closed(0, q, np.zeros(na + 1), good, 1.0),
+                 lambda: kernel.dynamics_closed(1, q, good, np.zeros(na - 1), 1.0),
+                 lambda: kernel.dynamics_closed(7, q, good, good, 1.0),
+                 lambda: kernel.dynamics_from(2, q, np.zeros(na + 2), good, good, True),
+                 lambda: kernel.dynamics_closed_batch(0, q[None], np.zeros((2, na)),
+                                                      np.zeros((2, na)), 1.0),
+                 lambda: kernel.dynamics_motion(0, q, np.zeros((3, na)), np.zeros((3, na)),
+                                                np.zeros((2, na)), True)):
+        with pytest.raises(ValueError):
+            call()
+    row = kernel.dynamics_closed(2, q, good, good, 1.0)  # the right sizes run
+    assert row.shape == (kernel.dynamics_width(2),) == (2 * na * na + na + c.nq + c.nv,)
