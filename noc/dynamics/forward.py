@@ -34,7 +34,8 @@ def forward_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, tau_a:
 
     ``method="fast"``: I = L^T crba L and the bias b = tau_a(ddqa = 0) from rnea;
     ``method="noc"``: I, C, tau_g of :func:`joint_space_model`. Both solve
-    I ddqa = tau_a - b by Cholesky.
+    I ddqa = tau_a - b by Cholesky. Without friction, on a chain the compiled kernel covers,
+    the samples run in C++ (:mod:`noc.compiled.forward`; ``NOC_KERNEL`` chooses the path).
 
     Args:
         chain: the closed chain.

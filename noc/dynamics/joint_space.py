@@ -55,7 +55,8 @@ def joint_space_model(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, *,
     """I, C and tau_g of eq. 32-33 at a state of the independent coordinates.
 
     Computed by :meth:`noc.State.joint_space_model` (from Pinocchio's tree terms projected by
-    L, equal to the body sums of eq. 32).
+    L, equal to the body sums of eq. 32). On a chain the compiled kernel covers, the samples
+    run in C++ with the same definitions (:mod:`noc.compiled.forward`).
 
     Args:
         chain: the closed chain.

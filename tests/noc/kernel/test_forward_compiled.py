@@ -272,3 +272,25 @@ def test_the_kernel_refuses_wrong_sizes_at_its_boundary():
             call()
     row = kernel.dynamics_closed(2, q, good, good, 1.0)  # the right sizes run
     assert row.shape == (kernel.dynamics_width(2),) == (2 * na * na + na + c.nq + c.nv,)
+
+
+@pytest.mark.parametrize("function", ["forward", "joint_space"])
+def test_a_mode_change_is_reported_alike(monkeypatch, function):
+    """What the kernel hands back runs on the Python path: the same error, the same row."""
+    c = CHAINS["fivebar-urdf"]()
+    c.dof  # noqa: B018
+    qa = c.qa_of(c.q_reference) + np.linspace(0.0, 3.0, 40)[:, None] * np.array([1.0, -1.0])
+    z = np.zeros_like(qa)
+    errors = {}
+    for path in ("python", "compiled"):
+        monkeypatch.setenv("NOC_KERNEL", path)
+        calls = spied(monkeypatch, "forward_fast" if function == "forward"
+                      else "joint_space_fast")
+        with pytest.raises(noc.NocError) as info:
+            if function == "forward":
+                noc.forward_dynamics(c, qa, z, z)
+            else:
+                noc.joint_space_model(c, qa, z)
+        assert calls == [False]  # the Python path, or the kernel handing back
+        errors[path] = (type(info.value), info.value.sample, str(info.value))
+    assert errors["python"] == errors["compiled"]
