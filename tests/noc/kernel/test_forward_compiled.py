@@ -26,10 +26,11 @@ from test_noc_kernel import CHAINS, close, motion, needs_kernel  # noqa: E402
 
 pytestmark = needs_kernel
 
-#: the 3-PSP's MJCF has a composite joint, on which Pinocchio's Jacobian time variation (which
-#: L_dot and the joint-space model's C read, on both paths) misses the joint's own rate: its
-#: I ddqa + C dqa - tau_g is off the inverse dynamics by about 3e-7 relative (both paths
-#: agree with each other). The tests below say so, and fail once that is mended.
+#: the 3-PSP's MJCF has a JointModelComposite, for which pin.computeJointJacobiansTimeVariation
+#: gives a dJ off its central differences by O(1) (checked by hand): Phi_dot, L_dot and the
+#: joint-space model's C read it on both paths, so there I ddqa + C dqa - tau_g is off the
+#: inverse dynamics (which needs no dJ) by about 3e-7 relative at these slow motions, while
+#: the two paths agree with each other. The tests below say so, and fail once that is mended.
 COMPOSITE = "psp3-mjcf"
 
 
