@@ -79,6 +79,37 @@ struct ClosureRows {
   std::vector<pinocchio::FrameAnchorConstraintData> weld_datas;
   std::vector<Index> point_rows, weld_rows;
   // --- the other kinds and the couplings (rows.cpp) ---
+  // A closure of kind revolute, prismatic, cylindrical, universal, planar or distance
+  // (noc.model.kinds.KindRows): translation rows t . d (T, in c1) and rotation rows
+  // n . (R b) (N in c1, B in c2), or the distance row L - |p2 - p1|; local rows.
+  struct Kind {
+    pinocchio::JointIndex j1, j2;
+    SE3 M1, M2;
+    Index row;
+    MatrixXd T, N, B;  // (k, 3), (m, 3), (m, 3)
+    bool distance;
+    double length;
+  };
+  // A joint coupling (noc.model.kinds.CouplingRows): q1 - offset1 - poly(q2 - offset2), with
+  // the polynomial's coefficients and those of its two derivatives (ascending powers);
+  // iq2 = iv2 = -1 without joint2.
+  struct Coupling {
+    Index row, iq1, iv1, iq2, iv2;
+    double offset1, offset2;
+    VectorXd c, dc, ddc;
+  };
+  // Each keeps its closure from rows_spec's extras and returns its number of rows.
+  Index add_kind(const Model &model, pinocchio::JointIndex j1, const SE3 &M1,
+                 pinocchio::JointIndex j2, const SE3 &M2, Index row, const bp::tuple &extra);
+  Index add_coupling(const Model &model, Index row, const bp::tuple &extra);
+  void evaluate_kinds(const Model &model, Data &data, const VectorXd &q, VectorXd &r,
+                      MatrixXd &P);
+  void acceleration_kinds(const Model &model, const Data &data, const VectorXd &q,
+                          const VectorXd &dq, const VectorXd &ddq, VectorXd &e) const;
+  std::vector<Kind> kinds;
+  std::vector<Coupling> couplings;
+  Eigen::Matrix<double, 6, Eigen::Dynamic> J1_, J2_;  // the frames' Jacobians (LWA)
+  Eigen::Matrix<double, 3, Eigen::Dynamic> lin_, ang_;
 };
 
 struct ChainKernel {

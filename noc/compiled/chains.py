@@ -18,8 +18,12 @@ __all__ = ["eligible", "kernel_of", "mode_rows"]
 
 
 def eligible(chain: ClosedChain) -> bool:
-    """A chain the kernel computes: points and welds, dof = na counted, no idle coordinate."""
-    return (chain.nc > 0 and not chain._general and chain._idle is None
+    """A chain the kernel computes: any closure kinds and couplings, dof = na counted, no idle.
+
+    (The closure rows of every kind of :data:`noc.CLOSURE_KINDS` and of the joint couplings
+    are in the kernel: ``cpp/rows.cpp``, ``cpp/rows_kinds.cpp``.)
+    """
+    return (chain.nc > 0 and chain._idle is None
             and not chain._count_pending and chain.nc >= len(chain.idx_u))
 
 
