@@ -109,6 +109,9 @@ def test_coupling_rows_phi_drift_by_finite_differences():
 
 
 def test_a_planted_wrong_derivative_fails_the_mimic_comparison(monkeypatch):
+    # the fault is planted in the Python rows: this checks the Python path on its own
+    # (compare mode would report it as a KernelMismatch with the kernel's own rows)
+    monkeypatch.setenv("NOC_KERNEL", "python")
     monkeypatch.setattr(kinds.CouplingRows, "jacobian",
                         lambda self, model, data, q: np.array([[1.0, 0.0, -0.71]]))
     ch = chain((0.2, 0.7))
@@ -146,6 +149,9 @@ def test_verify_checks_couplings_by_the_kkt_equations():
 
 
 def test_verify_catches_a_planted_wrong_coupling_drift(monkeypatch):
+    # the fault is planted in the Python rows: this checks the Python path on its own
+    # (compare mode would report it as a KernelMismatch with the kernel's own rows)
+    monkeypatch.setenv("NOC_KERNEL", "python")
     acceleration = kinds.CouplingRows.acceleration
     monkeypatch.setattr(kinds.CouplingRows, "acceleration",
                         lambda self, *args: acceleration(self, *args) + 1e-4)

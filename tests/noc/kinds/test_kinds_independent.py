@@ -134,6 +134,9 @@ def _fails(qa, dqa, ddqa, good):
 
 
 def test_a_planted_wrong_row_fails_the_comparison(monkeypatch):
+    # the fault is planted in the Python rows: this checks the Python path on its own
+    # (compare mode would report it as a KernelMismatch with the kernel's own rows)
+    monkeypatch.setenv("NOC_KERNEL", "python")
     qa, dqa, ddqa = samples()
     good = noc.inverse_dynamics(mm.built("revolute")[1], qa, dqa, ddqa)
     assert not _fails(qa, dqa, ddqa, good)
@@ -171,6 +174,9 @@ def test_verify_checks_every_kind_on_its_in_tree_form(kind):
 
 
 def test_verify_catches_a_planted_wrong_row(monkeypatch):
+    # the fault is planted in the Python rows: this checks the Python path on its own
+    # (compare mode would report it as a KernelMismatch with the kernel's own rows)
+    monkeypatch.setenv("NOC_KERNEL", "python")
     a, _ = mm.built("universal")
     qa, dqa, ddqa = samples()
     acceleration = kinds.KindRows.acceleration
