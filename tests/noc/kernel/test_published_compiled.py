@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 import noc
-from noc.compiled import loader
 from noc.compiled import inverse as compiled_inverse
+from noc.compiled import loader
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "published"))
 import test_closure_kinds as tck  # noqa: E402
