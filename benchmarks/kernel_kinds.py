@@ -52,8 +52,8 @@ def main(argv=None) -> int:
         sample = (qa[500], dqa[500], ddqa[500])
         for label, args_, n in (("one sample", sample, 1),
                                 ("motion of 1000, per sample", (qa, dqa, ddqa), len(qa))):
-            def fn(a=args_):
-                return noc.inverse_dynamics(chain, *a)
+            def fn(a=args_, c=chain):
+                return noc.inverse_dynamics(c, *a)
 
             gap = both_paths(fn)
             for path in ("compiled", "python"):

@@ -6,8 +6,9 @@
 // and the errors; whatever the Python path would not accept at once, the kernel hands back by
 // throwing KernelFallback, and the call then reruns on the Python path.
 //
-// Files: rows.cpp (the closure rows: residual, Phi, acceleration), completion.cpp (Newton and
-// the tracking of noc.model.tracking), inverse.cpp (the complement and inverse dynamics),
+// Files: rows.cpp and rows_kinds.cpp (the closure rows of every kind and of the couplings:
+// residual, Phi, acceleration), completion.cpp (Newton and the tracking of
+// noc.model.tracking), inverse.cpp (the complement and inverse dynamics),
 // module.cpp (the Boost.Python bindings). Further algorithms add their own .cpp file, their
 // members in their own section of ChainKernel below, and their .def lines in module.cpp.
 #pragma once
@@ -60,9 +61,11 @@ inline SE3 placement(const MatrixXd &M, Index row) {
   return SE3(M.block<3, 3>(row, 0), M.block<3, 1>(row, 3));
 }
 
-// The closure rows of a chain, in the order of chain.closures and with the public sign
-// conventions of noc.model.equations and noc.model.kinds. ``spec`` is the tuple that
-// noc.dynamics.compiled.rows_spec builds from the chain.
+// The closure rows of a chain, in the order of chain.closures and in the local convention of
+// ClosedChain._evaluate (noc.model.equations: a point's or a weld's rows in c1 with the sign
+// p2 - p1, the other kinds' local rows of noc.model.kinds, a coupling's row as it is; the
+// public rows are these times the orthogonal row map W). ``spec`` is the tuple that
+// noc.compiled.rows.rows_spec builds from the chain.
 struct ClosureRows {
   ClosureRows(const Model &model, const bp::tuple &spec);
   Index size() const { return nc; }
@@ -111,6 +114,13 @@ struct ClosureRows {
   Eigen::Matrix<double, 6, Eigen::Dynamic> J1_, J2_;  // the frames' Jacobians (LWA)
   Eigen::Matrix<double, 3, Eigen::Dynamic> lin_, ang_;
 };
+
+struct ChainKernel;
+// The closure rows alone, for the tests (rows_kinds.cpp; sizes checked): (r (nc,), Phi (nc, nv))
+// at a normalized q (nq,), and Phi ddq + gamma (nc,) at (q, dq, ddq).
+bp::tuple closure_rows(ChainKernel &kernel, const VectorXd &q);
+VectorXd closure_accelerations(ChainKernel &kernel, const VectorXd &q, const VectorXd &dq,
+                               const VectorXd &ddq);
 
 struct ChainKernel {
   // model: the chain's pin.Model (referenced, not copied); rows: see ClosureRows;

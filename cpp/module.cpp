@@ -56,6 +56,10 @@ BOOST_PYTHON_MODULE(_kernel) {
       .def("closes", &ChainKernel::closes)
       .def("last_q", &ChainKernel::last_q);
 
+  // --- the closure rows alone, for the tests (rows_kinds.cpp) ---
+  kernel.def("closure_rows", &closure_rows)
+      .def("closure_accelerations", &closure_accelerations);
+
   // --- forward dynamics and the joint-space model (forward.cpp) ---
 
   // --- idle coordinates and redundant actuation (hybrid.cpp) ---

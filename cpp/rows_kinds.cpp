@@ -10,6 +10,8 @@
 #include "kernel.hpp"
 
 #include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
 #include <pinocchio/spatial/skew.hpp>
 
 namespace noc_kernel {
@@ -171,6 +173,29 @@ void ClosureRows::acceleration_kinds(const Model &model, const Data &data, const
     }
     e[c.row] = out;
   }
+}
+
+// The rows as the kernel computes them, on its own data (the tests compare them with the
+// Python rows); a vector of another size is refused (it would be read past its end).
+bp::tuple closure_rows(ChainKernel &kernel, const VectorXd &q) {
+  const Model &model = kernel.model;
+  if (q.size() != model.nq) throw std::invalid_argument("q must have shape (nq,)");
+  VectorXd r(kernel.rows.size());
+  MatrixXd P(kernel.rows.size(), model.nv);
+  pinocchio::computeJointJacobians(model, kernel.data, q);
+  kernel.rows.evaluate(model, kernel.data, q, r, P);
+  return bp::make_tuple(r, P);
+}
+
+VectorXd closure_accelerations(ChainKernel &kernel, const VectorXd &q, const VectorXd &dq,
+                               const VectorXd &ddq) {
+  const Model &model = kernel.model;
+  if (q.size() != model.nq || dq.size() != model.nv || ddq.size() != model.nv)
+    throw std::invalid_argument("q, dq, ddq must have shapes (nq,), (nv,), (nv,)");
+  VectorXd e(kernel.rows.size());
+  pinocchio::forwardKinematics(model, kernel.data, q, dq, ddq);
+  kernel.rows.acceleration(model, kernel.data, q, dq, ddq, e);
+  return e;
 }
 
 }  // namespace noc_kernel

@@ -123,19 +123,6 @@ def test_a_motion_is_the_python_result(monkeypatch, named):
     assert close(py, cc), (name, np.abs(py - cc).max())
 
 
-def test_the_kernels_rows_are_the_python_rows(named):
-    """The closure rows of the kernel (its Newton's fixed point and its L) are the chain's:
-    the kernel accepts the chain's own closed configurations as closed, and no other."""
-    name, chain = named
-    module = loader._load()[0]
-    kernel = chains.kernel_of(module, chain)
-    s = noc.State.from_actuated(chain, *(x[-1] for x in samples(name)))
-    assert kernel.closes(s.q)
-    off = s.q.copy()
-    off[-1] += 1e-6  # a passive joint of the last chain moved: the loops open
-    assert not kernel.closes(off)
-
-
 @pytest.mark.parametrize("kind", NEW)
 def test_compiled_forces_drive_the_in_tree_twin(monkeypatch, kind):
     """The independent route: constraintDynamics on the cut joint put in the tree."""
@@ -179,6 +166,82 @@ def test_compiled_couplings_pass_the_kkt_check(monkeypatch, name):
     assert noc.check_constraint_dynamics(chain, qa, dqa, ddqa, tau_a=tau).ok(1e-9)
     assert not noc.check_constraint_dynamics(chain, qa, dqa, ddqa,
                                              tau_a=tau * (1 + 1e-7)).ok(1e-9)
+
+
+def _state(name, chain):
+    """A closed state (q, dq, ddq) of the chain's motion, and an open q near it."""
+    s = noc.State.from_actuated(chain, *(x[-2] for x in samples(name)))
+    q_open = pin.integrate(chain.model, s.q, 1e-3 * np.linspace(1.0, -1.0, chain.nv))
+    return s, q_open
+
+
+def _python_accelerations(chain, q, dq, ddq):
+    """Phi ddq + gamma in the local rows of ClosedChain._evaluate, by the Python path."""
+    model = chain.model
+    data = model.createData()
+    pin.forwardKinematics(model, data, q, dq, ddq)
+    e = np.empty(chain.nc)
+    for cm, cd, rows, _ in chain._anchors:
+        cm.calc(model, data, cd)
+        e[rows] = cd.constraint_acceleration_error
+    chain._accelerations(data, q, dq, ddq, e)
+    return e
+
+
+def test_the_kernels_rows_are_the_python_rows(named):
+    """The kernel's residual, Phi and Phi ddq + gamma equal ClosedChain._evaluate's and the
+    Python accelerations (closed and open configurations), to rounding."""
+    name, chain = named
+    kernel = chains.kernel_of(loader._load()[0], chain)
+    s, q_open = _state(name, chain)
+    for q in (s.q, q_open):
+        r, P = kernel.closure_rows(q)
+        r_py, P_py = chain._evaluate(q, chain.model.createData())
+        assert np.abs(r - r_py).max() <= 1e-13 * max(1.0, np.abs(r_py).max()), name
+        assert np.abs(P - P_py).max() <= 1e-13 * np.abs(P_py).max(), name
+        e = kernel.closure_accelerations(q, s.dq, s.ddq)
+        e_py = _python_accelerations(chain, q, s.dq, s.ddq)
+        assert np.abs(e - e_py).max() <= 1e-12 * max(1.0, np.abs(e_py).max()), name
+    assert np.linalg.norm(kernel.closure_rows(s.q)[0]) <= chain.tol
+    assert np.linalg.norm(kernel.closure_rows(q_open)[0]) > 1e-6
+
+
+def test_the_kernels_phi_and_acceleration_are_the_derivatives_of_its_residual(named):
+    """Independently of the Python rows: central differences of the kernel's own residual,
+    along each velocity direction (Phi) and along the curve q(t) = q + dq t + ddq t^2 / 2
+    (Phi ddq + gamma; these chains are revolutes only, so the curve is exact)."""
+    name, chain = named
+    kernel = chains.kernel_of(loader._load()[0], chain)
+    s, q_open = _state(name, chain)
+    model = chain.model
+    assert model.nq == model.nv  # revolutes only: q(t) below is the curve itself
+    for q in (s.q, q_open):
+        P = kernel.closure_rows(q)[1]
+        h = 1e-6
+        fd = np.column_stack([
+            (kernel.closure_rows(q + h * e)[0] - kernel.closure_rows(q - h * e)[0]) / (2 * h)
+            for e in np.eye(model.nv)])
+        assert np.abs(fd - P).max() <= 1e-7 * max(1.0, np.abs(P).max()), name
+        h = 1e-4
+
+        def r(t, q=q):
+            return kernel.closure_rows(q + s.dq * t + s.ddq * t * t / 2)[0]
+
+        fd2 = (r(h) - 2 * r(0.0) + r(-h)) / (h * h)
+        e = kernel.closure_accelerations(q, s.dq, s.ddq)
+        assert np.abs(fd2 - e).max() <= 1e-5 * max(1.0, np.abs(e).max()), name
+
+
+def test_the_rows_refuse_vectors_of_another_size():
+    chain = kind_chain("universal")
+    kernel = chains.kernel_of(loader._load()[0], chain)
+    q, v = chain.q_reference, np.zeros(chain.nv)
+    with pytest.raises(ValueError, match="shape"):
+        kernel.closure_rows(q[:-1])
+    with pytest.raises(ValueError, match="shape"):
+        kernel.closure_accelerations(q, v[:-1], v)
+    with pytest.raises(ValueError, match="shape"):
+        kernel.closure_accelerations(q, v, np.zeros(chain.nv + 1))
 
 
 # ------------------------------------------------------------------ planted faults
