@@ -13,6 +13,7 @@ compare mode; a bad spec is refused at the boundary (never a crash).
 import sys
 from pathlib import Path
 
+import fourbar  # tests/ is on the path (tests/conftest.py)
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -242,6 +243,27 @@ def test_the_rows_refuse_vectors_of_another_size():
         kernel.closure_accelerations(q, v[:-1], v)
     with pytest.raises(ValueError, match="shape"):
         kernel.closure_accelerations(q, v, np.zeros(chain.nv + 1))
+
+
+@pytest.mark.parametrize("kind", ["revolute", "cylindrical"])
+def test_redundant_rows_of_a_kind_run_compiled(monkeypatch, kind):
+    """The planar four-bar closed by a revolute (5 rows) or a cylindrical (4 rows) closure
+    about its joints' axis: rows that vanish identically, 2 passive velocities (the kernel's
+    normal equations), from a guess; both paths, and the twin's constraintDynamics."""
+    chain = noc.ClosedChain(fourbar.model(), [noc.Closure("loop_1_point_1", "loop_1_point_2",
+                                                          kind, axis=(0.0, 1.0, 0.0))],
+                            ["crank"])
+    guess = fourbar.guess(0.3)
+    t = np.linspace(0.0, 1.0, 30)[:, None]
+    qa, dqa, ddqa = 0.3 + 0.2 * np.sin(2 * t), 0.4 * np.cos(2 * t), -0.8 * np.sin(2 * t)
+    noc.inverse_dynamics(chain, qa[0], dqa[0], ddqa[0], q_guess=guess)  # mobility counted
+    assert chain.nc > len(chain.idx_u) == 2
+    py, cc = both(monkeypatch, chain, qa[7], dqa[7], ddqa[7], q_guess=guess)
+    assert close(py, cc), (py, cc)
+    py, cc = both(monkeypatch, chain, qa, dqa, ddqa, q_guess=guess)
+    assert close(py, cc), np.abs(py - cc).max()
+    monkeypatch.setenv("NOC_KERNEL", "python")
+    assert noc.check_constraint_dynamics(chain, qa, dqa, ddqa, q_guess=guess, tau_a=cc).ok(1e-9)
 
 
 # ------------------------------------------------------------------ planted faults
