@@ -17,30 +17,14 @@ import numpy as np
 import pytest
 
 import noc
-from noc.compiled import inverse as compiled_inverse
-from noc.compiled import loader
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "published"))
 import test_closure_kinds as tck  # noqa: E402
 import test_example_parallel_robots as tepr  # noqa: E402
 from _files import load, smooth_motion  # noqa: E402
+from kind_chains import needs_kernel, spied  # noqa: E402
 
-pytestmark = pytest.mark.skipif(loader._load()[0] is None,
-                                reason="noc._kernel is not built here (pip install .)")
-
-
-def spied(monkeypatch):
-    """The list to which each call of inverse_fast appends whether the kernel ran."""
-    calls = []
-    real = compiled_inverse.inverse_fast
-
-    def spy(*a):
-        out = real(*a)
-        calls.append(out is not None)
-        return out
-
-    monkeypatch.setattr("noc.dynamics.inverse.inverse_fast", spy)
-    return calls
+pytestmark = needs_kernel
 
 
 @pytest.mark.parametrize("kind", sorted(tck.KINDS))
