@@ -96,18 +96,22 @@ void ClosureRows::evaluate_kinds(const Model &model, Data &data, const VectorXd 
     pinocchio::getFrameJacobian(model, data, k.j1, k.M1, kLWA, J1_);
     pinocchio::getFrameJacobian(model, data, k.j2, k.M2, kLWA, J2_);
     const Eigen::Vector3d dp = o2.translation() - o1.translation();
+    // J2_ becomes J2 - J1 in place: the products below then need no temporary (no heap)
+    J2_.topRows<3>() -= J1_.topRows<3>();
     if (k.distance) {
       const double dist = dp.norm();
       r[k.row] = k.length - dist;
-      P.row(k.row) = -(dp / dist).transpose() * (J2_.topRows<3>() - J1_.topRows<3>());
+      P.row(k.row).noalias() = (-dp / dist).transpose() * J2_.topRows<3>();
       continue;
     }
+    J2_.bottomRows<3>() -= J1_.bottomRows<3>();
     const Eigen::Matrix3d R1t = o1.rotation().transpose();
     const Eigen::Matrix3d R = R1t * o2.rotation();
     const Eigen::Vector3d d = R1t * dp;
-    lin_.noalias() = R1t * (J2_.topRows<3>() - J1_.topRows<3>());
-    lin_.noalias() += pinocchio::skew(d) * (R1t * J1_.bottomRows<3>());
-    ang_.noalias() = R1t * (J2_.bottomRows<3>() - J1_.bottomRows<3>());
+    const Eigen::Matrix3d dR1t = pinocchio::skew(d) * R1t;
+    lin_.noalias() = R1t * J2_.topRows<3>();
+    lin_.noalias() += dR1t * J1_.bottomRows<3>();
+    ang_.noalias() = R1t * J2_.bottomRows<3>();
     const Index nt = k.T.rows();
     for (Index i = 0; i < nt; ++i) {
       r[k.row + i] = k.T.row(i).dot(d);
