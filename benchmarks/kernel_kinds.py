@@ -47,8 +47,6 @@ def main(argv=None) -> int:
         os.environ["NOC_KERNEL"] = "python"
         res = noc.inverse_dynamics_result(twin, qa[500], dqa[500], ddqa[500])
         call, _, _ = yardstick(twin, res.q, res.dq, res.tau_a)
-        stick = timed(call, number=2000, repeat=reps)["median"]
-        print(f"{kind}: constraintDynamics on the twin {stick * 1e6:.2f} us")
         sample = (qa[500], dqa[500], ddqa[500])
         for label, args_, n in (("one sample", sample, 1),
                                 ("motion of 1000, per sample", (qa, dqa, ddqa), len(qa))):
@@ -58,9 +56,12 @@ def main(argv=None) -> int:
             gap = both_paths(fn)
             for path in ("compiled", "python"):
                 os.environ["NOC_KERNEL"] = path
+                # the yardstick timed right before each row: the machine's load drifts
+                stick = timed(call, number=2000, repeat=reps)["median"]
                 per = timed(fn, number=max(1, number // n), repeat=reps)["median"] / n
-                print(f"  {label:28s} {path:8s} {per * 1e6:9.2f} us  {per / stick:7.2f}x  "
-                      f"(paths differ by {gap:.1e})")
+                print(f"  {kind:9s} {label:28s} {path:8s} {per * 1e6:9.2f} us  "
+                      f"{per / stick:7.2f}x  (constraintDynamics {stick * 1e6:.2f} us on "
+                      f"the twin; paths differ by {gap:.1e})")
     return 0
 
 

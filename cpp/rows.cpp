@@ -22,8 +22,11 @@ ClosureRows::ClosureRows(const Model &model, const bp::tuple &spec) {
     throw std::invalid_argument("the closure rows' spec has the wrong shapes");
   Index row = 0;
   for (Index k = 0; k < K; ++k) {
-    const int code = static_cast<int>(closures(k, 0));
-    const double jj1 = closures(k, 1), jj2 = closures(k, 2);
+    const double kind = closures(k, 0), jj1 = closures(k, 1), jj2 = closures(k, 2);
+    // checked as doubles: a cast of a NaN or of a value out of range is undefined
+    if (!(kind == 0.0 || kind == 1.0 || kind == 2.0 || kind == 3.0))
+      throw std::invalid_argument("an unknown closure kind code");
+    const int code = static_cast<int>(kind);
     if (!(jj1 >= 0 && jj1 < model.njoints && jj2 >= 0 && jj2 < model.njoints))
       throw std::invalid_argument("a closure's joint is not in the model");
     const auto j1 = static_cast<pinocchio::JointIndex>(jj1);
@@ -36,7 +39,6 @@ ClosureRows::ClosureRows(const Model &model, const bp::tuple &spec) {
                        : add_coupling(model, row, extra);
       continue;
     }
-    if (code != 0 && code != 1) throw std::invalid_argument("an unknown closure kind code");
     if (code == 1) {
       welds.emplace_back(model, j1, M1, j2, M2);
       weld_rows.push_back(row);

@@ -171,6 +171,17 @@ def test_a_coupling_index_outside_q_is_refused_not_a_crash(index, value):
         module.ChainKernel(chain.model, (closures, placements, bad), *_kernel_args(chain))
 
 
+@pytest.mark.parametrize("code", [7.0, -1.0, np.nan, 2.5])
+def test_an_unknown_kind_code_is_refused_not_a_crash(code):
+    module = loader._load()[0]
+    chain = kind_chain("planar")
+    closures, placements, extras = compiled_rows.rows_spec(chain)
+    closures = closures.copy()
+    closures[0, 0] = code
+    with pytest.raises(ValueError, match="unknown closure kind code"):
+        module.ChainKernel(chain.model, (closures, placements, extras), *_kernel_args(chain))
+
+
 def test_a_joint_outside_the_model_is_refused_not_a_crash():
     module = loader._load()[0]
     chain = kind_chain("planar")
