@@ -6,8 +6,9 @@
 // and the errors; whatever the Python path would not accept at once, the kernel hands back by
 // throwing KernelFallback, and the call then reruns on the Python path.
 //
-// Files: rows.cpp (the closure rows: residual, Phi, acceleration), completion.cpp (Newton and
-// the tracking of noc.model.tracking), inverse.cpp (the complement and inverse dynamics),
+// Files: rows.cpp and rows_kinds.cpp (the closure rows of every kind and of the couplings:
+// residual, Phi, acceleration), completion.cpp (Newton and the tracking of
+// noc.model.tracking), inverse.cpp (the complement and inverse dynamics),
 // module.cpp (the Boost.Python bindings). Further algorithms add their own .cpp file, their
 // members in their own section of ChainKernel below, and their .def lines in module.cpp.
 #pragma once
@@ -60,9 +61,11 @@ inline SE3 placement(const MatrixXd &M, Index row) {
   return SE3(M.block<3, 3>(row, 0), M.block<3, 1>(row, 3));
 }
 
-// The closure rows of a chain, in the order of chain.closures and with the public sign
-// conventions of noc.model.equations and noc.model.kinds. ``spec`` is the tuple that
-// noc.dynamics.compiled.rows_spec builds from the chain.
+// The closure rows of a chain, in the order of chain.closures and in the local convention of
+// ClosedChain._evaluate (noc.model.equations: a point's or a weld's rows in c1 with the sign
+// p2 - p1, the other kinds' local rows of noc.model.kinds, a coupling's row as it is; the
+// public rows are these times the orthogonal row map W). ``spec`` is the tuple that
+// noc.compiled.rows.rows_spec builds from the chain.
 struct ClosureRows {
   ClosureRows(const Model &model, const bp::tuple &spec);
   Index size() const { return nc; }
@@ -79,7 +82,45 @@ struct ClosureRows {
   std::vector<pinocchio::FrameAnchorConstraintData> weld_datas;
   std::vector<Index> point_rows, weld_rows;
   // --- the other kinds and the couplings (rows.cpp) ---
+  // A closure of kind revolute, prismatic, cylindrical, universal, planar or distance
+  // (noc.model.kinds.KindRows): translation rows t . d (T, in c1) and rotation rows
+  // n . (R b) (N in c1, B in c2), or the distance row L - |p2 - p1|; local rows.
+  struct Kind {
+    pinocchio::JointIndex j1, j2;
+    SE3 M1, M2;
+    Index row;
+    MatrixXd T, N, B;  // (k, 3), (m, 3), (m, 3)
+    bool distance;
+    double length;
+  };
+  // A joint coupling (noc.model.kinds.CouplingRows): q1 - offset1 - poly(q2 - offset2), with
+  // the polynomial's coefficients and those of its two derivatives (ascending powers);
+  // iq2 = iv2 = -1 without joint2.
+  struct Coupling {
+    Index row, iq1, iv1, iq2, iv2;
+    double offset1, offset2;
+    VectorXd c, dc, ddc;
+  };
+  // Each keeps its closure from rows_spec's extras and returns its number of rows.
+  Index add_kind(const Model &model, pinocchio::JointIndex j1, const SE3 &M1,
+                 pinocchio::JointIndex j2, const SE3 &M2, Index row, const bp::tuple &extra);
+  Index add_coupling(const Model &model, Index row, const bp::tuple &extra);
+  void evaluate_kinds(const Model &model, Data &data, const VectorXd &q, VectorXd &r,
+                      MatrixXd &P);
+  void acceleration_kinds(const Model &model, const Data &data, const VectorXd &q,
+                          const VectorXd &dq, const VectorXd &ddq, VectorXd &e) const;
+  std::vector<Kind> kinds;
+  std::vector<Coupling> couplings;
+  Eigen::Matrix<double, 6, Eigen::Dynamic> J1_, J2_;  // the frames' Jacobians (LWA)
+  Eigen::Matrix<double, 3, Eigen::Dynamic> lin_, ang_;
 };
+
+struct ChainKernel;
+// The closure rows alone, for the tests (rows_kinds.cpp; sizes checked): (r (nc,), Phi (nc, nv))
+// at a normalized q (nq,), and Phi ddq + gamma (nc,) at (q, dq, ddq).
+bp::tuple closure_rows(ChainKernel &kernel, const VectorXd &q);
+VectorXd closure_accelerations(ChainKernel &kernel, const VectorXd &q, const VectorXd &dq,
+                               const VectorXd &ddq);
 
 struct ChainKernel {
   // model: the chain's pin.Model (referenced, not copied); rows: see ClosureRows;

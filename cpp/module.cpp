@@ -56,6 +56,10 @@ BOOST_PYTHON_MODULE(_kernel) {
       .def("closes", &ChainKernel::closes)
       .def("last_q", &ChainKernel::last_q);
 
+  // --- the closure rows alone, for the tests (rows_kinds.cpp) ---
+  kernel.def("closure_rows", &closure_rows)
+      .def("closure_accelerations", &closure_accelerations);
+
   // --- forward dynamics and the joint-space model (forward.cpp) ---
   kernel.def("dynamics_closed", &ChainKernel::dynamics_closed)
       .def("dynamics_closed_batch", &ChainKernel::dynamics_closed_batch)
