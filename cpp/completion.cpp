@@ -21,6 +21,7 @@ void ChainKernel::split(const MatrixXd &P) {
 
 // The sign of det of the block of Phi_u that decides the mode (tracking.signature).
 int ChainKernel::signature(const MatrixXd &P) {
+  if (ni_) return idle_signature(P);  // idle coordinates: the reduced block (hybrid.cpp)
   for (Eigen::Index i = 0; i < nu_; ++i)
     for (Eigen::Index j = 0; j < nu_; ++j)
       Pm_(i, j) = P(mode_rows_[static_cast<size_t>(i)], iu_[static_cast<size_t>(j)]);
@@ -31,6 +32,7 @@ int ChainKernel::signature(const MatrixXd &P) {
 
 // X = Phi_u^-1 Phi_a at P; false where Phi_u is singular (no prediction).
 bool ChainKernel::tangent(const MatrixXd &P) {
+  if (ni_) return idle_tangent(P);  // idle coordinates: minimum-norm (hybrid.cpp)
   split(P);
   if (nc_ == nu_) {
     Eigen::FullPivLU<MatrixXd> lu(Pu_);
@@ -87,6 +89,7 @@ bool ChainKernel::newton(const VectorXd &qa, VectorXd &q) {
 // (noc._linalg.least_squares without its SVD fallback).
 void ChainKernel::step_into(VectorXd &dv) {
   split(P_);
+  if (ni_) return idle_step(dv);  // idle coordinates: minimum-norm (hybrid.cpp)
   VectorXd x = nc_ == nu_ ? VectorXd(Pu_.partialPivLu().solve(r_))
                           : VectorXd((Pu_.transpose() * Pu_).partialPivLu().solve(
                                 Pu_.transpose() * r_));

@@ -84,10 +84,12 @@ struct ClosureRows {
 struct ChainKernel {
   // model: the chain's pin.Model (referenced, not copied); rows: see ClosureRows;
   // idx_a, idx_u: velocity indices; idx_qa: configuration indices of the actuated joints;
-  // mode_rows: the rows of Phi whose block of Phi_u decides the mode (tracking.signature).
+  // mode_rows: the rows of Phi whose block of Phi_u decides the mode (tracking.signature);
+  // hybrid: the idle coordinates (setup_hybrid), empty without.
   ChainKernel(bp::object model, const bp::tuple &rows, const VectorXd &idx_a,
               const VectorXd &idx_u, const VectorXd &idx_qa, const VectorXd &mode_rows,
-              double tol, int max_iter, double near_singular);
+              double tol, int max_iter, double near_singular,
+              const bp::tuple &hybrid = bp::tuple());
 
   Index nq() const { return model.nq; }
 
@@ -137,6 +139,23 @@ struct ChainKernel {
   // --- forward dynamics and the joint-space model (forward.cpp) ---
 
   // --- idle coordinates and redundant actuation (hybrid.cpp) ---
+  // With ni_ > 0 (idle spins), Phi_u has rank rank_ = nu - ni: the completion's signature,
+  // tangent and Newton step are the minimum-norm ones of noc.model.idle (hooks in
+  // completion.cpp), and hybrid_at replaces inverse_at.
+  void setup_hybrid(const bp::tuple &hybrid);
+  int idle_signature(const MatrixXd &P);
+  bool idle_tangent(const MatrixXd &P);
+  void idle_step(VectorXd &dv);      // Pu_, r_ of the pass at hand
+  void idle_factor();                // inv_ (truncated pseudo-inverse), X_, N_ at P_
+  void idle_particular(const VectorXd &ddqa);
+  void hybrid_at(const VectorXd &dqa, const VectorXd &ddqa, const VectorXd &dqi, bool given,
+                 Eigen::Ref<VectorXd> tau);
+  MatrixXd hybrid_motion(const VectorXd &q0, const MatrixXd &QA, const MatrixXd &DQA,
+                         const MatrixXd &DDQA, const MatrixXd &DQI, bool given, bool first);
+  VectorXd hybrid_from(const VectorXd &q0, const VectorXd &qa, const VectorXd &dqa,
+                       const VectorXd &ddqa, const VectorXd &dqi, bool given, bool first);
+  Index ni_ = 0, rank_ = 0;
+  MatrixXd Qref_, Nref_, N_, Nprev_;  // Q_ref (nu, rank), N_ref, N, previous N (nv, ni)
 
   // --- method noc, the regressor and the threads (noc_method.cpp, regressor.cpp) ---
 

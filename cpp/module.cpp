@@ -6,7 +6,7 @@ namespace noc_kernel {
 ChainKernel::ChainKernel(bp::object model_, const bp::tuple &rows_, const VectorXd &idx_a,
                          const VectorXd &idx_u, const VectorXd &idx_qa,
                          const VectorXd &mode_rows, double tol, int max_iter,
-                         double near_singular)
+                         double near_singular, const bp::tuple &hybrid)
     : model_obj(model_), model(bp::extract<const Model &>(model_obj)()), data(model),
       rows(model, rows_), ia_(indices(idx_a)), iu_(indices(idx_u)), iqa_(indices(idx_qa)),
       mode_rows_(indices(mode_rows)), tol_(tol), max_iter_(max_iter), near_(near_singular) {
@@ -14,10 +14,12 @@ ChainKernel::ChainKernel(bp::object model_, const bp::tuple &rows_, const Vector
   na_ = static_cast<Index>(ia_.size());
   nu_ = static_cast<Index>(iu_.size());
   nc_ = rows.size();
-  if (nc_ < nu_ || static_cast<Index>(mode_rows_.size()) != nu_)
+  if (bp::len(hybrid)) setup_hybrid(hybrid);  // ni_ idle coordinates: the mode block is smaller
+  const Index modes = nu_ - ni_;
+  if (nc_ < modes || static_cast<Index>(mode_rows_.size()) != modes)
     throw std::invalid_argument(
         "the kernel needs at least as many closure rows as passive velocities");
-  Pm_.resize(nu_, nu_);
+  Pm_.resize(modes, modes);
   r_.resize(nc_); r_new_.resize(nc_);
   P_.resize(nc_, nv_); P_new_.resize(nc_, nv_);
   Pu_.resize(nc_, nu_); Pa_.resize(nc_, na_); inv_.resize(nu_, nc_); X_.resize(nu_, na_);
@@ -46,7 +48,8 @@ BOOST_PYTHON_MODULE(_kernel) {
       "ChainKernel",
       "The compiled closed-chain dynamics of one chain (see noc.dynamics.compiled).",
       bp::init<bp::object, const bp::tuple &, const VectorXd &, const VectorXd &,
-               const VectorXd &, const VectorXd &, double, int, double>());
+               const VectorXd &, const VectorXd &, double, int, double,
+               bp::optional<const bp::tuple &>>());
   // --- completion and inverse dynamics ---
   kernel.def("inverse_closed", &ChainKernel::inverse_closed)
       .def("inverse_closed_batch", &ChainKernel::inverse_closed_batch)
@@ -59,6 +62,8 @@ BOOST_PYTHON_MODULE(_kernel) {
   // --- forward dynamics and the joint-space model (forward.cpp) ---
 
   // --- idle coordinates and redundant actuation (hybrid.cpp) ---
+  kernel.def("hybrid_motion", &ChainKernel::hybrid_motion)
+      .def("hybrid_from", &ChainKernel::hybrid_from);
 
   // --- method noc, the regressor and the threads (noc_method.cpp, regressor.cpp) ---
 

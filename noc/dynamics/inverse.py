@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..compiled import agree, comparing
+from ..compiled.hybrid import inverse_hybrid
 from ..compiled.inverse import inverse_fast
 from ..model.chain import ClosedChain
 from ..model.tracking import signature
@@ -208,7 +209,11 @@ def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: 
         chain, {"qa": qa, "dqa": dqa, "ddqa": ddqa}, q_guess, method, friction)
     general = () if dq_idle is None and actuator_weights is None else \
         general_inputs(chain, len(qa_b), dq_idle, actuator_weights)
-    if method == "fast" and fric is None and not general:  # the compiled kernel, if it runs
+    if method == "fast" and fric is None and chain._idle is not None:  # idle coordinates
+        fast = inverse_hybrid(chain, qa_b, dqa_b, ddqa_b, guess, single, *(general or ()))
+        if fast is not None and not comparing():
+            return fast
+    elif method == "fast" and fric is None and not general:  # the compiled kernel, if it runs
         fast = inverse_fast(chain, qa_b, dqa_b, ddqa_b, guess, single)
         if fast is not None and not comparing():
             return fast

@@ -1,0 +1,256 @@
+"""Idle coordinates on the compiled kernel (issue 26, hybrid): both paths, and independent judges.
+
+The chains with idle spins (the five-bar with a ball-ended rod and the Delta-like robot of
+idle_chains.py, the Delta and the knee of tests/noc/fixtures/mechanisms) run
+``noc.inverse_dynamics`` on the kernel (``cpp/hybrid.cpp``): one sample, a motion, with and
+without ``q_guess`` and ``dq_idle``, equal to the Python path to 1e-10 relative while a spy
+asserts that the kernel did not hand the call back. The compiled forces are then judged by
+Pinocchio's constraintDynamics, which shares no code with either path. Planted faults: a
+kernel 1e-9 off is caught by NOC_KERNEL=compare, a kernel on masses 0.1 % off by the
+comparison, and what the kernel hands back (a motion out of the workspace) gives the Python
+path's error.
+"""
+
+import sys
+from pathlib import Path
+
+import idle_chains as ic
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import noc
+from noc.compiled import hybrid as compiled_hybrid
+from noc.compiled import loader
+
+MECHANISMS = Path(__file__).resolve().parents[1] / "fixtures" / "mechanisms"
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "published"))
+
+needs_kernel = pytest.mark.skipif(loader._load()[0] is None,
+                                  reason="noc._kernel is not built here (pip install .)")
+
+
+def _mechanism(name):
+    folder = MECHANISMS / name
+    return noc.chain_from_urdf(str(folder / "robot.urdf"), closures=str(folder / "robot.yaml"))
+
+
+CHAINS = {
+    "fivebar_rod": ic.fivebar_rod_chain,
+    "delta_like": ic.delta_chain,
+    "delta": lambda: _mechanism("delta"),
+    "knee": lambda: _mechanism("knee"),
+}
+
+
+@pytest.fixture(scope="module", params=sorted(CHAINS))
+def chain(request):
+    c = CHAINS[request.param]()
+    c.dof  # noqa: B018 (counts the mobility, as the first call of any function does)
+    assert c.idle and not c.internal_forces
+    return c
+
+
+def motion(chain, n, amp=0.05):
+    """A smooth motion of n samples about the reference, (n, na) each."""
+    t = np.linspace(0.0, 1.0, n)[:, None]
+    k = np.arange(1, chain.na + 1)[None, :]
+    qa = chain.qa_of(chain.q_reference) + amp * np.sin(k * t)
+    return qa, amp * k * np.cos(k * t), -amp * k**2 * np.sin(k * t)
+
+
+def both(monkeypatch, chain, *args, **kw):
+    """tau by the Python path and by the compiled path (which must not hand back)."""
+    monkeypatch.setenv("NOC_KERNEL", "python")
+    py = noc.inverse_dynamics(chain, *args, **kw)
+    monkeypatch.setenv("NOC_KERNEL", "compiled")
+    calls = []
+    real = compiled_hybrid.inverse_hybrid
+
+    def spy(*a, **k):
+        out = real(*a, **k)
+        calls.append(out is not None)
+        return out
+
+    monkeypatch.setattr("noc.dynamics.inverse.inverse_hybrid", spy)
+    cc = noc.inverse_dynamics(chain, *args, **kw)
+    assert calls == [True], "the compiled path handed the call back"
+    return py, cc
+
+
+def close(a, b, rtol=1e-10):
+    scale = max(float(np.abs(a).max()), 1e-300)
+    return float(np.abs(a - b).max()) <= rtol * scale
+
+
+def constraint_dynamics(chain, q, dq, tau_a):
+    """ddq of pin.constraintDynamics under S^T tau_a with the chain's closures."""
+    from noc.verify import rigid_constraints
+
+    model = chain.model
+    cms, cds = rigid_constraints(chain)
+    data = model.createData()
+    pin.initConstraintDynamics(model, data, cms, cds)
+    tau = np.zeros(chain.nv)
+    tau[chain.idx_a] = tau_a
+    settings = pin.ProximalSettings(1e-14, 1e-12, 1e-10, 100)
+    return pin.constraintDynamics(model, data, q, dq, tau, cms, cds, settings)
+
+
+@needs_kernel
+@pytest.mark.parametrize("guessed", [False, True])
+def test_one_sample_is_the_python_result(monkeypatch, chain, guessed):
+    qa, dqa, ddqa = (x[3] for x in motion(chain, 5))
+    kw = {"q_guess": chain.q_reference} if guessed else {}
+    py, cc = both(monkeypatch, chain, qa, dqa, ddqa, **kw)
+    assert py.shape == cc.shape == (chain.na,)
+    assert close(py, cc), (py, cc)
+
+
+@needs_kernel
+@pytest.mark.parametrize("guessed", [False, True])
+def test_a_motion_is_the_python_result(monkeypatch, chain, guessed):
+    qa, dqa, ddqa = motion(chain, 40)
+    kw = {"q_guess": chain.q_reference} if guessed else {}
+    py, cc = both(monkeypatch, chain, qa, dqa, ddqa, **kw)
+    assert py.shape == cc.shape == (40, chain.na)
+    assert close(py, cc), np.abs(py - cc).max()
+
+
+@needs_kernel
+def test_given_idle_velocities_are_the_python_result(monkeypatch, chain):
+    qa, dqa, ddqa = motion(chain, 12)
+    ni = len(chain.idle)
+    one = np.linspace(0.5, -0.8, ni)
+    py, cc = both(monkeypatch, chain, qa, dqa, ddqa, dq_idle=one)
+    assert close(py, cc), np.abs(py - cc).max()
+    rows = np.outer(np.linspace(-1.0, 1.0, 12), np.linspace(0.2, 1.0, ni))
+    py_rows, cc_rows = both(monkeypatch, chain, qa, dqa, ddqa, dq_idle=rows)
+    assert close(py_rows, cc_rows), np.abs(py_rows - cc_rows).max()
+    py1, cc1 = both(monkeypatch, chain, qa[5], dqa[5], ddqa[5], dq_idle=one,
+                    actuator_weights=np.linspace(1.0, 2.0, chain.na))
+    assert close(py1, cc1)
+
+
+@needs_kernel
+def test_idle_velocities_change_the_compiled_forces(monkeypatch):
+    """The rod of the five-bar is not axisymmetric: its spin has a gyroscopic share."""
+    c = CHAINS["fivebar_rod"]()
+    qa, dqa, ddqa = motion(c, 6)
+    spin = both(monkeypatch, c, qa, dqa, ddqa, dq_idle=np.array([2.0]))[1]
+    zero = both(monkeypatch, c, qa, dqa, ddqa)[1]
+    assert np.abs(spin - zero).max() > 1e-3 * np.abs(zero).max()
+
+
+@needs_kernel
+def test_compiled_forces_drive_constraint_dynamics(monkeypatch, chain):
+    """The independent route: pin.constraintDynamics driven by the compiled forces."""
+    qa, dqa, ddqa = motion(chain, 8)
+    monkeypatch.setenv("NOC_KERNEL", "compiled")
+    tau = noc.inverse_dynamics(chain, qa, dqa, ddqa)
+    monkeypatch.setenv("NOC_KERNEL", "python")  # the check's own state by the other path
+    check = noc.check_constraint_dynamics(chain, qa, dqa, ddqa, tau_a=tau)
+    assert check.ok(1e-9), check
+    assert not noc.check_constraint_dynamics(chain, qa, dqa, ddqa,
+                                             tau_a=tau * (1 + 1e-6)).ok(1e-9)
+
+
+@needs_kernel
+def test_compiled_forces_with_idle_velocities_drive_constraint_dynamics(monkeypatch, chain):
+    """With dq_idle: constraintDynamics at the state's q, dq gives the state's ddq back."""
+    qa, dqa, ddqa = (x[4] for x in motion(chain, 8))
+    v = np.linspace(0.5, -0.8, len(chain.idle))
+    monkeypatch.setenv("NOC_KERNEL", "compiled")
+    tau = noc.inverse_dynamics(chain, qa, dqa, ddqa, dq_idle=v)
+    monkeypatch.setenv("NOC_KERNEL", "python")
+    res = noc.inverse_dynamics_result(chain, qa, dqa, ddqa, dq_idle=v)
+    ddq = constraint_dynamics(chain, res.q, res.dq, tau)
+    scale = max(1.0, float(np.abs(res.ddq).max()))
+    assert np.abs(ddq - res.ddq).max() <= 1e-9 * scale
+    wrong = constraint_dynamics(chain, res.q, res.dq, tau * (1 + 1e-6))
+    assert np.abs(wrong - res.ddq).max() > 1e-9 * scale
+
+
+@needs_kernel
+def test_compare_mode_catches_a_planted_wrong_kernel(monkeypatch, chain):
+    """NOC_KERNEL=compare (the suite's mode) raises on a kernel 1e-9 off, and passes it not."""
+    module = loader._load()[0]
+    qa, dqa, ddqa = motion(chain, 3)
+    monkeypatch.setenv("NOC_KERNEL", "compare")
+    monkeypatch.delitem(chain.__dict__, "_compiled_kernel", raising=False)
+    good = noc.inverse_dynamics(chain, qa, dqa, ddqa)  # the real kernel agrees
+    real = compiled_hybrid.hybrid_kernel_of(module, chain)
+
+    class Off:  # the real kernel, with every force moved by 1e-9 relative
+        def __getattr__(self, name):
+            attr = getattr(real, name)
+            if not name.startswith("hybrid"):
+                return attr
+            return lambda *a: np.asarray(attr(*a)) * (1.0 + 1e-9)
+
+    monkeypatch.setitem(chain.__dict__, "_compiled_kernel", (chain.model, Off()))
+    for kw in ({}, {"dq_idle": np.ones(len(chain.idle))}):
+        with pytest.raises(noc.KernelMismatch, match="tau_a differs"):
+            noc.inverse_dynamics(chain, qa, dqa, ddqa, **kw)
+        with pytest.raises(noc.KernelMismatch, match="tau_a differs"):
+            noc.inverse_dynamics(chain, qa[1], dqa[1], ddqa[1], **kw)
+    monkeypatch.setenv("NOC_KERNEL", "python")
+    assert np.array_equal(noc.inverse_dynamics(chain, qa, dqa, ddqa), good)
+
+
+@needs_kernel
+def test_a_kernel_on_other_masses_is_caught(monkeypatch, chain):
+    """The comparison can fail: a kernel built on a model with every mass 0.1 % off."""
+    module = loader._load()[0]
+    qa, dqa, ddqa = motion(chain, 4)
+    monkeypatch.setenv("NOC_KERNEL", "python")
+    py = noc.inverse_dynamics(chain, qa, dqa, ddqa)
+    wrong = chain.model.copy()
+    for i in range(1, wrong.njoints):
+        inertia = wrong.inertias[i]
+        inertia.mass *= 1.001
+        wrong.inertias[i] = inertia
+    planted = chain.__class__.__new__(chain.__class__)
+    planted.__dict__.update(chain.__dict__)
+    planted.__dict__["model"] = wrong
+    planted.__dict__.pop("_compiled_kernel", None)
+    kernel = compiled_hybrid.hybrid_kernel_of(module, planted)
+    monkeypatch.setitem(chain.__dict__, "_compiled_kernel", (chain.model, kernel))
+    monkeypatch.setenv("NOC_KERNEL", "compiled")
+    cc = noc.inverse_dynamics(chain, qa, dqa, ddqa)
+    assert not close(py, cc, 1e-6)
+    monkeypatch.setenv("NOC_KERNEL", "compare")
+    with pytest.raises(noc.KernelMismatch):
+        noc.inverse_dynamics(chain, qa, dqa, ddqa)
+
+
+@needs_kernel
+def test_what_the_kernel_hands_back_gives_the_python_error(monkeypatch):
+    """A motion out of the workspace: the same error, sample and message on both paths."""
+    c = CHAINS["fivebar_rod"]()
+    qa0 = c.qa_of(c.q_reference)
+    qa = qa0 + np.linspace(0.0, 3.0, 30)[:, None] * np.array([-1.0, 1.0])
+    z = np.zeros_like(qa)
+    errors = {}
+    for path in ("python", "compiled", "compare"):
+        monkeypatch.setenv("NOC_KERNEL", path)
+        with pytest.raises(noc.NocError) as info:
+            noc.inverse_dynamics(c, qa, z, z)
+        errors[path] = (type(info.value), info.value.sample, str(info.value))
+    assert errors["python"] == errors["compiled"] == errors["compare"]
+
+
+@needs_kernel
+def test_the_kernel_refuses_wrong_sizes_without_crashing(chain):
+    """The kernel's boundary checks its sizes (a wrong call is a ValueError, not a crash)."""
+    module = loader._load()[0]
+    kernel = compiled_hybrid.hybrid_kernel_of(module, chain)
+    q0 = chain.reference_start.q
+    qa, dqa, ddqa = motion(chain, 3)
+    ni = len(chain.idle)
+    with pytest.raises((ValueError, TypeError)):
+        kernel.hybrid_from(q0, qa[0], dqa[0], ddqa[0], np.zeros(ni + 1), False, True)
+    with pytest.raises((ValueError, TypeError)):
+        kernel.hybrid_motion(q0[:-1], qa, dqa, ddqa, np.zeros((3, ni)), False, True)
+    with pytest.raises((ValueError, TypeError)):
+        kernel.hybrid_motion(q0, qa, dqa[:2], ddqa, np.zeros((3, ni)), False, True)
