@@ -254,3 +254,34 @@ def test_the_kernel_refuses_wrong_sizes_without_crashing(chain):
         kernel.hybrid_motion(q0[:-1], qa, dqa, ddqa, np.zeros((3, ni)), False, True)
     with pytest.raises((ValueError, TypeError)):
         kernel.hybrid_motion(q0, qa, dqa[:2], ddqa, np.zeros((3, ni)), False, True)
+
+
+#: the published robots with idle spins (Gepetto's example-parallel-robots, opt in: the
+#: folder of robots in NOC_EXAMPLE_PARALLEL_ROBOTS; tests/noc/published/README.md)
+PUBLISHED = ("5bar_linkage", "cassie_like", "digit_like", "disney_like", "robot_delta",
+             "wl16_like")
+
+
+@needs_kernel
+@pytest.mark.parametrize("name", PUBLISHED)
+def test_the_published_robots_with_idle_spins_run_compiled(monkeypatch, name):
+    """Their test motions (test_example_parallel_robots.motion) on both paths, to 1e-10."""
+    import os
+    import warnings
+
+    root = os.environ.get("NOC_EXAMPLE_PARALLEL_ROBOTS")
+    if not root:
+        pytest.skip("set NOC_EXAMPLE_PARALLEL_ROBOTS to the folder of example-parallel-robots")
+    from _files import load
+    from test_example_parallel_robots import motion as published_motion
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a nearly idle spin is announced by a warning
+        c = load(Path(root) / name)
+    assert c.idle and not c.internal_forces
+    qa, dqa, ddqa = published_motion(c, name)
+    py, cc = both(monkeypatch, c, qa, dqa, ddqa)
+    assert close(py, cc), np.abs(py - cc).max()
+    v = np.linspace(0.1, 0.3, len(c.idle))
+    py, cc = both(monkeypatch, c, qa[4], dqa[4], ddqa[4], dq_idle=v)
+    assert close(py, cc), np.abs(py - cc).max()
