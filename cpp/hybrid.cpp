@@ -11,6 +11,7 @@
 // could tip, is handed back (KernelFallback).
 #include "kernel.hpp"
 
+#include <algorithm>
 #include <limits>
 
 #include <pinocchio/algorithm/crba.hpp>
@@ -219,6 +220,122 @@ VectorXd ChainKernel::hybrid_from(const VectorXd &q0, const VectorXd &qa, const 
   follow(qa, first, false);
   VectorXd tau(na_);
   hybrid_at(dqa, ddqa, dqi, given, tau);
+  return tau;
+}
+
+// ------------------------------------------------------------------ redundant actuation
+// (noc.model.driven, hybrid._general_forces): dof - ni = driven_ < na actuated joints drive
+// the motion. The completion holds the drivers only (the view's kernel, whose passive joints
+// include the other actuated ones) and checks the others; the given rates must keep the
+// closures; tau_a is the least (weighted) norm solution of (S B)^T tau_a = B^T w, B an
+// orthonormal basis of null(Phi) and w = rnea(q, dq, ddq).
+
+namespace {
+constexpr double kQaConsistent = 1e-8;  // driven.CONSISTENT [m or rad]
+constexpr double kRateConsistent = 1e-8;  // hybrid.CONSISTENT, relative to max(1, |rate|)
+constexpr double kRankRtol = 1e-9;       // idle._RANK_RTOL: null_basis's rank
+constexpr double kGap = 1e-3;            // the rank of S B: its cut well inside a gap
+
+// The largest 2-norm of a 3-row block of r (nc,): at least the largest |entry| of r in any
+// rotation of the blocks (the public rows of {B} are R1 times the c1 rows per block).
+double block_norm(const VectorXd &r) {
+  double worst = 0.0;
+  for (Index i = 0; i + 3 <= r.size(); i += 3) worst = std::max(worst, r.segment<3>(i).norm());
+  return worst;
+}
+}  // namespace
+
+// drivers (dof - ni,): positions into the actuated joints that drive (analysis.drivers).
+void ChainKernel::set_redundant(const VectorXd &drivers, Index driven) {
+  if (ni_ || driven < 1 || driven >= na_ || drivers.size() != driven || nc_ % 3 != 0)
+    throw std::invalid_argument("set_redundant: drivers (dof,) of the na actuated joints");
+  std::vector<Index> given = indices(drivers);
+  std::vector<bool> is_driver(static_cast<size_t>(na_), false);
+  for (Index d : given) {  // checked before anything is kept: a refused call changes nothing
+    if (d < 0 || d >= na_ || is_driver[static_cast<size_t>(d)])
+      throw std::invalid_argument("set_redundant: a driver out of range or repeated");
+    is_driver[static_cast<size_t>(d)] = true;
+  }
+  drivers_.swap(given);
+  is_driver_.swap(is_driver);
+  driven_ = driven;
+  internal_ = true;
+}
+
+// One sample from the closed q_ (the previous sample's, or the start): the completion on
+// ``view`` (by continuation if ``first``), the checks, and tau_a with D = w^-1/2 (na,).
+void ChainKernel::redundant_at(ChainKernel &view, const VectorXd &qa, const VectorXd &dqa,
+                               const VectorXd &ddqa, const VectorXd &D, bool first,
+                               Eigen::Ref<VectorXd> tau) {
+  VectorXd qd(driven_);
+  for (Index i = 0; i < driven_; ++i) qd[i] = qa[drivers_[static_cast<size_t>(i)]];
+  view.q_ = q_;
+  view.follow(qd, first, false);  // follow_driven: the previous P, X and sign are not reused
+  q_ = view.q_;
+  for (Index i = 0; i < na_; ++i) {
+    const Index j = iqa_[static_cast<size_t>(i)];
+    if (!is_driver_[static_cast<size_t>(i)] &&
+        !(std::abs(q_[j] - qa[i]) <= kMargin * kQaConsistent))
+      throw KernelFallback("the redundantly actuated qa may not keep the closures");
+    q_[j] = qa[i];  // driven.follow_driven: the given qa, with Phi of the completion's q
+  }
+  P_ = view.P_;
+  factor();
+  rates(dqa, ddqa);
+  // hybrid._consistent: |Phi dq| and |Phi ddq + gamma| (the anchors' errors at ddq)
+  const double scale_v = std::max(1.0, dq_.cwiseAbs().maxCoeff());
+  if (!(block_norm(P_ * dq_) <= kMargin * kRateConsistent * scale_v))
+    throw KernelFallback("the redundantly actuated dqa may not keep the closures");
+  pinocchio::forwardKinematics(model, data, q_, dq_, ddq_);
+  rows.acceleration(model, data, q_, dq_, ddq_, e_);
+  const double scale_a = std::max(1.0, ddq_.cwiseAbs().maxCoeff());
+  if (!(block_norm(e_) <= kMargin * kRateConsistent * scale_a))
+    throw KernelFallback("the redundantly actuated ddqa may not keep the closures");
+  const VectorXd w = pinocchio::rnea(model, data, q_, dq_, ddq_);
+  // B: null(Phi) by the SVD (idle.null_basis), its rank decided away from the cut
+  const Eigen::JacobiSVD<MatrixXd> svd(P_, Eigen::ComputeFullV);
+  const auto &s = svd.singularValues();
+  Index rank = 0;
+  for (Index i = 0; i < s.size(); ++i) {
+    if (s[i] > kCutBand * kRankRtol * s[0]) ++rank;
+    else if (s[i] > kRankRtol * s[0] / kCutBand)
+      throw KernelFallback("the rank of Phi is at its cut");
+  }
+  const MatrixXd B = svd.matrixV().rightCols(nv_ - rank);
+  MatrixXd A(B.cols(), na_);  // (S B)^T D
+  for (Index i = 0; i < na_; ++i) A.col(i) = B.row(ia_[static_cast<size_t>(i)]).transpose() * D[i];
+  if (A.rows() < driven_) throw KernelFallback("fewer driven motions than expected");
+  const Eigen::JacobiSVD<MatrixXd> sa(A, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  const auto &sv = sa.singularValues();
+  if (!(sv[driven_ - 1] > 0.0) ||
+      (sv.size() > driven_ && !(sv[driven_] <= kGap * sv[driven_ - 1])))
+    throw KernelFallback("the driven motions are not told apart here");
+  const VectorXd c = (sa.matrixU().leftCols(driven_).transpose() * (B.transpose() * w))
+                         .cwiseQuotient(sv.head(driven_));
+  tau = D.cwiseProduct(sa.matrixV().leftCols(driven_) * c);
+  if (!tau.allFinite() || !dq_.allFinite() || !ddq_.allFinite())
+    throw KernelFallback("a result overflows");
+}
+
+// A motion (N, na) of a redundantly actuated chain from a closed start q0 (nq,): tau_a
+// (N, na), the least (weighted) norm forces; D (na,) = actuator_weights^-1/2 (or ones).
+MatrixXd ChainKernel::redundant_motion(ChainKernel &view, const VectorXd &q0,
+                                       const MatrixXd &QA, const MatrixXd &DQA,
+                                       const MatrixXd &DDQA, const VectorXd &D, bool first) {
+  const Index n = QA.rows();
+  if (!internal_ || QA.cols() != na_ || DQA.rows() != n || DQA.cols() != na_ ||
+      DDQA.rows() != n || DDQA.cols() != na_ || D.size() != na_ || q0.size() != model.nq ||
+      view.nq() != model.nq || view.nc_ != nc_ || view.na_ != driven_)
+    throw std::invalid_argument(
+        "redundant_motion: the view's kernel, q0 (nq,), QA, DQA, DDQA (N, na), D (na,)");
+  MatrixXd tau(n, na_);
+  VectorXd t(na_);
+  q_ = q0;
+  for (Index k = 0; k < n; ++k) {
+    redundant_at(view, QA.row(k).transpose(), DQA.row(k).transpose(),
+                 DDQA.row(k).transpose(), D, first && k == 0, t);
+    tau.row(k) = t.transpose();
+  }
   return tau;
 }
 

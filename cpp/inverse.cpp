@@ -30,9 +30,10 @@ void ChainKernel::factor() {
       const MatrixXd Q = qr.householderQ() * MatrixXd::Identity(nc_, nu_);
       inv_ = R_inv * Q.transpose();
     }
-    // Phi_a in the range of Phi_u (sample.rates: the gap of the NOC's consistency)
+    // Phi_a in the range of Phi_u (sample.rates: the gap of the NOC's consistency); not
+    // with redundant actuation, whose given rates are checked instead (hybrid.cpp)
     const MatrixXd Mx = inv_ * P_;
-    if (!((P_ - Pu_ * Mx).cwiseAbs().maxCoeff() <= kConsistency))
+    if (!internal_ && !((P_ - Pu_ * Mx).cwiseAbs().maxCoeff() <= kConsistency))
       throw KernelFallback("the closures constrain the actuated joints here");
   }
   X_ = inv_ * Pa_;

@@ -156,6 +156,19 @@ struct ChainKernel {
                        const VectorXd &ddqa, const VectorXd &dqi, bool given, bool first);
   Index ni_ = 0, rank_ = 0;
   MatrixXd Qref_, Nref_, N_, Nprev_;  // Q_ref (nu, rank), N_ref, N, previous N (nv, ni)
+  // Redundant actuation (no idle coordinate): the completion runs on the kernel of the
+  // chain's driven view (noc.model.driven), the dynamics on this one.
+  void set_redundant(const VectorXd &drivers, Index driven);
+  void redundant_at(ChainKernel &view, const VectorXd &qa, const VectorXd &dqa,
+                    const VectorXd &ddqa, const VectorXd &D, bool first,
+                    Eigen::Ref<VectorXd> tau);
+  MatrixXd redundant_motion(ChainKernel &view, const VectorXd &q0, const MatrixXd &QA,
+                            const MatrixXd &DQA, const MatrixXd &DDQA, const VectorXd &D,
+                            bool first);
+  bool internal_ = false;
+  Index driven_ = 0;
+  std::vector<Index> drivers_;
+  std::vector<bool> is_driver_;
 
   // --- method noc, the regressor and the threads (noc_method.cpp, regressor.cpp) ---
 

@@ -63,7 +63,9 @@ BOOST_PYTHON_MODULE(_kernel) {
 
   // --- idle coordinates and redundant actuation (hybrid.cpp) ---
   kernel.def("hybrid_motion", &ChainKernel::hybrid_motion)
-      .def("hybrid_from", &ChainKernel::hybrid_from);
+      .def("hybrid_from", &ChainKernel::hybrid_from)
+      .def("set_redundant", &ChainKernel::set_redundant)
+      .def("redundant_motion", &ChainKernel::redundant_motion);
 
   // --- method noc, the regressor and the threads (noc_method.cpp, regressor.cpp) ---
 
