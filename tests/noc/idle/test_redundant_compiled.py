@@ -157,7 +157,7 @@ def test_compare_mode_catches_a_planted_wrong_kernel(monkeypatch, case):
 
 
 @needs_kernel
-def test_the_kernel_refuses_wrong_calls_without_crashing(case):
+def test_the_kernel_refuses_wrong_calls_without_crashing(monkeypatch, case):
     red, (qa, dqa, ddqa) = case
     module = loader._load()[0]
     kernel, view = compiled_hybrid.redundant_kernels_of(module, red)
@@ -168,5 +168,10 @@ def test_the_kernel_refuses_wrong_calls_without_crashing(case):
         kernel.redundant_motion(view, q0, qa, dqa, ddqa, np.ones(2), True)
     with pytest.raises((ValueError, TypeError)):  # the views swapped: sizes differ
         view.redundant_motion(kernel, q0, qa, dqa, ddqa, np.ones(3), True)
-    with pytest.raises((ValueError, TypeError)):
-        kernel.set_redundant(np.array([0.0, 7.0]), 2)
+    for drivers in ([0.0, 7.0], [1.0, 1.0]):
+        with pytest.raises((ValueError, TypeError)):
+            kernel.set_redundant(np.array(drivers), 2)
+    # a refused call changed nothing: the kernel still gives the Python path's forces
+    tau = kernel.redundant_motion(view, q0, qa, dqa, ddqa, np.ones(3), True)
+    monkeypatch.setenv("NOC_KERNEL", "python")
+    assert close(noc.inverse_dynamics(red, qa, dqa, ddqa), tau)
