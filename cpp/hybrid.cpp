@@ -66,9 +66,23 @@ static Eigen::JacobiSVD<MatrixXd> thin_svd(const MatrixXd &Pu) {
   return Eigen::JacobiSVD<MatrixXd>(Pu, Eigen::ComputeThinU | Eigen::ComputeThinV);
 }
 
+// Phi_u^+ B for a Phi_u (nc, nu) of full row rank nc = nu - ni (no redundant row: the common
+// case), by the Householder QR of Phi_u^T = Q R: Phi_u^+ = Q R^-T, the minimum-norm solution
+// that the truncated SVD also gives, at a fraction of a Jacobi SVD's cost.
+static MatrixXd row_rank_solve(const Eigen::HouseholderQR<MatrixXd> &qr, const MatrixXd &B) {
+  const Index m = B.rows(), n = qr.matrixQR().rows();
+  MatrixXd Y = MatrixXd::Zero(n, B.cols());
+  Y.topRows(m) = qr.matrixQR().topRows(m).triangularView<Eigen::Upper>().transpose().solve(B);
+  return qr.householderQ() * Y;
+}
+
 // X = Phi_u^+ Phi_a truncated at rank nu - ni (tracking.tangent); false if not finite.
 bool ChainKernel::idle_tangent(const MatrixXd &P) {
   split(P);
+  if (nc_ == rank_) {
+    X_ = row_rank_solve(Eigen::HouseholderQR<MatrixXd>(Pu_.transpose()), Pa_);
+    return X_.allFinite();
+  }
   const auto svd = thin_svd(Pu_);
   const auto &s = svd.singularValues();
   X_ = svd.matrixV().leftCols(rank_) *
@@ -79,11 +93,15 @@ bool ChainKernel::idle_tangent(const MatrixXd &P) {
 
 // Newton's minimum-norm step (_linalg.minimum_norm at rank nu - ni): dv_u = -Phi_u^+ r.
 void ChainKernel::idle_step(VectorXd &dv) {
-  const auto svd = thin_svd(Pu_);
-  const auto &s = svd.singularValues();
-  const VectorXd x = svd.matrixV().leftCols(rank_) *
-                     (svd.matrixU().leftCols(rank_).transpose() * r_)
-                         .cwiseQuotient(s.head(rank_));
+  VectorXd x;
+  if (nc_ == rank_) {
+    x = row_rank_solve(Eigen::HouseholderQR<MatrixXd>(Pu_.transpose()), r_);
+  } else {
+    const auto svd = thin_svd(Pu_);
+    const auto &s = svd.singularValues();
+    x = svd.matrixV().leftCols(rank_) *
+        (svd.matrixU().leftCols(rank_).transpose() * r_).cwiseQuotient(s.head(rank_));
+  }
   if (!x.allFinite()) throw KernelFallback("a Newton step that does not exist");
   for (Index j = 0; j < nu_; ++j) dv[iu_[static_cast<size_t>(j)]] = -x[j];
 }
@@ -93,16 +111,31 @@ void ChainKernel::idle_step(VectorXd &dv) {
 // a rank above nu - ni) and warnings (above NEAR_SINGULAR) are handed back.
 void ChainKernel::idle_factor() {
   split(P_);
-  const Eigen::JacobiSVD<MatrixXd> svd(Pu_, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const auto &s = svd.singularValues();
-  const double cond = s[rank_ - 1] > 0.0 ? s[0] / s[rank_ - 1]
-                                         : std::numeric_limits<double>::infinity();
-  if (!(cond <= near_)) throw KernelFallback("Phi_u is near singular");
-  if (s.size() > rank_ && !(s[rank_] <= kMargin * kIdleRank * s[0]))
-    throw KernelFallback("the idle coordinates may not be free here");
-  const MatrixXd &V = svd.matrixV();
-  inv_ = V.leftCols(rank_) * s.head(rank_).cwiseInverse().asDiagonal() *
-         svd.matrixU().leftCols(rank_).transpose();
+  MatrixXd null(nu_, ni_);
+  const double inf = std::numeric_limits<double>::infinity();
+  if (nc_ == rank_) {  // full row rank: QR of Phi_u^T; its 2-norm condition from R^T R
+    const Eigen::HouseholderQR<MatrixXd> qr(Pu_.transpose());
+    const MatrixXd R = qr.matrixQR().topRows(nc_).triangularView<Eigen::Upper>();
+    const Eigen::SelfAdjointEigenSolver<MatrixXd> eig(R.transpose() * R,
+                                                      Eigen::EigenvaluesOnly);
+    const VectorXd &w = eig.eigenvalues();  // s^2, ascending; accurate far above cond 1e8
+    const double cond = w[0] > 0.0 ? std::sqrt(w[w.size() - 1] / w[0]) : inf;
+    if (eig.info() != Eigen::Success || !(cond <= near_))
+      throw KernelFallback("Phi_u is near singular");
+    inv_ = row_rank_solve(qr, MatrixXd::Identity(nc_, nc_));
+    null = (qr.householderQ() * MatrixXd::Identity(nu_, nu_)).rightCols(ni_);
+  } else {
+    const Eigen::JacobiSVD<MatrixXd> svd(Pu_, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const auto &s = svd.singularValues();
+    const double cond = s[rank_ - 1] > 0.0 ? s[0] / s[rank_ - 1] : inf;
+    if (!(cond <= near_)) throw KernelFallback("Phi_u is near singular");
+    if (s.size() > rank_ && !(s[rank_] <= kMargin * kIdleRank * s[0]))
+      throw KernelFallback("the idle coordinates may not be free here");
+    const MatrixXd &V = svd.matrixV();
+    inv_ = V.leftCols(rank_) * s.head(rank_).cwiseInverse().asDiagonal() *
+           svd.matrixU().leftCols(rank_).transpose();
+    null = V.rightCols(ni_);
+  }
   if (nc_ != nu_) {  // sample.rates: Phi_a in the range of Phi_u (rows beyond the rank)
     const MatrixXd Mx = inv_ * P_;
     if (!((P_ - Pu_ * Mx).cwiseAbs().maxCoeff() <= kConsistency))
@@ -112,7 +145,7 @@ void ChainKernel::idle_factor() {
   have_x_ = true;
   // N: the null space of Phi_u, turned within its span to be closest to Nprev_ (idle.aligned)
   N_.setZero();
-  for (Index j = 0; j < nu_; ++j) N_.row(iu_[static_cast<size_t>(j)]) = V.row(j).tail(ni_);
+  for (Index j = 0; j < nu_; ++j) N_.row(iu_[static_cast<size_t>(j)]) = null.row(j);
   const Eigen::JacobiSVD<MatrixXd> turn(N_.transpose() * Nprev_,
                                         Eigen::ComputeFullU | Eigen::ComputeFullV);
   if (!(turn.singularValues()[ni_ - 1] >= kAlignMin))
