@@ -9,7 +9,8 @@ back, and the call runs on the Python path. ``NOC_KERNEL`` chooses the path
 
 Modules: :mod:`~noc.compiled.loader` (the path, the import, the comparison),
 :mod:`~noc.compiled.rows` (the closure rows passed to the kernel), :mod:`~noc.compiled.chains`
-(the kernel of a chain), :mod:`~noc.compiled.inverse` (inverse dynamics).
+(the kernel of a chain), :mod:`~noc.compiled.inverse` (inverse dynamics),
+:mod:`~noc.compiled.hybrid` (inverse dynamics with idle coordinates or redundant actuation).
 """
 
 from .loader import COMPARE_RTOL, agree, comparing, kernel_path, loaded_kernel

@@ -285,3 +285,32 @@ def test_the_published_robots_with_idle_spins_run_compiled(monkeypatch, name):
     v = np.linspace(0.1, 0.3, len(c.idle))
     py, cc = both(monkeypatch, c, qa[4], dqa[4], ddqa[4], dq_idle=v)
     assert close(py, cc), np.abs(py - cc).max()
+
+
+@needs_kernel
+def test_a_condition_above_the_kernel_threshold_is_handed_back(monkeypatch, chain):
+    """A kernel whose threshold every Phi_u exceeds hands back: the Python result, exactly."""
+    from noc.compiled.rows import rows_spec
+
+    module = loader._load()[0]
+    rows, idle = compiled_hybrid.hybrid_spec(chain)
+    strict = module.ChainKernel(
+        chain.model, rows_spec(chain), np.asarray(chain.idx_a, dtype=float),
+        np.asarray(chain.idx_u, dtype=float), np.asarray(chain.idx_qa, dtype=float), rows,
+        chain.tol, chain.max_iter, 1.0, idle)  # condition numbers are at least 1
+    qa, dqa, ddqa = motion(chain, 4)
+    monkeypatch.setenv("NOC_KERNEL", "python")
+    py = noc.inverse_dynamics(chain, qa, dqa, ddqa)
+    monkeypatch.setitem(chain.__dict__, "_compiled_kernel", (chain.model, strict))
+    calls = []
+    real = compiled_hybrid.inverse_hybrid
+
+    def spy(*a, **k):
+        out = real(*a, **k)
+        calls.append(out is not None)
+        return out
+
+    monkeypatch.setattr("noc.dynamics.inverse.inverse_hybrid", spy)
+    monkeypatch.setenv("NOC_KERNEL", "compiled")
+    assert np.array_equal(noc.inverse_dynamics(chain, qa, dqa, ddqa), py)
+    assert calls == [False]
