@@ -1,5 +1,6 @@
 // The complement and the inverse dynamics (method fast, eq. 27, 29) for ChainKernel.
 #include "kernel.hpp"
+#include "threads.hpp"
 
 #include <pinocchio/algorithm/kinematics.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
@@ -59,7 +60,8 @@ void ChainKernel::inverse_at(const VectorXd &dqa, const VectorXd &ddqa,
                              Eigen::Ref<VectorXd> tau) {
   factor();
   rates(dqa, ddqa);
-  const VectorXd &tree = pinocchio::rnea(model, data, q_, dq_, ddq_);
+  const VectorXd &tree =  // method noc (noc_method.cpp) or fast
+      literal_ ? literal_tree() : pinocchio::rnea(model, data, q_, dq_, ddq_);
   VectorXd tree_u(nu_);
   for (Index j = 0; j < nu_; ++j) tree_u[j] = tree[iu_[static_cast<size_t>(j)]];
   const VectorXd lam = inv_.transpose() * tree_u;
@@ -78,20 +80,18 @@ VectorXd ChainKernel::inverse_closed(const VectorXd &q, const VectorXd &dqa, con
   return tau;
 }
 
-// Rows of closed configurations Q (N, nq): tau_a (N, na).
-// A closed form whose residual exceeds ``accepted`` is handed back.
+// Rows of closed configurations Q (N, nq): tau_a (N, na), on threads_ threads if large
+// (threads.hpp). A closed form whose residual exceeds ``accepted`` is handed back.
 MatrixXd ChainKernel::inverse_closed_batch(const MatrixXd &Q, const MatrixXd &DQA, const MatrixXd &DDQA,
                               double accepted) {
-  MatrixXd tau(Q.rows(), na_);
-  VectorXd t(na_);
-  for (Eigen::Index k = 0; k < Q.rows(); ++k) {
-    q_ = Q.row(k).transpose();
-    evaluate(q_, r_, P_);
-    if (!(r_.norm() <= accepted)) throw KernelFallback("the closed form does not close");
-    inverse_at(DQA.row(k).transpose(), DDQA.row(k).transpose(), t);
-    tau.row(k) = t.transpose();
-  }
-  return tau;
+  MatrixXd tau(na_, Q.rows());  // a column per sample: the threads write apart
+  parallel(*this, Q.rows(), [&](ChainKernel &k, Index s) {
+    k.q_ = Q.row(s).transpose();
+    k.evaluate(k.q_, k.r_, k.P_);
+    if (!(k.r_.norm() <= accepted)) throw KernelFallback("the closed form does not close");
+    k.inverse_at(DQA.row(s).transpose(), DDQA.row(s).transpose(), tau.col(s));
+  });
+  return tau.transpose();
 }
 
 // A motion (N, na) from a closed start q0 (nq,): the first sample by continuation (first)

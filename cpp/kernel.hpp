@@ -139,6 +139,23 @@ struct ChainKernel {
   // --- idle coordinates and redundant actuation (hybrid.cpp) ---
 
   // --- method noc, the regressor and the threads (noc_method.cpp, regressor.cpp) ---
+  // literal_: inverse_at takes the tree's joint forces from the body-by-body eq. 30
+  // (literal_tree) instead of rnea; noc.compiled.noc_method sets it around a call.
+  bool literal_ = false;
+  // K^T (M t_dot + Omega M t - w_g) (nv,) at q_, dq_, ddq_, into tree_lit_.
+  const VectorXd &literal_tree();
+  // Y_a (na, 10 n_bodies) = L^T computeJointTorqueRegressor at the closed q_ (P_ there).
+  void regressor_at(const VectorXd &dqa, const VectorXd &ddqa, Eigen::Ref<MatrixXd> Y);
+  MatrixXd regressor_closed_batch(const MatrixXd &Q, const MatrixXd &DQA,
+                                  const MatrixXd &DDQA, double accepted);
+  MatrixXd regressor_motion(const VectorXd &q0, const MatrixXd &QA, const MatrixXd &DQA,
+                            const MatrixXd &DDQA, bool first);
+  VectorXd tree_lit_;
+  MatrixXd Yu_;
+  // threads_: the threads a batch of independent samples may use (parallel() in threads.hpp;
+  // noc.compiled.threads sets it from NOC_KERNEL_THREADS); last_threads_: what the last
+  // such batch used.
+  int threads_ = 1, last_threads_ = 1;
 
   // --- the lean one-sample entries (inverse.cpp, by the packaging and speed work) ---
 };

@@ -61,6 +61,14 @@ BOOST_PYTHON_MODULE(_kernel) {
   // --- idle coordinates and redundant actuation (hybrid.cpp) ---
 
   // --- method noc, the regressor and the threads (noc_method.cpp, regressor.cpp) ---
+  kernel.def_readwrite("literal", &ChainKernel::literal_,
+                       "method noc: the tree forces body by body (eq. 30), not by rnea")
+      .def("regressor_closed_batch", &ChainKernel::regressor_closed_batch)
+      .def("regressor_motion", &ChainKernel::regressor_motion)
+      .def_readwrite("threads", &ChainKernel::threads_,
+                     "the threads of a batch of independent samples (NOC_KERNEL_THREADS)")
+      .def_readonly("last_threads", &ChainKernel::last_threads_,
+                    "the threads the last batch of independent samples used");
 
   // --- the lean one-sample entries (inverse.cpp) ---
 }

@@ -9,7 +9,9 @@ back, and the call runs on the Python path. ``NOC_KERNEL`` chooses the path
 
 Modules: :mod:`~noc.compiled.loader` (the path, the import, the comparison),
 :mod:`~noc.compiled.rows` (the closure rows passed to the kernel), :mod:`~noc.compiled.chains`
-(the kernel of a chain), :mod:`~noc.compiled.inverse` (inverse dynamics).
+(the kernel of a chain), :mod:`~noc.compiled.inverse` (inverse dynamics),
+:mod:`~noc.compiled.noc_method` (inverse dynamics by eq. 30), :mod:`~noc.compiled.regressor`
+(the identification regressor), :mod:`~noc.compiled.threads` (``NOC_KERNEL_THREADS``).
 """
 
 from .loader import COMPARE_RTOL, agree, comparing, kernel_path, loaded_kernel

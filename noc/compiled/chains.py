@@ -13,6 +13,7 @@ import numpy as np
 from ..model.chain import ClosedChain
 from ..model.tracking import NEAR_SINGULAR, _block
 from .rows import rows_spec
+from .threads import kernel_threads
 
 __all__ = ["eligible", "kernel_of", "mode_rows"]
 
@@ -35,7 +36,11 @@ def kernel_of(module: object, chain: ClosedChain) -> object:
 
     The kernel holds a reference to the model, not a copy: edits of its inertias, gravity or
     joint placements reach it as they reach the Python path (the closures' frames are read
-    once, as the chain's own anchor constraints are).
+    once, as the chain's own anchor constraints are). Its batches of independent samples get
+    the threads of NOC_KERNEL_THREADS (:func:`noc.compiled.threads.kernel_threads`).
+
+    Raises:
+        InvalidChain: NOC_KERNEL_THREADS holds a value that is not a thread count.
     """
     model = chain.model
     kept = chain.__dict__.get("_compiled_kernel")
@@ -47,4 +52,5 @@ def kernel_of(module: object, chain: ClosedChain) -> object:
             mode_rows(chain), chain.tol, chain.max_iter, 0.9 * NEAR_SINGULAR)
         # the kernel reads this very model (a new chain.model builds a new kernel)
         chain.__dict__["_compiled_kernel"] = (model, kernel)
+    kernel.threads = kernel_threads()  # type: ignore[attr-defined] (NOC_KERNEL_THREADS)
     return kernel

@@ -32,6 +32,7 @@ import numpy as np
 
 from ..compiled import agree, comparing
 from ..compiled.inverse import inverse_fast
+from ..compiled.noc_method import inverse_noc
 from ..model.chain import ClosedChain
 from ..model.tracking import signature
 from ..sample.complement import Phi, drift
@@ -166,6 +167,9 @@ def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: 
                      actuator_weights: np.ndarray | None = None) -> np.ndarray:
     """Actuator forces for a motion of the independent coordinates (eq. 27, 29, 30).
 
+    A batch of independent samples (a closed form, no ``q_guess``) may run on several threads
+    of the compiled kernel: ``NOC_KERNEL_THREADS`` (:mod:`noc.compiled.threads`).
+
     Args:
         chain: the closed chain.
         qa: actuated positions, (na,) or (N, na) [m or rad].
@@ -208,8 +212,9 @@ def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: 
         chain, {"qa": qa, "dqa": dqa, "ddqa": ddqa}, q_guess, method, friction)
     general = () if dq_idle is None and actuator_weights is None else \
         general_inputs(chain, len(qa_b), dq_idle, actuator_weights)
-    if method == "fast" and fric is None and not general:  # the compiled kernel, if it runs
-        fast = inverse_fast(chain, qa_b, dqa_b, ddqa_b, guess, single)
+    if fric is None and not general:  # the compiled kernel, if it runs
+        fast = (inverse_fast if method == "fast" else inverse_noc)(
+            chain, qa_b, dqa_b, ddqa_b, guess, single)
         if fast is not None and not comparing():
             return fast
     else:

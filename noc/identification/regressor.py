@@ -20,6 +20,8 @@ import weakref
 import numpy as np
 import pinocchio as pin
 
+from ..compiled import agree, comparing
+from ..compiled.regressor import regressor_fast
 from ..dynamics.samples import for_each_sample, validated
 from ..errors import ShapeError, at_sample
 from ..model.chain import ClosedChain
@@ -35,6 +37,10 @@ _DATAS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 def regressor(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: np.ndarray, *,
               friction: bool = False, q_guess: np.ndarray | None = None) -> np.ndarray:
     """The regressor Y_a of the actuator forces: tau_a = Y_a theta (eq. 27, 29).
+
+    On the compiled kernel where it runs (``NOC_KERNEL``, :mod:`noc.compiled`); a batch of
+    independent samples (a closed form, no ``q_guess``) may use several threads there:
+    ``NOC_KERNEL_THREADS`` (:mod:`noc.compiled.threads`).
 
     Args:
         chain: the closed chain.
@@ -69,17 +75,24 @@ def regressor_batch(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: n
     p = n_inertial(chain)
     n = len(qa)
     Y = np.zeros((n, na, p + (2 * na if friction else 0)))
-    joint_regressor = pin.computeJointTorqueRegressor
+    fast = regressor_fast(chain, qa, dqa, ddqa, guess)  # the compiled kernel, if it runs
+    compare = fast is not None and comparing()
+    if fast is not None and not compare:
+        Y[:, :, :p] = fast
+    else:
+        joint_regressor = pin.computeJointTorqueRegressor
 
-    def step(k: int, s: State) -> tuple[np.ndarray, ...]:
-        Y[k, :, :p] = s.L.T @ joint_regressor(model, data, s.q, s.dq, s.ddq)
-        return ()  # checked for overflow once, below
+        def step(k: int, s: State) -> tuple[np.ndarray, ...]:
+            Y[k, :, :p] = s.L.T @ joint_regressor(model, data, s.q, s.dq, s.ddq)
+            return ()  # checked for overflow once, below
 
-    for_each_sample(chain, qa, dqa, ddqa, guess, single, "qa, dqa, ddqa", step)
+        for_each_sample(chain, qa, dqa, ddqa, guess, single, "qa, dqa, ddqa", step)
     if not np.isfinite(Y[:, :, :p]).all():
         row = int(np.argmax(~np.isfinite(Y[:, :, :p]).all(axis=(1, 2))))
         raise at_sample(ShapeError("qa, dqa, ddqa", "of magnitudes for which the results stay "
                                    "finite", "an overflow to inf or NaN"), None if single else row)
+    if compare:  # NOC_KERNEL=compare: the Python path's result (or error) and the check
+        agree("noc.regressor", {"Y_a": fast}, {"Y_a": Y[:, :, :p]})
     if friction:
         rows = np.arange(na)
         Y[:, rows, p + 2 * rows] = dqa

@@ -1,0 +1,101 @@
+"""The identification regressor on the compiled kernel against the Python path.
+
+Both paths on the 3-PSP cuts, the five-bars and the MJCF robots, a batch and one sample, from
+qa and from a guess, with and without the friction columns, to 1e-10 relative, with a spy that
+the compiled path did not hand back. The independent route: Y_a theta (the chain's own
+parameters, noc.parameters) equals noc.inverse_dynamics with and without friction. A kernel
+1e-9 off is caught by NOC_KERNEL=compare.
+"""
+
+import numpy as np
+import pytest
+from knoc_chains import CHAINS, Off, built, close, motion, needs_kernel, spied
+
+import noc
+from noc.compiled import chains, loader
+from noc.compiled import regressor as compiled_regressor
+
+pytestmark = needs_kernel
+
+
+@pytest.fixture(scope="module", params=sorted(CHAINS))
+def chain(request):
+    return built(request.param)
+
+
+def both(monkeypatch, chain, *args, **kw):
+    """Y_a on the Python path and on the compiled path (which must not hand back)."""
+    monkeypatch.setenv("NOC_KERNEL", "python")
+    py = noc.regressor(chain, *args, **kw)
+    monkeypatch.setenv("NOC_KERNEL", "compiled")
+    calls = spied(monkeypatch, "noc.identification.regressor.regressor_fast",
+                  compiled_regressor.regressor_fast)
+    cc = noc.regressor(chain, *args, **kw)
+    assert calls == [True], "the compiled path handed the call back"
+    return py, cc
+
+
+@pytest.mark.parametrize("guessed", [False, True])
+@pytest.mark.parametrize("friction", [False, True])
+def test_a_batch_is_the_python_result(monkeypatch, chain, guessed, friction):
+    qa, dqa, ddqa = motion(chain, 30)
+    dqa[4, 0] = 0.0  # sign(0) = 0 on both paths
+    kw = {"q_guess": chain.q_reference} if guessed else {}
+    py, cc = both(monkeypatch, chain, qa, dqa, ddqa, friction=friction, **kw)
+    p = 10 * (chain.model.njoints - 1) + (2 * chain.na if friction else 0)
+    assert py.shape == cc.shape == (30, chain.na, p)
+    assert close(py, cc), np.abs(py - cc).max()
+
+
+def test_one_sample_is_the_python_result(monkeypatch, chain):
+    qa, dqa, ddqa = (x[2] for x in motion(chain, 5))
+    py, cc = both(monkeypatch, chain, qa, dqa, ddqa, friction=True)
+    assert py.shape == cc.shape == (chain.na, 10 * (chain.model.njoints - 1) + 2 * chain.na)
+    assert close(py, cc)
+
+
+def test_the_regressor_times_the_parameters_is_the_inverse_dynamics(monkeypatch, chain):
+    """Independent route: Y_a theta = tau_a (L^T rnea + friction) to 1e-10."""
+    qa, dqa, ddqa = motion(chain, 12, amp=0.05)
+    fric = noc.Friction(viscous={j: 0.3 + 0.2 * k for k, j in enumerate(chain.actuated)},
+                        coulomb={j: 0.7 + 0.1 * k for k, j in enumerate(chain.actuated)})
+    monkeypatch.setenv("NOC_KERNEL", "compiled")
+    for friction in (None, fric):
+        theta = noc.parameters(chain, friction=friction)
+        Y = noc.regressor(chain, qa, dqa, ddqa, friction=friction is not None)
+        monkeypatch.setenv("NOC_KERNEL", "python")
+        tau = noc.inverse_dynamics(chain, qa, dqa, ddqa, friction=friction)
+        monkeypatch.setenv("NOC_KERNEL", "compiled")
+        assert close(Y @ theta, tau), np.abs(Y @ theta - tau).max()
+
+
+def test_compare_mode_catches_a_planted_wrong_kernel(monkeypatch):
+    """NOC_KERNEL=compare raises on a regressor 1e-9 off (one chain per completion route)."""
+    module = loader._load()[0]
+    for name in ("psp3-platform", "fivebar-mjcf"):
+        chain = built(name)
+        qa, dqa, ddqa = motion(chain, 3)
+        monkeypatch.setenv("NOC_KERNEL", "compare")
+        good = noc.regressor(chain, qa, dqa, ddqa, friction=True)  # the real kernel agrees
+        real = chains.kernel_of(module, chain)
+        monkeypatch.setitem(chain.__dict__, "_compiled_kernel",
+                            (chain.model, Off(real, "regressor")))
+        with pytest.raises(noc.KernelMismatch, match="Y_a differs"):
+            noc.regressor(chain, qa, dqa, ddqa, friction=True)
+        monkeypatch.setenv("NOC_KERNEL", "python")
+        assert np.array_equal(noc.regressor(chain, qa, dqa, ddqa, friction=True), good)
+        monkeypatch.undo()
+
+
+def test_a_sample_that_overflows_is_named_on_both_paths(monkeypatch):
+    """What the kernel hands back (an overflow) gives the Python path's error and row."""
+    chain = built("psp3-spherical")
+    qa, dqa, ddqa = motion(chain, 4)
+    dqa[2, 0] = 1e200  # its square overflows
+    errors = []
+    for path in ("python", "compiled"):
+        monkeypatch.setenv("NOC_KERNEL", path)
+        with pytest.raises(noc.ShapeError) as info:
+            noc.regressor(chain, qa, dqa, ddqa)
+        errors.append((str(info.value), info.value.sample))
+    assert errors[0] == errors[1] and errors[0][1] == 2

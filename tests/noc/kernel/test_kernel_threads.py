@@ -1,0 +1,116 @@
+"""Batches of independent samples on several threads (NOC_KERNEL_THREADS, issue 26 item 5).
+
+The closed-form batches (3-PSP cuts without a guess) of inverse dynamics by both methods and of
+the regressor give bit-identical numbers on 1, 2 and 3 threads (the threads were really used:
+the kernel's ``last_threads``), a hand-back raised inside a worker thread reaches the caller,
+small batches and motions stay on one thread, and bad values of NOC_KERNEL_THREADS are refused
+with one clear error.
+"""
+
+import numpy as np
+import pytest
+from knoc_chains import built, motion, needs_kernel
+
+import noc
+from noc.compiled import chains, loader, threads
+
+pytestmark = needs_kernel
+
+N = 200
+
+
+@pytest.fixture(scope="module", params=["psp3-spherical", "psp3-floating"])
+def chain(request):
+    return built(request.param)
+
+
+def kernel(chain):
+    return chains.kernel_of(loader._load()[0], chain)
+
+
+CALLS = {
+    "fast": lambda c, *m: noc.inverse_dynamics(c, *m),
+    "noc": lambda c, *m: noc.inverse_dynamics(c, *m, method="noc"),
+    "regressor": lambda c, *m: noc.regressor(c, *m, friction=True),
+}
+
+
+@pytest.mark.parametrize("call", sorted(CALLS))
+def test_threads_give_the_numbers_of_one_thread(monkeypatch, chain, call):
+    m = motion(chain, N, amp=0.05)
+    monkeypatch.setenv("NOC_KERNEL", "compiled")
+    out = {}
+    for n in (1, 2, 3):
+        monkeypatch.setenv("NOC_KERNEL_THREADS", str(n))
+        out[n] = CALLS[call](chain, *m)
+        assert kernel(chain).last_threads == n
+    assert np.array_equal(out[1], out[2]) and np.array_equal(out[1], out[3])
+    monkeypatch.setenv("NOC_KERNEL", "python")  # and the Python path's numbers
+    py = CALLS[call](chain, *m)
+    assert np.abs(py - out[2]).max() <= 1e-10 * np.abs(py).max()
+
+
+def test_small_batches_and_motions_stay_on_one_thread(monkeypatch, chain):
+    monkeypatch.setenv("NOC_KERNEL", "compiled")
+    monkeypatch.setenv("NOC_KERNEL_THREADS", "4")
+    noc.inverse_dynamics(chain, *motion(chain, 63))  # 31 samples per thread: too few
+    assert kernel(chain).last_threads == 1
+    noc.inverse_dynamics(chain, *motion(chain, 64))
+    assert kernel(chain).last_threads == 2
+    m = motion(chain, N)  # a motion (from a guess) is sequential: one thread
+    monkeypatch.setenv("NOC_KERNEL_THREADS", "1")
+    one = noc.inverse_dynamics(chain, *m, q_guess=chain.q_reference)
+    monkeypatch.setenv("NOC_KERNEL_THREADS", "4")
+    assert np.array_equal(noc.inverse_dynamics(chain, *m, q_guess=chain.q_reference), one)
+
+
+def test_a_hand_back_inside_a_thread_reaches_the_caller(monkeypatch, chain):
+    """A sample that does not close, in the second thread's block: KernelFallback, GIL held."""
+    module = loader._load()[0]
+    k = kernel(chain)
+    k.threads = 2
+    qa, dqa, ddqa = motion(chain, 100)
+    Q = np.array([chain._closed_form(row) for row in qa])
+    if not chain._flat:
+        Q = np.array([noc_normalized(chain, q) for q in Q])
+    Q[80] = chain.q_reference + 0.3  # does not close
+    for entry in ("inverse_closed_batch", "regressor_closed_batch"):
+        with pytest.raises(module.KernelFallback, match="does not close"):
+            getattr(k, entry)(Q, dqa, ddqa, chain._accepted)
+        assert k.last_threads == 2
+    Q[80] = Q[79]
+    assert np.isfinite(k.inverse_closed_batch(Q, dqa, ddqa, chain._accepted)).all()
+
+
+def noc_normalized(chain, q):
+    import pinocchio as pin
+
+    return pin.normalize(chain.model, q)
+
+
+@pytest.mark.parametrize("value,expected", [(None, 1), ("1", 1), (" 3 ", 3), ("256", 256),
+                                            ("0", "cores"), ("auto", "cores"),
+                                            ("AUTO", "cores")])
+def test_the_thread_count_is_read(monkeypatch, value, expected):
+    if value is None:
+        monkeypatch.delenv("NOC_KERNEL_THREADS", raising=False)
+    else:
+        monkeypatch.setenv("NOC_KERNEL_THREADS", value)
+    cores = threads._cores()
+    assert cores >= 1
+    assert threads.kernel_threads() == (cores if expected == "cores" else expected)
+
+
+@pytest.mark.parametrize("value", ["-1", "two", "1.5", "257", "10000000000", "+2", ""])
+def test_a_bad_thread_count_is_refused(monkeypatch, value):
+    chain = built("psp3-spherical")
+    monkeypatch.setenv("NOC_KERNEL", "compiled")
+    monkeypatch.setenv("NOC_KERNEL_THREADS", value)
+    if value == "":  # empty: the default, one thread
+        assert threads.kernel_threads() == 1
+        return
+    with pytest.raises(noc.InvalidChain, match="NOC_KERNEL_THREADS must be a whole number"):
+        threads.kernel_threads()
+    with pytest.raises(noc.InvalidChain, match="got '") as info:
+        noc.inverse_dynamics(chain, *motion(chain, 3))
+    assert "\n" not in str(info.value)
