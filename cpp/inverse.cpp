@@ -82,8 +82,8 @@ VectorXd ChainKernel::inverse_closed(const VectorXd &q, const VectorXd &dqa, con
 
 // Rows of closed configurations Q (N, nq): tau_a (N, na), on threads_ threads if large
 // (threads.hpp). A closed form whose residual exceeds ``accepted`` is handed back.
-MatrixXd ChainKernel::inverse_closed_batch(const MatrixXd &Q, const MatrixXd &DQA, const MatrixXd &DDQA,
-                              double accepted) {
+MatrixXd ChainKernel::inverse_closed_batch(const MatrixXd &Q, const MatrixXd &DQA,
+                                           const MatrixXd &DDQA, double accepted) {
   MatrixXd tau(na_, Q.rows());  // a column per sample: the threads write apart
   parallel(*this, Q.rows(), [&](ChainKernel &k, Index s) {
     k.q_ = Q.row(s).transpose();

@@ -144,8 +144,9 @@ struct ChainKernel {
   bool literal_ = false;
   // K^T (M t_dot + Omega M t - w_g) (nv,) at q_, dq_, ddq_, into tree_lit_.
   const VectorXd &literal_tree();
-  // Y_a (na, 10 n_bodies) = L^T computeJointTorqueRegressor at the closed q_ (P_ there).
-  void regressor_at(const VectorXd &dqa, const VectorXd &ddqa, Eigen::Ref<MatrixXd> Y);
+  // Y_a^T (10 n_bodies, na), Y_a = L^T computeJointTorqueRegressor at the closed q_ (P_
+  // there); the batches return the samples' Y_a^T side by side, (10 n_bodies, N na).
+  void regressor_at(const VectorXd &dqa, const VectorXd &ddqa, Eigen::Ref<MatrixXd> YT);
   MatrixXd regressor_closed_batch(const MatrixXd &Q, const MatrixXd &DQA,
                                   const MatrixXd &DDQA, double accepted);
   MatrixXd regressor_motion(const VectorXd &q0, const MatrixXd &QA, const MatrixXd &DQA,

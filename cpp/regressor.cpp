@@ -7,46 +7,47 @@
 
 namespace noc_kernel {
 
-// Y_a (na, 10 n_bodies) at the closed q_ (P_ holds Phi there): dq_, ddq_ completed first.
-// Y_a = Y_tree[a] - Phi_a^T Phi_u^-T Y_tree[u], as tau_a in inverse_at.
+// Y_a^T (10 n_bodies, na) into YT at the closed q_ (P_ holds Phi there): dq_, ddq_ completed
+// first. Y_a = Y_tree[a] - Phi_a^T Phi_u^-T Y_tree[u] = Y_tree[a] - X^T Y_tree[u], as tau_a in
+// inverse_at. Transposed so that each sample writes contiguous columns of the batch.
 void ChainKernel::regressor_at(const VectorXd &dqa, const VectorXd &ddqa,
-                               Eigen::Ref<MatrixXd> Y) {
+                               Eigen::Ref<MatrixXd> YT) {
   factor();
   rates(dqa, ddqa);
   const MatrixXd &tree = pinocchio::computeJointTorqueRegressor(model, data, q_, dq_, ddq_);
   Yu_.resize(nu_, tree.cols());
   for (Index j = 0; j < nu_; ++j) Yu_.row(j) = tree.row(iu_[static_cast<size_t>(j)]);
-  for (Index i = 0; i < na_; ++i) Y.row(i) = tree.row(ia_[static_cast<size_t>(i)]);
-  Y.noalias() -= Pa_.transpose() * (inv_.transpose() * Yu_);
-  if (!Y.allFinite() || !dq_.allFinite() || !ddq_.allFinite())
+  for (Index i = 0; i < na_; ++i) YT.col(i) = tree.row(ia_[static_cast<size_t>(i)]).transpose();
+  YT.noalias() -= Yu_.transpose() * X_;  // X_ = Phi_u^-1 Phi_a, from factor()
+  if (!YT.allFinite() || !dq_.allFinite() || !ddq_.allFinite())
     throw KernelFallback("a result overflows");
 }
 
-// Rows of closed configurations Q (N, nq): the samples' Y_a stacked, (N na, p), on threads_
-// threads if large (threads.hpp).
+// Rows of closed configurations Q (N, nq): the samples' Y_a^T side by side, (p, N na), on
+// threads_ threads if large (threads.hpp).
 MatrixXd ChainKernel::regressor_closed_batch(const MatrixXd &Q, const MatrixXd &DQA,
                                              const MatrixXd &DDQA, double accepted) {
-  MatrixXd Y(Q.rows() * na_, 10 * (model.njoints - 1));
+  MatrixXd Y(10 * (model.njoints - 1), Q.rows() * na_);
   parallel(*this, Q.rows(), [&](ChainKernel &k, Index s) {
     k.q_ = Q.row(s).transpose();
     k.evaluate(k.q_, k.r_, k.P_);
     if (!(k.r_.norm() <= accepted)) throw KernelFallback("the closed form does not close");
     k.regressor_at(DQA.row(s).transpose(), DDQA.row(s).transpose(),
-                   Y.middleRows(s * na_, na_));
+                   Y.middleCols(s * na_, na_));
   });
   return Y;
 }
 
-// A motion (N, na) from a closed start q0 (nq,), completed as inverse_motion: (N na, p).
+// A motion (N, na) from a closed start q0 (nq,), completed as inverse_motion: (p, N na).
 MatrixXd ChainKernel::regressor_motion(const VectorXd &q0, const MatrixXd &QA,
                                        const MatrixXd &DQA, const MatrixXd &DDQA,
                                        bool first) {
-  MatrixXd Y(QA.rows() * na_, 10 * (model.njoints - 1));
+  MatrixXd Y(10 * (model.njoints - 1), QA.rows() * na_);
   q_ = q0;
   bool known = false;
   for (Index k = 0; k < QA.rows(); ++k) {
     follow(QA.row(k).transpose(), first && k == 0, known);
-    regressor_at(DQA.row(k).transpose(), DDQA.row(k).transpose(), Y.middleRows(k * na_, na_));
+    regressor_at(DQA.row(k).transpose(), DDQA.row(k).transpose(), Y.middleCols(k * na_, na_));
     known = true;  // P_, X_ (from factor) and sig_ belong to q_
   }
   return Y;

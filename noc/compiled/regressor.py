@@ -58,4 +58,5 @@ def regressor_fast(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray,
             Y = kernel.regressor_motion(start, *arrays, True)  # type: ignore[attr-defined]
     except (NocError, module.KernelFallback):  # type: ignore[attr-defined]
         return None
-    return np.reshape(Y, (len(qa), chain.na, -1))
+    # the kernel gives (p, N na), Y_a^T side by side (each sample's columns contiguous)
+    return np.reshape(np.reshape(Y, (-1, len(qa) * chain.na)).T, (len(qa), chain.na, -1))
