@@ -32,10 +32,14 @@ def inverse_noc(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray,
     Raises:
         InvalidChain, KernelUnavailable: as :func:`noc.compiled.loader.loaded_kernel`.
     """
-    module = loaded_kernel()
-    if module is None or not eligible(chain):
-        return None
-    kernel = kernel_of(module, chain)
+    kept = chain.__dict__.get("_compiled_kernel")
+    if kept is not None and kept[0] is chain.model:
+        kernel = kept[1]  # inverse_fast checks NOC_KERNEL and the chain again: once per call
+    else:
+        module = loaded_kernel()
+        if module is None or not eligible(chain):
+            return None
+        kernel = kernel_of(module, chain)
     kernel.literal = True  # type: ignore[attr-defined]
     try:
         return inverse_fast(chain, qa, dqa, ddqa, guess, single)
