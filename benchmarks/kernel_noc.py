@@ -7,7 +7,8 @@ the same chain made the fastest way (``run.yardstick``: preallocated data, StdVe
 containers). Every compiled result is first compared with the Python one (1e-10 relative).
 
 Rows: ``noc.inverse_dynamics(..., method="noc")`` on the 3-PSP's spherical cut (one sample from
-qa, a batch of 1000) and on the five-bar with ``q_guess`` (one sample); ``noc.regressor`` with
+qa, a batch of 1000) and on the five-bar with ``q_guess`` (one sample), each next to
+``method="fast"``; ``noc.regressor`` with
 friction columns on 10^4 samples of the 3-PSP (closed form) and of the five-bar (a motion from
 ``q_guess``), compiled and Python ("today"); the 3-PSP batches on 1 and 2 threads
 (``NOC_KERNEL_THREADS``). Not part of the test suite. Writes ``--output``
@@ -84,6 +85,8 @@ def main(argv=None) -> int:
     cases = [
         ("noc method, 3-PSP spherical, one sample",
          lambda: noc.inverse_dynamics(psp, *one, method="noc"), 1),
+        ("fast method, 3-PSP spherical, one sample",
+         lambda: noc.inverse_dynamics(psp, *one), 1),
         ("noc method, 3-PSP spherical, batch of 1000",
          lambda: noc.inverse_dynamics(psp, *batch, method="noc"), 1000),
         ("fast method, 3-PSP spherical, batch of 1000",
@@ -115,6 +118,8 @@ def main(argv=None) -> int:
     cases = [
         ("noc method, five-bar with q_guess, one sample",
          lambda: noc.inverse_dynamics(fb, *fone, method="noc", q_guess=guess), 1),
+        ("fast method, five-bar with q_guess, one sample",
+         lambda: noc.inverse_dynamics(fb, *fone, q_guess=guess), 1),
         (f"regressor + friction, five-bar with q_guess, {big} samples",
          lambda: noc.regressor(fb, *fmany, friction=True, q_guess=guess), big),
     ]
