@@ -84,6 +84,7 @@ VectorXd ChainKernel::inverse_closed(const VectorXd &q, const VectorXd &dqa, con
 // (threads.hpp). A closed form whose residual exceeds ``accepted`` is handed back.
 MatrixXd ChainKernel::inverse_closed_batch(const MatrixXd &Q, const MatrixXd &DQA,
                                            const MatrixXd &DDQA, double accepted) {
+  check_batch(*this, Q, model.nq, DQA, DDQA);
   MatrixXd tau(na_, Q.rows());  // a column per sample: the threads write apart
   parallel(*this, Q.rows(), [&](ChainKernel &k, Index s) {
     k.q_ = Q.row(s).transpose();

@@ -27,6 +27,7 @@ void ChainKernel::regressor_at(const VectorXd &dqa, const VectorXd &ddqa,
 // threads_ threads if large (threads.hpp).
 MatrixXd ChainKernel::regressor_closed_batch(const MatrixXd &Q, const MatrixXd &DQA,
                                              const MatrixXd &DDQA, double accepted) {
+  check_batch(*this, Q, model.nq, DQA, DDQA);
   MatrixXd Y(10 * (model.njoints - 1), Q.rows() * na_);
   parallel(*this, Q.rows(), [&](ChainKernel &k, Index s) {
     k.q_ = Q.row(s).transpose();
@@ -42,6 +43,8 @@ MatrixXd ChainKernel::regressor_closed_batch(const MatrixXd &Q, const MatrixXd &
 MatrixXd ChainKernel::regressor_motion(const VectorXd &q0, const MatrixXd &QA,
                                        const MatrixXd &DQA, const MatrixXd &DDQA,
                                        bool first) {
+  check_batch(*this, QA, na_, DQA, DDQA);
+  if (q0.size() != model.nq) throw std::invalid_argument("the start q0 is not of size nq");
   MatrixXd Y(10 * (model.njoints - 1), QA.rows() * na_);
   q_ = q0;
   bool known = false;

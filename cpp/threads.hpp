@@ -24,6 +24,17 @@ constexpr Index kMinBlock = 32;
 // The most threads a batch starts, whatever it is asked (noc.compiled.threads checks too).
 constexpr Index kMaxThreads = 256;
 
+// The boundary check of a batch's arrays: Q (N, nq) or QA (N, na) as ``rows``, DQA and DDQA
+// (N, na). A mismatch would read past the arrays (the Python layer validates its calls; this
+// guards a direct call of the kernel): std::invalid_argument, a ValueError in Python.
+inline void check_batch(const ChainKernel &kernel, const MatrixXd &rows, Index row_size,
+                        const MatrixXd &DQA, const MatrixXd &DDQA) {
+  if (rows.cols() != row_size || DQA.rows() != rows.rows() || DDQA.rows() != rows.rows() ||
+      DQA.cols() != kernel.na_ || DDQA.cols() != kernel.na_)
+    throw std::invalid_argument("the batch's arrays do not match: (N, nq) or (N, na) "
+                                "positions, (N, na) rates and accelerations");
+}
+
 // The GIL released for the scope: no Python object may be touched inside.
 class WithoutGil {
  public:

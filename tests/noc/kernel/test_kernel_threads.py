@@ -114,3 +114,23 @@ def test_a_bad_thread_count_is_refused(monkeypatch, value):
     with pytest.raises(noc.InvalidChain, match="got '") as info:
         noc.inverse_dynamics(chain, *motion(chain, 3))
     assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("entry", ["inverse_closed_batch", "regressor_closed_batch",
+                                   "regressor_motion"])
+def test_a_batch_of_mismatched_arrays_is_refused_not_read_past(chain, entry):
+    """A direct call of the kernel with arrays that do not match: ValueError, no crash."""
+    k = kernel(chain)
+    k.threads = 2
+    qa, dqa, ddqa = motion(chain, 70)
+    Q = np.tile(chain.q_reference, (70, 1))
+    if entry == "regressor_motion":
+        bad = [(chain.q_reference, qa, dqa[:60], ddqa), (chain.q_reference, qa[:, :1], dqa, ddqa),
+               (chain.q_reference[:-1], qa, dqa, ddqa)]
+        bad = [b + (True,) for b in bad]
+    else:
+        bad = [(Q, dqa[:60], ddqa), (Q[:, :-1], dqa, ddqa), (Q, dqa, ddqa[:, :1])]
+        bad = [b + (chain._accepted,) for b in bad]
+    for args in bad:
+        with pytest.raises(ValueError, match="do not match|not of size nq"):
+            getattr(k, entry)(*args)
