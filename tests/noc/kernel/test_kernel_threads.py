@@ -2,9 +2,10 @@
 
 The closed-form batches (3-PSP cuts without a guess) of inverse dynamics by both methods and of
 the regressor give bit-identical numbers on 1, 2 and 3 threads (the threads were really used:
-the kernel's ``last_threads``), a hand-back raised inside a worker thread reaches the caller,
-small batches and motions stay on one thread, and bad values of NOC_KERNEL_THREADS are refused
-with one clear error.
+the kernel's ``last_threads``), the GIL is released meanwhile (another Python thread runs), a
+hand-back raised inside a worker thread reaches the caller, small batches and motions stay on
+one thread, arrays that do not match are refused at the kernel's boundary, and bad values of
+NOC_KERNEL_THREADS are refused with one clear error.
 """
 
 import numpy as np
@@ -134,3 +135,38 @@ def test_a_batch_of_mismatched_arrays_is_refused_not_read_past(chain, entry):
     for args in bad:
         with pytest.raises(ValueError, match="do not match|not of size nq"):
             getattr(k, entry)(*args)
+
+
+def test_the_gil_is_released_during_a_threaded_batch():
+    """Another Python thread runs while a threaded batch computes, and not during one thread's."""
+    import threading
+    import time
+
+    chain = built("psp3-spherical")
+    k = kernel(chain)
+    qa, dqa, ddqa = motion(chain, 100)
+    Q = np.array([chain._closed_form(row) for row in qa])
+    n = 100
+    Q, dqa, ddqa = (np.tile(x, (n, 1)) for x in (Q, dqa, ddqa))  # 10^4 samples
+    seen = {}
+    for threads_ in (1, 2):
+        k.threads = threads_
+        stamps, stop = [], threading.Event()
+
+        def tick(stamps=stamps, stop=stop):
+            while not stop.is_set():
+                stamps.append(time.perf_counter())
+
+        bg = threading.Thread(target=tick)
+        bg.start()
+        time.sleep(0.01)
+        t0 = time.perf_counter()
+        k.regressor_closed_batch(Q, dqa, ddqa, chain._accepted)
+        t1 = time.perf_counter()
+        stop.set()
+        bg.join()
+        assert k.last_threads == threads_
+        margin = 0.1 * (t1 - t0)
+        seen[threads_] = sum(t0 + margin < s < t1 - margin for s in stamps)
+    assert seen[1] == 0, "one thread holds the GIL (the contrast of this test)"
+    assert seen[2] > 0, "the GIL was held during the threaded batch"
