@@ -11,7 +11,9 @@ Modules: :mod:`~noc.compiled.loader` (the path, the import, the comparison),
 :mod:`~noc.compiled.rows` (the closure rows passed to the kernel), :mod:`~noc.compiled.chains`
 (the kernel of a chain), and the calls: :mod:`~noc.compiled.inverse` (inverse dynamics),
 :mod:`~noc.compiled.hybrid` (inverse dynamics with idle coordinates or redundant actuation),
-:mod:`~noc.compiled.forward` (forward dynamics and the joint-space model).
+:mod:`~noc.compiled.noc_method` (inverse dynamics by eq. 30), :mod:`~noc.compiled.forward`
+(forward dynamics and the joint-space model), :mod:`~noc.compiled.regressor` (the
+identification regressor), :mod:`~noc.compiled.threads` (``NOC_KERNEL_THREADS``).
 """
 
 from .loader import COMPARE_RTOL, agree, comparing, kernel_path, loaded_kernel
