@@ -1,7 +1,42 @@
 # The compiled kernel noc._kernel, built by scikit-build-core (pyproject.toml) against the
 # Pinocchio, eigenpy and Boost.Python of the `pin` wheel (its cmeel prefix), never a copy.
+# The build is optional: without a usable C++ compiler (or with NOC_BUILD_KERNEL=OFF) the
+# pure-Python package installs and noc runs its Python path (one KernelWarning at run time).
 cmake_minimum_required(VERSION 3.22)
-project(noc_kernel LANGUAGES CXX)
+# no language yet: enabling CXX here would stop the configure step when no compiler is found
+project(noc_kernel LANGUAGES NONE)
+
+option(NOC_BUILD_KERNEL "build the compiled kernel noc._kernel (needs a C++17 compiler)" ON)
+if(NOT NOC_BUILD_KERNEL)
+  message(WARNING "noc._kernel is not built (NOC_BUILD_KERNEL=OFF): the pure-Python package "
+                  "installs and noc runs its Python path")
+  return()
+endif()
+# check_language trusts a CMAKE_CXX_COMPILER given on the command line without testing it:
+# a path that does not exist is refused here, before enable_language would fail on it
+if(DEFINED CMAKE_CXX_COMPILER AND NOT CMAKE_CXX_COMPILER STREQUAL "")
+  find_program(NOC_GIVEN_CXX NAMES "${CMAKE_CXX_COMPILER}" NO_CACHE)
+  if(NOT NOC_GIVEN_CXX)
+    message(WARNING "noc._kernel is not built: the C++ compiler CMAKE_CXX_COMPILER="
+                    "${CMAKE_CXX_COMPILER} does not exist; the pure-Python package installs "
+                    "and noc runs its Python path (install a C++17 compiler and reinstall to "
+                    "build it)")
+    return()
+  endif()
+endif()
+include(CheckLanguage)
+check_language(CXX)
+if(NOT CMAKE_CXX_COMPILER)
+  set(NOC_CXX_ENV "")
+  if(DEFINED ENV{CXX})
+    set(NOC_CXX_ENV " (CXX=$ENV{CXX})")
+  endif()
+  message(WARNING "noc._kernel is not built: no working C++ compiler was found"
+                  "${NOC_CXX_ENV}; the pure-Python package installs and noc runs its Python "
+                  "path (install a C++17 compiler, e.g. g++, and reinstall to build it)")
+  return()
+endif()
+enable_language(CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

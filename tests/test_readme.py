@@ -162,3 +162,15 @@ def test_the_first_screen_links_the_your_own_robot_page():
     first_screen = "\n".join(README.splitlines()[:25])
     assert "(docs/your-own-robot.md)" in first_screen
     assert (ROOT / "docs" / "your-own-robot.md").is_file()
+
+
+def test_ci_asserts_that_every_install_built_the_compiled_kernel():
+    # the build is optional (no compiler: the pure-Python package installs), so CI checks
+    # that each of its installs did build noc._kernel, from outside the checkout (-P)
+    lines = [line.strip() for line in (ROOT / ".ci" / "run").read_text().splitlines()]
+    check = 'python -P -c "import noc._kernel"'
+    for install in ('pip install -e ".[test]" && pytest',
+                    'pip install -q --no-cache-dir --upgrade --upgrade-strategy eager '
+                    '-e ".[test]"',
+                    'pip install . && psp3 demo'):
+        assert lines[lines.index(install) + 1].startswith(check), install
