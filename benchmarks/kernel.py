@@ -33,15 +33,22 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from run import machine, timed, yardstick  # noqa: E402
 
 import noc  # noqa: E402
+from noc.compiled import reset_path  # noqa: E402
 from psp3_pin import Psp3  # noqa: E402
 from psp3_pin.trajectories import aggressive  # noqa: E402
 
 
+def use_path(path):
+    """Set NOC_KERNEL in this process (noc reads it once: reset_path)."""
+    os.environ["NOC_KERNEL"] = path
+    reset_path()
+
+
 def both_paths(fn):
     """fn() under NOC_KERNEL=python and =compiled; the results must agree to 1e-10."""
-    os.environ["NOC_KERNEL"] = "python"
+    use_path("python")
     py = fn()
-    os.environ["NOC_KERNEL"] = "compiled"
+    use_path("compiled")
     cc = fn()
     gap = float(np.abs(py - cc).max() / np.abs(py).max())
     if not gap <= 1e-10:
@@ -59,7 +66,7 @@ def rows_for(name, chain, one, batch, stick, reps, number):
             n = len(batch[0])
         gap = both_paths(fn)
         for path in ("compiled", "python"):
-            os.environ["NOC_KERNEL"] = path
+            use_path(path)
             t = timed(fn, number=max(1, number // n), repeat=reps)
             per = t["median"] / n
             out.append({"name": f"noc.inverse_dynamics, {name}, {label}, {path}",
@@ -76,13 +83,13 @@ def main(argv=None) -> int:
     reps, number = (3, 200) if args.quick else (9, 1000)
     from noc.compiled import loaded_kernel
 
-    os.environ["NOC_KERNEL"] = "compiled"
+    use_path("compiled")
     loaded_kernel()  # KernelUnavailable names the cause if it is not built
     rows = []
     traj = aggressive().sample(1001)
     a, da, dda = traj.a[37].copy(), traj.da[37].copy(), traj.dda[37].copy()
     chain = Psp3().chain("spherical")
-    os.environ["NOC_KERNEL"] = "python"
+    use_path("python")
     res = noc.inverse_dynamics_result(chain, a, da, dda)
     call, _, _ = yardstick(chain, res.q, res.dq, res.tau_a)
     stick = timed(call, number=2000, repeat=reps)["median"]
@@ -96,7 +103,7 @@ def main(argv=None) -> int:
     fb = noc.chain_from_urdf(str(five / "fivebar.urdf"), closures=str(five / "fivebar.yaml"))
     qa0 = fb.qa_of(fb.q_reference)
     qa, dqa, ddqa = qa0 + 0.05, np.array([0.3, -0.2]), np.array([1.5, 0.7])
-    os.environ["NOC_KERNEL"] = "python"
+    use_path("python")
     fres = noc.inverse_dynamics_result(fb, qa, dqa, ddqa)
     fcall, _, _ = yardstick(fb, fres.q, fres.dq, fres.tau_a, mu=1e-12)
     fstick = timed(fcall, number=2000, repeat=reps)["median"]

@@ -140,7 +140,11 @@ struct ChainKernel {
 
   // --- method noc, the regressor and the threads (noc_method.cpp, regressor.cpp) ---
 
-  // --- the lean one-sample entries (inverse.cpp, by the packaging and speed work) ---
+  // --- the lean one-sample entries (lean.cpp, by the packaging and speed work) ---
+  // One sample at a closed form's q (nq,) that Python did not check: sizes and finiteness
+  // checked here, a residual above ``accepted`` handed back. tau_a (na,).
+  VectorXd inverse_lean(const VectorXd &q, const VectorXd &dqa, const VectorXd &ddqa,
+                        double accepted);
 };
 
 }  // namespace noc_kernel

@@ -62,5 +62,6 @@ BOOST_PYTHON_MODULE(_kernel) {
 
   // --- method noc, the regressor and the threads (noc_method.cpp, regressor.cpp) ---
 
-  // --- the lean one-sample entries (inverse.cpp) ---
+  // --- the lean one-sample entries (lean.cpp) ---
+  kernel.def("inverse_lean", &ChainKernel::inverse_lean);
 }

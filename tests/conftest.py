@@ -37,6 +37,29 @@ def pytest_pycollect_makemodule(module_path, parent):
     return module
 
 
+@pytest.fixture(autouse=True)
+def _noc_kernel_read_afresh(monkeypatch):
+    """NOC_KERNEL is read once and kept (noc.compiled.reset_path): read it afresh in each test.
+
+    A test that sets or deletes it through ``monkeypatch`` gets it read again at once, and the
+    value kept is forgotten again after the test, once monkeypatch has restored the variable
+    (its undo runs last in, first out: the _path recorded here is restored after the variables).
+    """
+    from noc.compiled import loader
+
+    loader.reset_path()
+    monkeypatch.setattr(loader, "_path", None)
+    def rereading(change):
+        def reread(*args, **kwargs):
+            change(*args, **kwargs)
+            loader.reset_path()
+
+        return reread
+
+    monkeypatch.setenv, monkeypatch.delenv = (rereading(monkeypatch.setenv),
+                                              rereading(monkeypatch.delenv))
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261213)

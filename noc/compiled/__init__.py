@@ -5,13 +5,13 @@ own libraries; the sources in ``cpp/``) computes per sample what the Python path
 the chains and calls it covers (:func:`noc.compiled.chains.eligible`). The Python layer keeps
 the API, the validation and the errors: whatever the kernel would not accept at once, it hands
 back, and the call runs on the Python path. ``NOC_KERNEL`` chooses the path
-(:mod:`noc.compiled.loader`).
+(:mod:`noc.compiled.loader`; read once: :func:`reset_path` after changing it).
 
 Modules: :mod:`~noc.compiled.loader` (the path, the import, the comparison),
 :mod:`~noc.compiled.rows` (the closure rows passed to the kernel), :mod:`~noc.compiled.chains`
 (the kernel of a chain), :mod:`~noc.compiled.inverse` (inverse dynamics).
 """
 
-from .loader import COMPARE_RTOL, agree, comparing, kernel_path, loaded_kernel
+from .loader import COMPARE_RTOL, agree, comparing, kernel_path, loaded_kernel, reset_path
 
-__all__ = ["COMPARE_RTOL", "agree", "comparing", "kernel_path", "loaded_kernel"]
+__all__ = ["COMPARE_RTOL", "agree", "comparing", "kernel_path", "loaded_kernel", "reset_path"]

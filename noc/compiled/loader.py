@@ -22,7 +22,7 @@ import pinocchio as pin
 from ..errors import InvalidChain, KernelMismatch, KernelUnavailable, KernelWarning, shown
 
 __all__ = ["COMPARE_FLOOR", "COMPARE_RTOL", "PATHS", "agree", "comparing", "kernel_path",
-           "loaded_kernel"]
+           "loaded_kernel", "reset_path"]
 
 #: the values of NOC_KERNEL
 PATHS = ("auto", "compiled", "python", "compare")
@@ -37,19 +37,34 @@ COMPARE_FLOOR = 1e-13
 _module: object = None
 _cause: str | None = None
 _warned = False
+_path: str | None = None  # NOC_KERNEL as last read (reset_path() reads it again)
 
 
 def kernel_path() -> str:
-    """The path NOC_KERNEL asks for: ``"auto"``, ``"compiled"`` or ``"python"``.
+    """The path NOC_KERNEL asks for: ``"auto"``, ``"compiled"``, ``"python"`` or ``"compare"``.
+
+    The variable is read at the first call and the value kept (reading the environment costs
+    about a tenth of a compiled sample): after changing NOC_KERNEL in a running process, call
+    :func:`reset_path`.
 
     Raises:
         InvalidChain: NOC_KERNEL holds another value.
     """
-    value = os.environ.get("NOC_KERNEL", "auto").strip().lower() or "auto"
-    if value not in PATHS:
-        raise InvalidChain(f"NOC_KERNEL must be auto, compiled, python or compare; got "
-                           f"{shown(os.environ.get('NOC_KERNEL'))}: set one of these or unset it")
-    return value
+    global _path
+    if _path is None:
+        value = os.environ.get("NOC_KERNEL", "auto").strip().lower() or "auto"
+        if value not in PATHS:
+            raise InvalidChain(f"NOC_KERNEL must be auto, compiled, python or compare; got "
+                               f"{shown(os.environ.get('NOC_KERNEL'))}: set one of these or "
+                               "unset it")
+        _path = value
+    return _path
+
+
+def reset_path() -> None:
+    """Forget the NOC_KERNEL read by :func:`kernel_path`: the next call reads it again."""
+    global _path
+    _path = None
 
 
 def _kernel_module() -> object:
@@ -85,6 +100,8 @@ def loaded_kernel() -> object:
         KernelUnavailable: NOC_KERNEL=compiled and the kernel does not load (why).
     """
     global _warned
+    if _module is not None and _path is not None and _path != "python":
+        return _module  # the common case, in two tests
     path = kernel_path()
     if path == "python":
         return None
@@ -101,7 +118,7 @@ def loaded_kernel() -> object:
 
 def comparing() -> bool:
     """Whether NOC_KERNEL=compare: the covered calls run on both paths and are compared."""
-    return kernel_path() == "compare"
+    return (_path or kernel_path()) == "compare"
 
 
 def agree(call: str, compiled: dict[str, np.ndarray], python: dict[str, np.ndarray]) -> None:

@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..compiled import agree, comparing
-from ..compiled.inverse import inverse_fast
+from ..compiled.inverse import inverse_fast, inverse_lean
 from ..model.chain import ClosedChain
 from ..model.tracking import signature
 from ..sample.complement import Phi, drift
@@ -204,16 +204,20 @@ def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: 
             closures (by how much, and the joint).
         In a batch, every error has ``sample`` set to the offending row.
     """
+    plain = method == "fast" and friction is None and dq_idle is None \
+        and actuator_weights is None
+    # one plain sample: the lean compiled entry (None for anything else)
+    fast = inverse_lean(chain, qa, dqa, ddqa, q_guess) if plain else None
+    if fast is not None and not comparing():
+        return fast
     (qa_b, dqa_b, ddqa_b), single, guess, fric = checked(
         chain, {"qa": qa, "dqa": dqa, "ddqa": ddqa}, q_guess, method, friction)
     general = () if dq_idle is None and actuator_weights is None else \
         general_inputs(chain, len(qa_b), dq_idle, actuator_weights)
-    if method == "fast" and fric is None and not general:  # the compiled kernel, if it runs
-        fast = inverse_fast(chain, qa_b, dqa_b, ddqa_b, guess, single)
+    if fast is None and method == "fast" and fric is None and not general:
+        fast = inverse_fast(chain, qa_b, dqa_b, ddqa_b, guess, single)  # the compiled kernel
         if fast is not None and not comparing():
             return fast
-    else:
-        fast = None
     tau = np.empty((len(qa_b), chain.na))
 
     def step(k: int, s: State) -> tuple[np.ndarray, ...]:

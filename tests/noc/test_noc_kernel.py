@@ -73,16 +73,22 @@ def both(monkeypatch, chain, *args, **kw):
     py = noc.inverse_dynamics(chain, *args, **kw)
     monkeypatch.setenv("NOC_KERNEL", "compiled")
     calls = []
-    real = compiled_inverse.inverse_fast
+    def spying(name, real):
+        def spy(*a):
+            out = real(*a)
+            calls.append((name, out is not None))
+            return out
 
-    def spy(*a):
-        out = real(*a)
-        calls.append(out is not None)
-        return out
+        return spy
 
-    monkeypatch.setattr("noc.dynamics.inverse.inverse_fast", spy)
+    for name in ("inverse_lean", "inverse_fast"):  # one sample: the lean entry; else fast
+        monkeypatch.setattr(f"noc.dynamics.inverse.{name}",
+                            spying(name, getattr(compiled_inverse, name)))
     cc = noc.inverse_dynamics(chain, *args, **kw)
-    assert calls == [True], "the compiled path handed the call back"
+    single = np.ndim(args[0]) == 1
+    expected = [("inverse_lean", True)] if single else [("inverse_lean", False),
+                                                          ("inverse_fast", True)]
+    assert calls == expected, "the compiled path handed the call back"
     return py, cc
 
 

@@ -1,0 +1,155 @@
+"""The lean one-sample entry of the compiled inverse dynamics (issue 26, item 4).
+
+``noc.inverse_dynamics`` of one plain sample (float64 vectors, no friction) goes straight to
+the kernel (``noc.compiled.inverse.inverse_lean``) and skips the full validation; everything
+else goes the full way. Checked here: the entry runs where it should (a spy), gives the
+Python numbers (1e-10) and forces that drive Pinocchio's constraintDynamics (1e-9), hands
+back every input the Python path refuses (the same error, the same message), a planted wrong
+kernel is caught in compare mode, and NOC_KERNEL is read once with an explicit reset.
+"""
+
+import os
+
+import numpy as np
+import pytest
+
+import noc
+from noc.compiled import inverse as compiled_inverse
+from noc.compiled import loader
+
+needs_kernel = pytest.mark.skipif(loader._load()[0] is None,
+                                  reason="noc._kernel is not built here (pip install .)")
+FIVE = os.path.join(os.path.dirname(__file__), "..", "..", "robots", "fivebar")
+
+
+def _psp3(cut):
+    from psp3_pin import Psp3
+
+    return Psp3().chain(cut)
+
+
+@pytest.fixture(scope="module", params=["spherical", "platform", "floating", "fivebar"])
+def case(request):
+    """A chain and one sample: the 3-PSP cuts from qa alone, the five-bar with q_guess."""
+    if request.param == "fivebar":
+        chain = noc.chain_from_urdf(os.path.join(FIVE, "fivebar.urdf"),
+                                    closures=os.path.join(FIVE, "fivebar.yaml"))
+        qa = chain.qa_of(chain.q_reference) + 0.05
+        return chain, (qa, np.array([0.3, -0.2]), np.array([1.5, 0.7])), \
+            {"q_guess": chain.q_reference}
+    chain = _psp3(request.param)
+    qa = chain.qa_of(chain.q_reference) + 0.01
+    return chain, (qa, np.array([0.1, -0.2, 0.05]), np.array([1.0, 0.5, -0.7])), {}
+
+
+def lean_spy(monkeypatch):
+    calls = []
+    real = compiled_inverse.inverse_lean
+
+    def spy(*a):
+        out = real(*a)
+        calls.append(out is not None)
+        return out
+
+    monkeypatch.setattr("noc.dynamics.inverse.inverse_lean", spy)
+    return calls
+
+
+@needs_kernel
+def test_the_lean_entry_runs_and_gives_the_python_numbers(monkeypatch, case):
+    chain, sample, kw = case
+    monkeypatch.setenv("NOC_KERNEL", "python")
+    py = noc.inverse_dynamics(chain, *sample, **kw)
+    monkeypatch.setenv("NOC_KERNEL", "compiled")
+    calls = lean_spy(monkeypatch)
+    cc = noc.inverse_dynamics(chain, *sample, **kw)
+    assert calls == [True], "the lean entry handed the sample back"
+    assert cc.shape == (chain.na,)
+    assert np.abs(cc - py).max() <= 1e-10 * np.abs(py).max()
+    # the independent route: these forces drive Pinocchio's constraintDynamics
+    monkeypatch.setenv("NOC_KERNEL", "python")
+    check = noc.check_constraint_dynamics(chain, sample[0], sample[1], sample[2], tau_a=cc,
+                                          **kw)
+    assert np.array_equal(check.tau_a[0], cc)
+    assert check.ok(1e-9), check
+
+
+@needs_kernel
+def test_other_inputs_take_the_full_way(monkeypatch, case):
+    """Lists, int arrays, batches: the lean entry declines, the full validation runs."""
+    chain, (qa, dqa, ddqa), kw = case
+    monkeypatch.setenv("NOC_KERNEL", "compiled")
+    want = noc.inverse_dynamics(chain, qa, dqa, ddqa, **kw)
+    calls = lean_spy(monkeypatch)
+    for args in ((list(qa), dqa, ddqa), (qa, dqa.astype(np.float32), ddqa),
+                 (qa[None, :], dqa[None, :], ddqa[None, :])):
+        got = noc.inverse_dynamics(chain, *args, **kw)
+        assert np.allclose(np.reshape(got, -1), want, rtol=1e-6, atol=1e-9)
+    assert calls == [False, False, False]
+
+
+def _error(call):
+    try:
+        call()
+    except noc.NocError as exc:
+        return type(exc), str(exc)
+    raise AssertionError("no error")
+
+
+@needs_kernel
+@pytest.mark.parametrize("slot,value", [(0, np.nan), (1, np.inf), (2, -np.inf), (1, 1e308)])
+def test_bad_samples_give_the_python_error(monkeypatch, case, slot, value):
+    """NaN, inf or an overflowing input: handed back, the same error as on the Python path."""
+    chain, sample, kw = case
+    bad = [x.copy() for x in sample]
+    bad[slot][0] = value
+    if value == 1e308:  # a velocity whose products overflow
+        bad[slot][:2] = [value, -0.5 * value]
+    monkeypatch.setenv("NOC_KERNEL", "python")
+    expected = _error(lambda: noc.inverse_dynamics(chain, *bad, **kw))
+    monkeypatch.setenv("NOC_KERNEL", "compiled")
+    calls = lean_spy(monkeypatch)
+    assert _error(lambda: noc.inverse_dynamics(chain, *bad, **kw)) == expected
+    assert calls == [False]
+
+
+@needs_kernel
+def test_a_wrong_size_closed_form_is_handed_back(monkeypatch):
+    """The kernel checks the sizes it is given: a closed form of the wrong size is refused
+    by the Python path's own message, never read out of bounds."""
+    chain = _psp3("spherical")
+    qa = chain.qa_of(chain.q_reference)
+    real = chain.completion
+    monkeypatch.setattr(chain, "completion", lambda a: real(a)[:-1])
+    monkeypatch.setenv("NOC_KERNEL", "compiled")
+    calls = lean_spy(monkeypatch)
+    with pytest.raises(noc.InvalidChain, match="the completion returned shape"):
+        noc.inverse_dynamics(chain, qa, np.zeros(3), np.zeros(3))
+    assert calls == [False]
+
+
+@needs_kernel
+def test_compare_mode_catches_a_planted_wrong_lean_entry(monkeypatch, case):
+    chain, sample, kw = case
+    monkeypatch.setenv("NOC_KERNEL", "compare")
+    good = noc.inverse_dynamics(chain, *sample, **kw)
+    real = compiled_inverse.inverse_lean
+    monkeypatch.setattr("noc.dynamics.inverse.inverse_lean",
+                        lambda *a: real(*a) * (1.0 + 1e-9))
+    with pytest.raises(noc.KernelMismatch, match="tau_a differs"):
+        noc.inverse_dynamics(chain, *sample, **kw)
+    monkeypatch.setattr("noc.dynamics.inverse.inverse_lean", real)
+    assert np.array_equal(noc.inverse_dynamics(chain, *sample, **kw), good)
+
+
+def test_noc_kernel_is_read_once_until_reset(monkeypatch):
+    monkeypatch.setattr(os, "environ", dict(os.environ, NOC_KERNEL="python"))
+    loader.reset_path()
+    assert loader.kernel_path() == "python"
+    os.environ["NOC_KERNEL"] = "fortran"
+    assert loader.kernel_path() == "python"  # kept
+    loader.reset_path()
+    with pytest.raises(noc.InvalidChain, match="NOC_KERNEL must be auto"):
+        loader.kernel_path()
+    os.environ["NOC_KERNEL"] = "compare"
+    assert loader.kernel_path() == "compare"
