@@ -90,7 +90,7 @@ class Psp3:
             built = self.built(cut)
             self._chains[cut] = noc.ClosedChain(
                 built.model, built.closures, ACTUATED,
-                completion=lambda a, _cut=cut: self._complete(a, _cut),
+                completion=_CutCompletion(self, cut),
                 q_reference=self.configuration(np.array(self.params.home_a), cut))
         return self._chains[cut]
 
@@ -119,6 +119,26 @@ class Psp3:
             coeffs = quat.coeffs()
             buf[21:25] = -coeffs if coeffs[3] < 0.0 else coeffs
         return buf[self._gather(cut)]
+
+    def _complete_batch(self, a: np.ndarray, cut: str) -> np.ndarray | None:
+        """The configurations Q (N, nq) of N samples a (N, 3) in one kernel call, or None.
+
+        The same numbers as :meth:`_complete` row by row (tested). None (the caller then
+        completes sample by sample, and reports what fails) if a sample fails or in the
+        floating cut (its quaternion is built per sample).
+        """
+        if cut == "floating":
+            return None
+        self._complete(np.asarray(a[0], dtype=float), cut)  # loads the kernel
+        pose_batch, par, work = self._kernel[:3]  # type: ignore[index]
+        n = a.shape[0]
+        buf = np.zeros((n, 25))
+        buf[:, 0:3] = a
+        out = np.empty((n, 18))
+        if pose_batch(par, np.ascontiguousarray(buf[:, 0:3]), out, work, True) >= 0:
+            return None
+        buf[:, 3:21] = out
+        return buf[:, self._gather(cut)]
 
     def _gather(self, cut: str) -> np.ndarray:
         """For each entry of q, its index in the buffer of :meth:`_complete`."""
@@ -311,3 +331,21 @@ def _by_joint(a: np.ndarray, angles: np.ndarray, b: np.ndarray) -> dict[str, np.
         values[f"lambda{i + 1}"] = angles[..., 2]
         values[f"b{i + 1}"] = b[..., i]
     return values
+
+
+class _CutCompletion:
+    """The closed form of one cut as a chain's completion: one sample, or a batch.
+
+    ``completion(a)``: q (nq,) of a (3,); ``completion.batch(A)``: Q (N, nq) of A (N, 3), or
+    None (the optional vectorised form of :data:`noc.Completion`).
+    """
+
+    def __init__(self, robot: Psp3, cut: str) -> None:
+        self._robot, self._cut = robot, cut
+
+    def __call__(self, a: np.ndarray) -> np.ndarray:
+        return self._robot._complete(a, self._cut)
+
+    def batch(self, a: np.ndarray) -> np.ndarray | None:
+        """Q (N, nq) of validated A (N, 3) [m], or None: complete them one by one."""
+        return self._robot._complete_batch(a, self._cut)

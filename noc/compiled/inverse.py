@@ -86,6 +86,22 @@ def inverse_lean(chain: object, qa: object, dqa: object, ddqa: object,
         return None
 
 
+def _closed_batch(chain: ClosedChain, qa: np.ndarray) -> np.ndarray | None:
+    """Q (N, nq) by the completion's vectorised form (``completion.batch``), or None.
+
+    Only on a chain without a manifold (nq = nv: nothing to normalise) and for a float64
+    result of the right shape; the kernel then checks every row's closure residual (and
+    hands back one that does not close, or is not finite).
+    """
+    batch = getattr(chain.completion, "batch", None)
+    if batch is None or not chain._flat:
+        return None
+    Q = batch(np.asarray(qa, dtype=float))
+    if type(Q) is not np.ndarray or Q.dtype is not _FLOAT64 or Q.shape != (len(qa), chain.nq):
+        return None
+    return Q
+
+
 def inverse_fast(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray,
                  dqa: list[np.ndarray] | np.ndarray, ddqa: list[np.ndarray] | np.ndarray,
                  guess: np.ndarray | None, single: bool) -> np.ndarray | None:
@@ -114,10 +130,12 @@ def inverse_fast(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray,
                     q = pin.normalize(chain.model, q)
                 return kernel.inverse_closed_checked(  # type: ignore[attr-defined]
                     q, dqa[0], ddqa[0], chain._accepted)
-            Q = np.empty((len(qa), chain.nq))
-            for k, row in enumerate(qa):
-                q = chain._closed_form(row)
-                Q[k] = q if chain._flat else pin.normalize(chain.model, q)
+            Q = _closed_batch(chain, qa)
+            if Q is None:
+                Q = np.empty((len(qa), chain.nq))
+                for k, row in enumerate(qa):
+                    q = chain._closed_form(row)
+                    Q[k] = q if chain._flat else pin.normalize(chain.model, q)
             tau = kernel.inverse_closed_batch(  # type: ignore[attr-defined]
                 Q, np.asarray(dqa, dtype=float), np.asarray(ddqa, dtype=float),
                 chain._accepted)

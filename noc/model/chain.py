@@ -60,6 +60,9 @@ from .tracking import Start, follow, start_of
 __all__ = ["RANK_RTOL", "ClosedChain", "Completion", "Mobility", "check_chain"]
 
 #: A closed-form completion: actuated coordinates (na,) -> full configuration (nq,).
+#: Optionally vectorised: a completion with an attribute ``batch``, a callable
+#: (N, na) -> (N, nq) (or None to decline), gives the configurations of a whole batch at once
+#: (the compiled path's batches use it; its rows must equal the per-sample results).
 Completion = Callable[[np.ndarray], np.ndarray]
 
 _COM_FRAME = INTERNAL_FRAME_PREFIX + "{}"

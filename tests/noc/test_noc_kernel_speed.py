@@ -1,4 +1,4 @@
-"""The lean one-sample entry of the compiled inverse dynamics (issue 26, item 4).
+"""The lean one-sample entry and the vectorised closed form of the compiled path (issue 26).
 
 ``noc.inverse_dynamics`` of one plain sample (float64 vectors, no friction) goes straight to
 the kernel (``noc.compiled.inverse.inverse_lean``) and skips the full validation; everything
@@ -6,6 +6,8 @@ else goes the full way. Checked here: the entry runs where it should (a spy), gi
 Python numbers (1e-10) and forces that drive Pinocchio's constraintDynamics (1e-9), hands
 back every input the Python path refuses (the same error, the same message), a planted wrong
 kernel is caught in compare mode, and NOC_KERNEL is read once with an explicit reset.
+A batch of a chain whose completion has a vectorised form (``completion.batch``, the 3-PSP's
+spherical and platform cuts) is completed in one call: the same numbers as sample by sample.
 """
 
 import os
@@ -153,3 +155,59 @@ def test_noc_kernel_is_read_once_until_reset(monkeypatch):
         loader.kernel_path()
     os.environ["NOC_KERNEL"] = "compare"
     assert loader.kernel_path() == "compare"
+
+
+@pytest.mark.parametrize("cut", ["spherical", "platform"])
+def test_the_vectorised_closed_form_is_the_per_sample_one(cut):
+    from psp3_pin.trajectories import aggressive
+
+    chain = _psp3(cut)
+    qa = aggressive().sample(50).a
+    Q = chain.completion.batch(qa)
+    assert np.array_equal(Q, np.array([chain.completion(a) for a in qa]))
+    assert _psp3("floating").completion.batch(qa) is None  # declined: per sample
+
+
+def test_the_vectorised_closed_form_declines_a_batch_that_fails():
+    chain = _psp3("spherical")
+    qa = np.tile(chain.qa_of(chain.q_reference), (4, 1))
+    qa[2] += 10.0  # beyond the workspace
+    assert chain.completion.batch(qa) is None
+
+
+@needs_kernel
+@pytest.mark.parametrize("cut", ["spherical", "platform"])
+def test_a_batch_uses_the_vectorised_closed_form(monkeypatch, cut):
+    from psp3_pin.trajectories import aggressive
+
+    chain = _psp3(cut)
+    t = aggressive().sample(30)
+    monkeypatch.setenv("NOC_KERNEL", "python")
+    py = noc.inverse_dynamics(chain, t.a, t.da, t.dda)
+    monkeypatch.setenv("NOC_KERNEL", "compiled")
+    used = []
+    real = compiled_inverse._closed_batch
+    monkeypatch.setattr(compiled_inverse, "_closed_batch",
+                        lambda *a: used.append(1) or real(*a))
+    per_sample = []
+    monkeypatch.setattr(chain, "_closed_form", lambda a: per_sample.append(1))
+    cc = noc.inverse_dynamics(chain, t.a, t.da, t.dda)
+    assert used == [1] and per_sample == []
+    assert np.abs(cc - py).max() <= 1e-10 * np.abs(py).max()
+
+
+@needs_kernel
+def test_compare_mode_catches_a_planted_wrong_vectorised_closed_form(monkeypatch):
+    """Rows of another batch's order: every row closes, so only the comparison sees it."""
+    from psp3_pin.trajectories import aggressive
+
+    chain = _psp3("spherical")
+    t = aggressive().sample(30)
+    monkeypatch.setenv("NOC_KERNEL", "compare")
+    good = noc.inverse_dynamics(chain, t.a, t.da, t.dda)
+    real = chain.completion.batch
+    monkeypatch.setattr(chain.completion, "batch", lambda a: real(a)[::-1].copy())
+    with pytest.raises(noc.KernelMismatch, match="tau_a differs"):
+        noc.inverse_dynamics(chain, t.a, t.da, t.dda)
+    monkeypatch.setattr(chain.completion, "batch", lambda a: real(a)[:, :-1].copy())
+    assert np.array_equal(noc.inverse_dynamics(chain, t.a, t.da, t.dda), good)  # declined
