@@ -1,24 +1,27 @@
-"""Benchmark of issue 26 (work in progress): the compiled kernel noc._kernel.
+"""Benchmarks of issue 26: the compiled kernel noc._kernel, on both paths.
 
-Run from the repository's top folder, in an environment where ``pip install .`` built the
-kernel: ``python benchmarks/kernel.py`` (``--quick`` for fewer repeats). As in
-``benchmarks/run.py``, every row is a median over repeated timings in this process, as a ratio
-to one ``pinocchio.constraintDynamics`` call on the same chain made the fastest way
-(preallocated data, ``StdVec_RigidConstraintModel`` containers, one proximal iteration).
+``benchmarks/run.py`` calls :func:`kernel_rows` and :func:`kernel_targets`; run alone
+(``python benchmarks/kernel.py``, ``--quick`` for fewer repeats) it prints these rows only and
+writes ``benchmarks/kernel_results.json``. As in ``run.py``, every row is a median over
+repeated timings in this process, as a ratio to one ``pinocchio.constraintDynamics`` call on
+the same chain made the fastest way (``run.yardstick``: preallocated data, StdVec
+containers, one proximal iteration): ``ratio_same_chain``.
 
-Rows: ``noc.inverse_dynamics`` (``method="fast"``) on the 3-PSP's spherical cut, one sample
-from qa and a batch of 1000 (per sample), with ``NOC_KERNEL=compiled`` and ``NOC_KERNEL=python``
-(the same inputs as ``benchmarks/run.py``: the aggressive motion's sample 37, and its 1000
-first samples); and the five-bar of ``robots/fivebar`` with ``q_guess``. Each compiled result
-is compared with the Python one before it is timed (to 1e-10 relative).
-
-Not part of the test suite: it asserts nothing but the agreement. It writes ``--output``
-(default ``benchmarks/kernel_results.json``).
+Rows: ``noc.inverse_dynamics`` (``method="fast"``) with ``NOC_KERNEL=compiled`` and
+``=python`` on the 3-PSP's three cuts (one sample from qa: the aggressive motion's sample 37;
+a batch of its first 1000 samples, per sample) and on the five-bar of ``robots/fivebar``
+with ``q_guess`` (one sample; a motion of 1000, per sample); the scaling with 1 to 30
+closures (``benchmarks/kernel_scaling.py``); and the rows of the other parts of the issue,
+from each ``benchmarks/kernel_<part>.py`` that is present and has a function named
+``<something>_rows(quick)`` (forward dynamics, the joint-space model, ``method="noc"``, the
+regressor). Each compiled result is compared with the Python one before it is timed (1e-10
+relative). Asserts nothing else.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import os
 import sys
@@ -30,21 +33,24 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from run import machine, timed, yardstick  # noqa: E402
+from run import machine, print_rows, timed, yardstick  # noqa: E402
 
 import noc  # noqa: E402
 from noc.compiled import reset_path  # noqa: E402
 from psp3_pin import Psp3  # noqa: E402
 from psp3_pin.trajectories import aggressive  # noqa: E402
 
+#: the other parts' benchmark modules (each optional here: the lead merges them)
+PARTS = ("kernel_forward", "kernel_noc", "kernel_regressor", "kernel_hybrid", "kernel_kinds")
 
-def use_path(path):
+
+def use_path(path: str) -> None:
     """Set NOC_KERNEL in this process (noc reads it once: reset_path)."""
     os.environ["NOC_KERNEL"] = path
     reset_path()
 
 
-def both_paths(fn):
+def both_paths(fn) -> float:
     """fn() under NOC_KERNEL=python and =compiled; the results must agree to 1e-10."""
     use_path("python")
     py = fn()
@@ -56,22 +62,100 @@ def both_paths(fn):
     return gap
 
 
-def rows_for(name, chain, one, batch, stick, reps, number):
-    """Rows of one chain: one sample and a batch, per path, as ratios to ``stick``."""
+def _rows_for(name, chain, one, batch, stick, reps, number) -> list[dict]:
+    """Rows of one chain: one sample and a batch, per path, per sample."""
     out = []
-    for label, fn, n in (("one sample", one, 1), (f"batch of {len(batch[0])}", None, 0)):
-        if fn is None:
-            def fn(b=batch):
-                return noc.inverse_dynamics(chain, *b)
-            n = len(batch[0])
+    n_batch = len(batch[0])
+    for label, fn, n in (("one sample", one, 1), (f"batch of {n_batch}, per sample",
+                                                   lambda: noc.inverse_dynamics(chain, *batch[0:3],
+                                                                                **batch[3]),
+                                                   n_batch)):
         gap = both_paths(fn)
         for path in ("compiled", "python"):
             use_path(path)
-            t = timed(fn, number=max(1, number // n), repeat=reps)
-            per = t["median"] / n
+            calls = max(1, number // n) if path == "compiled" else max(1, number // (10 * n))
+            t = timed(fn, number=calls, repeat=reps)
+            per = {k: (v / n if k != "runs" else v) for k, v in t.items()}
             out.append({"name": f"noc.inverse_dynamics, {name}, {label}, {path}",
-                        "path": path, "per_sample_s": per,
-                        "ratio_to_constraintDynamics": per / stick, "gap_to_python": gap})
+                        "group": "kernel", "per": "sample", "path": path, **per,
+                        "ratio_same_chain": per["median"] / stick, "gap_to_python": gap})
+    return out
+
+
+def inverse_rows(quick: bool = False) -> list[dict]:
+    """The inverse-dynamics rows of the 3-PSP's cuts and the five-bar, both paths."""
+    reps, number = (3, 300) if quick else (7, 2000)
+    rows = []
+    traj = aggressive().sample(1001)
+    a, da, dda = traj.a[37].copy(), traj.da[37].copy(), traj.dda[37].copy()
+    robot = Psp3()
+    for cut in ("spherical", "platform", "floating"):
+        chain = robot.chain(cut)
+        use_path("python")
+        res = noc.inverse_dynamics_result(chain, a, da, dda)
+        call, _, _ = yardstick(chain, res.q, res.dq, res.tau_a)
+        stick = timed(call, number=number, repeat=reps)["median"]
+        batch = (traj.a[:1000], traj.da[:1000], traj.dda[:1000], {})
+        rows += _rows_for(f"3-PSP {cut} cut", chain,
+                          lambda c=chain: noc.inverse_dynamics(c, a, da, dda), batch, stick,
+                          reps, number)
+    five = ROOT / "robots" / "fivebar"
+    fb = noc.chain_from_urdf(str(five / "fivebar.urdf"), closures=str(five / "fivebar.yaml"))
+    qa0 = fb.qa_of(fb.q_reference)
+    qa, dqa, ddqa = qa0 + 0.05, np.array([0.3, -0.2]), np.array([1.5, 0.7])
+    use_path("python")
+    fres = noc.inverse_dynamics_result(fb, qa, dqa, ddqa)
+    fcall, _, _ = yardstick(fb, fres.q, fres.dq, fres.tau_a, mu=1e-12)
+    fstick = timed(fcall, number=number, repeat=reps)["median"]
+    t = np.linspace(0.0, 1.0, 1000)[:, None]
+    guess = fres.q
+    fbatch = (qa0 + 0.05 * np.sin(t * [1.0, 2.0]), 0.05 * np.cos(t * [1.0, 2.0]) * [1.0, 2.0],
+              -0.05 * np.sin(t * [1.0, 2.0]) * [1.0, 4.0], {"q_guess": guess})
+    rows += _rows_for("five-bar with q_guess", fb,
+                      lambda: noc.inverse_dynamics(fb, qa, dqa, ddqa, q_guess=guess),
+                      fbatch, fstick, reps, number)
+    use_path("auto")
+    return rows
+
+
+def kernel_rows(quick: bool = False) -> list[dict]:
+    """Every row of issue 26: inverse dynamics, the scaling, and the other parts' rows."""
+    from kernel_scaling import scaling_rows
+
+    rows = inverse_rows(quick) + scaling_rows(quick)
+    for part in PARTS:
+        try:
+            module = importlib.import_module(part)
+        except ModuleNotFoundError:
+            continue  # that part is not merged on this branch
+        for name in dir(module):
+            if name.endswith("_rows") and callable(getattr(module, name)):
+                rows += getattr(module, name)(quick)
+        use_path("auto")
+    return rows
+
+
+def kernel_targets(rows: list[dict]) -> dict[str, float]:
+    """The targets of issue 26 that these rows measure, by name: the measured ratio."""
+    def ratio(prefix: str) -> float:
+        return next(r for r in rows if r["name"].startswith(prefix))["ratio_same_chain"]
+
+    out = {}
+    for cut in ("spherical", "platform", "floating"):
+        out[f"issue 26: noc.inverse_dynamics, 3-PSP {cut} cut, one sample, compiled <= 1.5 x"] = \
+            ratio(f"noc.inverse_dynamics, 3-PSP {cut} cut, one sample, compiled")
+        out[f"issue 26: batch per sample, 3-PSP {cut} cut, compiled <= 0.5 x"] = \
+            ratio(f"noc.inverse_dynamics, 3-PSP {cut} cut, batch of 1000, per sample, compiled")
+    out["issue 26: noc.inverse_dynamics, five-bar with q_guess, one sample, compiled <= 2 x"] = \
+        ratio("noc.inverse_dynamics, five-bar with q_guess, one sample, compiled")
+    out["issue 26: five-bar motion per sample, compiled <= 0.5 x"] = \
+        ratio("noc.inverse_dynamics, five-bar with q_guess, batch of 1000, per sample, compiled")
+    scaling = [r for r in rows if r.get("group") == "scaling" and r["path"] == "compiled"]
+    if len(scaling) >= 2:
+        first, last = scaling[0], scaling[-1]
+        out[f"issue 26: scaling, compiled seconds per sample at k={last['k']} / k="
+            f"{first['k']} (the tree {last['nv'] // first['nv']} x larger)"] = \
+            last["median"] / first["median"]
     return out
 
 
@@ -80,49 +164,21 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="fewer repeats")
     parser.add_argument("--output", default=str(ROOT / "benchmarks" / "kernel_results.json"))
     args = parser.parse_args(argv)
-    reps, number = (3, 200) if args.quick else (9, 1000)
     from noc.compiled import loaded_kernel
 
     use_path("compiled")
     loaded_kernel()  # KernelUnavailable names the cause if it is not built
-    rows = []
-    traj = aggressive().sample(1001)
-    a, da, dda = traj.a[37].copy(), traj.da[37].copy(), traj.dda[37].copy()
-    chain = Psp3().chain("spherical")
-    use_path("python")
-    res = noc.inverse_dynamics_result(chain, a, da, dda)
-    call, _, _ = yardstick(chain, res.q, res.dq, res.tau_a)
-    stick = timed(call, number=2000, repeat=reps)["median"]
-    rows.append({"name": "pin.constraintDynamics (StdVec, preallocated), spherical cut",
-                 "path": "yardstick", "per_sample_s": stick, "ratio_to_constraintDynamics": 1.0})
-    batch = (traj.a[:1000], traj.da[:1000], traj.dda[:1000])
-    rows += rows_for("3-PSP spherical cut", chain,
-                     lambda: noc.inverse_dynamics(chain, a, da, dda), batch, stick, reps, number)
-
-    five = ROOT / "robots" / "fivebar"
-    fb = noc.chain_from_urdf(str(five / "fivebar.urdf"), closures=str(five / "fivebar.yaml"))
-    qa0 = fb.qa_of(fb.q_reference)
-    qa, dqa, ddqa = qa0 + 0.05, np.array([0.3, -0.2]), np.array([1.5, 0.7])
-    use_path("python")
-    fres = noc.inverse_dynamics_result(fb, qa, dqa, ddqa)
-    fcall, _, _ = yardstick(fb, fres.q, fres.dq, fres.tau_a, mu=1e-12)
-    fstick = timed(fcall, number=2000, repeat=reps)["median"]
-    rows.append({"name": "pin.constraintDynamics (StdVec, preallocated), five-bar",
-                 "path": "yardstick", "per_sample_s": fstick,
-                 "ratio_to_constraintDynamics": 1.0})
-    t = np.linspace(0.0, 1.0, 1000)[:, None]
-    fbatch = (qa0 + 0.05 * np.sin(t * [1.0, 2.0]), 0.05 * np.cos(t * [1.0, 2.0]) * [1.0, 2.0],
-              -0.05 * np.sin(t * [1.0, 2.0]) * [1.0, 4.0])
-    guess = fres.q
-    rows += rows_for("five-bar with q_guess", fb,
-                     lambda: noc.inverse_dynamics(fb, qa, dqa, ddqa, q_guess=guess),
-                     fbatch, fstick, reps, number)
-    print(f"{'row':<72} {'us/sample':>10} {'x cD':>8}")
+    rows = kernel_rows(args.quick)
     for r in rows:
-        print(f"{r['name']:<72} {r['per_sample_s'] * 1e6:10.2f} "
-              f"{r['ratio_to_constraintDynamics']:8.3g}")
-    Path(args.output).write_text(json.dumps({"machine": machine(), "rows": rows}, indent=1)
-                                 + "\n")
+        r.setdefault("ratio_to_constraintDynamics", r["ratio_same_chain"])
+    print_rows(rows, width=96)
+    targets = kernel_targets(rows)
+    for k, v in targets.items():
+        print(f"  {k}: {v:.3g}")
+    Path(args.output).write_text(json.dumps({"machine": machine(), "rows": rows,
+                                             "targets": targets,
+                                             "load_average": list(os.getloadavg())},
+                                            indent=1) + "\n")
     print(f"wrote {args.output}")
     return 0
 

@@ -33,6 +33,7 @@ import pinocchio as pin
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))  # the four-bar and floating-rod test chains
+sys.path.insert(0, str(ROOT / "benchmarks"))  # kernel.py and the modules it gathers
 
 import floatingrod  # noqa: E402
 import fourbar  # noqa: E402
@@ -320,6 +321,9 @@ def main(argv=None) -> int:
         {k: (v / n if k != "runs" else v) for k, v in t.items()}, per="sample",
         extra={"n": n, "ratio_to_inverse": t["median"] / t_inv["median"]})
 
+    from kernel import kernel_rows, kernel_targets  # issue 26: both paths, the scaling
+
+    rows += kernel_rows(args.quick)
     stick = sticks["spherical"]["median"]
     for r in rows:
         r["ratio_to_constraintDynamics"] = r["median"] / stick
@@ -379,6 +383,7 @@ def main(argv=None) -> int:
         calls = 6 * (1 if name == "fourbar" else 3)
         targets[f"central differences / noc.inverse_dynamics_derivatives, {label} >= 20 x"] = \
             same(f"central differences of noc.inverse_dynamics ({calls} calls), {label}") / deriv
+    targets.update(kernel_targets(rows))
     elapsed = time.perf_counter() - started
     report = {"machine": machine(), "rows": rows, "targets": targets,
               "peak_memory_1e5_bytes": peak, "inputs_1e5_bytes": inputs,

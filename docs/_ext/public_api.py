@@ -29,8 +29,8 @@ logger = logging.getLogger(__name__)
 
 #: The modules of the API pages, in the order of the pages (the first public name is the home).
 API_MODULES = (
-    "noc", "noc.model", "noc.sample", "noc.dynamics", "noc.loaders", "noc.viewer",
-    "noc.validation", "noc.identification", "noc.cli",
+    "noc", "noc.model", "noc.sample", "noc.dynamics", "noc.compiled", "noc.loaders",
+    "noc.viewer", "noc.validation", "noc.identification", "noc.cli",
     "psp3_pin", "psp3_pin.model", "psp3_pin.kinematics", "psp3_pin.trajectories",
     "psp3_pin.fast", "psp3_pin.control", "psp3_pin.actuators", "psp3_pin.energy",
     "psp3_pin.checks", "psp3_pin.report", "psp3_pin.workspace", "psp3_pin.optimisation",
