@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import statistics
 import sys
 import time
@@ -37,6 +36,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))  # kernel.py and the modules it gat
 
 import floatingrod  # noqa: E402
 import fourbar  # noqa: E402
+from machine_info import machine  # noqa: E402  (also imported from here by the others)
 
 import noc  # noqa: E402
 from noc import regularized_chain, rigid_constraints  # noqa: E402
@@ -53,23 +53,6 @@ def timed(fn, *, number: int, repeat: int) -> dict:
     runs = [t / number for t in timeit.repeat(fn, number=number, repeat=repeat)]
     q = statistics.quantiles(runs, n=4) if len(runs) >= 2 else [runs[0]] * 3
     return {"median": statistics.median(runs), "q25": q[0], "q75": q[2], "runs": len(runs)}
-
-
-def machine() -> dict:
-    """What the numbers were measured on."""
-    cpu = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    import numba
-
-    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
-            "pinocchio": pin.__version__, "numpy": np.__version__, "numba": numba.__version__,
-            "platform": platform.platform()}
 
 
 def yardstick(chain: noc.ClosedChain, q, v, tau, mu: float = 0.0) -> tuple:
