@@ -25,6 +25,7 @@ import importlib
 import json
 import os
 import sys
+from collections.abc import MutableMapping
 from pathlib import Path
 
 import numpy as np
@@ -118,6 +119,30 @@ def inverse_rows(quick: bool = False) -> list[dict]:
     return rows
 
 
+class _RereadEnviron(MutableMapping):
+    """os.environ, with NOC_KERNEL read again by noc after each change (reset_path)."""
+
+    def __init__(self, real):
+        self.real = real
+
+    def __getitem__(self, key):
+        return self.real[key]
+
+    def __setitem__(self, key, value):
+        self.real[key] = value
+        reset_path()
+
+    def __delitem__(self, key):
+        del self.real[key]
+        reset_path()
+
+    def __iter__(self):
+        return iter(self.real)
+
+    def __len__(self):
+        return len(self.real)
+
+
 def kernel_rows(quick: bool = False) -> list[dict]:
     """Every row of issue 26: inverse dynamics, the scaling, and the other parts' rows."""
     from kernel_scaling import scaling_rows
@@ -128,10 +153,17 @@ def kernel_rows(quick: bool = False) -> list[dict]:
             module = importlib.import_module(part)
         except ModuleNotFoundError:
             continue  # that part is not merged on this branch
-        for name in dir(module):
-            if name.endswith("_rows") and callable(getattr(module, name)):
-                rows += getattr(module, name)(quick)
-        use_path("auto")
+        real = os.environ
+        # a part may set NOC_KERNEL through os.environ: each change is seen (the same mapping)
+        os.environ = _RereadEnviron(real)  # noqa: B003
+        try:
+            for name in dir(module):
+                if (name.endswith("_rows") and not name.startswith("_")
+                        and callable(getattr(module, name))):
+                    rows += getattr(module, name)(quick)
+        finally:
+            os.environ = real  # noqa: B003
+            use_path("auto")
     return rows
 
 
