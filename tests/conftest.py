@@ -9,7 +9,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 os.environ.setdefault("MPLBACKEND", "Agg")
 # every call the compiled kernel covers runs on both paths and is compared (1e-10 relative,
-# noc.dynamics.compiled.agree); NOC_KERNEL=python runs the suite without a kernel built
+# noc.compiled.agree); NOC_KERNEL=python runs the suite without a kernel built
 os.environ.setdefault("NOC_KERNEL", "compare")
 
 

@@ -7,8 +7,8 @@
 - :mod:`~noc.dynamics.derivatives`: their derivatives in the actuated coordinates;
 - :mod:`~noc.dynamics.friction`: viscous and Coulomb joint friction (eq. 27's w^f);
 - :mod:`~noc.dynamics.samples`: the one per-sample loop they share;
-- :mod:`~noc.dynamics.compiled`: the compiled kernel ``noc._kernel`` (``NOC_KERNEL``), on
-  which :func:`~noc.dynamics.inverse.inverse_dynamics` runs where it applies.
+- the compiled kernel ``noc._kernel`` (``NOC_KERNEL``; the layer :mod:`noc.compiled` below
+  this one), on which :func:`~noc.dynamics.inverse.inverse_dynamics` runs where it applies.
 
 Every function reads one :class:`noc.State` per sample (:mod:`noc.sample`). The names of the
 former module ``noc.dynamics`` (``noc.dynamics.Friction``, ``noc.dynamics.inverse_dynamics``,
