@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import statistics
 import sys
 import time
@@ -33,9 +32,11 @@ import pinocchio as pin
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))  # the four-bar and floating-rod test chains
+sys.path.insert(0, str(ROOT / "benchmarks"))  # kernel.py and the modules it gathers
 
 import floatingrod  # noqa: E402
 import fourbar  # noqa: E402
+from machine_info import machine  # noqa: E402  (also imported from here by the others)
 
 import noc  # noqa: E402
 from noc import regularized_chain, rigid_constraints  # noqa: E402
@@ -52,23 +53,6 @@ def timed(fn, *, number: int, repeat: int) -> dict:
     runs = [t / number for t in timeit.repeat(fn, number=number, repeat=repeat)]
     q = statistics.quantiles(runs, n=4) if len(runs) >= 2 else [runs[0]] * 3
     return {"median": statistics.median(runs), "q25": q[0], "q75": q[2], "runs": len(runs)}
-
-
-def machine() -> dict:
-    """What the numbers were measured on."""
-    cpu = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    import numba
-
-    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
-            "pinocchio": pin.__version__, "numpy": np.__version__, "numba": numba.__version__,
-            "platform": platform.platform()}
 
 
 def yardstick(chain: noc.ClosedChain, q, v, tau, mu: float = 0.0) -> tuple:
@@ -320,6 +304,9 @@ def main(argv=None) -> int:
         {k: (v / n if k != "runs" else v) for k, v in t.items()}, per="sample",
         extra={"n": n, "ratio_to_inverse": t["median"] / t_inv["median"]})
 
+    from kernel import kernel_rows, kernel_targets  # issue 26: both paths, the scaling
+
+    rows += kernel_rows(args.quick)
     stick = sticks["spherical"]["median"]
     for r in rows:
         r["ratio_to_constraintDynamics"] = r["median"] / stick
@@ -379,6 +366,7 @@ def main(argv=None) -> int:
         calls = 6 * (1 if name == "fourbar" else 3)
         targets[f"central differences / noc.inverse_dynamics_derivatives, {label} >= 20 x"] = \
             same(f"central differences of noc.inverse_dynamics ({calls} calls), {label}") / deriv
+    targets.update(kernel_targets(rows))
     elapsed = time.perf_counter() - started
     report = {"machine": machine(), "rows": rows, "targets": targets,
               "peak_memory_1e5_bytes": peak, "inputs_1e5_bytes": inputs,

@@ -256,7 +256,11 @@ struct ChainKernel {
   // such batch used.
   int threads_ = 1, last_threads_ = 1;
 
-  // --- the lean one-sample entries (inverse.cpp, by the packaging and speed work) ---
+  // --- the lean one-sample entries (lean.cpp, by the packaging and speed work) ---
+  // One sample at a closed form's q (nq,) that Python did not check: sizes and finiteness
+  // checked here, a residual above ``accepted`` handed back. tau_a (na,).
+  VectorXd inverse_lean(const VectorXd &q, const VectorXd &dqa, const VectorXd &ddqa,
+                        double accepted);
 };
 
 }  // namespace noc_kernel

@@ -86,5 +86,6 @@ BOOST_PYTHON_MODULE(_kernel) {
       .def_readonly("last_threads", &ChainKernel::last_threads_,
                     "the threads the last batch of independent samples used");
 
-  // --- the lean one-sample entries (inverse.cpp) ---
+  // --- the lean one-sample entries (lean.cpp) ---
+  kernel.def("inverse_lean", &ChainKernel::inverse_lean);
 }

@@ -9,7 +9,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 os.environ.setdefault("MPLBACKEND", "Agg")
 # every call the compiled kernel covers runs on both paths and is compared (1e-10 relative,
-# noc.dynamics.compiled.agree); NOC_KERNEL=python runs the suite without a kernel built
+# noc.compiled.agree); NOC_KERNEL=python runs the suite without a kernel built
 os.environ.setdefault("NOC_KERNEL", "compare")
 
 
@@ -35,6 +35,29 @@ def pytest_pycollect_makemodule(module_path, parent):
     module = MissingExtra.from_parent(parent, path=Path(module_path))
     module.reason, module.fail = why
     return module
+
+
+@pytest.fixture(autouse=True)
+def _noc_kernel_read_afresh(monkeypatch):
+    """NOC_KERNEL is read once and kept (noc.compiled.reset_path): read it afresh in each test.
+
+    A test that sets or deletes it through ``monkeypatch`` gets it read again at once, and the
+    value kept is forgotten again after the test, once monkeypatch has restored the variable
+    (its undo runs last in, first out: the _path recorded here is restored after the variables).
+    """
+    from noc.compiled import loader
+
+    loader.reset_path()
+    monkeypatch.setattr(loader, "_path", None)
+    def rereading(change):
+        def reread(*args, **kwargs):
+            change(*args, **kwargs)
+            loader.reset_path()
+
+        return reread
+
+    monkeypatch.setenv, monkeypatch.delenv = (rereading(monkeypatch.setenv),
+                                              rereading(monkeypatch.delenv))
 
 
 @pytest.fixture

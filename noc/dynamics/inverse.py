@@ -32,7 +32,7 @@ import numpy as np
 
 from ..compiled import agree, comparing
 from ..compiled.hybrid import inverse_hybrid
-from ..compiled.inverse import inverse_fast
+from ..compiled.inverse import inverse_fast, inverse_lean
 from ..compiled.noc_method import inverse_noc
 from ..model.chain import ClosedChain
 from ..model.tracking import signature
@@ -209,21 +209,24 @@ def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: 
             closures (by how much, and the joint).
         In a batch, every error has ``sample`` set to the offending row.
     """
+    plain = method == "fast" and friction is None and dq_idle is None \
+        and actuator_weights is None
+    # one plain sample: the lean compiled entry (None for anything else)
+    fast = inverse_lean(chain, qa, dqa, ddqa, q_guess) if plain else None
+    if fast is not None and not comparing():
+        return fast
     (qa_b, dqa_b, ddqa_b), single, guess, fric = checked(
         chain, {"qa": qa, "dqa": dqa, "ddqa": ddqa}, q_guess, method, friction)
     general = () if dq_idle is None and actuator_weights is None else \
         general_inputs(chain, len(qa_b), dq_idle, actuator_weights)
-    if method == "fast" and fric is None and chain._idle is not None:  # idle coordinates
+    if fast is None and method == "fast" and fric is None and chain._idle is not None:
+        # idle coordinates or redundant actuation
         fast = inverse_hybrid(chain, qa_b, dqa_b, ddqa_b, guess, single, *(general or ()))
-        if fast is not None and not comparing():
-            return fast
-    elif fric is None and not general:  # the compiled kernel, if it runs
+    elif fast is None and fric is None and not general:  # the compiled kernel, if it runs
         fast = (inverse_fast if method == "fast" else inverse_noc)(
             chain, qa_b, dqa_b, ddqa_b, guess, single)
-        if fast is not None and not comparing():
-            return fast
-    else:
-        fast = None
+    if fast is not None and not comparing():
+        return fast
     tau = np.empty((len(qa_b), chain.na))
 
     def step(k: int, s: State) -> tuple[np.ndarray, ...]:
