@@ -65,16 +65,27 @@ def samples(name, times=TIMES):
 
 
 def spied(monkeypatch):
-    """The list to which each call of inverse_fast appends whether the kernel ran."""
-    calls = []
-    real = compiled_inverse.inverse_fast
+    """The list to which each call of inverse_dynamics appends whether the kernel ran.
 
-    def spy(*a):
-        out = real(*a)
+    One sample of plain inputs goes to the lean entry first (its None is no verdict: the call
+    then goes on to inverse_fast); a batch goes to inverse_fast.
+    """
+    calls = []
+    lean, fast = compiled_inverse.inverse_lean, compiled_inverse.inverse_fast
+
+    def spy_lean(*a):
+        out = lean(*a)
+        if out is not None:
+            calls.append(True)
+        return out
+
+    def spy_fast(*a):
+        out = fast(*a)
         calls.append(out is not None)
         return out
 
-    monkeypatch.setattr("noc.dynamics.inverse.inverse_fast", spy)
+    monkeypatch.setattr("noc.dynamics.inverse.inverse_lean", spy_lean)
+    monkeypatch.setattr("noc.dynamics.inverse.inverse_fast", spy_fast)
     return calls
 
 
@@ -83,10 +94,10 @@ def both(monkeypatch, chain, *args, **kw):
     monkeypatch.setenv("NOC_KERNEL", "python")
     py = noc.inverse_dynamics(chain, *args, **kw)
     monkeypatch.setenv("NOC_KERNEL", "compiled")
-    real = compiled_inverse.inverse_fast
     calls = spied(monkeypatch)
     cc = noc.inverse_dynamics(chain, *args, **kw)
-    monkeypatch.setattr("noc.dynamics.inverse.inverse_fast", real)
+    monkeypatch.setattr("noc.dynamics.inverse.inverse_lean", compiled_inverse.inverse_lean)
+    monkeypatch.setattr("noc.dynamics.inverse.inverse_fast", compiled_inverse.inverse_fast)
     assert calls == [True], "the compiled path handed the call back"
     return py, cc
 
