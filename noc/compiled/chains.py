@@ -11,11 +11,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.chain import ClosedChain
-from ..model.tracking import NEAR_SINGULAR, _block
+from ..model.tracking import NEAR_SINGULAR, _block, start_of
 from .rows import rows_spec
 from .threads import kernel_threads
 
-__all__ = ["eligible", "kernel_of", "mode_rows"]
+__all__ = ["eligible", "kernel_of", "mode_rows", "start_q"]
 
 
 def eligible(chain: ClosedChain) -> bool:
@@ -58,3 +58,17 @@ def kernel_of(module: object, chain: ClosedChain) -> object:
         chain.__dict__["_compiled_kernel"] = (model, kernel)
     kernel.threads = kernel_threads()  # type: ignore[attr-defined] (NOC_KERNEL_THREADS)
     return kernel
+
+
+def start_q(chain: ClosedChain, kernel: object, guess: np.ndarray | None) -> np.ndarray:
+    """The closed start (nq,) of a completion by the kernel.
+
+    The chain's reference pose without a guess; a guess (nq,) as it is if it closes (checked
+    by the kernel), else projected onto the closures (:func:`noc.model.tracking.start_of`).
+    """
+    if guess is None:
+        return chain.reference_start.q
+    start = chain._normalized(guess, "q_guess")
+    if not kernel.closes(start):  # type: ignore[attr-defined]
+        start = start_of(chain, start).q
+    return start

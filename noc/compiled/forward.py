@@ -19,8 +19,8 @@ import pinocchio as pin
 
 from ..errors import NocError
 from ..model.chain import ClosedChain
-from ..model.tracking import start_of
-from .chains import eligible, kernel_of
+from .chains import eligible, kernel_of, start_q
+from .inverse import closed_configurations
 from .loader import loaded_kernel
 
 __all__ = ["FORWARD_FAST", "FORWARD_NOC", "JOINT_SPACE", "forward_fast", "joint_space_fast"]
@@ -54,20 +54,11 @@ def _run(chain: ClosedChain, op: int, qa: list[np.ndarray] | np.ndarray,
                     q = pin.normalize(chain.model, q)
                 return kernel.dynamics_closed(  # type: ignore[attr-defined]
                     op, q, dqa[0], tau[0], chain._accepted)[None]
-            Q = np.empty((len(qa), chain.nq))
-            for k, row in enumerate(qa):
-                q = chain._closed_form(row)
-                Q[k] = q if chain._flat else pin.normalize(chain.model, q)
             out = kernel.dynamics_closed_batch(  # type: ignore[attr-defined]
-                op, Q, np.asarray(dqa, dtype=float), np.asarray(tau, dtype=float),
-                chain._accepted)
+                op, closed_configurations(chain, qa), np.asarray(dqa, dtype=float),
+                np.asarray(tau, dtype=float), chain._accepted)
         else:
-            if guess is None:
-                start = chain.reference_start.q
-            else:  # a start that closes is taken as it is, else projected (tracking)
-                start = chain._normalized(guess, "q_guess")
-                if not kernel.closes(start):  # type: ignore[attr-defined]
-                    start = start_of(chain, start).q
+            start = start_q(chain, kernel, guess)
             if single:
                 return kernel.dynamics_from(  # type: ignore[attr-defined]
                     op, start, qa[0], dqa[0], tau[0], True)[None]

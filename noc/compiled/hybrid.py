@@ -31,8 +31,8 @@ import numpy as np
 from ..errors import NocError
 from ..model.chain import ClosedChain
 from ..model.driven import driven
-from ..model.tracking import NEAR_SINGULAR, _reduced, start_of
-from .chains import mode_rows
+from ..model.tracking import NEAR_SINGULAR, _reduced
+from .chains import mode_rows, start_q
 from .loader import loaded_kernel
 from .rows import rows_spec
 
@@ -117,16 +117,6 @@ def redundant_kernels_of(module: object, chain: ClosedChain) -> tuple[object, ob
     return kernel, view_kernel
 
 
-def _start(chain: ClosedChain, kernel: object, guess: np.ndarray | None) -> np.ndarray:
-    """The closed start: the reference's, or the guess as it is if it closes, else projected."""
-    if guess is None:
-        return chain.reference_start.q
-    start = chain._normalized(guess, "q_guess")
-    if not kernel.closes(start):  # type: ignore[attr-defined]
-        start = start_of(chain, start).q
-    return start
-
-
 def inverse_hybrid(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray,
                    dqa: list[np.ndarray] | np.ndarray, ddqa: list[np.ndarray] | np.ndarray,
                    guess: np.ndarray | None, single: bool, dq_idle: np.ndarray | None = None,
@@ -156,14 +146,14 @@ def inverse_hybrid(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray,
             D = (np.ones(chain.na) if actuator_weights is None
                  else 1.0 / np.sqrt(np.asarray(actuator_weights, dtype=float)))
             tau = kernel.redundant_motion(  # type: ignore[attr-defined]
-                view_kernel, _start(chain, kernel, guess),
+                view_kernel, start_q(chain, kernel, guess),
                 *(np.asarray(x, dtype=float).reshape(n, chain.na) for x in (qa, dqa, ddqa)),
                 D, True)
         elif hybrid_eligible(chain):  # actuator_weights have no effect: the forces are unique
             kernel = hybrid_kernel_of(module, chain)
             given = dq_idle is not None
             idle = np.asarray(dq_idle, dtype=float) if given else np.zeros((n, len(chain.idle)))
-            start = _start(chain, kernel, guess)
+            start = start_q(chain, kernel, guess)
             if single:
                 tau = kernel.hybrid_from(  # type: ignore[attr-defined]
                     start, qa[0], dqa[0], ddqa[0], idle[0], given, True)

@@ -17,11 +17,10 @@ import pinocchio as pin
 
 from ..errors import NocError
 from ..model.chain import ClosedChain
-from ..model.tracking import start_of
-from .chains import eligible, kernel_of
+from .chains import eligible, kernel_of, start_q
 from .loader import loaded_kernel
 
-__all__ = ["inverse_fast", "inverse_lean"]
+__all__ = ["closed_configurations", "inverse_fast", "inverse_lean"]
 
 
 #: the native float64 dtype (a singleton: ``is`` costs a tenth of ``==``)
@@ -75,12 +74,7 @@ def inverse_lean(chain: object, qa: object, dqa: object, ddqa: object,
                 q = pin.normalize(chain.model, q)
             return kernel.inverse_lean(  # type: ignore[attr-defined]
                 q, dqa, ddqa, chain._accepted)
-        if q_guess is None:
-            start = chain.reference_start.q
-        else:  # a start that closes is taken as it is, else projected (tracking)
-            start = chain._normalized(q_guess, "q_guess")
-            if not kernel.closes(start):  # type: ignore[attr-defined]
-                start = start_of(chain, start).q
+        start = start_q(chain, kernel, q_guess)
         return kernel.inverse_from(start, qa, dqa, ddqa, True)  # type: ignore[attr-defined]
     except (NocError, module.KernelFallback):  # type: ignore[attr-defined]
         return None
@@ -99,6 +93,24 @@ def _closed_batch(chain: ClosedChain, qa: np.ndarray) -> np.ndarray | None:
     Q = batch(np.asarray(qa, dtype=float))
     if type(Q) is not np.ndarray or Q.dtype is not _FLOAT64 or Q.shape != (len(qa), chain.nq):
         return None
+    return Q
+
+
+def closed_configurations(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray) -> np.ndarray:
+    """Q (N, nq): the chain's closed form at each row of validated qa (N, na).
+
+    By the completion's vectorised form where it has one (:func:`_closed_batch`), else row by
+    row (normalised on a manifold). The kernel checks each row's closure residual.
+
+    Raises:
+        NocError: as ``ClosedChain._closed_form`` (a closed form that fails or is malformed).
+    """
+    Q = _closed_batch(chain, qa)
+    if Q is None:
+        Q = np.empty((len(qa), chain.nq))
+        for k, row in enumerate(qa):
+            q = chain._closed_form(row)
+            Q[k] = q if chain._flat else pin.normalize(chain.model, q)
     return Q
 
 
@@ -130,22 +142,12 @@ def inverse_fast(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray,
                     q = pin.normalize(chain.model, q)
                 return kernel.inverse_closed_checked(  # type: ignore[attr-defined]
                     q, dqa[0], ddqa[0], chain._accepted)
-            Q = _closed_batch(chain, qa)
-            if Q is None:
-                Q = np.empty((len(qa), chain.nq))
-                for k, row in enumerate(qa):
-                    q = chain._closed_form(row)
-                    Q[k] = q if chain._flat else pin.normalize(chain.model, q)
+            Q = closed_configurations(chain, qa)
             tau = kernel.inverse_closed_batch(  # type: ignore[attr-defined]
                 Q, np.asarray(dqa, dtype=float), np.asarray(ddqa, dtype=float),
                 chain._accepted)
         else:
-            if guess is None:
-                start = chain.reference_start.q
-            else:  # a start that closes is taken as it is, else projected (tracking)
-                start = chain._normalized(guess, "q_guess")
-                if not kernel.closes(start):  # type: ignore[attr-defined]
-                    start = start_of(chain, start).q
+            start = start_q(chain, kernel, guess)
             if single:
                 return kernel.inverse_from(  # type: ignore[attr-defined]
                     start, qa[0], dqa[0], ddqa[0], True)

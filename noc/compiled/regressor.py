@@ -10,12 +10,11 @@ the closed form checked, or the tracking from a start), then calls Pinocchio's
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 
 from ..errors import NocError
 from ..model.chain import ClosedChain
-from ..model.tracking import start_of
-from .chains import eligible, kernel_of
+from .chains import eligible, kernel_of, start_q
+from .inverse import closed_configurations
 from .loader import loaded_kernel
 
 __all__ = ["regressor_fast"]
@@ -42,19 +41,10 @@ def regressor_fast(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray,
     arrays = [np.asarray(x, dtype=float).reshape(len(qa), chain.na) for x in (qa, dqa, ddqa)]
     try:
         if guess is None and chain.completion is not None:
-            Q = np.empty((len(qa), chain.nq))
-            for k, row in enumerate(arrays[0]):
-                q = chain._closed_form(row)
-                Q[k] = q if chain._flat else pin.normalize(chain.model, q)
             Y = kernel.regressor_closed_batch(  # type: ignore[attr-defined]
-                Q, arrays[1], arrays[2], chain._accepted)
+                closed_configurations(chain, arrays[0]), arrays[1], arrays[2], chain._accepted)
         else:
-            if guess is None:
-                start = chain.reference_start.q
-            else:  # a start that closes is taken as it is, else projected (tracking)
-                start = chain._normalized(guess, "q_guess")
-                if not kernel.closes(start):  # type: ignore[attr-defined]
-                    start = start_of(chain, start).q
+            start = start_q(chain, kernel, guess)
             Y = kernel.regressor_motion(start, *arrays, True)  # type: ignore[attr-defined]
     except (NocError, module.KernelFallback):  # type: ignore[attr-defined]
         return None
