@@ -160,7 +160,16 @@ def kernel_rows(quick: bool = False) -> list[dict]:
             for name in dir(module):
                 if (name.endswith("_rows") and not name.startswith("_")
                         and callable(getattr(module, name))):
-                    rows += getattr(module, name)(quick)
+                    for r in getattr(module, name)(quick):
+                        # a part's rows give seconds per sample and the ratio to its own
+                        # chain's constraintDynamics call
+                        r.setdefault("median", r.get("per_sample_s"))
+                        r.setdefault("q25", r["median"])  # a part gives the median only
+                        r.setdefault("q75", r["median"])
+                        r.setdefault("group", part)
+                        if "ratio_to_constraintDynamics" in r:
+                            r.setdefault("ratio_same_chain", r["ratio_to_constraintDynamics"])
+                        rows.append(r)
         finally:
             os.environ = real  # noqa: B003
             use_path("auto")

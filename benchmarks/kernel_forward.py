@@ -23,14 +23,19 @@ from pathlib import Path
 
 import numpy as np
 
+import noc
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from run import timed, yardstick  # noqa: E402
 
-import noc  # noqa: E402
 
+def _use(path: str) -> None:
+    """Set NOC_KERNEL in this process; noc reads it once, so make it read it again."""
+    os.environ["NOC_KERNEL"] = path
+    noc.compiled.loader.reset_path()
 
 def _flat(result: object) -> np.ndarray:
     if isinstance(result, noc.JointSpaceModel):
@@ -40,9 +45,9 @@ def _flat(result: object) -> np.ndarray:
 
 def _agree(fn: Callable[[], object]) -> float:
     """fn() on both paths; they must agree to 1e-10 relative (the gap returned)."""
-    os.environ["NOC_KERNEL"] = "python"
+    _use("python")
     py = _flat(fn())
-    os.environ["NOC_KERNEL"] = "compiled"
+    _use("compiled")
     cc = _flat(fn())
     gap = float(np.abs(py - cc).max() / max(np.abs(py).max(), 1e-300))
     if not gap <= 1e-10:
@@ -66,7 +71,7 @@ def _chain_rows(name: str, chain: noc.ClosedChain, one: tuple, batch: tuple,
                 return f(args)
             gap = _agree(fn)
             for path in ("compiled", "python"):
-                os.environ["NOC_KERNEL"] = path
+                _use(path)
                 per = timed(fn, number=max(1, number // n), repeat=reps)["median"] / n
                 out.append({"name": f"{call}, {name}, {label}, {path}", "path": path,
                             "per_sample_s": per, "ratio_to_constraintDynamics": per / stick,
@@ -80,13 +85,13 @@ def forward_rows(quick: bool = False) -> list[dict]:
     from psp3_pin.trajectories import aggressive
 
     reps, number = (3, 200) if quick else (7, 1000)
-    os.environ["NOC_KERNEL"] = "compiled"
+    _use("compiled")
     noc.compiled.loaded_kernel()  # KernelUnavailable names the cause if it is not built
     rows = []
     traj = aggressive().sample(1001)
     chain = Psp3().chain("spherical")
     a, da, dda = traj.a[37].copy(), traj.da[37].copy(), traj.dda[37].copy()
-    os.environ["NOC_KERNEL"] = "python"
+    _use("python")
     res = noc.inverse_dynamics_result(chain, a, da, dda)
     call, _, _ = yardstick(chain, res.q, res.dq, res.tau_a)
     stick = timed(call, number=2000, repeat=reps)["median"]

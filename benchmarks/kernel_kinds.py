@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+import noc
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
@@ -31,8 +33,11 @@ from _files import smooth_motion  # noqa: E402
 from kernel import both_paths  # noqa: E402
 from run import machine, timed, yardstick  # noqa: E402
 
-import noc  # noqa: E402
 
+def _use(path: str) -> None:
+    """Set NOC_KERNEL in this process; noc reads it once, so make it read it again."""
+    os.environ["NOC_KERNEL"] = path
+    noc.compiled.loader.reset_path()
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -44,7 +49,7 @@ def main(argv=None) -> int:
         chain, twin = arm.closure_form(kind), arm.twin(kind)
         qa, dqa, ddqa = smooth_motion(np.zeros(len(arm.KINDS[kind])), n=1000,
                                       amplitude=arm.AMPLITUDE)
-        os.environ["NOC_KERNEL"] = "python"
+        _use("python")
         res = noc.inverse_dynamics_result(twin, qa[500], dqa[500], ddqa[500])
         call, _, _ = yardstick(twin, res.q, res.dq, res.tau_a)
         sample = (qa[500], dqa[500], ddqa[500])
@@ -55,7 +60,7 @@ def main(argv=None) -> int:
 
             gap = both_paths(fn)
             for path in ("compiled", "python"):
-                os.environ["NOC_KERNEL"] = path
+                _use(path)
                 # the yardstick timed right before each row: the machine's load drifts
                 stick = timed(call, number=2000, repeat=reps)["median"]
                 per = timed(fn, number=max(1, number // n), repeat=reps)["median"] / n

@@ -25,29 +25,36 @@ from pathlib import Path
 
 import numpy as np
 
+import noc
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from run import machine, timed, yardstick  # noqa: E402
 
-import noc  # noqa: E402
 from psp3_pin import Psp3  # noqa: E402
 from psp3_pin.trajectories import aggressive  # noqa: E402
 
 
+def _use(path: str) -> None:
+    """Set NOC_KERNEL in this process; noc reads it once, so make it read it again."""
+    os.environ["NOC_KERNEL"] = path
+    noc.compiled.loader.reset_path()
+
 def agreed(fn) -> None:
     """fn() on both paths must agree to 1e-10 relative."""
-    os.environ["NOC_KERNEL"] = "python"
+    _use("python")
     py = fn()
-    os.environ["NOC_KERNEL"] = "compiled"
+    _use("compiled")
     gap = float(np.abs(py - fn()).max() / np.abs(py).max())
     if not gap <= 1e-10:
         raise SystemExit(f"the compiled path differs from the Python path by {gap:.2e}")
 
 
 def row(rows, name, fn, n, stick, reps, number, path="compiled", threads="1"):
-    os.environ["NOC_KERNEL"], os.environ["NOC_KERNEL_THREADS"] = path, threads
+    os.environ["NOC_KERNEL_THREADS"] = threads
+    _use(path)
     per = timed(fn, number=max(1, number // n), repeat=reps)["median"] / n
     rows.append({"name": name, "path": path, "threads": int(threads), "per_sample_s": per,
                  "ratio_to_constraintDynamics": per / stick})
@@ -55,23 +62,19 @@ def row(rows, name, fn, n, stick, reps, number, path="compiled", threads="1"):
 
 
 def stick_of(chain, qa, dqa, ddqa, reps, mu=0.0):
-    os.environ["NOC_KERNEL"] = "python"
+    _use("python")
     res = noc.inverse_dynamics_result(chain, qa, dqa, ddqa)
     call, _, _ = yardstick(chain, res.q, res.dq, res.tau_a, mu=mu)
     return timed(call, number=2000, repeat=reps)["median"], res.q
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="fewer repeats")
-    parser.add_argument("--output",
-                        default=str(ROOT / "benchmarks" / "kernel_noc_results.json"))
-    args = parser.parse_args(argv)
-    reps, number = (3, 200) if args.quick else (7, 1000)
+def noc_rows(quick: bool = False) -> list[dict]:
+    """The rows: per-sample seconds and ratios to one constraintDynamics call on the chain."""
+    reps, number = (3, 200) if quick else (7, 1000)
     big = 10_000
     from noc.compiled import loaded_kernel
 
-    os.environ["NOC_KERNEL"] = "compiled"
+    _use("compiled")
     loaded_kernel()  # KernelUnavailable names the cause if it is not built
     rows: list[dict] = []
     traj = aggressive().sample(big + 1)
@@ -97,7 +100,7 @@ def main(argv=None) -> int:
     for name, fn, n in cases:
         agreed(fn)
         for path in ("compiled", "python"):
-            if path == "python" and n == big and args.quick:
+            if path == "python" and n == big and quick:
                 continue
             row(rows, f"{name}, {path}", fn, n, stick, 1 if n == big else reps,
                 n if n == big else number, path)
@@ -126,11 +129,21 @@ def main(argv=None) -> int:
     for name, fn, n in cases:
         agreed(fn)
         for path in ("compiled", "python"):
-            if path == "python" and n == big and args.quick:
+            if path == "python" and n == big and quick:
                 continue
             row(rows, f"{name}, {path}", fn, n, fstick, 1 if n == big else reps,
                 n if n == big else number, path)
     os.environ["NOC_KERNEL_THREADS"] = "1"
+    return rows
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer repeats")
+    parser.add_argument("--output",
+                        default=str(ROOT / "benchmarks" / "kernel_noc_results.json"))
+    args = parser.parse_args(argv)
+    rows = noc_rows(args.quick)
     print(f"{'row':<78} {'us/sample':>10} {'x cD':>8}")
     for r in rows:
         print(f"{r['name']:<78} {r['per_sample_s'] * 1e6:10.2f} "

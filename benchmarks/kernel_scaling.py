@@ -18,6 +18,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+import noc
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
@@ -26,10 +28,15 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 import fourbar  # noqa: E402
 from run import timed, yardstick  # noqa: E402
 
-import noc  # noqa: E402
 from noc.compiled import reset_path  # noqa: E402
 
 COUNTS = (1, 2, 5, 10, 20, 30)
+
+
+def _use(path: str) -> None:
+    """Set NOC_KERNEL in this process; noc reads it once, so make it read it again."""
+    os.environ["NOC_KERNEL"] = path
+    reset_path()
 
 
 def comb(k: int) -> noc.ClosedChain:
@@ -59,11 +66,6 @@ def comb(k: int) -> noc.ClosedChain:
             guess[model.joints[model.getJointId(f"{name}_{i}")].idx_q] = one[j]
     chain.q_reference = chain.complete(np.full(k, 0.30), guess)
     return chain
-
-
-def _use(path: str) -> None:
-    os.environ["NOC_KERNEL"] = path
-    reset_path()
 
 
 def scaling_rows(quick: bool = False) -> list[dict]:

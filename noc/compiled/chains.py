@@ -15,7 +15,7 @@ from ..model.tracking import NEAR_SINGULAR, _block, start_of
 from .rows import rows_spec
 from .threads import kernel_threads
 
-__all__ = ["eligible", "kernel_of", "mode_rows", "start_q"]
+__all__ = ["eligible", "kernel_of", "mode_rows", "start_q", "threaded"]
 
 
 def eligible(chain: ClosedChain) -> bool:
@@ -41,10 +41,7 @@ def kernel_of(module: object, chain: ClosedChain) -> object:
     The kernel holds a reference to the model, not a copy: edits of its inertias, gravity or
     joint placements reach it as they reach the Python path (the closures' frames are read
     once, as the chain's own anchor constraints are). Its batches of independent samples get
-    the threads of NOC_KERNEL_THREADS (:func:`noc.compiled.threads.kernel_threads`).
-
-    Raises:
-        InvalidChain: NOC_KERNEL_THREADS holds a value that is not a thread count.
+    the threads of NOC_KERNEL_THREADS when they are called (:func:`threaded`).
     """
     model = chain.model
     kept = chain.__dict__.get("_compiled_kernel")
@@ -56,7 +53,6 @@ def kernel_of(module: object, chain: ClosedChain) -> object:
             mode_rows(chain), chain.tol, chain.max_iter, 0.9 * NEAR_SINGULAR)
         # the kernel reads this very model (a new chain.model builds a new kernel)
         chain.__dict__["_compiled_kernel"] = (model, kernel)
-    kernel.threads = kernel_threads()  # type: ignore[attr-defined] (NOC_KERNEL_THREADS)
     return kernel
 
 
@@ -72,3 +68,15 @@ def start_q(chain: ClosedChain, kernel: object, guess: np.ndarray | None) -> np.
     if not kernel.closes(start):  # type: ignore[attr-defined]
         start = start_of(chain, start).q
     return start
+
+
+def threaded(kernel: object) -> object:
+    """The kernel, its batches of independent samples given NOC_KERNEL_THREADS's threads.
+
+    Read at each such batch (not at one sample, which has no threads to use).
+
+    Raises:
+        InvalidChain: NOC_KERNEL_THREADS holds a value that is not a thread count.
+    """
+    kernel.threads = kernel_threads()  # type: ignore[attr-defined]
+    return kernel

@@ -17,7 +17,7 @@ import pinocchio as pin
 
 from ..errors import NocError
 from ..model.chain import ClosedChain
-from .chains import eligible, kernel_of, start_q
+from .chains import eligible, kernel_of, start_q, threaded
 from .loader import loaded_kernel
 
 __all__ = ["closed_configurations", "inverse_fast", "inverse_lean"]
@@ -143,7 +143,7 @@ def inverse_fast(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray,
                 return kernel.inverse_closed_checked(  # type: ignore[attr-defined]
                     q, dqa[0], ddqa[0], chain._accepted)
             Q = closed_configurations(chain, qa)
-            tau = kernel.inverse_closed_batch(  # type: ignore[attr-defined]
+            tau = threaded(kernel).inverse_closed_batch(  # type: ignore[attr-defined]
                 Q, np.asarray(dqa, dtype=float), np.asarray(ddqa, dtype=float),
                 chain._accepted)
         else:

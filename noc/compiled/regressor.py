@@ -13,7 +13,7 @@ import numpy as np
 
 from ..errors import NocError
 from ..model.chain import ClosedChain
-from .chains import eligible, kernel_of, start_q
+from .chains import eligible, kernel_of, start_q, threaded
 from .inverse import closed_configurations
 from .loader import loaded_kernel
 
@@ -41,7 +41,7 @@ def regressor_fast(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray,
     arrays = [np.asarray(x, dtype=float).reshape(len(qa), chain.na) for x in (qa, dqa, ddqa)]
     try:
         if guess is None and chain.completion is not None:
-            Y = kernel.regressor_closed_batch(  # type: ignore[attr-defined]
+            Y = threaded(kernel).regressor_closed_batch(  # type: ignore[attr-defined]
                 closed_configurations(chain, arrays[0]), arrays[1], arrays[2], chain._accepted)
         else:
             start = start_q(chain, kernel, guess)

@@ -9,8 +9,8 @@ at least 32 samples (a smaller batch runs on fewer threads) and its own copy of 
 work arrays; the GIL is released meanwhile. The numbers are identical to one thread's. A
 motion (a batch tracked from a guess) runs on one thread: each sample starts from the last.
 Sweeps of many batches parallelise across processes (Dask) instead. The variable is read at
-every call that reaches the kernel (a bad value is then refused with
-:class:`~noc.errors.InvalidChain`); the Python path has no threads and does not read it.
+every such batch that reaches the kernel (a bad value is then refused with
+:class:`~noc.errors.InvalidChain`); one sample, a motion and the Python path do not read it.
 """
 
 from __future__ import annotations
