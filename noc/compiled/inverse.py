@@ -133,6 +133,8 @@ def inverse_fast(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray,
     if module is None or not eligible(chain) or (guess is not None and guess.ndim != 1):
         return None
     kernel = kernel_of(module, chain)
+    if not single:
+        threaded(kernel)  # outside the try: a bad NOC_KERNEL_THREADS is the caller's error
     try:
         if guess is None and chain.completion is not None:
             # a closed form that does not close is handed back (Python reports it)
@@ -143,7 +145,7 @@ def inverse_fast(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray,
                 return kernel.inverse_closed_checked(  # type: ignore[attr-defined]
                     q, dqa[0], ddqa[0], chain._accepted)
             Q = closed_configurations(chain, qa)
-            tau = threaded(kernel).inverse_closed_batch(  # type: ignore[attr-defined]
+            tau = kernel.inverse_closed_batch(  # type: ignore[attr-defined]
                 Q, np.asarray(dqa, dtype=float), np.asarray(ddqa, dtype=float),
                 chain._accepted)
         else:

@@ -37,11 +37,11 @@ def regressor_fast(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray,
     module = loaded_kernel()
     if module is None or not eligible(chain) or (guess is not None and guess.ndim != 1):
         return None
-    kernel = kernel_of(module, chain)
+    kernel = threaded(kernel_of(module, chain))  # a bad NOC_KERNEL_THREADS: the caller's error
     arrays = [np.asarray(x, dtype=float).reshape(len(qa), chain.na) for x in (qa, dqa, ddqa)]
     try:
         if guess is None and chain.completion is not None:
-            Y = threaded(kernel).regressor_closed_batch(  # type: ignore[attr-defined]
+            Y = kernel.regressor_closed_batch(  # type: ignore[attr-defined]
                 closed_configurations(chain, arrays[0]), arrays[1], arrays[2], chain._accepted)
         else:
             start = start_q(chain, kernel, guess)
