@@ -207,13 +207,7 @@ void ChainKernel::hybrid_at(const VectorXd &dqa, const VectorXd &ddqa, const Vec
   ddq_.noalias() += N_ * y;
   VectorXd tree = w0;
   tree.noalias() += MN * y;
-  VectorXd tree_u(nu_);
-  for (Index j = 0; j < nu_; ++j) tree_u[j] = tree[iu_[static_cast<size_t>(j)]];
-  const VectorXd lam = inv_.transpose() * tree_u;
-  for (Index i = 0; i < na_; ++i) tau[i] = tree[ia_[static_cast<size_t>(i)]];
-  tau.noalias() -= Pa_.transpose() * lam;
-  if (!tau.allFinite() || !dq_.allFinite() || !ddq_.allFinite())
-    throw KernelFallback("a result overflows");
+  project(tree, tau);
   Nprev_ = N_;
 }
 

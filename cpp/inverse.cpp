@@ -63,6 +63,12 @@ void ChainKernel::inverse_at(const VectorXd &dqa, const VectorXd &ddqa,
   rates(dqa, ddqa);
   const VectorXd &tree =  // method noc (noc_method.cpp) or fast
       literal_ ? literal_tree() : pinocchio::rnea(model, data, q_, dq_, ddq_);
+  project(tree, tau);
+}
+
+// tau_a = L^T tree = tree_a - Phi_a^T Phi_u^-T tree_u at the factored q_; an overflow of
+// tau_a, dq_ or ddq_ is handed back.
+void ChainKernel::project(const VectorXd &tree, Eigen::Ref<VectorXd> tau) {
   VectorXd tree_u(nu_);
   for (Index j = 0; j < nu_; ++j) tree_u[j] = tree[iu_[static_cast<size_t>(j)]];
   const VectorXd lam = inv_.transpose() * tree_u;
@@ -126,8 +132,8 @@ VectorXd ChainKernel::inverse_from(const VectorXd &q0, const VectorXd &qa, const
 
 // One sample at a configuration that should close (a closed form): tau_a (na,), or handed
 // back if its residual exceeds ``accepted``.
-VectorXd ChainKernel::inverse_closed_checked(const VectorXd &q, const VectorXd &dqa, const VectorXd &ddqa,
-                                double accepted) {
+VectorXd ChainKernel::inverse_closed_checked(const VectorXd &q, const VectorXd &dqa,
+                                             const VectorXd &ddqa, double accepted) {
   q_ = q;
   evaluate(q_, r_, P_);
   if (!(r_.norm() <= accepted)) throw KernelFallback("the closed form does not close");

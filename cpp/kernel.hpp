@@ -152,6 +152,8 @@ struct ChainKernel {
   // dq_, ddq_ from dqa, ddqa at the factored q_ (one forwardKinematics(q_, dq_, ddq_)).
   void rates(const VectorXd &dqa, const VectorXd &ddqa);
   void inverse_at(const VectorXd &dqa, const VectorXd &ddqa, Eigen::Ref<VectorXd> tau);
+  // tau_a = L^T tree at the factored q_ (the overflow check of every inverse result).
+  void project(const VectorXd &tree, Eigen::Ref<VectorXd> tau);
   VectorXd inverse_closed(const VectorXd &q, const VectorXd &dqa, const VectorXd &ddqa);
   MatrixXd inverse_closed_batch(const MatrixXd &Q, const MatrixXd &DQA, const MatrixXd &DDQA,
                                 double accepted);

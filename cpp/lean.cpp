@@ -16,12 +16,7 @@ VectorXd ChainKernel::inverse_lean(const VectorXd &q, const VectorXd &dqa, const
     throw KernelFallback("an input of the wrong size");
   if (!q.allFinite() || !dqa.allFinite() || !ddqa.allFinite())
     throw KernelFallback("an input that is not finite");
-  q_ = q;
-  evaluate(q_, r_, P_);
-  if (!(r_.norm() <= accepted)) throw KernelFallback("the closed form does not close");
-  VectorXd tau(na_);
-  inverse_at(dqa, ddqa, tau);
-  return tau;
+  return inverse_closed_checked(q, dqa, ddqa, accepted);
 }
 
 }  // namespace noc_kernel

@@ -15,12 +15,11 @@ back, and the call runs on the Python path, which reports or handles it.
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 
 from ..errors import NocError
 from ..model.chain import ClosedChain
 from .chains import eligible, kernel_of, start_q
-from .inverse import closed_configurations
+from .inverse import closed_configuration, closed_configurations
 from .loader import loaded_kernel
 
 __all__ = ["FORWARD_FAST", "FORWARD_NOC", "JOINT_SPACE", "forward_fast", "joint_space_fast"]
@@ -49,11 +48,9 @@ def _run(chain: ClosedChain, op: int, qa: list[np.ndarray] | np.ndarray,
         if guess is None and chain.completion is not None:
             # a closed form that does not close is handed back (Python reports it)
             if single:
-                q = chain._closed_form(qa[0])
-                if not chain._flat:
-                    q = pin.normalize(chain.model, q)
                 return kernel.dynamics_closed(  # type: ignore[attr-defined]
-                    op, q, dqa[0], tau[0], chain._accepted)[None]
+                    op, closed_configuration(chain, qa[0]), dqa[0], tau[0],
+                    chain._accepted)[None]
             out = kernel.dynamics_closed_batch(  # type: ignore[attr-defined]
                 op, closed_configurations(chain, qa), np.asarray(dqa, dtype=float),
                 np.asarray(tau, dtype=float), chain._accepted)

@@ -20,7 +20,7 @@ from ..model.chain import ClosedChain
 from .chains import eligible, kernel_of, start_q, threaded
 from .loader import loaded_kernel
 
-__all__ = ["closed_configurations", "inverse_fast", "inverse_lean"]
+__all__ = ["closed_configuration", "closed_configurations", "inverse_fast", "inverse_lean"]
 
 
 #: the native float64 dtype (a singleton: ``is`` costs a tenth of ``==``)
@@ -96,6 +96,16 @@ def _closed_batch(chain: ClosedChain, qa: np.ndarray) -> np.ndarray | None:
     return Q
 
 
+def closed_configuration(chain: ClosedChain, qa: np.ndarray) -> np.ndarray:
+    """Q (nq,): the chain's closed form at validated qa (na,), normalised on a manifold.
+
+    Raises:
+        NocError: as ``ClosedChain._closed_form`` (a closed form that fails or is malformed).
+    """
+    q = chain._closed_form(qa)
+    return q if chain._flat else pin.normalize(chain.model, q)
+
+
 def closed_configurations(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray) -> np.ndarray:
     """Q (N, nq): the chain's closed form at each row of validated qa (N, na).
 
@@ -109,8 +119,7 @@ def closed_configurations(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray)
     if Q is None:
         Q = np.empty((len(qa), chain.nq))
         for k, row in enumerate(qa):
-            q = chain._closed_form(row)
-            Q[k] = q if chain._flat else pin.normalize(chain.model, q)
+            Q[k] = closed_configuration(chain, row)
     return Q
 
 
@@ -139,11 +148,8 @@ def inverse_fast(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray,
         if guess is None and chain.completion is not None:
             # a closed form that does not close is handed back (Python reports it)
             if single:
-                q = chain._closed_form(qa[0])
-                if not chain._flat:
-                    q = pin.normalize(chain.model, q)
                 return kernel.inverse_closed_checked(  # type: ignore[attr-defined]
-                    q, dqa[0], ddqa[0], chain._accepted)
+                    closed_configuration(chain, qa[0]), dqa[0], ddqa[0], chain._accepted)
             Q = closed_configurations(chain, qa)
             tau = kernel.inverse_closed_batch(  # type: ignore[attr-defined]
                 Q, np.asarray(dqa, dtype=float), np.asarray(ddqa, dtype=float),
