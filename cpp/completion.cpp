@@ -164,11 +164,24 @@ void ChainKernel::follow(const VectorXd &qa, bool first, bool known) {
   throw KernelFallback("the tracking did not reach qa");
 }
 
-// tau_a at the closed q_ (P_ holds Phi there), from dqa, ddqa; dq_, ddq_ set.
 // Whether q (nq,, normalized) closes the loops to the chain's tol (a start as it is).
 bool ChainKernel::closes(const VectorXd &q) {
   evaluate(q, r_new_, P_new_);
   return r_new_.norm() <= tol_;
+}
+
+MatrixXd ChainKernel::normalized_rows(const MatrixXd &Q) const {
+  if (Q.cols() != model.nq) throw KernelFallback("configurations of the wrong width");
+  MatrixXd out(Q.rows(), Q.cols());
+  VectorXd q(model.nq);
+  for (Index s = 0; s < Q.rows(); ++s) {
+    q = Q.row(s).transpose();
+    if (!q.allFinite() || !pinocchio::isNormalized(model, q, 1e-10))
+      throw KernelFallback("a configuration off the manifold");
+    pinocchio::normalize(model, q);
+    out.row(s) = q.transpose();
+  }
+  return out;
 }
 
 

@@ -77,10 +77,24 @@ struct ClosureRows {
 
   Index nc = 0;
   std::vector<pinocchio::PointAnchorConstraintModel> points;
-  std::vector<pinocchio::PointAnchorConstraintData> point_datas;
   std::vector<pinocchio::FrameAnchorConstraintModel> welds;
-  std::vector<pinocchio::FrameAnchorConstraintData> weld_datas;
   std::vector<Index> point_rows, weld_rows;
+  // A point's or a weld's Phi columns: those of the joints that support exactly one of its
+  // two frames, with the sign +1 (frame 2's side) or -1 (frame 1's); the columns of common
+  // ancestors vanish (rows.cpp).
+  struct Columns {
+    std::vector<Index> cols;
+    std::vector<double> sign;
+  };
+  static Columns exclusive_columns(const Model &model, pinocchio::JointIndex j1,
+                                   pinocchio::JointIndex j2);
+  std::vector<Columns> point_cols, weld_cols;
+  // The point and weld rows by hand (rows.cpp): the numbers of Pinocchio's anchor constraints'
+  // calc and jacobian without what they compute besides (their 3x6 or 6x6 action matrices,
+  // a weld's log6, the errors from a stale velocity): residual and Phi after
+  // computeJointJacobians, the acceleration errors after forwardKinematics(q, dq, ddq).
+  void evaluate_anchors(const Data &data, VectorXd &r, MatrixXd &P) const;
+  void acceleration_anchors(const Data &data, VectorXd &e) const;
   // --- the other kinds and the couplings (rows.cpp) ---
   // A closure of kind revolute, prismatic, cylindrical, universal, planar or distance
   // (noc.model.kinds.KindRows): translation rows t . d (T, in c1) and rotation rows
@@ -144,6 +158,10 @@ struct ChainKernel {
   void step_into(VectorXd &dv);
   void follow(const VectorXd &qa, bool first, bool known);
   bool closes(const VectorXd &q);
+  // The rows of Q (N, nq) normalised on the chain's manifold (pinocchio::normalize), each
+  // first checked to be normalised to 1e-10 (ClosedChain._closed_form's test); a row that is
+  // not, or Q of the wrong width, is handed back: the Python path reports it.
+  MatrixXd normalized_rows(const MatrixXd &Q) const;
   VectorXd last_q() const { return q_; }
 
   // --- inverse.cpp: the complement and inverse dynamics (method fast) ---

@@ -57,6 +57,7 @@ BOOST_PYTHON_MODULE(_kernel) {
       .def("inverse_from", &ChainKernel::inverse_from)
       .def("inverse_closed_checked", &ChainKernel::inverse_closed_checked)
       .def("closes", &ChainKernel::closes)
+      .def("normalized_rows", &ChainKernel::normalized_rows)
       .def("last_q", &ChainKernel::last_q);
 
   // --- the closure rows alone, for the tests (rows_kinds.cpp) ---

@@ -49,8 +49,10 @@ ClosureRows::ClosureRows(const Model &model, const bp::tuple &spec) {
       row += 3;
     }
   }
-  for (const auto &m : points) point_datas.push_back(m.createData());
-  for (const auto &m : welds) weld_datas.push_back(m.createData());
+  for (const auto &m : points) point_cols.push_back(exclusive_columns(model, m.joint1_id,
+                                                                    m.joint2_id));
+  for (const auto &m : welds) weld_cols.push_back(exclusive_columns(model, m.joint1_id,
+                                                                  m.joint2_id));
   nc = row;
   J1_.setZero(6, model.nv);
   J2_.setZero(6, model.nv);
@@ -60,34 +62,124 @@ ClosureRows::ClosureRows(const Model &model, const bp::tuple &spec) {
 
 void ClosureRows::evaluate(const Model &model, Data &data, const VectorXd &q,
                            VectorXd &r, MatrixXd &P) {
-  P.setZero();  // the anchors write the columns of their joints' support only
-  for (size_t i = 0; i < points.size(); ++i) {
-    auto &cd = point_datas[i];
-    points[i].calc(model, data, cd);
-    points[i].jacobian(model, data, cd, P.middleRows(point_rows[i], 3));
-    r.segment<3>(point_rows[i]) = cd.constraint_position_error;
-  }
-  for (size_t i = 0; i < welds.size(); ++i) {
-    auto &cd = weld_datas[i];
-    welds[i].calc(model, data, cd);
-    welds[i].jacobian(model, data, cd, P.middleRows(weld_rows[i], 6));
-    r.segment<3>(weld_rows[i]) = cd.c1Mc2.translation();
-    r.segment<3>(weld_rows[i] + 3) = pinocchio::log3(cd.c1Mc2.rotation());
-  }
+  P.setZero();  // the rows write the columns of their joints' support only
+  evaluate_anchors(data, r, P);
   evaluate_kinds(model, data, q, r, P);
 }
 
 void ClosureRows::acceleration(const Model &model, Data &data, const VectorXd &q,
                                const VectorXd &dq, const VectorXd &ddq, VectorXd &e) {
+  acceleration_anchors(data, e);
+  acceleration_kinds(model, data, q, dq, ddq, e);
+}
+
+// The columns of the joints on exactly one of the two paths from the root to j1 and j2.
+ClosureRows::Columns ClosureRows::exclusive_columns(const Model &model,
+                                                    pinocchio::JointIndex j1,
+                                                    pinocchio::JointIndex j2) {
+  std::vector<int> side(static_cast<size_t>(model.nv), 0);
+  auto mark = [&](pinocchio::JointIndex joint, int sign) {
+    for (const auto j : model.supports[joint]) {
+      if (j == 0) continue;
+      const auto &jm = model.joints[j];
+      for (int c = 0; c < jm.nv(); ++c) side[static_cast<size_t>(jm.idx_v() + c)] += sign;
+    }
+  };
+  mark(j1, -1);
+  mark(j2, 1);
+  Columns out;
+  for (Index c = 0; c < model.nv; ++c)
+    if (side[static_cast<size_t>(c)] != 0) {
+      out.cols.push_back(c);
+      out.sign.push_back(static_cast<double>(side[static_cast<size_t>(c)]));
+    }
+  return out;
+}
+
+// The frames c1 and c2 of an anchor in the world: oMi of each joint (the universe: identity)
+// times its placement.
+template <class Anchor>
+static inline void frames(const Data &data, const Anchor &m, SE3 &c1, SE3 &c2) {
+  c1 = m.joint1_id > 0 ? data.oMi[m.joint1_id] * m.joint1_placement : m.joint1_placement;
+  c2 = m.joint2_id > 0 ? data.oMi[m.joint2_id] * m.joint2_placement : m.joint2_placement;
+}
+
+// A point: r = R1^T (p2 - p1) (c1Mc2's translation), and Phi = R1^T (J2 - J1) with J_k the
+// world velocity Jacobian of a point at p2 carried by joint k's side: a column of data.J is
+// the world twist (v, w) at the origin, whose point at p2 moves with v + w x p2. This is the
+// anchor's jacobian rewritten: its frame-1 term -R1^T (v + w x p1) - (R1^T w) x e, with
+// R1 e = p2 - p1, is -R1^T (v + w x p2), and its frame-2 term R12 R2^T (v + w x p2) is
+// R1^T (v + w x p2). A weld: r = [c1Mc2's translation; log3(c1Mc2's rotation)] and each
+// exclusive column +-oMc1.actInv(J col), as the frame anchor's jacobian.
+void ClosureRows::evaluate_anchors(const Data &data, VectorXd &r, MatrixXd &P) const {
+  SE3 c1, c2;
   for (size_t i = 0; i < points.size(); ++i) {
-    points[i].calc(model, data, point_datas[i]);
-    e.segment<3>(point_rows[i]) = point_datas[i].constraint_acceleration_error;
+    frames(data, points[i], c1, c2);
+    const Eigen::Matrix3d R1t = c1.rotation().transpose();
+    const Eigen::Vector3d p2 = c2.translation();
+    const Index row = point_rows[i];
+    r.segment<3>(row).noalias() = R1t * (p2 - c1.translation());
+    const Columns &pc = point_cols[i];
+    for (size_t k = 0; k < pc.cols.size(); ++k) {
+      const auto J = data.J.col(pc.cols[k]);
+      const Eigen::Vector3d u = J.head<3>() + J.tail<3>().cross(p2);
+      P.block<3, 1>(row, pc.cols[k]).noalias() = pc.sign[k] * (R1t * u);
+    }
   }
   for (size_t i = 0; i < welds.size(); ++i) {
-    welds[i].calc(model, data, weld_datas[i]);
-    e.segment<6>(weld_rows[i]) = weld_datas[i].constraint_acceleration_error;
+    frames(data, welds[i], c1, c2);
+    const Eigen::Matrix3d R1t = c1.rotation().transpose();
+    const Eigen::Vector3d p1 = c1.translation();
+    const Index row = weld_rows[i];
+    r.segment<3>(row).noalias() = R1t * (c2.translation() - p1);
+    const Eigen::Matrix3d R12 = R1t * c2.rotation();
+    r.segment<3>(row + 3) = pinocchio::log3(R12);
+    const Columns &wc = weld_cols[i];
+    for (size_t k = 0; k < wc.cols.size(); ++k) {
+      const auto J = data.J.col(wc.cols[k]);
+      const Eigen::Vector3d w = J.tail<3>();
+      const Eigen::Vector3d u = J.head<3>() + w.cross(p1);
+      P.block<3, 1>(row, wc.cols[k]).noalias() = wc.sign[k] * (R1t * u);
+      P.block<3, 1>(row + 3, wc.cols[k]).noalias() = wc.sign[k] * (R1t * w);
+    }
   }
-  acceleration_kinds(model, data, q, dq, ddq, e);
+}
+
+// The anchors' acceleration errors (Phi ddq + gamma in c1, their desired terms zero), from
+// the joints' local velocities and accelerations of forwardKinematics(q, dq, ddq): a point's
+// by the point anchor's formula, a weld's af2 in c1 - af1 + (vf2 in c1 - vf1) x (vf2 in c1).
+void ClosureRows::acceleration_anchors(const Data &data, VectorXd &e) const {
+  using pinocchio::Motion;
+  SE3 c1, c2;
+  for (size_t i = 0; i < points.size(); ++i) {
+    const auto &m = points[i];
+    frames(data, m, c1, c2);
+    const Eigen::Matrix3d R12 = c1.rotation().transpose() * c2.rotation();
+    const Eigen::Vector3d pe = c1.rotation().transpose() * (c2.translation() - c1.translation());
+    const Motion vf1 = m.joint1_placement.actInv(data.v[m.joint1_id]);
+    const Motion vf2 = m.joint2_placement.actInv(data.v[m.joint2_id]);
+    const Motion af1 = m.joint1_placement.actInv(data.a[m.joint1_id]);
+    const Motion af2 = m.joint2_placement.actInv(data.a[m.joint2_id]);
+    const Eigen::Vector3d w1 = vf1.angular();
+    const Eigen::Vector3d rel = R12 * vf2.linear() - vf1.linear();
+    Eigen::Vector3d acc = R12 * (af2.linear() + vf2.angular().cross(vf2.linear())) -
+                          (af1.linear() + w1.cross(vf1.linear()));
+    acc -= af1.angular().cross(pe);
+    acc += w1.cross(w1.cross(pe));
+    acc -= 2.0 * w1.cross(rel);
+    e.segment<3>(point_rows[i]) = acc;
+  }
+  for (size_t i = 0; i < welds.size(); ++i) {
+    const auto &m = welds[i];
+    frames(data, m, c1, c2);
+    const SE3 c1Mc2 = c1.actInv(c2);
+    const Motion vf1 = m.joint1_placement.actInv(data.v[m.joint1_id]);
+    const Motion vf2 = c1Mc2.act(m.joint2_placement.actInv(data.v[m.joint2_id]));
+    const Motion af1 = m.joint1_placement.actInv(data.a[m.joint1_id]);
+    const Motion af2 = c1Mc2.act(m.joint2_placement.actInv(data.a[m.joint2_id]));
+    const Motion rel = vf2 - vf1;
+    e.segment<6>(weld_rows[i]) = (af2 - af1 + rel.cross(vf2)).toVector();
+  }
 }
 
 }  // namespace noc_kernel

@@ -21,6 +21,8 @@ centre, R its orientation ({T} to {B}) and omega its angular velocity in {B}:
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -123,12 +125,10 @@ class Psp3:
     def _complete_batch(self, a: np.ndarray, cut: str) -> np.ndarray | None:
         """The configurations Q (N, nq) of N samples a (N, 3) in one kernel call, or None.
 
-        The same numbers as :meth:`_complete` row by row (tested). None (the caller then
-        completes sample by sample, and reports what fails) if a sample fails or in the
-        floating cut (its quaternion is built per sample).
+        The same numbers as :meth:`_complete` row by row (tested; the floating cut's
+        quaternions by :func:`_quaternions`, Eigen's conversion vectorised). None (the caller
+        then completes sample by sample, and reports what fails) if a sample fails.
         """
-        if cut == "floating":
-            return None
         self._complete(np.asarray(a[0], dtype=float), cut)  # loads the kernel
         pose_batch, par, work = self._kernel[:3]  # type: ignore[index]
         n = a.shape[0]
@@ -138,6 +138,8 @@ class Psp3:
         if pose_batch(par, np.ascontiguousarray(buf[:, 0:3]), out, work, True) >= 0:
             return None
         buf[:, 3:21] = out
+        if cut == "floating":
+            buf[:, 21:25] = _quaternions(out[:, 3:12].reshape(n, 3, 3))
         return buf[:, self._gather(cut)]
 
     def _gather(self, cut: str) -> np.ndarray:
@@ -293,15 +295,36 @@ class Psp3:
 
 
 def _quaternions(rotation: np.ndarray) -> np.ndarray:
-    """Unit quaternions (x, y, z, w), w >= 0, of rotation matrices (..., 3, 3) -> (..., 4)."""
-    flat = np.reshape(rotation, (-1, 3, 3))
-    out = np.empty((flat.shape[0], 4))
-    for k, r in enumerate(flat):
-        quat = pin.Quaternion(np.ascontiguousarray(r))
-        quat.normalize()
-        out[k] = quat.coeffs()
-    out[out[:, 3] < 0.0] *= -1.0
-    return out.reshape(*np.shape(rotation)[:-2], 4)
+    """Unit quaternions (x, y, z, w), w >= 0, of rotation matrices (..., 3, 3) -> (..., 4).
+
+    Eigen's conversion (``pin.Quaternion(R)``: from the trace where it is positive, else from
+    the largest diagonal entry), normalised, for all the matrices at once.
+    """
+    R = np.reshape(rotation, (-1, 3, 3))
+    quat = np.empty((R.shape[0], 4))
+    trace = np.trace(R, axis1=1, axis2=2)
+    pos = trace > 0.0
+    t = np.sqrt(trace[pos] + 1.0)
+    Rp = R[pos]
+    half = 0.5 / t
+    quat[pos, 3] = 0.5 * t
+    quat[pos, 0] = (Rp[:, 2, 1] - Rp[:, 1, 2]) * half
+    quat[pos, 1] = (Rp[:, 0, 2] - Rp[:, 2, 0]) * half
+    quat[pos, 2] = (Rp[:, 1, 0] - Rp[:, 0, 1]) * half
+    for k in np.flatnonzero(~pos):  # rare here: a rotation of more than 90 degrees
+        M = R[k]
+        i = 1 if M[1, 1] > M[0, 0] else 0
+        i = 2 if M[2, 2] > M[i, i] else i
+        j, m = (i + 1) % 3, (i + 2) % 3
+        tk = math.sqrt(M[i, i] - M[j, j] - M[m, m] + 1.0)
+        quat[k, i] = 0.5 * tk
+        tk = 0.5 / tk
+        quat[k, 3] = (M[m, j] - M[j, m]) * tk
+        quat[k, j] = (M[j, i] + M[i, j]) * tk
+        quat[k, m] = (M[m, i] + M[i, m]) * tk
+    quat /= np.linalg.norm(quat, axis=1)[:, None]
+    quat[quat[:, 3] < 0.0] *= -1.0
+    return quat.reshape(*np.shape(rotation)[:-2], 4)
 
 
 def _free_flyer_rates(pose: kin.Pose, rates: kin.PoseRates) -> tuple[np.ndarray, np.ndarray]:

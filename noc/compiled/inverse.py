@@ -83,16 +83,25 @@ def inverse_lean(chain: object, qa: object, dqa: object, ddqa: object,
 def _closed_batch(chain: ClosedChain, qa: np.ndarray) -> np.ndarray | None:
     """Q (N, nq) by the completion's vectorised form (``completion.batch``), or None.
 
-    Only on a chain without a manifold (nq = nv: nothing to normalise) and for a float64
-    result of the right shape; the kernel then checks every row's closure residual (and
-    hands back one that does not close, or is not finite).
+    For a float64 result of the right shape. On a manifold (nq > nv) every row must be
+    normalised to 1e-10, as ``ClosedChain._closed_form`` requires of one q, and is then
+    normalised, in one kernel call (None, and the rows one by one with their own error, if
+    not). The kernel then checks every row's closure residual (and hands back one that does
+    not close, or is not finite).
     """
     batch = getattr(chain.completion, "batch", None)
-    if batch is None or not chain._flat:
+    if batch is None:
         return None
     Q = batch(np.asarray(qa, dtype=float))
     if type(Q) is not np.ndarray or Q.dtype is not _FLOAT64 or Q.shape != (len(qa), chain.nq):
         return None
+    if not chain._flat:
+        module = loaded_kernel()
+        try:
+            Q = kernel_of(module, chain).normalized_rows(Q)  # type: ignore[attr-defined]
+        except module.KernelFallback:  # type: ignore[attr-defined]
+            return None
+        Q = np.reshape(Q, (len(qa), chain.nq))  # eigenpy gives one row as (nq,)
     return Q
 
 

@@ -13,6 +13,7 @@ spherical and platform cuts) is completed in one call: the same numbers as sampl
 import os
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import noc
@@ -157,15 +158,32 @@ def test_noc_kernel_is_read_once_until_reset(monkeypatch):
     assert loader.kernel_path() == "compare"
 
 
-@pytest.mark.parametrize("cut", ["spherical", "platform"])
+@pytest.mark.parametrize("cut", ["spherical", "platform", "floating"])
 def test_the_vectorised_closed_form_is_the_per_sample_one(cut):
     from psp3_pin.trajectories import aggressive
 
     chain = _psp3(cut)
     qa = aggressive().sample(50).a
     Q = chain.completion.batch(qa)
-    assert np.array_equal(Q, np.array([chain.completion(a) for a in qa]))
-    assert _psp3("floating").completion.batch(qa) is None  # declined: per sample
+    one = np.array([chain.completion(a) for a in qa])
+    # the floating cut's quaternions: the same operations, summed in another order
+    assert np.abs(Q - one).max() <= (2e-16 if cut == "floating" else 0.0)
+
+
+def test_the_vectorised_quaternions_are_eigens():
+    """Both branches of the conversion (trace > 0, and each largest diagonal entry)."""
+    from psp3_pin.robot import _quaternions
+
+    rng = np.random.default_rng(7)
+    R = np.array([pin.Quaternion(*rng.normal(size=4)).normalized().matrix()
+                  for _ in range(200)] + [np.diag([1.0, -1.0, -1.0]), np.diag([-1.0, 1.0, -1.0]),
+                                          np.diag([-1.0, -1.0, 1.0])])
+    expected = []
+    for M in R:
+        c = pin.Quaternion(M).normalized().coeffs()
+        expected.append(-c if c[3] < 0.0 else c)
+    assert (np.trace(R, axis1=1, axis2=2) <= 0.0).sum() > 50  # the second branch is run
+    assert np.abs(_quaternions(R) - np.array(expected)).max() <= 4e-16
 
 
 def test_the_vectorised_closed_form_declines_a_batch_that_fails():
@@ -176,7 +194,7 @@ def test_the_vectorised_closed_form_declines_a_batch_that_fails():
 
 
 @needs_kernel
-@pytest.mark.parametrize("cut", ["spherical", "platform"])
+@pytest.mark.parametrize("cut", ["spherical", "platform", "floating"])
 def test_a_batch_uses_the_vectorised_closed_form(monkeypatch, cut):
     from psp3_pin.trajectories import aggressive
 
@@ -211,3 +229,36 @@ def test_compare_mode_catches_a_planted_wrong_vectorised_closed_form(monkeypatch
         noc.inverse_dynamics(chain, t.a, t.da, t.dda)
     monkeypatch.setattr(chain.completion, "batch", lambda a: real(a)[:, :-1].copy())
     assert np.array_equal(noc.inverse_dynamics(chain, t.a, t.da, t.dda), good)  # declined
+
+
+@needs_kernel
+def test_a_vectorised_closed_form_off_the_manifold_is_declined(monkeypatch):
+    """The floating cut's rows must hold unit quaternions (to 1e-10), as one q must."""
+    from psp3_pin.trajectories import aggressive
+
+    chain = _psp3("floating")
+    t = aggressive().sample(30)
+    monkeypatch.setenv("NOC_KERNEL", "compiled")
+    good = noc.inverse_dynamics(chain, t.a, t.da, t.dda)
+    real = chain.completion.batch
+    flyer = next(j for j in chain.model.joints if j.shortname() == "JointModelFreeFlyer")
+    quat = slice(flyer.idx_q + 3, flyer.idx_q + 7)
+    assert np.allclose(np.linalg.norm(real(t.a)[:, quat], axis=1), 1.0)
+
+    def scaled(a, factor):
+        Q = real(a)
+        Q[5, quat] *= factor
+        return Q
+
+    monkeypatch.setattr(chain.completion, "batch", lambda a: scaled(a, 1.0 + 1e-12))
+    assert np.abs(noc.inverse_dynamics(chain, t.a, t.da, t.dda) - good).max() <= \
+        1e-10 * np.abs(good).max()  # within 1e-10: normalised, used
+    monkeypatch.setattr(chain.completion, "batch", lambda a: scaled(a, 1.1))
+    per_sample = []
+    real_one = chain._closed_form
+    monkeypatch.setattr(chain, "_closed_form", lambda a: per_sample.append(1) or real_one(a))
+    assert np.array_equal(noc.inverse_dynamics(chain, t.a, t.da, t.dda), good)  # declined
+    assert len(per_sample) == 30  # the rows one by one
+    kernel = chain.__dict__["_compiled_kernel"][1]
+    with pytest.raises(compiled_inverse.loaded_kernel().KernelFallback, match="manifold"):
+        kernel.normalized_rows(scaled(t.a, 1.1))
