@@ -13,7 +13,8 @@ namespace noc_kernel {
 void ChainKernel::factor() {
   split(P_);
   if (nc_ == nu_) {
-    inv_ = Pu_.partialPivLu().inverse();
+    lu_.compute(Pu_);
+    inv_ = lu_.inverse();
     if (!(norm1(Pu_) * norm1(inv_) <= near_)) throw KernelFallback("Phi_u is near singular");
   } else {
     const MatrixXd G = Pu_.transpose() * Pu_;
@@ -43,22 +44,22 @@ void ChainKernel::factor() {
 
 // dq = L dqa and ddq = L ddqa + (the drift term) at the factored q_: one
 // forwardKinematics(q_, dq_, [ddqa; 0]) and the closures' acceleration errors there.
-void ChainKernel::rates(const VectorXd &dqa, const VectorXd &ddqa) {
+void ChainKernel::rates(const CRef &dqa, const CRef &ddqa) {
   dq_.setZero();
   for (Index i = 0; i < na_; ++i) dq_[ia_[static_cast<size_t>(i)]] = dqa[i];
-  const VectorXd du = -(inv_ * (P_ * dq_));
-  for (Index j = 0; j < nu_; ++j) dq_[iu_[static_cast<size_t>(j)]] = du[j];
+  wc_.noalias() = P_ * dq_;
+  wu_.noalias() = inv_ * wc_;
+  for (Index j = 0; j < nu_; ++j) dq_[iu_[static_cast<size_t>(j)]] = -wu_[j];
   ddq_.setZero();
   for (Index i = 0; i < na_; ++i) ddq_[ia_[static_cast<size_t>(i)]] = ddqa[i];
   pinocchio::forwardKinematics(model, data, q_, dq_, ddq_);
   rows.acceleration(model, data, q_, dq_, ddq_, e_);
-  const VectorXd ddu = -(inv_ * e_);
-  for (Index j = 0; j < nu_; ++j) ddq_[iu_[static_cast<size_t>(j)]] = ddu[j];
+  wu_.noalias() = inv_ * e_;
+  for (Index j = 0; j < nu_; ++j) ddq_[iu_[static_cast<size_t>(j)]] = -wu_[j];
 }
 
 // tau_a = L^T rnea(q, dq, ddq) at the closed q_ (P_ holds Phi there); dq_, ddq_ set.
-void ChainKernel::inverse_at(const VectorXd &dqa, const VectorXd &ddqa,
-                             Eigen::Ref<VectorXd> tau) {
+void ChainKernel::inverse_at(const CRef &dqa, const CRef &ddqa, Eigen::Ref<VectorXd> tau) {
   factor();
   rates(dqa, ddqa);
   const VectorXd &tree =  // method noc (noc_method.cpp) or fast
@@ -69,11 +70,10 @@ void ChainKernel::inverse_at(const VectorXd &dqa, const VectorXd &ddqa,
 // tau_a = L^T tree = tree_a - Phi_a^T Phi_u^-T tree_u at the factored q_; an overflow of
 // tau_a, dq_ or ddq_ is handed back.
 void ChainKernel::project(const VectorXd &tree, Eigen::Ref<VectorXd> tau) {
-  VectorXd tree_u(nu_);
-  for (Index j = 0; j < nu_; ++j) tree_u[j] = tree[iu_[static_cast<size_t>(j)]];
-  const VectorXd lam = inv_.transpose() * tree_u;
+  for (Index j = 0; j < nu_; ++j) wu_[j] = tree[iu_[static_cast<size_t>(j)]];
+  wc_.noalias() = inv_.transpose() * wu_;  // the multipliers
   for (Index i = 0; i < na_; ++i) tau[i] = tree[ia_[static_cast<size_t>(i)]];
-  tau.noalias() -= Pa_.transpose() * lam;
+  tau.noalias() -= Pa_.transpose() * wc_;
   if (!tau.allFinite() || !dq_.allFinite() || !ddq_.allFinite())
     throw KernelFallback("a result overflows");
 }
@@ -93,11 +93,12 @@ MatrixXd ChainKernel::inverse_closed_batch(const MatrixXd &Q, const MatrixXd &DQ
                                            const MatrixXd &DDQA, double accepted) {
   check_batch(*this, Q, model.nq, DQA, DDQA);
   MatrixXd tau(na_, Q.rows());  // a column per sample: the threads write apart
+  const MatrixXd Qt = Q.transpose(), Vt = DQA.transpose(), At = DDQA.transpose();
   parallel(*this, Q.rows(), [&](ChainKernel &k, Index s) {
-    k.q_ = Q.row(s).transpose();
+    k.q_ = Qt.col(s);
     k.evaluate(k.q_, k.r_, k.P_);
     if (!(k.r_.norm() <= accepted)) throw KernelFallback("the closed form does not close");
-    k.inverse_at(DQA.row(s).transpose(), DDQA.row(s).transpose(), tau.col(s));
+    k.inverse_at(Vt.col(s), At.col(s), tau.col(s));
   });
   return tau.transpose();
 }
@@ -106,18 +107,17 @@ MatrixXd ChainKernel::inverse_closed_batch(const MatrixXd &Q, const MatrixXd &DQ
 // or one step, each later one from the previous. Returns tau_a (N, na); last_q() the end.
 MatrixXd ChainKernel::inverse_motion(const VectorXd &q0, const MatrixXd &QA, const MatrixXd &DQA,
                         const MatrixXd &DDQA, bool first) {
-  MatrixXd tau(QA.rows(), na_);
-  VectorXd t(na_);
+  MatrixXd tau(na_, QA.rows());
+  const MatrixXd Vt = DQA.transpose(), At = DDQA.transpose();
   q_ = q0;
   bool known = false;
   for (Eigen::Index k = 0; k < QA.rows(); ++k) {
     follow(QA.row(k).transpose(), first && k == 0, known);
     // P_ is the pass at q_; the forward kinematics of inverse_at leaves oMi at q_ too
-    inverse_at(DQA.row(k).transpose(), DDQA.row(k).transpose(), t);
-    tau.row(k) = t.transpose();
+    inverse_at(Vt.col(k), At.col(k), tau.col(k));
     known = true;  // P_, X_ (from inverse_at) and sig_ belong to q_
   }
-  return tau;
+  return tau.transpose();
 }
 
 // One sample from a closed start q0 (nq,), by continuation (first) or one step: tau_a (na,).

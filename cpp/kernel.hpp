@@ -34,6 +34,9 @@ using Eigen::VectorXd;
 using pinocchio::Data;
 using pinocchio::Model;
 using pinocchio::SE3;
+// A vector argument without a copy: a VectorXd, or a column of a MatrixXd (a batch's inputs,
+// transposed once so that each sample's column is contiguous).
+using CRef = Eigen::Ref<const VectorXd>;
 
 // A reason to hand the call back to the Python path (which reports it or handles it).
 struct KernelFallback : std::runtime_error {
@@ -168,8 +171,8 @@ struct ChainKernel {
   // inv_ (nu, nc) a left inverse of Phi_u at P_ with the condition checks; X_ = inv_ Phi_a.
   void factor();
   // dq_, ddq_ from dqa, ddqa at the factored q_ (one forwardKinematics(q_, dq_, ddq_)).
-  void rates(const VectorXd &dqa, const VectorXd &ddqa);
-  void inverse_at(const VectorXd &dqa, const VectorXd &ddqa, Eigen::Ref<VectorXd> tau);
+  void rates(const CRef &dqa, const CRef &ddqa);
+  void inverse_at(const CRef &dqa, const CRef &ddqa, Eigen::Ref<VectorXd> tau);
   // tau_a = L^T tree at the factored q_ (the overflow check of every inverse result).
   void project(const VectorXd &tree, Eigen::Ref<VectorXd> tau);
   VectorXd inverse_closed(const VectorXd &q, const VectorXd &dqa, const VectorXd &ddqa);
@@ -194,6 +197,8 @@ struct ChainKernel {
   Index nv_ = 0, na_ = 0, nu_ = 0, nc_ = 0;
   VectorXd r_, r_new_, dv_, dq_, ddq_, e_, q_, q_pred_, q_new_, q_try_;
   MatrixXd P_, P_new_, Pu_, Pa_, Pm_, inv_, X_;
+  VectorXd wc_, wu_;                   // work vectors (nc,), (nu,) of rates() and project()
+  Eigen::PartialPivLU<MatrixXd> lu_;   // Phi_u's LU (nc = nu), kept: no allocation per sample
   bool have_x_ = false;
   int sig_ = 0;
 

@@ -26,6 +26,8 @@ ChainKernel::ChainKernel(bp::object model_, const bp::tuple &rows_, const Vector
   dv_.resize(nv_); dq_.resize(nv_); ddq_.resize(nv_); e_.resize(nc_);
   q_.resize(model.nq); q_pred_.resize(model.nq); q_new_.resize(model.nq);
   q_try_.resize(model.nq);
+  wc_.resize(nc_); wu_.resize(nu_);
+  if (nc_ == nu_) lu_ = Eigen::PartialPivLU<MatrixXd>(nu_);
 }
 
 namespace {
