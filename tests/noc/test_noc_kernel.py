@@ -8,6 +8,7 @@ the compiled forces drive Pinocchio's constraintDynamics to the prescribed accel
 The loader's choices (NOC_KERNEL, a kernel that does not load, another pin) are planted.
 """
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -15,86 +16,32 @@ import pytest
 
 import noc
 from noc.compiled import chains, loader
-from noc.compiled import inverse as compiled_inverse
 
-ROOT = Path(__file__).resolve().parents[2]
-ROBOTS = ROOT / "robots"
-FIVE = ROBOTS / "fivebar"
+sys.path.insert(0, str(Path(__file__).resolve().parent / "kernel"))
+import both_paths  # noqa: E402
+from both_paths import (  # noqa: E402
+    CHAINS,
+    built,
+    chain_fixture,
+    close,
+    heavier,
+    motion,
+    needs_kernel,
+    planted_off_is_caught,
+    spied_inverse,
+)
 
-needs_kernel = pytest.mark.skipif(loader._load()[0] is None,
-                                  reason="noc._kernel is not built here (pip install .)")
-
-
-def _psp3(cut):
-    from psp3_pin import Psp3
-
-    return Psp3().chain(cut)
-
-
-CHAINS = {
-    "psp3-spherical": lambda: _psp3("spherical"),
-    "psp3-platform": lambda: _psp3("platform"),
-    "psp3-floating": lambda: _psp3("floating"),
-    "fivebar-urdf": lambda: noc.chain_from_urdf(str(FIVE / "fivebar.urdf"),
-                                                closures=str(FIVE / "fivebar.yaml")),
-    "fivebar-mjcf": lambda: noc.chain_from_mjcf(str(FIVE / "fivebar.xml")),
-    "3rps-urdf": lambda: noc.chain_from_urdf(str(ROBOTS / "3rps" / "robot.urdf"),
-                                             closures=str(ROBOTS / "3rps" / "robot.yaml")),
-    "3rps-mjcf": lambda: noc.chain_from_mjcf(str(ROBOTS / "3rps" / "rps3.xml")),
-    "psp3-mjcf": lambda: noc.chain_from_mjcf(str(ROBOTS / "psp3" / "psp3.xml")),
-    "delta-urdf": lambda: noc.chain_from_urdf(str(ROBOTS / "delta" / "delta.urdf"),
-                                              closures=str(ROBOTS / "delta" / "delta.yaml")),
-    "delta-mjcf": lambda: noc.chain_from_mjcf(str(ROBOTS / "delta" / "delta.xml")),
-}
-
-
-@pytest.fixture(scope="module", params=sorted(CHAINS))
-def chain(request):
-    c = CHAINS[request.param]()
-    c.dof  # noqa: B018 (counts the mobility, as the first call of any function does)
-    return c
-
-
-def motion(chain, n):
-    """A smooth motion of n samples near the reference, (n, na) each."""
-    qa0 = chain.qa_of(chain.q_reference)
-    t = np.linspace(0.0, 1.0, n)[:, None]
-    w = np.linspace(1.0, 2.0, chain.na)[None, :]
-    amp = 0.01
-    qa = qa0 + amp * np.sin(w * t)
-    dqa = amp * w * np.cos(w * t)
-    ddqa = -amp * w**2 * np.sin(w * t)
-    return qa, dqa, ddqa
+chain = chain_fixture(sorted(CHAINS))
 
 
 def both(monkeypatch, chain, *args, **kw):
-    """tau by the Python path and by the compiled path (which must not hand back)."""
-    monkeypatch.setenv("NOC_KERNEL", "python")
-    py = noc.inverse_dynamics(chain, *args, **kw)
-    monkeypatch.setenv("NOC_KERNEL", "compiled")
-    calls = []
-    def spying(name, real):
-        def spy(*a):
-            out = real(*a)
-            calls.append((name, out is not None))
-            return out
-
-        return spy
-
-    for name in ("inverse_lean", "inverse_fast"):  # one sample: the lean entry; else fast
-        monkeypatch.setattr(f"noc.dynamics.inverse.{name}",
-                            spying(name, getattr(compiled_inverse, name)))
-    cc = noc.inverse_dynamics(chain, *args, **kw)
+    """tau by the Python path and by the compiled path (which must not hand back): one
+    sample by the lean entry, a batch by inverse_fast after the lean entry's None."""
     single = np.ndim(args[0]) == 1
-    expected = [("inverse_lean", True)] if single else [("inverse_lean", False),
-                                                          ("inverse_fast", True)]
-    assert calls == expected, "the compiled path handed the call back"
-    return py, cc
-
-
-def close(a, b, rtol=1e-10):
-    scale = max(float(np.abs(a).max()), 1e-300)
-    return float(np.abs(a - b).max()) <= rtol * scale
+    named = [("inverse_lean", True)] if single else [("inverse_lean", False),
+                                                      ("inverse_fast", True)]
+    return both_paths.both(monkeypatch, noc.inverse_dynamics, spied_inverse, chain, *args,
+                           named=named, **kw)
 
 
 @needs_kernel
@@ -136,15 +83,7 @@ def test_a_planted_wrong_kernel_is_caught(monkeypatch, chain):
     qa, dqa, ddqa = motion(chain, 4)
     monkeypatch.setenv("NOC_KERNEL", "python")
     py = noc.inverse_dynamics(chain, qa, dqa, ddqa)
-    wrong = chain.model.copy()
-    for i in range(1, wrong.njoints):
-        inertia = wrong.inertias[i]
-        inertia.mass *= 1.001
-        wrong.inertias[i] = inertia
-    planted = chain.__class__.__new__(chain.__class__)
-    planted.__dict__.update(chain.__dict__)
-    planted.__dict__["model"] = wrong
-    planted.__dict__.pop("_compiled_kernel", None)
+    planted = heavier(chain)
     kernel = chains.kernel_of(module, planted)
     monkeypatch.setitem(chain.__dict__, "_compiled_kernel", (chain.model, kernel))
     monkeypatch.setenv("NOC_KERNEL", "compiled")
@@ -155,25 +94,10 @@ def test_a_planted_wrong_kernel_is_caught(monkeypatch, chain):
 @needs_kernel
 def test_compare_mode_catches_a_planted_wrong_kernel(monkeypatch, chain):
     """NOC_KERNEL=compare (the suite's mode) raises on a kernel 1e-9 off, and passes it not."""
-    module = loader._load()[0]
     qa, dqa, ddqa = motion(chain, 3)
-    monkeypatch.setenv("NOC_KERNEL", "compare")
-    monkeypatch.delitem(chain.__dict__, "_compiled_kernel", raising=False)
-    good = noc.inverse_dynamics(chain, qa, dqa, ddqa)  # the real kernel agrees
-    real = chains.kernel_of(module, chain)
-
-    class Off:  # the real kernel, with every force moved by 1e-9 relative
-        def __getattr__(self, name):
-            attr = getattr(real, name)
-            if not name.startswith("inverse"):
-                return attr
-            return lambda *a: np.asarray(attr(*a)) * (1.0 + 1e-9)
-
-    monkeypatch.setitem(chain.__dict__, "_compiled_kernel", (chain.model, Off()))
-    with pytest.raises(noc.KernelMismatch, match="tau_a differs"):
-        noc.inverse_dynamics(chain, qa, dqa, ddqa)
-    monkeypatch.setenv("NOC_KERNEL", "python")
-    assert np.array_equal(noc.inverse_dynamics(chain, qa, dqa, ddqa), good)
+    planted_off_is_caught(monkeypatch, chain, chains.kernel_of, "inverse",
+                          lambda: noc.inverse_dynamics(chain, qa, dqa, ddqa),
+                          match="tau_a differs")
 
 
 @needs_kernel
@@ -240,7 +164,7 @@ def test_a_kernel_built_for_another_pin_is_refused(monkeypatch):
 
 def test_auto_without_a_kernel_warns_once_and_runs_python(monkeypatch, unloadable):
     monkeypatch.setenv("NOC_KERNEL", "auto")
-    c = _psp3("spherical")
+    c = CHAINS["psp3-spherical"]()
     qa, dqa, ddqa = (x[1] for x in motion(c, 3))
     with pytest.warns(noc.KernelWarning, match="the Python path runs") as record:
         tau = noc.inverse_dynamics(c, qa, dqa, ddqa)
@@ -259,8 +183,7 @@ def test_python_path_never_loads(monkeypatch, unloadable):
 @pytest.mark.parametrize("name", ["fivebar-urdf", "psp3-spherical"])
 def test_a_guess_that_does_not_close_is_projected_first(monkeypatch, name):
     """The kernel takes a closed guess as it is, and another one after the projection."""
-    c = CHAINS[name]()
-    c.dof  # noqa: B018
+    c = built(name)
     guess = c.q_reference + 1e-3 * np.cos(np.arange(c.nq))
     qa, dqa, ddqa = motion(c, 12)
     for args in ((qa[5], dqa[5], ddqa[5]), (qa, dqa, ddqa)):
@@ -271,8 +194,7 @@ def test_a_guess_that_does_not_close_is_projected_first(monkeypatch, name):
 @needs_kernel
 def test_an_edited_model_reaches_the_kernel(monkeypatch):
     """The kernel reads the chain's own model: an edited mass changes both paths alike."""
-    c = CHAINS["fivebar-urdf"]()
-    c.dof  # noqa: B018
+    c = built("fivebar-urdf")
     qa, dqa, ddqa = motion(c, 6)
     before = both(monkeypatch, c, qa, dqa, ddqa)[1]
     inertia = c.model.inertias[2]

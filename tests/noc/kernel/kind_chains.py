@@ -1,4 +1,4 @@
-"""The chains and helpers of the kernel's kind tests (test_kinds_compiled*.py).
+"""The chains of the kernel's kind tests (test_kinds_compiled*.py; their helpers: both_paths).
 
 The mechanisms of ``tests/noc/kinds/mechanisms.py`` (a spatial arm closed by each kind), a
 kind and a coupling together, and the couplings of ``test_coupling.py`` (linear, polynomial,
@@ -9,21 +9,14 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 import noc
-from noc.compiled import inverse as compiled_inverse
-from noc.compiled import loader
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "kinds"))
 import mechanisms as mm  # noqa: E402
 import test_coupling as tc  # noqa: E402
 
-__all__ = ["COUPLED", "NAMES", "NEW", "TIMES", "both", "close", "kind_chain", "mm",
-           "needs_kernel", "samples", "spied", "tc"]
-
-needs_kernel = pytest.mark.skipif(loader._load()[0] is None,
-                                  reason="noc._kernel is not built here (pip install .)")
+__all__ = ["COUPLED", "NAMES", "NEW", "TIMES", "kind_chain", "mm", "samples", "tc"]
 
 NEW = ["revolute", "distance", "universal", "prismatic", "cylindrical", "planar"]
 TIMES = np.linspace(0.0, 5.0, 6)
@@ -62,46 +55,3 @@ def samples(name, times=TIMES):
         times = np.linspace(0.0, 2.0, max(3, len(times)))  # its workspace ends before t = 2.5
     rows = [fn(t) for t in times]
     return tuple(np.array([r[k] for r in rows]) for k in range(3))
-
-
-def spied(monkeypatch):
-    """The list to which each call of inverse_dynamics appends whether the kernel ran.
-
-    One sample of plain inputs goes to the lean entry first (its None is no verdict: the call
-    then goes on to inverse_fast); a batch goes to inverse_fast.
-    """
-    calls = []
-    lean, fast = compiled_inverse.inverse_lean, compiled_inverse.inverse_fast
-
-    def spy_lean(*a):
-        out = lean(*a)
-        if out is not None:
-            calls.append(True)
-        return out
-
-    def spy_fast(*a):
-        out = fast(*a)
-        calls.append(out is not None)
-        return out
-
-    monkeypatch.setattr("noc.dynamics.inverse.inverse_lean", spy_lean)
-    monkeypatch.setattr("noc.dynamics.inverse.inverse_fast", spy_fast)
-    return calls
-
-
-def both(monkeypatch, chain, *args, **kw):
-    """tau by the Python path and by the compiled path (which must not hand back)."""
-    monkeypatch.setenv("NOC_KERNEL", "python")
-    py = noc.inverse_dynamics(chain, *args, **kw)
-    monkeypatch.setenv("NOC_KERNEL", "compiled")
-    calls = spied(monkeypatch)
-    cc = noc.inverse_dynamics(chain, *args, **kw)
-    monkeypatch.setattr("noc.dynamics.inverse.inverse_lean", compiled_inverse.inverse_lean)
-    monkeypatch.setattr("noc.dynamics.inverse.inverse_fast", compiled_inverse.inverse_fast)
-    assert calls == [True], "the compiled path handed the call back"
-    return py, cc
-
-
-def close(a, b, rtol=1e-10):
-    scale = max(float(np.abs(a).max()), 1e-300)
-    return float(np.abs(a - b).max()) <= rtol * scale

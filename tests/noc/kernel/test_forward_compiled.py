@@ -11,18 +11,24 @@ a kernel 1e-9 off is caught by NOC_KERNEL=compare; a singular inertia is handed 
 refused as on the Python path.
 """
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
+from both_paths import (
+    CHAINS,
+    FORWARD,
+    JOINT_SPACE,
+    both,
+    built,
+    chain_fixture,
+    close,
+    motion,
+    needs_kernel,
+    planted_off_is_caught,
+    spied,
+)
 
 import noc
 from noc.compiled import chains, loader
-from noc.compiled import forward as compiled_forward
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from test_noc_kernel import CHAINS, close, motion, needs_kernel  # noqa: E402
 
 pytestmark = needs_kernel
 
@@ -38,37 +44,7 @@ def name_of(request):
     return request.node.callspec.params["chain"]
 
 
-@pytest.fixture(scope="module", params=sorted(CHAINS))
-def chain(request):
-    c = CHAINS[request.param]()
-    c.dof  # noqa: B018 (counts the mobility, as the first call of any function does)
-    return c
-
-
-def spied(monkeypatch, name):
-    """Record whether the compiled ``name`` of noc.compiled.forward ran (True) or handed back."""
-    calls = []
-    real = getattr(compiled_forward, name)
-
-    def spy(*a, **kw):
-        out = real(*a, **kw)
-        calls.append(out is not None)
-        return out
-
-    module = "forward" if name == "forward_fast" else "joint_space"
-    monkeypatch.setattr(f"noc.dynamics.{module}.{name}", spy)
-    return calls
-
-
-def both(monkeypatch, function, spy_name, *args, **kw):
-    """``function`` by the Python path and by the compiled path (which must not hand back)."""
-    monkeypatch.setenv("NOC_KERNEL", "python")
-    py = function(*args, **kw)
-    monkeypatch.setenv("NOC_KERNEL", "compiled")
-    calls = spied(monkeypatch, spy_name)
-    cc = function(*args, **kw)
-    assert calls == [True], "the compiled path handed the call back"
-    return py, cc
+chain = chain_fixture(sorted(CHAINS))
 
 
 def forces(chain, n):
@@ -86,7 +62,7 @@ def test_forward_dynamics_is_the_python_result(request, monkeypatch, chain, meth
     qa, dqa, ddqa, tau = forces(chain, 30)
     args = (qa[7], dqa[7], tau[7]) if n == 1 else (qa, dqa, tau)
     kw = {"method": method, **({"q_guess": chain.q_reference} if guessed else {})}
-    py, cc = both(monkeypatch, noc.forward_dynamics, "forward_fast", chain, *args, **kw)
+    py, cc = both(monkeypatch, noc.forward_dynamics, FORWARD, chain, *args, **kw)
     assert py.shape == cc.shape == args[0].shape
     assert close(py, cc), np.abs(py - cc).max()
     # the accelerations of the motion's forces: the inverse dynamics' input
@@ -103,7 +79,7 @@ def test_joint_space_model_is_the_python_result(monkeypatch, chain, guessed, n):
     qa, dqa, _ = motion(chain, 30)
     args = (qa[4], dqa[4]) if n == 1 else (qa, dqa)
     kw = {"q_guess": chain.q_reference} if guessed else {}
-    py, cc = both(monkeypatch, noc.joint_space_model, "joint_space_fast", chain, *args, **kw)
+    py, cc = both(monkeypatch, noc.joint_space_model, JOINT_SPACE, chain, *args, **kw)
     for name in ("I", "C", "tau_g", "q", "dq"):
         a, b = getattr(py, name), getattr(cc, name)
         assert a.shape == b.shape, name
@@ -116,7 +92,7 @@ def test_compiled_accelerations_drive_constraint_dynamics(monkeypatch, chain):
     qa, dqa, _, _ = forces(chain, 6)
     tau = np.cos(np.arange(6 * chain.na)).reshape(6, chain.na)  # not the motion's forces
     monkeypatch.setenv("NOC_KERNEL", "compiled")
-    calls = spied(monkeypatch, "forward_fast")
+    calls = spied(monkeypatch, FORWARD)
     ddqa = noc.forward_dynamics(chain, qa, dqa, tau)
     assert calls == [True]
     monkeypatch.setenv("NOC_KERNEL", "python")  # the check's own state by the other path
@@ -128,7 +104,7 @@ def test_compiled_joint_space_model_is_the_inverse_dynamics(request, monkeypatch
     """I symmetric positive definite; I ddqa + C dqa - tau_g is the compiled inverse dynamics."""
     qa, dqa, ddqa = motion(chain, 8)
     monkeypatch.setenv("NOC_KERNEL", "compiled")
-    calls = spied(monkeypatch, "joint_space_fast")
+    calls = spied(monkeypatch, JOINT_SPACE)
     model = noc.joint_space_model(chain, qa, dqa)
     tau = noc.inverse_dynamics(chain, qa, dqa, ddqa)
     assert calls == [True]
@@ -164,37 +140,20 @@ def test_compiled_coriolis_matrix_makes_i_dot_minus_2c_skew(request, monkeypatch
 @pytest.mark.parametrize("function", ["forward", "joint_space"])
 def test_compare_mode_catches_a_planted_wrong_kernel(monkeypatch, chain, function):
     """NOC_KERNEL=compare raises on a kernel 1e-9 off, and the real one passes."""
-    module = loader._load()[0]
     qa, dqa, _, tau = forces(chain, 3)
-    monkeypatch.setenv("NOC_KERNEL", "compare")
-    monkeypatch.delitem(chain.__dict__, "_compiled_kernel", raising=False)
 
     def call():
         if function == "forward":
             return noc.forward_dynamics(chain, qa, dqa, tau)
         return noc.joint_space_model(chain, qa, dqa).I
 
-    good = call()  # the real kernel agrees
-    real = chains.kernel_of(module, chain)
-
-    class Off:  # the real kernel, with every result moved by 1e-9 relative
-        def __getattr__(self, name):
-            attr = getattr(real, name)
-            if not name.startswith("dynamics_"):
-                return attr
-            return lambda *a: np.asarray(attr(*a)) * (1.0 + 1e-9)
-
-    monkeypatch.setitem(chain.__dict__, "_compiled_kernel", (chain.model, Off()))
-    with pytest.raises(noc.KernelMismatch, match="differs between the compiled"):
-        call()
-    monkeypatch.setenv("NOC_KERNEL", "python")
-    assert np.array_equal(call(), good)
+    planted_off_is_caught(monkeypatch, chain, chains.kernel_of, "dynamics_", call,
+                          match="differs between the compiled")
 
 
 def test_a_singular_inertia_is_handed_back_and_refused_alike(monkeypatch):
     """A massless chain: I = 0 is not positive definite; both paths raise the same error."""
-    c = CHAINS["fivebar-urdf"]()
-    c.dof  # noqa: B018
+    c = built("fivebar-urdf")
     for i in range(1, c.model.njoints):
         inertia = c.model.inertias[i]
         inertia.mass = 0.0
@@ -204,7 +163,7 @@ def test_a_singular_inertia_is_handed_back_and_refused_alike(monkeypatch):
     errors = {}
     for path in ("python", "compiled"):
         monkeypatch.setenv("NOC_KERNEL", path)
-        calls = spied(monkeypatch, "forward_fast")
+        calls = spied(monkeypatch, FORWARD)
         with pytest.raises(noc.SingularConfiguration) as info:
             noc.forward_dynamics(c, qa, dqa, np.ones(c.na))
         errors[path] = (type(info.value), str(info.value))
@@ -213,11 +172,10 @@ def test_a_singular_inertia_is_handed_back_and_refused_alike(monkeypatch):
 
 
 def test_friction_stays_on_the_python_path(monkeypatch):
-    c = CHAINS["psp3-spherical"]()
-    c.dof  # noqa: B018
+    c = built("psp3-spherical")
     qa, dqa, _, tau = forces(c, 3)
     monkeypatch.setenv("NOC_KERNEL", "compiled")
-    calls = spied(monkeypatch, "forward_fast")
+    calls = spied(monkeypatch, FORWARD)
     friction = noc.Friction(viscous={name: 0.1 for name in c.model.names[1:]})
     with_friction = noc.forward_dynamics(c, qa, dqa, tau, friction=friction)
     assert calls == []
@@ -231,8 +189,7 @@ def test_simulate_runs_on_the_compiled_forward_dynamics(monkeypatch, name):
     The accelerations differ by rounding, so the adaptive steps differ a little: the motions
     agree to the integration's tolerance at the output times.
     """
-    c = CHAINS[name]()
-    c.dof  # noqa: B018
+    c = built(name)
     qa0 = c.qa_of(c.q_reference)
     dqa0 = 0.05 * np.linspace(1.0, 2.0, c.na)
 
@@ -242,7 +199,7 @@ def test_simulate_runs_on_the_compiled_forward_dynamics(monkeypatch, name):
     runs = {}
     for path in ("python", "compiled"):
         monkeypatch.setenv("NOC_KERNEL", path)
-        calls = spied(monkeypatch, "forward_fast")
+        calls = spied(monkeypatch, FORWARD)
         runs[path] = noc.simulate(c, qa0, dqa0, (0.0, 0.2), forces=forces,
                                   t_eval=np.linspace(0.0, 0.2, 11), rtol=1e-10, atol=1e-12)
         assert calls and all(calls) == (path == "compiled"), calls[:3]
@@ -255,8 +212,7 @@ def test_simulate_runs_on_the_compiled_forward_dynamics(monkeypatch, name):
 
 def test_the_kernel_refuses_wrong_sizes_at_its_boundary():
     """Sizes the Python layer would never pass raise ValueError in the kernel, not a crash."""
-    c = CHAINS["fivebar-urdf"]()
-    c.dof  # noqa: B018
+    c = built("fivebar-urdf")
     kernel = chains.kernel_of(loader._load()[0], c)
     q, na = c.reference_start.q, c.na
     good = np.zeros(na)
@@ -278,15 +234,13 @@ def test_the_kernel_refuses_wrong_sizes_at_its_boundary():
 @pytest.mark.parametrize("function", ["forward", "joint_space"])
 def test_a_mode_change_is_reported_alike(monkeypatch, function):
     """What the kernel hands back runs on the Python path: the same error, the same row."""
-    c = CHAINS["fivebar-urdf"]()
-    c.dof  # noqa: B018
+    c = built("fivebar-urdf")
     qa = c.qa_of(c.q_reference) + np.linspace(0.0, 3.0, 40)[:, None] * np.array([1.0, -1.0])
     z = np.zeros_like(qa)
     errors = {}
     for path in ("python", "compiled"):
         monkeypatch.setenv("NOC_KERNEL", path)
-        calls = spied(monkeypatch, "forward_fast" if function == "forward"
-                      else "joint_space_fast")
+        calls = spied(monkeypatch, FORWARD if function == "forward" else JOINT_SPACE)
         with pytest.raises(noc.NocError) as info:
             if function == "forward":
                 noc.forward_dynamics(c, qa, z, z)

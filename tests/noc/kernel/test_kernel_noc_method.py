@@ -8,36 +8,37 @@ and the Python ``method="fast"`` (L^T rnea) to 1e-10, and its forces drive Pinoc
 by NOC_KERNEL=compare.
 """
 
+import both_paths
 import numpy as np
 import pytest
-from knoc_chains import CHAINS, Off, built, close, motion, needs_kernel, spied
+from both_paths import (
+    NOC,
+    WITHOUT_URDF_TWINS,
+    built,
+    chain_fixture,
+    close,
+    moving,
+    needs_kernel,
+    planted_off_is_caught,
+)
 
 import noc
 from noc.compiled import chains, loader
-from noc.compiled import noc_method as compiled_noc
 
 pytestmark = needs_kernel
 
-
-@pytest.fixture(scope="module", params=sorted(CHAINS))
-def chain(request):
-    return built(request.param)
+chain = chain_fixture(WITHOUT_URDF_TWINS)
 
 
 def both(monkeypatch, chain, *args, **kw):
     """tau by eq. 30 on the Python path and on the compiled path (which must not hand back)."""
-    monkeypatch.setenv("NOC_KERNEL", "python")
-    py = noc.inverse_dynamics(chain, *args, method="noc", **kw)
-    monkeypatch.setenv("NOC_KERNEL", "compiled")
-    calls = spied(monkeypatch, "noc.dynamics.inverse.inverse_noc", compiled_noc.inverse_noc)
-    cc = noc.inverse_dynamics(chain, *args, method="noc", **kw)
-    assert calls == [True], "the compiled path handed the call back"
-    return py, cc
+    return both_paths.both(monkeypatch, noc.inverse_dynamics, NOC, chain, *args, method="noc",
+                           **kw)
 
 
 @pytest.mark.parametrize("guessed", [False, True])
 def test_one_sample_is_the_python_result(monkeypatch, chain, guessed):
-    qa, dqa, ddqa = (x[3] for x in motion(chain, 5))
+    qa, dqa, ddqa = (x[3] for x in moving(chain, 5))
     kw = {"q_guess": chain.q_reference} if guessed else {}
     py, cc = both(monkeypatch, chain, qa, dqa, ddqa, **kw)
     assert py.shape == cc.shape == (chain.na,)
@@ -46,7 +47,7 @@ def test_one_sample_is_the_python_result(monkeypatch, chain, guessed):
 
 @pytest.mark.parametrize("guessed", [False, True])
 def test_a_motion_is_the_python_result(monkeypatch, chain, guessed):
-    qa, dqa, ddqa = motion(chain, 40)
+    qa, dqa, ddqa = moving(chain, 40)
     kw = {"q_guess": chain.q_reference} if guessed else {}
     py, cc = both(monkeypatch, chain, qa, dqa, ddqa, **kw)
     assert py.shape == cc.shape == (40, chain.na)
@@ -55,7 +56,7 @@ def test_a_motion_is_the_python_result(monkeypatch, chain, guessed):
 
 def test_eq_30_is_the_fast_method_and_drives_constraint_dynamics(monkeypatch, chain):
     """Independent routes: L^T rnea on both paths, and pin.constraintDynamics."""
-    qa, dqa, ddqa = motion(chain, 8, amp=0.05)
+    qa, dqa, ddqa = moving(chain, 8, amp=0.05)
     monkeypatch.setenv("NOC_KERNEL", "compiled")
     tau = noc.inverse_dynamics(chain, qa, dqa, ddqa, method="noc")
     assert close(tau, noc.inverse_dynamics(chain, qa, dqa, ddqa))
@@ -69,7 +70,7 @@ def test_the_kernel_is_left_on_the_fast_method(monkeypatch):
     """After a call by eq. 30 (and one handed back), the kernel computes rnea again."""
     chain = built("fivebar-urdf")
     module = loader._load()[0]
-    qa, dqa, ddqa = motion(chain, 3)
+    qa, dqa, ddqa = moving(chain, 3)
     monkeypatch.setenv("NOC_KERNEL", "compiled")
     noc.inverse_dynamics(chain, qa, dqa, ddqa, method="noc")
     kernel = chains.kernel_of(module, chain)
@@ -86,18 +87,11 @@ def test_the_kernel_is_left_on_the_fast_method(monkeypatch):
 
 def test_compare_mode_catches_a_planted_wrong_kernel(monkeypatch):
     """NOC_KERNEL=compare raises on eq. 30 1e-9 off (one chain per completion route)."""
-    module = loader._load()[0]
     for name in ("psp3-spherical", "fivebar-urdf"):
         chain = built(name)
-        qa, dqa, ddqa = motion(chain, 3)
-        monkeypatch.setenv("NOC_KERNEL", "compare")
-        good = noc.inverse_dynamics(chain, qa, dqa, ddqa, method="noc")  # the real one agrees
-        real = chains.kernel_of(module, chain)
-        monkeypatch.setitem(chain.__dict__, "_compiled_kernel",
-                            (chain.model, Off(real, "inverse")))
-        with pytest.raises(noc.KernelMismatch, match="tau_a differs"):
-            noc.inverse_dynamics(chain, qa, dqa, ddqa, method="noc")
-        monkeypatch.setenv("NOC_KERNEL", "python")
-        assert np.array_equal(noc.inverse_dynamics(chain, qa, dqa, ddqa, method="noc"), good)
+        qa, dqa, ddqa = moving(chain, 3)
+        planted_off_is_caught(
+            monkeypatch, chain, chains.kernel_of, "inverse",
+            lambda c=chain, m=(qa, dqa, ddqa): noc.inverse_dynamics(c, *m, method="noc"),
+            match="tau_a differs", afresh=False)
         monkeypatch.undo()
-

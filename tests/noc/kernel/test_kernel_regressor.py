@@ -7,38 +7,37 @@ parameters, noc.parameters) equals noc.inverse_dynamics with and without frictio
 1e-9 off is caught by NOC_KERNEL=compare.
 """
 
+import both_paths
 import numpy as np
 import pytest
-from knoc_chains import CHAINS, Off, built, close, motion, needs_kernel, spied
+from both_paths import (
+    REGRESSOR,
+    WITHOUT_URDF_TWINS,
+    built,
+    chain_fixture,
+    close,
+    moving,
+    needs_kernel,
+    planted_off_is_caught,
+)
 
 import noc
-from noc.compiled import chains, loader
-from noc.compiled import regressor as compiled_regressor
+from noc.compiled import chains
 
 pytestmark = needs_kernel
 
-
-@pytest.fixture(scope="module", params=sorted(CHAINS))
-def chain(request):
-    return built(request.param)
+chain = chain_fixture(WITHOUT_URDF_TWINS)
 
 
 def both(monkeypatch, chain, *args, **kw):
     """Y_a on the Python path and on the compiled path (which must not hand back)."""
-    monkeypatch.setenv("NOC_KERNEL", "python")
-    py = noc.regressor(chain, *args, **kw)
-    monkeypatch.setenv("NOC_KERNEL", "compiled")
-    calls = spied(monkeypatch, "noc.identification.regressor.regressor_fast",
-                  compiled_regressor.regressor_fast)
-    cc = noc.regressor(chain, *args, **kw)
-    assert calls == [True], "the compiled path handed the call back"
-    return py, cc
+    return both_paths.both(monkeypatch, noc.regressor, REGRESSOR, chain, *args, **kw)
 
 
 @pytest.mark.parametrize("guessed", [False, True])
 @pytest.mark.parametrize("friction", [False, True])
 def test_a_batch_is_the_python_result(monkeypatch, chain, guessed, friction):
-    qa, dqa, ddqa = motion(chain, 30)
+    qa, dqa, ddqa = moving(chain, 30)
     dqa[4, 0] = 0.0  # sign(0) = 0 on both paths
     kw = {"q_guess": chain.q_reference} if guessed else {}
     py, cc = both(monkeypatch, chain, qa, dqa, ddqa, friction=friction, **kw)
@@ -48,7 +47,7 @@ def test_a_batch_is_the_python_result(monkeypatch, chain, guessed, friction):
 
 
 def test_one_sample_is_the_python_result(monkeypatch, chain):
-    qa, dqa, ddqa = (x[2] for x in motion(chain, 5))
+    qa, dqa, ddqa = (x[2] for x in moving(chain, 5))
     py, cc = both(monkeypatch, chain, qa, dqa, ddqa, friction=True)
     assert py.shape == cc.shape == (chain.na, 10 * (chain.model.njoints - 1) + 2 * chain.na)
     assert close(py, cc)
@@ -56,7 +55,7 @@ def test_one_sample_is_the_python_result(monkeypatch, chain):
 
 def test_the_regressor_times_the_parameters_is_the_inverse_dynamics(monkeypatch, chain):
     """Independent route: Y_a theta = tau_a (L^T rnea + friction) to 1e-10."""
-    qa, dqa, ddqa = motion(chain, 12, amp=0.05)
+    qa, dqa, ddqa = moving(chain, 12, amp=0.05)
     fric = noc.Friction(viscous={j: 0.3 + 0.2 * k for k, j in enumerate(chain.actuated)},
                         coulomb={j: 0.7 + 0.1 * k for k, j in enumerate(chain.actuated)})
     monkeypatch.setenv("NOC_KERNEL", "compiled")
@@ -71,26 +70,20 @@ def test_the_regressor_times_the_parameters_is_the_inverse_dynamics(monkeypatch,
 
 def test_compare_mode_catches_a_planted_wrong_kernel(monkeypatch):
     """NOC_KERNEL=compare raises on a regressor 1e-9 off (one chain per completion route)."""
-    module = loader._load()[0]
     for name in ("psp3-platform", "fivebar-mjcf"):
         chain = built(name)
-        qa, dqa, ddqa = motion(chain, 3)
-        monkeypatch.setenv("NOC_KERNEL", "compare")
-        good = noc.regressor(chain, qa, dqa, ddqa, friction=True)  # the real kernel agrees
-        real = chains.kernel_of(module, chain)
-        monkeypatch.setitem(chain.__dict__, "_compiled_kernel",
-                            (chain.model, Off(real, "regressor")))
-        with pytest.raises(noc.KernelMismatch, match="Y_a differs"):
-            noc.regressor(chain, qa, dqa, ddqa, friction=True)
-        monkeypatch.setenv("NOC_KERNEL", "python")
-        assert np.array_equal(noc.regressor(chain, qa, dqa, ddqa, friction=True), good)
+        qa, dqa, ddqa = moving(chain, 3)
+        planted_off_is_caught(
+            monkeypatch, chain, chains.kernel_of, "regressor",
+            lambda c=chain, m=(qa, dqa, ddqa): noc.regressor(c, *m, friction=True),
+            match="Y_a differs", afresh=False)
         monkeypatch.undo()
 
 
 def test_a_sample_that_overflows_is_named_on_both_paths(monkeypatch):
     """What the kernel hands back (an overflow) gives the Python path's error and row."""
     chain = built("psp3-spherical")
-    qa, dqa, ddqa = motion(chain, 4)
+    qa, dqa, ddqa = moving(chain, 4)
     dqa[2, 0] = 1e200  # its square overflows
     errors = []
     for path in ("python", "compiled"):

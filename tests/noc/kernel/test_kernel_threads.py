@@ -10,7 +10,7 @@ NOC_KERNEL_THREADS are refused with one clear error.
 
 import numpy as np
 import pytest
-from knoc_chains import built, motion, needs_kernel
+from both_paths import built, chain_fixture, moving, needs_kernel
 
 import noc
 from noc.compiled import chains, loader, threads
@@ -20,9 +20,7 @@ pytestmark = needs_kernel
 N = 200
 
 
-@pytest.fixture(scope="module", params=["psp3-spherical", "psp3-floating"])
-def chain(request):
-    return built(request.param)
+chain = chain_fixture(["psp3-spherical", "psp3-floating"])
 
 
 def kernel(chain):
@@ -38,7 +36,7 @@ CALLS = {
 
 @pytest.mark.parametrize("call", sorted(CALLS))
 def test_threads_give_the_numbers_of_one_thread(monkeypatch, chain, call):
-    m = motion(chain, N, amp=0.05)
+    m = moving(chain, N, amp=0.05)
     monkeypatch.setenv("NOC_KERNEL", "compiled")
     out = {}
     for n in (1, 2, 3):
@@ -54,11 +52,11 @@ def test_threads_give_the_numbers_of_one_thread(monkeypatch, chain, call):
 def test_small_batches_and_motions_stay_on_one_thread(monkeypatch, chain):
     monkeypatch.setenv("NOC_KERNEL", "compiled")
     monkeypatch.setenv("NOC_KERNEL_THREADS", "4")
-    noc.inverse_dynamics(chain, *motion(chain, 63))  # 31 samples per thread: too few
+    noc.inverse_dynamics(chain, *moving(chain, 63))  # 31 samples per thread: too few
     assert kernel(chain).last_threads == 1
-    noc.inverse_dynamics(chain, *motion(chain, 64))
+    noc.inverse_dynamics(chain, *moving(chain, 64))
     assert kernel(chain).last_threads == 2
-    m = motion(chain, N)  # a motion (from a guess) is sequential: one thread
+    m = moving(chain, N)  # a motion (from a guess) is sequential: one thread
     monkeypatch.setenv("NOC_KERNEL_THREADS", "1")
     one = noc.inverse_dynamics(chain, *m, q_guess=chain.q_reference)
     monkeypatch.setenv("NOC_KERNEL_THREADS", "4")
@@ -70,7 +68,7 @@ def test_a_hand_back_inside_a_thread_reaches_the_caller(monkeypatch, chain):
     module = loader._load()[0]
     k = kernel(chain)
     k.threads = 2
-    qa, dqa, ddqa = motion(chain, 100)
+    qa, dqa, ddqa = moving(chain, 100)
     Q = np.array([chain._closed_form(row) for row in qa])
     if not chain._flat:
         Q = np.array([noc_normalized(chain, q) for q in Q])
@@ -113,7 +111,7 @@ def test_a_bad_thread_count_is_refused(monkeypatch, value):
     with pytest.raises(noc.InvalidChain, match="NOC_KERNEL_THREADS must be a whole number"):
         threads.kernel_threads()
     with pytest.raises(noc.InvalidChain, match="got '") as info:
-        noc.inverse_dynamics(chain, *motion(chain, 3))
+        noc.inverse_dynamics(chain, *moving(chain, 3))
     assert "\n" not in str(info.value)
 
 
@@ -123,7 +121,7 @@ def test_a_batch_of_mismatched_arrays_is_refused_not_read_past(chain, entry):
     """A direct call of the kernel with arrays that do not match: ValueError, no crash."""
     k = kernel(chain)
     k.threads = 2
-    qa, dqa, ddqa = motion(chain, 70)
+    qa, dqa, ddqa = moving(chain, 70)
     Q = np.tile(chain.q_reference, (70, 1))
     if entry == "regressor_motion":
         bad = [(chain.q_reference, qa, dqa[:60], ddqa), (chain.q_reference, qa[:, :1], dqa, ddqa),
@@ -144,7 +142,7 @@ def test_the_gil_is_released_during_a_threaded_batch():
 
     chain = built("psp3-spherical")
     k = kernel(chain)
-    qa, dqa, ddqa = motion(chain, 100)
+    qa, dqa, ddqa = moving(chain, 100)
     Q = np.array([chain._closed_form(row) for row in qa])
     n = 100
     Q, dqa, ddqa = (np.tile(x, (n, 1)) for x in (Q, dqa, ddqa))  # 10^4 samples

@@ -12,7 +12,8 @@ import fourbar  # tests/ is on the path (tests/conftest.py)
 import numpy as np
 import pinocchio as pin
 import pytest
-from kind_chains import NAMES, NEW, both, close, kind_chain, needs_kernel, samples, tc
+from both_paths import close, inverse_both, needs_kernel
+from kind_chains import NAMES, NEW, kind_chain, samples, tc
 
 import noc
 from noc.compiled import chains, loader
@@ -36,7 +37,7 @@ def test_one_sample_is_the_python_result(monkeypatch, named, guessed):
     name, chain = named
     qa, dqa, ddqa = (x[-1] for x in samples(name))
     kw = {"q_guess": chain.q_reference} if guessed else {}
-    py, cc = both(monkeypatch, chain, qa, dqa, ddqa, **kw)
+    py, cc = inverse_both(monkeypatch, chain, qa, dqa, ddqa, **kw)
     assert py.shape == cc.shape == (chain.na,)
     assert close(py, cc), (name, py, cc)
 
@@ -44,7 +45,7 @@ def test_one_sample_is_the_python_result(monkeypatch, named, guessed):
 def test_a_motion_is_the_python_result(monkeypatch, named):
     name, chain = named
     qa, dqa, ddqa = samples(name, np.linspace(0.0, 5.0, 60))
-    py, cc = both(monkeypatch, chain, qa, dqa, ddqa)
+    py, cc = inverse_both(monkeypatch, chain, qa, dqa, ddqa)
     assert py.shape == cc.shape == (len(qa), chain.na)
     assert close(py, cc), (name, np.abs(py - cc).max())
 
@@ -183,9 +184,9 @@ def test_redundant_rows_of_a_kind_run_compiled(monkeypatch, kind):
     qa, dqa, ddqa = 0.3 + 0.2 * np.sin(2 * t), 0.4 * np.cos(2 * t), -0.8 * np.sin(2 * t)
     noc.inverse_dynamics(chain, qa[0], dqa[0], ddqa[0], q_guess=guess)  # mobility counted
     assert chain.nc > len(chain.idx_u) == 2
-    py, cc = both(monkeypatch, chain, qa[7], dqa[7], ddqa[7], q_guess=guess)
+    py, cc = inverse_both(monkeypatch, chain, qa[7], dqa[7], ddqa[7], q_guess=guess)
     assert close(py, cc), (py, cc)
-    py, cc = both(monkeypatch, chain, qa, dqa, ddqa, q_guess=guess)
+    py, cc = inverse_both(monkeypatch, chain, qa, dqa, ddqa, q_guess=guess)
     assert close(py, cc), np.abs(py - cc).max()
     monkeypatch.setenv("NOC_KERNEL", "python")
     assert noc.check_constraint_dynamics(chain, qa, dqa, ddqa, q_guess=guess, tau_a=cc).ok(1e-9)

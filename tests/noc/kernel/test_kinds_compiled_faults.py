@@ -9,7 +9,8 @@ refused at the boundary, never a crash; the errors are the same on both paths.
 import numpy as np
 import pinocchio as pin
 import pytest
-from kind_chains import TIMES, close, kind_chain, mm, needs_kernel, samples, spied, tc
+from both_paths import Off, close, needs_kernel, spied_inverse
+from kind_chains import TIMES, kind_chain, mm, samples, tc
 
 import noc
 from noc.compiled import chains, loader
@@ -34,7 +35,7 @@ def _planted_spec(monkeypatch, change):
 def _compare_raises(monkeypatch, chain, qa, dqa, ddqa):
     """Compare mode on ``chain``: the kernel ran (no hand back) and KernelMismatch is raised."""
     monkeypatch.setenv("NOC_KERNEL", "compare")
-    calls = spied(monkeypatch)
+    calls = spied_inverse(monkeypatch)
     with pytest.raises(noc.KernelMismatch, match="noc.inverse_dynamics"):
         noc.inverse_dynamics(chain, qa, dqa, ddqa)
     assert calls == [True]
@@ -129,19 +130,9 @@ def test_compare_catches_a_planted_wrong_python_row(monkeypatch):
 def test_compare_catches_a_kernel_1e9_off(monkeypatch):
     """NOC_KERNEL=compare raises on a kernel whose forces are 1e-9 relative off."""
     module = loader._load()[0]
-
-    class Off:  # the real kernel, with every force moved by 1e-9 relative
-        def __init__(self, kernel):
-            self.kernel = kernel
-
-        def __getattr__(self, name):
-            attr = getattr(self.kernel, name)
-            if name.startswith("inverse"):
-                return lambda *a: np.asarray(attr(*a)) * (1.0 + 1e-9)
-            return attr
-
     real = chains.kernel_of
-    monkeypatch.setattr(compiled_inverse, "kernel_of", lambda m, c: Off(real(module, c)))
+    monkeypatch.setattr(compiled_inverse, "kernel_of",
+                        lambda m, c: Off(real(module, c), "inverse"))
     _compare_raises(monkeypatch, kind_chain("cylindrical"), *samples("cylindrical"))
 
 

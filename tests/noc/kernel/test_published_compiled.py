@@ -22,7 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "published"))
 import test_closure_kinds as tck  # noqa: E402
 import test_example_parallel_robots as tepr  # noqa: E402
 from _files import load, smooth_motion  # noqa: E402
-from kind_chains import needs_kernel, spied  # noqa: E402
+from both_paths import needs_kernel, spied_inverse  # noqa: E402
 
 pytestmark = needs_kernel
 
@@ -37,7 +37,7 @@ def test_the_arm_closed_by_each_kind_runs_compiled(monkeypatch, kind):
     py = noc.inverse_dynamics(chain, qa, dqa, ddqa)
     twin = noc.inverse_dynamics(tck.twin(kind), qa, dqa, ddqa)
     monkeypatch.setenv("NOC_KERNEL", "compiled")
-    calls = spied(monkeypatch)
+    calls = spied_inverse(monkeypatch)
     cc = noc.inverse_dynamics(chain, qa, dqa, ddqa)
     assert calls == [True], "the compiled path handed the call back"
     scale = max(1.0, float(np.abs(twin).max()))
@@ -51,7 +51,7 @@ def test_published_robots_agree_on_both_paths(monkeypatch, name):
     qa, dqa, ddqa = tepr.motion(chain, name)
     chain.dof  # noqa: B018
     monkeypatch.setenv("NOC_KERNEL", "compare")  # raises KernelMismatch where they differ
-    calls = spied(monkeypatch)
+    calls = spied_inverse(monkeypatch)
     tau = noc.inverse_dynamics(chain, qa, dqa, ddqa)
     assert tau.shape == (len(qa), chain.na) and np.isfinite(tau).all()
     if chain._idle is None:
