@@ -11,6 +11,8 @@ spherical and platform cuts) is completed in one call: the same numbers as sampl
 """
 
 import os
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,15 +21,14 @@ import noc
 from noc.compiled import inverse as compiled_inverse
 from noc.compiled import loader
 
-needs_kernel = pytest.mark.skipif(loader._load()[0] is None,
-                                  reason="noc._kernel is not built here (pip install .)")
+sys.path.insert(0, str(Path(__file__).resolve().parent / "kernel"))
+from both_paths import CHAINS, LEAN, needs_kernel, spied  # noqa: E402
+
 FIVE = os.path.join(os.path.dirname(__file__), "..", "..", "robots", "fivebar")
 
 
 def _psp3(cut):
-    from psp3_pin import Psp3
-
-    return Psp3().chain(cut)
+    return CHAINS[f"psp3-{cut}"]()
 
 
 @pytest.fixture(scope="module", params=["spherical", "platform", "floating", "fivebar"])
@@ -44,26 +45,13 @@ def case(request):
     return chain, (qa, np.array([0.1, -0.2, 0.05]), np.array([1.0, 0.5, -0.7])), {}
 
 
-def lean_spy(monkeypatch):
-    calls = []
-    real = compiled_inverse.inverse_lean
-
-    def spy(*a):
-        out = real(*a)
-        calls.append(out is not None)
-        return out
-
-    monkeypatch.setattr("noc.dynamics.inverse.inverse_lean", spy)
-    return calls
-
-
 @needs_kernel
 def test_the_lean_entry_runs_and_gives_the_python_numbers(monkeypatch, case):
     chain, sample, kw = case
     monkeypatch.setenv("NOC_KERNEL", "python")
     py = noc.inverse_dynamics(chain, *sample, **kw)
     monkeypatch.setenv("NOC_KERNEL", "compiled")
-    calls = lean_spy(monkeypatch)
+    calls = spied(monkeypatch, LEAN)
     cc = noc.inverse_dynamics(chain, *sample, **kw)
     assert calls == [True], "the lean entry handed the sample back"
     assert cc.shape == (chain.na,)
@@ -82,7 +70,7 @@ def test_other_inputs_take_the_full_way(monkeypatch, case):
     chain, (qa, dqa, ddqa), kw = case
     monkeypatch.setenv("NOC_KERNEL", "compiled")
     want = noc.inverse_dynamics(chain, qa, dqa, ddqa, **kw)
-    calls = lean_spy(monkeypatch)
+    calls = spied(monkeypatch, LEAN)
     for args in ((list(qa), dqa, ddqa), (qa, dqa.astype(np.float32), ddqa),
                  (qa[None, :], dqa[None, :], ddqa[None, :])):
         got = noc.inverse_dynamics(chain, *args, **kw)
@@ -110,7 +98,7 @@ def test_bad_samples_give_the_python_error(monkeypatch, case, slot, value):
     monkeypatch.setenv("NOC_KERNEL", "python")
     expected = _error(lambda: noc.inverse_dynamics(chain, *bad, **kw))
     monkeypatch.setenv("NOC_KERNEL", "compiled")
-    calls = lean_spy(monkeypatch)
+    calls = spied(monkeypatch, LEAN)
     assert _error(lambda: noc.inverse_dynamics(chain, *bad, **kw)) == expected
     assert calls == [False]
 
@@ -124,7 +112,7 @@ def test_a_wrong_size_closed_form_is_handed_back(monkeypatch):
     real = chain.completion
     monkeypatch.setattr(chain, "completion", lambda a: real(a)[:-1])
     monkeypatch.setenv("NOC_KERNEL", "compiled")
-    calls = lean_spy(monkeypatch)
+    calls = spied(monkeypatch, LEAN)
     with pytest.raises(noc.InvalidChain, match="the completion returned shape"):
         noc.inverse_dynamics(chain, qa, np.zeros(3), np.zeros(3))
     assert calls == [False]

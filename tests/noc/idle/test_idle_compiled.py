@@ -25,9 +25,16 @@ from noc.compiled import loader
 
 MECHANISMS = Path(__file__).resolve().parents[1] / "fixtures" / "mechanisms"
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "published"))
-
-needs_kernel = pytest.mark.skipif(loader._load()[0] is None,
-                                  reason="noc._kernel is not built here (pip install .)")
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "kernel"))
+import both_paths  # noqa: E402
+from both_paths import (  # noqa: E402
+    HYBRID,
+    close,
+    heavier,
+    needs_kernel,
+    planted_off_is_caught,
+    spied,
+)
 
 
 def _mechanism(name):
@@ -52,35 +59,15 @@ def chain(request):
 
 
 def motion(chain, n, amp=0.05):
-    """A smooth motion of n samples about the reference, (n, na) each."""
-    t = np.linspace(0.0, 1.0, n)[:, None]
-    k = np.arange(1, chain.na + 1)[None, :]
-    qa = chain.qa_of(chain.q_reference) + amp * np.sin(k * t)
-    return qa, amp * k * np.cos(k * t), -amp * k**2 * np.sin(k * t)
+    """A smooth motion of n samples about the reference, (n, na) each: qa_ref + amp sin(k t)
+    for the actuator k = 1 ... na."""
+    return both_paths.motion(chain, n, amp, w=np.arange(1, chain.na + 1))
 
 
 def both(monkeypatch, chain, *args, **kw):
-    """tau by the Python path and by the compiled path (which must not hand back)."""
-    monkeypatch.setenv("NOC_KERNEL", "python")
-    py = noc.inverse_dynamics(chain, *args, **kw)
-    monkeypatch.setenv("NOC_KERNEL", "compiled")
-    calls = []
-    real = compiled_hybrid.inverse_hybrid
-
-    def spy(*a, **k):
-        out = real(*a, **k)
-        calls.append(out is not None)
-        return out
-
-    monkeypatch.setattr("noc.dynamics.inverse.inverse_hybrid", spy)
-    cc = noc.inverse_dynamics(chain, *args, **kw)
-    assert calls == [True], "the compiled path handed the call back"
-    return py, cc
-
-
-def close(a, b, rtol=1e-10):
-    scale = max(float(np.abs(a).max()), 1e-300)
-    return float(np.abs(a - b).max()) <= rtol * scale
+    """tau by the Python path and by the compiled path (the kernel's hybrid entry, which must
+    not hand back)."""
+    return both_paths.both(monkeypatch, noc.inverse_dynamics, HYBRID, chain, *args, **kw)
 
 
 def constraint_dynamics(chain, q, dq, tau_a):
@@ -174,28 +161,13 @@ def test_compiled_forces_with_idle_velocities_drive_constraint_dynamics(monkeypa
 @needs_kernel
 def test_compare_mode_catches_a_planted_wrong_kernel(monkeypatch, chain):
     """NOC_KERNEL=compare (the suite's mode) raises on a kernel 1e-9 off, and passes it not."""
-    module = loader._load()[0]
     qa, dqa, ddqa = motion(chain, 3)
-    monkeypatch.setenv("NOC_KERNEL", "compare")
-    monkeypatch.delitem(chain.__dict__, "_compiled_kernel", raising=False)
-    good = noc.inverse_dynamics(chain, qa, dqa, ddqa)  # the real kernel agrees
-    real = compiled_hybrid.hybrid_kernel_of(module, chain)
-
-    class Off:  # the real kernel, with every force moved by 1e-9 relative
-        def __getattr__(self, name):
-            attr = getattr(real, name)
-            if not name.startswith("hybrid"):
-                return attr
-            return lambda *a: np.asarray(attr(*a)) * (1.0 + 1e-9)
-
-    monkeypatch.setitem(chain.__dict__, "_compiled_kernel", (chain.model, Off()))
+    calls = []  # the first (a motion, no dq_idle) gives the Python result checked at the end
     for kw in ({}, {"dq_idle": np.ones(len(chain.idle))}):
-        with pytest.raises(noc.KernelMismatch, match="tau_a differs"):
-            noc.inverse_dynamics(chain, qa, dqa, ddqa, **kw)
-        with pytest.raises(noc.KernelMismatch, match="tau_a differs"):
-            noc.inverse_dynamics(chain, qa[1], dqa[1], ddqa[1], **kw)
-    monkeypatch.setenv("NOC_KERNEL", "python")
-    assert np.array_equal(noc.inverse_dynamics(chain, qa, dqa, ddqa), good)
+        calls += [lambda kw=kw: noc.inverse_dynamics(chain, qa, dqa, ddqa, **kw),
+                  lambda kw=kw: noc.inverse_dynamics(chain, qa[1], dqa[1], ddqa[1], **kw)]
+    planted_off_is_caught(monkeypatch, chain, compiled_hybrid.hybrid_kernel_of, "hybrid",
+                          *calls, match="tau_a differs")
 
 
 @needs_kernel
@@ -205,15 +177,7 @@ def test_a_kernel_on_other_masses_is_caught(monkeypatch, chain):
     qa, dqa, ddqa = motion(chain, 4)
     monkeypatch.setenv("NOC_KERNEL", "python")
     py = noc.inverse_dynamics(chain, qa, dqa, ddqa)
-    wrong = chain.model.copy()
-    for i in range(1, wrong.njoints):
-        inertia = wrong.inertias[i]
-        inertia.mass *= 1.001
-        wrong.inertias[i] = inertia
-    planted = chain.__class__.__new__(chain.__class__)
-    planted.__dict__.update(chain.__dict__)
-    planted.__dict__["model"] = wrong
-    planted.__dict__.pop("_compiled_kernel", None)
+    planted = heavier(chain)
     kernel = compiled_hybrid.hybrid_kernel_of(module, planted)
     monkeypatch.setitem(chain.__dict__, "_compiled_kernel", (chain.model, kernel))
     monkeypatch.setenv("NOC_KERNEL", "compiled")
@@ -302,15 +266,7 @@ def test_a_condition_above_the_kernel_threshold_is_handed_back(monkeypatch, chai
     monkeypatch.setenv("NOC_KERNEL", "python")
     py = noc.inverse_dynamics(chain, qa, dqa, ddqa)
     monkeypatch.setitem(chain.__dict__, "_compiled_kernel", (chain.model, strict))
-    calls = []
-    real = compiled_hybrid.inverse_hybrid
-
-    def spy(*a, **k):
-        out = real(*a, **k)
-        calls.append(out is not None)
-        return out
-
-    monkeypatch.setattr("noc.dynamics.inverse.inverse_hybrid", spy)
+    calls = spied(monkeypatch, HYBRID)
     monkeypatch.setenv("NOC_KERNEL", "compiled")
     assert np.array_equal(noc.inverse_dynamics(chain, qa, dqa, ddqa), py)
     assert calls == [False]

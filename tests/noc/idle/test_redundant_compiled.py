@@ -10,16 +10,20 @@ ddqa is handed back and refused by the Python path with its message; a kernel 1e
 caught by NOC_KERNEL=compare.
 """
 
+import sys
 from pathlib import Path
 
 import fivebar
 import numpy as np
 import pytest
-from test_idle_compiled import both, close, needs_kernel
+from test_idle_compiled import both
 
 import noc
 from noc.compiled import hybrid as compiled_hybrid
 from noc.compiled import loader
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "kernel"))
+from both_paths import close, needs_kernel, planted_off_is_caught  # noqa: E402
 
 MECHANISMS = Path(__file__).resolve().parents[1] / "fixtures" / "mechanisms"
 QA = np.array([-1.2, -2.0])
@@ -135,25 +139,11 @@ def test_inconsistent_inputs_give_the_python_error(monkeypatch, case, what):
 @needs_kernel
 def test_compare_mode_catches_a_planted_wrong_kernel(monkeypatch, case):
     red, (qa, dqa, ddqa) = case
-    module = loader._load()[0]
-    monkeypatch.setenv("NOC_KERNEL", "compare")
-    good = noc.inverse_dynamics(red, qa, dqa, ddqa)
-    real, view = compiled_hybrid.redundant_kernels_of(module, red)
-
-    class Off:  # the real kernel, with every force moved by 1e-9 relative
-        def __getattr__(self, name):
-            attr = getattr(real, name)
-            if not name.startswith("redundant"):
-                return attr
-            return lambda *a: np.asarray(attr(*a)) * (1.0 + 1e-9)
-
-    monkeypatch.setitem(red.__dict__, "_compiled_kernel", (red.model, Off()))
-    with pytest.raises(noc.KernelMismatch, match="tau_a differs"):
-        noc.inverse_dynamics(red, qa, dqa, ddqa)
-    with pytest.raises(noc.KernelMismatch, match="tau_a differs"):
-        noc.inverse_dynamics(red, qa[2], dqa[2], ddqa[2], actuator_weights=np.ones(3))
-    monkeypatch.setenv("NOC_KERNEL", "python")
-    assert np.array_equal(noc.inverse_dynamics(red, qa, dqa, ddqa), good)
+    planted_off_is_caught(
+        monkeypatch, red, lambda module, c: compiled_hybrid.redundant_kernels_of(module, c)[0],
+        "redundant", lambda: noc.inverse_dynamics(red, qa, dqa, ddqa),
+        lambda: noc.inverse_dynamics(red, qa[2], dqa[2], ddqa[2], actuator_weights=np.ones(3)),
+        match="tau_a differs", afresh=False)
 
 
 @needs_kernel
