@@ -21,6 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent / "kernel"))
 import both_paths  # noqa: E402
 from both_paths import (  # noqa: E402
     CHAINS,
+    agrees,
     built,
     chain_fixture,
     close,
@@ -47,21 +48,13 @@ def both(monkeypatch, chain, *args, **kw):
 @needs_kernel
 @pytest.mark.parametrize("guessed", [False, True])
 def test_one_sample_is_the_python_result(monkeypatch, chain, guessed):
-    qa, dqa, ddqa = (x[3] for x in motion(chain, 5))
-    kw = {"q_guess": chain.q_reference} if guessed else {}
-    py, cc = both(monkeypatch, chain, qa, dqa, ddqa, **kw)
-    assert py.shape == cc.shape == (chain.na,)
-    assert close(py, cc), (py, cc)
+    agrees(both, monkeypatch, chain, [x[3] for x in motion(chain, 5)], guessed)
 
 
 @needs_kernel
 @pytest.mark.parametrize("guessed", [False, True])
 def test_a_motion_is_the_python_result(monkeypatch, chain, guessed):
-    qa, dqa, ddqa = motion(chain, 60)
-    kw = {"q_guess": chain.q_reference} if guessed else {}
-    py, cc = both(monkeypatch, chain, qa, dqa, ddqa, **kw)
-    assert py.shape == cc.shape == (60, chain.na)
-    assert close(py, cc), np.abs(py - cc).max()
+    agrees(both, monkeypatch, chain, motion(chain, 60), guessed)
 
 
 @needs_kernel

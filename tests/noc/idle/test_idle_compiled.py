@@ -29,6 +29,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "kernel"))
 import both_paths  # noqa: E402
 from both_paths import (  # noqa: E402
     HYBRID,
+    agrees,
+    both_of,
     close,
     heavier,
     needs_kernel,
@@ -64,10 +66,9 @@ def motion(chain, n, amp=0.05):
     return both_paths.motion(chain, n, amp, w=np.arange(1, chain.na + 1))
 
 
-def both(monkeypatch, chain, *args, **kw):
-    """tau by the Python path and by the compiled path (the kernel's hybrid entry, which must
-    not hand back)."""
-    return both_paths.both(monkeypatch, noc.inverse_dynamics, HYBRID, chain, *args, **kw)
+#: tau by the Python path and by the compiled path (the kernel's hybrid entry, which must not
+#: hand back)
+both = both_of(noc.inverse_dynamics, HYBRID)
 
 
 def constraint_dynamics(chain, q, dq, tau_a):
@@ -87,21 +88,13 @@ def constraint_dynamics(chain, q, dq, tau_a):
 @needs_kernel
 @pytest.mark.parametrize("guessed", [False, True])
 def test_one_sample_is_the_python_result(monkeypatch, chain, guessed):
-    qa, dqa, ddqa = (x[3] for x in motion(chain, 5))
-    kw = {"q_guess": chain.q_reference} if guessed else {}
-    py, cc = both(monkeypatch, chain, qa, dqa, ddqa, **kw)
-    assert py.shape == cc.shape == (chain.na,)
-    assert close(py, cc), (py, cc)
+    agrees(both, monkeypatch, chain, [x[3] for x in motion(chain, 5)], guessed)
 
 
 @needs_kernel
 @pytest.mark.parametrize("guessed", [False, True])
 def test_a_motion_is_the_python_result(monkeypatch, chain, guessed):
-    qa, dqa, ddqa = motion(chain, 40)
-    kw = {"q_guess": chain.q_reference} if guessed else {}
-    py, cc = both(monkeypatch, chain, qa, dqa, ddqa, **kw)
-    assert py.shape == cc.shape == (40, chain.na)
-    assert close(py, cc), np.abs(py - cc).max()
+    agrees(both, monkeypatch, chain, motion(chain, 40), guessed)
 
 
 @needs_kernel

@@ -4,7 +4,8 @@
   by URDF + YAML and by MJCF, the 3-PSP's MJCF), :func:`built`, :func:`chain_fixture`,
   :func:`motion` (and :func:`moving`, never at rest), :func:`close`;
 * :func:`spied` (did a compiled call run, or hand back?), :func:`both` (a call on the Python
-  and the compiled path, the compiled one spied);
+  and the compiled path, the compiled one spied; :func:`both_of` makes one for a function),
+  :func:`agrees` (the test of one sample or a motion on both paths);
 * the planted faults: :class:`Off` (a real kernel 1e-9 off), :func:`planted_off_is_caught`
   (the compare mode catches it), :func:`heavier` (a chain on masses 0.1 % off, to build a
   wrong kernel on).
@@ -189,10 +190,31 @@ def both(monkeypatch: pytest.MonkeyPatch, function: Callable, spy: str | Callabl
     return py, cc
 
 
-def inverse_both(monkeypatch: pytest.MonkeyPatch, chain, *args, **kw) -> tuple:
-    """tau_a of noc.inverse_dynamics by both paths; the compiled one by the lean entry or
-    inverse_fast, without a hand back (:func:`spied_inverse`)."""
-    return both(monkeypatch, noc.inverse_dynamics, spied_inverse, chain, *args, **kw)
+def both_of(function: Callable, spy: str | Callable, **fixed) -> Callable:
+    """``both(monkeypatch, *args, **kw)``: :func:`both` of ``function(*args, **fixed, **kw)``
+    with ``spy``, for a test file of one compiled call."""
+
+    def both_(monkeypatch: pytest.MonkeyPatch, *args, **kw) -> tuple:
+        return both(monkeypatch, function, spy, *args, **fixed, **kw)
+
+    return both_
+
+
+#: tau_a of noc.inverse_dynamics by both paths; the compiled one by the lean entry or
+#: inverse_fast, without a hand back (:func:`spied_inverse`)
+inverse_both = both_of(noc.inverse_dynamics, spied_inverse)
+
+
+def agrees(both: Callable, monkeypatch: pytest.MonkeyPatch, chain, sample: tuple,
+           guessed: bool) -> None:
+    """``both(monkeypatch, chain, *sample)`` (qa, dqa, ddqa: one sample or a motion), from qa
+    alone or, ``guessed``, from ``q_guess=chain.q_reference``: results of shape (na,) or
+    (N, na), the compiled one the Python one to 1e-10 relative."""
+    qa = sample[0]
+    kw = {"q_guess": chain.q_reference} if guessed else {}
+    py, cc = both(monkeypatch, chain, *sample, **kw)
+    assert py.shape == cc.shape == ((chain.na,) if np.ndim(qa) == 1 else (len(qa), chain.na))
+    assert close(py, cc), np.abs(py - cc).max()
 
 
 # ------------------------------------------------------------------ planted faults

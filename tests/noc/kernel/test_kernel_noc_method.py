@@ -8,12 +8,12 @@ and the Python ``method="fast"`` (L^T rnea) to 1e-10, and its forces drive Pinoc
 by NOC_KERNEL=compare.
 """
 
-import both_paths
-import numpy as np
 import pytest
 from both_paths import (
     NOC,
     WITHOUT_URDF_TWINS,
+    agrees,
+    both_of,
     built,
     chain_fixture,
     close,
@@ -29,29 +29,18 @@ pytestmark = needs_kernel
 
 chain = chain_fixture(WITHOUT_URDF_TWINS)
 
-
-def both(monkeypatch, chain, *args, **kw):
-    """tau by eq. 30 on the Python path and on the compiled path (which must not hand back)."""
-    return both_paths.both(monkeypatch, noc.inverse_dynamics, NOC, chain, *args, method="noc",
-                           **kw)
+#: tau by eq. 30 on the Python path and on the compiled path (which must not hand back)
+both = both_of(noc.inverse_dynamics, NOC, method="noc")
 
 
 @pytest.mark.parametrize("guessed", [False, True])
 def test_one_sample_is_the_python_result(monkeypatch, chain, guessed):
-    qa, dqa, ddqa = (x[3] for x in moving(chain, 5))
-    kw = {"q_guess": chain.q_reference} if guessed else {}
-    py, cc = both(monkeypatch, chain, qa, dqa, ddqa, **kw)
-    assert py.shape == cc.shape == (chain.na,)
-    assert close(py, cc), (py, cc)
+    agrees(both, monkeypatch, chain, [x[3] for x in moving(chain, 5)], guessed)
 
 
 @pytest.mark.parametrize("guessed", [False, True])
 def test_a_motion_is_the_python_result(monkeypatch, chain, guessed):
-    qa, dqa, ddqa = moving(chain, 40)
-    kw = {"q_guess": chain.q_reference} if guessed else {}
-    py, cc = both(monkeypatch, chain, qa, dqa, ddqa, **kw)
-    assert py.shape == cc.shape == (40, chain.na)
-    assert close(py, cc), np.abs(py - cc).max()
+    agrees(both, monkeypatch, chain, moving(chain, 40), guessed)
 
 
 def test_eq_30_is_the_fast_method_and_drives_constraint_dynamics(monkeypatch, chain):

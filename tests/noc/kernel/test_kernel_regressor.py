@@ -7,12 +7,12 @@ parameters, noc.parameters) equals noc.inverse_dynamics with and without frictio
 1e-9 off is caught by NOC_KERNEL=compare.
 """
 
-import both_paths
 import numpy as np
 import pytest
 from both_paths import (
     REGRESSOR,
     WITHOUT_URDF_TWINS,
+    both_of,
     built,
     chain_fixture,
     close,
@@ -28,10 +28,8 @@ pytestmark = needs_kernel
 
 chain = chain_fixture(WITHOUT_URDF_TWINS)
 
-
-def both(monkeypatch, chain, *args, **kw):
-    """Y_a on the Python path and on the compiled path (which must not hand back)."""
-    return both_paths.both(monkeypatch, noc.regressor, REGRESSOR, chain, *args, **kw)
+#: Y_a on the Python path and on the compiled path (which must not hand back)
+both = both_of(noc.regressor, REGRESSOR)
 
 
 @pytest.mark.parametrize("guessed", [False, True])
