@@ -16,6 +16,11 @@ from each ``benchmarks/kernel_<part>.py`` that is present and has a function nam
 ``<something>_rows(quick)`` (forward dynamics, the joint-space model, ``method="noc"``, the
 regressor). Each compiled result is compared with the Python one before it is timed (1e-10
 relative). Asserts nothing else.
+
+The helpers every ``benchmarks/kernel_<part>.py`` shares are here: :func:`use_path`,
+:func:`both_paths` and :func:`gap_between` (the comparison of both paths), :func:`yardstick_of`
+and :func:`stick_of` (the yardstick at one sample's state), :func:`per_sample`, and
+:func:`fivebar` (the five-bar's sample and motion).
 """
 
 from __future__ import annotations
@@ -25,7 +30,7 @@ import importlib
 import json
 import os
 import sys
-from collections.abc import MutableMapping
+from collections.abc import Callable, MutableMapping
 from pathlib import Path
 
 import numpy as np
@@ -51,16 +56,64 @@ def use_path(path: str) -> None:
     reset_path()
 
 
-def both_paths(fn) -> float:
-    """fn() under NOC_KERNEL=python and =compiled; the results must agree to 1e-10."""
+def _flat(result: object) -> np.ndarray:
+    """A result as one vector (a JointSpaceModel: its I, C and tau_g)."""
+    if isinstance(result, noc.JointSpaceModel):
+        return np.concatenate([np.ravel(x) for x in (result.I, result.C, result.tau_g)])
+    return np.ravel(result)
+
+
+def gap_between(py: object, cc: object,
+                what: str = "the compiled path differs from the Python path") -> float:
+    """max |cc - py| / max |py|; above 1e-10 it stops the benchmark (``what`` by how much)."""
+    py, cc = _flat(py), _flat(cc)
+    gap = float(np.abs(py - cc).max() / max(np.abs(py).max(), 1e-300))
+    if not gap <= 1e-10:
+        raise SystemExit(f"{what} by {gap:.2e}")
+    return gap
+
+
+def both_paths(fn: Callable[[], object]) -> float:
+    """fn() under NOC_KERNEL=python and =compiled; the results must agree to 1e-10 (the gap)."""
     use_path("python")
     py = fn()
     use_path("compiled")
-    cc = fn()
-    gap = float(np.abs(py - cc).max() / np.abs(py).max())
-    if not gap <= 1e-10:
-        raise SystemExit(f"the compiled path differs from the Python path by {gap:.2e}")
-    return gap
+    return gap_between(py, fn())
+
+
+def yardstick_of(chain: noc.ClosedChain, qa, dqa, ddqa, mu: float = 0.0, **kw) -> tuple:
+    """``run.yardstick``'s call (one constraintDynamics the fastest way) at one sample's
+    closed state and forces by the Python path (``kw``: q_guess), and that sample's
+    ``noc.inverse_dynamics_result``."""
+    use_path("python")
+    res = noc.inverse_dynamics_result(chain, qa, dqa, ddqa, **kw)
+    call, _, _ = yardstick(chain, res.q, res.dq, res.tau_a, mu=mu)
+    return call, res
+
+
+def stick_of(chain: noc.ClosedChain, qa, dqa, ddqa, reps: int, number: int = 2000,
+             mu: float = 0.0, **kw) -> tuple:
+    """The yardstick (:func:`yardstick_of`) timed: its median seconds, and the sample's result."""
+    call, res = yardstick_of(chain, qa, dqa, ddqa, mu, **kw)
+    return timed(call, number=number, repeat=reps)["median"], res
+
+
+def per_sample(fn: Callable[[], object], n: int, reps: int, number: int) -> float:
+    """Median seconds per sample of fn(), a call on n samples, timed ``number // n`` times."""
+    return timed(fn, number=max(1, number // n), repeat=reps)["median"] / n
+
+
+def fivebar(n: int) -> tuple:
+    """The five-bar of ``robots/fivebar`` (URDF + YAML), one sample about its reference
+    (qa, dqa, ddqa) and a smooth motion of n samples: (chain, sample, motion)."""
+    five = ROOT / "robots" / "fivebar"
+    fb = noc.chain_from_urdf(str(five / "fivebar.urdf"), closures=str(five / "fivebar.yaml"))
+    qa0 = fb.qa_of(fb.q_reference)
+    one = (qa0 + 0.05, np.array([0.3, -0.2]), np.array([1.5, 0.7]))
+    t = np.linspace(0.0, 1.0, n)[:, None]
+    many = (qa0 + 0.05 * np.sin(t * [1.0, 2.0]), 0.05 * np.cos(t * [1.0, 2.0]) * [1.0, 2.0],
+            -0.05 * np.sin(t * [1.0, 2.0]) * [1.0, 4.0])
+    return fb, one, many
 
 
 def _rows_for(name, chain, one, batch, stick, reps, number) -> list[dict]:
@@ -92,26 +145,15 @@ def inverse_rows(quick: bool = False) -> list[dict]:
     robot = Psp3()
     for cut in ("spherical", "platform", "floating"):
         chain = robot.chain(cut)
-        use_path("python")
-        res = noc.inverse_dynamics_result(chain, a, da, dda)
-        call, _, _ = yardstick(chain, res.q, res.dq, res.tau_a)
-        stick = timed(call, number=number, repeat=reps)["median"]
+        stick, _ = stick_of(chain, a, da, dda, reps, number)
         batch = (traj.a[:1000], traj.da[:1000], traj.dda[:1000], {})
         rows += _rows_for(f"3-PSP {cut} cut", chain,
                           lambda c=chain: noc.inverse_dynamics(c, a, da, dda), batch, stick,
                           reps, number)
-    five = ROOT / "robots" / "fivebar"
-    fb = noc.chain_from_urdf(str(five / "fivebar.urdf"), closures=str(five / "fivebar.yaml"))
-    qa0 = fb.qa_of(fb.q_reference)
-    qa, dqa, ddqa = qa0 + 0.05, np.array([0.3, -0.2]), np.array([1.5, 0.7])
-    use_path("python")
-    fres = noc.inverse_dynamics_result(fb, qa, dqa, ddqa)
-    fcall, _, _ = yardstick(fb, fres.q, fres.dq, fres.tau_a, mu=1e-12)
-    fstick = timed(fcall, number=number, repeat=reps)["median"]
-    t = np.linspace(0.0, 1.0, 1000)[:, None]
+    fb, (qa, dqa, ddqa), motion = fivebar(1000)
+    fstick, fres = stick_of(fb, qa, dqa, ddqa, reps, number, mu=1e-12)
     guess = fres.q
-    fbatch = (qa0 + 0.05 * np.sin(t * [1.0, 2.0]), 0.05 * np.cos(t * [1.0, 2.0]) * [1.0, 2.0],
-              -0.05 * np.sin(t * [1.0, 2.0]) * [1.0, 4.0], {"q_guess": guess})
+    fbatch = (*motion, {"q_guess": guess})
     rows += _rows_for("five-bar with q_guess", fb,
                       lambda: noc.inverse_dynamics(fb, qa, dqa, ddqa, q_guess=guess),
                       fbatch, fstick, reps, number)

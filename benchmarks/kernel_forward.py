@@ -16,9 +16,7 @@ one before it is timed (1e-10 relative). Asserts nothing else.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -29,30 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from run import timed, yardstick  # noqa: E402
-
-
-def _use(path: str) -> None:
-    """Set NOC_KERNEL in this process; noc reads it once, so make it read it again."""
-    os.environ["NOC_KERNEL"] = path
-    noc.compiled.loader.reset_path()
-
-def _flat(result: object) -> np.ndarray:
-    if isinstance(result, noc.JointSpaceModel):
-        return np.concatenate([np.ravel(x) for x in (result.I, result.C, result.tau_g)])
-    return np.ravel(result)
-
-
-def _agree(fn: Callable[[], object]) -> float:
-    """fn() on both paths; they must agree to 1e-10 relative (the gap returned)."""
-    _use("python")
-    py = _flat(fn())
-    _use("compiled")
-    cc = _flat(fn())
-    gap = float(np.abs(py - cc).max() / max(np.abs(py).max(), 1e-300))
-    if not gap <= 1e-10:
-        raise SystemExit(f"the compiled path differs from the Python path by {gap:.2e}")
-    return gap
+from kernel import both_paths, fivebar, per_sample, stick_of, use_path  # noqa: E402
 
 
 def _chain_rows(name: str, chain: noc.ClosedChain, one: tuple, batch: tuple,
@@ -69,10 +44,10 @@ def _chain_rows(name: str, chain: noc.ClosedChain, one: tuple, batch: tuple,
                                                         len(batch[0]))):
             def fn(f=f, args=args):
                 return f(args)
-            gap = _agree(fn)
+            gap = both_paths(fn)
             for path in ("compiled", "python"):
-                _use(path)
-                per = timed(fn, number=max(1, number // n), repeat=reps)["median"] / n
+                use_path(path)
+                per = per_sample(fn, n, reps, number)
                 out.append({"name": f"{call}, {name}, {label}, {path}", "path": path,
                             "per_sample_s": per, "ratio_to_constraintDynamics": per / stick,
                             "gap_to_python": gap})
@@ -85,16 +60,13 @@ def forward_rows(quick: bool = False) -> list[dict]:
     from psp3_pin.trajectories import aggressive
 
     reps, number = (3, 200) if quick else (7, 1000)
-    _use("compiled")
+    use_path("compiled")
     noc.compiled.loaded_kernel()  # KernelUnavailable names the cause if it is not built
     rows = []
     traj = aggressive().sample(1001)
     chain = Psp3().chain("spherical")
     a, da, dda = traj.a[37].copy(), traj.da[37].copy(), traj.dda[37].copy()
-    _use("python")
-    res = noc.inverse_dynamics_result(chain, a, da, dda)
-    call, _, _ = yardstick(chain, res.q, res.dq, res.tau_a)
-    stick = timed(call, number=2000, repeat=reps)["median"]
+    stick, res = stick_of(chain, a, da, dda, reps)
     rows.append({"name": "pin.constraintDynamics (StdVec, preallocated), spherical cut",
                  "path": "yardstick", "per_sample_s": stick, "ratio_to_constraintDynamics": 1.0})
     batch = (traj.a[:1000], traj.da[:1000])
@@ -102,20 +74,12 @@ def forward_rows(quick: bool = False) -> list[dict]:
     rows += _chain_rows("3-PSP spherical cut", chain, (a, da, res.tau_a), batch, None, stick,
                         reps, number)
 
-    five = ROOT / "robots" / "fivebar"
-    fb = noc.chain_from_urdf(str(five / "fivebar.urdf"), closures=str(five / "fivebar.yaml"))
-    qa0 = fb.qa_of(fb.q_reference)
-    qa, dqa, ddqa = qa0 + 0.05, np.array([0.3, -0.2]), np.array([1.5, 0.7])
-    fres = noc.inverse_dynamics_result(fb, qa, dqa, ddqa)
-    fcall, _, _ = yardstick(fb, fres.q, fres.dq, fres.tau_a, mu=1e-12)
-    fstick = timed(fcall, number=2000, repeat=reps)["median"]
+    fb, (qa, dqa, ddqa), (fqa, fdqa, fddqa) = fivebar(1000)
+    fstick, fres = stick_of(fb, qa, dqa, ddqa, reps, mu=1e-12)
     rows.append({"name": "pin.constraintDynamics (StdVec, preallocated), five-bar",
                  "path": "yardstick", "per_sample_s": fstick,
                  "ratio_to_constraintDynamics": 1.0})
-    t = np.linspace(0.0, 1.0, 1000)[:, None]
-    fqa, fdqa = qa0 + 0.05 * np.sin(t * [1.0, 2.0]), 0.05 * np.cos(t * [1.0, 2.0]) * [1.0, 2.0]
-    ftau = noc.inverse_dynamics(fb, fqa, fdqa, -0.05 * np.sin(t * [1.0, 2.0]) * [1.0, 4.0],
-                                q_guess=fres.q)
+    ftau = noc.inverse_dynamics(fb, fqa, fdqa, fddqa, q_guess=fres.q)
     rows += _chain_rows("five-bar with q_guess", fb, (qa, dqa, fres.tau_a),
                         (fqa, fdqa, ftau), fres.q, fstick, reps, number)
     return rows

@@ -15,7 +15,6 @@ one (1e-10 relative). Not part of the test suite; it prints its rows and writes 
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from pathlib import Path
 
@@ -30,14 +29,9 @@ sys.path.insert(0, str(ROOT / "tests" / "noc" / "published"))  # the arm and its
 
 import test_closure_kinds as arm  # noqa: E402
 from _files import smooth_motion  # noqa: E402
-from kernel import both_paths  # noqa: E402
-from run import machine, timed, yardstick  # noqa: E402
+from kernel import both_paths, per_sample, use_path, yardstick_of  # noqa: E402
+from run import machine, timed  # noqa: E402
 
-
-def _use(path: str) -> None:
-    """Set NOC_KERNEL in this process; noc reads it once, so make it read it again."""
-    os.environ["NOC_KERNEL"] = path
-    noc.compiled.loader.reset_path()
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -49,9 +43,7 @@ def main(argv=None) -> int:
         chain, twin = arm.closure_form(kind), arm.twin(kind)
         qa, dqa, ddqa = smooth_motion(np.zeros(len(arm.KINDS[kind])), n=1000,
                                       amplitude=arm.AMPLITUDE)
-        _use("python")
-        res = noc.inverse_dynamics_result(twin, qa[500], dqa[500], ddqa[500])
-        call, _, _ = yardstick(twin, res.q, res.dq, res.tau_a)
+        call, _ = yardstick_of(twin, qa[500], dqa[500], ddqa[500])
         sample = (qa[500], dqa[500], ddqa[500])
         for label, args_, n in (("one sample", sample, 1),
                                 ("motion of 1000, per sample", (qa, dqa, ddqa), len(qa))):
@@ -60,10 +52,10 @@ def main(argv=None) -> int:
 
             gap = both_paths(fn)
             for path in ("compiled", "python"):
-                _use(path)
+                use_path(path)
                 # the yardstick timed right before each row: the machine's load drifts
                 stick = timed(call, number=2000, repeat=reps)["median"]
-                per = timed(fn, number=max(1, number // n), repeat=reps)["median"] / n
+                per = per_sample(fn, n, reps, number)
                 print(f"  {kind:9s} {label:28s} {path:8s} {per * 1e6:9.2f} us  "
                       f"{per / stick:7.2f}x  (constraintDynamics {stick * 1e6:.2f} us on "
                       f"the twin; paths differ by {gap:.1e})")

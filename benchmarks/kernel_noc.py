@@ -23,49 +23,41 @@ import os
 import sys
 from pathlib import Path
 
-import numpy as np
-
 import noc
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from run import machine, timed, yardstick  # noqa: E402
+from kernel import both_paths, fivebar, per_sample, stick_of, use_path  # noqa: E402
+from run import machine  # noqa: E402
 
 from psp3_pin import Psp3  # noqa: E402
 from psp3_pin.trajectories import aggressive  # noqa: E402
 
 
-def _use(path: str) -> None:
-    """Set NOC_KERNEL in this process; noc reads it once, so make it read it again."""
-    os.environ["NOC_KERNEL"] = path
-    noc.compiled.loader.reset_path()
-
-def agreed(fn) -> None:
-    """fn() on both paths must agree to 1e-10 relative."""
-    _use("python")
-    py = fn()
-    _use("compiled")
-    gap = float(np.abs(py - fn()).max() / np.abs(py).max())
-    if not gap <= 1e-10:
-        raise SystemExit(f"the compiled path differs from the Python path by {gap:.2e}")
-
-
 def row(rows, name, fn, n, stick, reps, number, path="compiled", threads="1"):
     os.environ["NOC_KERNEL_THREADS"] = threads
-    _use(path)
-    per = timed(fn, number=max(1, number // n), repeat=reps)["median"] / n
+    use_path(path)
+    per = per_sample(fn, n, reps, number)
     rows.append({"name": name, "path": path, "threads": int(threads), "per_sample_s": per,
                  "ratio_to_constraintDynamics": per / stick})
     return per
 
 
-def stick_of(chain, qa, dqa, ddqa, reps, mu=0.0):
-    _use("python")
-    res = noc.inverse_dynamics_result(chain, qa, dqa, ddqa)
-    call, _, _ = yardstick(chain, res.q, res.dq, res.tau_a, mu=mu)
-    return timed(call, number=2000, repeat=reps)["median"], res.q
+def _case_rows(rows, cases, stick, reps, number, quick, big, threaded):
+    """Each case (name, fn, n samples) on both paths (Python skipped for ``big`` when
+    ``quick``), and on 2 threads where ``threaded`` and n > 1; each compared first."""
+    for name, fn, n in cases:
+        both_paths(fn)
+        for path in ("compiled", "python"):
+            if path == "python" and n == big and quick:
+                continue
+            row(rows, f"{name}, {path}", fn, n, stick, 1 if n == big else reps,
+                n if n == big else number, path)
+        if threaded and n > 1:
+            row(rows, f"{name}, compiled, 2 threads", fn, n, stick,
+                1 if n == big else reps, n if n == big else number, threads="2")
 
 
 def noc_rows(quick: bool = False) -> list[dict]:
@@ -74,7 +66,7 @@ def noc_rows(quick: bool = False) -> list[dict]:
     big = 10_000
     from noc.compiled import loaded_kernel
 
-    _use("compiled")
+    use_path("compiled")
     loaded_kernel()  # KernelUnavailable names the cause if it is not built
     rows: list[dict] = []
     traj = aggressive().sample(big + 1)
@@ -97,27 +89,13 @@ def noc_rows(quick: bool = False) -> list[dict]:
         (f"regressor + friction, 3-PSP spherical, {big} samples",
          lambda: noc.regressor(psp, *many, friction=True), big),
     ]
-    for name, fn, n in cases:
-        agreed(fn)
-        for path in ("compiled", "python"):
-            if path == "python" and n == big and quick:
-                continue
-            row(rows, f"{name}, {path}", fn, n, stick, 1 if n == big else reps,
-                n if n == big else number, path)
-        if n > 1:
-            row(rows, f"{name}, compiled, 2 threads", fn, n, stick,
-                1 if n == big else reps, n if n == big else number, threads="2")
+    _case_rows(rows, cases, stick, reps, number, quick, big, threaded=True)
 
-    five = ROOT / "robots" / "fivebar"
-    fb = noc.chain_from_urdf(str(five / "fivebar.urdf"), closures=str(five / "fivebar.yaml"))
-    qa0 = fb.qa_of(fb.q_reference)
-    fone = (qa0 + 0.05, np.array([0.3, -0.2]), np.array([1.5, 0.7]))
-    fstick, guess = stick_of(fb, *fone, reps, mu=1e-12)
+    fb, fone, fmany = fivebar(big)
+    fstick, fres = stick_of(fb, *fone, reps, mu=1e-12)
+    guess = fres.q
     rows.append({"name": "pin.constraintDynamics, five-bar", "path": "yardstick",
                  "per_sample_s": fstick, "ratio_to_constraintDynamics": 1.0})
-    t = np.linspace(0.0, 1.0, big)[:, None]
-    fmany = (qa0 + 0.05 * np.sin(t * [1.0, 2.0]), 0.05 * np.cos(t * [1.0, 2.0]) * [1.0, 2.0],
-             -0.05 * np.sin(t * [1.0, 2.0]) * [1.0, 4.0])
     cases = [
         ("noc method, five-bar with q_guess, one sample",
          lambda: noc.inverse_dynamics(fb, *fone, method="noc", q_guess=guess), 1),
@@ -126,13 +104,7 @@ def noc_rows(quick: bool = False) -> list[dict]:
         (f"regressor + friction, five-bar with q_guess, {big} samples",
          lambda: noc.regressor(fb, *fmany, friction=True, q_guess=guess), big),
     ]
-    for name, fn, n in cases:
-        agreed(fn)
-        for path in ("compiled", "python"):
-            if path == "python" and n == big and quick:
-                continue
-            row(rows, f"{name}, {path}", fn, n, fstick, 1 if n == big else reps,
-                n if n == big else number, path)
+    _case_rows(rows, cases, fstick, reps, number, quick, big, threaded=False)
     os.environ["NOC_KERNEL_THREADS"] = "1"
     return rows
 

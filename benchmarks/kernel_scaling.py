@@ -11,7 +11,6 @@ result is compared with the Python one first (1e-10 relative).
 
 from __future__ import annotations
 
-import os
 import sys
 from pathlib import Path
 
@@ -26,17 +25,10 @@ sys.path.insert(0, str(ROOT / "tests"))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 import fourbar  # noqa: E402
-from run import timed, yardstick  # noqa: E402
-
-from noc.compiled import reset_path  # noqa: E402
+from kernel import gap_between, stick_of, use_path  # noqa: E402
+from run import timed  # noqa: E402
 
 COUNTS = (1, 2, 5, 10, 20, 30)
-
-
-def _use(path: str) -> None:
-    """Set NOC_KERNEL in this process; noc reads it once, so make it read it again."""
-    os.environ["NOC_KERNEL"] = path
-    reset_path()
 
 
 def comb(k: int) -> noc.ClosedChain:
@@ -77,14 +69,11 @@ def scaling_rows(quick: bool = False) -> list[dict]:
         qa = np.full(k, 0.31)
         dqa, ddqa = np.linspace(1.0, 2.0, k), np.linspace(-3.0, 3.0, k)
         guess = chain.q_reference
-        _use("python")
-        res = noc.inverse_dynamics_result(chain, qa, dqa, ddqa, q_guess=guess)
-        call, _, _ = yardstick(chain, res.q, res.dq, res.tau_a, mu=1e-8)
         number = max(20, 2000 // k)
-        stick = timed(call, number=number, repeat=reps)["median"]
+        stick, _ = stick_of(chain, qa, dqa, ddqa, reps, number, mu=1e-8, q_guess=guess)
         out = {}
         for path in ("compiled", "python"):
-            _use(path)
+            use_path(path)
 
             def fn(chain=chain, qa=qa, dqa=dqa, ddqa=ddqa, guess=guess):
                 return noc.inverse_dynamics(chain, qa, dqa, ddqa, q_guess=guess)
@@ -98,11 +87,8 @@ def scaling_rows(quick: bool = False) -> list[dict]:
                          "group": "scaling", "per": "sample", "path": path, "k": k,
                          "nv": chain.nv, "ratio_same_chain": t / stick,
                          "constraintDynamics_s": stick})
-        gap = float(np.abs(out["compiled"] - out["python"]).max()
-                    / np.abs(out["python"]).max())
-        if not gap <= 1e-10:
-            raise SystemExit(f"comb of {k}: the paths differ by {gap:.2e}")
-    _use("auto")
+        gap_between(out["python"], out["compiled"], f"comb of {k}: the paths differ")
+    use_path("auto")
     return rows
 
 
