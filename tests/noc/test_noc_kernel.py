@@ -21,11 +21,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent / "kernel"))
 import both_paths  # noqa: E402
 from both_paths import (  # noqa: E402
     CHAINS,
+    a_heavier_kernel_differs,
     agrees,
     built,
     chain_fixture,
     close,
-    heavier,
+    judged_by_constraint_dynamics,
     motion,
     needs_kernel,
     planted_off_is_caught,
@@ -60,28 +61,15 @@ def test_a_motion_is_the_python_result(monkeypatch, chain, guessed):
 @needs_kernel
 def test_compiled_forces_drive_constraint_dynamics(monkeypatch, chain):
     """The independent route: pin.constraintDynamics driven by the compiled forces."""
-    qa, dqa, ddqa = motion(chain, 8)
-    monkeypatch.setenv("NOC_KERNEL", "compiled")
-    tau = noc.inverse_dynamics(chain, qa, dqa, ddqa)
-    monkeypatch.setenv("NOC_KERNEL", "python")  # the check's own state by the other path
-    check = noc.check_constraint_dynamics(chain, qa, dqa, ddqa, tau_a=tau)
+    tau, check = judged_by_constraint_dynamics(monkeypatch, chain, motion(chain, 8))
     assert np.array_equal(check.tau_a, tau)
     assert check.ok(1e-9), check
 
 
 @needs_kernel
 def test_a_planted_wrong_kernel_is_caught(monkeypatch, chain):
-    """The comparison can fail: a kernel built on a model with one mass changed by 0.1 %."""
-    module = loader._load()[0]
-    qa, dqa, ddqa = motion(chain, 4)
-    monkeypatch.setenv("NOC_KERNEL", "python")
-    py = noc.inverse_dynamics(chain, qa, dqa, ddqa)
-    planted = heavier(chain)
-    kernel = chains.kernel_of(module, planted)
-    monkeypatch.setitem(chain.__dict__, "_compiled_kernel", (chain.model, kernel))
-    monkeypatch.setenv("NOC_KERNEL", "compiled")
-    cc = noc.inverse_dynamics(chain, qa, dqa, ddqa)
-    assert not close(py, cc, 1e-6)
+    """The comparison can fail: a kernel built on a model with every mass 0.1 % off."""
+    a_heavier_kernel_differs(monkeypatch, chain, chains.kernel_of, motion(chain, 4))
 
 
 @needs_kernel

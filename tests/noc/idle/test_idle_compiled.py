@@ -29,10 +29,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "kernel"))
 import both_paths  # noqa: E402
 from both_paths import (  # noqa: E402
     HYBRID,
+    a_heavier_kernel_differs,
     agrees,
     both_of,
     close,
-    heavier,
+    judged_by_constraint_dynamics,
     needs_kernel,
     planted_off_is_caught,
     spied,
@@ -126,10 +127,7 @@ def test_idle_velocities_change_the_compiled_forces(monkeypatch):
 def test_compiled_forces_drive_constraint_dynamics(monkeypatch, chain):
     """The independent route: pin.constraintDynamics driven by the compiled forces."""
     qa, dqa, ddqa = motion(chain, 8)
-    monkeypatch.setenv("NOC_KERNEL", "compiled")
-    tau = noc.inverse_dynamics(chain, qa, dqa, ddqa)
-    monkeypatch.setenv("NOC_KERNEL", "python")  # the check's own state by the other path
-    check = noc.check_constraint_dynamics(chain, qa, dqa, ddqa, tau_a=tau)
+    tau, check = judged_by_constraint_dynamics(monkeypatch, chain, (qa, dqa, ddqa))
     assert check.ok(1e-9), check
     assert not noc.check_constraint_dynamics(chain, qa, dqa, ddqa,
                                              tau_a=tau * (1 + 1e-6)).ok(1e-9)
@@ -166,16 +164,9 @@ def test_compare_mode_catches_a_planted_wrong_kernel(monkeypatch, chain):
 @needs_kernel
 def test_a_kernel_on_other_masses_is_caught(monkeypatch, chain):
     """The comparison can fail: a kernel built on a model with every mass 0.1 % off."""
-    module = loader._load()[0]
     qa, dqa, ddqa = motion(chain, 4)
-    monkeypatch.setenv("NOC_KERNEL", "python")
-    py = noc.inverse_dynamics(chain, qa, dqa, ddqa)
-    planted = heavier(chain)
-    kernel = compiled_hybrid.hybrid_kernel_of(module, planted)
-    monkeypatch.setitem(chain.__dict__, "_compiled_kernel", (chain.model, kernel))
-    monkeypatch.setenv("NOC_KERNEL", "compiled")
-    cc = noc.inverse_dynamics(chain, qa, dqa, ddqa)
-    assert not close(py, cc, 1e-6)
+    a_heavier_kernel_differs(monkeypatch, chain, compiled_hybrid.hybrid_kernel_of,
+                             (qa, dqa, ddqa))
     monkeypatch.setenv("NOC_KERNEL", "compare")
     with pytest.raises(noc.KernelMismatch):
         noc.inverse_dynamics(chain, qa, dqa, ddqa)

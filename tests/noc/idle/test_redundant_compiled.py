@@ -23,7 +23,12 @@ from noc.compiled import hybrid as compiled_hybrid
 from noc.compiled import loader
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "kernel"))
-from both_paths import close, needs_kernel, planted_off_is_caught  # noqa: E402
+from both_paths import (  # noqa: E402
+    close,
+    judged_by_constraint_dynamics,
+    needs_kernel,
+    planted_off_is_caught,
+)
 
 MECHANISMS = Path(__file__).resolve().parents[1] / "fixtures" / "mechanisms"
 QA = np.array([-1.2, -2.0])
@@ -113,10 +118,8 @@ def test_weighted_forces_are_the_python_result(monkeypatch, case):
 @needs_kernel
 def test_compiled_forces_drive_constraint_dynamics(monkeypatch, case):
     red, (qa, dqa, ddqa) = case
-    monkeypatch.setenv("NOC_KERNEL", "compiled")
-    tau = noc.inverse_dynamics(red, qa, dqa, ddqa)
-    monkeypatch.setenv("NOC_KERNEL", "python")
-    assert noc.check_constraint_dynamics(red, qa, dqa, ddqa, tau_a=tau).ok(1e-9)
+    tau, check = judged_by_constraint_dynamics(monkeypatch, red, (qa, dqa, ddqa))
+    assert check.ok(1e-9)
     assert not noc.check_constraint_dynamics(red, qa, dqa, ddqa, tau_a=tau * (1 + 1e-6)).ok(1e-9)
 
 

@@ -6,9 +6,10 @@
 * :func:`spied` (did a compiled call run, or hand back?), :func:`both` (a call on the Python
   and the compiled path, the compiled one spied; :func:`both_of` makes one for a function),
   :func:`agrees` (the test of one sample or a motion on both paths);
+* :func:`judged_by_constraint_dynamics` (the compiled forces and Pinocchio's check of them);
 * the planted faults: :class:`Off` (a real kernel 1e-9 off), :func:`planted_off_is_caught`
   (the compare mode catches it), :func:`heavier` (a chain on masses 0.1 % off, to build a
-  wrong kernel on).
+  wrong kernel on) and :func:`a_heavier_kernel_differs` (the comparison catches it).
 
 Imported by name (``from both_paths import ...``): pytest puts this folder on ``sys.path``
 for its own test files; the files of other folders add it first.
@@ -217,6 +218,19 @@ def agrees(both: Callable, monkeypatch: pytest.MonkeyPatch, chain, sample: tuple
     assert close(py, cc), np.abs(py - cc).max()
 
 
+def judged_by_constraint_dynamics(monkeypatch: pytest.MonkeyPatch, chain, sample: tuple
+                                  ) -> tuple:
+    """The independent route: tau_a of noc.inverse_dynamics of ``sample`` (qa, dqa, ddqa) on
+    the compiled path, and noc.check_constraint_dynamics of those forces (Pinocchio's
+    constraintDynamics, its state by the Python path). Returns (tau_a, the check);
+    NOC_KERNEL is left at python."""
+    qa, dqa, ddqa = sample
+    monkeypatch.setenv("NOC_KERNEL", "compiled")
+    tau = noc.inverse_dynamics(chain, qa, dqa, ddqa)
+    monkeypatch.setenv("NOC_KERNEL", "python")  # the check's own state by the other path
+    return tau, noc.check_constraint_dynamics(chain, qa, dqa, ddqa, tau_a=tau)
+
+
 # ------------------------------------------------------------------ planted faults
 
 
@@ -259,6 +273,22 @@ def planted_off_is_caught(monkeypatch: pytest.MonkeyPatch, chain, kernel_of: Cal
             call()
     monkeypatch.setenv("NOC_KERNEL", "python")
     assert np.array_equal(calls[0](), good)
+
+
+def a_heavier_kernel_differs(monkeypatch: pytest.MonkeyPatch, chain, kernel_of: Callable,
+                             sample: tuple) -> None:
+    """The comparison can fail: a kernel built by ``kernel_of(module, ...)`` on
+    :func:`heavier` (every mass 0.1 % off) and planted on the chain gives forces of ``sample``
+    (qa, dqa, ddqa) off the Python path's by more than 1e-6 relative. NOC_KERNEL is left at
+    compiled, the planted kernel kept for the rest of the test."""
+    module = loader._load()[0]
+    monkeypatch.setenv("NOC_KERNEL", "python")
+    py = noc.inverse_dynamics(chain, *sample)
+    kernel = kernel_of(module, heavier(chain))
+    monkeypatch.setitem(chain.__dict__, "_compiled_kernel", (chain.model, kernel))
+    monkeypatch.setenv("NOC_KERNEL", "compiled")
+    cc = noc.inverse_dynamics(chain, *sample)
+    assert not close(py, cc, 1e-6)
 
 
 def heavier(chain: noc.ClosedChain, factor: float = 1.001) -> noc.ClosedChain:
