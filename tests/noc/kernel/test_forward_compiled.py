@@ -1,6 +1,6 @@
 """Forward dynamics and the joint-space model on the compiled kernel (issue 26, forward).
 
-Both paths on the chains of ``test_noc_kernel.py`` (the 3-PSP cuts with their closed form,
+Both paths on the chains of ``both_paths.CHAINS`` (the 3-PSP cuts with their closed form,
 the five-bar, the 3-RPS and the Delta by URDF + YAML and MJCF, the 3-PSP's MJCF), one sample
 and a motion, with and without ``q_guess``: equal to 1e-10 relative, with a spy that the
 compiled path did not hand the call back. The independent routes: the compiled ddqa under
