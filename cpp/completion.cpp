@@ -22,6 +22,7 @@ void ChainKernel::split(const MatrixXd &P) {
 // The sign of det of the block of Phi_u that decides the mode (tracking.signature).
 int ChainKernel::signature(const MatrixXd &P) {
   if (ni_) return idle_signature(P);  // idle coordinates: the reduced block (hybrid.cpp)
+  if (blocked()) return block_signature(P);  // independent loops (blocks.cpp)
   for (Eigen::Index i = 0; i < nu_; ++i)
     for (Eigen::Index j = 0; j < nu_; ++j)
       Pm_(i, j) = P(mode_rows_[static_cast<size_t>(i)], iu_[static_cast<size_t>(j)]);
@@ -34,6 +35,7 @@ int ChainKernel::signature(const MatrixXd &P) {
 bool ChainKernel::tangent(const MatrixXd &P) {
   if (ni_) return idle_tangent(P);  // idle coordinates: minimum-norm (hybrid.cpp)
   split(P);
+  if (blocked()) return block_tangent();  // independent loops (blocks.cpp)
   if (nc_ == nu_) {
     Eigen::FullPivLU<MatrixXd> lu(Pu_);
     if (!lu.isInvertible()) return false;
@@ -90,9 +92,12 @@ bool ChainKernel::newton(const VectorXd &qa, VectorXd &q) {
 void ChainKernel::step_into(VectorXd &dv) {
   split(P_);
   if (ni_) return idle_step(dv);  // idle coordinates: minimum-norm (hybrid.cpp)
-  VectorXd x = nc_ == nu_ ? VectorXd(Pu_.partialPivLu().solve(r_))
-                          : VectorXd((Pu_.transpose() * Pu_).partialPivLu().solve(
-                                Pu_.transpose() * r_));
+  VectorXd x;
+  if (blocked())
+    block_step(x);  // independent loops (blocks.cpp)
+  else
+    x = nc_ == nu_ ? VectorXd(Pu_.partialPivLu().solve(r_))
+                   : VectorXd((Pu_.transpose() * Pu_).partialPivLu().solve(Pu_.transpose() * r_));
   const double xx = x.squaredNorm(), bb = r_.squaredNorm(), scale = Pu_.cwiseAbs().maxCoeff();
   if (!(std::isfinite(xx) && xx * scale * scale <= 1e20 * bb))
     throw KernelFallback("a Newton step the LU solve cannot give");

@@ -11,6 +11,7 @@ namespace noc_kernel {
 // with redundant rows, of the normal equations while well conditioned, else by QR
 // (noc._linalg.PassiveFactor), and the check that Phi_a lies in the range of Phi_u. X_ set.
 void ChainKernel::factor() {
+  if (blocked()) return block_factor();  // independent loops (blocks.cpp)
   split(P_);
   if (nc_ == nu_) {
     lu_.compute(Pu_);

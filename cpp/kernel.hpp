@@ -261,6 +261,29 @@ struct ChainKernel {
   std::vector<Index> drivers_;
   std::vector<bool> is_driver_;
 
+  // --- Phi_u by blocks (blocks.cpp) ---
+  // The loops that share no passive joint give Phi_u a block-diagonal structure (after a
+  // permutation): a block is the rows of closures linked through passive columns, and those
+  // columns. With two blocks or more (and no idle coordinate), factor(), tangent(),
+  // step_into() and signature() work block by block, so that their cost grows with the
+  // blocks' sizes instead of the cube of nu; the 1-norm condition numbers are the same
+  // (a block-diagonal matrix's 1-norm is its blocks' largest). The structure is the
+  // closures' (which columns their rows can touch: a point's or a weld's exclusive
+  // columns, another kind's joints' supports, a coupling's joints), fixed per chain.
+  struct Block {
+    std::vector<Index> rows;  // rows of Phi
+    std::vector<Index> cols;  // positions in iu_ (columns of Phi_u)
+    MatrixXd Pu, G, inv;      // work: Phi_u's block, its normal matrix, its left inverse
+  };
+  void setup_blocks();
+  bool blocked() const { return blocks_.size() > 1 && ni_ == 0; }
+  void gather_block(Block &b);         // b.Pu from Pu_
+  void block_factor();                 // factor() by blocks: inv_, X_, the checks
+  bool block_tangent();                // tangent() by blocks
+  void block_step(VectorXd &x);        // step_into()'s x by blocks (r_ at Pu_)
+  int block_signature(const MatrixXd &P);
+  std::vector<Block> blocks_;
+
   // --- method noc, the regressor and the threads (noc_method.cpp, regressor.cpp) ---
   // literal_: inverse_at takes the tree's joint forces from the body-by-body eq. 30
   // (literal_tree) instead of rnea; noc.compiled.noc_method sets it around a call.

@@ -28,6 +28,7 @@ ChainKernel::ChainKernel(bp::object model_, const bp::tuple &rows_, const Vector
   q_try_.resize(model.nq);
   wc_.resize(nc_); wu_.resize(nu_);
   if (nc_ == nu_) lu_ = Eigen::PartialPivLU<MatrixXd>(nu_);
+  setup_blocks();
 }
 
 namespace {
@@ -60,6 +61,8 @@ BOOST_PYTHON_MODULE(_kernel) {
       .def("inverse_closed_checked", &ChainKernel::inverse_closed_checked)
       .def("closes", &ChainKernel::closes)
       .def("normalized_rows", &ChainKernel::normalized_rows)
+      .add_property("blocks", +[](const ChainKernel &k) { return k.blocks_.size(); },
+                    "the number of independent blocks of Phi_u (blocks.cpp)")
       .def("last_q", &ChainKernel::last_q);
 
   // --- the closure rows alone, for the tests (rows_kinds.cpp) ---
