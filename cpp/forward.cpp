@@ -11,6 +11,7 @@
 // positive definite, an overflow) is handed back (KernelFallback) by the checks of factor() and
 // the ones below.
 #include "kernel.hpp"
+#include "threads.hpp"
 
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
@@ -188,16 +189,17 @@ MatrixXd ChainKernel::dynamics_closed_batch(int op, const MatrixXd &Q, const Mat
                                             const MatrixXd &TAU, double accepted) {
   check_sizes(op, Q.rows(), DQA.rows(), DQA.cols(), TAU.rows(), TAU.cols());
   if (Q.cols() != model.nq) throw std::invalid_argument("Q must have nq columns");
-  MatrixXd out(Q.rows(), dynamics_width(op));
-  VectorXd row(out.cols());
-  for (Index k = 0; k < Q.rows(); ++k) {
-    q_ = Q.row(k).transpose();
-    evaluate(q_, r_, P_);
-    if (!(r_.norm() <= accepted)) throw KernelFallback("the closed form does not close");
-    dynamics_at(op, DQA.row(k).transpose(), TAU.row(k).transpose(), row);
-    out.row(k) = row.transpose();
-  }
-  return out;
+  MatrixXd out(dynamics_width(op), Q.rows());  // a column per sample: the threads write apart
+  const MatrixXd Qt = Q.transpose(), Vt = DQA.transpose();
+  // tau_a's columns; none for the joint-space model, which ignores TAU (any shape)
+  const MatrixXd Tt = op == kJointSpace ? MatrixXd(0, Q.rows()) : MatrixXd(TAU.transpose());
+  parallel(*this, Q.rows(), [&](ChainKernel &k, Index s) {  // threads.hpp
+    k.q_ = Qt.col(s);
+    k.evaluate(k.q_, k.r_, k.P_);
+    if (!(k.r_.norm() <= accepted)) throw KernelFallback("the closed form does not close");
+    k.dynamics_at(op, Vt.col(s), Tt.col(s), out.col(s));
+  });
+  return out.transpose();
 }
 
 VectorXd ChainKernel::dynamics_from(int op, const VectorXd &q0, const VectorXd &qa,

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import NocError
 from ..model.chain import ClosedChain
-from .chains import eligible, kernel_of, start_q
+from .chains import eligible, kernel_of, start_q, threaded
 from .inverse import closed_configuration, closed_configurations
 from .loader import loaded_kernel
 
@@ -44,6 +44,8 @@ def _run(chain: ClosedChain, op: int, qa: list[np.ndarray] | np.ndarray,
     if module is None or not covered(chain) or (guess is not None and guess.ndim != 1):
         return None
     kernel = kernel_of(module, chain)
+    if not single and guess is None and chain.completion is not None:
+        threaded(kernel)  # outside the try: a bad NOC_KERNEL_THREADS is the caller's error
     try:
         if guess is None and chain.completion is not None:
             # a closed form that does not close is handed back (Python reports it)

@@ -1,8 +1,9 @@
 """The threads of the kernel's batches of independent samples: ``NOC_KERNEL_THREADS``.
 
 A batch whose samples do not depend on one another (a chain with a closed form and no
-``q_guess``: :func:`noc.inverse_dynamics` with either method, and :func:`noc.regressor`) may
-run on several threads inside the kernel. ``NOC_KERNEL_THREADS`` says how many: ``1`` (the
+``q_guess``: :func:`noc.inverse_dynamics` and :func:`noc.forward_dynamics` with either method,
+:func:`noc.joint_space_model` and :func:`noc.regressor`) may run on several threads inside the
+kernel. ``NOC_KERNEL_THREADS`` says how many: ``1`` (the
 default: the calling thread only), a whole number up to :data:`MAX_THREADS`, or ``0`` or
 ``auto`` for the number of cores this process may use. Each thread gets a contiguous block of
 at least 32 samples (a smaller batch runs on fewer threads) and its own copy of the kernel's

@@ -1,7 +1,7 @@
 """Batches of independent samples on several threads (NOC_KERNEL_THREADS, issue 26 item 5).
 
-The closed-form batches (3-PSP cuts without a guess) of inverse dynamics by both methods and of
-the regressor give bit-identical numbers on 1, 2 and 3 threads (the threads were really used:
+The closed-form batches (3-PSP cuts without a guess) of inverse dynamics by both methods, of
+the regressor, of forward dynamics by both methods and of the joint-space model give bit-identical numbers on 1, 2 and 3 threads (the threads were really used:
 the kernel's ``last_threads``), the GIL is released meanwhile (another Python thread runs), a
 hand-back raised inside a worker thread reaches the caller, small batches and motions stay on
 one thread, arrays that do not match are refused at the kernel's boundary, and bad values of
@@ -31,7 +31,18 @@ CALLS = {
     "fast": lambda c, *m: noc.inverse_dynamics(c, *m),
     "noc": lambda c, *m: noc.inverse_dynamics(c, *m, method="noc"),
     "regressor": lambda c, *m: noc.regressor(c, *m, friction=True),
+    "forward": lambda c, qa, dqa, ddqa: noc.forward_dynamics(c, qa, dqa, 10.0 * ddqa),
+    "forward-noc": lambda c, qa, dqa, ddqa: noc.forward_dynamics(c, qa, dqa, 10.0 * ddqa,
+                                                                 method="noc"),
+    "joint-space": lambda c, qa, dqa, ddqa: _flat(noc.joint_space_model(c, qa, dqa)),
 }
+
+
+def _flat(model):
+    """A joint-space model's arrays side by side, (N, 2 na^2 + na + nq + nv)."""
+    n = len(model.q)
+    return np.hstack([np.reshape(getattr(model, k), (n, -1))
+                      for k in ("I", "C", "tau_g", "q", "dq")])
 
 
 @pytest.mark.parametrize("call", sorted(CALLS))
@@ -73,9 +84,12 @@ def test_a_hand_back_inside_a_thread_reaches_the_caller(monkeypatch, chain):
     if not chain._flat:
         Q = np.array([noc_normalized(chain, q) for q in Q])
     Q[80] = chain.q_reference + 0.3  # does not close
-    for entry in ("inverse_closed_batch", "regressor_closed_batch"):
+    for entry in ("inverse_closed_batch", "regressor_closed_batch", "forward"):
         with pytest.raises(module.KernelFallback, match="does not close"):
-            getattr(k, entry)(Q, dqa, ddqa, chain._accepted)
+            if entry == "forward":  # op 0: forward dynamics (fast)
+                k.dynamics_closed_batch(0, Q, dqa, ddqa, chain._accepted)
+            else:
+                getattr(k, entry)(Q, dqa, ddqa, chain._accepted)
         assert k.last_threads == 2
     Q[80] = Q[79]
     assert np.isfinite(k.inverse_closed_batch(Q, dqa, ddqa, chain._accepted)).all()
