@@ -18,22 +18,15 @@ import numpy as np
 
 from ..errors import NocError
 from ..model.chain import ClosedChain
-from .chains import eligible, kernel_of, start_q, threaded
+from .chains import covered, kernel_of, start_q, threaded
 from .inverse import closed_configuration, closed_configurations
 from .loader import loaded_kernel
 
-__all__ = ["FORWARD_FAST", "FORWARD_NOC", "JOINT_SPACE", "forward_fast", "joint_space_fast"]
+__all__ = ["FORWARD_FAST", "FORWARD_NOC", "JOINT_SPACE", "forward_fast", "joint_space_arrays",
+           "joint_space_fast"]
 
 #: the kernel's operations (ChainKernel::kForwardFast, kForwardNoc, kJointSpace)
 FORWARD_FAST, FORWARD_NOC, JOINT_SPACE = 0, 1, 2
-
-
-def covered(chain: ClosedChain) -> bool:
-    """A chain whose forward dynamics the kernel computes: :func:`eligible`, points and welds.
-
-    The rates of the closure rows (L_dot) are computed for point and weld closures only.
-    """
-    return eligible(chain) and all(c.kind in ("point", "frame") for c in chain.closures)
 
 
 def _run(chain: ClosedChain, op: int, qa: list[np.ndarray] | np.ndarray,
@@ -106,8 +99,15 @@ def joint_space_fast(chain: ClosedChain, qa: list[np.ndarray] | np.ndarray,
         InvalidChain, KernelUnavailable: as :func:`noc.compiled.loader.loaded_kernel`.
     """
     out = _run(chain, JOINT_SPACE, qa, dqa, dqa, guess, single)
-    if out is None:
-        return None
+    return None if out is None else joint_space_arrays(chain, out)
+
+
+def joint_space_arrays(chain: ClosedChain, out: np.ndarray) -> tuple[np.ndarray, ...]:
+    """I (N, na, na), C (N, na, na), tau_g (N, na), q (N, nq), dq (N, nv) from kernel rows.
+
+    The kernel's joint-space rows are (N, 2 na^2 + na + nq + nv): [I; C] row-major, tau_g, q,
+    dq.
+    """
     n, na, nq = len(out), chain.na, chain.nq
     n2 = na * na
     return (out[:, :n2].reshape(n, na, na), out[:, n2:2 * n2].reshape(n, na, na),

@@ -10,8 +10,6 @@ runs on the Python path, which reports or handles it.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pinocchio as pin
 
@@ -20,64 +18,11 @@ from ..model.chain import ClosedChain
 from .chains import eligible, kernel_of, start_q, threaded
 from .loader import loaded_kernel
 
-__all__ = ["closed_configuration", "closed_configurations", "inverse_fast", "inverse_lean"]
+__all__ = ["closed_configuration", "closed_configurations", "inverse_fast"]
 
 
 #: the native float64 dtype (a singleton: ``is`` costs a tenth of ``==``)
-_FLOAT64 = np.dtype(np.float64)
-
-
-def _plain(v: object, n: int) -> bool:
-    """Whether v is a native float64 ndarray of shape (n,): the inputs the lean entry takes."""
-    return type(v) is np.ndarray and v.dtype is _FLOAT64 and v.shape == (n,)
-
-
-def inverse_lean(chain: object, qa: object, dqa: object, ddqa: object,
-                 q_guess: object) -> np.ndarray | None:
-    """tau_a (na,) [N or N m] of one sample by the kernel, with the least Python, or None.
-
-    The entry of :func:`noc.inverse_dynamics` (``method="fast"``, no friction, no idle
-    velocities or weights) for plain inputs: qa, dqa, ddqa float64 arrays of shape (na,) and
-    ``q_guess`` None or a finite float64 array (nq,). It checks here what the kernel cannot:
-    the types and shapes and qa's finiteness (the closed form reads qa); the kernel checks the
-    sizes and the finiteness of the rest and hands back anything else. None for every other
-    input, chain or outcome, and then the caller validates in full and runs
-    :func:`inverse_fast` or the Python path, which give the same errors and warnings as
-    before. Each call is independent (nothing of the previous sample is reused).
-
-    Raises:
-        InvalidChain, KernelUnavailable: as :func:`loaded_kernel`.
-    """
-    if not isinstance(chain, ClosedChain):
-        return None
-    na = len(chain.idx_a)
-    if not (_plain(qa, na) and _plain(dqa, na) and _plain(ddqa, na)
-            and all(map(math.isfinite, qa.tolist()))):  # type: ignore[attr-defined]
-        return None
-    closed_form = q_guess is None and chain.completion is not None
-    if not closed_form and q_guess is not None and not (
-            _plain(q_guess, chain.model.nq)
-            and all(map(math.isfinite, q_guess.tolist()))):  # type: ignore[attr-defined]
-        return None
-    module = loaded_kernel()
-    if module is None or not eligible(chain):
-        return None
-    kernel = kernel_of(module, chain)
-    try:
-        if closed_form:
-            q = chain.completion(qa)  # type: ignore[misc]
-            if type(q) is not np.ndarray or q.dtype is not _FLOAT64:
-                q = chain._closed_form(qa)  # its checks and errors
-            if not chain._flat:  # ClosedChain._closed_form's test, then as inverse_fast
-                if q.shape != (chain.model.nq,) or not pin.isNormalized(chain.model, q, 1e-10):
-                    q = chain._closed_form(qa)  # its checks and errors
-                q = pin.normalize(chain.model, q)
-            return kernel.inverse_lean(  # type: ignore[attr-defined]
-                q, dqa, ddqa, chain._accepted)
-        start = start_q(chain, kernel, q_guess)
-        return kernel.inverse_from(start, qa, dqa, ddqa, True)  # type: ignore[attr-defined]
-    except (NocError, module.KernelFallback):  # type: ignore[attr-defined]
-        return None
+FLOAT64 = np.dtype(np.float64)
 
 
 def _closed_batch(chain: ClosedChain, qa: np.ndarray) -> np.ndarray | None:
@@ -93,7 +38,7 @@ def _closed_batch(chain: ClosedChain, qa: np.ndarray) -> np.ndarray | None:
     if batch is None:
         return None
     Q = batch(np.asarray(qa, dtype=float))
-    if type(Q) is not np.ndarray or Q.dtype is not _FLOAT64 or Q.shape != (len(qa), chain.nq):
+    if type(Q) is not np.ndarray or Q.dtype is not FLOAT64 or Q.shape != (len(qa), chain.nq):
         return None
     if not chain._flat:
         module = loaded_kernel()

@@ -17,6 +17,7 @@ import numpy as np
 from .._linalg import spd_solve
 from ..compiled import agree, comparing
 from ..compiled.forward import forward_fast
+from ..compiled.lean import forward_lean
 from ..model.chain import ClosedChain
 from ..sample.state import State
 from ..validation import check_result
@@ -53,6 +54,11 @@ def forward_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, tau_a:
             :func:`inverse_dynamics`; also SingularConfiguration if the generalized inertia I
             is not positive definite.
     """
+    # one plain sample: the lean compiled entry (None for anything else)
+    fast = forward_lean(chain, qa, dqa, tau_a, q_guess, method) if (
+        friction is None and dq_idle is None and method in ("fast", "noc")) else None
+    if fast is not None and not comparing():
+        return fast
     (qa_b, dqa_b, tau_b), single, guess, fric = checked(
         chain, {"qa": qa, "dqa": dqa, "tau_a": tau_a}, q_guess, method, friction)
     out = np.empty((len(qa_b), chain.na))
@@ -60,8 +66,7 @@ def forward_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, tau_a:
     if chain._count_pending and guess is None and chain.completion is None:
         chain._counted()  # the reference is closed for the first sample anyway
     general = chain._idle is not None
-    fast = None
-    if fric is None and dq_idle is None and not general:  # the compiled kernel, if it runs
+    if fast is None and fric is None and dq_idle is None and not general:  # the kernel
         fast = forward_fast(chain, qa_b, dqa_b, tau_b, guess, single, method)
         if fast is not None and not comparing():
             return fast

@@ -32,7 +32,8 @@ import numpy as np
 
 from ..compiled import agree, comparing
 from ..compiled.hybrid import inverse_hybrid
-from ..compiled.inverse import inverse_fast, inverse_lean
+from ..compiled.inverse import inverse_fast
+from ..compiled.lean import inverse_lean, inverse_noc_lean
 from ..compiled.noc_method import inverse_noc
 from ..model.chain import ClosedChain
 from ..model.tracking import signature
@@ -209,10 +210,13 @@ def inverse_dynamics(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, ddqa: 
             closures (by how much, and the joint).
         In a batch, every error has ``sample`` set to the offending row.
     """
-    plain = method == "fast" and friction is None and dq_idle is None \
-        and actuator_weights is None
-    # one plain sample: the lean compiled entry (None for anything else)
-    fast = inverse_lean(chain, qa, dqa, ddqa, q_guess) if plain else None
+    plain = friction is None and dq_idle is None and actuator_weights is None
+    # one plain sample: the lean compiled entries (None for anything else)
+    fast = None
+    if plain and method == "fast":
+        fast = inverse_lean(chain, qa, dqa, ddqa, q_guess)
+    elif plain and method == "noc":
+        fast = inverse_noc_lean(chain, qa, dqa, ddqa, q_guess)
     if fast is not None and not comparing():
         return fast
     (qa_b, dqa_b, ddqa_b), single, guess, fric = checked(

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..compiled import agree, comparing
 from ..compiled.forward import joint_space_fast
+from ..compiled.lean import joint_space_lean
 from ..model.chain import ClosedChain
 from ..sample.state import State
 from .samples import for_each_sample, validated
@@ -67,9 +68,13 @@ def joint_space_model(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, *,
         InvalidChain, ShapeError, NotConverged, SingularConfiguration: as
             :func:`inverse_dynamics`.
     """
+    fast = joint_space_lean(chain, qa, dqa, q_guess)  # one plain sample (else None)
+    if fast is not None and not comparing():
+        return JointSpaceModel(*(x[0] for x in fast))
     (qa_b, dqa_b), single, guess = validated(chain, {"qa": qa, "dqa": dqa}, q_guess)
     n = len(qa_b)
-    fast = joint_space_fast(chain, qa_b, dqa_b, guess, single)  # the compiled kernel, if any
+    if fast is None:
+        fast = joint_space_fast(chain, qa_b, dqa_b, guess, single)  # the kernel, if any
     if fast is not None and not comparing():
         return JointSpaceModel(*(x[0] for x in fast)) if single else JointSpaceModel(*fast)
     Im, Cm, G = (np.empty((n, chain.na, chain.na)), np.empty((n, chain.na, chain.na)),

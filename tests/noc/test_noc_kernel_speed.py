@@ -1,7 +1,7 @@
 """The lean one-sample entry and the vectorised closed form of the compiled path (issue 26).
 
 ``noc.inverse_dynamics`` of one plain sample (float64 vectors, no friction) goes straight to
-the kernel (``noc.compiled.inverse.inverse_lean``) and skips the full validation; everything
+the kernel (``noc.compiled.lean.inverse_lean``) and skips the full validation; everything
 else goes the full way. Checked here: the entry runs where it should (a spy), gives the
 Python numbers (1e-10) and forces that drive Pinocchio's constraintDynamics (1e-9), hands
 back every input the Python path refuses (the same error, the same message), a planted wrong
@@ -20,6 +20,7 @@ import pytest
 
 import noc
 from noc.compiled import inverse as compiled_inverse
+from noc.compiled import lean as compiled_lean
 from noc.compiled import loader
 
 sys.path.insert(0, str(Path(__file__).resolve().parent / "kernel"))
@@ -124,7 +125,7 @@ def test_compare_mode_catches_a_planted_wrong_lean_entry(monkeypatch, case):
     chain, sample, kw = case
     monkeypatch.setenv("NOC_KERNEL", "compare")
     good = noc.inverse_dynamics(chain, *sample, **kw)
-    real = compiled_inverse.inverse_lean
+    real = compiled_lean.inverse_lean
     monkeypatch.setattr("noc.dynamics.inverse.inverse_lean",
                         lambda *a: real(*a) * (1.0 + 1e-9))
     with pytest.raises(noc.KernelMismatch, match="tau_a differs"):

@@ -121,6 +121,9 @@ HYBRID = "noc.dynamics.inverse.inverse_hybrid"
 FORWARD = "noc.dynamics.forward.forward_fast"
 JOINT_SPACE = "noc.dynamics.joint_space.joint_space_fast"
 REGRESSOR = "noc.identification.regressor.regressor_fast"
+NOC_LEAN = "noc.dynamics.inverse.inverse_noc_lean"
+FORWARD_LEAN = "noc.dynamics.forward.forward_lean"
+JOINT_SPACE_LEAN = "noc.dynamics.joint_space.joint_space_lean"
 
 
 class Calls(list):
@@ -167,6 +170,22 @@ def spied_inverse(monkeypatch: pytest.MonkeyPatch) -> Calls:
     sample; its None is no verdict, the call then goes on to inverse_fast) and inverse_fast
     (a batch, or what the lean entry leaves)."""
     return spied(monkeypatch, LEAN, FAST, goes_on=("inverse_lean",))
+
+
+def spied_noc(monkeypatch: pytest.MonkeyPatch) -> Calls:
+    """The spy of ``method="noc"``'s two compiled entries (its lean entry, inverse_noc), as
+    :func:`spied_inverse`."""
+    return spied(monkeypatch, NOC_LEAN, NOC, goes_on=("inverse_noc_lean",))
+
+
+def spied_forward(monkeypatch: pytest.MonkeyPatch) -> Calls:
+    """The spy of noc.forward_dynamics' two compiled entries (forward_lean, forward_fast)."""
+    return spied(monkeypatch, FORWARD_LEAN, FORWARD, goes_on=("forward_lean",))
+
+
+def spied_joint_space(monkeypatch: pytest.MonkeyPatch) -> Calls:
+    """The spy of noc.joint_space_model's two compiled entries (the lean one, the batch one)."""
+    return spied(monkeypatch, JOINT_SPACE_LEAN, JOINT_SPACE, goes_on=("joint_space_lean",))
 
 
 def both(monkeypatch: pytest.MonkeyPatch, function: Callable, spy: str | Callable,

@@ -15,8 +15,6 @@ import numpy as np
 import pytest
 from both_paths import (
     CHAINS,
-    FORWARD,
-    JOINT_SPACE,
     both,
     built,
     chain_fixture,
@@ -24,7 +22,8 @@ from both_paths import (
     motion,
     needs_kernel,
     planted_off_is_caught,
-    spied,
+    spied_forward,
+    spied_joint_space,
 )
 
 import noc
@@ -62,7 +61,7 @@ def test_forward_dynamics_is_the_python_result(request, monkeypatch, chain, meth
     qa, dqa, ddqa, tau = forces(chain, 30)
     args = (qa[7], dqa[7], tau[7]) if n == 1 else (qa, dqa, tau)
     kw = {"method": method, **({"q_guess": chain.q_reference} if guessed else {})}
-    py, cc = both(monkeypatch, noc.forward_dynamics, FORWARD, chain, *args, **kw)
+    py, cc = both(monkeypatch, noc.forward_dynamics, spied_forward, chain, *args, **kw)
     assert py.shape == cc.shape == args[0].shape
     assert close(py, cc), np.abs(py - cc).max()
     # the accelerations of the motion's forces: the inverse dynamics' input
@@ -79,7 +78,7 @@ def test_joint_space_model_is_the_python_result(monkeypatch, chain, guessed, n):
     qa, dqa, _ = motion(chain, 30)
     args = (qa[4], dqa[4]) if n == 1 else (qa, dqa)
     kw = {"q_guess": chain.q_reference} if guessed else {}
-    py, cc = both(monkeypatch, noc.joint_space_model, JOINT_SPACE, chain, *args, **kw)
+    py, cc = both(monkeypatch, noc.joint_space_model, spied_joint_space, chain, *args, **kw)
     for name in ("I", "C", "tau_g", "q", "dq"):
         a, b = getattr(py, name), getattr(cc, name)
         assert a.shape == b.shape, name
@@ -92,7 +91,7 @@ def test_compiled_accelerations_drive_constraint_dynamics(monkeypatch, chain):
     qa, dqa, _, _ = forces(chain, 6)
     tau = np.cos(np.arange(6 * chain.na)).reshape(6, chain.na)  # not the motion's forces
     monkeypatch.setenv("NOC_KERNEL", "compiled")
-    calls = spied(monkeypatch, FORWARD)
+    calls = spied_forward(monkeypatch)
     ddqa = noc.forward_dynamics(chain, qa, dqa, tau)
     assert calls == [True]
     monkeypatch.setenv("NOC_KERNEL", "python")  # the check's own state by the other path
@@ -104,7 +103,7 @@ def test_compiled_joint_space_model_is_the_inverse_dynamics(request, monkeypatch
     """I symmetric positive definite; I ddqa + C dqa - tau_g is the compiled inverse dynamics."""
     qa, dqa, ddqa = motion(chain, 8)
     monkeypatch.setenv("NOC_KERNEL", "compiled")
-    calls = spied(monkeypatch, JOINT_SPACE)
+    calls = spied_joint_space(monkeypatch)
     model = noc.joint_space_model(chain, qa, dqa)
     tau = noc.inverse_dynamics(chain, qa, dqa, ddqa)
     assert calls == [True]
@@ -163,7 +162,7 @@ def test_a_singular_inertia_is_handed_back_and_refused_alike(monkeypatch):
     errors = {}
     for path in ("python", "compiled"):
         monkeypatch.setenv("NOC_KERNEL", path)
-        calls = spied(monkeypatch, FORWARD)
+        calls = spied_forward(monkeypatch)
         with pytest.raises(noc.SingularConfiguration) as info:
             noc.forward_dynamics(c, qa, dqa, np.ones(c.na))
         errors[path] = (type(info.value), str(info.value))
@@ -175,7 +174,7 @@ def test_friction_stays_on_the_python_path(monkeypatch):
     c = built("psp3-spherical")
     qa, dqa, _, tau = forces(c, 3)
     monkeypatch.setenv("NOC_KERNEL", "compiled")
-    calls = spied(monkeypatch, FORWARD)
+    calls = spied_forward(monkeypatch)
     friction = noc.Friction(viscous={name: 0.1 for name in c.model.names[1:]})
     with_friction = noc.forward_dynamics(c, qa, dqa, tau, friction=friction)
     assert calls == []
@@ -199,7 +198,7 @@ def test_simulate_runs_on_the_compiled_forward_dynamics(monkeypatch, name):
     runs = {}
     for path in ("python", "compiled"):
         monkeypatch.setenv("NOC_KERNEL", path)
-        calls = spied(monkeypatch, FORWARD)
+        calls = spied_forward(monkeypatch)
         runs[path] = noc.simulate(c, qa0, dqa0, (0.0, 0.2), forces=forces,
                                   t_eval=np.linspace(0.0, 0.2, 11), rtol=1e-10, atol=1e-12)
         assert calls and all(calls) == (path == "compiled"), calls[:3]
@@ -240,7 +239,7 @@ def test_a_mode_change_is_reported_alike(monkeypatch, function):
     errors = {}
     for path in ("python", "compiled"):
         monkeypatch.setenv("NOC_KERNEL", path)
-        calls = spied(monkeypatch, FORWARD if function == "forward" else JOINT_SPACE)
+        calls = (spied_forward if function == "forward" else spied_joint_space)(monkeypatch)
         with pytest.raises(noc.NocError) as info:
             if function == "forward":
                 noc.forward_dynamics(c, qa, z, z)

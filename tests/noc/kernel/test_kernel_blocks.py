@@ -14,7 +14,14 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from both_paths import FORWARD, JOINT_SPACE, both, close, inverse_both, needs_kernel
+from both_paths import (
+    both,
+    close,
+    inverse_both,
+    needs_kernel,
+    spied_forward,
+    spied_joint_space,
+)
 
 import noc
 from noc.compiled import chains, loader
@@ -74,8 +81,8 @@ def test_a_comb_is_the_python_result(monkeypatch, n):
     assert close(py, cc), np.abs(py - cc).max()
 
 
-@pytest.mark.parametrize("function,spy", [(noc.forward_dynamics, FORWARD),
-                                          (noc.joint_space_model, JOINT_SPACE)])
+@pytest.mark.parametrize("function,spy", [(noc.forward_dynamics, spied_forward),
+                                          (noc.joint_space_model, spied_joint_space)])
 def test_a_combs_forward_dynamics_and_joint_space_model_are_the_python_ones(
         monkeypatch, function, spy):
     chain = comb(3)

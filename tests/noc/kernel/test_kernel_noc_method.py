@@ -10,7 +10,6 @@ by NOC_KERNEL=compare.
 
 import pytest
 from both_paths import (
-    NOC,
     WITHOUT_URDF_TWINS,
     agrees,
     both_of,
@@ -20,6 +19,7 @@ from both_paths import (
     moving,
     needs_kernel,
     planted_off_is_caught,
+    spied_noc,
 )
 
 import noc
@@ -30,7 +30,7 @@ pytestmark = needs_kernel
 chain = chain_fixture(WITHOUT_URDF_TWINS)
 
 #: tau by eq. 30 on the Python path and on the compiled path (which must not hand back)
-both = both_of(noc.inverse_dynamics, NOC, method="noc")
+both = both_of(noc.inverse_dynamics, spied_noc, method="noc")
 
 
 @pytest.mark.parametrize("guessed", [False, True])

@@ -1,7 +1,8 @@
 """Batches of independent samples on several threads (NOC_KERNEL_THREADS, issue 26 item 5).
 
 The closed-form batches (3-PSP cuts without a guess) of inverse dynamics by both methods, of
-the regressor, of forward dynamics by both methods and of the joint-space model give bit-identical numbers on 1, 2 and 3 threads (the threads were really used:
+the regressor, of forward dynamics by both methods and of the joint-space model give
+bit-identical numbers on 1, 2 and 3 threads (the threads were really used:
 the kernel's ``last_threads``), the GIL is released meanwhile (another Python thread runs), a
 hand-back raised inside a worker thread reaches the caller, small batches and motions stay on
 one thread, arrays that do not match are refused at the kernel's boundary, and bad values of

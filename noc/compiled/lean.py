@@ -1,0 +1,149 @@
+"""The lean one-sample entries: one plain sample to the kernel with the least Python.
+
+:func:`noc.inverse_dynamics` (both methods), :func:`noc.forward_dynamics` (both methods) and
+:func:`noc.joint_space_model` first try these entries with their raw arguments. One sample of
+plain inputs (qa and the other vectors native float64 arrays of shape (na,), ``q_guess`` None
+or a finite float64 array (nq,); no friction, idle velocities or weights) goes straight to the
+kernel: this module checks what the kernel cannot (the types and shapes, and qa's finiteness,
+which the closed form reads), and the kernel checks the sizes and hands back anything the
+Python path would refuse or warn about (a vector that is not finite gives a result that is
+not: handed back). Every other input, chain or outcome gives None, and the caller then
+validates in full and runs the batch entries of :mod:`noc.compiled.inverse` and
+:mod:`noc.compiled.forward` or the Python path, which give the same errors and warnings.
+Each call is independent (nothing of the previous sample is reused).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import NocError
+from ..model.chain import ClosedChain
+from .chains import covered, eligible, kernel_of, start_q
+from .forward import FORWARD_FAST, FORWARD_NOC, JOINT_SPACE, joint_space_arrays
+from .inverse import FLOAT64
+from .loader import loaded_kernel
+
+__all__ = ["forward_lean", "inverse_lean", "inverse_noc_lean", "joint_space_lean"]
+
+def plain(v: object, n: int) -> bool:
+    """Whether v is a native float64 ndarray of shape (n,): the inputs the lean entries take."""
+    return type(v) is np.ndarray and v.dtype is FLOAT64 and v.shape == (n,)
+
+
+def _closed_q(chain: ClosedChain, qa: np.ndarray) -> np.ndarray:
+    """The chain's closed form q (nq,) at qa (na,), normalised on a manifold.
+
+    ``ClosedChain._closed_form``'s checks (and its errors, NocError) where the result is not
+    a float64 array, or is off the manifold.
+    """
+    q = chain.completion(qa)  # type: ignore[misc]
+    if type(q) is not np.ndarray or q.dtype is not FLOAT64:
+        q = chain._closed_form(qa)  # its checks and errors
+    if not chain._flat:  # ClosedChain._closed_form's test, then normalised
+        if q.shape != (chain.model.nq,) or not pin.isNormalized(chain.model, q, 1e-10):
+            q = chain._closed_form(qa)  # its checks and errors
+        q = pin.normalize(chain.model, q)
+    return q
+
+
+def _lean(chain: object, qa: object, v1: object, v2: object, q_guess: object,
+          forward: bool, closed: Callable, tracked: Callable) -> object:
+    """One plain sample by the kernel, or None.
+
+    ``closed(kernel, q)`` at the closed form's q, or ``tracked(kernel, start)`` from the closed
+    start of ``q_guess`` (or the reference), for plain inputs (qa and the vectors v1 and v2,
+    v2 None for a call of two vectors) on a chain the kernel covers
+    (``forward``: :func:`covered`, else :func:`eligible`); None otherwise, or if the kernel
+    hands the sample back.
+    """
+    if not isinstance(chain, ClosedChain):
+        return None
+    na = len(chain.idx_a)
+    if not (plain(qa, na) and plain(v1, na) and (v2 is None or plain(v2, na))
+            and all(map(math.isfinite, qa.tolist()))):  # type: ignore[attr-defined]
+        return None
+    closed_form = q_guess is None and chain.completion is not None
+    if not closed_form and q_guess is not None and not (
+            plain(q_guess, chain.model.nq)
+            and all(map(math.isfinite, q_guess.tolist()))):  # type: ignore[attr-defined]
+        return None
+    module = loaded_kernel()
+    if module is None or not (covered(chain) if forward else eligible(chain)):
+        return None
+    kernel = kernel_of(module, chain)
+    try:
+        if closed_form:
+            return closed(kernel, _closed_q(chain, qa))  # type: ignore[arg-type]
+        return tracked(kernel, start_q(chain, kernel, q_guess))  # type: ignore[arg-type]
+    except (NocError, module.KernelFallback):  # type: ignore[attr-defined]
+        return None
+
+
+def inverse_lean(chain: object, qa: object, dqa: object, ddqa: object,
+                 q_guess: object) -> np.ndarray | None:
+    """tau_a (na,) [N or N m] of one plain sample (``method="fast"``), or None.
+
+    Raises:
+        InvalidChain, KernelUnavailable: as :func:`noc.compiled.loader.loaded_kernel`.
+    """
+    return _lean(chain, qa, dqa, ddqa, q_guess, False,
+                 lambda k, q: k.inverse_lean(q, dqa, ddqa, chain._accepted),  # type: ignore
+                 lambda k, s: k.inverse_from(s, qa, dqa, ddqa, True))  # type: ignore
+
+
+def inverse_noc_lean(chain: object, qa: object, dqa: object, ddqa: object,
+                     q_guess: object) -> np.ndarray | None:
+    """tau_a (na,) of one plain sample by eq. 30 (``method="noc"``), or None.
+
+    Raises:
+        InvalidChain, KernelUnavailable: as :func:`noc.compiled.loader.loaded_kernel`.
+    """
+    def literal(call: Callable) -> Callable:
+        def run(kernel: object, q: np.ndarray) -> np.ndarray:
+            kernel.literal = True  # type: ignore[attr-defined]
+            try:
+                return call(kernel, q)
+            finally:
+                kernel.literal = False  # type: ignore[attr-defined]
+        return run
+
+    return _lean(chain, qa, dqa, ddqa, q_guess, False,
+                 literal(lambda k, q: k.inverse_lean(q, dqa, ddqa, chain._accepted)),  # type: ignore
+                 literal(lambda k, s: k.inverse_from(s, qa, dqa, ddqa, True)))  # type: ignore
+
+
+def forward_lean(chain: object, qa: object, dqa: object, tau_a: object, q_guess: object,
+                 method: str) -> np.ndarray | None:
+    """The actuated accelerations ddqa (na,) of one plain sample, or None.
+
+    ``method``: "fast" or "noc", as :func:`noc.forward_dynamics`.
+
+    Raises:
+        InvalidChain, KernelUnavailable: as :func:`noc.compiled.loader.loaded_kernel`.
+    """
+    op = FORWARD_FAST if method == "fast" else FORWARD_NOC
+    return _lean(chain, qa, dqa, tau_a, q_guess, True,
+                 lambda k, q: k.dynamics_closed(op, q, dqa, tau_a, chain._accepted),  # type: ignore
+                 lambda k, s: k.dynamics_from(op, s, qa, dqa, tau_a, True))  # type: ignore
+
+
+def joint_space_lean(chain: object, qa: object, dqa: object, q_guess: object
+                     ) -> tuple[np.ndarray, ...] | None:
+    """The joint-space model of one plain sample, or None.
+
+    I (1, na, na), C (1, na, na), tau_g (1, na), q (1, nq), dq (1, nv), as
+    :func:`noc.compiled.forward.joint_space_fast` gives one sample.
+
+    Raises:
+        InvalidChain, KernelUnavailable: as :func:`noc.compiled.loader.loaded_kernel`.
+    """
+    out = _lean(chain, qa, dqa, None, q_guess, True,
+                lambda k, q: k.dynamics_closed(JOINT_SPACE, q, dqa, dqa,  # type: ignore
+                                               chain._accepted),  # type: ignore[attr-defined]
+                lambda k, s: k.dynamics_from(JOINT_SPACE, s, qa, dqa, dqa, True))  # type: ignore
+    return None if out is None else joint_space_arrays(chain, out[None])  # type: ignore
