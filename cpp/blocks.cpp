@@ -233,7 +233,8 @@ void ChainKernel::block_step(VectorXd &x) {
 int ChainKernel::block_signature(const MatrixXd &P) {
   std::vector<Index> block_of_row(static_cast<size_t>(nc_), -1);
   for (size_t k = 0; k < blocks_.size(); ++k)
-    for (const Index r : blocks_[k].rows) block_of_row[static_cast<size_t>(r)] = static_cast<Index>(k);
+    for (const Index r : blocks_[k].rows)
+      block_of_row[static_cast<size_t>(r)] = static_cast<Index>(k);
   int sign = 1;
   for (size_t k = 0; k < blocks_.size(); ++k) {
     const auto &b = blocks_[k];
@@ -244,9 +245,10 @@ int ChainKernel::block_signature(const MatrixXd &P) {
     if (mine.empty()) continue;
     const Index n = static_cast<Index>(mine.size());
     MatrixXd B(n, n);
-    for (Index i = 0; i < n; ++i)
-      for (Index j = 0; j < n; ++j)
-        B(i, j) = P(mine[static_cast<size_t>(i)], iu_[static_cast<size_t>(b.cols[static_cast<size_t>(j)])]);
+    for (Index j = 0; j < n; ++j) {
+      const Index col = iu_[static_cast<size_t>(b.cols[static_cast<size_t>(j)])];
+      for (Index i = 0; i < n; ++i) B(i, j) = P(mine[static_cast<size_t>(i)], col);
+    }
     const double d = B.partialPivLu().determinant();
     if (!std::isfinite(d) || d == 0.0) return 0;
     if (d < 0.0) sign = -sign;

@@ -1,6 +1,6 @@
 // noc._kernel: the compiled per-sample closed-chain dynamics of noc (shared declarations).
 //
-// One ChainKernel per chain (and per chain.model object), built by noc.dynamics.compiled.
+// One ChainKernel per chain (and per chain.model object), built by noc.compiled.chains.
 // It references the caller's pin.Model (no copy) and keeps its own pin.Data, the closure rows
 // (ClosureRows) and every work array. The Python layer validates the inputs and keeps the API
 // and the errors; whatever the Python path would not accept at once, the kernel hands back by
@@ -8,9 +8,12 @@
 //
 // Files: rows.cpp and rows_kinds.cpp (the closure rows of every kind and of the couplings:
 // residual, Phi, acceleration), completion.cpp (Newton and the tracking of
-// noc.model.tracking), inverse.cpp (the complement and inverse dynamics),
-// module.cpp (the Boost.Python bindings). Further algorithms add their own .cpp file, their
-// members in their own section of ChainKernel below, and their .def lines in module.cpp.
+// noc.model.tracking), inverse.cpp (the complement and inverse dynamics), blocks.cpp (Phi_u
+// by independent blocks), forward.cpp (forward dynamics, the joint-space model), hybrid.cpp
+// (idle coordinates, redundant actuation), noc_method.cpp (eq. 30), regressor.cpp, lean.cpp
+// (the lean one-sample entry), threads.hpp (batches on threads), module.cpp (the
+// Boost.Python bindings). Further algorithms add their own .cpp file, their members in their
+// own section of ChainKernel below, and their .def lines in module.cpp.
 #pragma once
 
 #include <cmath>

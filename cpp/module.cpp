@@ -49,7 +49,7 @@ BOOST_PYTHON_MODULE(_kernel) {
   bp::scope().attr("PINOCCHIO_VERSION") = std::string(PINOCCHIO_VERSION);
   bp::class_<ChainKernel, boost::noncopyable> kernel(
       "ChainKernel",
-      "The compiled closed-chain dynamics of one chain (see noc.dynamics.compiled).",
+      "The compiled closed-chain dynamics of one chain (see noc.compiled).",
       bp::init<bp::object, const bp::tuple &, const VectorXd &, const VectorXd &,
                const VectorXd &, const VectorXd &, double, int, double,
                bp::optional<const bp::tuple &>>());

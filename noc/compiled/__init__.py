@@ -12,8 +12,9 @@ Modules: :mod:`~noc.compiled.loader` (the path, the import, the comparison),
 (the kernel of a chain), and the calls: :mod:`~noc.compiled.inverse` (inverse dynamics),
 :mod:`~noc.compiled.hybrid` (inverse dynamics with idle coordinates or redundant actuation),
 :mod:`~noc.compiled.noc_method` (inverse dynamics by eq. 30), :mod:`~noc.compiled.forward`
-(forward dynamics and the joint-space model), :mod:`~noc.compiled.regressor` (the
-identification regressor), :mod:`~noc.compiled.threads` (``NOC_KERNEL_THREADS``).
+(forward dynamics and the joint-space model), :mod:`~noc.compiled.lean` (one plain sample of
+each, with the least Python), :mod:`~noc.compiled.regressor` (the identification regressor),
+:mod:`~noc.compiled.threads` (``NOC_KERNEL_THREADS``).
 """
 
 from .loader import COMPARE_RTOL, agree, comparing, kernel_path, loaded_kernel, reset_path

@@ -29,9 +29,11 @@ def eligible(chain: ClosedChain) -> bool:
 
 
 def covered(chain: ClosedChain) -> bool:
-    """A chain whose forward dynamics the kernel computes: :func:`eligible`, points and welds.
+    """A chain whose joint-space model the kernel computes: :func:`eligible`, points and welds.
 
-    The rates of the closure rows (L_dot) are computed for point and weld closures only.
+    The rates of the closure rows (L_dot), which the joint-space model and forward dynamics by
+    ``method="noc"`` need, are computed for point and weld closures only; forward dynamics by
+    the rnea bias (``method="fast"``) runs on every :func:`eligible` chain.
     """
     return eligible(chain) and all(c.kind in ("point", "frame") for c in chain.closures)
 

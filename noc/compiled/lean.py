@@ -127,7 +127,7 @@ def forward_lean(chain: object, qa: object, dqa: object, tau_a: object, q_guess:
         InvalidChain, KernelUnavailable: as :func:`noc.compiled.loader.loaded_kernel`.
     """
     op = FORWARD_FAST if method == "fast" else FORWARD_NOC
-    return _lean(chain, qa, dqa, tau_a, q_guess, True,
+    return _lean(chain, qa, dqa, tau_a, q_guess, method != "fast",
                  lambda k, q: k.dynamics_closed(op, q, dqa, tau_a, chain._accepted),  # type: ignore
                  lambda k, s: k.dynamics_from(op, s, qa, dqa, tau_a, True))  # type: ignore
 

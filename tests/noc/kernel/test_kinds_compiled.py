@@ -12,7 +12,7 @@ import fourbar  # tests/ is on the path (tests/conftest.py)
 import numpy as np
 import pinocchio as pin
 import pytest
-from both_paths import close, inverse_both, needs_kernel
+from both_paths import both, close, inverse_both, needs_kernel, spied_forward
 from kind_chains import NAMES, NEW, kind_chain, samples, tc
 
 import noc
@@ -40,6 +40,27 @@ def test_one_sample_is_the_python_result(monkeypatch, named, guessed):
     py, cc = inverse_both(monkeypatch, chain, qa, dqa, ddqa, **kw)
     assert py.shape == cc.shape == (chain.na,)
     assert close(py, cc), (name, py, cc)
+
+
+@pytest.mark.parametrize("guessed", [False, True])
+def test_forward_dynamics_is_the_python_result(monkeypatch, named, guessed):
+    """method "fast" on every kind (the rnea bias: no rates of the rows); method "noc" needs
+    the rows' rates, compiled for points and welds only: the Python path, alike."""
+    name, chain = named
+    qa, dqa, ddqa = samples(name)
+    kw = {"q_guess": chain.q_reference} if guessed else {}
+    monkeypatch.setenv("NOC_KERNEL", "python")
+    tau = noc.inverse_dynamics(chain, qa, dqa, ddqa, **kw)
+    for sample in ((qa[-1], dqa[-1], tau[-1]), (qa, dqa, tau)):
+        py, cc = both(monkeypatch, noc.forward_dynamics, spied_forward, chain, *sample, **kw)
+        assert close(py, cc), (name, np.abs(py - cc).max())
+        assert close(np.reshape(ddqa, (-1, chain.na))[-len(np.atleast_2d(py)):],
+                     np.atleast_2d(py), 1e-8)  # the independent route: it inverts tau_a
+    if not all(c.kind in ("point", "frame") for c in chain.closures):
+        monkeypatch.setenv("NOC_KERNEL", "compiled")
+        calls = spied_forward(monkeypatch)
+        noc.forward_dynamics(chain, qa[-1], dqa[-1], tau[-1], method="noc", **kw)
+        assert calls == [False]
 
 
 def test_a_motion_is_the_python_result(monkeypatch, named):
