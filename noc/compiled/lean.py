@@ -56,15 +56,15 @@ def _lean(chain: object, qa: object, v1: object, v2: object, q_guess: object,
     """One plain sample by the kernel, or None.
 
     ``closed(kernel, q)`` at the closed form's q, or ``tracked(kernel, start)`` from the closed
-    start of ``q_guess`` (or the reference), for plain inputs (qa and the vectors v1 and v2,
-    v2 None for a call of two vectors) on a chain the kernel covers
+    start of ``q_guess`` (or the reference), for plain inputs (qa and the vectors v1 and v2;
+    a call of two vectors passes its second one twice) on a chain the kernel covers
     (``forward``: :func:`covered`, else :func:`eligible`); None otherwise, or if the kernel
     hands the sample back.
     """
     if not isinstance(chain, ClosedChain):
         return None
     na = len(chain.idx_a)
-    if not (plain(qa, na) and plain(v1, na) and (v2 is None or plain(v2, na))
+    if not (plain(qa, na) and plain(v1, na) and plain(v2, na)
             and all(map(math.isfinite, qa.tolist()))):  # type: ignore[attr-defined]
         return None
     closed_form = q_guess is None and chain.completion is not None
@@ -142,7 +142,7 @@ def joint_space_lean(chain: object, qa: object, dqa: object, q_guess: object
     Raises:
         InvalidChain, KernelUnavailable: as :func:`noc.compiled.loader.loaded_kernel`.
     """
-    out = _lean(chain, qa, dqa, None, q_guess, True,
+    out = _lean(chain, qa, dqa, dqa, q_guess, True,
                 lambda k, q: k.dynamics_closed(JOINT_SPACE, q, dqa, dqa,  # type: ignore
                                                chain._accepted),  # type: ignore[attr-defined]
                 lambda k, s: k.dynamics_from(JOINT_SPACE, s, qa, dqa, dqa, True))  # type: ignore

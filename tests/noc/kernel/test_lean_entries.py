@@ -159,3 +159,21 @@ def test_compare_mode_catches_a_planted_wrong_lean_entry(monkeypatch, case, entr
         call(chain, *sample, **kw)
     monkeypatch.setattr(where, real)
     assert np.array_equal(call(chain, *sample, **kw), good)
+
+
+@pytest.mark.parametrize("entry", sorted(ENTRIES))
+def test_none_for_a_vector_gives_the_python_error(monkeypatch, case, entry):
+    """None (or a list) in place of a vector: the lean entry declines; the full way refuses."""
+    chain, (qa, dqa, x), kw = case
+    call, where = ENTRIES[entry]
+    if entry == "joint space":
+        bad = (qa, None, x)
+    else:
+        bad = (qa, dqa, None)
+    monkeypatch.setenv("NOC_KERNEL", "python")
+    expected = _outcome(lambda: call(chain, *bad, **kw))
+    assert isinstance(expected, tuple)
+    monkeypatch.setenv("NOC_KERNEL", "compiled")
+    calls = spied(monkeypatch, where)
+    assert _outcome(lambda: call(chain, *bad, **kw)) == expected
+    assert calls == [False]
