@@ -193,6 +193,8 @@ class MeshcatServer:
                                 f"{SERVER_START_TIMEOUT:g} s") from None
             if line is None:
                 self.proc.wait(timeout=5)
+                # its stderr read to the end first: the last messages may come after stdout's
+                self._threads[1].join(timeout=5)
                 detail = " | ".join(list(self._errors)[-3:]) or "no message"
                 raise ViewerError(f"the meshcat server exited at start (status "
                                 f"{self.proc.returncode}): {detail}")

@@ -400,6 +400,31 @@ def test_a_server_that_cannot_start_is_an_error_in_noc_and_in_psp3(monkeypatch):
     assert meshcat_children() <= before
 
 
+def test_the_servers_last_message_is_read_before_the_error(monkeypatch):
+    """The error waits for the server's stderr to be read to its end, so that it names the
+    last message even when that reader is slow (under load it named none, now and then)."""
+    import time
+
+    from noc.viewer import server
+
+    meshcat, _, _ = server.import_meshcat()
+    monkeypatch.setattr(server, "_SERVER_BOOTSTRAP", "import sys; print('late', "
+                        "file=sys.stderr, flush=True); sys.exit(4)")
+    real = server._drain
+
+    def slow(stream, sink, at_end):  # the stderr reader (the one without at_end) lags
+        if at_end is None:
+            def late_sink(line, sink=sink):
+                time.sleep(0.5)
+                sink(line)
+            return real(stream, late_sink, at_end)
+        return real(stream, sink, at_end)
+
+    monkeypatch.setattr(server, "_drain", slow)
+    with pytest.raises(ViewerError, match=r"exited at start \(status 4\): late"):
+        server.MeshcatServer(meshcat)
+
+
 # ------------------------------------------------------------------------------ browser
 
 
