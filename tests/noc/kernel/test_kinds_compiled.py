@@ -55,7 +55,7 @@ def test_forward_dynamics_is_the_python_result(monkeypatch, named, guessed):
         py, cc = both(monkeypatch, noc.forward_dynamics, spied_forward, chain, *sample, **kw)
         assert close(py, cc), (name, np.abs(py - cc).max())
         assert close(np.reshape(ddqa, (-1, chain.na))[-len(np.atleast_2d(py)):],
-                     np.atleast_2d(py), 1e-8)  # the independent route: it inverts tau_a
+                     np.atleast_2d(py), 1e-9)  # the independent route: it inverts tau_a
     if not all(c.kind in ("point", "frame") for c in chain.closures):
         monkeypatch.setenv("NOC_KERNEL", "compiled")
         calls = spied_forward(monkeypatch)
