@@ -32,12 +32,14 @@ void for_support(const Model &model, const Data &data, pinocchio::JointIndex j, 
     f(static_cast<Index>(c));
 }
 
+}  // namespace
+
 // d/dt of the LOCAL_WORLD_ALIGNED Jacobian at the world point p moving with joint j's body
 // (rows [linear; angular], sign s), added into D (6, nv); data.J, data.dJ (world) and data.ov
 // are those of computeJointJacobiansTimeVariation. v_p = v_o - p x w, so
 // d/dt J_p = dJ_lin - p x dJ_ang - p_dot x J_ang with p_dot the point's own velocity.
-void add_rate(const Model &model, const Data &data, pinocchio::JointIndex j,
-              const Eigen::Vector3d &p, double s, Eigen::Ref<MatrixXd> D) {
+void add_point_rate(const Model &model, const Data &data, pinocchio::JointIndex j,
+                    const Eigen::Vector3d &p, double s, Eigen::Ref<MatrixXd> D) {
   if (j == 0) return;
   const pinocchio::Motion &v = data.ov[j];
   const Eigen::Vector3d p_dot = v.linear() + v.angular().cross(p);
@@ -49,8 +51,6 @@ void add_rate(const Model &model, const Data &data, pinocchio::JointIndex j,
     D.col(c).tail<3>() += s * dw;
   });
 }
-
-}  // namespace
 
 Index ChainKernel::dynamics_width(int op) const {
   if (op == kForwardFast || op == kForwardNoc) return na_;
@@ -95,8 +95,9 @@ void ChainKernel::joint_space_at(const VectorXd &dqa) {
   const VectorXd du = -(inv_ * (P_ * dq_));
   for (Index j = 0; j < nu_; ++j) dq_[iu_[static_cast<size_t>(j)]] = du[j];
   complement();
-  // L_dot: passive rows Y with Phi_u Y = -Phi_dot L, in the c1 rows of P_ (the public rows'
-  // Phi_dot L turned by -R1^T per 3-row block: Phi L = 0 makes the rotation's rate vanish)
+  // L_dot: passive rows Y with Phi_u Y = -Phi_dot L in the local rows of P_: a point's or a
+  // weld's the public rows' Phi_dot L turned by -R1^T per 3-row block (Phi L = 0 makes the
+  // rotation's rate vanish), the other kinds' and the couplings' by rows.rates_kinds
   pinocchio::computeJointJacobiansTimeVariation(model, data, q_, dq_);
   D_.resize(6, nv_);
   W_.resize(nc_, na_);
@@ -104,8 +105,8 @@ void ChainKernel::joint_space_at(const VectorXd &dqa) {
                   const SE3 &M2, Index row, Index size) {
     const SE3 c1 = data.oMi[j1] * M1, c2 = data.oMi[j2] * M2;
     D_.setZero();
-    add_rate(model, data, j1, c1.translation(), 1.0, D_);
-    add_rate(model, data, j2, c2.translation(), -1.0, D_);
+    add_point_rate(model, data, j1, c1.translation(), 1.0, D_);
+    add_point_rate(model, data, j2, c2.translation(), -1.0, D_);
     const MatrixXd DL = D_.topRows(size) * L_;
     for (Index b = 0; b < size; b += 3)
       W_.middleRows(row + b, 3).noalias() = -c1.rotation().transpose() * DL.middleRows(b, 3);
@@ -120,6 +121,7 @@ void ChainKernel::joint_space_at(const VectorXd &dqa) {
     rate(m.joint1_id, m.joint1_placement, m.joint2_id, m.joint2_placement,
          rows.weld_rows[i], 6);
   }
+  rows.rates_kinds(model, data, q_, dq_, L_, W_);  // the other kinds and the couplings
   Ld_.setZero(nv_, na_);
   const MatrixXd Y = -(inv_ * W_);
   for (Index j = 0; j < nu_; ++j) Ld_.row(iu_[static_cast<size_t>(j)]) = Y.row(j);

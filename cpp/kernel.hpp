@@ -129,11 +129,22 @@ struct ClosureRows {
                       MatrixXd &P);
   void acceleration_kinds(const Model &model, const Data &data, const VectorXd &q,
                           const VectorXd &dq, const VectorXd &ddq, VectorXd &e) const;
+  // (d/dt Phi along dq) L of the kinds' and couplings' local rows into their rows of W
+  // (nc, na), L (nv, na) the complement; computeJointJacobiansTimeVariation(q, dq) done
+  // (data.J, data.dJ, data.oMi, data.ov). The exact derivative of evaluate_kinds' rows
+  // (noc.model.kinds.KindRows.jacobian_rate), for the joint-space model's L_dot.
+  void rates_kinds(const Model &model, Data &data, const VectorXd &q, const VectorXd &dq,
+                   const MatrixXd &L, MatrixXd &W) const;
   std::vector<Kind> kinds;
   std::vector<Coupling> couplings;
   Eigen::Matrix<double, 6, Eigen::Dynamic> J1_, J2_;  // the frames' Jacobians (LWA)
   Eigen::Matrix<double, 3, Eigen::Dynamic> lin_, ang_;
 };
+
+// d/dt of the LOCAL_WORLD_ALIGNED Jacobian (6, nv) at the world point p moving with joint
+// j's body, times s, added into D (forward.cpp); computeJointJacobiansTimeVariation done.
+void add_point_rate(const Model &model, const Data &data, pinocchio::JointIndex j,
+                    const Eigen::Vector3d &p, double s, Eigen::Ref<MatrixXd> D);
 
 struct ChainKernel;
 // The closure rows alone, for the tests (rows_kinds.cpp; sizes checked): (r (nc,), Phi (nc, nv))

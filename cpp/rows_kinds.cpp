@@ -179,6 +179,75 @@ void ClosureRows::acceleration_kinds(const Model &model, const Data &data, const
   }
 }
 
+// The exact time derivative of evaluate_kinds' rows along dq, times L (KindRows.jacobian_rate
+// and CouplingRows.jacobian_rate). With J1, J2 the frames' LWA Jacobians, dJ1, dJ2 their
+// rates, Jv = J2_lin - J1_lin, v = Jv dq, w1 = R1^T J1_ang dq, d_dot = R1^T v - w1 x d:
+//   translation rows t . (-[w1] R1^T Jv + R1^T dJv_lin + [d_dot] R1^T J1_ang
+//                         + [d] (-[w1] R1^T J1_ang + R1^T dJ1_ang)),
+//   rotation rows (S_dot x n)^T C + (S x n)^T C_dot with C = R1^T (J2_ang - J1_ang),
+//                 S = R b, S_dot = (C dq) x S, C_dot = -[w1] C + R1^T (dJ2_ang - dJ1_ang),
+//   a distance row -(du^T Jv + u^T dJv_lin), u = dp / |dp|, du = (v - u (u . v)) / |dp|,
+//   a coupling's row -poly''(x) dq2 e2.
+void ClosureRows::rates_kinds(const Model &model, Data &data, const VectorXd &q,
+                              const VectorXd &dq, const MatrixXd &L, MatrixXd &W) const {
+  using Eigen::Matrix3d;
+  using Eigen::Vector3d;
+  using pinocchio::skew;
+  const Index nv = model.nv;
+  MatrixXd J1(6, nv), J2(6, nv), dJ1(6, nv), dJ2(6, nv), lin(3, nv), ang(3, nv);
+  for (const Kind &k : kinds) {
+    const SE3 o1 = data.oMi[k.j1] * k.M1, o2 = data.oMi[k.j2] * k.M2;
+    J1.setZero();
+    J2.setZero();
+    dJ1.setZero();
+    dJ2.setZero();
+    pinocchio::getFrameJacobian(model, data, k.j1, k.M1, kLWA, J1);
+    pinocchio::getFrameJacobian(model, data, k.j2, k.M2, kLWA, J2);
+    add_point_rate(model, data, k.j1, o1.translation(), 1.0, dJ1);
+    add_point_rate(model, data, k.j2, o2.translation(), 1.0, dJ2);
+    const Vector3d dp = o2.translation() - o1.translation();
+    const MatrixXd Jv = J2.topRows<3>() - J1.topRows<3>();
+    const MatrixXd dJv = dJ2.topRows<3>() - dJ1.topRows<3>();
+    const Vector3d v = Jv * dq;
+    if (k.distance) {
+      const double dist = dp.norm();
+      const Vector3d u = dp / dist;
+      const Vector3d du = (v - u * u.dot(v)) / dist;
+      W.row(k.row).noalias() = -((du.transpose() * Jv + u.transpose() * dJv) * L);
+      continue;
+    }
+    const Matrix3d R1t = o1.rotation().transpose();
+    const Vector3d w1 = R1t * (J1.bottomRows<3>() * dq);
+    const Vector3d d = R1t * dp;
+    const Vector3d d_dot = R1t * v - w1.cross(d);
+    const MatrixXd Bw = R1t * J1.bottomRows<3>();
+    lin.noalias() = -skew(w1) * (R1t * Jv);
+    lin.noalias() += R1t * dJv;
+    lin.noalias() += skew(d_dot) * Bw;
+    lin.noalias() += skew(d) * (R1t * dJ1.bottomRows<3>() - skew(w1) * Bw);
+    const MatrixXd C = R1t * (J2.bottomRows<3>() - J1.bottomRows<3>());
+    const Vector3d w = C * dq;
+    ang.noalias() = -skew(w1) * C;
+    ang.noalias() += R1t * (dJ2.bottomRows<3>() - dJ1.bottomRows<3>());  // C_dot
+    const Matrix3d R = R1t * o2.rotation();
+    const Index nt = k.T.rows();
+    for (Index i = 0; i < nt; ++i) W.row(k.row + i).noalias() = (k.T.row(i) * lin) * L;
+    for (Index i = 0; i < k.N.rows(); ++i) {
+      const Vector3d n = k.N.row(i).transpose();
+      const Vector3d S = R * k.B.row(i).transpose();
+      const Vector3d S_dot = w.cross(S);
+      W.row(k.row + nt + i).noalias() =
+          (S_dot.cross(n).transpose() * C + S.cross(n).transpose() * ang) * L;
+    }
+  }
+  for (const Coupling &c : couplings) {
+    W.row(c.row).setZero();
+    if (c.iv2 < 0) continue;
+    const double x = q[c.iq2] - c.offset2;
+    W.row(c.row).noalias() = -(polyval(c.ddc, x) * dq[c.iv2]) * L.row(c.iv2);
+  }
+}
+
 // The rows as the kernel computes them, on its own data (the tests compare them with the
 // Python rows); a vector of another size is refused (it would be read past its end).
 bp::tuple closure_rows(ChainKernel &kernel, const VectorXd &q) {

@@ -15,7 +15,7 @@ from ..model.tracking import NEAR_SINGULAR, _block, start_of
 from .rows import rows_spec
 from .threads import kernel_threads
 
-__all__ = ["covered", "eligible", "kernel_of", "mode_rows", "start_q", "threaded"]
+__all__ = ["eligible", "kernel_of", "mode_rows", "start_q", "threaded"]
 
 
 def eligible(chain: ClosedChain) -> bool:
@@ -26,16 +26,6 @@ def eligible(chain: ClosedChain) -> bool:
     """
     return (chain.nc > 0 and chain._idle is None
             and not chain._count_pending and chain.nc >= len(chain.idx_u))
-
-
-def covered(chain: ClosedChain) -> bool:
-    """A chain whose joint-space model the kernel computes: :func:`eligible`, points and welds.
-
-    The rates of the closure rows (L_dot), which the joint-space model and forward dynamics by
-    ``method="noc"`` need, are computed for point and weld closures only; forward dynamics by
-    the rnea bias (``method="fast"``) runs on every :func:`eligible` chain.
-    """
-    return eligible(chain) and all(c.kind in ("point", "frame") for c in chain.closures)
 
 
 def mode_rows(chain: ClosedChain) -> np.ndarray:

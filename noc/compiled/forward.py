@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import NocError
 from ..model.chain import ClosedChain
-from .chains import covered, eligible, kernel_of, start_q, threaded
+from .chains import eligible, kernel_of, start_q, threaded
 from .inverse import closed_configuration, closed_configurations
 from .loader import loaded_kernel
 
@@ -34,8 +34,7 @@ def _run(chain: ClosedChain, op: int, qa: list[np.ndarray] | np.ndarray,
          guess: np.ndarray | None, single: bool) -> np.ndarray | None:
     """The kernel's rows (N, width) for operation ``op``, or None for the Python path."""
     module = loaded_kernel()
-    # forward dynamics by the rnea bias needs no rates of the closure rows: every kind
-    if module is None or not (eligible(chain) if op == FORWARD_FAST else covered(chain)) or (
+    if module is None or not eligible(chain) or (
             guess is not None and guess.ndim != 1):
         return None
     kernel = kernel_of(module, chain)

@@ -23,7 +23,7 @@ import pinocchio as pin
 
 from ..errors import NocError
 from ..model.chain import ClosedChain
-from .chains import covered, eligible, kernel_of, start_q
+from .chains import eligible, kernel_of, start_q
 from .forward import FORWARD_FAST, FORWARD_NOC, JOINT_SPACE, joint_space_arrays
 from .inverse import FLOAT64
 from .loader import loaded_kernel
@@ -52,14 +52,13 @@ def _closed_q(chain: ClosedChain, qa: np.ndarray) -> np.ndarray:
 
 
 def _lean(chain: object, qa: object, v1: object, v2: object, q_guess: object,
-          forward: bool, closed: Callable, tracked: Callable) -> object:
+          closed: Callable, tracked: Callable) -> object:
     """One plain sample by the kernel, or None.
 
     ``closed(kernel, q)`` at the closed form's q, or ``tracked(kernel, start)`` from the closed
     start of ``q_guess`` (or the reference), for plain inputs (qa and the vectors v1 and v2;
     a call of two vectors passes its second one twice) on a chain the kernel covers
-    (``forward``: :func:`covered`, else :func:`eligible`); None otherwise, or if the kernel
-    hands the sample back.
+    (:func:`eligible`); None otherwise, or if the kernel hands the sample back.
     """
     if not isinstance(chain, ClosedChain):
         return None
@@ -73,7 +72,7 @@ def _lean(chain: object, qa: object, v1: object, v2: object, q_guess: object,
             and all(map(math.isfinite, q_guess.tolist()))):  # type: ignore[attr-defined]
         return None
     module = loaded_kernel()
-    if module is None or not (covered(chain) if forward else eligible(chain)):
+    if module is None or not eligible(chain):
         return None
     kernel = kernel_of(module, chain)
     try:
@@ -91,7 +90,7 @@ def inverse_lean(chain: object, qa: object, dqa: object, ddqa: object,
     Raises:
         InvalidChain, KernelUnavailable: as :func:`noc.compiled.loader.loaded_kernel`.
     """
-    return _lean(chain, qa, dqa, ddqa, q_guess, False,
+    return _lean(chain, qa, dqa, ddqa, q_guess,
                  lambda k, q: k.inverse_lean(q, dqa, ddqa, chain._accepted),  # type: ignore
                  lambda k, s: k.inverse_from(s, qa, dqa, ddqa, True))  # type: ignore
 
@@ -112,7 +111,7 @@ def inverse_noc_lean(chain: object, qa: object, dqa: object, ddqa: object,
                 kernel.literal = False  # type: ignore[attr-defined]
         return run
 
-    return _lean(chain, qa, dqa, ddqa, q_guess, False,
+    return _lean(chain, qa, dqa, ddqa, q_guess,
                  literal(lambda k, q: k.inverse_lean(q, dqa, ddqa, chain._accepted)),  # type: ignore
                  literal(lambda k, s: k.inverse_from(s, qa, dqa, ddqa, True)))  # type: ignore
 
@@ -127,7 +126,7 @@ def forward_lean(chain: object, qa: object, dqa: object, tau_a: object, q_guess:
         InvalidChain, KernelUnavailable: as :func:`noc.compiled.loader.loaded_kernel`.
     """
     op = FORWARD_FAST if method == "fast" else FORWARD_NOC
-    return _lean(chain, qa, dqa, tau_a, q_guess, method != "fast",
+    return _lean(chain, qa, dqa, tau_a, q_guess,
                  lambda k, q: k.dynamics_closed(op, q, dqa, tau_a, chain._accepted),  # type: ignore
                  lambda k, s: k.dynamics_from(op, s, qa, dqa, tau_a, True))  # type: ignore
 
@@ -142,7 +141,7 @@ def joint_space_lean(chain: object, qa: object, dqa: object, q_guess: object
     Raises:
         InvalidChain, KernelUnavailable: as :func:`noc.compiled.loader.loaded_kernel`.
     """
-    out = _lean(chain, qa, dqa, dqa, q_guess, True,
+    out = _lean(chain, qa, dqa, dqa, q_guess,
                 lambda k, q: k.dynamics_closed(JOINT_SPACE, q, dqa, dqa,  # type: ignore
                                                chain._accepted),  # type: ignore[attr-defined]
                 lambda k, s: k.dynamics_from(JOINT_SPACE, s, qa, dqa, dqa, True))  # type: ignore

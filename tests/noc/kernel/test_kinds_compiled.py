@@ -12,7 +12,8 @@ import fourbar  # tests/ is on the path (tests/conftest.py)
 import numpy as np
 import pinocchio as pin
 import pytest
-from both_paths import both, close, inverse_both, needs_kernel, spied_forward
+from both_paths import (both, close, inverse_both, needs_kernel, spied_forward,
+                        spied_joint_space)
 from kind_chains import NAMES, NEW, kind_chain, samples, tc
 
 import noc
@@ -42,25 +43,47 @@ def test_one_sample_is_the_python_result(monkeypatch, named, guessed):
     assert close(py, cc), (name, py, cc)
 
 
+@pytest.mark.parametrize("method", ["fast", "noc"])
 @pytest.mark.parametrize("guessed", [False, True])
-def test_forward_dynamics_is_the_python_result(monkeypatch, named, guessed):
-    """method "fast" on every kind (the rnea bias: no rates of the rows); method "noc" needs
-    the rows' rates, compiled for points and welds only: the Python path, alike."""
+def test_forward_dynamics_is_the_python_result(monkeypatch, named, guessed, method):
+    """Both methods on every kind: "fast" by the rnea bias, "noc" by the joint-space model,
+    which needs the rates of the rows (L_dot: cpp/rows_kinds.cpp's rates_kinds)."""
     name, chain = named
     qa, dqa, ddqa = samples(name)
     kw = {"q_guess": chain.q_reference} if guessed else {}
     monkeypatch.setenv("NOC_KERNEL", "python")
     tau = noc.inverse_dynamics(chain, qa, dqa, ddqa, **kw)
     for sample in ((qa[-1], dqa[-1], tau[-1]), (qa, dqa, tau)):
-        py, cc = both(monkeypatch, noc.forward_dynamics, spied_forward, chain, *sample, **kw)
+        py, cc = both(monkeypatch, noc.forward_dynamics, spied_forward, chain, *sample,
+                      method=method, **kw)
         assert close(py, cc), (name, np.abs(py - cc).max())
         assert close(np.reshape(ddqa, (-1, chain.na))[-len(np.atleast_2d(py)):],
                      np.atleast_2d(py), 1e-9)  # the independent route: it inverts tau_a
-    if not all(c.kind in ("point", "frame") for c in chain.closures):
-        monkeypatch.setenv("NOC_KERNEL", "compiled")
-        calls = spied_forward(monkeypatch)
-        noc.forward_dynamics(chain, qa[-1], dqa[-1], tau[-1], method="noc", **kw)
-        assert calls == [False]
+
+
+@pytest.mark.parametrize("guessed", [False, True])
+def test_the_joint_space_model_is_the_python_result(monkeypatch, named, guessed):
+    """I, C, tau_g on every kind, both paths to 1e-10; independently, I ddqa + C dqa - tau_g
+    is the inverse dynamics' tau_a (which the rnea gives, with no L_dot) to 1e-9."""
+    name, chain = named
+    qa, dqa, ddqa = samples(name)
+    kw = {"q_guess": chain.q_reference} if guessed else {}
+    monkeypatch.setenv("NOC_KERNEL", "python")
+    tau = noc.inverse_dynamics(chain, qa, dqa, ddqa, **kw)
+    for k in (slice(-1, None), slice(None)):
+        single = k.start == -1
+        args = (qa[-1], dqa[-1]) if single else (qa, dqa)
+        py, cc = both(monkeypatch, noc.joint_space_model, spied_joint_space, chain, *args,
+                      **kw)
+        for field in ("I", "C", "tau_g"):
+            a, b = np.asarray(getattr(py, field)), np.asarray(getattr(cc, field))
+            assert close(a, b), (name, field, np.abs(a - b).max())
+        I, C, g = (np.reshape(getattr(cc, f), s) for f, s in
+                   (("I", (-1, chain.na, chain.na)), ("C", (-1, chain.na, chain.na)),
+                    ("tau_g", (-1, chain.na))))
+        v, a = np.reshape(dqa[k], (-1, chain.na)), np.reshape(ddqa[k], (-1, chain.na))
+        rebuilt = np.einsum("nij,nj->ni", I, a) + np.einsum("nij,nj->ni", C, v) - g
+        assert close(np.reshape(tau[k], (-1, chain.na)), rebuilt, 1e-9), name
 
 
 def test_a_motion_is_the_python_result(monkeypatch, named):
