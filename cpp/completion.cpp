@@ -10,6 +10,7 @@ namespace noc_kernel {
 // The closure residual and Phi at q into r, P: one computeJointJacobians.
 void ChainKernel::evaluate(const VectorXd &q, VectorXd &r, MatrixXd &P) {
   pinocchio::computeJointJacobians(model, data, q);
+  q_data_ = q;  // the pass that world_motion (passes.cpp) reuses
   rows.evaluate(model, data, q, r, P);
 }
 

@@ -43,8 +43,9 @@ void ChainKernel::factor() {
   have_x_ = true;
 }
 
-// dq = L dqa and ddq = L ddqa + (the drift term) at the factored q_: one
-// forwardKinematics(q_, dq_, [ddqa; 0]) and the closures' acceleration errors there.
+// dq = L dqa and ddq = L ddqa + (the drift term) at the factored q_: the kinematics at
+// (q_, dq_, [ddqa; 0]) (world_motion from the closure pass, or one forwardKinematics) and the
+// closures' acceleration errors there.
 void ChainKernel::rates(const CRef &dqa, const CRef &ddqa) {
   dq_.setZero();
   for (Index i = 0; i < na_; ++i) dq_[ia_[static_cast<size_t>(i)]] = dqa[i];
@@ -53,7 +54,10 @@ void ChainKernel::rates(const CRef &dqa, const CRef &ddqa) {
   for (Index j = 0; j < nu_; ++j) dq_[iu_[static_cast<size_t>(j)]] = -wu_[j];
   ddq_.setZero();
   for (Index i = 0; i < na_; ++i) ddq_[ia_[static_cast<size_t>(i)]] = ddqa[i];
-  pinocchio::forwardKinematics(model, data, q_, dq_, ddq_);
+  if (world_)
+    world_motion(dq_, ddq_);  // passes.cpp
+  else
+    pinocchio::forwardKinematics(model, data, q_, dq_, ddq_);
   rows.acceleration(model, data, q_, dq_, ddq_, e_);
   wu_.noalias() = inv_ * e_;
   for (Index j = 0; j < nu_; ++j) ddq_[iu_[static_cast<size_t>(j)]] = -wu_[j];
@@ -63,8 +67,10 @@ void ChainKernel::rates(const CRef &dqa, const CRef &ddqa) {
 void ChainKernel::inverse_at(const CRef &dqa, const CRef &ddqa, Eigen::Ref<VectorXd> tau) {
   factor();
   rates(dqa, ddqa);
-  const VectorXd &tree =  // method noc (noc_method.cpp) or fast
-      literal_ ? literal_tree() : pinocchio::rnea(model, data, q_, dq_, ddq_);
+  const VectorXd &tree =  // method noc (noc_method.cpp) or fast (passes.cpp, or rnea)
+      literal_ ? literal_tree()
+      : world_ ? world_tree(ddq_)
+               : pinocchio::rnea(model, data, q_, dq_, ddq_);
   project(tree, tau);
 }
 

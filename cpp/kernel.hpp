@@ -10,7 +10,8 @@
 // residual, Phi, acceleration), completion.cpp (Newton and the tracking of
 // noc.model.tracking), inverse.cpp (the complement and inverse dynamics), blocks.cpp (Phi_u
 // by independent blocks), forward.cpp (forward dynamics, the joint-space model), hybrid.cpp
-// (idle coordinates, redundant actuation), noc_method.cpp (eq. 30), regressor.cpp, lean.cpp
+// (idle coordinates, redundant actuation), passes.cpp (one kinematic pass for the inverse
+// dynamics), noc_method.cpp (eq. 30), regressor.cpp, lean.cpp
 // (the lean one-sample entry), threads.hpp (batches on threads), module.cpp (the
 // Boost.Python bindings). Further algorithms add their own .cpp file, their members in their
 // own section of ChainKernel below, and their .def lines in module.cpp.
@@ -317,6 +318,19 @@ struct ChainKernel {
   // noc.compiled.threads sets it from NOC_KERNEL_THREADS); last_threads_: what the last
   // such batch used.
   int threads_ = 1, last_threads_ = 1;
+
+  // --- one kinematic pass for the inverse dynamics (passes.cpp) ---
+  // world_: every joint's motion subspace is constant in its own frame (no bias term), so
+  // that rates() and inverse_at() take the twists, accelerations and joint forces from the
+  // closure pass's world Jacobian (world_motion, world_tree) instead of forwardKinematics and
+  // rnea. q_data_: the q of data.J and data.oMi (evaluate() sets it; empty: unknown).
+  void setup_world();
+  void jacobians_at_q();                                     // data.J, data.oMi at q_
+  void world_motion(const VectorXd &dq, const VectorXd &ddq);  // ov_, oa_, data.v, data.a
+  const VectorXd &world_tree(const VectorXd &ddq);           // rnea(q_, dq_, ddq)
+  bool world_ = false, world_ok_ = false;  // in use; allowed by the joints
+  MatrixXd ov_, oa_, inc_, of_;  // (6, njoints): twists, accelerations, ov x J dq, forces
+  VectorXd tree_w_, q_data_;
 
   // --- the lean one-sample entries (lean.cpp, by the packaging and speed work) ---
   // One sample at a closed form's q (nq,) that Python did not check: sizes and finiteness

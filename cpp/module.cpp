@@ -29,6 +29,7 @@ ChainKernel::ChainKernel(bp::object model_, const bp::tuple &rows_, const Vector
   wc_.resize(nc_); wu_.resize(nu_);
   if (nc_ == nu_) lu_ = Eigen::PartialPivLU<MatrixXd>(nu_);
   setup_blocks();
+  setup_world();
 }
 
 namespace {
@@ -91,6 +92,13 @@ BOOST_PYTHON_MODULE(_kernel) {
                      "the threads of a batch of independent samples (NOC_KERNEL_THREADS)")
       .def_readonly("last_threads", &ChainKernel::last_threads_,
                     "the threads the last batch of independent samples used");
+
+  // --- one kinematic pass (passes.cpp) ---
+  kernel.add_property(
+      "world", +[](const ChainKernel &k) { return k.world_; },
+      +[](ChainKernel &k, bool on) { k.world_ = on && k.world_ok_; },
+      "whether the inverse dynamics reuses the closure pass (passes.cpp); settable to False "
+      "(forwardKinematics and rnea, for the tests), True only where every joint allows it");
 
   // --- the lean one-sample entries (lean.cpp) ---
   kernel.def("inverse_lean", &ChainKernel::inverse_lean);

@@ -256,6 +256,7 @@ bp::tuple closure_rows(ChainKernel &kernel, const VectorXd &q) {
   VectorXd r(kernel.rows.size());
   MatrixXd P(kernel.rows.size(), model.nv);
   pinocchio::computeJointJacobians(model, kernel.data, q);
+  kernel.q_data_.resize(0);  // the kernel's data is no longer its closure pass's
   kernel.rows.evaluate(model, kernel.data, q, r, P);
   return bp::make_tuple(r, P);
 }
@@ -267,6 +268,7 @@ VectorXd closure_accelerations(ChainKernel &kernel, const VectorXd &q, const Vec
     throw std::invalid_argument("q, dq, ddq must have shapes (nq,), (nv,), (nv,)");
   VectorXd e(kernel.rows.size());
   pinocchio::forwardKinematics(model, kernel.data, q, dq, ddq);
+  kernel.q_data_.resize(0);
   kernel.rows.acceleration(model, kernel.data, q, dq, ddq, e);
   return e;
 }

@@ -1,0 +1,113 @@
+// One kinematic pass instead of three for the inverse dynamics of ChainKernel (issue 26,
+// speed): the velocities, the accelerations and the joint forces from the world Jacobian
+// columns of the closure pass (computeJointJacobians at q_), in place of forwardKinematics(q,
+// dq, ddq) and rnea(q, dq, ddq), which each recompute every joint's placement.
+//
+// In the world frame {0}, a column of data.J is a joint's motion subspace S carried by its
+// body, oMi S. Where S is constant in the joint's own frame and the joint has no bias
+// acceleration c (the joints of kWorldJoints), the column moves with the body's twist:
+// d/dt (oMi S) = ov_i x (oMi S). Then, down the tree (a parent before its children),
+//   ov_i = ov_parent + J_i dq_i,
+//   oa_i = oa_parent + J_i ddq_i + ov_i x (J_i dq_i)   (the spatial acceleration d/dt ov_i),
+// and up the tree, with oI_i the body's inertia in {0} and g the gravity,
+//   of_i = oI_i (oa_i - g) + ov_i x* (oI_i ov_i) + the children's of,
+//   tau_i = J_i^T of_i + armature_i ddq_i,
+// which is rnea's tau in {0}. The local data.v[i] = oMi^-1 ov_i and data.a[i] = oMi^-1 oa_i
+// are what forwardKinematics(q, dq, ddq) leaves, for the closures' acceleration rows.
+// A model with any other joint (planar, composite, mimic, helical, spherical ZYX, ...) keeps
+// forwardKinematics and rnea (world_ false).
+#include "kernel.hpp"
+
+#include <pinocchio/algorithm/jacobian.hpp>
+
+#include <set>
+
+namespace noc_kernel {
+
+namespace {
+
+// The joints whose motion subspace is constant in their own frame, with no bias term.
+const std::set<std::string> kWorldJoints = {
+    "JointModelRX",         "JointModelRY",         "JointModelRZ",
+    "JointModelRevoluteUnaligned",                  "JointModelRUBX",
+    "JointModelRUBY",       "JointModelRUBZ",       "JointModelRevoluteUnboundedUnaligned",
+    "JointModelPX",         "JointModelPY",         "JointModelPZ",
+    "JointModelPrismaticUnaligned",                 "JointModelSpherical",
+    "JointModelFreeFlyer",  "JointModelTranslation"};
+
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+
+// m x n for twists [linear; angular].
+inline Vector6d cross_motion(const Vector6d &m, const Vector6d &n) {
+  Vector6d out;
+  out.head<3>() = m.tail<3>().cross(n.head<3>()) + m.head<3>().cross(n.tail<3>());
+  out.tail<3>() = m.tail<3>().cross(n.tail<3>());
+  return out;
+}
+
+}  // namespace
+
+void ChainKernel::setup_world() {
+  world_ok_ = model.njoints > 1;
+  for (int i = 1; i < model.njoints; ++i)
+    if (!kWorldJoints.count(model.joints[static_cast<size_t>(i)].shortname()))
+      world_ok_ = false;
+  world_ = world_ok_;
+  ov_.setZero(6, model.njoints);
+  oa_.setZero(6, model.njoints);
+  inc_.setZero(6, model.njoints);
+  of_.setZero(6, model.njoints);
+  tree_w_.setZero(nv_);
+  q_data_.resize(0);
+}
+
+// data.J and data.oMi at q_: the closure pass's, unless another q was evaluated since.
+void ChainKernel::jacobians_at_q() {
+  if (q_data_.size() == q_.size() && q_data_ == q_) return;
+  pinocchio::computeJointJacobians(model, data, q_);
+  q_data_ = q_;
+}
+
+// ov_, inc_, oa_ and data.v, data.a at (q_, dq, ddq); data.J at q_.
+void ChainKernel::world_motion(const VectorXd &dq, const VectorXd &ddq) {
+  jacobians_at_q();
+  for (int i = 1; i < model.njoints; ++i) {
+    const auto p = static_cast<Index>(model.parents[static_cast<size_t>(i)]);
+    const int iv = model.idx_vs[static_cast<size_t>(i)], n = model.nvs[static_cast<size_t>(i)];
+    const auto J = data.J.middleCols(iv, n);
+    const Vector6d vj = J * dq.segment(iv, n);
+    ov_.col(i) = ov_.col(p) + vj;
+    inc_.col(i) = cross_motion(ov_.col(i), vj);
+    oa_.col(i) = oa_.col(p) + inc_.col(i);
+    oa_.col(i).noalias() += J * ddq.segment(iv, n);
+    const SE3 &oMi = data.oMi[static_cast<size_t>(i)];
+    data.v[static_cast<size_t>(i)] = oMi.actInv(pinocchio::Motion(Vector6d(ov_.col(i))));
+    data.a[static_cast<size_t>(i)] = oMi.actInv(pinocchio::Motion(Vector6d(oa_.col(i))));
+  }
+}
+
+// rnea(q_, dq_, ddq) by the world pass, after world_motion(dq_, .) (ov_, inc_ kept).
+const VectorXd &ChainKernel::world_tree(const VectorXd &ddq) {
+  const pinocchio::Motion &g = model.gravity;
+  for (int i = 1; i < model.njoints; ++i) {
+    const auto p = static_cast<Index>(model.parents[static_cast<size_t>(i)]);
+    const int iv = model.idx_vs[static_cast<size_t>(i)], n = model.nvs[static_cast<size_t>(i)];
+    oa_.col(i) = oa_.col(p) + inc_.col(i);
+    oa_.col(i).noalias() += data.J.middleCols(iv, n) * ddq.segment(iv, n);
+    const pinocchio::Inertia oI =
+        data.oMi[static_cast<size_t>(i)].act(model.inertias[static_cast<size_t>(i)]);
+    const pinocchio::Motion v(Vector6d(ov_.col(i)));
+    const pinocchio::Motion a(Vector6d(oa_.col(i)));
+    of_.col(i) = (oI * (a - g)).toVector() + oI.vxiv(v).toVector();
+  }
+  for (int i = model.njoints - 1; i >= 1; --i) {
+    const auto p = static_cast<Index>(model.parents[static_cast<size_t>(i)]);
+    const int iv = model.idx_vs[static_cast<size_t>(i)], n = model.nvs[static_cast<size_t>(i)];
+    tree_w_.segment(iv, n).noalias() = data.J.middleCols(iv, n).transpose() * of_.col(i);
+    if (p > 0) of_.col(p) += of_.col(i);
+  }
+  tree_w_.array() += model.armature.array() * ddq.array();
+  return tree_w_;
+}
+
+}  // namespace noc_kernel
