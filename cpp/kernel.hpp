@@ -333,10 +333,14 @@ struct ChainKernel {
   VectorXd tree_w_, q_data_;
 
   // --- the lean one-sample entries (lean.cpp, by the packaging and speed work) ---
-  // One sample at a closed form's q (nq,) that Python did not check: sizes and finiteness
-  // checked here, a residual above ``accepted`` handed back. tau_a (na,).
+  // One sample at a closed form's q (nq,) that Python did not check: sizes, finiteness and
+  // (on a manifold) normalisation checked here (lean_q), a residual above ``accepted``
+  // handed back. inverse_lean: tau_a (na,); dynamics_lean: dynamics_closed's row.
+  VectorXd lean_q(const VectorXd &q) const;
   VectorXd inverse_lean(const VectorXd &q, const VectorXd &dqa, const VectorXd &ddqa,
                         double accepted);
+  VectorXd dynamics_lean(int op, const VectorXd &q, const VectorXd &dqa, const VectorXd &tau,
+                         double accepted);
 };
 
 }  // namespace noc_kernel

@@ -101,5 +101,6 @@ BOOST_PYTHON_MODULE(_kernel) {
       "(forwardKinematics and rnea, for the tests), True only where every joint allows it");
 
   // --- the lean one-sample entries (lean.cpp) ---
-  kernel.def("inverse_lean", &ChainKernel::inverse_lean);
+  kernel.def("inverse_lean", &ChainKernel::inverse_lean)
+      .def("dynamics_lean", &ChainKernel::dynamics_lean);
 }

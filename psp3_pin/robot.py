@@ -116,10 +116,7 @@ class Psp3:
         if pose_batch(par, a1, out, work, True) >= 0:
             return self.configuration(a, cut)
         if cut == "floating":
-            quat = pin.Quaternion(out[0, 3:12].reshape(3, 3))
-            quat.normalize()
-            coeffs = quat.coeffs()
-            buf[21:25] = -coeffs if coeffs[3] < 0.0 else coeffs
+            buf[21:25] = _quaternion(out[0, 3:12].tolist())
         return buf[self._gather(cut)]
 
     def _complete_batch(self, a: np.ndarray, cut: str) -> np.ndarray | None:
@@ -292,6 +289,37 @@ class Psp3:
 
     def __repr__(self) -> str:
         return f"Psp3({self.params!r})"
+
+
+def _quaternion(m: list[float]) -> tuple[float, float, float, float]:
+    """The unit quaternion (x, y, z, w), w >= 0, of one rotation matrix given row by row (9).
+
+    :func:`_quaternions` for one matrix in scalar arithmetic (one sample's closed form runs
+    at every generic noc call; the numpy and Eigen routes cost more than the arithmetic).
+    """
+    m00, m01, m02, m10, m11, m12, m20, m21, m22 = m
+    trace = m00 + m11 + m22
+    if trace > 0.0:
+        t = math.sqrt(trace + 1.0)
+        h = 0.5 / t
+        x, y, z, w = (m21 - m12) * h, (m02 - m20) * h, (m10 - m01) * h, 0.5 * t
+    else:  # from the largest diagonal entry
+        M = ((m00, m01, m02), (m10, m11, m12), (m20, m21, m22))
+        i = 1 if m11 > m00 else 0
+        i = 2 if m22 > M[i][i] else i
+        j, k = (i + 1) % 3, (i + 2) % 3
+        t = math.sqrt(M[i][i] - M[j][j] - M[k][k] + 1.0)
+        v = [0.0, 0.0, 0.0]
+        v[i] = 0.5 * t
+        h = 0.5 / t
+        w = (M[k][j] - M[j][k]) * h
+        v[j] = (M[j][i] + M[i][j]) * h
+        v[k] = (M[k][i] + M[i][k]) * h
+        x, y, z = v
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if w < 0.0:
+        n = -n
+    return x / n, y / n, z / n, w / n
 
 
 def _quaternions(rotation: np.ndarray) -> np.ndarray:

@@ -10,7 +10,8 @@ Python path would refuse or warn about (a vector that is not finite gives a resu
 not: handed back). Every other input, chain or outcome gives None, and the caller then
 validates in full and runs the batch entries of :mod:`noc.compiled.inverse` and
 :mod:`noc.compiled.forward` or the Python path, which give the same errors and warnings.
-Each call is independent (nothing of the previous sample is reused).
+Each call is independent: nothing of the previous sample is reused, only the chain's kernel
+and its sizes, kept on the chain per ``chain.model`` (:func:`_plan`).
 """
 
 from __future__ import annotations
@@ -19,7 +20,6 @@ import math
 from collections.abc import Callable
 
 import numpy as np
-import pinocchio as pin
 
 from ..errors import NocError
 from ..model.chain import ClosedChain
@@ -30,56 +30,62 @@ from .loader import loaded_kernel
 
 __all__ = ["forward_lean", "inverse_lean", "inverse_noc_lean", "joint_space_lean"]
 
-def plain(v: object, n: int) -> bool:
-    """Whether v is a native float64 ndarray of shape (n,): the inputs the lean entries take."""
-    return type(v) is np.ndarray and v.dtype is FLOAT64 and v.shape == (n,)
+def _plan(chain: ClosedChain) -> tuple | None:
+    """(model, kernel, (na,), (nq,), KernelFallback) of a chain the kernel covers, or None.
 
-
-def _closed_q(chain: ClosedChain, qa: np.ndarray) -> np.ndarray:
-    """The chain's closed form q (nq,) at qa (na,), normalised on a manifold.
-
-    ``ClosedChain._closed_form``'s checks (and its errors, NocError) where the result is not
-    a float64 array, or is off the manifold.
+    Kept on the chain per ``chain.model`` once :func:`eligible` holds (it then holds for good:
+    the mobility has been counted), so that the next lean calls look it up.
     """
-    q = chain.completion(qa)  # type: ignore[misc]
-    if type(q) is not np.ndarray or q.dtype is not FLOAT64:
-        q = chain._closed_form(qa)  # its checks and errors
-    if not chain._flat:  # ClosedChain._closed_form's test, then normalised
-        if q.shape != (chain.model.nq,) or not pin.isNormalized(chain.model, q, 1e-10):
-            q = chain._closed_form(qa)  # its checks and errors
-        q = pin.normalize(chain.model, q)
-    return q
+    module = loaded_kernel()
+    if module is None or not eligible(chain):
+        return None
+    plan = (chain.model, kernel_of(module, chain), (len(chain.idx_a),), (chain.model.nq,),
+            module.KernelFallback)  # type: ignore[attr-defined]
+    chain.__dict__["_lean_plan"] = plan
+    return plan
 
 
 def _lean(chain: object, qa: object, v1: object, v2: object, q_guess: object,
           closed: Callable, tracked: Callable) -> object:
     """One plain sample by the kernel, or None.
 
-    ``closed(kernel, q)`` at the closed form's q, or ``tracked(kernel, start)`` from the closed
-    start of ``q_guess`` (or the reference), for plain inputs (qa and the vectors v1 and v2;
-    a call of two vectors passes its second one twice) on a chain the kernel covers
-    (:func:`eligible`); None otherwise, or if the kernel hands the sample back.
+    ``closed(kernel, q)`` at the closed form's q (checked and normalised by the kernel's
+    ``lean_q``), or ``tracked(kernel, start)`` from the closed start of ``q_guess`` (or the
+    reference), for plain inputs (qa and the vectors v1 and v2 native float64 arrays of shape
+    (na,), qa finite; a call of two vectors passes its second one twice) on a chain the
+    kernel covers (:func:`eligible`); None otherwise, or if the kernel hands the sample back.
     """
-    if not isinstance(chain, ClosedChain):
+    plan = getattr(chain, "__dict__", {}).get("_lean_plan")
+    if plan is not None and plan[0] is not chain.model:  # type: ignore[attr-defined]
+        plan = None  # a new model: a new kernel
+    if plan is None and not isinstance(chain, ClosedChain):
         return None
-    na = len(chain.idx_a)
-    if not (plain(qa, na) and plain(v1, na) and plain(v2, na)
-            and all(map(math.isfinite, qa.tolist()))):  # type: ignore[attr-defined]
+    na = plan[2] if plan is not None else (len(chain.idx_a),)  # type: ignore[attr-defined]
+    if not (type(qa) is np.ndarray and qa.dtype is FLOAT64 and qa.shape == na
+            and type(v1) is np.ndarray and v1.dtype is FLOAT64 and v1.shape == na
+            and type(v2) is np.ndarray and v2.dtype is FLOAT64 and v2.shape == na
+            and all(map(math.isfinite, qa.tolist()))):
         return None
-    closed_form = q_guess is None and chain.completion is not None
-    if not closed_form and q_guess is not None and not (
-            plain(q_guess, chain.model.nq)
-            and all(map(math.isfinite, q_guess.tolist()))):  # type: ignore[attr-defined]
+    if loaded_kernel() is None:  # NOC_KERNEL=python, or no kernel
         return None
-    module = loaded_kernel()
-    if module is None or not eligible(chain):
-        return None
-    kernel = kernel_of(module, chain)
+    if plan is None:
+        plan = _plan(chain)  # type: ignore[arg-type]
+        if plan is None:
+            return None
+    _, kernel, _, nq, fallback = plan
+    completion = chain.completion  # type: ignore[attr-defined]
     try:
-        if closed_form:
-            return closed(kernel, _closed_q(chain, qa))  # type: ignore[arg-type]
+        if q_guess is None and completion is not None:
+            q = completion(qa)
+            if type(q) is not np.ndarray or q.dtype is not FLOAT64:
+                q = chain._closed_form(qa)  # type: ignore[attr-defined]  # its checks, errors
+            return closed(kernel, q)
+        if q_guess is not None and not (
+                type(q_guess) is np.ndarray and q_guess.dtype is FLOAT64
+                and q_guess.shape == nq and all(map(math.isfinite, q_guess.tolist()))):
+            return None
         return tracked(kernel, start_q(chain, kernel, q_guess))  # type: ignore[arg-type]
-    except (NocError, module.KernelFallback):  # type: ignore[attr-defined]
+    except (NocError, fallback):
         return None
 
 
@@ -127,7 +133,7 @@ def forward_lean(chain: object, qa: object, dqa: object, tau_a: object, q_guess:
     """
     op = FORWARD_FAST if method == "fast" else FORWARD_NOC
     return _lean(chain, qa, dqa, tau_a, q_guess,
-                 lambda k, q: k.dynamics_closed(op, q, dqa, tau_a, chain._accepted),  # type: ignore
+                 lambda k, q: k.dynamics_lean(op, q, dqa, tau_a, chain._accepted),  # type: ignore
                  lambda k, s: k.dynamics_from(op, s, qa, dqa, tau_a, True))  # type: ignore
 
 
@@ -142,7 +148,7 @@ def joint_space_lean(chain: object, qa: object, dqa: object, q_guess: object
         InvalidChain, KernelUnavailable: as :func:`noc.compiled.loader.loaded_kernel`.
     """
     out = _lean(chain, qa, dqa, dqa, q_guess,
-                lambda k, q: k.dynamics_closed(JOINT_SPACE, q, dqa, dqa,  # type: ignore
+                lambda k, q: k.dynamics_lean(JOINT_SPACE, q, dqa, dqa,  # type: ignore
                                                chain._accepted),  # type: ignore[attr-defined]
                 lambda k, s: k.dynamics_from(JOINT_SPACE, s, qa, dqa, dqa, True))  # type: ignore
     return None if out is None else joint_space_arrays(chain, out[None])  # type: ignore

@@ -161,7 +161,7 @@ def test_the_vectorised_closed_form_is_the_per_sample_one(cut):
 
 def test_the_vectorised_quaternions_are_eigens():
     """Both branches of the conversion (trace > 0, and each largest diagonal entry)."""
-    from psp3_pin.robot import _quaternions
+    from psp3_pin.robot import _quaternion, _quaternions
 
     rng = np.random.default_rng(7)
     R = np.array([pin.Quaternion(*rng.normal(size=4)).normalized().matrix()
@@ -173,6 +173,11 @@ def test_the_vectorised_quaternions_are_eigens():
         expected.append(-c if c[3] < 0.0 else c)
     assert (np.trace(R, axis1=1, axis2=2) <= 0.0).sum() > 50  # the second branch is run
     assert np.abs(_quaternions(R) - np.array(expected)).max() <= 4e-16
+    # one matrix in scalar arithmetic (the one-sample closed form): the same
+    one = np.array([_quaternion(M.reshape(-1).tolist()) for M in R])
+    assert np.abs(one - np.array(expected)).max() <= 4e-16
+    assert np.abs(one - _quaternions(R)).max() <= 2e-16
+    assert np.all(one[:, 3] >= 0.0)
 
 
 def test_the_vectorised_closed_form_declines_a_batch_that_fails():
