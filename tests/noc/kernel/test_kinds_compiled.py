@@ -12,8 +12,7 @@ import fourbar  # tests/ is on the path (tests/conftest.py)
 import numpy as np
 import pinocchio as pin
 import pytest
-from both_paths import (both, close, inverse_both, needs_kernel, spied_forward,
-                        spied_joint_space)
+from both_paths import both, close, inverse_both, needs_kernel, spied_forward, spied_joint_space
 from kind_chains import NAMES, NEW, kind_chain, samples, tc
 
 import noc
