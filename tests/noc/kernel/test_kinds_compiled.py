@@ -77,7 +77,7 @@ def test_the_joint_space_model_is_the_python_result(monkeypatch, named, guessed)
         for field in ("I", "C", "tau_g"):
             a, b = np.asarray(getattr(py, field)), np.asarray(getattr(cc, field))
             assert close(a, b), (name, field, np.abs(a - b).max())
-        I, C, g = (np.reshape(getattr(cc, f), s) for f, s in
+        I, C, g = (np.reshape(getattr(cc, f), s) for f, s in  # noqa: E741 (eq. 33)
                    (("I", (-1, chain.na, chain.na)), ("C", (-1, chain.na, chain.na)),
                     ("tau_g", (-1, chain.na))))
         v, a = np.reshape(dqa[k], (-1, chain.na)), np.reshape(ddqa[k], (-1, chain.na))
