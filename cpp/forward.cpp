@@ -98,7 +98,10 @@ void ChainKernel::joint_space_at(const VectorXd &dqa) {
   // L_dot: passive rows Y with Phi_u Y = -Phi_dot L in the local rows of P_: a point's or a
   // weld's the public rows' Phi_dot L turned by -R1^T per 3-row block (Phi L = 0 makes the
   // rotation's rate vanish), the other kinds' and the couplings' by rows.rates_kinds
-  pinocchio::computeJointJacobiansTimeVariation(model, data, q_, dq_);
+  if (world_)
+    world_rates(dq_);  // data.ov, data.dJ from the closure pass (passes.cpp)
+  else
+    pinocchio::computeJointJacobiansTimeVariation(model, data, q_, dq_);
   D_.resize(6, nv_);
   W_.resize(nc_, na_);
   auto rate = [&](pinocchio::JointIndex j1, const SE3 &M1, pinocchio::JointIndex j2,
@@ -125,13 +128,17 @@ void ChainKernel::joint_space_at(const VectorXd &dqa) {
   Ld_.setZero(nv_, na_);
   const MatrixXd Y = -(inv_ * W_);
   for (Index j = 0; j < nu_; ++j) Ld_.row(iu_[static_cast<size_t>(j)]) = Y.row(j);
-  mass();
-  M_.diagonal() -= model.armature;  // the bodies' mass matrix (see the file's notes)
-  inertia_of_mass();
-  const MatrixXd &Ct = pinocchio::computeCoriolisMatrix(model, data, q_, dq_);
-  C_.noalias() = L_.transpose() * (M_ * Ld_ + Ct * L_);
-  const VectorXd &g = pinocchio::computeGeneralizedGravity(model, data, q_);
-  g_.noalias() = -(L_.transpose() * g);
+  if (world_) {
+    joint_space_bodies();  // eq. 32 body by body (passes.cpp)
+  } else {
+    mass();
+    M_.diagonal() -= model.armature;  // the bodies' mass matrix (see the file's notes)
+    inertia_of_mass();
+    const MatrixXd &Ct = pinocchio::computeCoriolisMatrix(model, data, q_, dq_);
+    C_.noalias() = L_.transpose() * (M_ * Ld_ + Ct * L_);
+    const VectorXd &g = pinocchio::computeGeneralizedGravity(model, data, q_);
+    g_.noalias() = -(L_.transpose() * g);
+  }
   if (!I_.allFinite() || !C_.allFinite() || !g_.allFinite() || !dq_.allFinite())
     throw KernelFallback("a result overflows");
 }

@@ -240,7 +240,7 @@ struct ChainKernel {
                          const VectorXd &tau, bool first);
   MatrixXd dynamics_motion(int op, const VectorXd &q0, const MatrixXd &QA, const MatrixXd &DQA,
                            const MatrixXd &TAU, bool first);
-  MatrixXd L_, Ld_, M_, ML_, I_, C_, D_, W_;
+  MatrixXd L_, Ld_, M_, ML_, I_, C_, D_, W_;  // C_ (na, na); D_, W_ the rows' rates' work
   VectorXd g_, zero_, bias_;
   Eigen::LLT<MatrixXd> llt_;
 
@@ -328,8 +328,14 @@ struct ChainKernel {
   void jacobians_at_q();                                     // data.J, data.oMi at q_
   void world_motion(const VectorXd &dq, const VectorXd &ddq);  // ov_, oa_, data.v, data.a
   const VectorXd &world_tree(const VectorXd &ddq);           // rnea(q_, dq_, ddq)
+  // data.ov and data.dJ at (q_, dq) (computeJointJacobiansTimeVariation's), for L_dot
+  void world_rates(const VectorXd &dq);
+  // I_, C_, g_ of eq. 32 body by body from T_i = K_i L, T_i_dot = K_i_dot L + K_i L_dot at
+  // the centres of mass (noc.sample.bodies.BodyTerms.joint_space_model), after world_rates
+  void joint_space_bodies();
   bool world_ = false, world_ok_ = false;  // in use; allowed by the joints
   MatrixXd ov_, oa_, inc_, of_;  // (6, njoints): twists, accelerations, ov x J dq, forces
+  MatrixXd Tb_, Tdb_, MTb_, Gb_;  // (6, na): a body's T, T_dot, M T, M T_dot + Omega M T
   VectorXd tree_w_, q_data_;
 
   // --- the lean one-sample entries (lean.cpp, by the packaging and speed work) ---

@@ -14,11 +14,15 @@
 //   tau_i = J_i^T of_i + armature_i ddq_i,
 // which is rnea's tau in {0}. The local data.v[i] = oMi^-1 ov_i and data.a[i] = oMi^-1 oa_i
 // are what forwardKinematics(q, dq, ddq) leaves, for the closures' acceleration rows.
-// A model with any other joint (planar, composite, mimic, helical, spherical ZYX, ...) keeps
-// forwardKinematics and rnea (world_ false).
+// The joint-space model takes the same pass: data.ov and data.dJ = ov_i x J_i (what
+// computeJointJacobiansTimeVariation computes) for the closures' rates, and eq. 32 body by
+// body (joint_space_bodies) instead of crba, computeCoriolisMatrix and
+// computeGeneralizedGravity. A model with any other joint (planar, composite, mimic,
+// helical, spherical ZYX, ...) keeps Pinocchio's passes (world_ false).
 #include "kernel.hpp"
 
 #include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/spatial/skew.hpp>
 
 #include <set>
 
@@ -108,6 +112,78 @@ const VectorXd &ChainKernel::world_tree(const VectorXd &ddq) {
   }
   tree_w_.array() += model.armature.array() * ddq.array();
   return tree_w_;
+}
+
+// data.ov[i] = ov_i and the columns of data.dJ, d/dt (oMi S) = ov_i x (oMi S), at (q_, dq):
+// what computeJointJacobiansTimeVariation(q_, dq) leaves there for the closures' rates.
+void ChainKernel::world_rates(const VectorXd &dq) {
+  jacobians_at_q();
+  for (int i = 1; i < model.njoints; ++i) {
+    const auto p = static_cast<Index>(model.parents[static_cast<size_t>(i)]);
+    const int iv = model.idx_vs[static_cast<size_t>(i)], n = model.nvs[static_cast<size_t>(i)];
+    ov_.col(i) = ov_.col(p);
+    ov_.col(i).noalias() += data.J.middleCols(iv, n) * dq.segment(iv, n);
+    data.ov[static_cast<size_t>(i)] = pinocchio::Motion(Vector6d(ov_.col(i)));
+    for (int c = iv; c < iv + n; ++c)
+      data.dJ.col(c) = cross_motion(ov_.col(i), data.J.col(c));
+  }
+}
+
+// Eq. 32 summed over the bodies that carry mass (noc.sample.bodies skips the others: M_i = 0),
+// in Pinocchio's [linear; angular] order at each centre of mass c in {0}: a column of the
+// twist map K_i is [J_lin + J_ang x c; J_ang] and its rate [dJ_lin + dJ_ang x c + J_ang x
+// c_dot; dJ_ang] (over the joints that support the body), M_i = diag(m 1, R I_c R^T) and
+// Omega_i M_i T_i = [0; omega x (I_w T_ang)]. Then I = sum T^T M T (symmetrised), C = sum
+// T^T (M T_dot + Omega M T), tau_g = sum T_lin^T m g.
+void ChainKernel::joint_space_bodies() {
+  using Eigen::Matrix3d;
+  using Eigen::Vector3d;
+  I_.setZero(na_, na_);
+  C_.setZero(na_, na_);
+  g_.setZero(na_);
+  Tb_.resize(6, na_);
+  Tdb_.resize(6, na_);
+  MTb_.resize(6, na_);
+  Gb_.resize(6, na_);
+  const Vector3d g = model.gravity.linear();
+  for (int i = 1; i < model.njoints; ++i) {
+    const pinocchio::Inertia &body = model.inertias[static_cast<size_t>(i)];
+    if (body.mass() == 0.0 && body.inertia().data().isZero(0.0)) continue;
+    const SE3 &oMi = data.oMi[static_cast<size_t>(i)];
+    const Vector3d c = oMi.act(body.lever());
+    const Vector3d w = ov_.col(i).tail<3>();
+    const Vector3d c_dot = ov_.col(i).head<3>() + w.cross(c);
+    Tb_.setZero();
+    Tdb_.setZero();
+    for (const pinocchio::JointIndex j : model.supports[static_cast<size_t>(i)]) {
+      if (j == 0) continue;
+      const int iv = model.idx_vs[j], n = model.nvs[j];
+      for (int col = iv; col < iv + n; ++col) {
+        const auto J = data.J.col(col);
+        const auto dJ = data.dJ.col(col);
+        Vector6d K, Kd;
+        K.head<3>() = J.head<3>() + J.tail<3>().cross(c);
+        K.tail<3>() = J.tail<3>();
+        Kd.head<3>() = dJ.head<3>() + dJ.tail<3>().cross(c) + J.tail<3>().cross(c_dot);
+        Kd.tail<3>() = dJ.tail<3>();
+        Tb_.noalias() += K * L_.row(col);
+        Tdb_.noalias() += Kd * L_.row(col);
+        Tdb_.noalias() += K * Ld_.row(col);
+      }
+    }
+    const Matrix3d &R = oMi.rotation();
+    const Matrix3d Iw = R * body.inertia().matrix() * R.transpose();
+    const double m = body.mass();
+    MTb_.topRows<3>() = m * Tb_.topRows<3>();
+    MTb_.bottomRows<3>().noalias() = Iw * Tb_.bottomRows<3>();
+    Gb_.topRows<3>() = m * Tdb_.topRows<3>();
+    Gb_.bottomRows<3>().noalias() = Iw * Tdb_.bottomRows<3>();
+    Gb_.bottomRows<3>().noalias() += pinocchio::skew(w) * MTb_.bottomRows<3>();
+    I_.noalias() += Tb_.transpose() * MTb_;
+    C_.noalias() += Tb_.transpose() * Gb_;
+    g_.noalias() += Tb_.topRows<3>().transpose() * (m * g);
+  }
+  I_ = 0.5 * (I_ + I_.transpose()).eval();
 }
 
 }  // namespace noc_kernel

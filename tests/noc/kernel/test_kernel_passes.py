@@ -1,13 +1,13 @@
-"""One kinematic pass for the inverse dynamics (``cpp/passes.cpp``, issue 26, speed).
+"""One kinematic pass for the inverse dynamics and the joint-space model (``cpp/passes.cpp``).
 
 Where every joint's motion subspace is constant in its own frame, the kernel takes the
 twists, accelerations and joint forces from the closure pass's world Jacobian instead of
-forwardKinematics and rnea (``ChainKernel.world``). The independent route is Pinocchio's own
-forwardKinematics and rnea, on the same kernel with ``world = False``: the forces, the
-regressor agree to 1e-12 (forward dynamics to 1e-10), at fast motions whose velocity terms
-dominate.
-A chain with another joint (the 3-PSP's MJCF has a composite one) keeps Pinocchio's passes.
-The compare mode of the whole suite checks both against the Python path.
+forwardKinematics and rnea, and the joint-space model by eq. 32 body by body instead of
+crba and computeCoriolisMatrix (``ChainKernel.world``). The independent route is Pinocchio's
+own passes, on the same kernel with ``world = False``: the forces, the regressor and the
+joint-space model agree to 1e-12 (forward dynamics to 1e-10), at fast motions whose velocity
+terms dominate. A chain with another joint (the 3-PSP's MJCF has a composite one) keeps
+Pinocchio's passes. The compare mode of the whole suite checks both against the Python path.
 """
 
 import numpy as np
@@ -103,6 +103,23 @@ def test_forward_dynamics_and_the_regressor_equal_pinocchios_passes(monkeypatch,
     world, passes = _both_passes(kernel, lambda: noc.regressor(
         chain, qa, dqa, ddqa, q_guess=chain.q_reference))
     assert close(passes, world, 1e-12), name
+
+
+def test_the_joint_space_model_equals_pinocchios_passes(monkeypatch, named):
+    """I, C, tau_g by eq. 32 body by body from the closure pass, against crba,
+    computeCoriolisMatrix, computeGeneralizedGravity and computeJointJacobiansTimeVariation
+    on the same kernel: to 1e-12 of each matrix's largest entry; one sample and a batch."""
+    name, chain, kernel = named
+    if not kernel.world:
+        pytest.skip("Pinocchio's passes on this chain")
+    monkeypatch.setenv("NOC_KERNEL", "compiled")
+    qa, dqa, _ = _fast(chain)
+    for args in ((qa[5], dqa[5]), (qa, dqa)):
+        world, passes = _both_passes(kernel, lambda args=args: noc.joint_space_model(
+            chain, *args))
+        for field in ("I", "C", "tau_g"):
+            a, b = getattr(passes, field), getattr(world, field)
+            assert close(a, b, 1e-12), (name, field, np.abs(a - b).max())
 
 
 def test_a_tenth_of_a_nanonewton_is_seen(monkeypatch):
