@@ -24,7 +24,7 @@ import numpy as np
 from ..errors import NocError
 from ..model.chain import ClosedChain
 from .chains import eligible, kernel_of, start_q
-from .forward import FORWARD_FAST, FORWARD_NOC, JOINT_SPACE, joint_space_arrays
+from .forward import FORWARD_FAST, FORWARD_NOC, JOINT_SPACE
 from .inverse import FLOAT64
 from .loader import loaded_kernel
 
@@ -141,8 +141,7 @@ def joint_space_lean(chain: object, qa: object, dqa: object, q_guess: object
                      ) -> tuple[np.ndarray, ...] | None:
     """The joint-space model of one plain sample, or None.
 
-    I (1, na, na), C (1, na, na), tau_g (1, na), q (1, nq), dq (1, nv), as
-    :func:`noc.compiled.forward.joint_space_fast` gives one sample.
+    I (na, na), C (na, na), tau_g (na,), q (nq,), dq (nv,): views of the kernel's row.
 
     Raises:
         InvalidChain, KernelUnavailable: as :func:`noc.compiled.loader.loaded_kernel`.
@@ -151,4 +150,10 @@ def joint_space_lean(chain: object, qa: object, dqa: object, q_guess: object
                 lambda k, q: k.dynamics_lean(JOINT_SPACE, q, dqa, dqa,  # type: ignore
                                                chain._accepted),  # type: ignore[attr-defined]
                 lambda k, s: k.dynamics_from(JOINT_SPACE, s, qa, dqa, dqa, True))  # type: ignore
-    return None if out is None else joint_space_arrays(chain, out[None])  # type: ignore
+    if out is None:
+        return None
+    na, nq = len(dqa), chain.model.nq  # type: ignore[arg-type, attr-defined]
+    n2 = na * na
+    return (out[:n2].reshape(na, na), out[n2:2 * n2].reshape(na, na),  # type: ignore[index]
+            out[2 * n2:2 * n2 + na], out[2 * n2 + na:2 * n2 + na + nq],  # type: ignore[index]
+            out[2 * n2 + na + nq:])  # type: ignore[index]

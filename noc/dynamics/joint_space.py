@@ -68,9 +68,10 @@ def joint_space_model(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, *,
         InvalidChain, ShapeError, NotConverged, SingularConfiguration: as
             :func:`inverse_dynamics`.
     """
-    fast = joint_space_lean(chain, qa, dqa, q_guess)  # one plain sample (else None)
-    if fast is not None and not comparing():
-        return JointSpaceModel(*(x[0] for x in fast))
+    lean = joint_space_lean(chain, qa, dqa, q_guess)  # one plain sample (else None)
+    if lean is not None and not comparing():
+        return JointSpaceModel(*lean)
+    fast = None if lean is None else tuple(x[None] for x in lean)  # compared as a batch of 1
     (qa_b, dqa_b), single, guess = validated(chain, {"qa": qa, "dqa": dqa}, q_guess)
     n = len(qa_b)
     if fast is None:
