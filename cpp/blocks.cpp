@@ -150,22 +150,23 @@ void ChainKernel::block_factor() {
   double gap = 0.0;  // Phi - Phi_u inv_ Phi, block by block (redundant rows only)
   for (auto &b : blocks_) {
     const Index m = static_cast<Index>(b.rows.size());
-    MatrixXd Pb(m, nv_), Ab(m, na_);
+    b.Pb.resize(m, nv_);  // the block's work arrays: sized once, no allocation per sample
+    b.Ab.resize(m, na_);
     for (Index i = 0; i < m; ++i) {
-      Pb.row(i) = P_.row(b.rows[static_cast<size_t>(i)]);
-      Ab.row(i) = Pa_.row(b.rows[static_cast<size_t>(i)]);
+      b.Pb.row(i) = P_.row(b.rows[static_cast<size_t>(i)]);
+      b.Ab.row(i) = Pa_.row(b.rows[static_cast<size_t>(i)]);
     }
     if (b.cols.empty()) {
-      gap = std::max(gap, Pb.cwiseAbs().maxCoeff());
+      gap = std::max(gap, b.Pb.cwiseAbs().maxCoeff());
       continue;
     }
     for (Index j = 0; j < static_cast<Index>(b.cols.size()); ++j)
       for (Index i = 0; i < m; ++i)
         inv_(b.cols[static_cast<size_t>(j)], b.rows[static_cast<size_t>(i)]) = b.inv(j, i);
-    const MatrixXd Xb = b.inv * Ab;
+    b.Xb.noalias() = b.inv * b.Ab;
     for (Index j = 0; j < static_cast<Index>(b.cols.size()); ++j)
-      X_.row(b.cols[static_cast<size_t>(j)]) = Xb.row(j);
-    if (!square) gap = std::max(gap, (Pb - b.Pu * (b.inv * Pb)).cwiseAbs().maxCoeff());
+      X_.row(b.cols[static_cast<size_t>(j)]) = b.Xb.row(j);
+    if (!square) gap = std::max(gap, (b.Pb - b.Pu * (b.inv * b.Pb)).cwiseAbs().maxCoeff());
   }
   if (!square && !internal_ && !(gap <= kConsistency))
     throw KernelFallback("the closures constrain the actuated joints here");

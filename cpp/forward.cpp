@@ -89,7 +89,7 @@ void ChainKernel::solve_inertia(const VectorXd &rhs, Eigen::Ref<VectorXd> out) {
 }
 
 // The joint-space model at the factored q_ from dqa: I_, C_, g_ and dq_ (eq. 32-33).
-void ChainKernel::joint_space_at(const VectorXd &dqa) {
+void ChainKernel::joint_space_at(const CRef &dqa) {
   dq_.setZero();
   for (Index i = 0; i < na_; ++i) dq_[ia_[static_cast<size_t>(i)]] = dqa[i];
   const VectorXd du = -(inv_ * (P_ * dq_));
@@ -144,7 +144,7 @@ void ChainKernel::joint_space_at(const VectorXd &dqa) {
 }
 
 // One sample at the closed q_ (P_ holds Phi there): the row of operation op into out.
-void ChainKernel::dynamics_at(int op, const VectorXd &dqa, const VectorXd &tau,
+void ChainKernel::dynamics_at(int op, const CRef &dqa, const CRef &tau,
                               Eigen::Ref<VectorXd> out) {
   if (op == kForwardFast) {
     zero_.setZero(na_);

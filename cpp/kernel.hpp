@@ -230,8 +230,8 @@ struct ChainKernel {
   void mass();              // M_ = crba(q_), both triangles
   void inertia_of_mass();   // I_ = L_^T M_ L_, symmetrised
   void solve_inertia(const VectorXd &rhs, Eigen::Ref<VectorXd> out);
-  void joint_space_at(const VectorXd &dqa);  // I_, C_, g_, dq_ at the factored q_
-  void dynamics_at(int op, const VectorXd &dqa, const VectorXd &tau, Eigen::Ref<VectorXd> out);
+  void joint_space_at(const CRef &dqa);  // I_, C_, g_, dq_ at the factored q_
+  void dynamics_at(int op, const CRef &dqa, const CRef &tau, Eigen::Ref<VectorXd> out);
   VectorXd dynamics_closed(int op, const VectorXd &q, const VectorXd &dqa, const VectorXd &tau,
                            double accepted);
   MatrixXd dynamics_closed_batch(int op, const MatrixXd &Q, const MatrixXd &DQA,
@@ -289,6 +289,7 @@ struct ChainKernel {
     std::vector<Index> rows;  // rows of Phi
     std::vector<Index> cols;  // positions in iu_ (columns of Phi_u)
     MatrixXd Pu, G, inv;      // work: Phi_u's block, its normal matrix, its left inverse
+    MatrixXd Pb, Ab, Xb;      // work: the block's rows of Phi and Phi_a, its rows of X
   };
   void setup_blocks();
   bool blocked() const { return blocks_.size() > 1 && ni_ == 0; }
