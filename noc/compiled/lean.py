@@ -64,8 +64,8 @@ def _lean(chain: object, qa: object, v1: object, v2: object, q_guess: object,
     if not (type(qa) is np.ndarray and qa.dtype is FLOAT64 and qa.shape == na
             and type(v1) is np.ndarray and v1.dtype is FLOAT64 and v1.shape == na
             and type(v2) is np.ndarray and v2.dtype is FLOAT64 and v2.shape == na
-            and all(map(math.isfinite, qa.tolist()))):
-        return None
+            and math.isfinite(sum(qa.tolist()))):  # NaN or inf in qa (or a sum that
+        return None                                   # overflows: then the full way)
     if loaded_kernel() is None:  # NOC_KERNEL=python, or no kernel
         return None
     if plan is None:
