@@ -327,6 +327,7 @@ struct ChainKernel {
   // rnea. q_data_: the q of data.J and data.oMi (evaluate() sets it; empty: unknown).
   void setup_world();
   void jacobians_at_q();                                     // data.J, data.oMi at q_
+  void world_twists(const VectorXd &dq);                     // ov_ (and J_i dq_i in inc_)
   void world_motion(const VectorXd &dq, const VectorXd &ddq);  // ov_, oa_, data.v, data.a
   const VectorXd &world_tree(const VectorXd &ddq);           // rnea(q_, dq_, ddq)
   // data.ov and data.dJ at (q_, dq) (computeJointJacobiansTimeVariation's), for L_dot

@@ -41,12 +41,9 @@ const std::set<std::string> kWorldJoints = {
 
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 
-// m x n for twists [linear; angular].
+// m x n for twists [linear; angular] (Pinocchio's motion cross product).
 inline Vector6d cross_motion(const Vector6d &m, const Vector6d &n) {
-  Vector6d out;
-  out.head<3>() = m.tail<3>().cross(n.head<3>()) + m.head<3>().cross(n.tail<3>());
-  out.tail<3>() = m.tail<3>().cross(n.tail<3>());
-  return out;
+  return pinocchio::Motion(m).cross(pinocchio::Motion(n)).toVector();
 }
 
 }  // namespace
@@ -72,16 +69,25 @@ void ChainKernel::jacobians_at_q() {
   q_data_ = q_;
 }
 
-// ov_, inc_, oa_ and data.v, data.a at (q_, dq, ddq); data.J at q_.
-void ChainKernel::world_motion(const VectorXd &dq, const VectorXd &ddq) {
+// ov_ (the world twists) at (q_, dq), data.J at q_; each joint's own J_i dq_i into inc_.
+void ChainKernel::world_twists(const VectorXd &dq) {
   jacobians_at_q();
   for (int i = 1; i < model.njoints; ++i) {
     const auto p = static_cast<Index>(model.parents[static_cast<size_t>(i)]);
     const int iv = model.idx_vs[static_cast<size_t>(i)], n = model.nvs[static_cast<size_t>(i)];
+    inc_.col(i).noalias() = data.J.middleCols(iv, n) * dq.segment(iv, n);
+    ov_.col(i) = ov_.col(p) + inc_.col(i);
+  }
+}
+
+// ov_, inc_, oa_ and data.v, data.a at (q_, dq, ddq); data.J at q_.
+void ChainKernel::world_motion(const VectorXd &dq, const VectorXd &ddq) {
+  world_twists(dq);
+  for (int i = 1; i < model.njoints; ++i) {
+    const auto p = static_cast<Index>(model.parents[static_cast<size_t>(i)]);
+    const int iv = model.idx_vs[static_cast<size_t>(i)], n = model.nvs[static_cast<size_t>(i)];
     const auto J = data.J.middleCols(iv, n);
-    const Vector6d vj = J * dq.segment(iv, n);
-    ov_.col(i) = ov_.col(p) + vj;
-    inc_.col(i) = cross_motion(ov_.col(i), vj);
+    inc_.col(i) = cross_motion(ov_.col(i), inc_.col(i));
     oa_.col(i) = oa_.col(p) + inc_.col(i);
     oa_.col(i).noalias() += J * ddq.segment(iv, n);
     const SE3 &oMi = data.oMi[static_cast<size_t>(i)];
@@ -117,12 +123,9 @@ const VectorXd &ChainKernel::world_tree(const VectorXd &ddq) {
 // data.ov[i] = ov_i and the columns of data.dJ, d/dt (oMi S) = ov_i x (oMi S), at (q_, dq):
 // what computeJointJacobiansTimeVariation(q_, dq) leaves there for the closures' rates.
 void ChainKernel::world_rates(const VectorXd &dq) {
-  jacobians_at_q();
+  world_twists(dq);
   for (int i = 1; i < model.njoints; ++i) {
-    const auto p = static_cast<Index>(model.parents[static_cast<size_t>(i)]);
     const int iv = model.idx_vs[static_cast<size_t>(i)], n = model.nvs[static_cast<size_t>(i)];
-    ov_.col(i) = ov_.col(p);
-    ov_.col(i).noalias() += data.J.middleCols(iv, n) * dq.segment(iv, n);
     data.ov[static_cast<size_t>(i)] = pinocchio::Motion(Vector6d(ov_.col(i)));
     for (int c = iv; c < iv + n; ++c)
       data.dJ.col(c) = cross_motion(ov_.col(i), data.J.col(c));
