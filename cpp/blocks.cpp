@@ -112,14 +112,19 @@ void ChainKernel::block_factor() {
       throw KernelFallback("Phi_u is near singular");
     gather_block(b);
     if (square) {
-      b.inv = b.Pu.partialPivLu().inverse();
+      if (!b.lu.compute(b.Pu)) throw KernelFallback("Phi_u is near singular");  // a zero pivot
+      b.lu.inverse(b.inv);
       n1 = std::max(n1, norm1(b.Pu));
       n2 = std::max(n2, norm1(b.inv));
     } else {
       b.G.noalias() = b.Pu.transpose() * b.Pu;
-      b.inv = b.G.partialPivLu().inverse();  // G^-1 for now
       n1 = std::max(n1, norm1(b.G));
-      n2 = std::max(n2, norm1(b.inv));
+      if (b.lu.compute(b.G)) {
+        b.lu.inverse(b.inv);  // G^-1 for now
+        n2 = std::max(n2, norm1(b.inv));
+      } else {  // a singular normal matrix: the QR below
+        n2 = std::numeric_limits<double>::infinity();
+      }
     }
   }
   if (square) {
@@ -187,20 +192,19 @@ bool ChainKernel::block_tangent() {
         (nc_ == nu_ && m != static_cast<Index>(b.cols.size())))
       return false;
     gather_block(b);
-    MatrixXd Ab(m, na_);
-    for (Index i = 0; i < m; ++i) Ab.row(i) = Pa_.row(b.rows[static_cast<size_t>(i)]);
-    MatrixXd Xb;
-    if (nc_ == nu_) {
-      Eigen::FullPivLU<MatrixXd> lu(b.Pu);
-      if (!lu.isInvertible()) return false;
-      Xb = lu.solve(Ab);
+    b.Ab.resize(m, na_);
+    for (Index i = 0; i < m; ++i) b.Ab.row(i) = Pa_.row(b.rows[static_cast<size_t>(i)]);
+    if (nc_ == nu_) {  // singular: a zero pivot, as tangent()
+      if (!b.lu.compute(b.Pu)) return false;
+      b.Xb = b.Ab;
     } else {
-      Eigen::FullPivLU<MatrixXd> lu(b.Pu.transpose() * b.Pu);
-      if (!lu.isInvertible()) return false;
-      Xb = lu.solve(b.Pu.transpose() * Ab);
+      b.G.noalias() = b.Pu.transpose() * b.Pu;
+      if (!b.lu.compute(b.G)) return false;
+      b.Xb.noalias() = b.Pu.transpose() * b.Ab;
     }
+    b.lu.solve_in_place(b.Xb);
     for (Index j = 0; j < static_cast<Index>(b.cols.size()); ++j)
-      X_.row(b.cols[static_cast<size_t>(j)]) = Xb.row(j);
+      X_.row(b.cols[static_cast<size_t>(j)]) = b.Xb.row(j);
   }
   return X_.allFinite();
 }
@@ -218,12 +222,20 @@ void ChainKernel::block_step(VectorXd &x) {
     if (m < n || (nc_ == nu_ && m != n))
       throw KernelFallback("a Newton step the LU solve cannot give");
     gather_block(b);
-    VectorXd rb(m);
-    for (Index i = 0; i < m; ++i) rb[i] = r_[b.rows[static_cast<size_t>(i)]];
-    const VectorXd xb = nc_ == nu_ ? VectorXd(b.Pu.partialPivLu().solve(rb))
-                                   : VectorXd((b.Pu.transpose() * b.Pu).partialPivLu().solve(
-                                         b.Pu.transpose() * rb));
-    for (Index j = 0; j < n; ++j) x[b.cols[static_cast<size_t>(j)]] = xb[j];
+    b.rb.resize(m);
+    for (Index i = 0; i < m; ++i) b.rb[i] = r_[b.rows[static_cast<size_t>(i)]];
+    bool ok;
+    if (nc_ == nu_) {
+      ok = b.lu.compute(b.Pu);
+      b.xb = b.rb;
+    } else {
+      b.G.noalias() = b.Pu.transpose() * b.Pu;
+      ok = b.lu.compute(b.G);
+      b.xb.noalias() = b.Pu.transpose() * b.rb;
+    }
+    if (!ok) throw KernelFallback("a Newton step the LU solve cannot give");  // a zero pivot
+    b.lu.solve_in_place(b.xb);
+    for (Index j = 0; j < n; ++j) x[b.cols[static_cast<size_t>(j)]] = b.xb[j];
   }
 }
 
@@ -250,7 +262,9 @@ int ChainKernel::block_signature(const MatrixXd &P) {
       const Index col = iu_[static_cast<size_t>(b.cols[static_cast<size_t>(j)])];
       for (Index i = 0; i < n; ++i) B(i, j) = P(mine[static_cast<size_t>(i)], col);
     }
-    const double d = B.partialPivLu().determinant();
+    SmallLU lu;
+    lu.compute(B);
+    const double d = lu.determinant();  // 0 where singular
     if (!std::isfinite(d) || d == 0.0) return 0;
     if (d < 0.0) sign = -sign;
   }

@@ -27,7 +27,8 @@ int ChainKernel::signature(const MatrixXd &P) {
   for (Eigen::Index i = 0; i < nu_; ++i)
     for (Eigen::Index j = 0; j < nu_; ++j)
       Pm_(i, j) = P(mode_rows_[static_cast<size_t>(i)], iu_[static_cast<size_t>(j)]);
-  const double d = Pm_.partialPivLu().determinant();
+  lu_w_.compute(Pm_);
+  const double d = lu_w_.determinant();  // 0 where singular
   if (!std::isfinite(d)) return 0;
   return (d > 0.0) - (d < 0.0);
 }
@@ -37,15 +38,16 @@ bool ChainKernel::tangent(const MatrixXd &P) {
   if (ni_) return idle_tangent(P);  // idle coordinates: minimum-norm (hybrid.cpp)
   split(P);
   if (blocked()) return block_tangent();  // independent loops (blocks.cpp)
+  // singular: a zero pivot (tracking.tangent's LU or explicit inverse refuses it too)
   if (nc_ == nu_) {
-    Eigen::FullPivLU<MatrixXd> lu(Pu_);
-    if (!lu.isInvertible()) return false;
-    X_ = lu.solve(Pa_);
+    if (!lu_w_.compute(Pu_)) return false;
+    X_ = Pa_;
   } else {  // redundant rows: the normal equations
-    Eigen::FullPivLU<MatrixXd> lu(Pu_.transpose() * Pu_);
-    if (!lu.isInvertible()) return false;
-    X_ = lu.solve(Pu_.transpose() * Pa_);
+    G_.noalias() = Pu_.transpose() * Pu_;
+    if (!lu_w_.compute(G_)) return false;
+    X_.noalias() = Pu_.transpose() * Pa_;
   }
+  lu_w_.solve_in_place(X_);
   return X_.allFinite();
 }
 
@@ -93,12 +95,22 @@ bool ChainKernel::newton(const VectorXd &qa, VectorXd &q) {
 void ChainKernel::step_into(VectorXd &dv) {
   split(P_);
   if (ni_) return idle_step(dv);  // idle coordinates: minimum-norm (hybrid.cpp)
-  VectorXd x;
-  if (blocked())
+  VectorXd &x = x_;
+  if (blocked()) {
     block_step(x);  // independent loops (blocks.cpp)
-  else
-    x = nc_ == nu_ ? VectorXd(Pu_.partialPivLu().solve(r_))
-                   : VectorXd((Pu_.transpose() * Pu_).partialPivLu().solve(Pu_.transpose() * r_));
+  } else {
+    bool ok;
+    if (nc_ == nu_) {
+      ok = lu_w_.compute(Pu_);
+      x = r_;
+    } else {
+      G_.noalias() = Pu_.transpose() * Pu_;
+      ok = lu_w_.compute(G_);
+      x.noalias() = Pu_.transpose() * r_;
+    }
+    if (!ok) throw KernelFallback("a Newton step the LU solve cannot give");  // a zero pivot
+    lu_w_.solve_in_place(x);
+  }
   const double xx = x.squaredNorm(), bb = r_.squaredNorm(), scale = Pu_.cwiseAbs().maxCoeff();
   if (!(std::isfinite(xx) && xx * scale * scale <= 1e20 * bb))
     throw KernelFallback("a Newton step the LU solve cannot give");
@@ -107,9 +119,9 @@ void ChainKernel::step_into(VectorXd &dv) {
 
 // From a closed q_ (with P_, X_, sig_ of it when have_tangent) to qa, in q_'s mode.
 void ChainKernel::follow(const VectorXd &qa, bool first, bool known) {
-  VectorXd qa0(na_);
+  VectorXd &qa0 = qa0_, &delta = delta_, &target = target_, &dqa = dqa_;  // work, sized once
   for (Eigen::Index i = 0; i < na_; ++i) qa0[i] = q_[iqa_[static_cast<size_t>(i)]];
-  const VectorXd delta = qa - qa0;
+  delta = qa - qa0;
   if (!(delta.array() != 0.0).any()) {
     if (!newton(qa, q_)) throw KernelFallback("not closed");
     sig_ = signature(P_);
@@ -120,21 +132,24 @@ void ChainKernel::follow(const VectorXd &qa, bool first, bool known) {
     have_x_ = tangent(P_);
     sig_ = signature(P_);
   }
-  MatrixXd P = P_;
+  MatrixXd &P = P_keep_;  // Phi at q_, for the retries
+  P = P_;
   const double span = delta.cwiseAbs().maxCoeff();
   double t = 0.0, h = first ? std::min(1.0, kFirstStep / span) : 1.0;
   const double h_max = h;
-  VectorXd target(na_), dqa(na_);
   for (int it = 0; it < kMaxSteps; ++it) {
     h = std::min(h, 1.0 - t);
     const bool last = t + h >= 1.0;
-    target = last ? qa : VectorXd(qa0 + (t + h) * delta);
+    if (last)
+      target = qa;
+    else
+      target = qa0 + (t + h) * delta;
     for (Eigen::Index i = 0; i < na_; ++i) dqa[i] = target[i] - q_[iqa_[static_cast<size_t>(i)]];
     dv_.setZero();
     for (Eigen::Index i = 0; i < na_; ++i) dv_[ia_[static_cast<size_t>(i)]] = dqa[i];
     if (have_x_) {
-      const VectorXd du = -(X_ * dqa);
-      for (Eigen::Index j = 0; j < nu_; ++j) dv_[iu_[static_cast<size_t>(j)]] = du[j];
+      du_.noalias() = X_ * dqa;
+      for (Eigen::Index j = 0; j < nu_; ++j) dv_[iu_[static_cast<size_t>(j)]] = -du_[j];
     }
     pinocchio::integrate(model, q_, dv_, q_pred_);
     const double step = dv_.norm();
@@ -143,7 +158,7 @@ void ChainKernel::follow(const VectorXd &qa, bool first, bool known) {
     int sig_new = 0;
     if (newton(target, q_new_)) {
       sig_new = signature(P_);
-      VectorXd d(nv_);
+      VectorXd &d = jump_;
       pinocchio::difference(model, q_pred_, q_new_, d);
       double jump2 = 0.0;
       for (Eigen::Index j = 0; j < nu_; ++j) {

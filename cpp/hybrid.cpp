@@ -56,7 +56,8 @@ int ChainKernel::idle_signature(const MatrixXd &P) {
         sum += P(mode_rows_[static_cast<size_t>(i)], iu_[static_cast<size_t>(k)]) * Qref_(k, j);
       Pm_(i, j) = sum;
     }
-  const double d = Pm_.partialPivLu().determinant();
+  lu_w_.compute(Pm_);
+  const double d = lu_w_.determinant();  // 0 where singular
   if (!std::isfinite(d)) return 0;
   return (d > 0.0) - (d < 0.0);
 }

@@ -14,16 +14,20 @@ void ChainKernel::factor() {
   if (blocked()) return block_factor();  // independent loops (blocks.cpp)
   split(P_);
   if (nc_ == nu_) {
-    lu_.compute(Pu_);
-    inv_ = lu_.inverse();
+    // a zero pivot: the inverse is not finite, as LAPACK's dgetri refuses it
+    if (!lu_.compute(Pu_)) throw KernelFallback("Phi_u is near singular");
+    lu_.inverse(inv_);
     if (!(norm1(Pu_) * norm1(inv_) <= near_)) throw KernelFallback("Phi_u is near singular");
   } else {
-    const MatrixXd G = Pu_.transpose() * Pu_;
-    const MatrixXd G_inv = G.partialPivLu().inverse();
-    const double cond = norm1(G) * norm1(G_inv);
+    G_.noalias() = Pu_.transpose() * Pu_;
+    double cond = std::numeric_limits<double>::infinity();  // a singular normal matrix takes the QR below
+    if (lu_.compute(G_)) {
+      lu_.inverse(Gi_);
+      cond = norm1(G_) * norm1(Gi_);
+    }
     if (cond < kNormalMax) {
       if (!(std::sqrt(cond) <= near_)) throw KernelFallback("Phi_u is near singular");
-      inv_ = G_inv * Pu_.transpose();
+      inv_.noalias() = Gi_ * Pu_.transpose();
     } else {  // Householder QR, no pivoting: the 1-norm condition number of R
       Eigen::HouseholderQR<MatrixXd> qr(Pu_);
       const MatrixXd R = qr.matrixQR().topRows(nu_).triangularView<Eigen::Upper>();
@@ -35,11 +39,15 @@ void ChainKernel::factor() {
     }
     // Phi_a in the range of Phi_u (sample.rates: the gap of the NOC's consistency); not
     // with redundant actuation, whose given rates are checked instead (hybrid.cpp)
-    const MatrixXd Mx = inv_ * P_;
-    if (!internal_ && !((P_ - Pu_ * Mx).cwiseAbs().maxCoeff() <= kConsistency))
-      throw KernelFallback("the closures constrain the actuated joints here");
+    if (!internal_) {
+      Mx_.noalias() = inv_ * P_;
+      Gap_ = P_;
+      Gap_.noalias() -= Pu_ * Mx_;
+      if (!(Gap_.cwiseAbs().maxCoeff() <= kConsistency))
+        throw KernelFallback("the closures constrain the actuated joints here");
+    }
   }
-  X_ = inv_ * Pa_;
+  X_.noalias() = inv_ * Pa_;
   have_x_ = true;
 }
 

@@ -18,6 +18,7 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -28,6 +29,8 @@
 
 #include <pinocchio/constraints.hpp>
 #include <pinocchio/multibody.hpp>
+
+#include "small_lu.hpp"
 
 namespace noc_kernel {
 
@@ -56,7 +59,16 @@ constexpr double kPolished = 1e-15;                      // newton._POLISHED
 constexpr double kNormalMax = 1e3;                       // _linalg.NORMAL_MAX
 constexpr double kConsistency = 1e-8;                    // sample.rates.CONSISTENCY
 
-inline double norm1(const MatrixXd &A) { return A.cwiseAbs().colwise().sum().maxCoeff(); }
+// The 1-norm of A (its largest column sum of |a_ij|; 0 for an empty A), NaN if an entry is.
+inline double norm1(const MatrixXd &A) {
+  double out = 0.0;
+  for (Index j = 0; j < A.cols(); ++j) {
+    double s = 0.0;
+    for (Index i = 0; i < A.rows(); ++i) s += std::abs(A(i, j));
+    if (!(s <= out)) out = s;  // keeps a NaN
+  }
+  return out;
+}
 
 inline std::vector<Index> indices(const VectorXd &v) {
   std::vector<Index> out(static_cast<size_t>(v.size()));
@@ -213,7 +225,17 @@ struct ChainKernel {
   VectorXd r_, r_new_, dv_, dq_, ddq_, e_, q_, q_pred_, q_new_, q_try_;
   MatrixXd P_, P_new_, Pu_, Pa_, Pm_, inv_, X_;
   VectorXd wc_, wu_;                   // work vectors (nc,), (nu,) of rates() and project()
-  Eigen::PartialPivLU<MatrixXd> lu_;   // Phi_u's LU (nc = nu), kept: no allocation per sample
+  // Phi_u's LU (nc = nu) or its normal matrix's in factor(); lu_w_ the completion's (the mode
+  // block, the tangent, the Newton step); G_ a normal matrix, Gi_ its inverse, Mx_ (nu, nv)
+  // and Gap_ (nc, nv) the range check's work, x_ (nu,) the Newton step: sized once per
+  // kernel, no allocation per sample
+  SmallLU lu_, lu_w_;
+  MatrixXd G_, Gi_, Mx_, Gap_;
+  VectorXd x_;
+  // follow()'s work: Phi at q_, qa at q_, the step to qa, a target, its qa step, -X dqa, and
+  // the corrector's jump (nv,)
+  MatrixXd P_keep_;
+  VectorXd qa0_, delta_, target_, dqa_, du_, jump_;
   bool have_x_ = false;
   int sig_ = 0;
 
@@ -290,6 +312,8 @@ struct ChainKernel {
     std::vector<Index> cols;  // positions in iu_ (columns of Phi_u)
     MatrixXd Pu, G, inv;      // work: Phi_u's block, its normal matrix, its left inverse
     MatrixXd Pb, Ab, Xb;      // work: the block's rows of Phi and Phi_a, its rows of X
+    SmallLU lu;               // work: Pu's or G's LU
+    VectorXd rb, xb;          // work: the block's rows of r, its rows of a Newton step
   };
   void setup_blocks();
   bool blocked() const { return blocks_.size() > 1 && ni_ == 0; }
@@ -328,7 +352,7 @@ struct ChainKernel {
   void setup_world();
   void jacobians_at_q();                                     // data.J, data.oMi at q_
   void world_twists(const VectorXd &dq);                     // ov_ (and J_i dq_i in inc_)
-  void world_motion(const VectorXd &dq, const VectorXd &ddq);  // ov_, oa_, data.v, data.a
+  void world_motion(const VectorXd &dq, const VectorXd &ddq);  // ov_, oa_; data.v, data.a: read_
   const VectorXd &world_tree(const VectorXd &ddq);           // rnea(q_, dq_, ddq)
   // data.ov and data.dJ at (q_, dq) (computeJointJacobiansTimeVariation's), for L_dot
   void world_rates(const VectorXd &dq);
@@ -339,6 +363,7 @@ struct ChainKernel {
   MatrixXd ov_, oa_, inc_, of_;  // (6, njoints): twists, accelerations, ov x J dq, forces
   MatrixXd Tb_, Tdb_, MTb_, Gb_;  // (6, na): a body's T, T_dot, M T, M T_dot + Omega M T
   VectorXd tree_w_, q_data_;
+  std::vector<bool> read_;  // per joint: a closure's acceleration row reads its data.v, data.a
 
   // --- the lean one-sample entries (lean.cpp, by the packaging and speed work) ---
   // One sample at a closed form's q (nq,) that Python did not check: sizes, finiteness and
@@ -349,6 +374,14 @@ struct ChainKernel {
                         double accepted);
   VectorXd dynamics_lean(int op, const VectorXd &q, const VectorXd &dqa, const VectorXd &tau,
                          double accepted);
+  // One sample tracked from a guess (nq,) that Python did not check (guess_start: its size,
+  // finiteness, normalisation and closure here; one that does not close is handed back):
+  // inverse_guess tau_a (na,), dynamics_guess dynamics_from's row.
+  void guess_start(const VectorXd &guess);
+  VectorXd inverse_guess(const VectorXd &guess, const VectorXd &qa, const VectorXd &dqa,
+                         const VectorXd &ddqa);
+  VectorXd dynamics_guess(int op, const VectorXd &guess, const VectorXd &qa, const VectorXd &dqa,
+                          const VectorXd &tau);
 };
 
 }  // namespace noc_kernel

@@ -1,5 +1,5 @@
 // The lean one-sample entries (noc.compiled.lean): inverse dynamics, forward dynamics and the
-// joint-space model at a closed form's q.
+// joint-space model at a closed form's q, or tracked from a guess (q_guess).
 //
 // The Python layer checks only what it must before the call (the types and shapes of qa and
 // the other vectors, and qa's finiteness, which the closed form reads); what it skips to save
@@ -45,6 +45,50 @@ VectorXd ChainKernel::dynamics_lean(int op, const VectorXd &q, const VectorXd &d
   if (!dqa.allFinite() || (op != kJointSpace && !tau.allFinite()))
     throw KernelFallback("an input that is not finite");
   return dynamics_closed(op, lean_q(q), dqa, tau, accepted);
+}
+
+// The start of a completion from a guess (nq,), as noc.compiled.chains.start_q takes one:
+// normalised on the manifold (ClosedChain._normalized: a block that cannot be is handed back,
+// for the Python path to report), and used only if it closes to the chain's tol (else handed
+// back: the Python path projects it onto the closures, tracking.start_of). q_ then holds it,
+// with its pass: r_, P_, the tangent X_ and the signature sig_, which follow(.., known) reuses
+// (follow(.., !known) would compute them again).
+void ChainKernel::guess_start(const VectorXd &guess) {
+  if (guess.size() != model.nq) throw KernelFallback("a guess of the wrong size");
+  if (!guess.allFinite()) throw KernelFallback("a guess that is not finite");
+  q_ = guess;
+  if (model.nq != model.nv) {
+    pinocchio::normalize(model, q_);
+    if (!pinocchio::isNormalized(model, q_, 1e-10))
+      throw KernelFallback("a guess with a block that cannot be normalised");
+  }
+  evaluate(q_, r_, P_);
+  if (!(r_.norm() <= tol_)) throw KernelFallback("the guess does not close");
+  have_x_ = tangent(P_);
+  sig_ = signature(P_);
+}
+
+VectorXd ChainKernel::inverse_guess(const VectorXd &guess, const VectorXd &qa,
+                                    const VectorXd &dqa, const VectorXd &ddqa) {
+  if (qa.size() != na_ || dqa.size() != na_ || ddqa.size() != na_)
+    throw KernelFallback("an input of the wrong size");
+  guess_start(guess);
+  follow(qa, true, true);
+  VectorXd tau(na_);
+  inverse_at(dqa, ddqa, tau);
+  return tau;
+}
+
+VectorXd ChainKernel::dynamics_guess(int op, const VectorXd &guess, const VectorXd &qa,
+                                     const VectorXd &dqa, const VectorXd &tau) {
+  const Index width = dynamics_width(op);  // a known operation
+  if (qa.size() != na_ || dqa.size() != na_ || (op != kJointSpace && tau.size() != na_))
+    throw KernelFallback("an input of the wrong size");
+  guess_start(guess);
+  follow(qa, true, true);
+  VectorXd out(width);
+  dynamics_at(op, dqa, tau, out);
+  return out;
 }
 
 }  // namespace noc_kernel

@@ -27,13 +27,36 @@ ChainKernel::ChainKernel(bp::object model_, const bp::tuple &rows_, const Vector
   q_.resize(model.nq); q_pred_.resize(model.nq); q_new_.resize(model.nq);
   q_try_.resize(model.nq);
   wc_.resize(nc_); wu_.resize(nu_);
-  if (nc_ == nu_) lu_ = Eigen::PartialPivLU<MatrixXd>(nu_);
+  G_.resize(nu_, nu_); Gi_.resize(nu_, nu_); Mx_.resize(nu_, nv_); Gap_.resize(nc_, nv_);
+  x_.resize(nu_); P_keep_.resize(nc_, nv_);
+  qa0_.resize(na_); delta_.resize(na_); target_.resize(na_); dqa_.resize(na_);
+  du_.resize(nu_); jump_.resize(nv_);
   setup_blocks();
   setup_world();
 }
 
 namespace {
 PyObject *fallback_type = nullptr;
+
+// SmallLU alone, for the tests (tests/noc/kernel/test_small_lu.py): of a square A (n, n) and
+// B (n, m), (whether the factorisation succeeded, det A, A^-1, A^-1 B by the rows' solve,
+// A^-1 b of B's first column by the vector's solve); the last three empty where it failed.
+bp::tuple small_lu(const MatrixXd &A, const MatrixXd &B) {
+  if (A.rows() != A.cols() || B.rows() != A.rows() || B.cols() < 1)
+    throw std::invalid_argument("small_lu needs a square A and a B with A's rows");
+  SmallLU lu;
+  const bool ok = lu.compute(A);
+  MatrixXd inv, X;
+  VectorXd x;
+  if (ok) {
+    lu.inverse(inv);
+    X = B;
+    lu.solve_in_place(X);
+    x = B.col(0);
+    lu.solve_in_place(x);
+  }
+  return bp::make_tuple(ok, lu.determinant(), inv, X, x);
+}
 void translate(const KernelFallback &e) { PyErr_SetString(fallback_type, e.what()); }
 }  // namespace
 
@@ -48,6 +71,7 @@ BOOST_PYTHON_MODULE(_kernel) {
   fallback_type = fallback.ptr();
   bp::register_exception_translator<KernelFallback>(&translate);
   bp::scope().attr("PINOCCHIO_VERSION") = std::string(PINOCCHIO_VERSION);
+  bp::def("small_lu", &small_lu, "SmallLU of a square A and its solve of B, for the tests.");
   bp::class_<ChainKernel, boost::noncopyable> kernel(
       "ChainKernel",
       "The compiled closed-chain dynamics of one chain (see noc.compiled).",
@@ -102,5 +126,7 @@ BOOST_PYTHON_MODULE(_kernel) {
 
   // --- the lean one-sample entries (lean.cpp) ---
   kernel.def("inverse_lean", &ChainKernel::inverse_lean)
-      .def("dynamics_lean", &ChainKernel::dynamics_lean);
+      .def("dynamics_lean", &ChainKernel::dynamics_lean)
+      .def("inverse_guess", &ChainKernel::inverse_guess)
+      .def("dynamics_guess", &ChainKernel::dynamics_guess);
 }

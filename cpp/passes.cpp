@@ -13,7 +13,8 @@
 //   of_i = oI_i (oa_i - g) + ov_i x* (oI_i ov_i) + the children's of,
 //   tau_i = J_i^T of_i + armature_i ddq_i,
 // which is rnea's tau in {0}. The local data.v[i] = oMi^-1 ov_i and data.a[i] = oMi^-1 oa_i
-// are what forwardKinematics(q, dq, ddq) leaves, for the closures' acceleration rows.
+// are what forwardKinematics(q, dq, ddq) leaves, for the closures' acceleration rows (at the
+// joints those rows read: the others' data.v and data.a are not kept up to date).
 // The joint-space model takes the same pass: data.ov and data.dJ = ov_i x J_i (what
 // computeJointJacobiansTimeVariation computes) for the closures' rates, and eq. 32 body by
 // body (joint_space_bodies) instead of crba, computeCoriolisMatrix and
@@ -54,6 +55,12 @@ void ChainKernel::setup_world() {
     if (!kWorldJoints.count(model.joints[static_cast<size_t>(i)].shortname()))
       world_ok_ = false;
   world_ = world_ok_;
+  // the joints whose data.v and data.a the closures' acceleration rows read (ClosureRows::
+  // acceleration: each anchor's and each kind's two joints; the couplings read dq, ddq)
+  read_.assign(static_cast<size_t>(model.njoints), false);
+  for (const auto &m : rows.points) read_[m.joint1_id] = read_[m.joint2_id] = true;
+  for (const auto &m : rows.welds) read_[m.joint1_id] = read_[m.joint2_id] = true;
+  for (const auto &k : rows.kinds) read_[k.j1] = read_[k.j2] = true;
   ov_.setZero(6, model.njoints);
   oa_.setZero(6, model.njoints);
   inc_.setZero(6, model.njoints);
@@ -80,7 +87,7 @@ void ChainKernel::world_twists(const VectorXd &dq) {
   }
 }
 
-// ov_, inc_, oa_ and data.v, data.a at (q_, dq, ddq); data.J at q_.
+// ov_, inc_, oa_ and data.v, data.a (at the joints in read_) at (q_, dq, ddq); data.J at q_.
 void ChainKernel::world_motion(const VectorXd &dq, const VectorXd &ddq) {
   world_twists(dq);
   for (int i = 1; i < model.njoints; ++i) {
@@ -90,6 +97,7 @@ void ChainKernel::world_motion(const VectorXd &dq, const VectorXd &ddq) {
     inc_.col(i) = cross_motion(ov_.col(i), inc_.col(i));
     oa_.col(i) = oa_.col(p) + inc_.col(i);
     oa_.col(i).noalias() += J * ddq.segment(iv, n);
+    if (!read_[static_cast<size_t>(i)]) continue;  // no closure row reads this joint's
     const SE3 &oMi = data.oMi[static_cast<size_t>(i)];
     data.v[static_cast<size_t>(i)] = oMi.actInv(pinocchio::Motion(Vector6d(ov_.col(i))));
     data.a[static_cast<size_t>(i)] = oMi.actInv(pinocchio::Motion(Vector6d(oa_.col(i))));

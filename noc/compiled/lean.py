@@ -3,11 +3,12 @@
 :func:`noc.inverse_dynamics` (both methods), :func:`noc.forward_dynamics` (both methods) and
 :func:`noc.joint_space_model` first try these entries with their raw arguments. One sample of
 plain inputs (qa and the other vectors native float64 arrays of shape (na,), ``q_guess`` None
-or a finite float64 array (nq,); no friction, idle velocities or weights) goes straight to the
+or a float64 array (nq,); no friction, idle velocities or weights) goes straight to the
 kernel: this module checks what the kernel cannot (the types and shapes, and qa's finiteness,
 which the closed form reads), and the kernel checks the sizes and hands back anything the
 Python path would refuse or warn about (a vector that is not finite gives a result that is
-not: handed back). Every other input, chain or outcome gives None, and the caller then
+not: handed back; a guess that is not finite, cannot be normalised or does not close is
+handed back before the tracking). Every other input, chain or outcome gives None, and the caller then
 validates in full and runs the batch entries of :mod:`noc.compiled.inverse` and
 :mod:`noc.compiled.forward` or the Python path, which give the same errors and warnings.
 Each call is independent: nothing of the previous sample is reused, only the chain's kernel
@@ -46,14 +47,16 @@ def _plan(chain: ClosedChain) -> tuple | None:
 
 
 def _lean(chain: object, qa: object, v1: object, v2: object, q_guess: object,
-          closed: Callable, tracked: Callable) -> object:
+          closed: Callable, tracked: Callable, guessed: Callable) -> object:
     """One plain sample by the kernel, or None.
 
     ``closed(kernel, q)`` at the closed form's q (checked and normalised by the kernel's
-    ``lean_q``), or ``tracked(kernel, start)`` from the closed start of ``q_guess`` (or the
-    reference), for plain inputs (qa and the vectors v1 and v2 native float64 arrays of shape
-    (na,), qa finite; a call of two vectors passes its second one twice) on a chain the
-    kernel covers (:func:`eligible`); None otherwise, or if the kernel hands the sample back.
+    ``lean_q``), ``guessed(kernel, q_guess)`` from ``q_guess`` (normalised and checked to
+    close by the kernel's ``guess_start``: one that does not close is handed back, and the
+    full way projects it), or ``tracked(kernel, start)`` from the reference pose, for plain
+    inputs (qa and the vectors v1 and v2 native float64 arrays of shape (na,), qa finite; a
+    call of two vectors passes its second one twice) on a chain the kernel covers
+    (:func:`eligible`); None otherwise, or if the kernel hands the sample back.
     """
     plan = getattr(chain, "__dict__", {}).get("_lean_plan")
     if plan is not None and plan[0] is not chain.model:  # type: ignore[attr-defined]
@@ -80,11 +83,12 @@ def _lean(chain: object, qa: object, v1: object, v2: object, q_guess: object,
             if type(q) is not np.ndarray or q.dtype is not FLOAT64:
                 q = chain._closed_form(qa)  # type: ignore[attr-defined]  # its checks, errors
             return closed(kernel, q)
-        if q_guess is not None and not (
-                type(q_guess) is np.ndarray and q_guess.dtype is FLOAT64
-                and q_guess.shape == nq and all(map(math.isfinite, q_guess.tolist()))):
+        if q_guess is None:
+            return tracked(kernel, start_q(chain, kernel, None))  # type: ignore[arg-type]
+        if not (type(q_guess) is np.ndarray and q_guess.dtype is FLOAT64
+                and q_guess.shape == nq):
             return None
-        return tracked(kernel, start_q(chain, kernel, q_guess))  # type: ignore[arg-type]
+        return guessed(kernel, q_guess)
     except (NocError, fallback):
         return None
 
@@ -98,7 +102,8 @@ def inverse_lean(chain: object, qa: object, dqa: object, ddqa: object,
     """
     return _lean(chain, qa, dqa, ddqa, q_guess,
                  lambda k, q: k.inverse_lean(q, dqa, ddqa, chain._accepted),  # type: ignore
-                 lambda k, s: k.inverse_from(s, qa, dqa, ddqa, True))  # type: ignore
+                 lambda k, s: k.inverse_from(s, qa, dqa, ddqa, True),  # type: ignore
+                 lambda k, g: k.inverse_guess(g, qa, dqa, ddqa))  # type: ignore
 
 
 def inverse_noc_lean(chain: object, qa: object, dqa: object, ddqa: object,
@@ -119,7 +124,8 @@ def inverse_noc_lean(chain: object, qa: object, dqa: object, ddqa: object,
 
     return _lean(chain, qa, dqa, ddqa, q_guess,
                  literal(lambda k, q: k.inverse_lean(q, dqa, ddqa, chain._accepted)),  # type: ignore
-                 literal(lambda k, s: k.inverse_from(s, qa, dqa, ddqa, True)))  # type: ignore
+                 literal(lambda k, s: k.inverse_from(s, qa, dqa, ddqa, True)),  # type: ignore
+                 literal(lambda k, g: k.inverse_guess(g, qa, dqa, ddqa)))  # type: ignore
 
 
 def forward_lean(chain: object, qa: object, dqa: object, tau_a: object, q_guess: object,
@@ -134,7 +140,8 @@ def forward_lean(chain: object, qa: object, dqa: object, tau_a: object, q_guess:
     op = FORWARD_FAST if method == "fast" else FORWARD_NOC
     return _lean(chain, qa, dqa, tau_a, q_guess,
                  lambda k, q: k.dynamics_lean(op, q, dqa, tau_a, chain._accepted),  # type: ignore
-                 lambda k, s: k.dynamics_from(op, s, qa, dqa, tau_a, True))  # type: ignore
+                 lambda k, s: k.dynamics_from(op, s, qa, dqa, tau_a, True),  # type: ignore
+                 lambda k, g: k.dynamics_guess(op, g, qa, dqa, tau_a))  # type: ignore
 
 
 def joint_space_lean(chain: object, qa: object, dqa: object, q_guess: object
@@ -149,7 +156,8 @@ def joint_space_lean(chain: object, qa: object, dqa: object, q_guess: object
     out = _lean(chain, qa, dqa, dqa, q_guess,
                 lambda k, q: k.dynamics_lean(JOINT_SPACE, q, dqa, dqa,  # type: ignore
                                                chain._accepted),  # type: ignore[attr-defined]
-                lambda k, s: k.dynamics_from(JOINT_SPACE, s, qa, dqa, dqa, True))  # type: ignore
+                lambda k, s: k.dynamics_from(JOINT_SPACE, s, qa, dqa, dqa, True),  # type: ignore
+                lambda k, g: k.dynamics_guess(JOINT_SPACE, g, qa, dqa, dqa))  # type: ignore
     if out is None:
         return None
     na, nq = len(dqa), chain.model.nq  # type: ignore[arg-type, attr-defined]
