@@ -360,7 +360,8 @@ struct ChainKernel {
   // the centres of mass (noc.sample.bodies.BodyTerms.joint_space_model), after world_rates
   void joint_space_bodies();
   bool world_ = false, world_ok_ = false;  // in use; allowed by the joints
-  MatrixXd ov_, oa_, inc_, of_;  // (6, njoints): twists, accelerations, ov x J dq, forces
+  // (6, njoints), fixed-size columns: twists, accelerations, ov x J dq, forces
+  Eigen::Matrix<double, 6, Eigen::Dynamic> ov_, oa_, inc_, of_;
   MatrixXd Tb_, Tdb_, MTb_, Gb_;  // (6, na): a body's T, T_dot, M T, M T_dot + Omega M T
   VectorXd tree_w_, q_data_;
   std::vector<bool> read_;  // per joint: a closure's acceleration row reads its data.v, data.a

@@ -82,8 +82,10 @@ void ChainKernel::world_twists(const VectorXd &dq) {
   for (int i = 1; i < model.njoints; ++i) {
     const auto p = static_cast<Index>(model.parents[static_cast<size_t>(i)]);
     const int iv = model.idx_vs[static_cast<size_t>(i)], n = model.nvs[static_cast<size_t>(i)];
-    inc_.col(i).noalias() = data.J.middleCols(iv, n) * dq.segment(iv, n);
-    ov_.col(i) = ov_.col(p) + inc_.col(i);
+    Vector6d Jdq = data.J.col(iv) * dq[iv];  // fixed-size columns: no product dispatch
+    for (int c = iv + 1; c < iv + n; ++c) Jdq += data.J.col(c) * dq[c];
+    inc_.col(i) = Jdq;
+    ov_.col(i) = ov_.col(p) + Jdq;
   }
 }
 
@@ -93,10 +95,10 @@ void ChainKernel::world_motion(const VectorXd &dq, const VectorXd &ddq) {
   for (int i = 1; i < model.njoints; ++i) {
     const auto p = static_cast<Index>(model.parents[static_cast<size_t>(i)]);
     const int iv = model.idx_vs[static_cast<size_t>(i)], n = model.nvs[static_cast<size_t>(i)];
-    const auto J = data.J.middleCols(iv, n);
     inc_.col(i) = cross_motion(ov_.col(i), inc_.col(i));
-    oa_.col(i) = oa_.col(p) + inc_.col(i);
-    oa_.col(i).noalias() += J * ddq.segment(iv, n);
+    Vector6d a = oa_.col(p) + inc_.col(i);
+    for (int c = iv; c < iv + n; ++c) a += data.J.col(c) * ddq[c];
+    oa_.col(i) = a;
     if (!read_[static_cast<size_t>(i)]) continue;  // no closure row reads this joint's
     const SE3 &oMi = data.oMi[static_cast<size_t>(i)];
     data.v[static_cast<size_t>(i)] = oMi.actInv(pinocchio::Motion(Vector6d(ov_.col(i))));
@@ -110,18 +112,19 @@ const VectorXd &ChainKernel::world_tree(const VectorXd &ddq) {
   for (int i = 1; i < model.njoints; ++i) {
     const auto p = static_cast<Index>(model.parents[static_cast<size_t>(i)]);
     const int iv = model.idx_vs[static_cast<size_t>(i)], n = model.nvs[static_cast<size_t>(i)];
-    oa_.col(i) = oa_.col(p) + inc_.col(i);
-    oa_.col(i).noalias() += data.J.middleCols(iv, n) * ddq.segment(iv, n);
+    Vector6d acc = oa_.col(p) + inc_.col(i);
+    for (int c = iv; c < iv + n; ++c) acc += data.J.col(c) * ddq[c];
+    oa_.col(i) = acc;
     const pinocchio::Inertia oI =
         data.oMi[static_cast<size_t>(i)].act(model.inertias[static_cast<size_t>(i)]);
     const pinocchio::Motion v(Vector6d(ov_.col(i)));
-    const pinocchio::Motion a(Vector6d(oa_.col(i)));
+    const pinocchio::Motion a(acc);
     of_.col(i) = (oI * (a - g)).toVector() + oI.vxiv(v).toVector();
   }
   for (int i = model.njoints - 1; i >= 1; --i) {
     const auto p = static_cast<Index>(model.parents[static_cast<size_t>(i)]);
     const int iv = model.idx_vs[static_cast<size_t>(i)], n = model.nvs[static_cast<size_t>(i)];
-    tree_w_.segment(iv, n).noalias() = data.J.middleCols(iv, n).transpose() * of_.col(i);
+    for (int c = iv; c < iv + n; ++c) tree_w_[c] = data.J.col(c).dot(of_.col(i));
     if (p > 0) of_.col(p) += of_.col(i);
   }
   tree_w_.array() += model.armature.array() * ddq.array();
