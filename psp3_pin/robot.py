@@ -123,9 +123,12 @@ class Psp3:
         """The configurations Q (N, nq) of N samples a (N, 3) in one kernel call, or None.
 
         The same numbers as :meth:`_complete` row by row (tested; the floating cut's
-        quaternions by :func:`_quaternions`, Eigen's conversion vectorised). None (the caller
-        then completes sample by sample, and reports what fails) if a sample fails.
+        quaternions by the compiled ``quaternion_rows``, :func:`_quaternion`'s arithmetic).
+        None (the caller then completes sample by sample, and reports what fails) if a sample
+        fails.
         """
+        from .fast.kernels import load
+
         self._complete(np.asarray(a[0], dtype=float), cut)  # loads the kernel
         pose_batch, par, work = self._kernel[:3]  # type: ignore[index]
         n = a.shape[0]
@@ -135,8 +138,8 @@ class Psp3:
         if pose_batch(par, np.ascontiguousarray(buf[:, 0:3]), out, work, True) >= 0:
             return None
         buf[:, 3:21] = out
-        if cut == "floating":
-            buf[:, 21:25] = _quaternions(out[:, 3:12].reshape(n, 3, 3))
+        if cut == "floating":  # the quaternions of R = out[:, 3:12] into buf[:, 21:25]
+            load("_pose").quaternion_rows(out, 3, buf, 21)
         return buf[:, self._gather(cut)]
 
     def _gather(self, cut: str) -> np.ndarray:

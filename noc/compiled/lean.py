@@ -8,8 +8,8 @@ kernel: this module checks what the kernel cannot (the types and shapes, and qa'
 which the closed form reads), and the kernel checks the sizes and hands back anything the
 Python path would refuse or warn about (a vector that is not finite gives a result that is
 not: handed back; a guess that is not finite, cannot be normalised or does not close is
-handed back before the tracking). Every other input, chain or outcome gives None, and the caller then
-validates in full and runs the batch entries of :mod:`noc.compiled.inverse` and
+handed back before the tracking). Every other input, chain or outcome gives None, and the
+caller then validates in full and runs the batch entries of :mod:`noc.compiled.inverse` and
 :mod:`noc.compiled.forward` or the Python path, which give the same errors and warnings.
 Each call is independent: nothing of the previous sample is reused, only the chain's kernel
 and its sizes, kept on the chain per ``chain.model`` (:func:`_plan`).

@@ -265,3 +265,49 @@ def pose_batch(par, a, out, w, check):
         for c in range(9):
             out[k, 3 + c] = w[W_R + c]
     return -1
+
+
+@njit(cache=_CACHE, error_model="numpy")
+def quaternion_rows(out, col, dest, at):
+    """Unit quaternions (x, y, z, w), w >= 0, of the rotations in out into dest.
+
+    Row k's rotation is out[k, col:col + 9] (3x3, row by row), its quaternion goes to
+    dest[k, at:at + 4]. Eigen's conversion (``pin.Quaternion(R)``: from the trace where it
+    is positive, else from the largest diagonal entry), normalised: the arithmetic of
+    :func:`psp3_pin.robot._quaternion`, term for term, for a batch of closed forms.
+    """
+    for k in range(out.shape[0]):
+        m00, m01, m02 = out[k, col], out[k, col + 1], out[k, col + 2]
+        m10, m11, m12 = out[k, col + 3], out[k, col + 4], out[k, col + 5]
+        m20, m21, m22 = out[k, col + 6], out[k, col + 7], out[k, col + 8]
+        trace = m00 + m11 + m22
+        if trace > 0.0:
+            t = math.sqrt(trace + 1.0)
+            h = 0.5 / t
+            x, y, z, w = (m21 - m12) * h, (m02 - m20) * h, (m10 - m01) * h, 0.5 * t
+        else:
+            i = 1 if m11 > m00 else 0
+            if m22 > (m11 if i == 1 else m00):
+                i = 2
+            if i == 0:  # (i, j, k) = (0, 1, 2)
+                t = math.sqrt(m00 - m11 - m22 + 1.0)
+                h = 0.5 / t
+                x, y, z = 0.5 * t, (m10 + m01) * h, (m20 + m02) * h
+                w = (m21 - m12) * h
+            elif i == 1:  # (1, 2, 0)
+                t = math.sqrt(m11 - m22 - m00 + 1.0)
+                h = 0.5 / t
+                x, y, z = (m01 + m10) * h, 0.5 * t, (m21 + m12) * h
+                w = (m02 - m20) * h
+            else:  # (2, 0, 1)
+                t = math.sqrt(m22 - m00 - m11 + 1.0)
+                h = 0.5 / t
+                x, y, z = (m02 + m20) * h, (m12 + m21) * h, 0.5 * t
+                w = (m10 - m01) * h
+        n = math.sqrt(x * x + y * y + z * z + w * w)
+        if w < 0.0:
+            n = -n
+        dest[k, at] = x / n
+        dest[k, at + 1] = y / n
+        dest[k, at + 2] = z / n
+        dest[k, at + 3] = w / n

@@ -163,12 +163,16 @@ def test_python_path_never_loads(monkeypatch, unloadable):
 @needs_kernel
 @pytest.mark.parametrize("name", ["fivebar-urdf", "psp3-spherical"])
 def test_a_guess_that_does_not_close_is_projected_first(monkeypatch, name):
-    """The kernel takes a closed guess as it is, and another one after the projection."""
+    """The kernel takes a closed guess as it is, and another one after the projection: the
+    lean entry hands a guess that does not close back (``guess_start``), and inverse_fast
+    projects it (``start_q``) and runs compiled, one sample or a batch."""
     c = built(name)
     guess = c.q_reference + 1e-3 * np.cos(np.arange(c.nq))
     qa, dqa, ddqa = motion(c, 12)
     for args in ((qa[5], dqa[5], ddqa[5]), (qa, dqa, ddqa)):
-        py, cc = both(monkeypatch, c, *args, q_guess=guess)
+        py, cc = both_paths.both(monkeypatch, noc.inverse_dynamics, spied_inverse, c, *args,
+                                 named=[("inverse_lean", False), ("inverse_fast", True)],
+                                 q_guess=guess)
         assert close(py, cc), np.abs(py - cc).max()
 
 

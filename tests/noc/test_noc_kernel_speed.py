@@ -178,6 +178,15 @@ def test_the_vectorised_quaternions_are_eigens():
     assert np.abs(one - np.array(expected)).max() <= 4e-16
     assert np.abs(one - _quaternions(R)).max() <= 2e-16
     assert np.all(one[:, 3] >= 0.0)
+    # the compiled batch (the floating cut's closed-form batches): _quaternion's arithmetic
+    from psp3_pin.fast.kernels import load
+
+    out = np.zeros((len(R), 14))
+    out[:, 2:11] = R.reshape(len(R), 9)
+    dest = np.full((len(R), 7), np.nan)
+    load("_pose").quaternion_rows(out, 2, dest, 3)
+    assert np.array_equal(dest[:, 3:], one)
+    assert np.isnan(dest[:, :3]).all()  # nothing written outside the four columns
 
 
 def test_the_vectorised_closed_form_declines_a_batch_that_fails():

@@ -6,6 +6,9 @@
 * :func:`spied` (did a compiled call run, or hand back?), :func:`both` (a call on the Python
   and the compiled path, the compiled one spied; :func:`both_of` makes one for a function),
   :func:`agrees` (the test of one sample or a motion on both paths);
+* :data:`LEAN_ENTRIES` (the one-sample calls that have a lean entry besides
+  ``method="fast"``), :func:`flat_model` (a joint-space model as one vector) and
+  :func:`outcome` (a call's result, or its error as (type, message));
 * :func:`judged_by_constraint_dynamics` (the compiled forces and Pinocchio's check of them);
 * the planted faults: :class:`Off` (a real kernel 1e-9 off), :func:`planted_off_is_caught`
   (the compare mode catches it), :func:`heavier` (a chain on masses 0.1 % off, to build a
@@ -124,6 +127,51 @@ REGRESSOR = "noc.identification.regressor.regressor_fast"
 NOC_LEAN = "noc.dynamics.inverse.inverse_noc_lean"
 FORWARD_LEAN = "noc.dynamics.forward.forward_lean"
 JOINT_SPACE_LEAN = "noc.dynamics.joint_space.joint_space_lean"
+
+
+def flat_model(model) -> np.ndarray:
+    """A joint-space model's I, C, tau_g, q and dq as one vector."""
+    return np.concatenate([np.ravel(getattr(model, k)) for k in ("I", "C", "tau_g", "q", "dq")])
+
+
+#: entry -> (the call of one sample (chain, qa, dqa, x, **keywords), the lean function where
+#: it is called), for the lean entries of method "noc", forward dynamics and the joint-space
+#: model (its x is not used)
+LEAN_ENTRIES = {
+    "inverse noc": (lambda c, qa, dqa, x, **kw: noc.inverse_dynamics(c, qa, dqa, x,
+                                                                     method="noc", **kw),
+                    NOC_LEAN),
+    "forward fast": (lambda c, qa, dqa, x, **kw: noc.forward_dynamics(c, qa, dqa, x, **kw),
+                     FORWARD_LEAN),
+    "forward noc": (lambda c, qa, dqa, x, **kw: noc.forward_dynamics(c, qa, dqa, x,
+                                                                     method="noc", **kw),
+                    FORWARD_LEAN),
+    "joint space": (lambda c, qa, dqa, x, **kw: flat_model(noc.joint_space_model(c, qa, dqa,
+                                                                                 **kw)),
+                    JOINT_SPACE_LEAN),
+}
+
+
+def lean_sample(name: str) -> tuple:
+    """(chain, one sample (qa, dqa, x)) of the lean entries' tests: "fivebar" (URDF + YAML)
+    near its reference pose, or a 3-PSP cut ("spherical", "platform", "floating") near its
+    reference, from its closed form."""
+    if name == "fivebar":
+        chain = noc.chain_from_urdf(str(FIVE / "fivebar.urdf"),
+                                    closures=str(FIVE / "fivebar.yaml"))
+        qa = chain.qa_of(chain.q_reference) + 0.05
+        return chain, (qa, np.array([0.3, -0.2]), np.array([1.5, 0.7]))
+    chain = built(f"psp3-{name}")
+    qa = chain.qa_of(chain.q_reference) + 0.01
+    return chain, (qa, np.array([0.1, -0.2, 0.05]), np.array([30.0, 5.0, -7.0]))
+
+
+def outcome(call: Callable) -> object:
+    """``call()``'s result, or its NocError as (type, message)."""
+    try:
+        return call()
+    except noc.NocError as exc:
+        return type(exc), str(exc)
 
 
 class Calls(list):

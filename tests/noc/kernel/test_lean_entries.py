@@ -11,53 +11,21 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from both_paths import (
-    FIVE,
-    FORWARD_LEAN,
-    JOINT_SPACE_LEAN,
-    NOC_LEAN,
-    built,
-    close,
-    needs_kernel,
-    spied,
-)
+from both_paths import LEAN_ENTRIES, close, lean_sample, needs_kernel, outcome, spied
 
 import noc
 from noc.compiled import lean
 
 pytestmark = needs_kernel
 
-#: entry -> (the call of one sample (qa, dqa, x), the lean function's name where it is called)
-ENTRIES = {
-    "inverse noc": (lambda c, qa, dqa, x, **kw: noc.inverse_dynamics(c, qa, dqa, x,
-                                                                     method="noc", **kw),
-                    NOC_LEAN),
-    "forward fast": (lambda c, qa, dqa, x, **kw: noc.forward_dynamics(c, qa, dqa, x, **kw),
-                     FORWARD_LEAN),
-    "forward noc": (lambda c, qa, dqa, x, **kw: noc.forward_dynamics(c, qa, dqa, x,
-                                                                     method="noc", **kw),
-                    FORWARD_LEAN),
-    "joint space": (lambda c, qa, dqa, x, **kw: _flat(noc.joint_space_model(c, qa, dqa, **kw)),
-                    JOINT_SPACE_LEAN),
-}
-
-
-def _flat(model) -> np.ndarray:
-    return np.concatenate([np.ravel(getattr(model, k)) for k in ("I", "C", "tau_g", "q", "dq")])
+ENTRIES = LEAN_ENTRIES
 
 
 @pytest.fixture(scope="module", params=["spherical", "platform", "floating", "fivebar"])
 def case(request):
     """A chain and one sample: the 3-PSP cuts from qa alone, the five-bar with q_guess."""
-    if request.param == "fivebar":
-        chain = noc.chain_from_urdf(str(FIVE / "fivebar.urdf"),
-                                    closures=str(FIVE / "fivebar.yaml"))
-        qa = chain.qa_of(chain.q_reference) + 0.05
-        return chain, (qa, np.array([0.3, -0.2]), np.array([1.5, 0.7])), \
-            {"q_guess": chain.q_reference}
-    chain = built(f"psp3-{request.param}")
-    qa = chain.qa_of(chain.q_reference) + 0.01
-    return chain, (qa, np.array([0.1, -0.2, 0.05]), np.array([30.0, 5.0, -7.0])), {}
+    chain, sample = lean_sample(request.param)
+    return chain, sample, {"q_guess": chain.q_reference} if request.param == "fivebar" else {}
 
 
 @pytest.mark.parametrize("entry", sorted(ENTRIES))
@@ -105,14 +73,6 @@ def test_other_inputs_take_the_full_way(monkeypatch, case, entry):
     assert calls == [False, False, False]
 
 
-def _outcome(call):
-    """The error (type, message), or the result where there is none."""
-    try:
-        return call()
-    except noc.NocError as exc:
-        return type(exc), str(exc)
-
-
 @pytest.mark.parametrize("entry", sorted(ENTRIES))
 @pytest.mark.parametrize("slot,value", [(0, np.nan), (1, np.inf), (2, -np.inf), (1, 1e308)])
 def test_bad_samples_give_the_python_error(monkeypatch, case, entry, slot, value):
@@ -128,10 +88,10 @@ def test_bad_samples_give_the_python_error(monkeypatch, case, entry, slot, value
     if value == 1e308:  # a velocity whose products overflow
         bad[slot][:2] = [value, -0.5 * value]
     monkeypatch.setenv("NOC_KERNEL", "python")
-    expected = _outcome(lambda: call(chain, *bad, **kw))
+    expected = outcome(lambda: call(chain, *bad, **kw))
     monkeypatch.setenv("NOC_KERNEL", "compiled")
     calls = spied(monkeypatch, where)
-    got = _outcome(lambda: call(chain, *bad, **kw))
+    got = outcome(lambda: call(chain, *bad, **kw))
     if isinstance(expected, np.ndarray):
         assert close(expected, got)
     else:
@@ -171,9 +131,9 @@ def test_none_for_a_vector_gives_the_python_error(monkeypatch, case, entry):
     else:
         bad = (qa, dqa, None)
     monkeypatch.setenv("NOC_KERNEL", "python")
-    expected = _outcome(lambda: call(chain, *bad, **kw))
+    expected = outcome(lambda: call(chain, *bad, **kw))
     assert isinstance(expected, tuple)
     monkeypatch.setenv("NOC_KERNEL", "compiled")
     calls = spied(monkeypatch, where)
-    assert _outcome(lambda: call(chain, *bad, **kw)) == expected
+    assert outcome(lambda: call(chain, *bad, **kw)) == expected
     assert calls == [False]

@@ -17,78 +17,39 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from both_paths import (
-    FIVE,
-    FORWARD_LEAN,
-    JOINT_SPACE_LEAN,
-    LEAN,
-    NOC_LEAN,
-    built,
-    close,
-    needs_kernel,
-    spied,
-)
+from both_paths import LEAN, LEAN_ENTRIES, close, lean_sample, needs_kernel, outcome, spied
 
 import noc
 
 pytestmark = needs_kernel
 
-#: entry -> (the call of one sample (qa, dqa, x) with keywords, the lean function called)
-ENTRIES = {
-    "inverse fast": (lambda c, qa, dqa, x, **kw: noc.inverse_dynamics(c, qa, dqa, x, **kw),
-                     LEAN),
-    "inverse noc": (lambda c, qa, dqa, x, **kw: noc.inverse_dynamics(c, qa, dqa, x,
-                                                                     method="noc", **kw),
-                    NOC_LEAN),
-    "forward fast": (lambda c, qa, dqa, x, **kw: noc.forward_dynamics(c, qa, dqa, x, **kw),
-                     FORWARD_LEAN),
-    "forward noc": (lambda c, qa, dqa, x, **kw: noc.forward_dynamics(c, qa, dqa, x,
-                                                                     method="noc", **kw),
-                    FORWARD_LEAN),
-    "joint space": (lambda c, qa, dqa, x, **kw: _flat(noc.joint_space_model(c, qa, dqa, **kw)),
-                    JOINT_SPACE_LEAN),
-}
-
-
-def _flat(model) -> np.ndarray:
-    return np.concatenate([np.ravel(getattr(model, k)) for k in ("I", "C", "tau_g", "q", "dq")])
+#: entry -> (the call of one sample (chain, qa, dqa, x, **keywords), the lean function called)
+ENTRIES = {"inverse fast": (lambda c, qa, dqa, x, **kw: noc.inverse_dynamics(c, qa, dqa, x, **kw),
+                            LEAN),
+           **LEAN_ENTRIES}
 
 
 @pytest.fixture(scope="module", params=["fivebar", "floating"])
 def case(request):
     """(chain, one sample (qa, dqa, x), a guess that closes, the guess's quaternion slice)."""
+    chain, sample = lean_sample(request.param)
     if request.param == "fivebar":
-        chain = noc.chain_from_urdf(str(FIVE / "fivebar.urdf"),
-                                    closures=str(FIVE / "fivebar.yaml"))
-        qa = chain.qa_of(chain.q_reference) + 0.05
-        return chain, (qa, np.array([0.3, -0.2]), np.array([1.5, 0.7])), \
-            chain.q_reference.copy(), None
-    chain = built("psp3-floating")
-    qa = chain.qa_of(chain.q_reference) + 0.01
+        return chain, sample, chain.q_reference.copy(), None
     model = chain.model
     free = next(j for j in range(1, model.njoints)
                 if model.joints[j].shortname() == "JointModelFreeFlyer")
     start = model.joints[free].idx_q + 3
-    return chain, (qa, np.array([0.1, -0.2, 0.05]), np.array([30.0, 5.0, -7.0])), \
-        chain.q_reference.copy(), slice(start, start + 4)
-
-
-def _outcome(call):
-    """The error (type, message), or the result where there is none."""
-    try:
-        return call()
-    except noc.NocError as exc:
-        return type(exc), str(exc)
+    return chain, sample, chain.q_reference.copy(), slice(start, start + 4)
 
 
 def _both(monkeypatch, chain, sample, guess, entry):
     """(the Python path's outcome, the compiled one's, whether the lean entry ran)."""
     call, where = ENTRIES[entry]
     monkeypatch.setenv("NOC_KERNEL", "python")
-    py = _outcome(lambda: call(chain, *sample, q_guess=guess))
+    py = outcome(lambda: call(chain, *sample, q_guess=guess))
     monkeypatch.setenv("NOC_KERNEL", "compiled")
     calls = spied(monkeypatch, where)
-    cc = _outcome(lambda: call(chain, *sample, q_guess=guess))
+    cc = outcome(lambda: call(chain, *sample, q_guess=guess))
     return py, cc, calls
 
 
