@@ -18,6 +18,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -379,6 +380,24 @@ struct ChainKernel {
   // finiteness, normalisation and closure here; one that does not close is handed back):
   // inverse_guess tau_a (na,), dynamics_guess dynamics_from's row.
   void guess_start(const VectorXd &guess);
+  // --- a native closed form (lean.cpp): a completion's compiled C function ---
+  // long long f(const double *qa, double *q, const double *context): q (nq,) of qa (na,),
+  // 0 on success (anything else declines: the sample is handed back). It must be
+  // thread-safe (a batch may call it on several threads) and give the completion's own q.
+  // set_native keeps the function's address, a copy of its context and a reference to the
+  // object that owns the compiled code (kept alive with the kernel).
+  using NativeCompletion = long long (*)(const double *, double *, const double *);
+  void set_native(std::uintptr_t address, const VectorXd &context, bp::object owner);
+  bool has_native() const { return native_ != nullptr; }
+  void native_q(const CRef &qa, VectorXd &q) const;  // checked and normalised as lean_q
+  MatrixXd native_rows(const MatrixXd &QA) const;     // Q (N, nq) of QA (N, na)
+  VectorXd inverse_native(const VectorXd &qa, const VectorXd &dqa, const VectorXd &ddqa,
+                          double accepted);
+  VectorXd dynamics_native(int op, const VectorXd &qa, const VectorXd &dqa,
+                           const VectorXd &tau, double accepted);
+  NativeCompletion native_ = nullptr;
+  VectorXd native_ctx_;
+  bp::object native_owner_;
   VectorXd inverse_guess(const VectorXd &guess, const VectorXd &qa, const VectorXd &dqa,
                          const VectorXd &ddqa);
   VectorXd dynamics_guess(int op, const VectorXd &guess, const VectorXd &qa, const VectorXd &dqa,

@@ -91,4 +91,59 @@ VectorXd ChainKernel::dynamics_guess(int op, const VectorXd &guess, const Vector
   return out;
 }
 
+void ChainKernel::set_native(std::uintptr_t address, const VectorXd &context,
+                             bp::object owner) {
+  if (address == 0) throw std::invalid_argument("a native completion needs a function address");
+  native_ = reinterpret_cast<NativeCompletion>(address);
+  native_ctx_ = context;
+  native_owner_ = owner;
+}
+
+// q (nq,) of qa by the native closed form: qa's size and finiteness checked first (the
+// closed form reads it), q then checked and normalised as a Python closed form's (lean_q).
+void ChainKernel::native_q(const CRef &qa, VectorXd &q) const {
+  if (!native_) throw KernelFallback("no native completion");
+  if (qa.size() != na_) throw KernelFallback("an input of the wrong size");
+  if (!qa.allFinite()) throw KernelFallback("an input that is not finite");
+  q.resize(model.nq);
+  if (native_(qa.data(), q.data(), native_ctx_.data()) != 0)
+    throw KernelFallback("the native completion declines this sample");
+  q = lean_q(q);
+}
+
+MatrixXd ChainKernel::native_rows(const MatrixXd &QA) const {
+  if (QA.cols() != na_) throw KernelFallback("actuated coordinates of the wrong width");
+  MatrixXd out(QA.rows(), model.nq);
+  VectorXd qa(na_), q(model.nq);
+  for (Index s = 0; s < QA.rows(); ++s) {
+    qa = QA.row(s).transpose();
+    native_q(qa, q);
+    out.row(s) = q.transpose();
+  }
+  return out;
+}
+
+VectorXd ChainKernel::inverse_native(const VectorXd &qa, const VectorXd &dqa,
+                                     const VectorXd &ddqa, double accepted) {
+  if (dqa.size() != na_ || ddqa.size() != na_)
+    throw KernelFallback("an input of the wrong size");
+  if (!dqa.allFinite() || !ddqa.allFinite())
+    throw KernelFallback("an input that is not finite");
+  VectorXd q;
+  native_q(qa, q);
+  return inverse_closed_checked(q, dqa, ddqa, accepted);
+}
+
+VectorXd ChainKernel::dynamics_native(int op, const VectorXd &qa, const VectorXd &dqa,
+                                      const VectorXd &tau, double accepted) {
+  dynamics_width(op);  // a known operation
+  if (dqa.size() != na_ || (op != kJointSpace && tau.size() != na_))
+    throw KernelFallback("an input of the wrong size");
+  if (!dqa.allFinite() || (op != kJointSpace && !tau.allFinite()))
+    throw KernelFallback("an input that is not finite");
+  VectorXd q;
+  native_q(qa, q);
+  return dynamics_closed(op, q, dqa, tau, accepted);
+}
+
 }  // namespace noc_kernel

@@ -127,6 +127,11 @@ BOOST_PYTHON_MODULE(_kernel) {
   // --- the lean one-sample entries (lean.cpp) ---
   kernel.def("inverse_lean", &ChainKernel::inverse_lean)
       .def("dynamics_lean", &ChainKernel::dynamics_lean)
+      .def("set_native", &ChainKernel::set_native)
+      .add_property("native", &ChainKernel::has_native)
+      .def("native_rows", &ChainKernel::native_rows)
+      .def("inverse_native", &ChainKernel::inverse_native)
+      .def("dynamics_native", &ChainKernel::dynamics_native)
       .def("inverse_guess", &ChainKernel::inverse_guess)
       .def("dynamics_guess", &ChainKernel::dynamics_guess);
 }

@@ -396,6 +396,7 @@ class _CutCompletion:
 
     def __init__(self, robot: Psp3, cut: str) -> None:
         self._robot, self._cut = robot, cut
+        self._native: tuple[int, np.ndarray, object] | None = None
 
     def __call__(self, a: np.ndarray) -> np.ndarray:
         return self._robot._complete(a, self._cut)
@@ -403,3 +404,22 @@ class _CutCompletion:
     def batch(self, a: np.ndarray) -> np.ndarray | None:
         """Q (N, nq) of validated A (N, 3) [m], or None: complete them one by one."""
         return self._robot._complete_batch(a, self._cut)
+
+    @property
+    def native(self) -> tuple[int, np.ndarray, object]:
+        """The closed form as a compiled C function for ``noc``'s kernel.
+
+        The optional ``native`` of :data:`noc.Completion`: (its address, its context, the
+        object that owns its code). The same q as ``completion(a)``, bit for bit (tested).
+        """
+        if self._native is None:
+            from .fast.kernels import load
+            from .fast.layout import pack
+
+            function = load("_pose").complete_native
+            gather = self._robot._gather(self._cut).astype(float)
+            context = np.concatenate([[len(gather), float(self._cut == "floating"), 0.0],
+                                      pack(self._robot.params), gather])
+            context[2] = len(context) - 3 - len(gather)
+            self._native = (function.address, context, function)
+        return self._native

@@ -51,6 +51,11 @@ def kernel_of(module: object, chain: ClosedChain) -> object:
             model, rows_spec(chain), np.asarray(chain.idx_a, dtype=float),
             np.asarray(chain.idx_u, dtype=float), np.asarray(chain.idx_qa, dtype=float),
             mode_rows(chain), chain.tol, chain.max_iter, 0.9 * NEAR_SINGULAR)
+        native = getattr(chain.completion, "native", None)
+        if native is not None:  # a compiled closed form (noc.Completion)
+            address, context, owner = native
+            kernel.set_native(int(address), np.ascontiguousarray(context, dtype=float),
+                              owner)  # type: ignore[attr-defined]
         # the kernel reads this very model (a new chain.model builds a new kernel)
         chain.__dict__["_compiled_kernel"] = (model, kernel)
     return kernel

@@ -26,14 +26,24 @@ FLOAT64 = np.dtype(np.float64)
 
 
 def _closed_batch(chain: ClosedChain, qa: np.ndarray) -> np.ndarray | None:
-    """Q (N, nq) by the completion's vectorised form (``completion.batch``), or None.
+    """Q (N, nq) by the completion's compiled or vectorised form, or None.
 
-    For a float64 result of the right shape. On a manifold (nq > nv) every row must be
-    normalised to 1e-10, as ``ClosedChain._closed_form`` requires of one q, and is then
-    normalised, in one kernel call (None, and the rows one by one with their own error, if
-    not). The kernel then checks every row's closure residual (and hands back one that does
-    not close, or is not finite).
+    The compiled one (``completion.native``) runs in the kernel, row by row; a row it
+    declines, or one that is not on the manifold, gives None (the rows are then completed one
+    by one in Python, with their own errors). Else ``completion.batch``, for a float64 result
+    of the right shape; on a manifold (nq > nv) every row must be normalised to 1e-10, as
+    ``ClosedChain._closed_form`` requires of one q, and is then normalised, in one kernel call
+    (None, and the rows one by one with their own error, if not). The kernel then checks
+    every row's closure residual (and hands back one that does not close, or is not finite).
     """
+    module = loaded_kernel()
+    kernel = kernel_of(module, chain)
+    if kernel.native:  # type: ignore[attr-defined]
+        try:
+            Q = kernel.native_rows(np.asarray(qa, dtype=float))  # type: ignore[attr-defined]
+        except module.KernelFallback:  # type: ignore[attr-defined]
+            return None
+        return np.reshape(Q, (len(qa), chain.nq))  # eigenpy gives one row as (nq,)
     batch = getattr(chain.completion, "batch", None)
     if batch is None:
         return None
@@ -41,9 +51,8 @@ def _closed_batch(chain: ClosedChain, qa: np.ndarray) -> np.ndarray | None:
     if type(Q) is not np.ndarray or Q.dtype is not FLOAT64 or Q.shape != (len(qa), chain.nq):
         return None
     if not chain._flat:
-        module = loaded_kernel()
         try:
-            Q = kernel_of(module, chain).normalized_rows(Q)  # type: ignore[attr-defined]
+            Q = kernel.normalized_rows(Q)  # type: ignore[attr-defined]
         except module.KernelFallback:  # type: ignore[attr-defined]
             return None
         Q = np.reshape(Q, (len(qa), chain.nq))  # eigenpy gives one row as (nq,)

@@ -18,7 +18,6 @@ and its sizes, kept on the chain per ``chain.model`` (:func:`_plan`).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 import numpy as np
 
@@ -31,32 +30,42 @@ from .loader import loaded_kernel
 
 __all__ = ["forward_lean", "inverse_lean", "inverse_noc_lean", "joint_space_lean"]
 
-def _plan(chain: ClosedChain) -> tuple | None:
-    """(model, kernel, (na,), (nq,), KernelFallback) of a chain the kernel covers, or None.
+#: the ``op`` of :func:`_lean` for the inverse dynamics (the others are the kernel's
+#: dynamics operations FORWARD_FAST, FORWARD_NOC, JOINT_SPACE)
+INVERSE = -1
 
-    Kept on the chain per ``chain.model`` once :func:`eligible` holds (it then holds for good:
-    the mobility has been counted), so that the next lean calls look it up.
+
+def _plan(chain: ClosedChain) -> tuple | None:
+    """(model, kernel, (na,), (nq,), KernelFallback, native) of a covered chain, or None.
+
+    ``native``: the kernel has the completion's compiled closed form. Kept on the chain per
+    ``chain.model`` once :func:`eligible` holds (it then holds for good: the mobility has
+    been counted), so that the next lean calls look it up.
     """
     module = loaded_kernel()
     if module is None or not eligible(chain):
         return None
-    plan = (chain.model, kernel_of(module, chain), (len(chain.idx_a),), (chain.model.nq,),
-            module.KernelFallback)  # type: ignore[attr-defined]
+    kernel = kernel_of(module, chain)
+    plan = (chain.model, kernel, (len(chain.idx_a),), (chain.model.nq,),
+            module.KernelFallback, kernel.native)  # type: ignore[attr-defined]
     chain.__dict__["_lean_plan"] = plan
     return plan
 
 
-def _lean(chain: object, qa: object, v1: object, v2: object, q_guess: object,
-          closed: Callable, tracked: Callable, guessed: Callable) -> object:
+def _lean(chain: object, qa: object, v1: object, v2: object, q_guess: object, op: int,
+          literal: bool = False) -> object:
     """One plain sample by the kernel, or None.
 
-    ``closed(kernel, q)`` at the closed form's q (checked and normalised by the kernel's
-    ``lean_q``), ``guessed(kernel, q_guess)`` from ``q_guess`` (normalised and checked to
-    close by the kernel's ``guess_start``: one that does not close is handed back, and the
-    full way projects it), or ``tracked(kernel, start)`` from the reference pose, for plain
-    inputs (qa and the vectors v1 and v2 native float64 arrays of shape (na,), qa finite; a
-    call of two vectors passes its second one twice) on a chain the kernel covers
-    (:func:`eligible`); None otherwise, or if the kernel hands the sample back.
+    ``op``: :data:`INVERSE` (v1, v2 = dqa, ddqa; the result tau_a) or one of the kernel's
+    dynamics operations (v1, v2 = dqa, tau_a; the result the kernel's row). The sample is
+    completed by the chain's closed form (the compiled one in the kernel if the completion
+    has ``native``, else the Python one, whose q the kernel checks and normalises), from
+    ``q_guess`` (normalised and checked to close by the kernel's ``guess_start``: one that
+    does not close is handed back, and the full way projects it), or from the reference pose.
+    For plain inputs (qa and the vectors v1 and v2 native float64 arrays of shape (na,), qa
+    finite; a call of two vectors passes its second one twice) on a chain the kernel covers
+    (:func:`eligible`); None otherwise, or if the kernel hands the sample back. ``literal``:
+    the tree's forces by eq. 30 (``method="noc"``).
     """
     plan = getattr(chain, "__dict__", {}).get("_lean_plan")
     if plan is not None and plan[0] is not chain.model:  # type: ignore[attr-defined]
@@ -75,22 +84,40 @@ def _lean(chain: object, qa: object, v1: object, v2: object, q_guess: object,
         plan = _plan(chain)  # type: ignore[arg-type]
         if plan is None:
             return None
-    _, kernel, _, nq, fallback = plan
-    completion = chain.completion  # type: ignore[attr-defined]
+    _, kernel, _, nq, fallback, native = plan
+    if q_guess is not None and not (type(q_guess) is np.ndarray and q_guess.dtype is FLOAT64
+                                    and q_guess.shape == nq):
+        return None
+    if literal:
+        kernel.literal = True  # type: ignore[attr-defined]
     try:
-        if q_guess is None and completion is not None:
-            q = completion(qa)
-            if type(q) is not np.ndarray or q.dtype is not FLOAT64:
-                q = chain._closed_form(qa)  # type: ignore[attr-defined]  # its checks, errors
-            return closed(kernel, q)
-        if q_guess is None:
-            return tracked(kernel, start_q(chain, kernel, None))  # type: ignore[arg-type]
-        if not (type(q_guess) is np.ndarray and q_guess.dtype is FLOAT64
-                and q_guess.shape == nq):
-            return None
-        return guessed(kernel, q_guess)
+        return _run(chain, kernel, native, qa, v1, v2, q_guess, op)
     except (NocError, fallback):
         return None
+    finally:
+        if literal:
+            kernel.literal = False  # type: ignore[attr-defined]
+
+
+def _run(chain, kernel, native: bool, qa, v1, v2, q_guess, op: int) -> object:
+    """The kernel's call of :func:`_lean` (its arguments checked there)."""
+    completion = chain.completion
+    inverse = op == INVERSE
+    if q_guess is None and completion is not None:
+        if native:  # the compiled closed form, in the kernel
+            return kernel.inverse_native(qa, v1, v2, chain._accepted) if inverse else \
+                kernel.dynamics_native(op, qa, v1, v2, chain._accepted)
+        q = completion(qa)
+        if type(q) is not np.ndarray or q.dtype is not FLOAT64:
+            q = chain._closed_form(qa)  # its checks, its errors
+        return kernel.inverse_lean(q, v1, v2, chain._accepted) if inverse else \
+            kernel.dynamics_lean(op, q, v1, v2, chain._accepted)
+    if q_guess is None:
+        start = start_q(chain, kernel, None)
+        return kernel.inverse_from(start, qa, v1, v2, True) if inverse else \
+            kernel.dynamics_from(op, start, qa, v1, v2, True)
+    return kernel.inverse_guess(q_guess, qa, v1, v2) if inverse else \
+        kernel.dynamics_guess(op, q_guess, qa, v1, v2)
 
 
 def inverse_lean(chain: object, qa: object, dqa: object, ddqa: object,
@@ -100,10 +127,7 @@ def inverse_lean(chain: object, qa: object, dqa: object, ddqa: object,
     Raises:
         InvalidChain, KernelUnavailable: as :func:`noc.compiled.loader.loaded_kernel`.
     """
-    return _lean(chain, qa, dqa, ddqa, q_guess,
-                 lambda k, q: k.inverse_lean(q, dqa, ddqa, chain._accepted),  # type: ignore
-                 lambda k, s: k.inverse_from(s, qa, dqa, ddqa, True),  # type: ignore
-                 lambda k, g: k.inverse_guess(g, qa, dqa, ddqa))  # type: ignore
+    return _lean(chain, qa, dqa, ddqa, q_guess, INVERSE)  # type: ignore[return-value]
 
 
 def inverse_noc_lean(chain: object, qa: object, dqa: object, ddqa: object,
@@ -113,19 +137,7 @@ def inverse_noc_lean(chain: object, qa: object, dqa: object, ddqa: object,
     Raises:
         InvalidChain, KernelUnavailable: as :func:`noc.compiled.loader.loaded_kernel`.
     """
-    def literal(call: Callable) -> Callable:
-        def run(kernel: object, q: np.ndarray) -> np.ndarray:
-            kernel.literal = True  # type: ignore[attr-defined]
-            try:
-                return call(kernel, q)
-            finally:
-                kernel.literal = False  # type: ignore[attr-defined]
-        return run
-
-    return _lean(chain, qa, dqa, ddqa, q_guess,
-                 literal(lambda k, q: k.inverse_lean(q, dqa, ddqa, chain._accepted)),  # type: ignore
-                 literal(lambda k, s: k.inverse_from(s, qa, dqa, ddqa, True)),  # type: ignore
-                 literal(lambda k, g: k.inverse_guess(g, qa, dqa, ddqa)))  # type: ignore
+    return _lean(chain, qa, dqa, ddqa, q_guess, INVERSE, literal=True)  # type: ignore
 
 
 def forward_lean(chain: object, qa: object, dqa: object, tau_a: object, q_guess: object,
@@ -138,10 +150,7 @@ def forward_lean(chain: object, qa: object, dqa: object, tau_a: object, q_guess:
         InvalidChain, KernelUnavailable: as :func:`noc.compiled.loader.loaded_kernel`.
     """
     op = FORWARD_FAST if method == "fast" else FORWARD_NOC
-    return _lean(chain, qa, dqa, tau_a, q_guess,
-                 lambda k, q: k.dynamics_lean(op, q, dqa, tau_a, chain._accepted),  # type: ignore
-                 lambda k, s: k.dynamics_from(op, s, qa, dqa, tau_a, True),  # type: ignore
-                 lambda k, g: k.dynamics_guess(op, g, qa, dqa, tau_a))  # type: ignore
+    return _lean(chain, qa, dqa, tau_a, q_guess, op)  # type: ignore[return-value]
 
 
 def joint_space_lean(chain: object, qa: object, dqa: object, q_guess: object
@@ -153,11 +162,7 @@ def joint_space_lean(chain: object, qa: object, dqa: object, q_guess: object
     Raises:
         InvalidChain, KernelUnavailable: as :func:`noc.compiled.loader.loaded_kernel`.
     """
-    out = _lean(chain, qa, dqa, dqa, q_guess,
-                lambda k, q: k.dynamics_lean(JOINT_SPACE, q, dqa, dqa,  # type: ignore
-                                               chain._accepted),  # type: ignore[attr-defined]
-                lambda k, s: k.dynamics_from(JOINT_SPACE, s, qa, dqa, dqa, True),  # type: ignore
-                lambda k, g: k.dynamics_guess(JOINT_SPACE, g, qa, dqa, dqa))  # type: ignore
+    out = _lean(chain, qa, dqa, dqa, q_guess, JOINT_SPACE)
     if out is None:
         return None
     na, nq = len(dqa), chain.model.nq  # type: ignore[arg-type, attr-defined]

@@ -63,6 +63,14 @@ __all__ = ["RANK_RTOL", "ClosedChain", "Completion", "Mobility", "check_chain"]
 #: Optionally vectorised: a completion with an attribute ``batch``, a callable
 #: (N, na) -> (N, nq) (or None to decline), gives the configurations of a whole batch at once
 #: (the compiled path's batches use it; its rows must equal the per-sample results).
+#: Optionally compiled: a completion with an attribute ``native``, a tuple (address, context,
+#: owner), gives the compiled kernel a C function
+#: ``long long f(const double *qa, double *q, const double *context)`` that writes q (nq,)
+#: of qa (na,) and returns 0 (anything else: the sample goes the Python way, which calls the
+#: completion itself and reports its errors). ``context`` is a float64 vector the kernel
+#: copies and passes back, ``owner`` the object that keeps the code alive (a numba
+#: ``cfunc``, say). The function must be thread-safe and give the completion's own q; the
+#: kernel then uses it in place of the Python call, one sample or a batch.
 Completion = Callable[[np.ndarray], np.ndarray]
 
 _COM_FRAME = INTERNAL_FRAME_PREFIX + "{}"

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import carray, cfunc, njit, types
 
 from ._linalg import _dot3, _lu, _solve
 from .layout import (
@@ -267,47 +267,101 @@ def pose_batch(par, a, out, w, check):
     return -1
 
 
+@njit(cache=_CACHE, error_model="numpy", inline="always")
+def _quaternion_into(src, s0, dest, d0):
+    """The unit quaternion (x, y, z, w), w >= 0, of a rotation into dest[d0:d0 + 4].
+
+    The rotation is src[s0:s0 + 9] (3x3, row by row). Eigen's conversion
+    (``pin.Quaternion(R)``: from the trace where it is positive, else from the largest
+    diagonal entry), normalised: the arithmetic of :func:`psp3_pin.robot._quaternion`, term
+    for term.
+    """
+    m00, m01, m02 = src[s0], src[s0 + 1], src[s0 + 2]
+    m10, m11, m12 = src[s0 + 3], src[s0 + 4], src[s0 + 5]
+    m20, m21, m22 = src[s0 + 6], src[s0 + 7], src[s0 + 8]
+    trace = m00 + m11 + m22
+    if trace > 0.0:
+        t = math.sqrt(trace + 1.0)
+        h = 0.5 / t
+        x, y, z, w = (m21 - m12) * h, (m02 - m20) * h, (m10 - m01) * h, 0.5 * t
+    else:
+        i = 1 if m11 > m00 else 0
+        if m22 > (m11 if i == 1 else m00):
+            i = 2
+        if i == 0:  # (i, j, k) = (0, 1, 2)
+            t = math.sqrt(m00 - m11 - m22 + 1.0)
+            h = 0.5 / t
+            x, y, z = 0.5 * t, (m10 + m01) * h, (m20 + m02) * h
+            w = (m21 - m12) * h
+        elif i == 1:  # (1, 2, 0)
+            t = math.sqrt(m11 - m22 - m00 + 1.0)
+            h = 0.5 / t
+            x, y, z = (m01 + m10) * h, 0.5 * t, (m21 + m12) * h
+            w = (m02 - m20) * h
+        else:  # (2, 0, 1)
+            t = math.sqrt(m22 - m00 - m11 + 1.0)
+            h = 0.5 / t
+            x, y, z = (m02 + m20) * h, (m12 + m21) * h, 0.5 * t
+            w = (m10 - m01) * h
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if w < 0.0:
+        n = -n
+    dest[d0] = x / n
+    dest[d0 + 1] = y / n
+    dest[d0 + 2] = z / n
+    dest[d0 + 3] = w / n
+
+
 @njit(cache=_CACHE, error_model="numpy")
 def quaternion_rows(out, col, dest, at):
     """Unit quaternions (x, y, z, w), w >= 0, of the rotations in out into dest.
 
     Row k's rotation is out[k, col:col + 9] (3x3, row by row), its quaternion goes to
-    dest[k, at:at + 4]. Eigen's conversion (``pin.Quaternion(R)``: from the trace where it
-    is positive, else from the largest diagonal entry), normalised: the arithmetic of
-    :func:`psp3_pin.robot._quaternion`, term for term, for a batch of closed forms.
+    dest[k, at:at + 4] (:func:`_quaternion_into`), for a batch of closed forms.
     """
     for k in range(out.shape[0]):
-        m00, m01, m02 = out[k, col], out[k, col + 1], out[k, col + 2]
-        m10, m11, m12 = out[k, col + 3], out[k, col + 4], out[k, col + 5]
-        m20, m21, m22 = out[k, col + 6], out[k, col + 7], out[k, col + 8]
-        trace = m00 + m11 + m22
-        if trace > 0.0:
-            t = math.sqrt(trace + 1.0)
-            h = 0.5 / t
-            x, y, z, w = (m21 - m12) * h, (m02 - m20) * h, (m10 - m01) * h, 0.5 * t
-        else:
-            i = 1 if m11 > m00 else 0
-            if m22 > (m11 if i == 1 else m00):
-                i = 2
-            if i == 0:  # (i, j, k) = (0, 1, 2)
-                t = math.sqrt(m00 - m11 - m22 + 1.0)
-                h = 0.5 / t
-                x, y, z = 0.5 * t, (m10 + m01) * h, (m20 + m02) * h
-                w = (m21 - m12) * h
-            elif i == 1:  # (1, 2, 0)
-                t = math.sqrt(m11 - m22 - m00 + 1.0)
-                h = 0.5 / t
-                x, y, z = (m01 + m10) * h, 0.5 * t, (m21 + m12) * h
-                w = (m02 - m20) * h
-            else:  # (2, 0, 1)
-                t = math.sqrt(m22 - m00 - m11 + 1.0)
-                h = 0.5 / t
-                x, y, z = (m02 + m20) * h, (m12 + m21) * h, 0.5 * t
-                w = (m10 - m01) * h
-        n = math.sqrt(x * x + y * y + z * z + w * w)
-        if w < 0.0:
-            n = -n
-        dest[k, at] = x / n
-        dest[k, at + 1] = y / n
-        dest[k, at + 2] = z / n
-        dest[k, at + 3] = w / n
+        _quaternion_into(out[k], col, dest[k], at)
+
+
+#: the C signature of a native completion (``noc.Completion``'s ``native``):
+#: long long f(const double *qa, double *q, const double *context)
+NATIVE_SIGNATURE = types.int64(types.CPointer(types.float64), types.CPointer(types.float64),
+                               types.CPointer(types.float64))
+
+
+@cfunc(NATIVE_SIGNATURE, cache=_CACHE, error_model="numpy")
+def complete_native(qa_ptr, q_ptr, context_ptr):
+    """The closed form's q (nq,) of a (3,) for ``noc``'s compiled kernel: 0, or a failure.
+
+    A failure returns its status (the kernel then hands the sample back to the Python path,
+    which reports it). ``context`` is [nq, floating (1.0 or 0.0), n_par, par (n_par),
+    gather (nq)]: the parameter vector of :func:`~psp3_pin.fast.layout.pack`, and for each
+    entry of q its index in the buffer [a (3), P (3), R (9), b (3), angles (3), quaternion
+    (4)] that ``Psp3._complete`` gathers from. Each call has its own work arrays
+    (thread-safe).
+    """
+    head = carray(context_ptr, (3,))
+    nq, floating, npar = int(head[0]), head[1] != 0.0, int(head[2])
+    context = carray(context_ptr, (3 + npar + nq,))
+    par = context[3:3 + npar]
+    a = carray(qa_ptr, (3,))
+    q = carray(q_ptr, (nq,))
+    w = np.empty(NWORK)
+    st = pose(par, a, w)
+    if st == OK and not within_limits(par, a, w):
+        st = LIMITS
+    if st != OK:
+        return st
+    buf = np.empty(25)
+    for c in range(3):
+        buf[c] = a[c]
+        buf[3 + c] = w[W_P + c]
+        buf[15 + c] = w[W_B + c]
+        buf[18 + c] = w[W_ANG + c]
+    for c in range(9):
+        buf[6 + c] = w[W_R + c]
+    if floating:
+        _quaternion_into(buf, 6, buf, 21)
+    for i in range(nq):
+        q[i] = buf[int(context[3 + npar + i])]
+    return 0

@@ -33,6 +33,27 @@ def _psp3(cut):
     return CHAINS[f"psp3-{cut}"]()
 
 
+class _PythonOnly:
+    """A completion without its compiled closed form (``native``): its Python one-sample
+    form and its vectorised ``batch``, which the kernel then uses."""
+
+    def __init__(self, completion) -> None:
+        self._completion = completion
+
+    def __call__(self, a):
+        return self._completion(a)
+
+    def batch(self, a):
+        return self._completion.batch(a)
+
+
+def _vectorised(cut):
+    """A 3-PSP cut whose batches take the vectorised closed form (no native one)."""
+    chain = _psp3(cut)
+    chain.completion = _PythonOnly(chain.completion)
+    return chain
+
+
 @pytest.fixture(scope="module", params=["spherical", "platform", "floating", "fivebar"])
 def case(request):
     """A chain and one sample: the 3-PSP cuts from qa alone, the five-bar with q_guess."""
@@ -201,7 +222,7 @@ def test_the_vectorised_closed_form_declines_a_batch_that_fails():
 def test_a_batch_uses_the_vectorised_closed_form(monkeypatch, cut):
     from psp3_pin.trajectories import aggressive
 
-    chain = _psp3(cut)
+    chain = _vectorised(cut)
     t = aggressive().sample(30)
     monkeypatch.setenv("NOC_KERNEL", "python")
     py = noc.inverse_dynamics(chain, t.a, t.da, t.dda)
@@ -222,7 +243,7 @@ def test_compare_mode_catches_a_planted_wrong_vectorised_closed_form(monkeypatch
     """Rows of another batch's order: every row closes, so only the comparison sees it."""
     from psp3_pin.trajectories import aggressive
 
-    chain = _psp3("spherical")
+    chain = _vectorised("spherical")
     t = aggressive().sample(30)
     monkeypatch.setenv("NOC_KERNEL", "compare")
     good = noc.inverse_dynamics(chain, t.a, t.da, t.dda)
@@ -239,7 +260,7 @@ def test_a_vectorised_closed_form_off_the_manifold_is_declined(monkeypatch):
     """The floating cut's rows must hold unit quaternions (to 1e-10), as one q must."""
     from psp3_pin.trajectories import aggressive
 
-    chain = _psp3("floating")
+    chain = _vectorised("floating")
     t = aggressive().sample(30)
     monkeypatch.setenv("NOC_KERNEL", "compiled")
     good = noc.inverse_dynamics(chain, t.a, t.da, t.dda)
