@@ -15,6 +15,17 @@
 
 namespace noc_kernel {
 
+namespace {
+// The vectors of one lean sample, each (na,) and finite (w not read if ``only_v``: the
+// joint-space model takes no tau); handed back otherwise.
+void check_vectors(Index na, const VectorXd &v, const VectorXd &w, bool only_v) {
+  if (v.size() != na || (!only_v && w.size() != na))
+    throw KernelFallback("an input of the wrong size");
+  if (!v.allFinite() || (!only_v && !w.allFinite()))
+    throw KernelFallback("an input that is not finite");
+}
+}  // namespace
+
 // q (nq,) checked and normalised on the manifold; KernelFallback where the Python path would
 // report it.
 VectorXd ChainKernel::lean_q(const VectorXd &q) const {
@@ -30,20 +41,14 @@ VectorXd ChainKernel::lean_q(const VectorXd &q) const {
 
 VectorXd ChainKernel::inverse_lean(const VectorXd &q, const VectorXd &dqa, const VectorXd &ddqa,
                                    double accepted) {
-  if (dqa.size() != na_ || ddqa.size() != na_)
-    throw KernelFallback("an input of the wrong size");
-  if (!dqa.allFinite() || !ddqa.allFinite())
-    throw KernelFallback("an input that is not finite");
+  check_vectors(na_, dqa, ddqa, false);
   return inverse_closed_checked(lean_q(q), dqa, ddqa, accepted);
 }
 
 VectorXd ChainKernel::dynamics_lean(int op, const VectorXd &q, const VectorXd &dqa,
                                     const VectorXd &tau, double accepted) {
   dynamics_width(op);  // a known operation
-  if (dqa.size() != na_ || (op != kJointSpace && tau.size() != na_))
-    throw KernelFallback("an input of the wrong size");
-  if (!dqa.allFinite() || (op != kJointSpace && !tau.allFinite()))
-    throw KernelFallback("an input that is not finite");
+  check_vectors(na_, dqa, tau, op == kJointSpace);
   return dynamics_closed(op, lean_q(q), dqa, tau, accepted);
 }
 
@@ -125,10 +130,7 @@ MatrixXd ChainKernel::native_rows(const MatrixXd &QA) const {
 
 VectorXd ChainKernel::inverse_native(const VectorXd &qa, const VectorXd &dqa,
                                      const VectorXd &ddqa, double accepted) {
-  if (dqa.size() != na_ || ddqa.size() != na_)
-    throw KernelFallback("an input of the wrong size");
-  if (!dqa.allFinite() || !ddqa.allFinite())
-    throw KernelFallback("an input that is not finite");
+  check_vectors(na_, dqa, ddqa, false);
   VectorXd q;
   native_q(qa, q);
   return inverse_closed_checked(q, dqa, ddqa, accepted);
@@ -137,10 +139,7 @@ VectorXd ChainKernel::inverse_native(const VectorXd &qa, const VectorXd &dqa,
 VectorXd ChainKernel::dynamics_native(int op, const VectorXd &qa, const VectorXd &dqa,
                                       const VectorXd &tau, double accepted) {
   dynamics_width(op);  // a known operation
-  if (dqa.size() != na_ || (op != kJointSpace && tau.size() != na_))
-    throw KernelFallback("an input of the wrong size");
-  if (!dqa.allFinite() || (op != kJointSpace && !tau.allFinite()))
-    throw KernelFallback("an input that is not finite");
+  check_vectors(na_, dqa, tau, op == kJointSpace);
   VectorXd q;
   native_q(qa, q);
   return dynamics_closed(op, q, dqa, tau, accepted);
