@@ -258,13 +258,19 @@ def pose_batch(par, a, out, w, check):
         if st != OK:
             w[NWORK - 1] = st
             return k
-        for c in range(3):
-            out[k, c] = w[W_P + c]
-            out[k, 12 + c] = w[W_B + c]
-            out[k, 15 + c] = w[W_ANG + c]
-        for c in range(9):
-            out[k, 3 + c] = w[W_R + c]
+        _pose_row(w, out[k], 0)
     return -1
+
+
+@njit(cache=_CACHE, error_model="numpy", inline="always")
+def _pose_row(w, dest, at):
+    """The pose of work w into dest[at:at + 18]: P (3), R (9, row by row), b (3), angles."""
+    for c in range(3):
+        dest[at + c] = w[W_P + c]
+        dest[at + 12 + c] = w[W_B + c]
+        dest[at + 15 + c] = w[W_ANG + c]
+    for c in range(9):
+        dest[at + 3 + c] = w[W_R + c]
 
 
 @njit(cache=_CACHE, error_model="numpy", inline="always")
@@ -273,7 +279,7 @@ def _quaternion_into(src, s0, dest, d0):
 
     The rotation is src[s0:s0 + 9] (3x3, row by row). Eigen's conversion
     (``pin.Quaternion(R)``: from the trace where it is positive, else from the largest
-    diagonal entry), normalised: the arithmetic of :func:`psp3_pin.robot._quaternion`, term
+    diagonal entry), normalised: the arithmetic of :func:`psp3_pin._quaternion._quaternion`, term
     for term.
     """
     m00, m01, m02 = src[s0], src[s0 + 1], src[s0 + 2]
@@ -352,14 +358,10 @@ def complete_native(qa_ptr, q_ptr, context_ptr):
         st = LIMITS
     if st != OK:
         return st
-    buf = np.empty(25)
+    buf = np.empty(25)  # [a, the pose (_pose_row), the quaternion]
     for c in range(3):
         buf[c] = a[c]
-        buf[3 + c] = w[W_P + c]
-        buf[15 + c] = w[W_B + c]
-        buf[18 + c] = w[W_ANG + c]
-    for c in range(9):
-        buf[6 + c] = w[W_R + c]
+    _pose_row(w, buf, 3)
     if floating:
         _quaternion_into(buf, 6, buf, 21)
     for i in range(nq):

@@ -182,7 +182,7 @@ def test_the_vectorised_closed_form_is_the_per_sample_one(cut):
 
 def test_the_vectorised_quaternions_are_eigens():
     """Both branches of the conversion (trace > 0, and each largest diagonal entry)."""
-    from psp3_pin.robot import _quaternion, _quaternions
+    from psp3_pin._quaternion import _quaternion, _quaternions
 
     rng = np.random.default_rng(7)
     R = np.array([pin.Quaternion(*rng.normal(size=4)).normalized().matrix()

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from both_paths import built, needs_kernel, outcome
+from both_paths import built, flat_model, needs_kernel, outcome
 
 import noc
 from noc.compiled import loader
@@ -85,8 +85,7 @@ def test_the_kernel_completes_without_the_python_closed_form(monkeypatch, cut, n
     args = (qa, dqa) if name == "joint_space_model" else (qa, dqa, third)
 
     def flat(x):
-        return np.concatenate([np.ravel(getattr(x, k)) for k in ("I", "C", "tau_g", "q")]) \
-            if name == "joint_space_model" else x
+        return flat_model(x) if name == "joint_space_model" else x
 
     for sample in ([a[7] for a in args], list(args)):
         got, calls = _calls(monkeypatch, chain, name, *sample)
