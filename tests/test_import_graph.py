@@ -35,7 +35,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     # psp3_pin, on top of noc: foundations, the model, the closed forms, the compiled kernels,
     # the robot and its motions, what uses them, sweeps, the command line
     ("psp3_pin.errors", "psp3_pin.validation", "psp3_pin._csv", "psp3_pin._io",
-     "psp3_pin.checks"),
+     "psp3_pin._quaternion", "psp3_pin.checks"),
     ("psp3_pin.model",),
     ("psp3_pin.kinematics",),
     ("psp3_pin.fast",),

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InvalidChain
 from ..model.chain import ClosedChain
 from ..model.tracking import NEAR_SINGULAR, _block, start_of
 from .rows import rows_spec
@@ -53,12 +54,37 @@ def kernel_of(module: object, chain: ClosedChain) -> object:
             mode_rows(chain), chain.tol, chain.max_iter, 0.9 * NEAR_SINGULAR)
         native = getattr(chain.completion, "native", None)
         if native is not None:  # a compiled closed form (noc.Completion)
-            address, context, owner = native
-            kernel.set_native(int(address), np.ascontiguousarray(context, dtype=float),
-                              owner)  # type: ignore[attr-defined]
+            address, context, owner = _native_form(native)
+            kernel.set_native(address, context, owner)  # type: ignore[attr-defined]
         # the kernel reads this very model (a new chain.model builds a new kernel)
         chain.__dict__["_compiled_kernel"] = (model, kernel)
     return kernel
+
+
+def _native_form(native: object) -> tuple[int, np.ndarray, object]:
+    """A completion's ``native`` checked: (address, context, owner), as noc.Completion says.
+
+    Raises:
+        InvalidChain: not a tuple of a positive function address (an int), a finite 1-D
+            float context and the object that owns the code.
+    """
+    want = ("a tuple (address of `long long f(const double *qa, double *q, const double "
+            "*context)`, a 1-D float64 context, the object that owns the code), or no "
+            "`native` attribute")
+    if not (isinstance(native, tuple) and len(native) == 3):
+        raise InvalidChain(f"the completion's native form is {type(native).__name__}; "
+                           f"expected {want}")
+    address, context, owner = native
+    if isinstance(address, bool) or not isinstance(address, int | np.integer) or address <= 0:
+        raise InvalidChain(f"the completion's native address is {address!r}; expected {want}")
+    try:
+        context = np.ascontiguousarray(context, dtype=float)
+    except (TypeError, ValueError):
+        context = None
+    if context is None or context.ndim != 1 or not np.all(np.isfinite(context)):
+        raise InvalidChain(f"the completion's native context is not a finite 1-D float "
+                           f"vector; expected {want}")
+    return int(address), context, owner
 
 
 def start_q(chain: ClosedChain, kernel: object, guess: np.ndarray | None) -> np.ndarray:

@@ -70,7 +70,9 @@ __all__ = ["RANK_RTOL", "ClosedChain", "Completion", "Mobility", "check_chain"]
 #: completion itself and reports its errors). ``context`` is a float64 vector the kernel
 #: copies and passes back, ``owner`` the object that keeps the code alive (a numba
 #: ``cfunc``, say). The function must be thread-safe and give the completion's own q; the
-#: kernel then uses it in place of the Python call, one sample or a batch.
+#: kernel then uses it in place of the Python call, one sample or a batch. A ``native`` of
+#: another form is an InvalidChain at the first compiled call; the address itself is trusted
+#: (a wrong one cannot be detected, and may crash the process).
 Completion = Callable[[np.ndarray], np.ndarray]
 
 _COM_FRAME = INTERNAL_FRAME_PREFIX + "{}"

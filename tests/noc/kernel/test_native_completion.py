@@ -147,3 +147,31 @@ def test_a_batch_on_two_threads_is_the_batch_on_one(monkeypatch):
     one = noc.inverse_dynamics(chain, qa, dqa, ddqa)
     monkeypatch.setenv("NOC_KERNEL_THREADS", "2")
     assert np.array_equal(noc.inverse_dynamics(chain, qa, dqa, ddqa), one)
+
+
+@pytest.mark.parametrize("native,what", [
+    ([1, np.zeros(3), None], "native form is list"),
+    ((0, np.zeros(3), None), "native address is 0"),
+    (("0x10", np.zeros(3), None), "native address is '0x10'"),
+    ((True, np.zeros(3), None), "native address is True"),
+    ((16, np.zeros((2, 2)), None), "native context"),
+    ((16, [np.nan], None), "native context"),
+    ((16, "abc", None), "native context"),
+], ids=["list", "zero", "str", "bool", "2-d", "nan", "text"])
+def test_a_malformed_native_form_is_a_clear_error(monkeypatch, native, what):
+    """A completion's ``native`` that is not what noc.Completion says: InvalidChain, which
+    names the part and what to give, before any call into the address."""
+    chain = built("psp3-spherical")
+    plain = chain.completion
+
+    class Bad:
+        def __call__(self, a):
+            return plain(a)
+
+    Bad.native = native
+    chain.completion = Bad()
+    qa, dqa, ddqa = _samples(chain, 3)
+    monkeypatch.setenv("NOC_KERNEL", "compiled")
+    for sample in ((qa[0], dqa[0], ddqa[0]), (qa, dqa, ddqa)):
+        with pytest.raises(noc.InvalidChain, match=what):
+            noc.inverse_dynamics(chain, *sample)
