@@ -16,6 +16,7 @@ void ChainKernel::evaluate(const VectorXd &q, VectorXd &r, MatrixXd &P) {
 
 
 void ChainKernel::split(const MatrixXd &P) {
+  ensure_x();  // a pending X_ of the Pa_ at hand
   for (Eigen::Index j = 0; j < nu_; ++j) Pu_.col(j) = P.col(iu_[static_cast<size_t>(j)]);
   for (Eigen::Index j = 0; j < na_; ++j) Pa_.col(j) = P.col(ia_[static_cast<size_t>(j)]);
 }
@@ -43,9 +44,9 @@ bool ChainKernel::tangent(const MatrixXd &P) {
     if (!lu_w_.compute(Pu_)) return false;
     X_ = Pa_;
   } else {  // redundant rows: the normal equations
-    G_.noalias() = Pu_.transpose() * Pu_;
+    G_.noalias() = Pu_.transpose().lazyProduct(Pu_);  // small: no blocked product
     if (!lu_w_.compute(G_)) return false;
-    X_.noalias() = Pu_.transpose() * Pa_;
+    X_.noalias() = Pu_.transpose().lazyProduct(Pa_);
   }
   lu_w_.solve_in_place(X_);
   return X_.allFinite();
@@ -104,9 +105,9 @@ void ChainKernel::step_into(VectorXd &dv) {
       ok = lu_w_.compute(Pu_);
       x = r_;
     } else {
-      G_.noalias() = Pu_.transpose() * Pu_;
+      G_.noalias() = Pu_.transpose().lazyProduct(Pu_);
       ok = lu_w_.compute(G_);
-      x.noalias() = Pu_.transpose() * r_;
+      x.noalias() = Pu_.transpose().lazyProduct(r_);
     }
     if (!ok) throw KernelFallback("a Newton step the LU solve cannot give");  // a zero pivot
     lu_w_.solve_in_place(x);
@@ -117,7 +118,9 @@ void ChainKernel::step_into(VectorXd &dv) {
   for (Eigen::Index j = 0; j < nu_; ++j) dv[iu_[static_cast<size_t>(j)]] = -x[j];
 }
 
-// From a closed q_ (with P_, X_, sig_ of it when have_tangent) to qa, in q_'s mode.
+// From a closed q_ (with P_, X_, sig_ of it when known) to qa, in q_'s mode. At the end,
+// q_ with its pass P_ and sig_; not the tangent X_ (have_x_ false), which the callers' next
+// factor() (or idle_factor()) at q_ gives.
 void ChainKernel::follow(const VectorXd &qa, bool first, bool known) {
   VectorXd &qa0 = qa0_, &delta = delta_, &target = target_, &dqa = dqa_;  // work, sized once
   for (Eigen::Index i = 0; i < na_; ++i) qa0[i] = q_[iqa_[static_cast<size_t>(i)]];
@@ -131,6 +134,8 @@ void ChainKernel::follow(const VectorXd &qa, bool first, bool known) {
     evaluate(q_, r_, P_);
     have_x_ = tangent(P_);
     sig_ = signature(P_);
+  } else {
+    ensure_x();  // the tangent of factor() at q_
   }
   MatrixXd &P = P_keep_;  // Phi at q_, for the retries
   P = P_;
@@ -171,9 +176,12 @@ void ChainKernel::follow(const VectorXd &qa, bool first, bool known) {
       t = last ? 1.0 : t + h;
       q_.swap(q_new_);
       sig_ = sig_new;
+      if (t >= 1.0) {  // every caller factors Phi at q_ next, which gives X_ there
+        have_x_ = false;
+        return;
+      }
       P = P_;
       have_x_ = tangent(P);
-      if (t >= 1.0) return;
       h = std::min(2.0 * h, h_max);
       continue;
     }

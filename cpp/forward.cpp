@@ -60,6 +60,7 @@ Index ChainKernel::dynamics_width(int op) const {
 
 // L_ (nv, na) from X_: the identity on the actuated rows, -X on the passive ones (eq. 11).
 void ChainKernel::complement() {
+  ensure_x();
   L_.setZero(nv_, na_);
   for (Index i = 0; i < na_; ++i) L_(ia_[static_cast<size_t>(i)], i) = 1.0;
   for (Index j = 0; j < nu_; ++j) L_.row(iu_[static_cast<size_t>(j)]) = -X_.row(j);
@@ -92,8 +93,9 @@ void ChainKernel::solve_inertia(const VectorXd &rhs, Eigen::Ref<VectorXd> out) {
 void ChainKernel::joint_space_at(const CRef &dqa) {
   dq_.setZero();
   for (Index i = 0; i < na_; ++i) dq_[ia_[static_cast<size_t>(i)]] = dqa[i];
-  const VectorXd du = -(inv_ * (P_ * dq_));
-  for (Index j = 0; j < nu_; ++j) dq_[iu_[static_cast<size_t>(j)]] = du[j];
+  wc_.noalias() = P_ * dq_;
+  passive_solve(wc_, wu_);
+  for (Index j = 0; j < nu_; ++j) dq_[iu_[static_cast<size_t>(j)]] = -wu_[j];
   complement();
   // L_dot: passive rows Y with Phi_u Y = -Phi_dot L in the local rows of P_: a point's or a
   // weld's the public rows' Phi_dot L turned by -R1^T per 3-row block (Phi L = 0 makes the
@@ -126,8 +128,8 @@ void ChainKernel::joint_space_at(const CRef &dqa) {
   }
   rows.rates_kinds(model, data, q_, dq_, L_, W_);  // the other kinds and the couplings
   Ld_.setZero(nv_, na_);
-  const MatrixXd Y = -(inv_ * W_);
-  for (Index j = 0; j < nu_; ++j) Ld_.row(iu_[static_cast<size_t>(j)]) = Y.row(j);
+  passive_solve(W_, Yw_);
+  for (Index j = 0; j < nu_; ++j) Ld_.row(iu_[static_cast<size_t>(j)]) = -Yw_.row(j);
   if (world_) {
     joint_space_bodies();  // eq. 32 body by body (passes.cpp)
   } else {

@@ -111,6 +111,7 @@ void ChainKernel::idle_step(VectorXd &dv) {
 // Nprev_, X_ = inv_ Phi_a; at P_. Python's refusals (a condition number above its threshold,
 // a rank above nu - ni) and warnings (above NEAR_SINGULAR) are handed back.
 void ChainKernel::idle_factor() {
+  lu_only_ = false;  // the solves go by inv_
   split(P_);
   MatrixXd null(nu_, ni_);
   const double inf = std::numeric_limits<double>::infinity();

@@ -7,48 +7,131 @@
 
 namespace noc_kernel {
 
-// inv_ (nu, nc): the explicit inverse of Phi_u at P_ with its exact 1-norm condition number;
-// with redundant rows, of the normal equations while well conditioned, else by QR
-// (noc._linalg.PassiveFactor), and the check that Phi_a lies in the range of Phi_u. X_ set.
+// Phi_u factored at P_ with the condition checks of noc._linalg.PassiveFactor, and X_ =
+// Phi_u^+ Phi_a (formed when read: ensure_x). The 1-norm condition numbers decide as there;
+// an O(n^2) upper bound of |A^-1|_1 from the LU (SmallLU::inverse_norm1_bound) proves them
+// small in the common case, and the solves then go by the LU (lu_only_): no inverse is
+// formed. Where the bound does not prove it, the explicit inverse in inv_ and the exact
+// condition number decide.
+// - square Phi_u: its LU; cond_1(Phi_u) <= near_, else handed back;
+// - redundant rows: the normal equations G = Phi_u^T Phi_u while cond_1(G) < NORMAL_MAX,
+//   else Householder QR; then the check that Phi_a lies in the range of Phi_u.
 void ChainKernel::factor() {
+  lu_only_ = x_lazy_ = false;
   if (blocked()) return block_factor();  // independent loops (blocks.cpp)
   split(P_);
   if (nc_ == nu_) {
     // a zero pivot: the inverse is not finite, as LAPACK's dgetri refuses it
     if (!lu_.compute(Pu_)) throw KernelFallback("Phi_u is near singular");
-    lu_.inverse(inv_);
-    if (!(norm1(Pu_) * norm1(inv_) <= near_)) throw KernelFallback("Phi_u is near singular");
-  } else {
-    G_.noalias() = Pu_.transpose() * Pu_;
-    double cond = std::numeric_limits<double>::infinity();  // a singular normal matrix takes the QR below
-    if (lu_.compute(G_)) {
-      lu_.inverse(Gi_);
-      cond = norm1(G_) * norm1(Gi_);
+    const double norm = norm1(Pu_);
+    if (norm * lu_.inverse_norm1_bound() <= near_) {  // cond_1 <= the bound's: accepted
+      lu_only_ = true;
+      x_lazy_ = have_x_ = true;  // X_ solved when it is read (ensure_x)
+      return;
     }
-    if (cond < kNormalMax) {
-      if (!(std::sqrt(cond) <= near_)) throw KernelFallback("Phi_u is near singular");
-      inv_.noalias() = Gi_ * Pu_.transpose();
-    } else {  // Householder QR, no pivoting: the 1-norm condition number of R
-      Eigen::HouseholderQR<MatrixXd> qr(Pu_);
-      const MatrixXd R = qr.matrixQR().topRows(nu_).triangularView<Eigen::Upper>();
-      const MatrixXd R_inv = R.triangularView<Eigen::Upper>().solve(
-          MatrixXd::Identity(nu_, nu_));
-      if (!(norm1(R) * norm1(R_inv) <= near_)) throw KernelFallback("Phi_u is near singular");
-      const MatrixXd Q = qr.householderQ() * MatrixXd::Identity(nc_, nu_);
-      inv_ = R_inv * Q.transpose();
+    lu_.inverse(inv_);
+    if (!(norm * norm1(inv_) <= near_)) throw KernelFallback("Phi_u is near singular");
+  } else {
+    G_.noalias() = Pu_.transpose().lazyProduct(Pu_);
+    const bool regular = lu_.compute(G_);  // a singular normal matrix takes the QR below
+    const double norm = norm1(G_);
+    const double bound = regular ? norm * lu_.inverse_norm1_bound()
+                                 : std::numeric_limits<double>::infinity();
+    if (bound < kNormalMax && std::sqrt(bound) <= near_) {  // so is cond_1(G): normal
+      lu_only_ = true;
+    } else {
+      double cond = std::numeric_limits<double>::infinity();
+      if (regular) {
+        lu_.inverse(Gi_);
+        cond = norm * norm1(Gi_);
+      }
+      if (cond < kNormalMax) {
+        if (!(std::sqrt(cond) <= near_)) throw KernelFallback("Phi_u is near singular");
+        inv_.noalias() = Gi_ * Pu_.transpose();
+      } else {  // Householder QR, no pivoting: the 1-norm condition number of R
+        Eigen::HouseholderQR<MatrixXd> qr(Pu_);
+        const MatrixXd R = qr.matrixQR().topRows(nu_).triangularView<Eigen::Upper>();
+        const MatrixXd R_inv = R.triangularView<Eigen::Upper>().solve(
+            MatrixXd::Identity(nu_, nu_));
+        if (!(norm1(R) * norm1(R_inv) <= near_)) throw KernelFallback("Phi_u is near singular");
+        const MatrixXd Q = qr.householderQ() * MatrixXd::Identity(nc_, nu_);
+        inv_ = R_inv * Q.transpose();
+      }
     }
     // Phi_a in the range of Phi_u (sample.rates: the gap of the NOC's consistency); not
-    // with redundant actuation, whose given rates are checked instead (hybrid.cpp)
+    // with redundant actuation, whose given rates are checked instead (hybrid.cpp). X_ is
+    // then Phi_u^+ Phi's actuated columns.
     if (!internal_) {
-      Mx_.noalias() = inv_ * P_;
+      passive_solve(P_, Mx_);
       Gap_ = P_;
-      Gap_.noalias() -= Pu_ * Mx_;
+      Gap_.noalias() -= Pu_.lazyProduct(Mx_);
       if (!(Gap_.cwiseAbs().maxCoeff() <= kConsistency))
         throw KernelFallback("the closures constrain the actuated joints here");
+      for (Index i = 0; i < na_; ++i) X_.col(i) = Mx_.col(ia_[static_cast<size_t>(i)]);
+      have_x_ = true;
+      return;
+    }
+    if (lu_only_) {
+      x_lazy_ = have_x_ = true;
+      return;
     }
   }
   X_.noalias() = inv_ * Pa_;
   have_x_ = true;
+}
+
+// X_ = Phi_u^+ Phi_a by the LU of a factor() that left it unsolved (the inverse dynamics
+// of a closed form never reads it); split() calls it before Pa_ changes.
+void ChainKernel::ensure_x() {
+  if (!x_lazy_) return;
+  x_lazy_ = false;
+  if (nc_ == nu_)
+    X_ = Pa_;
+  else
+    X_.noalias() = Pu_.transpose().lazyProduct(Pa_);
+  lu_.solve_in_place(X_);
+}
+
+// out (nu,) = Phi_u^+ b for b (nc,), after factor(): by the LU (of Phi_u, or of the normal
+// matrix G: G^-1 Phi_u^T b) or the left inverse.
+void ChainKernel::passive_solve(const VectorXd &b, VectorXd &out) const {
+  if (!lu_only_) {
+    out.noalias() = inv_ * b;
+  } else {
+    if (nc_ == nu_)
+      out = b;
+    else
+      out.noalias() = Pu_.transpose().lazyProduct(b);
+    lu_.solve_in_place(out);
+  }
+}
+
+// out (nc,) = Phi_u^+T c for c (nu,), after factor() (the closures' multipliers): by the
+// LU's transposed solve (Phi_u G^-T c with redundant rows) or the left inverse.
+void ChainKernel::passive_solve_transpose(const VectorXd &c, VectorXd &out) {
+  if (!lu_only_) {
+    out.noalias() = inv_.transpose() * c;
+  } else if (nc_ == nu_) {
+    out = c;
+    lu_.solve_transpose_in_place(out);
+  } else {
+    ws_ = c;
+    lu_.solve_transpose_in_place(ws_);
+    out.noalias() = Pu_.lazyProduct(ws_);
+  }
+}
+
+// Out (nu, m) = Phi_u^+ B for B (nc, m), after factor().
+void ChainKernel::passive_solve(const MatrixXd &B, MatrixXd &out) const {
+  if (!lu_only_) {
+    out.noalias() = inv_ * B;
+  } else {
+    if (nc_ == nu_)
+      out = B;
+    else
+      out.noalias() = Pu_.transpose().lazyProduct(B);
+    lu_.solve_in_place(out);
+  }
 }
 
 // dq = L dqa and ddq = L ddqa + (the drift term) at the factored q_: the kinematics at
@@ -57,8 +140,8 @@ void ChainKernel::factor() {
 void ChainKernel::rates(const CRef &dqa, const CRef &ddqa) {
   dq_.setZero();
   for (Index i = 0; i < na_; ++i) dq_[ia_[static_cast<size_t>(i)]] = dqa[i];
-  wc_.noalias() = P_ * dq_;
-  wu_.noalias() = inv_ * wc_;
+  wc_.noalias() = Pa_.lazyProduct(dqa);  // Phi dq over the actuated columns (Pa_ of factor())
+  passive_solve(wc_, wu_);
   for (Index j = 0; j < nu_; ++j) dq_[iu_[static_cast<size_t>(j)]] = -wu_[j];
   ddq_.setZero();
   for (Index i = 0; i < na_; ++i) ddq_[ia_[static_cast<size_t>(i)]] = ddqa[i];
@@ -67,7 +150,7 @@ void ChainKernel::rates(const CRef &dqa, const CRef &ddqa) {
   else
     pinocchio::forwardKinematics(model, data, q_, dq_, ddq_);
   rows.acceleration(model, data, q_, dq_, ddq_, e_);
-  wu_.noalias() = inv_ * e_;
+  passive_solve(e_, wu_);
   for (Index j = 0; j < nu_; ++j) ddq_[iu_[static_cast<size_t>(j)]] = -wu_[j];
 }
 
@@ -86,9 +169,9 @@ void ChainKernel::inverse_at(const CRef &dqa, const CRef &ddqa, Eigen::Ref<Vecto
 // tau_a, dq_ or ddq_ is handed back.
 void ChainKernel::project(const VectorXd &tree, Eigen::Ref<VectorXd> tau) {
   for (Index j = 0; j < nu_; ++j) wu_[j] = tree[iu_[static_cast<size_t>(j)]];
-  wc_.noalias() = inv_.transpose() * wu_;  // the multipliers
+  passive_solve_transpose(wu_, wc_);  // the multipliers
   for (Index i = 0; i < na_; ++i) tau[i] = tree[ia_[static_cast<size_t>(i)]];
-  tau.noalias() -= Pa_.transpose() * wc_;
+  tau.noalias() -= Pa_.transpose().lazyProduct(wc_);
   if (!tau.allFinite() || !dq_.allFinite() || !ddq_.allFinite())
     throw KernelFallback("a result overflows");
 }

@@ -196,8 +196,13 @@ struct ChainKernel {
   VectorXd last_q() const { return q_; }
 
   // --- inverse.cpp: the complement and inverse dynamics (method fast) ---
-  // inv_ (nu, nc) a left inverse of Phi_u at P_ with the condition checks; X_ = inv_ Phi_a.
+  // Phi_u factored at P_ with the condition checks (lu_only_: by lu_ alone; else inv_ (nu,
+  // nc), a left inverse); X_ = Phi_u^+ Phi_a. The solves with it: passive_solve.
   void factor();
+  void ensure_x();  // X_ of factor()'s LU, where it left it unsolved (x_lazy_)
+  void passive_solve(const VectorXd &b, VectorXd &out) const;            // Phi_u^+ b
+  void passive_solve(const MatrixXd &B, MatrixXd &out) const;            // Phi_u^+ B
+  void passive_solve_transpose(const VectorXd &c, VectorXd &out);        // Phi_u^+T c
   // dq_, ddq_ from dqa, ddqa at the factored q_ (one forwardKinematics(q_, dq_, ddq_)).
   void rates(const CRef &dqa, const CRef &ddqa);
   void inverse_at(const CRef &dqa, const CRef &ddqa, Eigen::Ref<VectorXd> tau);
@@ -225,7 +230,7 @@ struct ChainKernel {
   Index nv_ = 0, na_ = 0, nu_ = 0, nc_ = 0;
   VectorXd r_, r_new_, dv_, dq_, ddq_, e_, q_, q_pred_, q_new_, q_try_;
   MatrixXd P_, P_new_, Pu_, Pa_, Pm_, inv_, X_;
-  VectorXd wc_, wu_;                   // work vectors (nc,), (nu,) of rates() and project()
+  VectorXd wc_, wu_, ws_;  // work vectors (nc,), (nu,), (nu,) of rates(), project()
   // Phi_u's LU (nc = nu) or its normal matrix's in factor(); lu_w_ the completion's (the mode
   // block, the tangent, the Newton step); G_ a normal matrix, Gi_ its inverse, Mx_ (nu, nv)
   // and Gap_ (nc, nv) the range check's work, x_ (nu,) the Newton step: sized once per
@@ -238,6 +243,8 @@ struct ChainKernel {
   MatrixXd P_keep_;
   VectorXd qa0_, delta_, target_, dqa_, du_, jump_;
   bool have_x_ = false;
+  bool lu_only_ = false;  // factor() left Phi_u in lu_ alone: inv_ is not formed
+  bool x_lazy_ = false;   // and X_ not solved yet (have_x_ true: ensure_x solves it)
   int sig_ = 0;
 
   // --- forward dynamics and the joint-space model (forward.cpp) ---
@@ -263,7 +270,7 @@ struct ChainKernel {
                          const VectorXd &tau, bool first);
   MatrixXd dynamics_motion(int op, const VectorXd &q0, const MatrixXd &QA, const MatrixXd &DQA,
                            const MatrixXd &TAU, bool first);
-  MatrixXd L_, Ld_, M_, ML_, I_, C_, D_, W_;  // C_ (na, na); D_, W_ the rows' rates' work
+  MatrixXd L_, Ld_, M_, ML_, I_, C_, D_, W_, Yw_;  // C_ (na, na); D_, W_, Yw_ L_dot's work
   VectorXd g_, zero_, bias_;
   Eigen::LLT<MatrixXd> llt_;
 

@@ -26,7 +26,7 @@ ChainKernel::ChainKernel(bp::object model_, const bp::tuple &rows_, const Vector
   dv_.resize(nv_); dq_.resize(nv_); ddq_.resize(nv_); e_.resize(nc_);
   q_.resize(model.nq); q_pred_.resize(model.nq); q_new_.resize(model.nq);
   q_try_.resize(model.nq);
-  wc_.resize(nc_); wu_.resize(nu_);
+  wc_.resize(nc_); wu_.resize(nu_); ws_.resize(nu_);
   G_.resize(nu_, nu_); Gi_.resize(nu_, nu_); Mx_.resize(nu_, nv_); Gap_.resize(nc_, nv_);
   x_.resize(nu_); P_keep_.resize(nc_, nv_);
   qa0_.resize(na_); delta_.resize(na_); target_.resize(na_); dqa_.resize(na_);
@@ -40,22 +40,27 @@ PyObject *fallback_type = nullptr;
 
 // SmallLU alone, for the tests (tests/noc/kernel/test_small_lu.py): of a square A (n, n) and
 // B (n, m), (whether the factorisation succeeded, det A, A^-1, A^-1 B by the rows' solve,
-// A^-1 b of B's first column by the vector's solve); the last three empty where it failed.
+// A^-1 b and A^-T b of B's first column by the vectors' solves, the upper bound of
+// |A^-1|_1); the last five empty (the bound NaN) where it failed.
 bp::tuple small_lu(const MatrixXd &A, const MatrixXd &B) {
   if (A.rows() != A.cols() || B.rows() != A.rows() || B.cols() < 1)
     throw std::invalid_argument("small_lu needs a square A and a B with A's rows");
   SmallLU lu;
   const bool ok = lu.compute(A);
   MatrixXd inv, X;
-  VectorXd x;
+  VectorXd x, xt;
+  double bound = std::numeric_limits<double>::quiet_NaN();
   if (ok) {
     lu.inverse(inv);
     X = B;
     lu.solve_in_place(X);
     x = B.col(0);
     lu.solve_in_place(x);
+    xt = B.col(0);
+    lu.solve_transpose_in_place(xt);
+    bound = lu.inverse_norm1_bound();
   }
-  return bp::make_tuple(ok, lu.determinant(), inv, X, x);
+  return bp::make_tuple(ok, lu.determinant(), inv, X, x, xt, bound);
 }
 void translate(const KernelFallback &e) { PyErr_SetString(fallback_type, e.what()); }
 }  // namespace

@@ -10,7 +10,8 @@
 //   ov_i = ov_parent + J_i dq_i,
 //   oa_i = oa_parent + J_i ddq_i + ov_i x (J_i dq_i)   (the spatial acceleration d/dt ov_i),
 // and up the tree, with oI_i the body's inertia in {0} and g the gravity,
-//   of_i = oI_i (oa_i - g) + ov_i x* (oI_i ov_i) + the children's of,
+//   of_i = oI_i (oa_i - g) + ov_i x* (oI_i ov_i) + the children's of (the first two terms
+//   skipped, as zero, for a body without mass or rotational inertia),
 //   tau_i = J_i^T of_i + armature_i ddq_i,
 // which is rnea's tau in {0}. The local data.v[i] = oMi^-1 ov_i and data.a[i] = oMi^-1 oa_i
 // are what forwardKinematics(q, dq, ddq) leaves, for the closures' acceleration rows (at the
@@ -115,8 +116,12 @@ const VectorXd &ChainKernel::world_tree(const VectorXd &ddq) {
     Vector6d acc = oa_.col(p) + inc_.col(i);
     for (int c = iv; c < iv + n; ++c) acc += data.J.col(c) * ddq[c];
     oa_.col(i) = acc;
-    const pinocchio::Inertia oI =
-        data.oMi[static_cast<size_t>(i)].act(model.inertias[static_cast<size_t>(i)]);
+    const pinocchio::Inertia &body = model.inertias[static_cast<size_t>(i)];
+    if (body.mass() == 0.0 && body.inertia().data().isZero(0.0)) {
+      of_.col(i).setZero();  // a massless body (a joint's frame between two others): no force
+      continue;              // of its own, exactly as the product would give for finite a, v
+    }
+    const pinocchio::Inertia oI = data.oMi[static_cast<size_t>(i)].act(body);
     const pinocchio::Motion v(Vector6d(ov_.col(i)));
     const pinocchio::Motion a(acc);
     of_.col(i) = (oI * (a - g)).toVector() + oI.vxiv(v).toVector();

@@ -18,6 +18,7 @@ void ChainKernel::regressor_at(const VectorXd &dqa, const VectorXd &ddqa,
   Yu_.resize(nu_, tree.cols());
   for (Index j = 0; j < nu_; ++j) Yu_.row(j) = tree.row(iu_[static_cast<size_t>(j)]);
   for (Index i = 0; i < na_; ++i) YT.col(i) = tree.row(ia_[static_cast<size_t>(i)]).transpose();
+  ensure_x();
   YT.noalias() -= Yu_.transpose() * X_;  // X_ = Phi_u^-1 Phi_a, from factor()
   if (!YT.allFinite() || !dq_.allFinite() || !ddq_.allFinite())
     throw KernelFallback("a result overflows");
