@@ -112,9 +112,9 @@ void ChainKernel::joint_space_at(const CRef &dqa) {
     D_.setZero();
     add_point_rate(model, data, j1, c1.translation(), 1.0, D_);
     add_point_rate(model, data, j2, c2.translation(), -1.0, D_);
-    const MatrixXd DL = D_.topRows(size) * L_;
+    DL_.noalias() = D_.topRows(size) * L_;
     for (Index b = 0; b < size; b += 3)
-      W_.middleRows(row + b, 3).noalias() = -c1.rotation().transpose() * DL.middleRows(b, 3);
+      W_.middleRows(row + b, 3).noalias() = -c1.rotation().transpose() * DL_.middleRows(b, 3);
   };
   for (size_t i = 0; i < rows.points.size(); ++i) {
     const auto &m = rows.points[i];

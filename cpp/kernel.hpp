@@ -270,7 +270,7 @@ struct ChainKernel {
                          const VectorXd &tau, bool first);
   MatrixXd dynamics_motion(int op, const VectorXd &q0, const MatrixXd &QA, const MatrixXd &DQA,
                            const MatrixXd &TAU, bool first);
-  MatrixXd L_, Ld_, M_, ML_, I_, C_, D_, W_, Yw_;  // C_ (na, na); D_, W_, Yw_ L_dot's work
+  MatrixXd L_, Ld_, M_, ML_, I_, C_, D_, W_, Yw_, DL_;  // C_ (na, na); D_ .. DL_ L_dot's work
   VectorXd g_, zero_, bias_;
   Eigen::LLT<MatrixXd> llt_;
 
@@ -370,7 +370,8 @@ struct ChainKernel {
   bool world_ = false, world_ok_ = false;  // in use; allowed by the joints
   // (6, njoints), fixed-size columns: twists, accelerations, ov x J dq, forces
   Eigen::Matrix<double, 6, Eigen::Dynamic> ov_, oa_, inc_, of_;
-  MatrixXd Tb_, Tdb_, MTb_, Gb_;  // (6, na): a body's T, T_dot, M T, M T_dot + Omega M T
+  // (6, na), fixed-size columns: a body's T, T_dot, M T, M T_dot + Omega M T
+  Eigen::Matrix<double, 6, Eigen::Dynamic> Tb_, Tdb_, MTb_, Gb_;
   VectorXd tree_w_, q_data_;
   std::vector<bool> read_;  // per joint: a closure's acceleration row reads its data.v, data.a
 

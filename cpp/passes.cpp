@@ -185,22 +185,26 @@ void ChainKernel::joint_space_bodies() {
         K.tail<3>() = J.tail<3>();
         Kd.head<3>() = dJ.head<3>() + dJ.tail<3>().cross(c) + J.tail<3>().cross(c_dot);
         Kd.tail<3>() = dJ.tail<3>();
-        Tb_.noalias() += K * L_.row(col);
-        Tdb_.noalias() += Kd * L_.row(col);
-        Tdb_.noalias() += K * Ld_.row(col);
+        for (Index a = 0; a < na_; ++a) {  // fixed-size columns: no dynamic outer product
+          const double l = L_(col, a), ld = Ld_(col, a);
+          Tb_.col(a) += K * l;
+          Tdb_.col(a) += Kd * l + K * ld;
+        }
       }
     }
     const Matrix3d &R = oMi.rotation();
     const Matrix3d Iw = R * body.inertia().matrix() * R.transpose();
     const double m = body.mass();
-    MTb_.topRows<3>() = m * Tb_.topRows<3>();
-    MTb_.bottomRows<3>().noalias() = Iw * Tb_.bottomRows<3>();
-    Gb_.topRows<3>() = m * Tdb_.topRows<3>();
-    Gb_.bottomRows<3>().noalias() = Iw * Tdb_.bottomRows<3>();
-    Gb_.bottomRows<3>().noalias() += pinocchio::skew(w) * MTb_.bottomRows<3>();
-    I_.noalias() += Tb_.transpose() * MTb_;
-    C_.noalias() += Tb_.transpose() * Gb_;
-    g_.noalias() += Tb_.topRows<3>().transpose() * (m * g);
+    const Matrix3d W = pinocchio::skew(w);
+    for (Index a = 0; a < na_; ++a) {
+      MTb_.col(a).head<3>() = m * Tb_.col(a).head<3>();
+      MTb_.col(a).tail<3>() = Iw * Tb_.col(a).tail<3>();
+      Gb_.col(a).head<3>() = m * Tdb_.col(a).head<3>();
+      Gb_.col(a).tail<3>() = Iw * Tdb_.col(a).tail<3>() + W * MTb_.col(a).tail<3>();
+    }
+    I_.noalias() += Tb_.transpose().lazyProduct(MTb_);  // (na, 6) (6, na): small
+    C_.noalias() += Tb_.transpose().lazyProduct(Gb_);
+    g_.noalias() += Tb_.topRows<3>().transpose().lazyProduct(m * g);
   }
   I_ = 0.5 * (I_ + I_.transpose()).eval();
 }
