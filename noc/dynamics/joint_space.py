@@ -45,6 +45,18 @@ class JointSpaceModel:
     q: np.ndarray
     dq: np.ndarray
 
+    @classmethod
+    def _of(cls, I: np.ndarray, C: np.ndarray, tau_g: np.ndarray, q: np.ndarray,  # noqa: E741
+            dq: np.ndarray) -> JointSpaceModel:
+        """The same object as ``JointSpaceModel(I, C, tau_g, q, dq)``, made faster.
+
+        The frozen ``__init__`` sets each field by ``object.__setattr__`` (a third of a
+        microsecond of a one-sample call); here the fields go into the instance at once.
+        """
+        self = object.__new__(cls)
+        self.__dict__.update(I=I, C=C, tau_g=tau_g, q=q, dq=dq)
+        return self
+
     def tau_a(self, dqa: np.ndarray, ddqa: np.ndarray) -> np.ndarray:
         """I ddqa + C dqa - tau_g (no friction), (na,) or (N, na)."""
         return (np.einsum("...ij,...j->...i", self.I, ddqa)
@@ -70,7 +82,7 @@ def joint_space_model(chain: ClosedChain, qa: np.ndarray, dqa: np.ndarray, *,
     """
     lean = joint_space_lean(chain, qa, dqa, q_guess)  # one plain sample (else None)
     if lean is not None and not comparing():
-        return JointSpaceModel(*lean)
+        return JointSpaceModel._of(*lean)
     fast = None if lean is None else tuple(x[None] for x in lean)  # compared as a batch of 1
     (qa_b, dqa_b), single, guess = validated(chain, {"qa": qa, "dqa": dqa}, q_guess)
     n = len(qa_b)

@@ -137,3 +137,24 @@ def test_none_for_a_vector_gives_the_python_error(monkeypatch, case, entry):
     calls = spied(monkeypatch, where)
     assert outcome(lambda: call(chain, *bad, **kw)) == expected
     assert calls == [False]
+
+
+def test_the_lean_joint_space_model_is_the_same_frozen_object(monkeypatch):
+    """The lean path builds its JointSpaceModel without the frozen __init__: equal to the
+    one the Python path builds, with the same fields, and as frozen."""
+    import dataclasses
+
+    chain, (qa, dqa, _) = lean_sample("spherical")
+    monkeypatch.setenv("NOC_KERNEL", "compiled")
+    fast = noc.joint_space_model(chain, qa, dqa)
+    monkeypatch.setenv("NOC_KERNEL", "python")
+    slow = noc.joint_space_model(chain, qa, dqa)
+    assert type(fast) is noc.JointSpaceModel
+    assert [f.name for f in dataclasses.fields(fast)] == list(vars(fast))
+    for name in ("I", "C", "tau_g", "q", "dq"):
+        assert close(getattr(slow, name), getattr(fast, name), 1e-10), name
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        fast.I = slow.I  # type: ignore[misc]
+    again = noc.JointSpaceModel(*(getattr(fast, f.name) for f in dataclasses.fields(fast)))
+    assert all(getattr(again, f.name) is getattr(fast, f.name)
+               for f in dataclasses.fields(fast))
