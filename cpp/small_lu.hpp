@@ -173,16 +173,21 @@ class SmallLU {
   }
 
   // B (n, m), a MatrixXd or a VectorXd, replaced by A^-1 B, after a compute() that returned
-  // true. With several columns, the substitutions run on a row-major copy of B, a row at a
-  // time over all the columns (the inner loops then carry no dependency, and vectorise).
+  // true. Up to kFixed unknowns, column by column with the loops of that size (B's columns
+  // are contiguous); above, on a row-major copy of B, a row at a time over all the columns
+  // (the inner loops then carry no dependency, and vectorise).
   template <class Dense>
   void solve_in_place(Dense &B) const {
+    static_assert(!Dense::IsRowMajor, "SmallLU solves column-major MatrixXd or VectorXd");
     namespace d = small_lu_detail;
-    const Eigen::Index n = lu_.rows();
+    const Eigen::Index n = lu_.rows(), m = B.cols();
     if (B.rows() != n) throw std::invalid_argument("SmallLU: a right-hand side of another size");
-    if (B.cols() == 1) {
+    if (m == 1 || n <= d::kFixed) {
       double *b = B.data();
-      d::dispatch(n, [&](auto N) { d::solve<decltype(N)::value>(lu_.data(), perm_.data(), n, b); });
+      d::dispatch(n, [&](auto N) {
+        for (Eigen::Index j = 0; j < m; ++j)
+          d::solve<decltype(N)::value>(lu_.data(), perm_.data(), n, b + j * n);
+      });
       return;
     }
     W_ = B;
