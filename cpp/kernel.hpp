@@ -1,4 +1,4 @@
-// noc._kernel: the compiled per-sample closed-chain dynamics of noc (shared declarations).
+// noc._kernel: the compiled per-sample closed-chain dynamics of noc (ChainKernel).
 //
 // One ChainKernel per chain (and per chain.model object), built by noc.compiled.chains.
 // It references the caller's pin.Model (no copy) and keeps its own pin.Data, the closure rows
@@ -6,6 +6,8 @@
 // and the errors; whatever the Python path would not accept at once, the kernel hands back by
 // throwing KernelFallback, and the call then reruns on the Python path.
 //
+// Headers: common.hpp (the includes, names, KernelFallback and constants every part
+// shares), rows.hpp (ClosureRows), small_lu.hpp (the small LU), threads.hpp, this one.
 // Files: rows.cpp and rows_kinds.cpp (the closure rows of every kind and of the couplings:
 // residual, Phi, acceleration), completion.cpp (Newton and the tracking of
 // noc.model.tracking), inverse.cpp (the complement and inverse dynamics), blocks.cpp (Phi_u
@@ -17,148 +19,10 @@
 // own section of ChainKernel below, and their .def lines in module.cpp.
 #pragma once
 
-#include <cmath>
-#include <cstdint>
-#include <limits>
-#include <stdexcept>
-#include <string>
-#include <vector>
-
-#include <Eigen/Dense>
-#include <boost/python.hpp>
-#include <eigenpy/eigenpy.hpp>
-
-#include <pinocchio/constraints.hpp>
-#include <pinocchio/multibody.hpp>
-
+#include "rows.hpp"
 #include "small_lu.hpp"
 
 namespace noc_kernel {
-
-namespace bp = boost::python;
-using Eigen::Index;
-using Eigen::MatrixXd;
-using Eigen::VectorXd;
-using pinocchio::Data;
-using pinocchio::Model;
-using pinocchio::SE3;
-// A vector argument without a copy: a VectorXd, or a column of a MatrixXd (a batch's inputs,
-// transposed once so that each sample's column is contiguous).
-using CRef = Eigen::Ref<const VectorXd>;
-
-// A reason to hand the call back to the Python path (which reports it or handles it).
-struct KernelFallback : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
-constexpr double kContraction = 0.5;                     // tracking.CONTRACTION
-constexpr double kFloor = 1e-9;                          // tracking._FLOOR
-constexpr double kMinFraction = 5.9604644775390625e-08;  // tracking.MIN_FRACTION = 2^-24
-constexpr int kMaxSteps = 10000;                         // tracking.MAX_STEPS
-constexpr double kFirstStep = 0.05;                      // tracking.FIRST_STEP
-constexpr double kPolished = 1e-15;                      // newton._POLISHED
-constexpr double kNormalMax = 1e3;                       // _linalg.NORMAL_MAX
-constexpr double kConsistency = 1e-8;                    // sample.rates.CONSISTENCY
-
-// The 1-norm of A (its largest column sum of |a_ij|; 0 for an empty A), NaN if an entry is.
-inline double norm1(const MatrixXd &A) {
-  double out = 0.0;
-  for (Index j = 0; j < A.cols(); ++j) {
-    double s = 0.0;
-    for (Index i = 0; i < A.rows(); ++i) s += std::abs(A(i, j));
-    if (!(s <= out)) out = s;  // keeps a NaN
-  }
-  return out;
-}
-
-inline std::vector<Index> indices(const VectorXd &v) {
-  std::vector<Index> out(static_cast<size_t>(v.size()));
-  for (Index i = 0; i < v.size(); ++i) out[static_cast<size_t>(i)] = static_cast<Index>(v[i]);
-  return out;
-}
-
-inline SE3 placement(const MatrixXd &M, Index row) {
-  return SE3(M.block<3, 3>(row, 0), M.block<3, 1>(row, 3));
-}
-
-// The closure rows of a chain, in the order of chain.closures and in the local convention of
-// ClosedChain._evaluate (noc.model.equations: a point's or a weld's rows in c1 with the sign
-// p2 - p1, the other kinds' local rows of noc.model.kinds, a coupling's row as it is; the
-// public rows are these times the orthogonal row map W). ``spec`` is the tuple that
-// noc.compiled.rows.rows_spec builds from the chain.
-struct ClosureRows {
-  ClosureRows(const Model &model, const bp::tuple &spec);
-  Index size() const { return nc; }
-  // The residual r (nc,) and Phi (nc, nv); computeJointJacobians(q) already done in data.
-  void evaluate(const Model &model, Data &data, const VectorXd &q, VectorXd &r, MatrixXd &P);
-  // Phi ddq + gamma (nc,) into e; forwardKinematics(q, dq, ddq) already done in data.
-  void acceleration(const Model &model, Data &data, const VectorXd &q, const VectorXd &dq,
-                    const VectorXd &ddq, VectorXd &e);
-
-  Index nc = 0;
-  std::vector<pinocchio::PointAnchorConstraintModel> points;
-  std::vector<pinocchio::FrameAnchorConstraintModel> welds;
-  std::vector<Index> point_rows, weld_rows;
-  // A point's or a weld's Phi columns: those of the joints that support exactly one of its
-  // two frames, with the sign +1 (frame 2's side) or -1 (frame 1's); the columns of common
-  // ancestors vanish (rows.cpp).
-  struct Columns {
-    std::vector<Index> cols;
-    std::vector<double> sign;
-  };
-  static Columns exclusive_columns(const Model &model, pinocchio::JointIndex j1,
-                                   pinocchio::JointIndex j2);
-  std::vector<Columns> point_cols, weld_cols;
-  // The point and weld rows by hand (rows.cpp): the numbers of Pinocchio's anchor constraints'
-  // calc and jacobian without what they compute besides (their 3x6 or 6x6 action matrices,
-  // a weld's log6, the errors from a stale velocity): residual and Phi after
-  // computeJointJacobians, the acceleration errors after forwardKinematics(q, dq, ddq).
-  void evaluate_anchors(const Data &data, VectorXd &r, MatrixXd &P) const;
-  void acceleration_anchors(const Data &data, VectorXd &e) const;
-  // --- the other kinds and the couplings (rows.cpp) ---
-  // A closure of kind revolute, prismatic, cylindrical, universal, planar or distance
-  // (noc.model.kinds.KindRows): translation rows t . d (T, in c1) and rotation rows
-  // n . (R b) (N in c1, B in c2), or the distance row L - |p2 - p1|; local rows.
-  struct Kind {
-    pinocchio::JointIndex j1, j2;
-    SE3 M1, M2;
-    Index row;
-    MatrixXd T, N, B;  // (k, 3), (m, 3), (m, 3)
-    bool distance;
-    double length;
-  };
-  // A joint coupling (noc.model.kinds.CouplingRows): q1 - offset1 - poly(q2 - offset2), with
-  // the polynomial's coefficients and those of its two derivatives (ascending powers);
-  // iq2 = iv2 = -1 without joint2.
-  struct Coupling {
-    Index row, iq1, iv1, iq2, iv2;
-    double offset1, offset2;
-    VectorXd c, dc, ddc;
-  };
-  // Each keeps its closure from rows_spec's extras and returns its number of rows.
-  Index add_kind(const Model &model, pinocchio::JointIndex j1, const SE3 &M1,
-                 pinocchio::JointIndex j2, const SE3 &M2, Index row, const bp::tuple &extra);
-  Index add_coupling(const Model &model, Index row, const bp::tuple &extra);
-  void evaluate_kinds(const Model &model, Data &data, const VectorXd &q, VectorXd &r,
-                      MatrixXd &P);
-  void acceleration_kinds(const Model &model, const Data &data, const VectorXd &q,
-                          const VectorXd &dq, const VectorXd &ddq, VectorXd &e) const;
-  // (d/dt Phi along dq) L of the kinds' and couplings' local rows into their rows of W
-  // (nc, na), L (nv, na) the complement; computeJointJacobiansTimeVariation(q, dq) done
-  // (data.J, data.dJ, data.oMi, data.ov). The exact derivative of evaluate_kinds' rows
-  // (noc.model.kinds.KindRows.jacobian_rate), for the joint-space model's L_dot.
-  void rates_kinds(const Model &model, Data &data, const VectorXd &q, const VectorXd &dq,
-                   const MatrixXd &L, MatrixXd &W) const;
-  std::vector<Kind> kinds;
-  std::vector<Coupling> couplings;
-  Eigen::Matrix<double, 6, Eigen::Dynamic> J1_, J2_;  // the frames' Jacobians (LWA)
-  Eigen::Matrix<double, 3, Eigen::Dynamic> lin_, ang_;
-};
-
-// d/dt of the LOCAL_WORLD_ALIGNED Jacobian (6, nv) at the world point p moving with joint
-// j's body, times s, added into D (forward.cpp); computeJointJacobiansTimeVariation done.
-void add_point_rate(const Model &model, const Data &data, pinocchio::JointIndex j,
-                    const Eigen::Vector3d &p, double s, Eigen::Ref<MatrixXd> D);
 
 struct ChainKernel;
 // The closure rows alone, for the tests (rows_kinds.cpp; sizes checked): (r (nc,), Phi (nc, nv))
