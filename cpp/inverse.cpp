@@ -92,19 +92,22 @@ void ChainKernel::ensure_x() {
   lu_.solve_in_place(X_);
 }
 
-// out (nu,) = Phi_u^+ b for b (nc,), after factor(): by the LU (of Phi_u, or of the normal
-// matrix G: G^-1 Phi_u^T b) or the left inverse.
-void ChainKernel::passive_solve(const VectorXd &b, VectorXd &out) const {
+// out (nu, m) = Phi_u^+ B for B (nc, m), a vector (m = 1) or a matrix, after factor(): by
+// the LU (of Phi_u, or of the normal matrix G: G^-1 Phi_u^T B) or the left inverse.
+template <class Dense>
+void ChainKernel::passive_solve(const Dense &B, Dense &out) const {
   if (!lu_only_) {
-    out.noalias() = inv_ * b;
+    out.noalias() = inv_ * B;
   } else {
     if (nc_ == nu_)
-      out = b;
+      out = B;
     else
-      out.noalias() = Pu_.transpose().lazyProduct(b);
+      out.noalias() = Pu_.transpose().lazyProduct(B);
     lu_.solve_in_place(out);
   }
 }
+template void ChainKernel::passive_solve<VectorXd>(const VectorXd &, VectorXd &) const;
+template void ChainKernel::passive_solve<MatrixXd>(const MatrixXd &, MatrixXd &) const;
 
 // out (nc,) = Phi_u^+T c for c (nu,), after factor() (the closures' multipliers): by the
 // LU's transposed solve (Phi_u G^-T c with redundant rows) or the left inverse.
@@ -118,19 +121,6 @@ void ChainKernel::passive_solve_transpose(const VectorXd &c, VectorXd &out) {
     ws_ = c;
     lu_.solve_transpose_in_place(ws_);
     out.noalias() = Pu_.lazyProduct(ws_);
-  }
-}
-
-// Out (nu, m) = Phi_u^+ B for B (nc, m), after factor().
-void ChainKernel::passive_solve(const MatrixXd &B, MatrixXd &out) const {
-  if (!lu_only_) {
-    out.noalias() = inv_ * B;
-  } else {
-    if (nc_ == nu_)
-      out = B;
-    else
-      out.noalias() = Pu_.transpose().lazyProduct(B);
-    lu_.solve_in_place(out);
   }
 }
 

@@ -64,8 +64,8 @@ struct ChainKernel {
   // nc), a left inverse); X_ = Phi_u^+ Phi_a. The solves with it: passive_solve.
   void factor();
   void ensure_x();  // X_ of factor()'s LU, where it left it unsolved (x_lazy_)
-  void passive_solve(const VectorXd &b, VectorXd &out) const;            // Phi_u^+ b
-  void passive_solve(const MatrixXd &B, MatrixXd &out) const;            // Phi_u^+ B
+  template <class Dense>  // VectorXd or MatrixXd (instantiated in inverse.cpp)
+  void passive_solve(const Dense &B, Dense &out) const;                  // Phi_u^+ B
   void passive_solve_transpose(const VectorXd &c, VectorXd &out);        // Phi_u^+T c
   // dq_, ddq_ from dqa, ddqa at the factored q_ (one forwardKinematics(q_, dq_, ddq_)).
   void rates(const CRef &dqa, const CRef &ddqa);
