@@ -67,7 +67,12 @@ bool ChainKernel::newton(const VectorXd &qa, VectorXd &q) {
     double h = 1.0, norm_new = 0.0;
     bool accepted = false;
     for (int i = 0; i < 10; ++i) {
-      pinocchio::integrate(model, q, (h == 1.0 ? dv_ : VectorXd(h * dv_)), q_try_);
+      if (h == 1.0) {
+        pinocchio::integrate(model, q, dv_, q_try_);
+      } else {  // a shorter step (not a temporary per iteration: the ternary made one)
+        dvh_ = h * dv_;
+        pinocchio::integrate(model, q, dvh_, q_try_);
+      }
       evaluate(q_try_, r_new_, P_new_);
       norm_new = r_new_.norm();
       if (norm_new < norm || norm_new <= tol_) { accepted = true; break; }

@@ -235,7 +235,8 @@ MatrixXd ChainKernel::dynamics_motion(int op, const VectorXd &q0, const MatrixXd
   q_ = q0;
   bool known = false;
   for (Index k = 0; k < QA.rows(); ++k) {
-    follow(QA.row(k).transpose(), first && k == 0, known);
+    qa_k_ = QA.row(k).transpose();  // kept: no temporary per sample
+    follow(qa_k_, first && k == 0, known);
     dynamics_at(op, DQA.row(k).transpose(), TAU.row(k).transpose(), row);
     out.row(k) = row.transpose();
     known = true;  // P_, X_ (from factor()) and sig_ belong to q_

@@ -228,7 +228,8 @@ MatrixXd ChainKernel::hybrid_motion(const VectorXd &q0, const MatrixXd &QA, cons
   Nprev_ = Nref_;
   bool known = false;
   for (Index k = 0; k < n; ++k) {
-    follow(QA.row(k).transpose(), first && k == 0, known);
+    qa_k_ = QA.row(k).transpose();  // kept: no temporary per sample
+    follow(qa_k_, first && k == 0, known);
     hybrid_at(DQA.row(k).transpose(), DDQA.row(k).transpose(), DQI.row(k).transpose(), given,
               t);
     tau.row(k) = t.transpose();

@@ -200,7 +200,8 @@ MatrixXd ChainKernel::inverse_motion(const VectorXd &q0, const MatrixXd &QA, con
   q_ = q0;
   bool known = false;
   for (Eigen::Index k = 0; k < QA.rows(); ++k) {
-    follow(QA.row(k).transpose(), first && k == 0, known);
+    qa_k_ = QA.row(k).transpose();  // kept: no temporary per sample
+    follow(qa_k_, first && k == 0, known);
     // P_ is the pass at q_; the forward kinematics of inverse_at leaves oMi at q_ too
     inverse_at(Vt.col(k), At.col(k), tau.col(k));
     known = true;  // P_, X_ (from inverse_at) and sig_ belong to q_

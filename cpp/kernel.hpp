@@ -106,6 +106,7 @@ struct ChainKernel {
   // the corrector's jump (nv,)
   MatrixXd P_keep_;
   VectorXd qa0_, delta_, target_, dqa_, du_, jump_;
+  VectorXd qa_k_, dvh_;  // a motion's sample qa (the loops'), newton()'s shortened step
   bool have_x_ = false;
   bool lu_only_ = false;  // factor() left Phi_u in lu_ alone: inv_ is not formed
   bool x_lazy_ = false;   // and X_ not solved yet (have_x_ true: ensure_x solves it)

@@ -50,7 +50,8 @@ MatrixXd ChainKernel::regressor_motion(const VectorXd &q0, const MatrixXd &QA,
   q_ = q0;
   bool known = false;
   for (Index k = 0; k < QA.rows(); ++k) {
-    follow(QA.row(k).transpose(), first && k == 0, known);
+    qa_k_ = QA.row(k).transpose();  // kept: no temporary per sample
+    follow(qa_k_, first && k == 0, known);
     regressor_at(DQA.row(k).transpose(), DDQA.row(k).transpose(), Y.middleCols(k * na_, na_));
     known = true;  // P_, X_ (from factor) and sig_ belong to q_
   }
