@@ -121,15 +121,54 @@ def test_random_actuator_input_gives_an_answer_or_a_documented_error(a):
     assert SEED_ROBOT.closure_residual(SEED_ROBOT.configuration(pose.a)).max() < 1e-12
 
 
+def _each_path():
+    """Each path in turn, NOC_KERNEL set (and restored after): Python's, and the kernel's
+    where it is built."""
+    import os
+
+    from noc.compiled import loader
+
+    paths = ("python",) if loader._load()[0] is None else ("python", "compiled")
+    kept = os.environ.get("NOC_KERNEL")
+    try:
+        for path in paths:
+            os.environ["NOC_KERNEL"] = path
+            loader.reset_path()
+            yield path
+    finally:
+        if kept is None:
+            os.environ.pop("NOC_KERNEL", None)
+        else:
+            os.environ["NOC_KERNEL"] = kept
+        loader.reset_path()
+
+
 @settings(max_examples=100, deadline=None)
 @given(bad_arrays, bad_arrays)
 def test_random_dynamics_input_gives_an_answer_or_a_documented_error(da, dda):
+    """On each path apart, not in the suite's compare mode: its 1e-10 of the result is no
+    promise where the result is the small difference of far larger terms, as at the
+    velocities of 1e12 m/s drawn here (the two paths' rounding then differ by more)."""
     a = np.array([0.5, 0.51, 0.49])
-    try:
-        tau = noc.inverse_dynamics(SEED_ROBOT.chain(), a, da, dda)
-    except DOCUMENTED:
-        return
-    assert np.all(np.isfinite(tau))
+    for path in _each_path():
+        try:
+            tau = noc.inverse_dynamics(SEED_ROBOT.chain(), a, da, dda)
+        except DOCUMENTED:
+            continue
+        assert np.all(np.isfinite(tau)), path
+
+
+def test_huge_velocities_are_computed_by_each_path():
+    """The example that showed the compare mode's limit: a pure translation of the platform
+    at 2.2e12 m/s (no velocity term in exact arithmetic). Each path gives the forces at rest
+    to 1e-9 of them (the kernel to rounding, the Python path about 1e-10 off), further apart
+    than the compare mode's 1e-10 of the result."""
+    a, still = np.array([0.5, 0.51, 0.49]), np.zeros(3)
+    fast = np.full(3, 2.19848536e12)
+    for path in _each_path():
+        at_rest = noc.inverse_dynamics(SEED_ROBOT.chain(), a, still, still)
+        moving = noc.inverse_dynamics(SEED_ROBOT.chain(), a, fast, still)
+        assert np.abs(moving - at_rest).max() <= 1e-9 * np.abs(at_rest).max(), path
 
 
 @settings(max_examples=60, deadline=None)
