@@ -85,11 +85,7 @@ void ChainKernel::factor() {
 void ChainKernel::ensure_x() {
   if (!x_lazy_) return;
   x_lazy_ = false;
-  if (nc_ == nu_)
-    X_ = Pa_;
-  else
-    X_.noalias() = Pu_.transpose().lazyProduct(Pa_);
-  lu_.solve_in_place(X_);
+  passive_solve(Pa_, X_);  // lu_only_ holds: by the LU
 }
 
 // out (nu, m) = Phi_u^+ B for B (nc, m), a vector (m = 1) or a matrix, after factor(): by
