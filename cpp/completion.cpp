@@ -7,9 +7,16 @@
 
 namespace noc_kernel {
 
-// The closure residual and Phi at q into r, P: one computeJointJacobians.
+void ChainKernel::kinematics(const VectorXd &q) {
+  if (hand_on_)
+    hand_.run(model, data, q);
+  else
+    pinocchio::computeJointJacobians(model, data, q);
+}
+
+// The closure residual and Phi at q into r, P: one kinematic pass.
 void ChainKernel::evaluate(const VectorXd &q, VectorXd &r, MatrixXd &P) {
-  pinocchio::computeJointJacobians(model, data, q);
+  kinematics(q);
   q_data_ = q;  // the pass that world_motion (passes.cpp) reuses
   rows.evaluate(model, data, q, r, P);
 }

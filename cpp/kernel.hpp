@@ -19,6 +19,7 @@
 // own section of ChainKernel below, and their .def lines in module.cpp.
 #pragma once
 
+#include "kinematics.hpp"
 #include "rows.hpp"
 #include "small_lu.hpp"
 
@@ -44,8 +45,11 @@ struct ChainKernel {
   Index nq() const { return model.nq; }
 
   // --- completion.cpp: the closure pass, Newton and the tracking ---
-  // r_, P_ at q: one computeJointJacobians and the closure rows.
+  // r_, P_ at q: one kinematics() and the closure rows.
   void evaluate(const VectorXd &q, VectorXd &r, MatrixXd &P);
+  // data.oMi and data.J at q: hand_ (kinematics.cpp) where hand_on_, else
+  // computeJointJacobians.
+  void kinematics(const VectorXd &q);
   void split(const MatrixXd &P);     // Pu_, Pa_ from P
   int signature(const MatrixXd &P);  // the sign of det of the mode block of Phi_u
   bool tangent(const MatrixXd &P);   // X_ = Phi_u^-1 Phi_a; false if singular
@@ -86,6 +90,8 @@ struct ChainKernel {
   bp::object model_obj;  // the caller's pin.Model, kept alive: no copy, its edits seen
   const Model &model;
   Data data;
+  HandKinematics hand_;
+  bool hand_on_ = false;  // hand_ in use (the joints allow it; settable off for the tests)
   ClosureRows rows;
   std::vector<Index> ia_, iu_, iqa_, mode_rows_;
   double tol_;

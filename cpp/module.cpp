@@ -8,7 +8,7 @@ ChainKernel::ChainKernel(bp::object model_, const bp::tuple &rows_, const Vector
                          const VectorXd &mode_rows, double tol, int max_iter,
                          double near_singular, const bp::tuple &hybrid)
     : model_obj(model_), model(bp::extract<const Model &>(model_obj)()), data(model),
-      rows(model, rows_), ia_(indices(idx_a)), iu_(indices(idx_u)), iqa_(indices(idx_qa)),
+      hand_(model), hand_on_(hand_.ok()), rows(model, rows_), ia_(indices(idx_a)), iu_(indices(idx_u)), iqa_(indices(idx_qa)),
       mode_rows_(indices(mode_rows)), tol_(tol), max_iter_(max_iter), near_(near_singular) {
   nv_ = model.nv;
   na_ = static_cast<Index>(ia_.size());
@@ -62,6 +62,22 @@ bp::tuple small_lu(const MatrixXd &A, const MatrixXd &B) {
   }
   return bp::make_tuple(ok, lu.determinant(), inv, X, x, xt, bound);
 }
+
+// HandKinematics alone, for the tests (tests/noc/kernel/test_hand_kinematics.py): at q (nq,)
+// of a pin.Model, (whether every joint allows the pass, data.oMi[1:] as homogeneous
+// matrices stacked (4 (njoints - 1), 4), data.J (6, nv)); Pinocchio's where it does not.
+bp::tuple hand_kinematics(bp::object model_obj, const VectorXd &q) {
+  const Model &model = bp::extract<const Model &>(model_obj)();
+  if (q.size() != model.nq) throw std::invalid_argument("q must have shape (nq,)");
+  Data data(model);
+  const HandKinematics hand(model);
+  hand.run(model, data, q);
+  MatrixXd oMi(4 * (model.njoints - 1), 4);
+  for (int i = 1; i < model.njoints; ++i)
+    oMi.middleRows<4>(4 * (i - 1)) = data.oMi[static_cast<size_t>(i)].toHomogeneousMatrix();
+  return bp::make_tuple(hand.ok(), oMi, MatrixXd(data.J));
+}
+
 void translate(const KernelFallback &e) { PyErr_SetString(fallback_type, e.what()); }
 }  // namespace
 
@@ -128,6 +144,19 @@ BOOST_PYTHON_MODULE(_kernel) {
       +[](ChainKernel &k, bool on) { k.world_ = on && k.world_ok_; },
       "whether the inverse dynamics reuses the closure pass (passes.cpp); settable to False "
       "(forwardKinematics and rnea, for the tests), True only where every joint allows it");
+
+  // --- the closure pass's kinematics by hand (kinematics.cpp) ---
+  kernel.add_property(
+      "hand", +[](const ChainKernel &k) { return k.hand_on_; },
+      +[](ChainKernel &k, bool on) {
+        k.hand_on_ = on && k.hand_.ok();
+        k.q_data_.resize(0);  // data.J and data.oMi of the other pass: not reused
+      },
+      "whether the closure pass writes data.oMi and data.J by hand (kinematics.cpp); "
+      "settable to False (computeJointJacobians, for the tests), True only where every "
+      "joint allows it");
+  bp::def("hand_kinematics", &hand_kinematics,
+          "(oMi (4 njoints, 4), J (6, nv), by hand) at q of a pin.Model, for the tests");
 
   // --- the lean one-sample entries (lean.cpp) ---
   kernel.def("inverse_lean", &ChainKernel::inverse_lean)

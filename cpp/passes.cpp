@@ -73,7 +73,7 @@ void ChainKernel::setup_world() {
 // data.J and data.oMi at q_: the closure pass's, unless another q was evaluated since.
 void ChainKernel::jacobians_at_q() {
   if (q_data_.size() == q_.size() && q_data_ == q_) return;
-  pinocchio::computeJointJacobians(model, data, q_);
+  kinematics(q_);
   q_data_ = q_;
 }
 

@@ -114,9 +114,11 @@ static inline void frames(const Data &data, const Anchor &m, SE3 &c1, SE3 &c2) {
 void ClosureRows::evaluate_anchors(const Data &data, VectorXd &r, MatrixXd &P) const {
   SE3 c1, c2;
   for (size_t i = 0; i < points.size(); ++i) {
-    frames(data, points[i], c1, c2);
+    const auto &m = points[i];  // c1 in the world, and c2's origin only
+    c1 = m.joint1_id > 0 ? data.oMi[m.joint1_id] * m.joint1_placement : m.joint1_placement;
+    const Eigen::Vector3d p2 = m.joint2_id > 0 ? data.oMi[m.joint2_id].act(
+        m.joint2_placement.translation()) : m.joint2_placement.translation();
     const Eigen::Matrix3d R1t = c1.rotation().transpose();
-    const Eigen::Vector3d p2 = c2.translation();
     const Index row = point_rows[i];
     r.segment<3>(row).noalias() = R1t * (p2 - c1.translation());
     const Columns &pc = point_cols[i];

@@ -255,7 +255,7 @@ bp::tuple closure_rows(ChainKernel &kernel, const VectorXd &q) {
   if (q.size() != model.nq) throw std::invalid_argument("q must have shape (nq,)");
   VectorXd r(kernel.rows.size());
   MatrixXd P(kernel.rows.size(), model.nv);
-  pinocchio::computeJointJacobians(model, kernel.data, q);
+  kernel.kinematics(q);
   kernel.q_data_.resize(0);  // the kernel's data is no longer its closure pass's
   kernel.rows.evaluate(model, kernel.data, q, r, P);
   return bp::make_tuple(r, P);
