@@ -55,6 +55,43 @@ inline double norm1(const MatrixXd &A) {
   return out;
 }
 
+// Small dense products by plain loops (issue 26, speed): at the sizes of the closure rows
+// (nc, nu, na, nv of a few), Eigen's lazy product of dynamic sizes spends several times the
+// flops in its indexing. Column-major, contiguous operands (MatrixXd, VectorXd, a Ref to a
+// column); out must have the product's shape already (the work arrays are sized once).
+// out = A^T B (op '=') or out -= A^T B (op '-'), A (k, m), B (k, n): out (m, n).
+template <char op = '=', class DA, class DB, class DO>
+inline void small_atb(const DA &A, const DB &B, DO &out) {
+  const Index k = A.rows(), m = A.cols(), n = B.cols();
+  const double *a = A.data(), *b = B.data();
+  double *o = out.data();
+  for (Index j = 0; j < n; ++j)
+    for (Index i = 0; i < m; ++i) {
+      double s = 0.0;
+      for (Index l = 0; l < k; ++l) s += a[i * k + l] * b[j * k + l];
+      if (op == '=')
+        o[j * m + i] = s;
+      else
+        o[j * m + i] -= s;
+    }
+}
+// out = A B (op '=') or out -= A B (op '-'), A (m, k), B (k, n): out (m, n).
+template <char op = '=', class DA, class DB, class DO>
+inline void small_ab(const DA &A, const DB &B, DO &out) {
+  const Index m = A.rows(), k = A.cols(), n = B.cols();
+  const double *a = A.data(), *b = B.data();
+  double *o = out.data();
+  for (Index j = 0; j < n; ++j)
+    for (Index i = 0; i < m; ++i) {
+      double s = 0.0;
+      for (Index l = 0; l < k; ++l) s += a[l * m + i] * b[j * k + l];
+      if (op == '=')
+        o[j * m + i] = s;
+      else
+        o[j * m + i] -= s;
+    }
+}
+
 inline std::vector<Index> indices(const VectorXd &v) {
   std::vector<Index> out(static_cast<size_t>(v.size()));
   for (Index i = 0; i < v.size(); ++i) out[static_cast<size_t>(i)] = static_cast<Index>(v[i]);

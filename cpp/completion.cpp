@@ -51,9 +51,11 @@ bool ChainKernel::tangent(const MatrixXd &P) {
     if (!lu_w_.compute(Pu_)) return false;
     X_ = Pa_;
   } else {  // redundant rows: the normal equations
-    G_.noalias() = Pu_.transpose().lazyProduct(Pu_);  // small: no blocked product
+    G_.resize(nu_, nu_);  // no-ops: the shapes of small_atb's results (sized once)
+    X_.resize(nu_, na_);
+    small_atb(Pu_, Pu_, G_);
     if (!lu_w_.compute(G_)) return false;
-    X_.noalias() = Pu_.transpose().lazyProduct(Pa_);
+    small_atb(Pu_, Pa_, X_);
   }
   lu_w_.solve_in_place(X_);
   return X_.allFinite();
@@ -117,9 +119,11 @@ void ChainKernel::step_into(VectorXd &dv) {
       ok = lu_w_.compute(Pu_);
       x = r_;
     } else {
-      G_.noalias() = Pu_.transpose().lazyProduct(Pu_);
+      G_.resize(nu_, nu_);
+      x.resize(nu_);
+      small_atb(Pu_, Pu_, G_);
       ok = lu_w_.compute(G_);
-      x.noalias() = Pu_.transpose().lazyProduct(r_);
+      small_atb(Pu_, r_, x);
     }
     if (!ok) throw KernelFallback("a Newton step the LU solve cannot give");  // a zero pivot
     lu_w_.solve_in_place(x);
@@ -165,7 +169,7 @@ void ChainKernel::follow(const VectorXd &qa, bool first, bool known) {
     dv_.setZero();
     for (Eigen::Index i = 0; i < na_; ++i) dv_[ia_[static_cast<size_t>(i)]] = dqa[i];
     if (have_x_) {
-      du_.noalias() = X_ * dqa;
+      small_ab(X_, dqa, du_);  // du_ (nu,) sized once
       for (Eigen::Index j = 0; j < nu_; ++j) dv_[iu_[static_cast<size_t>(j)]] = -du_[j];
     }
     pinocchio::integrate(model, q_, dv_, q_pred_);

@@ -32,7 +32,8 @@ void ChainKernel::factor() {
     lu_.inverse(inv_);
     if (!(norm * norm1(inv_) <= near_)) throw KernelFallback("Phi_u is near singular");
   } else {
-    G_.noalias() = Pu_.transpose().lazyProduct(Pu_);
+    G_.resize(nu_, nu_);  // a no-op: small_atb's shape
+    small_atb(Pu_, Pu_, G_);
     const bool regular = lu_.compute(G_);  // a singular normal matrix takes the QR below
     const double norm = norm1(G_);
     const double bound = regular ? norm * lu_.inverse_norm1_bound()
@@ -64,7 +65,7 @@ void ChainKernel::factor() {
     if (!internal_) {
       passive_solve(P_, Mx_);
       Gap_ = P_;
-      Gap_.noalias() -= Pu_.lazyProduct(Mx_);
+      small_ab<'-'>(Pu_, Mx_, Gap_);
       if (!(Gap_.cwiseAbs().maxCoeff() <= kConsistency))
         throw KernelFallback("the closures constrain the actuated joints here");
       for (Index i = 0; i < na_; ++i) X_.col(i) = Mx_.col(ia_[static_cast<size_t>(i)]);
@@ -95,10 +96,12 @@ void ChainKernel::passive_solve(const Dense &B, Dense &out) const {
   if (!lu_only_) {
     out.noalias() = inv_ * B;
   } else {
-    if (nc_ == nu_)
+    if (nc_ == nu_) {
       out = B;
-    else
-      out.noalias() = Pu_.transpose().lazyProduct(B);
+    } else {
+      out.resize(nu_, B.cols());
+      small_atb(Pu_, B, out);
+    }
     lu_.solve_in_place(out);
   }
 }
@@ -116,7 +119,8 @@ void ChainKernel::passive_solve_transpose(const VectorXd &c, VectorXd &out) {
   } else {
     ws_ = c;
     lu_.solve_transpose_in_place(ws_);
-    out.noalias() = Pu_.lazyProduct(ws_);
+    out.resize(nc_);
+    small_ab(Pu_, ws_, out);
   }
 }
 
@@ -126,7 +130,7 @@ void ChainKernel::passive_solve_transpose(const VectorXd &c, VectorXd &out) {
 void ChainKernel::rates(const CRef &dqa, const CRef &ddqa) {
   dq_.setZero();
   for (Index i = 0; i < na_; ++i) dq_[ia_[static_cast<size_t>(i)]] = dqa[i];
-  wc_.noalias() = Pa_.lazyProduct(dqa);  // Phi dq over the actuated columns (Pa_ of factor())
+  small_ab(Pa_, dqa, wc_);  // Phi dq over the actuated columns (Pa_ of factor())
   passive_solve(wc_, wu_);
   for (Index j = 0; j < nu_; ++j) dq_[iu_[static_cast<size_t>(j)]] = -wu_[j];
   ddq_.setZero();
@@ -157,7 +161,7 @@ void ChainKernel::project(const VectorXd &tree, Eigen::Ref<VectorXd> tau) {
   for (Index j = 0; j < nu_; ++j) wu_[j] = tree[iu_[static_cast<size_t>(j)]];
   passive_solve_transpose(wu_, wc_);  // the multipliers
   for (Index i = 0; i < na_; ++i) tau[i] = tree[ia_[static_cast<size_t>(i)]];
-  tau.noalias() -= Pa_.transpose().lazyProduct(wc_);
+  small_atb<'-'>(Pa_, wc_, tau);
   if (!tau.allFinite() || !dq_.allFinite() || !ddq_.allFinite())
     throw KernelFallback("a result overflows");
 }

@@ -11,7 +11,8 @@
 //   oa_i = oa_parent + J_i ddq_i + ov_i x (J_i dq_i)   (the spatial acceleration d/dt ov_i),
 // and up the tree, with oI_i the body's inertia in {0} and g the gravity,
 //   of_i = oI_i (oa_i - g) + ov_i x* (oI_i ov_i) + the children's of (the first two terms
-//   skipped, as zero, for a body without mass or rotational inertia),
+//   written at the body's centre of mass, and skipped, as zero, for a body without mass or
+//   rotational inertia),
 //   tau_i = J_i^T of_i + armature_i ddq_i,
 // which is rnea's tau in {0}. The local data.v[i] = oMi^-1 ov_i and data.a[i] = oMi^-1 oa_i
 // are what forwardKinematics(q, dq, ddq) leaves, for the closures' acceleration rows (at the
@@ -121,10 +122,21 @@ const VectorXd &ChainKernel::world_tree(const VectorXd &ddq) {
       of_.col(i).setZero();  // a massless body (a joint's frame between two others): no force
       continue;              // of its own, exactly as the product would give for finite a, v
     }
-    const pinocchio::Inertia oI = data.oMi[static_cast<size_t>(i)].act(body);
-    const pinocchio::Motion v(Vector6d(ov_.col(i)));
-    const pinocchio::Motion a(acc);
-    of_.col(i) = (oI * (a - g)).toVector() + oI.vxiv(v).toVector();
+    // oI (a - g) + v x* (oI v) at the origin of {0}, written at the centre of mass c: with
+    // w, alpha the angular velocity and acceleration (alpha less g's angular part) and
+    // v_c = v_o + w x c, the linear part F = m a_c, a_c = (a_o - g) + alpha x c + w x v_c,
+    // and the angular part Iw alpha + w x (Iw w) + c x F, Iw = R I_c R^T (the rate of the
+    // momentum [m v_c; Iw w + c x m v_c], whose c x m v_c has the rate c x m a_c)
+    const SE3 &oMi = data.oMi[static_cast<size_t>(i)];
+    const Eigen::Vector3d c = oMi.translation() + oMi.rotation() * body.lever();
+    const Eigen::Vector3d w = ov_.col(i).tail<3>();
+    const Eigen::Vector3d alpha = acc.tail<3>() - g.angular();
+    const Eigen::Vector3d v_c = ov_.col(i).head<3>() + w.cross(c);
+    const Eigen::Vector3d F =
+        body.mass() * (acc.head<3>() - g.linear() + alpha.cross(c) + w.cross(v_c));
+    const pinocchio::Symmetric3 Iw = body.inertia().rotate(oMi.rotation());
+    of_.col(i).head<3>() = F;
+    of_.col(i).tail<3>() = Iw * alpha + w.cross(Iw * w) + c.cross(F);
   }
   for (int i = model.njoints - 1; i >= 1; --i) {
     const auto p = static_cast<Index>(model.parents[static_cast<size_t>(i)]);
