@@ -135,11 +135,13 @@ void ChainKernel::rates(const CRef &dqa, const CRef &ddqa) {
   for (Index j = 0; j < nu_; ++j) dq_[iu_[static_cast<size_t>(j)]] = -wu_[j];
   ddq_.setZero();
   for (Index i = 0; i < na_; ++i) ddq_[ia_[static_cast<size_t>(i)]] = ddqa[i];
-  if (world_)
-    world_motion(dq_, ddq_);  // passes.cpp
-  else
+  if (world_) {
+    world_motion(dq_, ddq_);  // passes.cpp; the points' rows from its world twists
+    rows.acceleration(model, data, q_, dq_, ddq_, e_, &ov_, &oa_);
+  } else {
     pinocchio::forwardKinematics(model, data, q_, dq_, ddq_);
-  rows.acceleration(model, data, q_, dq_, ddq_, e_);
+    rows.acceleration(model, data, q_, dq_, ddq_, e_);
+  }
   passive_solve(e_, wu_);
   for (Index j = 0; j < nu_; ++j) ddq_[iu_[static_cast<size_t>(j)]] = -wu_[j];
 }

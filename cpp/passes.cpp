@@ -60,7 +60,7 @@ void ChainKernel::setup_world() {
   // the joints whose data.v and data.a the closures' acceleration rows read (ClosureRows::
   // acceleration: each anchor's and each kind's two joints; the couplings read dq, ddq)
   read_.assign(static_cast<size_t>(model.njoints), false);
-  for (const auto &m : rows.points) read_[m.joint1_id] = read_[m.joint2_id] = true;
+  // (the points' rows take the world twists: acceleration_points_world)
   for (const auto &m : rows.welds) read_[m.joint1_id] = read_[m.joint2_id] = true;
   for (const auto &k : rows.kinds) read_[k.j1] = read_[k.j2] = true;
   ov_.setZero(6, model.njoints);

@@ -68,8 +68,10 @@ void ClosureRows::evaluate(const Model &model, Data &data, const VectorXd &q,
 }
 
 void ClosureRows::acceleration(const Model &model, Data &data, const VectorXd &q,
-                               const VectorXd &dq, const VectorXd &ddq, VectorXd &e) {
-  acceleration_anchors(data, e);
+                               const VectorXd &dq, const VectorXd &ddq, VectorXd &e,
+                               const Twists *ov, const Twists *oa) {
+  if (ov && oa) acceleration_points_world(data, *ov, *oa, e);
+  acceleration_anchors(data, e, !(ov && oa));
   acceleration_kinds(model, data, q, dq, ddq, e);
 }
 
@@ -150,10 +152,10 @@ void ClosureRows::evaluate_anchors(const Data &data, VectorXd &r, MatrixXd &P) c
 // The anchors' acceleration errors (Phi ddq + gamma in c1, their desired terms zero), from
 // the joints' local velocities and accelerations of forwardKinematics(q, dq, ddq): a point's
 // by the point anchor's formula, a weld's af2 in c1 - af1 + (vf2 in c1 - vf1) x (vf2 in c1).
-void ClosureRows::acceleration_anchors(const Data &data, VectorXd &e) const {
+void ClosureRows::acceleration_anchors(const Data &data, VectorXd &e, bool with_points) const {
   using pinocchio::Motion;
   SE3 c1, c2;
-  for (size_t i = 0; i < points.size(); ++i) {
+  for (size_t i = 0; with_points && i < points.size(); ++i) {
     const auto &m = points[i];
     frames(data, m, c1, c2);
     const Eigen::Matrix3d R12 = c1.rotation().transpose() * c2.rotation();
@@ -181,6 +183,37 @@ void ClosureRows::acceleration_anchors(const Data &data, VectorXd &e) const {
     const Motion af2 = c1Mc2.act(m.joint2_placement.actInv(data.a[m.joint2_id]));
     const Motion rel = vf2 - vf1;
     e.segment<6>(weld_rows[i]) = (af2 - af1 + rel.cross(vf2)).toVector();
+  }
+}
+
+// A point's acceleration row from the world twists and accelerations of its two bodies:
+// with p1, p2 the origins of c1, c2 in {0}, d = p2 - p1 and w1, alpha1 body 1's angular
+// velocity and acceleration, the row r = R1^T d has
+//   r'' = R1^T (d'' - 2 w1 x d' - alpha1 x d + w1 x (w1 x d)),
+// where a point p of a body of twist [v_o; w] and acceleration [a_o; alpha] (at the origin)
+// moves with p' = v_o + w x p and p'' = a_o + alpha x p + w x p'. The same numbers as the
+// point anchor's formula from data.v and data.a (to rounding; tests/noc/kernel).
+void ClosureRows::acceleration_points_world(const Data &data, const Twists &ov, const Twists &oa,
+                                            VectorXd &e) const {
+  using Eigen::Vector3d;
+  for (size_t i = 0; i < points.size(); ++i) {
+    const auto &m = points[i];
+    const auto j1 = static_cast<Index>(m.joint1_id), j2 = static_cast<Index>(m.joint2_id);
+    const Vector3d p1 = j1 > 0 ? data.oMi[m.joint1_id].act(m.joint1_placement.translation())
+                               : m.joint1_placement.translation();
+    const Vector3d p2 = j2 > 0 ? data.oMi[m.joint2_id].act(m.joint2_placement.translation())
+                               : m.joint2_placement.translation();
+    const Vector3d w1 = ov.col(j1).tail<3>(), w2 = ov.col(j2).tail<3>();
+    const Vector3d al1 = oa.col(j1).tail<3>(), al2 = oa.col(j2).tail<3>();
+    const Vector3d dp1 = ov.col(j1).head<3>() + w1.cross(p1);
+    const Vector3d dp2 = ov.col(j2).head<3>() + w2.cross(p2);
+    const Vector3d ddp1 = oa.col(j1).head<3>() + al1.cross(p1) + w1.cross(dp1);
+    const Vector3d ddp2 = oa.col(j2).head<3>() + al2.cross(p2) + w2.cross(dp2);
+    const Vector3d d = p2 - p1, dd = dp2 - dp1;
+    const Vector3d world = ddp2 - ddp1 - 2.0 * w1.cross(dd) - al1.cross(d) + w1.cross(w1.cross(d));
+    const Vector3d body = j1 > 0 ? Vector3d(data.oMi[m.joint1_id].rotation().transpose() * world)
+                                 : world;
+    e.segment<3>(point_rows[i]).noalias() = m.joint1_placement.rotation().transpose() * body;
   }
 }
 

@@ -16,9 +16,16 @@ struct ClosureRows {
   Index size() const { return nc; }
   // The residual r (nc,) and Phi (nc, nv); computeJointJacobians(q) already done in data.
   void evaluate(const Model &model, Data &data, const VectorXd &q, VectorXd &r, MatrixXd &P);
-  // Phi ddq + gamma (nc,) into e; forwardKinematics(q, dq, ddq) already done in data.
+  // Phi ddq + gamma (nc,) into e; forwardKinematics(q, dq, ddq) already done in data. With
+  // world twists and accelerations (ov, oa: (6, njoints), [linear; angular] at the origin of
+  // {0}, the kernel's world pass, data.oMi at q), the points' rows take them instead of
+  // data.v and data.a (acceleration_points_world); the other rows read data.v, data.a.
+  using Twists = Eigen::Matrix<double, 6, Eigen::Dynamic>;
   void acceleration(const Model &model, Data &data, const VectorXd &q, const VectorXd &dq,
-                    const VectorXd &ddq, VectorXd &e);
+                    const VectorXd &ddq, VectorXd &e, const Twists *ov = nullptr,
+                    const Twists *oa = nullptr);
+  void acceleration_points_world(const Data &data, const Twists &ov, const Twists &oa,
+                                 VectorXd &e) const;
 
   Index nc = 0;
   std::vector<pinocchio::PointAnchorConstraintModel> points;
@@ -39,7 +46,7 @@ struct ClosureRows {
   // a weld's log6, the errors from a stale velocity): residual and Phi after
   // computeJointJacobians, the acceleration errors after forwardKinematics(q, dq, ddq).
   void evaluate_anchors(const Data &data, VectorXd &r, MatrixXd &P) const;
-  void acceleration_anchors(const Data &data, VectorXd &e) const;
+  void acceleration_anchors(const Data &data, VectorXd &e, bool with_points = true) const;
   // --- the other kinds and the couplings (rows.cpp) ---
   // A closure of kind revolute, prismatic, cylindrical, universal, planar or distance
   // (noc.model.kinds.KindRows): translation rows t . d (T, in c1) and rotation rows
