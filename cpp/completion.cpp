@@ -2,6 +2,8 @@
 // noc.model.tracking (the completion from qa), for ChainKernel.
 #include "kernel.hpp"
 
+#include <algorithm>
+
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
 
@@ -24,8 +26,12 @@ void ChainKernel::evaluate(const VectorXd &q, VectorXd &r, MatrixXd &P) {
 
 void ChainKernel::split(const MatrixXd &P) {
   ensure_x();  // a pending X_ of the Pa_ at hand
-  for (Eigen::Index j = 0; j < nu_; ++j) Pu_.col(j) = P.col(iu_[static_cast<size_t>(j)]);
-  for (Eigen::Index j = 0; j < na_; ++j) Pa_.col(j) = P.col(ia_[static_cast<size_t>(j)]);
+  // columns of nc_ contiguous doubles (column-major, sized once): plain copies
+  const double *p = P.data();
+  for (Eigen::Index j = 0; j < nu_; ++j)
+    std::copy_n(p + iu_[static_cast<size_t>(j)] * nc_, nc_, Pu_.data() + j * nc_);
+  for (Eigen::Index j = 0; j < na_; ++j)
+    std::copy_n(p + ia_[static_cast<size_t>(j)] * nc_, nc_, Pa_.data() + j * nc_);
 }
 
 // The sign of det of the block of Phi_u that decides the mode (tracking.signature).
