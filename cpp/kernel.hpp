@@ -216,8 +216,11 @@ struct ChainKernel {
                                   const MatrixXd &DDQA, double accepted);
   MatrixXd regressor_motion(const VectorXd &q0, const MatrixXd &QA, const MatrixXd &DQA,
                             const MatrixXd &DDQA, bool first);
+  // regressor_at by the world pass (where world_: no computeJointTorqueRegressor), body by
+  // body from the complement's twists and each body's regressor (regressor.cpp)
+  void regressor_world(Eigen::Ref<MatrixXd> YT);
   VectorXd tree_lit_;
-  MatrixXd Yu_;
+  MatrixXd Yu_, Lrow_;
   // threads_: the threads a batch of independent samples may use (parallel() in threads.hpp;
   // noc.compiled.threads sets it from NOC_KERNEL_THREADS); last_threads_: what the last
   // such batch used.
