@@ -7,13 +7,14 @@
 // throwing KernelFallback, and the call then reruns on the Python path.
 //
 // Headers: common.hpp (the includes, names, KernelFallback and constants every part
-// shares), rows.hpp (ClosureRows), small_lu.hpp (the small LU), threads.hpp, this one.
+// shares, and the small products), rows.hpp (ClosureRows), kinematics.hpp (the closure
+// pass's kinematics by hand), small_lu.hpp (the small LU), threads.hpp, this one.
 // Files: rows.cpp and rows_kinds.cpp (the closure rows of every kind and of the couplings:
 // residual, Phi, acceleration), completion.cpp (Newton and the tracking of
 // noc.model.tracking), inverse.cpp (the complement and inverse dynamics), blocks.cpp (Phi_u
 // by independent blocks), forward.cpp (forward dynamics, the joint-space model), hybrid.cpp
-// (idle coordinates, redundant actuation), passes.cpp (one kinematic pass for the inverse
-// dynamics), noc_method.cpp (eq. 30), regressor.cpp, lean.cpp
+// (idle coordinates, redundant actuation), kinematics.cpp (data.oMi and data.J by hand),
+// passes.cpp (one kinematic pass for the inverse dynamics), noc_method.cpp (eq. 30), regressor.cpp, lean.cpp
 // (the lean one-sample entry), threads.hpp (batches on threads), module.cpp (the
 // Boost.Python bindings). Further algorithms add their own .cpp file, their members in their
 // own section of ChainKernel below, and their .def lines in module.cpp.
