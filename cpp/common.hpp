@@ -59,37 +59,31 @@ inline double norm1(const MatrixXd &A) {
 // (nc, nu, na, nv of a few), Eigen's lazy product of dynamic sizes spends several times the
 // flops in its indexing. Column-major, contiguous operands (MatrixXd, VectorXd, a Ref to a
 // column); out must have the product's shape already (the work arrays are sized once).
-// out = A^T B (op '=') or out -= A^T B (op '-'), A (k, m), B (k, n): out (m, n).
-template <char op = '=', class DA, class DB, class DO>
-inline void small_atb(const DA &A, const DB &B, DO &out) {
-  const Index k = A.rows(), m = A.cols(), n = B.cols();
+// out = op(A) B (op '=') or out -= op(A) B (op '-'), op(A) = A^T for A (k, m) where
+// transposed, A for A (m, k) otherwise; B (k, n): out (m, n).
+template <bool transposed, char op, class DA, class DB, class DO>
+inline void small_product(const DA &A, const DB &B, DO &out) {
+  const Index m = transposed ? A.cols() : A.rows(), k = transposed ? A.rows() : A.cols();
+  const Index n = B.cols();
   const double *a = A.data(), *b = B.data();
   double *o = out.data();
   for (Index j = 0; j < n; ++j)
     for (Index i = 0; i < m; ++i) {
       double s = 0.0;
-      for (Index l = 0; l < k; ++l) s += a[i * k + l] * b[j * k + l];
+      for (Index l = 0; l < k; ++l) s += a[transposed ? i * k + l : l * m + i] * b[j * k + l];
       if (op == '=')
         o[j * m + i] = s;
       else
         o[j * m + i] -= s;
     }
 }
-// out = A B (op '=') or out -= A B (op '-'), A (m, k), B (k, n): out (m, n).
 template <char op = '=', class DA, class DB, class DO>
-inline void small_ab(const DA &A, const DB &B, DO &out) {
-  const Index m = A.rows(), k = A.cols(), n = B.cols();
-  const double *a = A.data(), *b = B.data();
-  double *o = out.data();
-  for (Index j = 0; j < n; ++j)
-    for (Index i = 0; i < m; ++i) {
-      double s = 0.0;
-      for (Index l = 0; l < k; ++l) s += a[l * m + i] * b[j * k + l];
-      if (op == '=')
-        o[j * m + i] = s;
-      else
-        o[j * m + i] -= s;
-    }
+inline void small_atb(const DA &A, const DB &B, DO &out) {  // out (=, -=) A^T B
+  small_product<true, op>(A, B, out);
+}
+template <char op = '=', class DA, class DB, class DO>
+inline void small_ab(const DA &A, const DB &B, DO &out) {  // out (=, -=) A B
+  small_product<false, op>(A, B, out);
 }
 
 inline std::vector<Index> indices(const VectorXd &v) {

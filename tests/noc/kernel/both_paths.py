@@ -107,6 +107,18 @@ def moving(chain: noc.ClosedChain, n: int, amp: float = 0.01
     return motion(chain, n, amp, dqa_offset=0.003)
 
 
+def with_and_without(kernel, flag: str, call: Callable) -> tuple:
+    """(call() with the kernel's boolean ``flag`` on, call() with it off); the flag must be
+    on at first and is on again afterwards, whatever call() does."""
+    assert getattr(kernel, flag), flag
+    try:
+        with_flag = call()
+        setattr(kernel, flag, False)
+        return with_flag, call()
+    finally:
+        setattr(kernel, flag, True)
+
+
 def close(a, b, rtol: float = 1e-10) -> bool:
     """max |a - b| <= rtol max |a|: b equals the reference a to ``rtol`` relative."""
     a, b = np.asarray(a), np.asarray(b)

@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from both_paths import CHAINS, built, close, motion, needs_kernel
+from both_paths import CHAINS, built, close, motion, needs_kernel, with_and_without
 
 import noc
 from noc.compiled import chains, loader
@@ -92,18 +92,23 @@ def _pinocchio(model: pin.Model, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     return oMi, J
 
 
+def _agrees(hand_kinematics, model: pin.Model, rng, n: int, tol: float) -> None:
+    """At n random configurations: the pass by hand is allowed, and its oMi and J are
+    Pinocchio's to tol of their largest entry (at least 1)."""
+    for _ in range(n):
+        q = _random_q(model, rng)
+        ok, oMi, J = hand_kinematics(model, q)
+        ref_oMi, ref_J = _pinocchio(model, q)
+        assert ok
+        assert np.abs(oMi - ref_oMi).max() < tol * max(1.0, np.abs(ref_oMi).max())
+        assert np.abs(J - ref_J).max() < tol * max(1.0, np.abs(ref_J).max())
+
+
 @pytest.mark.parametrize("kind", sorted(HAND_JOINTS))
 def test_each_joint_type_as_pinocchio_computes_it(hand_kinematics, kind):
     """A chain of four joints of one type on random parents: oMi and J to 1e-13."""
-    rng = np.random.default_rng(7)
-    model = _tree([kind] * 4, seed=len(kind))
-    for _ in range(5):
-        q = _random_q(model, rng)
-        ok, oMi, J = hand_kinematics(model, q)
-        assert ok, kind
-        ref_oMi, ref_J = _pinocchio(model, q)
-        assert np.abs(oMi - ref_oMi).max() < 1e-13, kind
-        assert np.abs(J - ref_J).max() < 1e-13, kind
+    _agrees(hand_kinematics, _tree([kind] * 4, seed=len(kind)), np.random.default_rng(7), 5,
+            1e-13)
 
 
 @pytest.mark.parametrize("axis", [(0.0, -1.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 0.0, -1.0),
@@ -117,13 +122,7 @@ def test_an_unaligned_joint_about_a_frame_axis(hand_kinematics, axis):
               pin.JointModelPrismaticUnaligned(axis)]
     for n, joint in enumerate(joints * 2):
         model.addJoint(n, joint, pin.SE3.Random(), f"j{n}")
-    rng = np.random.default_rng(9)
-    for _ in range(5):
-        q = _random_q(model, rng)
-        ok, oMi, J = hand_kinematics(model, q)
-        ref_oMi, ref_J = _pinocchio(model, q)
-        assert ok
-        assert np.abs(oMi - ref_oMi).max() < 1e-13 and np.abs(J - ref_J).max() < 1e-13
+    _agrees(hand_kinematics, model, np.random.default_rng(9), 5, 1e-13)
 
 
 def test_a_tree_of_every_type_together(hand_kinematics):
@@ -131,14 +130,7 @@ def test_a_tree_of_every_type_together(hand_kinematics):
     kinds = sorted(HAND_JOINTS) * 2
     np.random.default_rng(3).shuffle(kinds)
     model = _tree(kinds, seed=11)
-    rng = np.random.default_rng(5)
-    for _ in range(20):
-        q = _random_q(model, rng)
-        ok, oMi, J = hand_kinematics(model, q)
-        ref_oMi, ref_J = _pinocchio(model, q)
-        assert ok
-        assert np.abs(oMi - ref_oMi).max() < 1e-12 * max(1.0, np.abs(ref_oMi).max())
-        assert np.abs(J - ref_J).max() < 1e-12 * max(1.0, np.abs(ref_J).max())
+    _agrees(hand_kinematics, model, np.random.default_rng(5), 20, 1e-12)
 
 
 def test_a_planted_fault_is_seen(hand_kinematics):
@@ -177,14 +169,8 @@ def named(request):
 
 
 def _both(kernel, call):
-    """call() with the pass by hand and with computeJointJacobians; ``hand`` restored."""
-    assert kernel.hand
-    try:
-        by_hand = call()
-        kernel.hand = False
-        return by_hand, call()
-    finally:
-        kernel.hand = True
+    """call() with the pass by hand and with computeJointJacobians."""
+    return with_and_without(kernel, "hand", call)
 
 
 def test_the_pass_by_hand_runs_where_every_joint_allows_it(named):

@@ -13,7 +13,7 @@ Pinocchio's passes. The compare mode of the whole suite checks both against the 
 import numpy as np
 import pinocchio as pin
 import pytest
-from both_paths import CHAINS, built, close, motion, needs_kernel
+from both_paths import CHAINS, built, close, motion, needs_kernel, with_and_without
 
 import noc
 from noc.compiled import chains, loader
@@ -42,14 +42,8 @@ def _fast(chain, n=12):
 
 
 def _both_passes(kernel, call):
-    """call() with the world pass and with Pinocchio's passes; ``world`` left as it was."""
-    assert kernel.world
-    try:
-        with_world = call()
-        kernel.world = False
-        return with_world, call()
-    finally:
-        kernel.world = True
+    """call() with the world pass and with Pinocchio's passes."""
+    return with_and_without(kernel, "world", call)
 
 
 def test_the_world_pass_runs_where_every_joint_allows_it(named):
